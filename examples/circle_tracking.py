@@ -1,0 +1,96 @@
+"""Track the paper's circle with SMC, FTSMC or PPSMC and report Table 3."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+from toolkit.exceptions import ToolkitError
+from toolkit.overrides import apply_overrides
+from toolkit.report import format_table, study_document
+from toolkit.scenario import (
+    CONTROLLERS,
+    desired_trajectory,
+    load_robot,
+    paper_scenario,
+    run,
+)
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    """Command line of the example (a contract: extend, never rename)."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--ctrl", default="ppsmc", choices=[*CONTROLLERS, "all"])
+    parser.add_argument("--duration", type=float, default=10.0, help="[s]")
+    parser.add_argument("--dt", type=float, default=1e-3, help="control period [s]")
+    parser.add_argument("--substeps", type=int, default=1, help="RK4 steps per period")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="e.g. ppsmc.psi0=0.25, smc.k2=5,5",
+    )
+    parser.add_argument("--json", type=Path, help="write the results here")
+    parser.add_argument("--plots", type=Path, help="write PNG figures to this folder")
+    parser.add_argument("--no-viewer", action="store_true", help="skip meshcat")
+    return parser.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    """Run the study; 0 on success (diverged runs included), 2 on bad input."""
+    args = parse_args(argv)
+    names = list(CONTROLLERS) if args.ctrl == "all" else [args.ctrl]
+    try:
+        scenario = dataclasses.replace(
+            paper_scenario(),
+            duration=args.duration,
+            dt=args.dt,
+            substeps=args.substeps,
+        )
+        groups = {name: gains() for name, (_, gains) in CONTROLLERS.items()}
+        groups = apply_overrides(
+            {**groups, "circle": scenario.circle, "scenario": scenario},
+            args.overrides,
+        )
+        scenario = dataclasses.replace(groups["scenario"], circle=groups["circle"])
+        model = load_robot(scenario)
+        controllers = {n: CONTROLLERS[n][0](model, groups[n]) for n in names}
+        reference = desired_trajectory(model, scenario)
+        for controller in controllers.values():
+            controller.check_initial_state(
+                controller.error(scenario.q0, reference.q[0]),
+                scenario.v0 - reference.v[0],
+            )
+    except ToolkitError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    runs = {}
+    for name, controller in controllers.items():
+        runs[name] = run(model, controller, scenario, reference)
+        if runs[name].result.diverged:
+            print(f"{name}: {runs[name].result.divergence}", file=sys.stderr)
+    print(
+        f"Circle tracking: {scenario.urdf.stem}, T = {scenario.duration:g} s, "
+        f"Ts = {scenario.dt:g} s, RK4 x{scenario.substeps}\n"
+    )
+    print(format_table(runs))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        document = study_document(scenario, groups, runs)
+        args.json.write_text(json.dumps(document, indent=2) + "\n")
+        print(f"\nwrote {args.json}")
+    if args.plots:
+        from toolkit.plotting import save_figures
+
+        for path in save_figures(runs, scenario, args.plots):
+            print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

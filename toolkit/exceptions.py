@@ -1,0 +1,64 @@
+"""Exceptions raised by the toolkit, all derived from :class:`ToolkitError`."""
+
+from __future__ import annotations
+
+
+class ToolkitError(Exception):
+    """Base class of every error the toolkit raises on purpose."""
+
+
+class InvalidParameter(ToolkitError, ValueError):
+    """A parameter (gain, scenario setting, option) has an invalid value."""
+
+
+class InvalidGains(InvalidParameter):
+    """Controller gains violate their stated constraints."""
+
+
+class DimensionMismatch(InvalidParameter):
+    """An array does not have the shape the robot model requires."""
+
+
+class URDFLoadError(ToolkitError):
+    """A URDF file is missing, malformed or unusable for control."""
+
+
+class FrameNotFound(ToolkitError, KeyError):
+    """A frame name is not in the model; the message lists those that are."""
+
+    def __init__(self, frame: str, available: list[str]):
+        """Store the missing name and the available frame names."""
+        self.frame = frame
+        self.available = available
+        super().__init__(frame)
+
+    def __str__(self) -> str:
+        """Name the missing frame and list the available ones."""
+        return f"unknown frame '{self.frame}'; available frames: " + ", ".join(
+            self.available
+        )
+
+
+class UnreachableTarget(ToolkitError):
+    """Inverse kinematics cannot reach a point of the reference trajectory."""
+
+
+class InitialConditionError(InvalidParameter):
+    """The initial state violates a controller's requirement at t = 0."""
+
+
+class SimulationDiverged(ToolkitError):
+    """A closed-loop run left the valid state space (non-finite, bound left).
+
+    Attributes:
+        time: Simulated time of the event, in [s].
+        joint: Index of the offending joint (0-based).
+        reason: Short description of what happened.
+    """
+
+    def __init__(self, time: float, joint: int, reason: str):
+        """Store when, where and why the run diverged."""
+        self.time = time
+        self.joint = joint
+        self.reason = reason
+        super().__init__(f"diverged at t = {time:.4f} s, joint q{joint + 1}: {reason}")

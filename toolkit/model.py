@@ -1,0 +1,245 @@
+"""Robot dynamics and kinematics behind one small interface.
+
+Every controller sees the robot only through :class:`RobotModel`. The one
+implementation shipped is :class:`PinocchioModel`, loaded from a URDF file.
+Joint-space quantities follow Pinocchio's names: ``q`` (shape ``(nq,)``),
+``v`` and ``a`` (shape ``(nv,)``), ``tau`` (shape ``(nv,)``, in [N m]).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import FrameNotFound, URDFLoadError
+
+
+@runtime_checkable
+class RobotModel(Protocol):
+    """What a controller or simulator needs to know about a robot."""
+
+    @property
+    def nq(self) -> int:
+        """Dimension of the configuration vector."""
+
+    @property
+    def nv(self) -> int:
+        """Dimension of the velocity vector (number of actuated DoFs)."""
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the actuated joints, in velocity order."""
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space inertia matrix M(q), symmetric, shape (nv, nv)."""
+
+    def nonlinear_effects(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Coriolis, centrifugal and gravity torques C(q, v) v + G(q)."""
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """Gravity torque G(q) in [N m], shape (nv,)."""
+
+    def inverse_dynamics(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray
+    ) -> np.ndarray:
+        """Torque M(q) a + C(q, v) v + G(q) in [N m], shape (nv,)."""
+
+    def forward_dynamics(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray
+    ) -> np.ndarray:
+        """Joint acceleration M^-1 (tau - C v - G) in [rad/s^2]."""
+
+    def integrate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Configuration reached from q by the displacement dq (nv,)."""
+
+    def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """Displacement dq (nv,) with integrate(q0, dq) = q1."""
+
+    def frame_position(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """World position of a frame's origin in [m], shape (3,)."""
+
+    def frame_jacobian(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """Linear Jacobian of a frame's origin in world axes, (3, nv)."""
+
+    def frame_jdot_v(self, q: np.ndarray, v: np.ndarray, frame: str) -> np.ndarray:
+        """Classical acceleration of a frame's origin at a = 0: J̇(q, v) v."""
+
+
+class PinocchioModel:
+    """A :class:`RobotModel` computed by Pinocchio from a URDF model.
+
+    Args:
+        model: Pinocchio model (gravity included, default -9.81 m/s^2 on z).
+    """
+
+    def __init__(self, model: pin.Model):
+        """Wrap a Pinocchio model and allocate its data."""
+        self.model = model
+        self.data = model.createData()
+        self._frame_ids: dict[str, int] = {}
+        self._zero_v = np.zeros(model.nv)
+        # Bound functions: one attribute lookup less on the hot path.
+        self._model, self._data = model, self.data
+
+    @classmethod
+    def from_urdf(
+        cls, path: str | Path, package_dirs: list[str] | None = None
+    ) -> PinocchioModel:
+        """Load a fixed-base robot from a URDF file.
+
+        Args:
+            path: URDF file.
+            package_dirs: Folders where ``package://`` mesh paths resolve
+                (only needed for visual geometry, not for dynamics).
+
+        Raises:
+            URDFLoadError: if the file does not exist or cannot be parsed.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise URDFLoadError(f"URDF file not found: {path}")
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+        except (RuntimeError, ValueError) as err:
+            raise URDFLoadError(
+                f"cannot parse URDF {path}: {str(err).strip()}"
+            ) from err
+        if model.nv == 0:
+            raise URDFLoadError(f"URDF {path} has no moving joint")
+        instance = cls(model)
+        instance.urdf_path = path
+        instance.package_dirs = list(package_dirs or [])
+        return instance
+
+    # Dimensions and names -------------------------------------------------
+    @property
+    def nq(self) -> int:
+        """Dimension of the configuration vector."""
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        """Dimension of the velocity vector."""
+        return self.model.nv
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the moving joints, in velocity order."""
+        return [
+            name
+            for name, joint in zip(self.model.names[1:], self.model.joints[1:])
+            if joint.nv > 0
+        ]
+
+    @property
+    def frame_names(self) -> list[str]:
+        """Names of all frames of the model."""
+        return [f.name for f in self.model.frames]
+
+    @property
+    def lower_limits(self) -> np.ndarray:
+        """Lower joint position limits from the URDF, shape (nq,)."""
+        return self.model.lowerPositionLimit.copy()
+
+    @property
+    def upper_limits(self) -> np.ndarray:
+        """Upper joint position limits from the URDF, shape (nq,)."""
+        return self.model.upperPositionLimit.copy()
+
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """Joint effort limits from the URDF in [N m], shape (nv,)."""
+        return self.model.effortLimit.copy()
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        """Joint velocity limits from the URDF in [rad/s], shape (nv,)."""
+        return self.model.velocityLimit.copy()
+
+    def neutral(self) -> np.ndarray:
+        """Neutral configuration, shape (nq,)."""
+        return pin.neutral(self.model)
+
+    def frame_id(self, frame: str) -> int:
+        """Index of a frame by name.
+
+        Raises:
+            FrameNotFound: with the list of frames that exist.
+        """
+        try:
+            return self._frame_ids[frame]
+        except KeyError:
+            pass
+        if not self.model.existFrame(frame):
+            raise FrameNotFound(frame, self.frame_names)
+        self._frame_ids[frame] = fid = self.model.getFrameId(frame)
+        return fid
+
+    # Dynamics ---------------------------------------------------------------
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space inertia M(q) from ``crba``, full symmetric (nv, nv)."""
+        mass = pin.crba(self._model, self._data, q)
+        return np.triu(mass) + np.triu(mass, 1).T
+
+    def nonlinear_effects(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """C(q, v) v + G(q) in [N m] from ``nonLinearEffects``."""
+        return pin.nonLinearEffects(self._model, self._data, q, v).copy()
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """G(q) in [N m] from ``computeGeneralizedGravity``."""
+        return pin.computeGeneralizedGravity(self._model, self._data, q).copy()
+
+    def inverse_dynamics(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray
+    ) -> np.ndarray:
+        """M(q) a + C(q, v) v + G(q) in [N m] from ``rnea``."""
+        return pin.rnea(self._model, self._data, q, v, a)
+
+    def forward_dynamics(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray
+    ) -> np.ndarray:
+        """M^-1 (tau - C v - G) in [rad/s^2] from ``aba``."""
+        return pin.aba(self._model, self._data, q, v, tau)
+
+    def integrate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Configuration ``pin.integrate(q, dq)``."""
+        return pin.integrate(self._model, q, dq)
+
+    def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """Displacement ``pin.difference(q0, q1)``, shape (nv,)."""
+        return pin.difference(self._model, q0, q1)
+
+    @property
+    def is_vector_space(self) -> bool:
+        """True when q lives in R^nv, so integrate(q, dq) is q + dq."""
+        return self.model.nq == self.model.nv and all(
+            j.shortname().startswith(("JointModelR", "JointModelP"))
+            and "Unbounded" not in j.shortname()
+            for j in self.model.joints[1:]
+        )
+
+    # Kinematics -------------------------------------------------------------
+    def frame_position(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """World position of the frame's origin in [m], shape (3,)."""
+        fid = self.frame_id(frame)
+        pin.forwardKinematics(self._model, self._data, q)
+        return pin.updateFramePlacement(self._model, self._data, fid).translation.copy()
+
+    def frame_jacobian(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """Linear Jacobian (3, nv) of the frame origin, world axes."""
+        fid = self.frame_id(frame)
+        jac = pin.computeFrameJacobian(
+            self._model, self._data, q, fid, pin.LOCAL_WORLD_ALIGNED
+        )
+        return jac[:3].copy()
+
+    def frame_jdot_v(self, q: np.ndarray, v: np.ndarray, frame: str) -> np.ndarray:
+        """J̇(q, v) v of the frame origin, world axes, in [m/s^2], (3,)."""
+        fid = self.frame_id(frame)
+        pin.forwardKinematics(self._model, self._data, q, v, self._zero_v)
+        return pin.getFrameClassicalAcceleration(
+            self._model, self._data, fid, pin.LOCAL_WORLD_ALIGNED
+        ).linear.copy()

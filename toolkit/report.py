@@ -1,0 +1,159 @@
+"""Result tables and the JSON document of a circle-tracking study."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from .scenario import Run, Scenario
+
+#: The paper's Table 3 (RMSE and max error, units m and rad), by controller.
+PAPER_TABLE3 = {
+    "rmse": {
+        "ppsmc": {"x": 7.8e-4, "y": 6.2e-4, "q1": 2.8e-3, "q2": 2.0e-3},
+        "ftsmc": {"x": 2.8e-3, "y": 2.3e-3, "q1": 9.9e-3, "q2": 6.1e-3},
+        "smc": {"x": 6.2e-3, "y": 4.8e-3, "q1": 2.3e-2, "q2": 1.6e-2},
+    },
+    "max_error": {
+        "ppsmc": {"x": 5.0e-2, "y": 4.0e-2, "q1": 1.8e-1, "q2": 1.8e-1},
+        "ftsmc": {"x": 5.0e-2, "y": 4.0e-2, "q1": 1.8e-1, "q2": 1.8e-1},
+        "smc": {"x": 5.0e-2, "y": 4.0e-2, "q1": 5.0e-1, "q2": 5.0e-1},
+    },
+}
+
+_UNITS = {"x": "m", "y": "m", "z": "m"}
+
+
+def _jsonable(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Mapping):
+        return {k: _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if hasattr(value, "__fspath__"):
+        return str(value)
+    return value
+
+
+def result_entry(run: Run) -> dict:
+    """JSON entry of one run: the metrics, or nulls and the divergence."""
+    div = run.result.divergence
+    entry = {
+        "rmse": None,
+        "max_error": None,
+        "settling_time_s": None,
+        "peak_torque": None,
+        "chattering_index": None,
+        "bound_violations": None,
+        "diverged": div is not None,
+        "diverged_at_s": None if div is None else div.time,
+        "divergence": None if div is None else str(div),
+    }
+    if run.metrics is not None:
+        entry.update(dataclasses.asdict(run.metrics))
+    return entry
+
+
+def study_document(
+    scenario: Scenario, gains: Mapping[str, object], runs: Mapping[str, Run]
+) -> dict:
+    """The ``--json`` document: scenario, gains, results, paper values."""
+    circle = scenario.circle
+    return _jsonable(
+        {
+            "scenario": {
+                "robot": scenario.urdf.stem,
+                "urdf": scenario.urdf.name,
+                "frame": scenario.frame,
+                "duration_s": scenario.duration,
+                "dt_s": scenario.dt,
+                "substeps": scenario.substeps,
+                "q0": scenario.q0,
+                "v0": scenario.v0,
+                "axes": scenario.axes,
+                "circle": {
+                    "center": circle.center,
+                    "radius": circle.radius,
+                    "frequency": circle.frequency,
+                    "axis_u": circle.axis_u,
+                    "axis_w": circle.axis_w,
+                },
+            },
+            "gains": {name: dataclasses.asdict(gains[name]) for name in runs},
+            "results": {name: result_entry(run) for name, run in runs.items()},
+            "paper_table3": PAPER_TABLE3,
+        }
+    )
+
+
+def _num(value: float | None) -> str:
+    if value is None:
+        return "-"
+    return f"{value:.2e}" if value != 0 else "0"
+
+
+def format_table(runs: Mapping[str, Run], paper: bool = True) -> str:
+    """Table 3 layout (ours beside the paper's) plus the extra metrics."""
+    names = list(runs)
+    first = next((r.metrics for r in runs.values() if r.metrics), None)
+    if first is None:
+        labels, joints = [], []
+    else:
+        labels = list(first.rmse)
+        joints = list(first.peak_torque)
+    width = 20
+    head = f"{'':{width}}" + "".join(f"{n.upper():>22}" for n in names)
+    sub = f"{'':{width}}" + "".join(f"{'ours':>11}{'paper':>11}" for _ in names)
+    lines = []
+    for metric in ("rmse", "max_error"):
+        lines += ["", ("RMSE" if metric == "rmse" else "Max error"), head, sub]
+        for label in labels:
+            unit = _UNITS.get(label, "rad")
+            row = f"{label.upper() if unit == 'm' else label} ({unit})"
+            row = f"{row:{width}}"
+            for name in names:
+                m = runs[name].metrics
+                ours = _num(getattr(m, metric)[label]) if m else "diverged"
+                ref = PAPER_TABLE3[metric].get(name, {}).get(label) if paper else None
+                row += f"{ours:>11}{_num(ref):>11}"
+            lines.append(row)
+    lines += [
+        "",
+        "Other metrics (not in the paper)",
+        f"{'':{width}}" + "".join(f"{n.upper():>22}" for n in names),
+    ]
+
+    def row(title, getter):
+        text = f"{title:{width}}"
+        for name in names:
+            m = runs[name].metrics
+            text += f"{(getter(m) if m else '-'):>22}"
+        return text
+
+    def settle(m):
+        return "never" if m.settling_time_s is None else f"{m.settling_time_s:.3f}"
+
+    lines.append(row("settling time (s)", settle))
+    for j in joints:
+        lines.append(
+            row(f"peak |tau| {j} (N m)", lambda m, j=j: f"{m.peak_torque[j]:.2f}")
+        )
+    for j in joints:
+        lines.append(
+            row(
+                f"chattering {j} (N m/s)", lambda m, j=j: f"{m.chattering_index[j]:.1f}"
+            )
+        )
+    lines.append(row("bound violations", lambda m: str(m.bound_violations)))
+    text = f"{'diverged':{width}}"
+    for name in names:
+        div = runs[name].result.divergence
+        text += f"{('no' if div is None else f'at {div.time:.3f} s'):>22}"
+    lines.append(text)
+    return "\n".join(lines[1:])

@@ -1,0 +1,211 @@
+"""Fixed-step closed-loop simulation with zero-order hold and RK4.
+
+The controller runs at every control instant t_k = k Ts; its torque is held
+over [t_k, t_k + Ts) while the plant M q̈ + C q̇ + G = tau + d(t) is
+integrated with classical RK4 on Pinocchio's ``aba``, ``substeps`` steps per
+period. An adaptive ODE solver would fight the discontinuous sign() law; a
+fixed step is also what a real digital controller does.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .controllers.controller import Controller
+from .exceptions import InvalidParameter, SimulationDiverged
+from .inverse_kinematics import JointTrajectory
+from .model import RobotModel
+
+#: Additive joint-torque disturbance d(t) in [N m], shape (nv,).
+Disturbance = Callable[[float], np.ndarray]
+
+#: Joint speed [rad/s] beyond which a run counts as diverged.
+MAX_SPEED = 1e4
+
+
+@dataclass
+class SimulationResult:
+    """Time series of one closed-loop run, sampled at the control instants.
+
+    Arrays have one row per control instant actually reached (all N + 1 of
+    them unless the run diverged).
+
+    Attributes:
+        controller: Name of the controller.
+        t: Control instants in [s], shape (K,).
+        q, v: State at t_k, shapes (K, nq) and (K, nv).
+        q_d, v_d: Reference at t_k, same shapes.
+        tau: Torque applied over [t_k, t_k + Ts) in [N m], shape (K, nv).
+        s: Sliding variable at t_k, shape (K, nv).
+        bound: PPSMC error bound δψ(t_k), shape (K, nv), or None.
+        dt: Control period Ts in [s].
+        duration: Requested duration in [s].
+        divergence: What stopped the run early, or None.
+    """
+
+    controller: str
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    q_d: np.ndarray
+    v_d: np.ndarray
+    tau: np.ndarray
+    s: np.ndarray
+    bound: np.ndarray | None
+    dt: float
+    duration: float
+    divergence: SimulationDiverged | None = None
+
+    @property
+    def diverged(self) -> bool:
+        """True if the run stopped before the requested duration."""
+        return self.divergence is not None
+
+
+def _rk4_step(forward_dynamics, q, v, tau, h):
+    """One classical RK4 step of (q̇, v̇) = (v, aba(q, v, tau)), q in R^n."""
+    half = 0.5 * h
+    k1 = forward_dynamics(q, v, tau)
+    v2 = v + half * k1
+    k2 = forward_dynamics(q + half * v, v2, tau)
+    v3 = v + half * k2
+    k3 = forward_dynamics(q + half * v2, v3, tau)
+    v4 = v + h * k3
+    k4 = forward_dynamics(q + h * v3, v4, tau)
+    sixth = h / 6.0
+    return (
+        q + sixth * (v + 2.0 * (v2 + v3) + v4),
+        v + sixth * (k1 + 2.0 * (k2 + k3) + k4),
+    )
+
+
+def _rk4_step_manifold(model: RobotModel, q, v, tau, h):
+    """RK4 step for configurations on a manifold (``model.integrate``)."""
+    fd, integrate = model.forward_dynamics, model.integrate
+    half = 0.5 * h
+    k1 = fd(q, v, tau)
+    v2 = v + half * k1
+    k2 = fd(integrate(q, half * v), v2, tau)
+    v3 = v + half * k2
+    k3 = fd(integrate(q, half * v2), v3, tau)
+    v4 = v + h * k3
+    k4 = fd(integrate(q, h * v3), v4, tau)
+    sixth = h / 6.0
+    return (
+        integrate(q, sixth * (v + 2.0 * (v2 + v3) + v4)),
+        v + sixth * (k1 + 2.0 * (k2 + k3) + k4),
+    )
+
+
+def simulate(
+    plant: RobotModel,
+    controller: Controller,
+    reference: JointTrajectory,
+    q0: np.ndarray,
+    v0: np.ndarray,
+    substeps: int = 1,
+    disturbance: Disturbance | None = None,
+) -> SimulationResult:
+    """Run the closed loop over the reference's sample times.
+
+    Args:
+        plant: Model integrated as the real robot.
+        controller: Controller evaluated at every reference sample.
+        reference: Desired joint trajectory sampled at t_k = k Ts.
+        q0: Initial configuration, shape (nq,).
+        v0: Initial velocity in [rad/s], shape (nv,).
+        substeps: RK4 steps per control period (>= 1).
+        disturbance: Optional d(t), added to the held torque at the start of
+            each RK4 step (held over that step).
+
+    Returns:
+        The time series; a diverged run is returned (not raised) with its
+        ``divergence`` set and the arrays cut at the last valid instant.
+
+    Raises:
+        InvalidParameter: for an unusable time grid or substep count.
+        InitialConditionError: if the controller is undefined at t = 0.
+    """
+    t = np.asarray(reference.t, dtype=float)
+    if len(t) < 2:
+        raise InvalidParameter("the reference needs at least two samples")
+    dt = float(t[1] - t[0])
+    if not (dt > 0 and np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12)):
+        raise InvalidParameter("the reference must be sampled at a fixed step")
+    if int(substeps) != substeps or substeps < 1:
+        raise InvalidParameter(f"substeps must be a positive integer, got {substeps}")
+    nq, nv, count = plant.nq, plant.nv, len(t)
+    q = np.array(q0, dtype=float).reshape(nq)
+    v = np.array(v0, dtype=float).reshape(nv)
+    qd, vd, ad = reference.q, reference.v, reference.a
+    controller.check_initial_state(controller.error(q, qd[0]), v - vd[0])
+
+    q_log = np.empty((count, nq))
+    v_log = np.empty((count, nv))
+    tau_log = np.empty((count, nv))
+    s_log = np.empty((count, nv))
+    bound_log = np.empty((count, nv))
+    has_bound = False
+    h = dt / substeps
+    compute = controller.compute
+    if getattr(plant, "is_vector_space", False):
+        fd = plant.forward_dynamics
+
+        def step(q, v, tau):
+            return _rk4_step(fd, q, v, tau, h)
+    else:
+
+        def step(q, v, tau):
+            return _rk4_step_manifold(plant, q, v, tau, h)
+
+    limit_sq = MAX_SPEED**2
+    divergence = None
+    reached = count
+    k = 0
+    try:
+        for k in range(count):
+            tk = k * dt
+            out = compute(tk, q, v, qd[k], vd[k], ad[k])
+            q_log[k] = q
+            v_log[k] = v
+            tau_log[k] = out.tau
+            s_log[k] = out.s
+            if out.bound is not None:
+                bound_log[k] = out.bound
+                has_bound = True
+            if k == count - 1:
+                break
+            tau = out.tau
+            for j in range(substeps):
+                if disturbance is not None:
+                    tau = out.tau + disturbance(tk + j * h)
+                q, v = step(q, v, tau)
+            if not v @ v < limit_sq:
+                joint = int(np.argmax(np.where(np.isfinite(v), np.abs(v), np.inf)))
+                raise SimulationDiverged(
+                    (k + 1) * dt,
+                    joint,
+                    f"joint speed {v[joint]:.3g} rad/s is not finite or above "
+                    f"{MAX_SPEED:g} rad/s",
+                )
+    except SimulationDiverged as err:
+        divergence = err
+        reached = k if math.isclose(err.time, k * dt) else k + 1
+    return SimulationResult(
+        controller=controller.name,
+        t=t[:reached].copy(),
+        q=q_log[:reached],
+        v=v_log[:reached],
+        q_d=qd[:reached].copy(),
+        v_d=vd[:reached].copy(),
+        tau=tau_log[:reached],
+        s=s_log[:reached],
+        bound=bound_log[:reached] if has_bound else None,
+        dt=dt,
+        duration=float(t[-1]),
+        divergence=divergence,
+    )
