@@ -123,7 +123,9 @@ def track_circle(
     v_out = np.empty((count, model.nv))
     a_out = np.empty((count, model.nv))
     q = np.array(q_init, dtype=float)
-    rank = None
+    # Rank the arm has away from singularities: that of J at q_init.
+    sigma = np.linalg.svd(model.frame_jacobian(q, frame), compute_uv=False)
+    rank = max(1, int(np.sum(sigma > singular_tol)))
     for k, t in enumerate(times):
         try:
             q = solve_position_ik(model, frame, positions[k], q)
@@ -131,13 +133,11 @@ def track_circle(
             raise UnreachableTarget(f"reference at t = {t:.3f} s: {err}") from None
         jac = model.frame_jacobian(q, frame)
         sigma = np.linalg.svd(jac, compute_uv=False)
-        if rank is None:
-            rank = int(np.sum(sigma > singular_tol))
-        if rank == 0 or sigma[rank - 1] < singular_tol:
+        if sigma[rank - 1] < singular_tol:
             raise UnreachableTarget(
                 f"reference at t = {t:.3f} s: point {_fmt(positions[k])} m "
                 f"is at a kinematic singularity of frame '{frame}' "
-                f"(smallest singular value {sigma[min(rank, len(sigma)) - 1]:.1e})"
+                f"(singular value {sigma[rank - 1]:.1e} < {singular_tol:g})"
             )
         jac_pinv = np.linalg.pinv(jac, rcond=singular_tol / sigma[0])
         v = jac_pinv @ velocities[k]

@@ -1,0 +1,43 @@
+"""An analytic 1-DoF pendulum that satisfies RobotModel without Pinocchio."""
+
+import numpy as np
+
+MASS, LENGTH, G0 = 2.0, 0.5, 9.81
+
+
+class Pendulum:
+    """Point mass on a massless rod, q measured from the horizontal."""
+
+    nq = nv = 1
+    joint_names = ["hinge"]
+    is_vector_space = True
+
+    def mass_matrix(self, q):
+        return np.array([[MASS * LENGTH**2]])
+
+    def gravity(self, q):
+        return np.array([MASS * G0 * LENGTH * np.cos(q[0])])
+
+    def nonlinear_effects(self, q, v):
+        return self.gravity(q)
+
+    def inverse_dynamics(self, q, v, a):
+        return self.mass_matrix(q) @ a + self.gravity(q)
+
+    def forward_dynamics(self, q, v, tau):
+        return (tau - self.gravity(q)) / (MASS * LENGTH**2)
+
+    def integrate(self, q, dq):
+        return q + dq
+
+    def difference(self, q0, q1):
+        return q1 - q0
+
+    def frame_position(self, q, frame):
+        return LENGTH * np.array([np.cos(q[0]), 0.0, np.sin(q[0])])
+
+    def frame_jacobian(self, q, frame):
+        return LENGTH * np.array([[-np.sin(q[0])], [0.0], [np.cos(q[0])]])
+
+    def frame_jdot_v(self, q, v, frame):
+        return -LENGTH * v[0] ** 2 * np.array([np.cos(q[0]), 0.0, np.sin(q[0])])

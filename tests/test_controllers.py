@@ -1,0 +1,215 @@
+import numpy as np
+import pytest
+
+from toolkit.controllers import FTSMC, PPSMC, SMC, FTSMCGains, PPSMCGains, SMCGains
+from toolkit.exceptions import DimensionMismatch, InitialConditionError, InvalidGains
+from toolkit.inverse_kinematics import JointTrajectory
+from toolkit.model import RobotModel
+from toolkit.simulation import simulate
+from toolkit.sliding_surfaces import fast_terminal_reaching_time
+
+from pendulum import Pendulum
+
+CONTROLLERS = [(SMC, SMCGains), (FTSMC, FTSMCGains), (PPSMC, PPSMCGains)]
+IDS = ["smc", "ftsmc", "ppsmc"]
+
+
+@pytest.fixture(params=CONTROLLERS, ids=IDS)
+def controller(request, model):
+    cls, gains = request.param
+    return cls(model, gains())
+
+
+class TestContract:
+    def test_zero_error_gives_feedforward(self, controller, model, rng):
+        """With e = ė = 0 the torque is exactly M(q) q̈_d + C(q, q̇) q̇ + G(q)."""
+        for _ in range(10):
+            q, v, a = (
+                rng.uniform(-1, 1, 2),
+                rng.uniform(-1, 1, 2),
+                rng.uniform(-1, 1, 2),
+            )
+            out = controller.compute(0.3, q, v, q.copy(), v.copy(), a)
+            expected = model.mass_matrix(q) @ a + model.nonlinear_effects(q, v)
+            np.testing.assert_allclose(out.tau, expected, atol=1e-12)
+            np.testing.assert_array_equal(out.s, np.zeros(2))
+
+    def test_shapes_finite_deterministic_pure(self, controller, rng):
+        """Output shapes are (nv,), finite, repeatable, and inputs untouched."""
+        args = [0.05] + [rng.uniform(-0.05, 0.05, 2) for _ in range(5)]
+        copies = [np.copy(a) for a in args[1:]]
+        first = controller.compute(*args)
+        second = controller.compute(*args)
+        assert first.tau.shape == first.s.shape == (2,)
+        assert np.all(np.isfinite(first.tau))
+        np.testing.assert_array_equal(first.tau, second.tau)
+        for a, c in zip(args[1:], copies):
+            np.testing.assert_array_equal(a, c)
+
+    def test_generic_in_dof(self, controller):
+        """The same class drives a 1-DoF model that is not Pinocchio."""
+        pendulum = Pendulum()
+        assert isinstance(pendulum, RobotModel)
+        cls = type(controller)
+        ctrl = cls(pendulum, controller.gains)
+        out = ctrl.compute(
+            0.0,
+            np.array([0.1]),
+            np.zeros(1),
+            np.array([0.12]),
+            np.zeros(1),
+            np.zeros(1),
+        )
+        assert out.tau.shape == (1,)
+
+    def test_switching_is_a_parameter(self, model):
+        """A different switching law changes only the switching term."""
+        q, v = np.array([0.5, -0.5]), np.zeros(2)
+        qd = q + 0.01
+        zero = SMC(model, SMCGains(), switching=np.zeros_like)
+        paper = SMC(model, SMCGains())
+        diff = (
+            paper.compute(0, q, v, qd, v, v).tau - zero.compute(0, q, v, qd, v, v).tau
+        )
+        # s < 0 on both joints, so sign(s) = -1 and the term is -M k2 sign(s).
+        np.testing.assert_allclose(diff, model.mass_matrix(q) @ np.array([5.0, 5.0]))
+
+
+class TestGains:
+    def test_paper_defaults(self):
+        """Defaults are Table 2 of the paper."""
+        assert SMCGains().lam.tolist() == [10.0]
+        g = FTSMCGains()
+        assert (g.a, g.b, g.alpha[0], g.beta[0], g.k3[0], g.k4[0]) == (
+            5,
+            7,
+            10,
+            3,
+            5,
+            5,
+        )
+        p = PPSMCGains()
+        assert (p.psi0[0], p.psi_inf[0], p.delta[0], p.mu[0]) == (0.3, 0.002, 0.8, 10)
+        assert (p.c[0], p.k5[0], p.k6[0]) == (100, 10, 20)
+
+    @pytest.mark.parametrize(
+        ("make", "message"),
+        [
+            (
+                lambda: SMCGains(k1=-1.0),
+                "SMCGains.k1 must be positive and finite, got -1.0",
+            ),
+            (
+                lambda: SMCGains(lam=(10, 0)),
+                "SMCGains.lam must be positive and finite, got [10, 0]",
+            ),
+            (
+                lambda: FTSMCGains(a=4),
+                "FTSMCGains.a must be a positive odd integer, got 4",
+            ),
+            (
+                lambda: FTSMCGains(b=2.5),
+                "FTSMCGains.b must be a positive odd integer, got 2.5",
+            ),
+            (lambda: FTSMCGains(a=7, b=5), "FTSMCGains needs a < b, got a = 7, b = 5"),
+            (
+                lambda: FTSMCGains(guard=0.0),
+                "FTSMCGains.guard must be positive, got 0.0",
+            ),
+            (
+                lambda: PPSMCGains(delta=1.0),
+                "PPSMCGains.delta must satisfy 0 < delta < 1, got [1.0]",
+            ),
+            (
+                lambda: PPSMCGains(psi0=0.001),
+                "PPSMCGains needs psi0 > psi_inf, got "
+                "psi0 = [0.001], psi_inf = [0.002]",
+            ),
+            (
+                lambda: PPSMCGains(mu=float("nan")),
+                "PPSMCGains.mu must be positive and finite, got nan",
+            ),
+        ],
+    )
+    def test_invalid(self, make, message):
+        """Invalid gains are refused at construction, naming field and value."""
+        with pytest.raises(InvalidGains) as info:
+            make()
+        assert str(info.value) == message
+
+    def test_frozen(self):
+        """Gains cannot be changed after construction, arrays included."""
+        gains = SMCGains()
+        with pytest.raises(AttributeError):
+            gains.k1 = 3.0
+        with pytest.raises(ValueError):
+            gains.k1[0] = 3.0
+
+    def test_dimension_mismatch(self, model):
+        """Per-joint gains must have 1 or nv values."""
+        with pytest.raises(DimensionMismatch) as info:
+            SMC(model, SMCGains(k2=(1, 2, 3)))
+        assert str(info.value) == (
+            "SMCGains.k2 has 3 values but the robot has nv = 2 joints; "
+            "give 1 or 2 values"
+        )
+
+
+class TestPPSMCInitialBound:
+    def test_outside_bound(self, model):
+        """An initial error outside ±δψ0 names the joint and a ψ0 that works."""
+        ctrl = PPSMC(model, PPSMCGains(psi0=0.2))
+        with pytest.raises(InitialConditionError) as info:
+            ctrl.check_initial_state(np.array([-0.182, 0.124]), np.zeros(2))
+        assert str(info.value) == (
+            "PPSMC initial error of joint q1 is -0.1820 rad, outside the bound "
+            "±delta*psi0 = ±0.1600 rad; use psi0 above 0.2275 (e.g. --set "
+            "ppsmc.psi0=0.284)"
+        )
+
+    def test_inside_bound(self, model):
+        """The paper's initial error is inside the paper's bound."""
+        PPSMC(model, PPSMCGains()).check_initial_state(
+            np.array([-0.182, 0.124]), np.zeros(2)
+        )
+
+
+def _hold_reference(q_d, duration=1.0, dt=1e-3):
+    t = np.arange(round(duration / dt) + 1) * dt
+    n = len(q_d)
+    return JointTrajectory(
+        t, np.tile(q_d, (len(t), 1)), np.zeros((len(t), n)), np.zeros((len(t), n))
+    )
+
+
+class TestClosedLoop:
+    def test_smc_reaching_law(self, model):
+        """On the exact model, |s| decays as ṡ = -k1 s - k2 sign(s) until the
+        sampling band, and V = ½ sᵀs never increases before it."""
+        q0 = np.array([0.9, -0.8])
+        ref = _hold_reference(np.array([1.2, -1.1]))
+        res = simulate(model, SMC(model, SMCGains()), ref, q0, np.zeros(2))
+        s = res.s
+        lyap = 0.5 * np.sum(s * s, axis=1)
+        band = 5.0 * 1e-3 * 2  # k2 Ts on each side of zero
+        reaching = np.flatnonzero(np.abs(s).max(axis=1) > band)
+        assert reaching.size > 100
+        assert np.all(np.diff(lyap[: reaching[-1]]) <= 1e-12)
+        # Discrete reaching law: s_{k+1} ≈ s_k - Ts (k1 s_k + k2 sign s_k).
+        k = reaching[10]
+        predicted = s[k] - 1e-3 * (5.0 * s[k] + 5.0 * np.sign(s[k]))
+        np.testing.assert_allclose(s[k + 1], predicted, atol=2e-4)
+        assert np.abs(s[-1]).max() < band
+
+    def test_ftsmc_reaches_in_finite_time(self, model):
+        """Once near s = 0, |e| falls below 1e-4 within the corrected eq. (37)
+        time t_s (plus 50 ms of sampling slack), and stays at 1e-5 after."""
+        q0 = np.array([0.9, -0.8])
+        ref = _hold_reference(np.array([1.2, -1.1]), duration=3.0)
+        res = simulate(model, FTSMC(model, FTSMCGains()), ref, q0, np.zeros(2))
+        e = np.abs(res.q - res.q_d)
+        reached = np.flatnonzero(np.abs(res.s).max(axis=1) > 0.02)[-1] + 1
+        t_s = fast_terminal_reaching_time(e[reached], 10.0, 3.0, 5 / 7).max()
+        deadline = res.t[reached] + t_s + 0.05
+        assert np.all(e[res.t >= deadline] < 1e-4)
+        assert np.abs(e[-1]).max() < 1e-5

@@ -1,0 +1,111 @@
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from toolkit.controllers import PPSMC, SMC, PPSMCGains, SMCGains
+from toolkit.controllers.controller import ControlOutput
+from toolkit.exceptions import InvalidParameter
+from toolkit.inverse_kinematics import JointTrajectory
+from toolkit.simulation import simulate
+
+
+class ConstantTorque:
+    """Test double: applies a fixed torque whatever the state."""
+
+    name = "constant"
+
+    def __init__(self, tau):
+        self.tau = np.asarray(tau, dtype=float)
+
+    def check_initial_state(self, e0, de0):
+        pass
+
+    def error(self, q, q_d):
+        return q - q_d
+
+    def compute(self, t, q, v, q_d, v_d, a_d):
+        return ControlOutput(self.tau, np.zeros_like(self.tau), None)
+
+
+def hold(q_d, duration=1.0, dt=1e-3):
+    t = np.arange(round(duration / dt) + 1) * dt
+    zeros = np.zeros((len(t), len(q_d)))
+    return JointTrajectory(t, np.tile(q_d, (len(t), 1)), zeros, zeros.copy())
+
+
+def energy(model, q, v):
+    kinetic = 0.5 * v @ model.mass_matrix(q) @ v
+    return kinetic + pin.computePotentialEnergy(model.model, model.data, q)
+
+
+class TestSimulate:
+    def test_passive_arm_conserves_energy(self, model):
+        """With zero torque, RK4 at 1 ms keeps the total energy to 1e-7 J."""
+        q0, v0 = np.array([0.3, -0.4]), np.array([0.5, 1.0])
+        res = simulate(model, ConstantTorque([0, 0]), hold(q0, 2.0), q0, v0)
+        e = np.array([energy(model, q, v) for q, v in zip(res.q, res.v)])
+        assert np.abs(e - e[0]).max() < 1e-7
+        assert np.abs(res.v).max() > 1.0  # it really swung
+
+    def test_substeps_converge(self, model, reference, scenario):
+        """Splitting the hold period into RK4 substeps changes little."""
+        ref = JointTrajectory(
+            *(x[:1001] for x in (reference.t, reference.q, reference.v, reference.a))
+        )
+        q0, v0 = np.array(scenario.q0), np.zeros(2)
+        one = simulate(model, SMC(model, SMCGains()), ref, q0, v0, substeps=1)
+        four = simulate(model, SMC(model, SMCGains()), ref, q0, v0, substeps=4)
+        assert np.abs(one.q - four.q).max() < 1e-6
+
+    def test_disturbance_adds_to_torque(self, model):
+        """A disturbance d(t) acts exactly like extra applied torque."""
+        q0, v0 = np.array([0.3, -0.4]), np.zeros(2)
+        d = np.array([1.5, -0.5])
+        disturbed = simulate(
+            model, ConstantTorque([0, 0]), hold(q0), q0, v0, disturbance=lambda t: d
+        )
+        pushed = simulate(model, ConstantTorque(d), hold(q0), q0, v0)
+        np.testing.assert_allclose(disturbed.q, pushed.q, atol=1e-14)
+
+    def test_zero_order_hold(self, model):
+        """The logged torque is the torque held over each period."""
+        q0 = np.array([0.3, -0.4])
+        res = simulate(
+            model, ConstantTorque([2.0, 1.0]), hold(q0, 0.1), q0, np.zeros(2)
+        )
+        assert np.all(res.tau == [2.0, 1.0])
+        assert len(res.t) == 101 and res.t[-1] == pytest.approx(0.1)
+
+    def test_divergence_is_a_result(self, model):
+        """A blow-up stops the run with time and joint, not NaN or a raise."""
+        q0 = np.array([0.3, -0.4])
+        res = simulate(model, ConstantTorque([0.0, 1e9]), hold(q0), q0, np.zeros(2))
+        assert res.diverged
+        assert res.divergence.joint == 1
+        assert str(res.divergence).startswith("diverged at t = 0.0010 s, joint q2: ")
+        assert np.all(np.isfinite(res.q)) and len(res.t) == 1
+
+    def test_ppsmc_bound_exit_is_divergence(self, model, reference, scenario):
+        """A disturbance too strong for PPSMC ends the run when e leaves ±δψ."""
+        ref = JointTrajectory(
+            *(x[:1001] for x in (reference.t, reference.q, reference.v, reference.a))
+        )
+        res = simulate(
+            model,
+            PPSMC(model, PPSMCGains()),
+            ref,
+            np.array(scenario.q0),
+            np.zeros(2),
+            disturbance=lambda t: np.array([0.0, -300.0]),
+        )
+        assert res.diverged
+        assert "PPSMC error" in str(res.divergence)
+        assert "left its bound" in str(res.divergence)
+        assert np.all(np.abs(res.q - res.q_d) < res.bound)
+
+    def test_bad_substeps(self, model):
+        """Substeps must be a positive integer."""
+        q0 = np.zeros(2)
+        with pytest.raises(InvalidParameter) as info:
+            simulate(model, ConstantTorque([0, 0]), hold(q0), q0, q0, substeps=0)
+        assert str(info.value) == "substeps must be a positive integer, got 0"
