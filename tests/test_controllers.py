@@ -213,3 +213,51 @@ class TestClosedLoop:
         deadline = res.t[reached] + t_s + 0.05
         assert np.all(e[res.t >= deadline] < 1e-4)
         assert np.abs(e[-1]).max() < 1e-5
+
+
+class TestFusedLaws:
+    """The hot-path forms equal the laws composed from the pure functions."""
+
+    def test_ftsmc_matches_composition(self, model, rng):
+        """FTSMC's fused law equals eq. (44) built from sliding_surfaces."""
+        from toolkit.sliding_surfaces import fast_terminal_surface, odd_power_slope
+
+        gains = FTSMCGains(alpha=(10, 7), beta=(3, 2), k3=5, k4=(5, 4))
+        ctrl = FTSMC(model, gains)
+        alpha, beta = np.array([10, 7.0]), np.array([3, 2.0])
+        for e in [rng.uniform(-0.2, 0.2, 2), np.array([0.0, 1e-8])]:
+            de, a_d = rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 2)
+            s = fast_terminal_surface(e, de, alpha, beta, 5 / 7)
+            slope = beta * odd_power_slope(e, 5 / 7, 1e-6)
+            a = a_d - alpha * de - slope * de - 5 * s - np.array([5, 4]) * np.sign(s)
+            got_a, got_s, _ = ctrl.acceleration(0.0, e, de, a_d)
+            np.testing.assert_allclose(got_s, s, rtol=1e-13, atol=1e-15)
+            np.testing.assert_allclose(got_a, a, rtol=1e-12, atol=1e-12)
+
+    def test_ppsmc_matches_composition(self, model, rng):
+        """PPSMC's fused law equals eqs. (61)-(62) built from
+        prescribed_performance, with and without the prepared table."""
+        import toolkit.prescribed_performance as pp
+
+        g = PPSMCGains(psi0=(0.3, 0.4), mu=(10, 5), c=(100, 50))
+        psi0, psi_inf, mu = np.array([0.3, 0.4]), 0.002, np.array([10.0, 5.0])
+        c, k5, k6, delta = np.array([100.0, 50.0]), 10.0, 20.0, 0.8
+        times = np.linspace(0, 1, 11)
+        prepared = PPSMC(model, g)
+        prepared.prepare(times)
+        for t in times:
+            env = pp.performance_envelope(t, psi0, psi_inf, mu)
+            e = rng.uniform(-0.7, 0.7, 2) * delta * env.psi
+            de, a_d = rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 2)
+            z = pp.transform_error(e, env.psi, delta)
+            r = pp.transform_gain(e, env.psi, delta)
+            th1 = pp.theta1(e, de, env.psi, env.dpsi)
+            th2 = pp.theta2(e, de, env.psi, env.dpsi, env.ddpsi)
+            dr = pp.transform_gain_rate(e, de, env.psi, env.dpsi, delta)
+            s = r * th1 + c * z
+            a = a_d - th2 + (-dr * th1 - c * r * th1 - k5 * s - k6 * np.sign(s)) / r
+            for ctrl in (prepared, PPSMC(model, g)):
+                got_a, got_s, bound = ctrl.acceleration(float(t), e, de, a_d)
+                np.testing.assert_allclose(got_s, s, rtol=1e-10)
+                np.testing.assert_allclose(got_a, a, rtol=1e-9, atol=1e-9)
+                np.testing.assert_allclose(bound, delta * env.psi, rtol=1e-14)

@@ -9,7 +9,6 @@ fixed step is also what a real digital controller does.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -66,21 +65,34 @@ class SimulationResult:
         return self.divergence is not None
 
 
-def _rk4_step(forward_dynamics, q, v, tau, h):
-    """One classical RK4 step of (q̇, v̇) = (v, aba(q, v, tau)), q in R^n."""
-    half = 0.5 * h
-    k1 = forward_dynamics(q, v, tau)
-    v2 = v + half * k1
-    k2 = forward_dynamics(q + half * v, v2, tau)
-    v3 = v + half * k2
-    k3 = forward_dynamics(q + half * v2, v3, tau)
-    v4 = v + h * k3
-    k4 = forward_dynamics(q + h * v3, v4, tau)
-    sixth = h / 6.0
-    return (
-        q + sixth * (v + 2.0 * (v2 + v3) + v4),
-        v + sixth * (k1 + 2.0 * (k2 + k3) + k4),
-    )
+def rk4_stepper(forward_dynamics, nv: int, h: float):
+    """Classical RK4 step of (q̇, v̇) = (v, aba(q, v, tau)) for q in R^nv.
+
+    The stage points of RK4 on this second-order system simplify to
+    q2 = q + h/2 v, q3 = q2 + h²/4 k1, q4 = q + h v + h²/2 k2 and
+    q⁺ = q + h v + h²/6 (k1 + k2 + k3), identical to RK4 on the stacked state
+    but with fewer array operations. Constants are arrays of shape (nv,),
+    which numpy multiplies faster than Python floats.
+
+    Returns:
+        step(q, v, tau) -> (q⁺, v⁺).
+    """
+    half, full = np.full(nv, 0.5 * h), np.full(nv, h)
+    quarter_sq, half_sq = np.full(nv, h * h / 4), np.full(nv, h * h / 2)
+    sixth_sq, sixth = np.full(nv, h * h / 6), np.full(nv, h / 6)
+
+    def step(q, v, tau):
+        k1 = forward_dynamics(q, v, tau)
+        q2 = q + half * v
+        k2 = forward_dynamics(q2, v + half * k1, tau)
+        k3 = forward_dynamics(q2 + quarter_sq * k1, v + half * k2, tau)
+        q_hv = q2 + half * v
+        k4 = forward_dynamics(q_hv + half_sq * k2, v + full * k3, tau)
+        k23 = k2 + k3
+        k123 = k1 + k23
+        return q_hv + sixth_sq * k123, v + sixth * (k123 + k23 + k4)
+
+    return step
 
 
 def _rk4_step_manifold(model: RobotModel, q, v, tau, h):
@@ -149,52 +161,52 @@ def simulate(
     tau_log = np.empty((count, nv))
     s_log = np.empty((count, nv))
     bound_log = np.empty((count, nv))
-    has_bound = False
     h = dt / substeps
-    compute = controller.compute
     if getattr(plant, "is_vector_space", False):
-        fd = plant.forward_dynamics
-
-        def step(q, v, tau):
-            return _rk4_step(fd, q, v, tau, h)
+        step = rk4_stepper(plant.forward_dynamics, nv, h)
     else:
 
         def step(q, v, tau):
             return _rk4_step_manifold(plant, q, v, tau, h)
 
+    prepare = getattr(controller, "prepare", None)
+    if prepare is not None:
+        prepare(t)  # hoist time-only terms out of the loop
+    compute = controller.compute
+    times = t.tolist()
     limit_sq = MAX_SPEED**2
-    divergence = None
-    reached = count
-    k = 0
+    divergence = bound = None
+    logged = 0
     try:
         for k in range(count):
-            tk = k * dt
-            out = compute(tk, q, v, qd[k], vd[k], ad[k])
+            tk = times[k]
+            tau, s, bound = compute(tk, q, v, qd[k], vd[k], ad[k])
             q_log[k] = q
             v_log[k] = v
-            tau_log[k] = out.tau
-            s_log[k] = out.s
-            if out.bound is not None:
-                bound_log[k] = out.bound
-                has_bound = True
-            if k == count - 1:
+            tau_log[k] = tau
+            s_log[k] = s
+            if bound is not None:
+                bound_log[k] = bound
+            logged = k + 1
+            if logged == count:
                 break
-            tau = out.tau
             for j in range(substeps):
-                if disturbance is not None:
-                    tau = out.tau + disturbance(tk + j * h)
-                q, v = step(q, v, tau)
-            if not v @ v < limit_sq:
+                if disturbance is None:
+                    q, v = step(q, v, tau)
+                else:
+                    q, v = step(q, v, tau + disturbance(tk + j * h))
+            if not v.dot(v) < limit_sq:  # also catches NaN
                 joint = int(np.argmax(np.where(np.isfinite(v), np.abs(v), np.inf)))
                 raise SimulationDiverged(
-                    (k + 1) * dt,
+                    times[k + 1],
                     joint,
                     f"joint speed {v[joint]:.3g} rad/s is not finite or above "
                     f"{MAX_SPEED:g} rad/s",
                 )
     except SimulationDiverged as err:
         divergence = err
-        reached = k if math.isclose(err.time, k * dt) else k + 1
+    reached = logged
+    has_bound = bound is not None  # from the last instant computed
     return SimulationResult(
         controller=controller.name,
         t=t[:reached].copy(),

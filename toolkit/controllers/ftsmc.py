@@ -19,7 +19,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import InvalidGains
-from ..sliding_surfaces import fast_terminal_surface, odd_power_slope
 from .controller import Controller, gain_vector, per_joint, positive_scalar
 
 
@@ -90,15 +89,22 @@ class FTSMC(Controller):
         self._k3 = per_joint(g.k3, nv, "FTSMCGains", "k3")
         self._k4 = per_joint(g.k4, nv, "FTSMCGains", "k4")
         self._p = g.exponent
-        self._guard = g.guard
+        self._beta_p = self._beta * self._p
+        self._guard = np.full(nv, g.guard)
 
     def acceleration(self, t, e, de, a_d):
-        """Commanded acceleration of eq. (44) and s of eq. (36)."""
-        s = fast_terminal_surface(e, de, self._alpha, self._beta, self._p)
-        slope = odd_power_slope(e, self._p, self._guard)
+        """Commanded acceleration of eq. (44) and s of eq. (36).
+
+        Fused form of :func:`~toolkit.sliding_surfaces.fast_terminal_surface`
+        and :func:`~toolkit.sliding_surfaces.odd_power_slope` (|e| and
+        |e|^(a/b) computed once; the tests check both agree).
+        """
+        abs_e = np.abs(e)
+        s = de + self._alpha * e + self._beta * np.copysign(abs_e**self._p, e)
+        slope = self._beta_p * np.maximum(abs_e, self._guard) ** (self._p - 1.0)
         a = (
             a_d
-            - (self._alpha + self._beta * slope) * de
+            - (self._alpha + slope) * de
             - self._k3 * s
             - self._k4 * self.switching(s)
         )

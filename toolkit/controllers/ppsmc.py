@@ -67,23 +67,51 @@ class PPSMCGains:
 
 
 class PPSMC(Controller):
-    """Prescribed performance sliding mode controller."""
+    """Prescribed performance sliding mode controller.
+
+    The law is evaluated in a fused form (fewer array operations than
+    composing :mod:`toolkit.prescribed_performance`; the tests check both
+    agree). Terms that depend on time only are tabulated by :meth:`prepare`
+    for the simulator's control instants; other times compute them directly.
+    """
 
     name = "ppsmc"
 
     def _bind(self, nv: int) -> None:
         g = self.gains
         for name in ("psi0", "psi_inf", "delta", "mu", "c", "k5", "k6"):
-            setattr(
-                self, "_" + name, per_joint(getattr(g, name), nv, "PPSMCGains", name)
-            )
-        self._span = self._psi0 - self._psi_inf
+            value = per_joint(getattr(g, name), nv, "PPSMCGains", name)
+            setattr(self, "_" + name, value)
         self._delta_sq = self._delta * self._delta
+        self._inv_delta = 1.0 / self._delta
+        self._table: dict[float, tuple[np.ndarray, ...]] = {}
+
+    def _time_terms(self, t) -> tuple[np.ndarray, ...]:
+        """δψ, 1/ψ, ψ/δ, ψ̇/ψ, ψ̈/ψ - 2(ψ̇/ψ)², 2ψ̇/ψ and 2/ψ at time(s) t."""
+        env = performance_envelope(t, self._psi0, self._psi_inf, self._mu)
+        inv_psi = 1.0 / env.psi
+        rate = env.dpsi * inv_psi
+        return (
+            self._delta * env.psi,
+            inv_psi,
+            env.psi * self._inv_delta,
+            rate,
+            env.ddpsi * inv_psi - 2.0 * rate * rate,
+            2.0 * rate,
+            2.0 * inv_psi,
+        )
+
+    def prepare(self, times: np.ndarray) -> None:
+        """Tabulate the time-only terms at the given instants [s]."""
+        times = np.asarray(times, dtype=float)
+        columns = self._time_terms(times[:, None])  # each (N, nv)
+        self._table = {
+            t: tuple(c[k] for c in columns) for k, t in enumerate(times.tolist())
+        }
 
     def bound(self, t: float) -> np.ndarray:
         """Error bound δψ(t) per joint, shape (nv,)."""
-        env = performance_envelope(t, self._psi0, self._psi_inf, self._mu)
-        return self._delta * env.psi
+        return self._time_terms(t)[0]
 
     def check_initial_state(self, e0: np.ndarray, de0: np.ndarray) -> None:
         """Require |e_i(0)| < δψ0 for every joint (eq. 48 at t = 0).
@@ -104,27 +132,40 @@ class PPSMC(Controller):
             )
 
     def acceleration(self, t, e, de, a_d):
-        """Commanded acceleration of eqs. (61)-(62), s of eq. (55)."""
-        decay = self._span * np.exp(-self._mu * t)
-        psi = decay + self._psi_inf
-        dpsi_psi = -self._mu * decay / psi  # ψ̇/ψ
-        ddpsi_psi = self._mu * self._mu * decay / psi  # ψ̈/ψ
-        nu = e / psi
+        r"""Commanded acceleration of eqs. (61)-(62), s of eq. (55).
+
+        With ρ = ψ̇/ψ, g = δ² - ν² and 1/r = ψ g / δ, eqs. (61)-(62) with the
+        corrected ϑ2 and ṙ reduce to
+
+        .. math:: \ddot q^* = \ddot q_d + e(\ddot\psi/\psi - 2\rho^2)
+            + 2\rho\dot e - \vartheta_1 (2\nu\vartheta_1/(\psi g) + c)
+            - (k_5 s + k_6 \mathrm{sign}(s)) / r
+
+        Raises:
+            SimulationDiverged: if some |e_i| >= δψ(t), where z is undefined.
+        """
+        terms = self._table.get(t)
+        if terms is None:
+            terms = self._time_terms(t)
+        bound, inv_psi, psi_delta, rate, curv, two_rate, two_inv_psi = terms
+        nu = e * inv_psi
         gap = self._delta_sq - nu * nu  # δ² - ν², > 0 inside the bound
-        if gap.min() <= 0.0:
+        if min(gap.tolist()) <= 0.0:
             i = int(np.argmin(gap))
             raise SimulationDiverged(
                 t,
                 i,
-                f"PPSMC error {e[i]:+.3e} rad left its bound "
-                f"±{self._delta[i] * psi[i]:.3e} rad",
+                f"PPSMC error {e[i]:+.3e} rad left its bound ±{bound[i]:.3e} rad",
             )
-        r = self._delta / (psi * gap)
-        th1 = de - e * dpsi_psi
-        dz = r * th1
-        s = dz + self._c * np.arctanh(nu / self._delta)
-        dr = r * (2.0 * nu * th1 / (psi * gap) - dpsi_psi)
-        th2 = e * (dpsi_psi * dpsi_psi - ddpsi_psi) - de * dpsi_psi
+        th1 = de - e * rate
+        inv_r = psi_delta * gap
+        s = th1 / inv_r + self._c * np.arctanh(nu * self._inv_delta)
         reach = self._k5 * s + self._k6 * self.switching(s)
-        a = a_d - th2 - (dr * th1 + self._c * dz + reach) / r
-        return a, s, self._delta * psi
+        a = (
+            a_d
+            + e * curv
+            + two_rate * de
+            - th1 * (nu * th1 * two_inv_psi / gap + self._c)
+            - reach * inv_r
+        )
+        return a, s, bound
