@@ -156,4 +156,9 @@ def format_table(runs: Mapping[str, Run], paper: bool = True) -> str:
         div = runs[name].result.divergence
         text += f"{('no' if div is None else f'at {div.time:.3f} s'):>22}"
     lines.append(text)
+    if paper:
+        lines.append(
+            "paper = Table 3 of the paper (T = 10 s, Table 2 gains): "
+            "comparable only on the default scenario"
+        )
     return "\n".join(lines[1:])
