@@ -43,7 +43,7 @@ def main() -> None:
         t = r.result.t
         err = np.hstack(
             [
-                (r.ee_position - r.ee_desired) @ scenario.projection.T,
+                (r.result.ee_position - r.result.ee_desired) @ scenario.projection.T,
                 r.result.q - r.result.q_d,
             ]
         )

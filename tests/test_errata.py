@@ -5,7 +5,6 @@ import numpy as np
 
 import toolkit.prescribed_performance as pp
 from toolkit.controllers import PPSMC, PPSMCGains
-from toolkit.inverse_kinematics import JointTrajectory
 from toolkit.simulation import simulate
 
 
@@ -28,9 +27,7 @@ class PrintedEq65(PPSMC):
 
 
 def first_second(reference):
-    return JointTrajectory(
-        *(x[:1001] for x in (reference.t, reference.q, reference.v, reference.a))
-    )
+    return reference.head(1001)
 
 
 class TestEq65:

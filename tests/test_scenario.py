@@ -15,7 +15,9 @@ class TestPaperScenario:
     def test_converges_onto_circle(self, paper_run):
         """Every controller puts the end effector within 0.1 mm after 2 s."""
         late = paper_run.result.t >= 2.0
-        err = np.linalg.norm(paper_run.ee_position - paper_run.ee_desired, axis=1)
+        err = np.linalg.norm(
+            paper_run.result.ee_position - paper_run.result.ee_desired, axis=1
+        )
         assert not paper_run.result.diverged
         assert err[late].max() < TOLERANCE_AFTER_2S
         assert paper_run.metrics.settling_time_s < 1.0

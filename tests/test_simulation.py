@@ -49,9 +49,7 @@ class TestSimulate:
 
     def test_substeps_converge(self, model, reference, scenario):
         """Splitting the hold period into RK4 substeps changes little."""
-        ref = JointTrajectory(
-            *(x[:1001] for x in (reference.t, reference.q, reference.v, reference.a))
-        )
+        ref = reference.head(1001)
         q0, v0 = np.array(scenario.q0), np.zeros(2)
         one = simulate(model, SMC(model, SMCGains()), ref, q0, v0, substeps=1)
         four = simulate(model, SMC(model, SMCGains()), ref, q0, v0, substeps=4)
@@ -87,9 +85,7 @@ class TestSimulate:
 
     def test_ppsmc_bound_exit_is_divergence(self, model, reference, scenario):
         """A disturbance too strong for PPSMC ends the run when e leaves ±δψ."""
-        ref = JointTrajectory(
-            *(x[:1001] for x in (reference.t, reference.q, reference.v, reference.a))
-        )
+        ref = reference.head(1001)
         res = simulate(
             model,
             PPSMC(model, PPSMCGains()),
@@ -109,3 +105,21 @@ class TestSimulate:
         with pytest.raises(InvalidParameter) as info:
             simulate(model, ConstantTorque([0, 0]), hold(q0), q0, q0, substeps=0)
         assert str(info.value) == "substeps must be a positive integer, got 0"
+
+
+def test_result_holds_cartesian_traces(model, reference, scenario):
+    """A run on an IK reference records the frame's actual and desired path."""
+    res = simulate(
+        model,
+        SMC(model, SMCGains()),
+        reference.head(101),
+        np.array(scenario.q0),
+        np.zeros(2),
+    )
+    np.testing.assert_allclose(
+        res.ee_position[0][[0, 2]], [0.45, 0.3 * np.sin(np.pi / 3)]
+    )
+    np.testing.assert_allclose(
+        res.ee_desired, scenario.circle.position(res.t), atol=1e-15
+    )
+    assert res.ee_position.shape == res.ee_desired.shape == (101, 3)

@@ -28,12 +28,27 @@ class JointTrajectory:
         q: Configurations, shape (N, nq).
         v: Joint velocities in [rad/s], shape (N, nv).
         a: Joint accelerations in [rad/s^2], shape (N, nv).
+        frame: Name of the tracked frame, if the trajectory comes from IK.
+        position: Desired world position of that frame in [m], (N, 3).
     """
 
     t: np.ndarray
     q: np.ndarray
     v: np.ndarray
     a: np.ndarray
+    frame: str | None = None
+    position: np.ndarray | None = None
+
+    def head(self, count: int) -> JointTrajectory:
+        """The first ``count`` samples."""
+        return JointTrajectory(
+            self.t[:count],
+            self.q[:count],
+            self.v[:count],
+            self.a[:count],
+            self.frame,
+            None if self.position is None else self.position[:count],
+        )
 
 
 def _fmt(point: np.ndarray) -> str:
@@ -143,4 +158,6 @@ def track_circle(
         v = jac_pinv @ velocities[k]
         a = jac_pinv @ (accelerations[k] - model.frame_jdot_v(q, v, frame))
         q_out[k], v_out[k], a_out[k] = q, v, a
-    return JointTrajectory(t=times, q=q_out, v=v_out, a=a_out)
+    return JointTrajectory(
+        t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=positions
+    )

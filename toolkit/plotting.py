@@ -46,7 +46,7 @@ def save_figures(
     fig, ax = plt.subplots(figsize=(5.5, 5))
     ax.plot(desired[:, 0], desired[:, 1], "k--", lw=1, label="desired")
     for name, r in runs.items():
-        p = r.ee_position @ proj.T
+        p = r.result.ee_position @ proj.T
         ax.plot(p[:, 0], p[:, 1], color=COLORS.get(name), lw=1.2, label=name.upper())
     ax.set_xlabel(f"{labels[0].upper()} [m]")
     ax.set_ylabel(f"{labels[1].upper()} [m]")
@@ -62,8 +62,8 @@ def save_figures(
     for i, label in enumerate(labels):
         axes[i, 0].plot(t_ref, desired[:, i], "k--", lw=1, label="desired")
         for name, r in runs.items():
-            p = r.ee_position @ proj.T
-            d = r.ee_desired @ proj.T
+            p = r.result.ee_position @ proj.T
+            d = r.result.ee_desired @ proj.T
             c = COLORS.get(name)
             axes[i, 0].plot(r.result.t, p[:, i], color=c, lw=1, label=name.upper())
             axes[i, 1].plot(r.result.t, p[:, i] - d[:, i], color=c, lw=1)

@@ -109,14 +109,10 @@ def paper_scenario() -> Scenario:
 
 @dataclass
 class Run:
-    """A simulated controller with its end-effector traces and metrics."""
+    """A simulated controller and its metrics (None if it diverged)."""
 
     result: SimulationResult
     metrics: TrackingMetrics | None
-    ee_position: np.ndarray
-    """Actual end-effector position at t_k [m], shape (K, 3)."""
-    ee_desired: np.ndarray
-    """Desired end-effector position at t_k [m], shape (K, 3)."""
 
 
 def load_robot(scenario: Scenario) -> PinocchioModel:
@@ -162,16 +158,13 @@ def run(
         substeps=scenario.substeps,
         disturbance=disturbance,
     )
-    ee = np.array([model.frame_position(q, scenario.frame) for q in result.q])
-    desired = scenario.circle.position(result.t)
     metrics = None
     if not result.diverged:
-        metrics = tracking_metrics(
-            result.t,
-            (ee - desired) @ scenario.projection.T,
-            list(scenario.axes),
-            np.array([controller.error(q, qd) for q, qd in zip(result.q, result.q_d)]),
-            result.tau,
-            result.bound,
+        cartesian = (result.ee_position - result.ee_desired) @ scenario.projection.T
+        joint = np.array(
+            [controller.error(q, qd) for q, qd in zip(result.q, result.q_d)]
         )
-    return Run(result, metrics, ee, desired)
+        metrics = tracking_metrics(
+            result.t, cartesian, list(scenario.axes), joint, result.tau, result.bound
+        )
+    return Run(result, metrics)

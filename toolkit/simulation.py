@@ -41,6 +41,9 @@ class SimulationResult:
         tau: Torque applied over [t_k, t_k + Ts) in [N m], shape (K, nv).
         s: Sliding variable at t_k, shape (K, nv).
         bound: PPSMC error bound δψ(t_k), shape (K, nv), or None.
+        ee_position: World position of the reference's frame at t_k [m],
+            shape (K, 3), when the reference names a frame, else None.
+        ee_desired: Desired position of that frame [m], (K, 3), or None.
         dt: Control period Ts in [s].
         duration: Requested duration in [s].
         divergence: What stopped the run early, or None.
@@ -58,6 +61,8 @@ class SimulationResult:
     dt: float
     duration: float
     divergence: SimulationDiverged | None = None
+    ee_position: np.ndarray | None = None
+    ee_desired: np.ndarray | None = None
 
     @property
     def diverged(self) -> bool:
@@ -207,6 +212,13 @@ def simulate(
         divergence = err
     reached = logged
     has_bound = bound is not None  # from the last instant computed
+    ee_position = ee_desired = None
+    if reference.frame is not None:
+        ee_position = np.array(
+            [plant.frame_position(q, reference.frame) for q in q_log[:reached]]
+        ).reshape(reached, 3)
+        if reference.position is not None:
+            ee_desired = reference.position[:reached].copy()
     return SimulationResult(
         controller=controller.name,
         t=t[:reached].copy(),
@@ -220,4 +232,6 @@ def simulate(
         dt=dt,
         duration=float(t[-1]),
         divergence=divergence,
+        ee_position=ee_position,
+        ee_desired=ee_desired,
     )
