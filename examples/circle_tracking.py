@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import signal
 import sys
 from pathlib import Path
 
@@ -38,6 +39,12 @@ def parse_args(argv=None) -> argparse.Namespace:
     parser.add_argument("--json", type=Path, help="write the results here")
     parser.add_argument("--plots", type=Path, help="write PNG figures to this folder")
     parser.add_argument("--no-viewer", action="store_true", help="skip meshcat")
+    parser.add_argument("--html", type=Path, help="write a standalone HTML replay")
+    parser.add_argument(
+        "--viewer-host",
+        default="127.0.0.1",
+        help="interface the viewer listens on (default: loopback)",
+    )
     return parser.parse_args(argv)
 
 
@@ -89,8 +96,26 @@ def main(argv=None) -> int:
 
         for path in save_figures(runs, scenario, args.plots):
             print(f"wrote {path}")
+    if not args.no_viewer or args.html:
+        from toolkit.visualization import ViewerError, present
+
+        try:
+            present(
+                {n: (model, r.result) for n, r in runs.items()},
+                live=not args.no_viewer,
+                html=args.html,
+                host=args.viewer_host,
+            )
+        except ViewerError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return 1
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # SIGTERM ends the run like Ctrl+C does, so the viewer's server is stopped.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:
+        sys.exit(130)

@@ -81,6 +81,8 @@ class PinocchioModel:
         self.data = model.createData()
         self._frame_ids: dict[str, int] = {}
         self._zero_v = np.zeros(model.nv)
+        self.urdf_path: Path | None = None
+        self.package_dirs: list[str] = []
         # Bound functions: one attribute lookup less on the hot path.
         self._model, self._data = model, self.data
 
@@ -158,6 +160,23 @@ class PinocchioModel:
     def velocity_limits(self) -> np.ndarray:
         """Joint velocity limits from the URDF in [rad/s], shape (nv,)."""
         return self.model.velocityLimit.copy()
+
+    def visual_model(self) -> pin.GeometryModel:
+        """Visual geometry of the URDF (meshes resolved in package_dirs)."""
+        path = getattr(self, "urdf_path", None)
+        if path is None:
+            raise URDFLoadError("this model was not loaded from a URDF file")
+        try:
+            return pin.buildGeomFromUrdf(
+                self.model,
+                str(path),
+                pin.GeometryType.VISUAL,
+                package_dirs=[str(d) for d in self.package_dirs],
+            )
+        except (RuntimeError, ValueError) as err:
+            raise URDFLoadError(
+                f"cannot load the visual geometry of {path}: {err}"
+            ) from err
 
     def neutral(self) -> np.ndarray:
         """Neutral configuration, shape (nq,)."""
