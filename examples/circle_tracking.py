@@ -15,8 +15,9 @@ from toolkit.report import format_table, study_document
 from toolkit.scenario import (
     CONTROLLERS,
     desired_trajectory,
+    initial_state,
     load_robot,
-    paper_scenario,
+    robot_scenario,
     run,
 )
 
@@ -25,6 +26,19 @@ def parse_args(argv=None) -> argparse.Namespace:
     """Command line of the example (a contract: extend, never rename)."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--ctrl", default="ppsmc", choices=[*CONTROLLERS, "all"])
+    parser.add_argument(
+        "--robot",
+        default="planar_2dof",
+        help="planar_2dof, an example-robot-data arm (ur5, panda, ...) or a URDF path",
+    )
+    parser.add_argument("--ee-frame", help="tracked frame (default per robot)")
+    parser.add_argument("--lock", help="JOINT,... to lock (default per robot)")
+    parser.add_argument(
+        "--package-dir",
+        action="append",
+        default=[],
+        help="folder where package:// meshes resolve (repeatable)",
+    )
     parser.add_argument("--duration", type=float, default=10.0, help="[s]")
     parser.add_argument("--dt", type=float, default=1e-3, help="control period [s]")
     parser.add_argument("--substeps", type=int, default=1, help="RK4 steps per period")
@@ -53,8 +67,9 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     names = list(CONTROLLERS) if args.ctrl == "all" else [args.ctrl]
     try:
+        lock = None if args.lock is None else tuple(filter(None, args.lock.split(",")))
         scenario = dataclasses.replace(
-            paper_scenario(),
+            robot_scenario(args.robot, args.ee_frame, lock, tuple(args.package_dir)),
             duration=args.duration,
             dt=args.dt,
             substeps=args.substeps,
@@ -68,27 +83,27 @@ def main(argv=None) -> int:
         model = load_robot(scenario)
         controllers = {n: CONTROLLERS[n][0](model, groups[n]) for n in names}
         reference = desired_trajectory(model, scenario)
+        q0, v0 = initial_state(model, scenario, reference)
         for controller in controllers.values():
             controller.check_initial_state(
-                controller.error(scenario.q0, reference.q[0]),
-                scenario.v0 - reference.v[0],
+                controller.error(q0, reference.q[0]), v0 - reference.v[0]
             )
     except ToolkitError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     runs = {}
     for name, controller in controllers.items():
-        runs[name] = run(model, controller, scenario, reference)
+        runs[name] = run(model, controller, scenario, reference, q0=q0, v0=v0)
         if runs[name].result.diverged:
             print(f"{name}: {runs[name].result.divergence}", file=sys.stderr)
     print(
-        f"Circle tracking: {scenario.urdf.stem}, T = {scenario.duration:g} s, "
+        f"Circle tracking: {scenario.robot}, T = {scenario.duration:g} s, "
         f"Ts = {scenario.dt:g} s, RK4 x{scenario.substeps}\n"
     )
-    print(format_table(runs))
+    print(format_table(runs, paper=scenario.robot == "planar_2dof"))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        document = study_document(scenario, groups, runs)
+        document = study_document(scenario, groups, runs, q0, v0)
         args.json.write_text(json.dumps(document, indent=2) + "\n")
         print(f"\nwrote {args.json}")
     if args.plots:

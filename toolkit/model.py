@@ -83,12 +83,16 @@ class PinocchioModel:
         self._zero_v = np.zeros(model.nv)
         self.urdf_path: Path | None = None
         self.package_dirs: list[str] = []
+        self._full_model, self._lock_ids = model, []
         # Bound functions: one attribute lookup less on the hot path.
         self._model, self._data = model, self.data
 
     @classmethod
     def from_urdf(
-        cls, path: str | Path, package_dirs: list[str] | None = None
+        cls,
+        path: str | Path,
+        package_dirs: list[str] | tuple[str, ...] | None = None,
+        lock: list[str] | tuple[str, ...] = (),
     ) -> PinocchioModel:
         """Load a fixed-base robot from a URDF file.
 
@@ -96,25 +100,66 @@ class PinocchioModel:
             path: URDF file.
             package_dirs: Folders where ``package://`` mesh paths resolve
                 (only needed for visual geometry, not for dynamics).
+            lock: Joints removed from the model (Pinocchio's reduced model),
+                held at their neutral position.
 
         Raises:
-            URDFLoadError: if the file does not exist or cannot be parsed.
+            URDFLoadError: if the file does not exist or cannot be parsed, a
+                joint to lock does not exist, or the dynamics are unusable (a
+                moving joint carries no mass, singular inertia).
         """
         path = Path(path)
         if not path.is_file():
             raise URDFLoadError(f"URDF file not found: {path}")
         try:
-            model = pin.buildModelFromUrdf(str(path))
+            full = pin.buildModelFromUrdf(str(path))
         except (RuntimeError, ValueError) as err:
             raise URDFLoadError(
                 f"cannot parse URDF {path}: {str(err).strip()}"
             ) from err
+        lock_ids = []
+        for name in lock:
+            if not full.existJointName(name):
+                joints = ", ".join(list(full.names)[1:])
+                raise URDFLoadError(
+                    f"cannot lock unknown joint '{name}' of {path.name}; joints: "
+                    f"{joints}"
+                )
+            lock_ids.append(full.getJointId(name))
+        model = full
+        if lock_ids:
+            model = pin.buildReducedModel(full, lock_ids, pin.neutral(full))
         if model.nv == 0:
             raise URDFLoadError(f"URDF {path} has no moving joint")
         instance = cls(model)
         instance.urdf_path = path
         instance.package_dirs = list(package_dirs or [])
+        instance._full_model, instance._lock_ids = full, lock_ids
+        instance._check_dynamics()
         return instance
+
+    def _check_dynamics(self) -> None:
+        """Refuse models whose mass matrix would be singular."""
+        model = self.model
+        for j in range(1, model.njoints):
+            if model.joints[j].nv == 0:
+                continue
+            mass = sum(model.inertias[i].mass for i in model.subtrees[j])
+            if mass <= 0.0:
+                name = model.names[j]
+                raise URDFLoadError(
+                    f"joint '{name}' of {self.urdf_path.name} moves no mass (no "
+                    "<inertial> on its link or beyond); add inertial data or lock "
+                    f"it with --lock {name}"
+                )
+        mass_matrix = self.mass_matrix(self.neutral())
+        eig = np.linalg.eigvalsh(mass_matrix)
+        if eig[0] <= 1e-12 * max(eig[-1], 1e-12):
+            raise URDFLoadError(
+                f"the mass matrix of {self.urdf_path.name} is singular at the "
+                "neutral configuration (a moving link with no inertia about its "
+                "joint axis?)"
+            )
 
     # Dimensions and names -------------------------------------------------
     @property
@@ -153,13 +198,21 @@ class PinocchioModel:
 
     @property
     def effort_limits(self) -> np.ndarray:
-        """Joint effort limits from the URDF in [N m], shape (nv,)."""
-        return self.model.effortLimit.copy()
+        """Joint effort limits [N m], shape (nv,).
+
+        A URDF limit of 0 means "unspecified" and reads as +inf, not as
+        "zero torque".
+        """
+        limits = self.model.effortLimit.copy()
+        limits[limits <= 0.0] = np.inf
+        return limits
 
     @property
     def velocity_limits(self) -> np.ndarray:
-        """Joint velocity limits from the URDF in [rad/s], shape (nv,)."""
-        return self.model.velocityLimit.copy()
+        """Joint velocity limits [rad/s], shape (nv,); 0 reads as +inf."""
+        limits = self.model.velocityLimit.copy()
+        limits[limits <= 0.0] = np.inf
+        return limits
 
     def visual_model(self) -> pin.GeometryModel:
         """Visual geometry of the URDF (meshes resolved in package_dirs)."""

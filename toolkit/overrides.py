@@ -15,7 +15,7 @@ import numpy as np
 from .exceptions import InvalidParameter
 
 #: Scenario fields that ``--set scenario.FIELD`` may change.
-SCENARIO_FIELDS = ("q0", "v0", "duration", "dt", "substeps")
+SCENARIO_FIELDS = ("q0", "v0", "duration", "dt", "substeps", "posture", "start_offset")
 
 
 def valid_keys(groups: Mapping[str, object]) -> list[str]:
@@ -26,6 +26,8 @@ def valid_keys(groups: Mapping[str, object]) -> list[str]:
         if group == "scenario":
             names = [n for n in names if n in SCENARIO_FIELDS]
         keys += [f"{group}.{name}" for name in names]
+        if group == "circle":
+            keys.append("circle.normal")
     return keys
 
 
@@ -74,6 +76,13 @@ def apply_overrides(
                 f"unknown --set key '{key}'; valid keys: {', '.join(keys)}"
             )
         group, name = key.split(".", 1)
+        if key == "circle.normal":
+            value = _parse(text.strip(), (), key)
+            try:
+                groups["circle"] = groups["circle"].with_normal(value)
+            except InvalidParameter as err:
+                raise InvalidParameter(f"--set {key}={text}: {err}") from None
+            continue
         current = getattr(groups[group], name)
         value = _parse(text.strip(), current, key)
         if key == "circle.center" and "scenario" in groups:

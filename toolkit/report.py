@@ -61,21 +61,30 @@ def result_entry(run: Run) -> dict:
 
 
 def study_document(
-    scenario: Scenario, gains: Mapping[str, object], runs: Mapping[str, Run]
+    scenario: Scenario,
+    gains: Mapping[str, object],
+    runs: Mapping[str, Run],
+    q0=None,
+    v0=None,
 ) -> dict:
-    """The ``--json`` document: scenario, gains, results, paper values."""
+    """The ``--json`` document: scenario, gains, results, paper values.
+
+    ``q0``/``v0`` are the initial state actually used (default: the
+    scenario's).
+    """
     circle = scenario.circle
     return _jsonable(
         {
             "scenario": {
-                "robot": scenario.urdf.stem,
+                "robot": scenario.robot,
                 "urdf": scenario.urdf.name,
                 "frame": scenario.frame,
+                "locked_joints": scenario.lock,
                 "duration_s": scenario.duration,
                 "dt_s": scenario.dt,
                 "substeps": scenario.substeps,
-                "q0": scenario.q0,
-                "v0": scenario.v0,
+                "q0": scenario.q0 if q0 is None else q0,
+                "v0": scenario.v0 if v0 is None else v0,
                 "axes": scenario.axes,
                 "circle": {
                     "center": circle.center,
@@ -83,6 +92,7 @@ def study_document(
                     "frequency": circle.frequency,
                     "axis_u": circle.axis_u,
                     "axis_w": circle.axis_w,
+                    "normal": circle.normal,
                 },
             },
             "gains": {name: dataclasses.asdict(gains[name]) for name in runs},
@@ -112,7 +122,8 @@ def format_table(runs: Mapping[str, Run], paper: bool = True) -> str:
     sub = f"{'':{width}}" + "".join(f"{'ours':>11}{'paper':>11}" for _ in names)
     lines = []
     for metric in ("rmse", "max_error"):
-        lines += ["", ("RMSE" if metric == "rmse" else "Max error"), head, sub]
+        title = "RMSE" if metric == "rmse" else "Max error"
+        lines += ["", title, head, sub] if paper else ["", title, head]
         for label in labels:
             unit = _UNITS.get(label, "rad")
             row = f"{label.upper() if unit == 'm' else label} ({unit})"
@@ -120,12 +131,15 @@ def format_table(runs: Mapping[str, Run], paper: bool = True) -> str:
             for name in names:
                 m = runs[name].metrics
                 ours = _num(getattr(m, metric)[label]) if m else "diverged"
-                ref = PAPER_TABLE3[metric].get(name, {}).get(label) if paper else None
-                row += f"{ours:>11}{_num(ref):>11}"
+                if paper:
+                    ref = PAPER_TABLE3[metric].get(name, {}).get(label)
+                    row += f"{ours:>11}{_num(ref):>11}"
+                else:
+                    row += f"{ours:>22}"
             lines.append(row)
     lines += [
         "",
-        "Other metrics (not in the paper)",
+        "Other metrics (not in the paper)" if paper else "Other metrics",
         f"{'':{width}}" + "".join(f"{n.upper():>22}" for n in names),
     ]
 

@@ -7,6 +7,7 @@ q̇(0) = 0, 10 s (one lap) at a 1 ms control period.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from .controllers import FTSMC, PPSMC, SMC, Controller, FTSMCGains, PPSMCGains, SMCGains
-from .exceptions import InvalidParameter
-from .inverse_kinematics import JointTrajectory, track_circle
+from .exceptions import InvalidParameter, UnreachableTarget
+from .inverse_kinematics import JointTrajectory, solve_position_ik, track_circle
 from .metrics import TrackingMetrics, tracking_metrics
 from .model import PinocchioModel, RobotModel
 from .planar_arm import END_EFFECTOR_FRAME
@@ -41,26 +42,40 @@ class Scenario:
         urdf: URDF file of the robot.
         frame: Name of the tracked frame.
         circle: Cartesian reference.
-        q0: Initial configuration, shape (nq,).
-        v0: Initial velocity [rad/s], shape (nv,).
+        q0: Initial configuration, shape (nq,); None: at rest, offset by
+            ``start_offset`` from the start of the reference (like the paper).
+        v0: Initial velocity [rad/s], shape (nv,); None for zero.
         duration: Simulated time T in [s].
         dt: Control period Ts in [s].
         substeps: RK4 steps per control period.
         axes: Reported Cartesian axes: label -> world unit vector. The paper
             arm reports x = world x and y = world z.
+        robot: Robot name (for reports).
+        package_dirs: Folders where the URDF's ``package://`` meshes resolve.
+        lock: Joints locked out of the model.
+        posture: Configuration the IK starts from and its null-space posture
+            term pulls toward; None: q0.
+        start_offset: Offset [m] of the initial end-effector position from the
+            reference's start, along the circle's (u, w) axes; the paper's
+            start is (+0.05, -0.04) m from it.
     """
 
     urdf: Path
     frame: str
     circle: Circle
-    q0: tuple[float, ...]
-    v0: tuple[float, ...]
+    q0: tuple[float, ...] | None
+    v0: tuple[float, ...] | None = None
     duration: float = 10.0
     dt: float = 1e-3
     substeps: int = 1
     axes: dict[str, tuple[float, float, float]] = field(
         default_factory=lambda: {"x": (1.0, 0.0, 0.0), "y": (0.0, 0.0, 1.0)}
     )
+    robot: str = "planar_2dof"
+    package_dirs: tuple[str, ...] = ()
+    lock: tuple[str, ...] = ()
+    posture: tuple[float, ...] | None = None
+    start_offset: tuple[float, float] = (0.05, -0.04)
 
     def __post_init__(self):
         """Validate the timing."""
@@ -116,23 +131,52 @@ class Run:
 
 
 def load_robot(scenario: Scenario) -> PinocchioModel:
-    """Load the scenario's robot and check its initial state's dimensions."""
-    model = PinocchioModel.from_urdf(scenario.urdf)
+    """Load the scenario's robot and check its state vectors' dimensions."""
+    model = PinocchioModel.from_urdf(
+        scenario.urdf, scenario.package_dirs, scenario.lock
+    )
     model.frame_id(scenario.frame)
-    for name, size in (("q0", model.nq), ("v0", model.nv)):
-        if len(getattr(scenario, name)) != size:
+    for name, size in (("q0", model.nq), ("v0", model.nv), ("posture", model.nq)):
+        value = getattr(scenario, name)
+        if value is not None and len(value) != size:
             raise InvalidParameter(
                 f"scenario.{name} needs {size} values for {scenario.urdf.name}, "
-                f"got {len(getattr(scenario, name))}"
+                f"got {len(value)}"
             )
     return model
 
 
+def _ik_start(model: RobotModel, scenario: Scenario) -> np.ndarray:
+    start = scenario.posture if scenario.posture is not None else scenario.q0
+    return model.neutral() if start is None else np.array(start, dtype=float)
+
+
 def desired_trajectory(model: RobotModel, scenario: Scenario) -> JointTrajectory:
-    """Joint reference from IK of the circle, started near q0."""
+    """Joint reference from IK of the circle, started near the posture or q0."""
     return track_circle(
-        model, scenario.frame, scenario.circle, scenario.times, scenario.q0
+        model,
+        scenario.frame,
+        scenario.circle,
+        scenario.times,
+        _ik_start(model, scenario),
     )
+
+
+def initial_state(
+    model: RobotModel, scenario: Scenario, reference: JointTrajectory
+) -> tuple[np.ndarray, np.ndarray]:
+    """(q0, v0): the scenario's, or at rest ``start_offset`` from p_d(0)."""
+    v0 = np.zeros(model.nv) if scenario.v0 is None else np.array(scenario.v0)
+    if scenario.q0 is not None:
+        return np.array(scenario.q0, dtype=float), v0
+    circle = scenario.circle
+    du, dw = scenario.start_offset
+    target = circle.position(0.0) + du * circle.axis_u + dw * circle.axis_w
+    try:
+        q0 = solve_position_ik(model, scenario.frame, target, reference.q[0])
+    except UnreachableTarget as err:
+        raise UnreachableTarget(f"initial configuration: {err}") from None
+    return q0, v0
 
 
 def make_controller(name: str, model: RobotModel, gains=None) -> Controller:
@@ -147,14 +191,21 @@ def run(
     scenario: Scenario,
     reference: JointTrajectory,
     disturbance: Disturbance | None = None,
+    q0: np.ndarray | None = None,
+    v0: np.ndarray | None = None,
 ) -> Run:
-    """Simulate one controller and evaluate it (metrics None if diverged)."""
+    """Simulate one controller and evaluate it (metrics None if diverged).
+
+    The initial state is (q0, v0) when given, else :func:`initial_state`.
+    """
+    if q0 is None or v0 is None:
+        q0, v0 = initial_state(model, scenario, reference)
     result = simulate(
         model,
         controller,
         reference,
-        np.array(scenario.q0),
-        np.array(scenario.v0),
+        q0,
+        v0,
         substeps=scenario.substeps,
         disturbance=disturbance,
     )
@@ -168,3 +219,57 @@ def run(
             result.t, cartesian, list(scenario.axes), joint, result.tau, result.bound
         )
     return Run(result, metrics)
+
+
+#: Reported axes of a 3-D arm.
+SPATIAL_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+def robot_scenario(
+    robot: str = "planar_2dof",
+    frame: str | None = None,
+    lock: tuple[str, ...] | None = None,
+    package_dirs: tuple[str, ...] = (),
+    radius: float = 0.1,
+    frequency: float = 0.1,
+) -> Scenario:
+    """The circle-tracking scenario for any arm.
+
+    ``planar_2dof`` is :func:`paper_scenario`. For another arm the circle
+    (radius 0.1 m, 0.1 Hz, like the paper's) is centred on the tracked
+    frame's position at the start posture (the robot's preset, else the
+    neutral configuration), in the vertical plane facing the base, and the
+    arm starts at rest 5 cm / 4 cm from the circle's start, like the paper.
+
+    Raises:
+        URDFLoadError: unknown robot, unusable URDF, branching tree.
+        FrameNotFound: unknown frame, listing the frames that exist.
+    """
+    from .robots import PLANAR_2DOF, horizontal_axes, resolve_robot
+
+    source = resolve_robot(robot, frame, lock, package_dirs)
+    if robot == PLANAR_2DOF:
+        return dataclasses.replace(paper_scenario(), frame=source.frame)
+    model = PinocchioModel.from_urdf(source.urdf, source.package_dirs, source.lock)
+    model.frame_id(source.frame)
+    posture = (
+        np.array(source.posture) if source.posture is not None else model.neutral()
+    )
+    if len(posture) != model.nq:
+        posture = model.neutral()
+    center = model.frame_position(posture, source.frame)
+    u, w, _ = horizontal_axes(center)
+    circle = Circle(
+        center=center, radius=radius, frequency=frequency, axis_u=u, axis_w=w
+    )
+    return Scenario(
+        urdf=source.urdf,
+        frame=source.frame,
+        circle=circle,
+        q0=None,
+        axes=dict(SPATIAL_AXES),
+        robot=source.name,
+        package_dirs=source.package_dirs,
+        lock=source.lock,
+        posture=tuple(posture.tolist()),
+    )

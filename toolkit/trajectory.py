@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -65,6 +66,30 @@ class Circle:
         object.__setattr__(self, "axis_w", w)
         object.__setattr__(self, "radius", float(self.radius))
         object.__setattr__(self, "frequency", float(self.frequency))
+
+    @property
+    def normal(self) -> np.ndarray:
+        """Unit normal u × w of the circle's plane."""
+        return np.cross(self.axis_u, self.axis_w)
+
+    def with_normal(self, normal) -> Circle:
+        """Same circle in the plane of the given normal (shape (3,)).
+
+        The in-plane axes become u = z × n (horizontal; x when n is
+        vertical) and w = n × u, so a vertical plane has w = z.
+        """
+        n = np.asarray(normal, dtype=float).reshape(-1)
+        if n.shape != (3,) or not np.isfinite(n).all() or np.linalg.norm(n) < 1e-9:
+            raise InvalidParameter(
+                f"Circle normal must be 3 finite numbers, not all zero, got "
+                f"{np.asarray(normal).tolist()}"
+            )
+        n = n / np.linalg.norm(n)
+        u = np.cross([0.0, 0.0, 1.0], n)
+        if np.linalg.norm(u) < 1e-9:
+            u = np.array([1.0, 0.0, 0.0])
+        u = u / np.linalg.norm(u)
+        return dataclasses.replace(self, axis_u=u, axis_w=np.cross(n, u))
 
     @property
     def omega(self) -> float:
