@@ -77,7 +77,7 @@ def main(argv=None) -> int:
         groups = {name: gains() for name, (_, gains) in CONTROLLERS.items()}
         groups = apply_overrides(
             {**groups, "circle": scenario.circle, "scenario": scenario},
-            args.overrides,
+            [*scenario.gain_defaults, *args.overrides],
         )
         scenario = dataclasses.replace(groups["scenario"], circle=groups["circle"])
         model = load_robot(scenario)

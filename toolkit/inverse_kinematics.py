@@ -105,26 +105,19 @@ def solve_position_ik(
     )
 
 
-def _limit_violation(
-    model, q_traj: np.ndarray
-) -> tuple[int, str, float, float, float] | None:
-    """First (sample, joint, value, lower, upper) outside the URDF limits."""
-    pin_model = getattr(model, "model", None)
-    if pin_model is None:
+def _limit_violation(model, q_traj: np.ndarray):
+    """First (sample, joint name, value, lower, upper) outside the limits."""
+    mask = getattr(model, "bounded_coordinates", None)
+    if mask is None or not mask.any():
         return None
-    for joint, name in zip(pin_model.joints[1:], pin_model.names[1:]):
-        if joint.nq != 1 or joint.nv != 1:
-            continue  # continuous joints (cos, sin) and multi-DoF joints
-        i = joint.idx_q
-        lower = pin_model.lowerPositionLimit[i]
-        upper = pin_model.upperPositionLimit[i]
-        if not (np.isfinite(lower) and np.isfinite(upper)) or upper <= lower:
-            continue
-        bad = np.flatnonzero((q_traj[:, i] < lower) | (q_traj[:, i] > upper))
-        if bad.size:
-            k = int(bad[0])
-            return k, name, float(q_traj[k, i]), float(lower), float(upper)
-    return None
+    lower, upper = model.lower_limits, model.upper_limits
+    hits = np.argwhere(((q_traj < lower) | (q_traj > upper)) & mask)
+    if not hits.size:
+        return None
+    k, i = (int(x) for x in hits[0])  # row-major: the earliest sample first
+    names = model.model.names
+    joint = next(j for j in range(1, len(names)) if model.model.joints[j].idx_q == i)
+    return k, names[joint], float(q_traj[k, i]), float(lower[i]), float(upper[i])
 
 
 def track_circle(

@@ -231,6 +231,25 @@ class PinocchioModel:
                 f"cannot load the visual geometry of {path}: {err}"
             ) from err
 
+    @property
+    def bounded_coordinates(self) -> np.ndarray:
+        """Mask (nq,) of the configuration entries with finite URDF limits.
+
+        Only 1-DoF joints with nq = nv count: a continuous joint's (cos, sin)
+        pair has no position limit.
+        """
+        mask = np.zeros(self.model.nq, dtype=bool)
+        lower, upper = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        for joint in self.model.joints[1:]:
+            if joint.nq == 1 and joint.nv == 1:
+                i = joint.idx_q
+                mask[i] = (
+                    np.isfinite(lower[i])
+                    and np.isfinite(upper[i])
+                    and (upper[i] > lower[i])
+                )
+        return mask
+
     def neutral(self) -> np.ndarray:
         """Neutral configuration, shape (nq,)."""
         return pin.neutral(self.model)
@@ -245,9 +264,12 @@ class PinocchioModel:
             return self._frame_ids[frame]
         except KeyError:
             pass
-        if not self.model.existFrame(frame):
+        matches = [i for i, f in enumerate(self.model.frames) if f.name == frame]
+        if not matches:
             raise FrameNotFound(frame, self.frame_names)
-        self._frame_ids[frame] = fid = self.model.getFrameId(frame)
+        # A link and a joint may share a name: prefer the link (body) frame.
+        bodies = [i for i in matches if self.model.frames[i].type == pin.BODY]
+        self._frame_ids[frame] = fid = (bodies or matches)[0]
         return fid
 
     # Dynamics ---------------------------------------------------------------

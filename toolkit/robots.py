@@ -29,11 +29,14 @@ class RobotPreset:
         posture: Start posture of the unlocked joints, shape (nq,); None for
             Pinocchio's neutral configuration.
         lock: Joints locked out of the model (grippers, mimic joints).
+        gains: Per-robot gain defaults as ``--set`` assignments, applied
+            before the user's (e.g. a wider PPSMC envelope).
     """
 
     frame: str
     posture: tuple[float, ...] | None = None
     lock: tuple[str, ...] = ()
+    gains: tuple[str, ...] = ()
 
 
 _UR_POSTURE = (0.0, -1.3, 1.7, -1.97, -1.57, 0.0)
@@ -41,6 +44,20 @@ _PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 
 #: Per-robot defaults, by example-robot-data name.
 PRESETS: dict[str, RobotPreset] = {
+    "xarm7": RobotPreset(
+        "link_eef", (0.0, -0.3, 0.0, 0.9, 0.0, 1.2, 0.0), gains=("ppsmc.psi0=0.4",)
+    ),
+    "z1": RobotPreset(
+        "gripperStator", (0.0, 1.2, -1.0, -0.2, 0.0, 0.0), ("jointGripper",)
+    ),
+    "kinova": RobotPreset("j2s6s200_end_effector"),
+    "talos_arm": RobotPreset(
+        "gripper_left_base_link",
+        (0.6, 0.3, -0.5, -1.2, 0.0, 0.0),
+        ("gripper_left_joint",),
+    ),
+    "ur5_gripper": RobotPreset("tool0", _UR_POSTURE),
+    "asr_twodof": RobotPreset("Tip", (0.0, -1.6), gains=("ppsmc.psi0=0.8",)),
     "ur3": RobotPreset("tool0", _UR_POSTURE),
     "ur5": RobotPreset("tool0", _UR_POSTURE),
     "ur10": RobotPreset("tool0", _UR_POSTURE),
@@ -53,7 +70,6 @@ PRESETS: dict[str, RobotPreset] = {
     "panda_collision": RobotPreset(
         "panda_hand_tcp", (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785), _PANDA_FINGERS
     ),
-    "double_pendulum": RobotPreset("link3", (0.4, 0.6)),
 }
 
 
@@ -68,6 +84,9 @@ class RobotSource:
         frame: Tracked frame.
         lock: Joints to lock with Pinocchio's reduced model.
         posture: Start posture of the reduced model, or None.
+        srdf_posture: Reference posture of the full model from the robot's
+            SRDF (example-robot-data), or None.
+        gains: Per-robot gain defaults (``--set`` assignments).
     """
 
     name: str
@@ -76,6 +95,8 @@ class RobotSource:
     frame: str = ""
     lock: tuple[str, ...] = ()
     posture: tuple[float, ...] | None = field(default=None)
+    srdf_posture: tuple[float, ...] | None = None
+    gains: tuple[str, ...] = ()
 
 
 def example_robot_names() -> list[str]:
@@ -99,6 +120,26 @@ def _example_robot(name: str) -> tuple[Path, tuple[str, ...]]:
     return Path(model_path, relative), (str(Path(model_path).parent.parent),)
 
 
+def _srdf_posture(name: str, urdf: Path) -> tuple[float, ...] | None:
+    """The SRDF reference posture example-robot-data ships, if any."""
+    import pinocchio as pin
+    from example_robot_data.robots_loader import ROBOTS
+    from example_robot_data.utils import readParamsFromSrdf
+
+    loader = ROBOTS[name]
+    if not loader.srdf_filename:
+        return None
+    srdf = urdf.parents[1] / loader.srdf_subpath / loader.srdf_filename
+    try:
+        model = pin.buildModelFromUrdf(str(urdf))
+        q = readParamsFromSrdf(
+            model, str(srdf), False, loader.has_rotor_parameters, loader.ref_posture
+        )
+    except Exception:  # a posture is a convenience, never a requirement
+        return None
+    return tuple(float(x) for x in q)
+
+
 def _urdf_tree(path: Path) -> ElementTree.Element:
     try:
         return ElementTree.parse(path).getroot()
@@ -110,7 +151,7 @@ def mimic_joints(path: Path) -> tuple[str, ...]:
     """Joints of a URDF that mimic another one (locked by default)."""
     root = _urdf_tree(path)
     return tuple(
-        j.get("name") for j in root.iter("joint") if j.find("mimic") is not None
+        j.get("name") for j in root.findall("joint") if j.find("mimic") is not None
     )
 
 
@@ -121,8 +162,8 @@ def chain_tip(path: Path) -> str:
         URDFLoadError: if the tree branches (several leaves), naming them.
     """
     root = _urdf_tree(path)
-    links = [link.get("name") for link in root.iter("link")]
-    parents = {j.find("parent").get("link") for j in root.iter("joint")}
+    links = [link.get("name") for link in root.findall("link")]
+    parents = {j.find("parent").get("link") for j in root.findall("joint")}
     leaves = [name for name in links if name not in parents]
     if len(leaves) != 1:
         raise URDFLoadError(
@@ -154,7 +195,6 @@ def resolve_robot(
     from .scenario import URDF_DIR
 
     preset = PRESETS.get(robot)
-    posture = preset.posture if preset else None
     if robot == PLANAR_2DOF:
         source = RobotSource(
             robot, URDF_DIR / "planar_2dof.urdf", frame=frame or END_EFFECTOR_FRAME
@@ -188,7 +228,9 @@ def resolve_robot(
         tuple(package_dirs) + dirs,
         frame=frame or preset.frame,
         lock=tuple(lock) if lock is not None else preset.lock,
-        posture=posture,
+        posture=preset.posture,
+        srdf_posture=_srdf_posture(robot, urdf),
+        gains=preset.gains,
     )
 
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from .controllers import FTSMC, PPSMC, SMC, Controller, FTSMCGains, PPSMCGains, SMCGains
 from .exceptions import InvalidParameter, UnreachableTarget
@@ -58,6 +59,7 @@ class Scenario:
         start_offset: Offset [m] of the initial end-effector position from the
             reference's start, along the circle's (u, w) axes; the paper's
             start is (+0.05, -0.04) m from it.
+        gain_defaults: Per-robot gain defaults as ``--set`` assignments.
     """
 
     urdf: Path
@@ -76,6 +78,7 @@ class Scenario:
     lock: tuple[str, ...] = ()
     posture: tuple[float, ...] | None = None
     start_offset: tuple[float, float] = (0.05, -0.04)
+    gain_defaults: tuple[str, ...] = ()
 
     def __post_init__(self):
         """Validate the timing."""
@@ -225,6 +228,60 @@ def run(
 SPATIAL_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
 
+def _reduced_configuration(model: PinocchioModel, q_full) -> np.ndarray | None:
+    """Map a configuration of the full URDF model onto the (reduced) model."""
+    full = model._full_model
+    if q_full is None or len(q_full) != full.nq:
+        return None
+    q = model.neutral()
+    for j in range(1, model.model.njoints):
+        name = model.model.names[j]
+        jf = full.getJointId(name)
+        src, dst = full.joints[jf], model.model.joints[j]
+        q[dst.idx_q : dst.idx_q + dst.nq] = q_full[src.idx_q : src.idx_q + src.nq]
+    return q
+
+
+def _start_posture(model: PinocchioModel, frame: str, candidates) -> np.ndarray:
+    """First candidate inside the joint limits and away from singularities."""
+    rng = np.random.default_rng(0)
+    bounded = model.bounded_coordinates
+    lower, upper = model.lower_limits, model.upper_limits
+    generic = 0
+    for _ in range(5):
+        q = model.integrate(model.neutral(), rng.uniform(-1.0, 1.0, model.nv))
+        sigma = np.linalg.svd(model.frame_jacobian(q, frame), compute_uv=False)
+        generic = max(generic, int(np.sum(sigma > 1e-3)))
+    for q in candidates:
+        if q is None or len(q) != model.nq:
+            continue
+        q = np.asarray(q, dtype=float)
+        if not np.all(np.isfinite(q)):
+            continue
+        outside = (q < lower - 1e-9) | (q > upper + 1e-9)
+        if np.any(outside & bounded):
+            continue
+        sigma = np.linalg.svd(model.frame_jacobian(q, frame), compute_uv=False)
+        if generic and sigma[generic - 1] >= 0.02:
+            return q
+    # Fall back on the best-conditioned of random postures within the limits.
+    best, best_sigma = None, 0.0
+    for _ in range(300):
+        q = model.integrate(model.neutral(), rng.uniform(-np.pi, np.pi, model.nv))
+        inner = lower + (upper - lower) * rng.uniform(0.2, 0.8, model.nq)
+        q = np.where(bounded, inner, q)  # keep clear of the limits
+        sigma = np.linalg.svd(model.frame_jacobian(q, frame), compute_uv=False)
+        if generic and sigma[generic - 1] > best_sigma:
+            best, best_sigma = q, sigma[generic - 1]
+    if best is not None and best_sigma >= 0.02:
+        return best
+    raise InvalidParameter(
+        f"no usable start posture for frame '{frame}' (preset, SRDF and neutral "
+        "are outside the joint limits or near a singularity); give one with "
+        "--set scenario.posture=q1,q2,..."
+    )
+
+
 def robot_scenario(
     robot: str = "planar_2dof",
     frame: str | None = None,
@@ -236,14 +293,17 @@ def robot_scenario(
     """The circle-tracking scenario for any arm.
 
     ``planar_2dof`` is :func:`paper_scenario`. For another arm the circle
-    (radius 0.1 m, 0.1 Hz, like the paper's) is centred on the tracked
-    frame's position at the start posture (the robot's preset, else the
-    neutral configuration), in the vertical plane facing the base, and the
-    arm starts at rest 5 cm / 4 cm from the circle's start, like the paper.
+    (0.1 Hz and, unless the arm is small, radius 0.1 m, like the paper's) is
+    centred on the tracked frame's position at the start posture (preset,
+    SRDF reference posture, or neutral: the first inside the limits and away
+    from singularities). It lies in the vertical plane facing the base, or in
+    the arm's plane of motion for a planar arm. The arm starts at rest at the
+    paper's offset (+0.5 r, -0.4 r along the circle's axes) from its start.
 
     Raises:
         URDFLoadError: unknown robot, unusable URDF, branching tree.
         FrameNotFound: unknown frame, listing the frames that exist.
+        InvalidParameter: no usable start posture.
     """
     from .robots import PLANAR_2DOF, horizontal_axes, resolve_robot
 
@@ -252,16 +312,26 @@ def robot_scenario(
         return dataclasses.replace(paper_scenario(), frame=source.frame)
     model = PinocchioModel.from_urdf(source.urdf, source.package_dirs, source.lock)
     model.frame_id(source.frame)
-    posture = (
-        np.array(source.posture) if source.posture is not None else model.neutral()
+    posture = _start_posture(
+        model,
+        source.frame,
+        [
+            source.posture,
+            _reduced_configuration(model, source.srdf_posture),
+            model.neutral(),
+        ],
     )
-    if len(posture) != model.nq:
-        posture = model.neutral()
     center = model.frame_position(posture, source.frame)
-    u, w, _ = horizontal_axes(center)
-    circle = Circle(
-        center=center, radius=radius, frequency=frequency, axis_u=u, axis_w=w
-    )
+    pin.forwardKinematics(model.model, model.data, posture)
+    base = model.data.oMi[1].translation
+    radius = min(radius, 0.25 * float(np.linalg.norm(center - base)))
+    u_jac, sigma, _ = np.linalg.svd(model.frame_jacobian(posture, source.frame))
+    circle = Circle(center=center, radius=radius, frequency=frequency)
+    if np.sum(sigma > 1e-3) == 2:  # planar arm: the circle in its motion plane
+        circle = circle.with_normal(u_jac[:, 2])
+    else:
+        u, w, _ = horizontal_axes(center - base)
+        circle = dataclasses.replace(circle, axis_u=u, axis_w=w)
     return Scenario(
         urdf=source.urdf,
         frame=source.frame,
@@ -272,4 +342,6 @@ def robot_scenario(
         package_dirs=source.package_dirs,
         lock=source.lock,
         posture=tuple(posture.tolist()),
+        start_offset=(0.5 * radius, -0.4 * radius),
+        gain_defaults=source.gains,
     )
