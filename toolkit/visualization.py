@@ -196,6 +196,7 @@ class ArmViewer:
         result: SimulationResult,
         offset: Sequence[float] = (0.0, 0.0, 0.0),
         color: Sequence[float] | None = None,
+        facing: Sequence[float] = (0.0, -1.0, 0.0),
     ) -> None:
         """Add one arm with its desired circle, actual path and label.
 
@@ -205,6 +206,7 @@ class ArmViewer:
             result: Run to animate; needs ``ee_position``/``ee_desired``.
             offset: World translation of this arm's copy [m], shape (3,).
             color: RGB in [0, 1]; default by controller name.
+            facing: Horizontal direction toward the camera, for the label.
         """
         rgb = tuple(color or COLORS.get(name) or _OTHER_COLORS[len(self._arms) % 3])
         offset = np.asarray(offset, dtype=float)
@@ -225,13 +227,25 @@ class ArmViewer:
             root["target"].set_object(
                 mg.Sphere(0.008), mg.MeshLambertMaterial(color=0x111111)
             )
-        top = np.max(result.ee_desired[:, 2]) if result.ee_desired is not None else 0.5
+            root["end_effector"].set_object(
+                mg.Sphere(0.02), mg.MeshLambertMaterial(color=_hex(rgb))
+            )
+        path = (
+            result.ee_desired if result.ee_desired is not None else result.ee_position
+        )
+        anchor = path.mean(axis=0) if path is not None else np.zeros(3)
+        top = path[:, 2].max() if path is not None else 0.5
         label = root["label"]
         label.set_object(
             mg.Box([0.2, 0.001, 0.05]),
             mg.MeshBasicMaterial(map=_legend_texture(name.upper(), rgb)),
         )
-        label.set_transform(mtf.translation_matrix([0.2, 0.0, top + 0.08]))
+        # Turn the label's -y face toward the camera.
+        yaw = np.arctan2(facing[0], -facing[1])
+        label.set_transform(
+            mtf.translation_matrix([anchor[0], anchor[1], top + 0.08])
+            @ mtf.rotation_matrix(yaw, [0.0, 0.0, 1.0])
+        )
         self._arms.append((name, viz, result))
 
     @staticmethod
@@ -243,17 +257,20 @@ class ArmViewer:
             )
         )
 
-    def frame_camera(self, distance: float, elevation: float = 0.15) -> None:
-        """Look at the scene origin from the -y side, ``distance`` metres away.
+    def frame_camera(
+        self, direction: Sequence[float], distance: float, elevation: float = 0.15
+    ) -> None:
+        """Look at the scene origin from ``distance`` metres along ``direction``.
 
         meshcat's orbit controls always target the origin, so
         :func:`show_runs` centres the scene there instead of moving the
         camera's target. ``elevation`` raises the eye by that fraction of the
         distance, so the floor grid is not seen edge-on.
         """
+        eye = distance * (np.asarray(direction, dtype=float) + [0.0, 0.0, elevation])
         # The "rotated" node is three.js's y-up frame: (x, z, -y) of the world.
         self.vis["/Cameras/default/rotated/<object>"].set_property(
-            "position", [0.0, elevation * distance, float(distance)]
+            "position", [float(eye[0]), float(eye[2]), float(-eye[1])]
         )
 
     def animate(self, fps: float = 30.0, play: bool = True) -> None:
@@ -279,6 +296,10 @@ class ArmViewer:
                         frame[f"{name}/target"].set_transform(
                             mtf.translation_matrix(result.ee_desired[k])
                         )
+                    if result.ee_position is not None:
+                        frame[f"{name}/end_effector"].set_transform(
+                            mtf.translation_matrix(result.ee_position[k])
+                        )
         self.animation = animation
         self.vis.set_animation(animation, play=play, repetitions=1)
         self.vis["/ready"].set_object(mg.Sphere(1e-4), mg.MeshBasicMaterial(opacity=0))
@@ -288,6 +309,29 @@ class ArmViewer:
         return self.vis.static_html()
 
 
+def viewing_axes(path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(toward camera, side) unit vectors for a path lying in a plane.
+
+    The camera looks along the plane's normal: from in front of the robot
+    (the side away from the base at the origin) when the plane faces the
+    base, from -y when the base lies in the plane (the planar arm). Several
+    arms are spread along ``side``, horizontal and in the plane.
+    """
+    center = path.mean(axis=0)
+    normal = np.linalg.svd(path - center)[2][2]
+    if abs(normal @ center) > 0.3 * np.linalg.norm(center):
+        normal = normal if normal @ center > 0 else -normal
+    elif normal[1] > 0 or (normal[1] == 0 and normal[0] < 0):
+        normal = -normal
+    side = np.cross([0.0, 0.0, 1.0], normal)
+    if np.linalg.norm(side) < 1e-6:
+        side = np.array([1.0, 0.0, 0.0])
+    side /= np.linalg.norm(side)
+    if side @ [1.0, 1.0, 0.0] < 0:
+        side = -side
+    return normal, side
+
+
 def show_runs(
     runs: Mapping[str, tuple[PinocchioModel, SimulationResult]],
     host: str = LOOPBACK,
@@ -295,23 +339,23 @@ def show_runs(
     """Viewer with every run side by side, camera framed, animation baked."""
     viewer = ArmViewer(host)
     try:
-        reach = max(
-            float(np.max(np.linalg.norm(r.ee_position, axis=1)))
-            for _, r in runs.values()
-        )
-        spacing = max(0.6, 1.4 * reach)
         first = next(iter(runs.values()))[1]
+        points = np.vstack([first.ee_position, first.ee_desired, np.zeros((1, 3))])
+        reach = float(np.max(np.linalg.norm(points, axis=1)))
+        spacing = max(0.6, 1.6 * reach)
+        toward_camera, side = viewing_axes(first.ee_desired)
         # Centre the scene on the origin (see ArmViewer.frame_camera).
-        low, high = first.ee_position.min(axis=0), first.ee_position.max(axis=0)
-        center = 0.5 * (np.minimum(low, 0.0) + np.maximum(high, 0.0))
+        center = 0.5 * (points.min(axis=0) + points.max(axis=0))
         count = len(runs)
         for i, (name, (model, result)) in enumerate(runs.items()):
-            shift = (i - (count - 1) / 2) * spacing
-            viewer.add_run(name, model, result, offset=[shift, 0, 0] - center)
+            shift = (i - (count - 1) / 2) * spacing * side
+            viewer.add_run(
+                name, model, result, offset=shift - center, facing=toward_camera
+            )
         viewer.vis["/Grid"].set_transform(mtf.translation_matrix(-center))
         viewer.vis["/Axes"].set_property("visible", False)
         width = spacing * (count - 1) + 2 * reach
-        viewer.frame_camera(distance=0.55 * width + 0.3)
+        viewer.frame_camera(toward_camera, distance=0.5 * width + 0.3)
         viewer.animate()
     except Exception:
         viewer.close()
