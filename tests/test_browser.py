@@ -144,3 +144,41 @@ class TestBrowser:
             png = page.screenshot()
         with pytest.raises(AssertionError, match="arm not drawn"):
             assert_arms_drawn(png, ["ppsmc"])
+
+
+def test_mesh_arm_is_drawn(page, tmp_path):
+    """A UR5 run shows the robot's meshes (many non-background pixels) and its
+    coloured end-effector marker."""
+    import dataclasses
+
+    import numpy as np
+    from PIL import Image
+
+    from toolkit.scenario import (
+        desired_trajectory,
+        initial_state,
+        load_robot,
+        robot_scenario,
+    )
+
+    from viewer_utils import colour_mask
+
+    scenario = dataclasses.replace(robot_scenario("ur5"), duration=0.5)
+    model = load_robot(scenario)
+    ref = desired_trajectory(model, scenario)
+    q0, v0 = initial_state(model, scenario, ref)
+    result = run(
+        model, make_controller("ppsmc", model), scenario, ref, q0=q0, v0=v0
+    ).result
+    viewer = show_runs({"ppsmc": (model, result)})
+    try:
+        page.goto(viewer.url)
+        page.wait_for_function(READY, polling=100, timeout=60000)
+        png = frame_at(page, 0.0)
+    finally:
+        viewer.close()
+    keep("viewer_ur5.png", png)
+    image = np.asarray(Image.open(__import__("io").BytesIO(png)).convert("RGB"), float)
+    dark = (image.max(axis=2) < 120).sum()  # mesh shading; the background is light
+    assert dark > 2000, f"only {dark} dark pixels: meshes not drawn"
+    assert colour_mask(png, COLORS["ppsmc"]).sum() > 30

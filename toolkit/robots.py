@@ -57,7 +57,7 @@ PRESETS: dict[str, RobotPreset] = {
         ("gripper_left_joint",),
     ),
     "ur5_gripper": RobotPreset("tool0", _UR_POSTURE),
-    "asr_twodof": RobotPreset("Tip", (0.0, -1.6), gains=("ppsmc.psi0=0.8",)),
+    "asr_twodof": RobotPreset("Tip", (0.0, -1.6), gains=("ppsmc.psi0=1.2",)),
     "ur3": RobotPreset("tool0", _UR_POSTURE),
     "ur5": RobotPreset("tool0", _UR_POSTURE),
     "ur10": RobotPreset("tool0", _UR_POSTURE),

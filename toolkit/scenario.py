@@ -324,7 +324,7 @@ def robot_scenario(
     center = model.frame_position(posture, source.frame)
     pin.forwardKinematics(model.model, model.data, posture)
     base = model.data.oMi[1].translation
-    radius = min(radius, 0.25 * float(np.linalg.norm(center - base)))
+    radius = min(radius, 0.3 * float(np.linalg.norm(center - base)))
     u_jac, sigma, _ = np.linalg.svd(model.frame_jacobian(posture, source.frame))
     circle = Circle(center=center, radius=radius, frequency=frequency)
     if np.sum(sigma > 1e-3) == 2:  # planar arm: the circle in its motion plane

@@ -235,6 +235,9 @@ class ArmViewer:
         )
         anchor = path.mean(axis=0) if path is not None else np.zeros(3)
         top = path[:, 2].max() if path is not None else 0.5
+        # Above the robot too: its geometry origins at the start, plus margin.
+        origins = [m.translation[2] for m in viz.visual_data.oMg]
+        top = max([top, *origins]) + 0.05
         label = root["label"]
         label.set_object(
             mg.Box([0.2, 0.001, 0.05]),
@@ -243,7 +246,7 @@ class ArmViewer:
         # Turn the label's -y face toward the camera.
         yaw = np.arctan2(facing[0], -facing[1])
         label.set_transform(
-            mtf.translation_matrix([anchor[0], anchor[1], top + 0.08])
+            mtf.translation_matrix([0.5 * anchor[0], 0.5 * anchor[1], top + 0.1])
             @ mtf.rotation_matrix(yaw, [0.0, 0.0, 1.0])
         )
         self._arms.append((name, viz, result))
