@@ -3,7 +3,8 @@ import pytest
 import yourdfpy
 
 from toolkit.exceptions import InvalidParameter
-from toolkit.planar_arm import main, planar_arm_urdf, planar_arm_urdf_string
+from toolkit.make_urdf import main
+from toolkit.planar_arm import planar_arm_urdf, planar_arm_urdf_string
 from toolkit.scenario import URDF_DIR
 
 import closed_form as cf
@@ -17,7 +18,7 @@ class TestPlanarArm:
         assert COMMITTED.read_text() == planar_arm_urdf_string()
 
     def test_command_regenerates(self, tmp_path):
-        """`python -m toolkit.planar_arm PATH` writes the committed file."""
+        """`python -m toolkit.make_urdf PATH` writes the committed file."""
         out = tmp_path / "arm.urdf"
         main([str(out)])
         assert out.read_text() == COMMITTED.read_text()

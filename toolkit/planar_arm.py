@@ -9,15 +9,13 @@ assumes.
 
 Regenerate the committed paper arm with::
 
-    python -m toolkit.planar_arm urdf/planar_2dof.urdf
+    python -m toolkit.make_urdf urdf/planar_2dof.urdf
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 import yourdfpy
@@ -181,34 +179,3 @@ def planar_arm_urdf_string(**kwargs) -> str:
     tree = planar_arm_urdf(**kwargs).write_xml()
     text = etree.tostring(tree, pretty_print=True, encoding="unicode")
     return '<?xml version="1.0"?>\n' + text.rstrip("\n") + "\n"
-
-
-def main(argv: Sequence[str] | None = None) -> None:
-    """Write the paper's Table 1 arm (or another one) to a URDF file."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("output", type=Path, help="URDF file to write")
-    parser.add_argument(
-        "--lengths",
-        type=float,
-        nargs="+",
-        default=PAPER_LINK_LENGTHS,
-        help="link lengths [m]",
-    )
-    parser.add_argument(
-        "--masses",
-        type=float,
-        nargs="+",
-        default=PAPER_LINK_MASSES,
-        help="link masses [kg]",
-    )
-    parser.add_argument("--name", default="planar_2dof")
-    args = parser.parse_args(argv)
-    text = planar_arm_urdf_string(
-        lengths=args.lengths, masses=args.masses, name=args.name
-    )
-    args.output.write_text(text)
-    print(f"wrote {args.output}")
-
-
-if __name__ == "__main__":
-    main()
