@@ -10,22 +10,30 @@ import sys
 from pathlib import Path
 
 from toolkit.exceptions import ToolkitError
+from toolkit.options import with_conditions
 from toolkit.overrides import apply_overrides
 from toolkit.report import format_table, study_document
 from toolkit.scenario import (
+    ALL_CONTROLLERS,
     CONTROLLERS,
     desired_trajectory,
     initial_state,
     load_robot,
     robot_scenario,
     run,
+    run_conditions,
 )
 
 
 def parse_args(argv=None) -> argparse.Namespace:
     """Command line of the example (a contract: extend, never rename)."""
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--ctrl", default="ppsmc", choices=[*CONTROLLERS, "all"])
+    parser.add_argument(
+        "--ctrl",
+        default="ppsmc",
+        choices=[*ALL_CONTROLLERS, "all"],
+        help="a controller, or all = the paper's smc, ftsmc, ppsmc",
+    )
     parser.add_argument(
         "--robot",
         default="planar_2dof",
@@ -50,6 +58,17 @@ def parse_args(argv=None) -> argparse.Namespace:
         metavar="KEY=VALUE",
         help="e.g. ppsmc.psi0=0.25, smc.k2=5,5",
     )
+    parser.add_argument("--disturbance", help="none, paper, or e.g. sin:2,1/0.5/1,0")
+    parser.add_argument(
+        "--mismatch",
+        help="SCALE[,PAYLOAD]: plant masses x SCALE, + PAYLOAD kg at the end effector",
+    )
+    parser.add_argument("--noise", help="STD_Q[,STD_V]: measurement noise [rad, rad/s]")
+    parser.add_argument(
+        "--saturate", action="store_true", help="saturate at the URDF effort limits"
+    )
+    parser.add_argument("--torque-limit", help="saturate at LIMIT[,...] N m")
+    parser.add_argument("--seed", type=int, help="seed of the measurement noise")
     parser.add_argument("--json", type=Path, help="write the results here")
     parser.add_argument("--plots", type=Path, help="write PNG figures to this folder")
     parser.add_argument("--no-viewer", action="store_true", help="skip meshcat")
@@ -74,16 +93,26 @@ def main(argv=None) -> int:
             dt=args.dt,
             substeps=args.substeps,
         )
-        groups = {name: gains() for name, (_, gains) in CONTROLLERS.items()}
+        scenario = with_conditions(
+            scenario,
+            args.disturbance,
+            args.mismatch,
+            args.noise,
+            args.saturate,
+            args.torque_limit,
+            args.seed,
+        )
+        groups = {name: gains() for name, (_, gains) in ALL_CONTROLLERS.items()}
         groups = apply_overrides(
             {**groups, "circle": scenario.circle, "scenario": scenario},
             [*scenario.gain_defaults, *args.overrides],
         )
         scenario = dataclasses.replace(groups["scenario"], circle=groups["circle"])
         model = load_robot(scenario)
-        controllers = {n: CONTROLLERS[n][0](model, groups[n]) for n in names}
+        controllers = {n: ALL_CONTROLLERS[n][0](model, groups[n]) for n in names}
         reference = desired_trajectory(model, scenario)
         q0, v0 = initial_state(model, scenario, reference)
+        conditions = run_conditions(model, scenario, q0)
         for controller in controllers.values():
             controller.check_initial_state(
                 controller.error(q0, reference.q[0]), v0 - reference.v[0]
@@ -93,7 +122,9 @@ def main(argv=None) -> int:
         return 2
     runs = {}
     for name, controller in controllers.items():
-        runs[name] = run(model, controller, scenario, reference, q0=q0, v0=v0)
+        runs[name] = run(
+            model, controller, scenario, reference, q0=q0, v0=v0, conditions=conditions
+        )
         if runs[name].result.diverged:
             print(f"{name}: {runs[name].result.divergence}", file=sys.stderr)
     print(

@@ -150,7 +150,7 @@ class TestCircleTrackingCLI:
         assert proc.returncode == 2
         assert proc.stderr.startswith(
             "error: unknown --set key 'smc.k9'; valid keys: "
-            "smc.lam, smc.k1, smc.k2, ftsmc.alpha"
+            "smc.lam, smc.k1, smc.k2, smc.switching, smc.phi, ftsmc.alpha"
         )
 
     def test_unreachable_circle(self):

@@ -15,7 +15,25 @@ import numpy as np
 from .exceptions import InvalidParameter
 
 #: Scenario fields that ``--set scenario.FIELD`` may change.
-SCENARIO_FIELDS = ("q0", "v0", "duration", "dt", "substeps", "posture", "start_offset")
+SCENARIO_FIELDS = (
+    "q0",
+    "v0",
+    "duration",
+    "dt",
+    "substeps",
+    "posture",
+    "start_offset",
+    "disturbance",
+    "mass_scale",
+    "payload",
+    "noise_q",
+    "noise_v",
+    "seed",
+    "torque_limit",
+    "saturate",
+    "friction_viscous",
+    "friction_coulomb",
+)
 
 
 def valid_keys(groups: Mapping[str, object]) -> list[str]:
@@ -36,6 +54,8 @@ def _parse(text: str, current, key: str):
     try:
         if isinstance(current, bool):
             raise ValueError
+        if isinstance(current, str):
+            return text
         if isinstance(current, int):
             return int(text)
         if isinstance(current, float):

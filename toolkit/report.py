@@ -86,6 +86,21 @@ def study_document(
                 "q0": scenario.q0 if q0 is None else q0,
                 "v0": scenario.v0 if v0 is None else v0,
                 "axes": scenario.axes,
+                "conditions": {
+                    name: getattr(scenario, name)
+                    for name in (
+                        "disturbance",
+                        "mass_scale",
+                        "payload",
+                        "noise_q",
+                        "noise_v",
+                        "seed",
+                        "torque_limit",
+                        "saturate",
+                        "friction_viscous",
+                        "friction_coulomb",
+                    )
+                },
                 "circle": {
                     "center": circle.center,
                     "radius": circle.radius,

@@ -15,24 +15,48 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .controllers import FTSMC, PPSMC, SMC, Controller, FTSMCGains, PPSMCGains, SMCGains
+from .controllers import (
+    FTSMC,
+    NFTSMC,
+    PPSMC,
+    SMC,
+    ComputedTorque,
+    ComputedTorqueGains,
+    Controller,
+    FTSMCGains,
+    NFTSMCGains,
+    PPSMCGains,
+    RobustPPSMC,
+    RobustPPSMCGains,
+    SMCGains,
+)
 from .exceptions import InvalidParameter, UnreachableTarget
 from .inverse_kinematics import JointTrajectory, solve_position_ik, track_circle
 from .metrics import TrackingMetrics, tracking_metrics
 from .model import PinocchioModel, RobotModel
 from .planar_arm import END_EFFECTOR_FRAME
-from .simulation import Disturbance, SimulationResult, simulate
+from .simulation import Disturbance, MeasurementNoise, SimulationResult, simulate
 from .trajectory import Circle
 
 #: Repository folder holding the generated URDF files.
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 
-#: Controller classes and gains types by command-line name.
+#: The paper's controllers by command-line name (``--ctrl all``).
 CONTROLLERS: dict[str, tuple[type[Controller], type]] = {
     "smc": (SMC, SMCGains),
     "ftsmc": (FTSMC, FTSMCGains),
     "ppsmc": (PPSMC, PPSMCGains),
 }
+
+#: Variants beyond the paper (docs/robustness.md), by command-line name.
+VARIANTS: dict[str, tuple[type[Controller], type]] = {
+    "nftsmc": (NFTSMC, NFTSMCGains),
+    "rppsmc": (RobustPPSMC, RobustPPSMCGains),
+    "ct": (ComputedTorque, ComputedTorqueGains),
+}
+
+#: Every controller by command-line name.
+ALL_CONTROLLERS = {**CONTROLLERS, **VARIANTS}
 
 
 @dataclass(frozen=True)
@@ -60,6 +84,19 @@ class Scenario:
             reference's start, along the circle's (u, w) axes; the paper's
             start is (+0.05, -0.04) m from it.
         gain_defaults: Per-robot gain defaults as ``--set`` assignments.
+        disturbance: Joint-torque disturbance spec (``none``, ``paper``, see
+            :func:`toolkit.disturbances.parse_disturbance`).
+        mass_scale: Plant link masses and inertias over the model's (1.2 =
+            +20 %); the controller keeps the nominal model.
+        payload: Point mass [kg] at the tracked frame, in the plant only.
+        noise_q: Std of Gaussian noise on measured q [rad].
+        noise_v: Std of Gaussian noise on measured q̇ [rad/s].
+        seed: Seed of the measurement noise.
+        torque_limit: Actuator limit(s) [N m]; empty for none (see saturate).
+        saturate: 1 to saturate at the URDF effort limits when no
+            torque_limit is given.
+        friction_viscous: Viscous friction b [N m s/rad], plant only.
+        friction_coulomb: Coulomb friction f_c [N m], plant only.
     """
 
     urdf: Path
@@ -79,6 +116,16 @@ class Scenario:
     posture: tuple[float, ...] | None = None
     start_offset: tuple[float, float] = (0.05, -0.04)
     gain_defaults: tuple[str, ...] = ()
+    disturbance: str = "none"
+    mass_scale: float = 1.0
+    payload: float = 0.0
+    noise_q: float = 0.0
+    noise_v: float = 0.0
+    seed: int = 0
+    torque_limit: tuple[float, ...] = ()
+    saturate: int = 0
+    friction_viscous: float = 0.0
+    friction_coulomb: float = 0.0
 
     def __post_init__(self):
         """Validate the timing."""
@@ -184,7 +231,7 @@ def initial_state(
 
 def make_controller(name: str, model: RobotModel, gains=None) -> Controller:
     """Controller by name ('smc', 'ftsmc', 'ppsmc'), paper gains by default."""
-    cls, gains_cls = CONTROLLERS[name]
+    cls, gains_cls = ALL_CONTROLLERS[name]
     return cls(model, gains if gains is not None else gains_cls())
 
 
@@ -196,21 +243,34 @@ def run(
     disturbance: Disturbance | None = None,
     q0: np.ndarray | None = None,
     v0: np.ndarray | None = None,
+    conditions: Conditions | None = None,
 ) -> Run:
     """Simulate one controller and evaluate it (metrics None if diverged).
 
     The initial state is (q0, v0) when given, else :func:`initial_state`.
+    ``conditions`` (see :func:`run_conditions`) give the plant and its
+    disturbance, saturation and noise; ``disturbance`` alone is a shortcut.
     """
     if q0 is None or v0 is None:
         q0, v0 = initial_state(model, scenario, reference)
+    plant, limit, noise = model, None, None
+    if conditions is not None:
+        plant, limit, noise = (
+            conditions.plant,
+            conditions.torque_limit,
+            conditions.noise,
+        )
+        disturbance = disturbance or conditions.disturbance
     result = simulate(
-        model,
+        plant,
         controller,
         reference,
         q0,
         v0,
         substeps=scenario.substeps,
         disturbance=disturbance,
+        torque_limit=limit,
+        noise=noise,
     )
     metrics = None
     if not result.diverged:
@@ -345,3 +405,56 @@ def robot_scenario(
         start_offset=(0.5 * radius, -0.4 * radius),
         gain_defaults=source.gains,
     )
+
+
+@dataclass
+class Conditions:
+    """What the plant does differently from the nominal model, for simulate()."""
+
+    plant: RobotModel
+    disturbance: Disturbance | None
+    torque_limit: np.ndarray | None
+    noise: MeasurementNoise | None
+
+
+def run_conditions(model: PinocchioModel, scenario: Scenario, q0) -> Conditions:
+    """Plant, disturbance, saturation and noise of a scenario (all off by default).
+
+    The ``paper`` disturbance is scaled per joint so that another arm feels
+    the paper arm's acceleration-level disturbance
+    (:func:`toolkit.disturbances.paper_scale`).
+
+    Raises:
+        InvalidParameter: for a bad spec or value.
+    """
+    from .disturbances import paper_scale, parse_disturbance
+    from .plant import Friction, FrictionPlant, mismatched_model
+
+    plant = model
+    if scenario.mass_scale != 1.0 or scenario.payload != 0.0:
+        plant = mismatched_model(
+            model, scenario.mass_scale, scenario.payload, scenario.frame
+        )
+    if scenario.friction_viscous or scenario.friction_coulomb:
+        plant = FrictionPlant(
+            plant, Friction(scenario.friction_viscous, scenario.friction_coulomb)
+        )
+    scale = None
+    if scenario.disturbance == "paper" and scenario.robot != "planar_2dof":
+        paper = paper_scenario()
+        paper_model = load_robot(paper)
+        scale = paper_scale(model, q0, paper_model, np.array(paper.q0))
+    disturbance = parse_disturbance(scenario.disturbance, model.nv, scale)
+    limit = None
+    if len(scenario.torque_limit):
+        limit = np.broadcast_to(np.array(scenario.torque_limit, float), (model.nv,))
+        if np.any(limit <= 0):
+            raise InvalidParameter(
+                f"torque_limit must be positive, got {list(scenario.torque_limit)}"
+            )
+    elif scenario.saturate:
+        limit = model.effort_limits
+    noise = None
+    if scenario.noise_q or scenario.noise_v:
+        noise = MeasurementNoise(scenario.noise_q, scenario.noise_v, scenario.seed)
+    return Conditions(plant, disturbance, limit, noise)

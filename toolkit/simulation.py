@@ -9,6 +9,7 @@ fixed step is also what a real digital controller does.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -24,6 +25,38 @@ Disturbance = Callable[[float], np.ndarray]
 
 #: Joint speed [rad/s] beyond which a run counts as diverged.
 MAX_SPEED = 1e4
+
+
+@dataclass(frozen=True)
+class MeasurementNoise:
+    """Gaussian noise on the controller's measurements of q and q̇.
+
+    Attributes:
+        std_q: Standard deviation on every joint position [rad].
+        std_v: Standard deviation on every joint velocity [rad/s].
+        seed: Seed of the generator: the same seed gives the same noise.
+    """
+
+    std_q: float = 0.0
+    std_v: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self):
+        """Validate: non-negative deviations."""
+        for name in ("std_q", "std_v"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise InvalidParameter(
+                    f"MeasurementNoise.{name} must be >= 0, got {value}"
+                )
+
+    def samples(self, count: int, nv: int) -> tuple[np.ndarray, np.ndarray]:
+        """Noise on q and q̇ for ``count`` instants, each (count, nv)."""
+        rng = np.random.default_rng(self.seed)
+        return (
+            rng.normal(0.0, self.std_q, (count, nv)),
+            rng.normal(0.0, self.std_v, (count, nv)),
+        )
 
 
 @dataclass
@@ -126,6 +159,8 @@ def simulate(
     v0: np.ndarray,
     substeps: int = 1,
     disturbance: Disturbance | None = None,
+    torque_limit: np.ndarray | None = None,
+    noise: MeasurementNoise | None = None,
 ) -> SimulationResult:
     """Run the closed loop over the reference's sample times.
 
@@ -138,6 +173,11 @@ def simulate(
         substeps: RK4 steps per control period (>= 1).
         disturbance: Optional d(t), added to the held torque at the start of
             each RK4 step (held over that step).
+        torque_limit: Actuator saturation |tau_i| <= limit_i [N m], shape
+            (nv,), applied to the controller's output (the logged torque is
+            the applied one); None for ideal actuators.
+        noise: Measurement noise seen by the controller (the plant and the
+            metrics use the true state); None for perfect sensors.
 
     Returns:
         The time series; a diverged run is returned (not raised) with its
@@ -182,10 +222,29 @@ def simulate(
     limit_sq = MAX_SPEED**2
     divergence = bound = None
     logged = 0
+    if noise is not None:
+        noise_q, noise_v = noise.samples(count, nv)
+        shift = (
+            (lambda q, dq: q + dq)
+            if getattr(plant, "is_vector_space", False)
+            else plant.integrate
+        )
+    limit = (
+        None
+        if torque_limit is None
+        else np.broadcast_to(np.asarray(torque_limit, dtype=float), (nv,))
+    )
     try:
         for k in range(count):
             tk = times[k]
-            tau, s, bound = compute(tk, q, v, qd[k], vd[k], ad[k])
+            if noise is None:
+                tau, s, bound = compute(tk, q, v, qd[k], vd[k], ad[k])
+            else:
+                tau, s, bound = compute(
+                    tk, shift(q, noise_q[k]), v + noise_v[k], qd[k], vd[k], ad[k]
+                )
+            if limit is not None:
+                tau = np.clip(tau, -limit, limit)
             q_log[k] = q
             v_log[k] = v
             tau_log[k] = tau

@@ -15,6 +15,25 @@ SwitchingFunction = Callable[[np.ndarray], np.ndarray]
 #: The paper's switching law, sign(s).
 sign: SwitchingFunction = np.sign
 
+#: Names of the switching laws :func:`switching_function` builds.
+SWITCHING_LAWS = ("sign", "sat", "tanh")
+
+
+def switching_function(kind: str = "sign", phi=0.05) -> SwitchingFunction:
+    r"""Switching law by name: ``sign``, ``sat`` (sat(s/φ)) or ``tanh`` (tanh(s/φ)).
+
+    The boundary layers trade a residual error of order φ (in units of s)
+    for a continuous control. ``phi`` may be a scalar or per joint.
+    """
+    if kind == "sign":
+        return sign
+    inv_phi = 1.0 / np.asarray(phi, dtype=float)
+    if kind == "sat":
+        return lambda s: np.clip(s * inv_phi, -1.0, 1.0)
+    if kind == "tanh":
+        return lambda s: np.tanh(s * inv_phi)
+    raise ValueError(f"unknown switching law {kind!r}")
+
 
 def linear_surface(e: np.ndarray, de: np.ndarray, lam: np.ndarray) -> np.ndarray:
     r"""Linear sliding variable :math:`s = \dot e + \lambda e` (eq. 26)."""

@@ -18,7 +18,7 @@ import numpy.typing as npt
 
 from ..exceptions import DimensionMismatch, InvalidGains
 from ..model import RobotModel
-from ..sliding_surfaces import SwitchingFunction, sign
+from ..sliding_surfaces import SwitchingFunction, switching_function
 
 
 class ControlOutput(NamedTuple):
@@ -61,6 +61,18 @@ def positive_scalar(value: float, owner: str, name: str) -> float:
     return number
 
 
+def check_switching(gains, owner: str) -> None:
+    """Validate and freeze the ``switching``/``phi`` fields of a gains object."""
+    from ..sliding_surfaces import SWITCHING_LAWS
+
+    if gains.switching not in SWITCHING_LAWS:
+        raise InvalidGains(
+            f"{owner}.switching must be one of {', '.join(SWITCHING_LAWS)}, got "
+            f"{gains.switching!r}"
+        )
+    object.__setattr__(gains, "phi", gain_vector(gains.phi, owner, "phi"))
+
+
 def per_joint(gain: np.ndarray, nv: int, owner: str, name: str) -> np.ndarray:
     """Broadcast a gain of length 1 or nv to shape (nv,).
 
@@ -83,7 +95,8 @@ class Controller(abc.ABC):
     Args:
         model: Model the controller uses (need not be the plant's).
         gains: Frozen gains object of the concrete controller.
-        switching: Switching law applied to s (default: sign, as the paper).
+        switching: Switching law applied to s; default: the one the gains
+            name (``sign``, as the paper, unless ``switching``/``phi`` are set).
     """
 
     #: Short name used in tables and on the command line.
@@ -93,11 +106,16 @@ class Controller(abc.ABC):
         self,
         model: RobotModel,
         gains,
-        switching: SwitchingFunction = sign,
+        switching: SwitchingFunction | None = None,
     ):
         """Bind the gains to the model's dimension."""
         self.model = model
         self.gains = gains
+        if switching is None:
+            kind = getattr(gains, "switching", "sign")
+            phi = getattr(gains, "phi", 0.05)
+            phi = phi if np.size(phi) <= 1 else per_joint(phi, model.nv, "gains", "phi")
+            switching = switching_function(kind, phi)
         self.switching = switching
         self._inverse_dynamics = model.inverse_dynamics
         self._vector_space = bool(getattr(model, "is_vector_space", False))

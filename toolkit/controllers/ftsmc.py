@@ -19,7 +19,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import InvalidGains
-from .controller import Controller, gain_vector, per_joint, positive_scalar
+from .controller import (
+    Controller,
+    check_switching,
+    gain_vector,
+    per_joint,
+    positive_scalar,
+)
 
 
 @dataclass(frozen=True)
@@ -35,6 +41,8 @@ class FTSMCGains:
         k4: Switching gain in [rad/s^2].
         guard: Error ε [rad] below which |e|^(a/b-1) is frozen at
             ε^(a/b-1) (not in the paper, which leaves it singular).
+        switching: Switching law: ``sign`` (paper), ``sat`` or ``tanh``.
+        phi: Boundary-layer width of ``sat``/``tanh``, in units of s.
     """
 
     alpha: np.ndarray = 10.0
@@ -44,9 +52,12 @@ class FTSMCGains:
     k3: np.ndarray = 5.0
     k4: np.ndarray = 5.0
     guard: float = 1e-6
+    switching: str = "sign"
+    phi: np.ndarray = 0.05
 
     def __post_init__(self):
         """Validate: positive gains, a < b positive odd integers."""
+        check_switching(self, "FTSMCGains")
         for name in ("alpha", "beta", "k3", "k4"):
             object.__setattr__(
                 self, name, gain_vector(getattr(self, name), "FTSMCGains", name)

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..exceptions import InitialConditionError, InvalidGains, SimulationDiverged
 from ..prescribed_performance import performance_envelope
-from .controller import Controller, gain_vector, per_joint
+from .controller import Controller, check_switching, gain_vector, per_joint
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,8 @@ class PPSMCGains:
         c: Surface slope in [1/s].
         k5: Proportional reaching gain in [1/s].
         k6: Switching gain in [1/s^2] (s is dimensionless per second).
+        switching: Switching law: ``sign`` (paper), ``sat`` or ``tanh``.
+        phi: Boundary-layer width of ``sat``/``tanh``, in units of s.
     """
 
     psi0: np.ndarray = 0.3
@@ -46,9 +48,12 @@ class PPSMCGains:
     c: np.ndarray = 100.0
     k5: np.ndarray = 10.0
     k6: np.ndarray = 20.0
+    switching: str = "sign"
+    phi: np.ndarray = 0.05
 
     def __post_init__(self):
         """Validate: ψ0 > ψ∞ > 0, 0 < δ < 1, μ, c, k5, k6 positive."""
+        check_switching(self, "PPSMCGains")
         for name in ("psi0", "psi_inf", "delta", "mu", "c", "k5", "k6"):
             object.__setattr__(
                 self, name, gain_vector(getattr(self, name), "PPSMCGains", name)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sliding_surfaces import linear_surface
-from .controller import Controller, gain_vector, per_joint
+from .controller import Controller, check_switching, gain_vector, per_joint
 
 
 @dataclass(frozen=True)
@@ -30,14 +30,19 @@ class SMCGains:
         lam: Surface slope λ in [1/s].
         k1: Proportional reaching gain in [1/s].
         k2: Switching gain in [rad/s^2].
+        switching: Switching law: ``sign`` (paper), ``sat`` or ``tanh``.
+        phi: Boundary-layer width of ``sat``/``tanh``, in units of s.
     """
 
     lam: np.ndarray = 10.0
     k1: np.ndarray = 5.0
     k2: np.ndarray = 5.0
+    switching: str = "sign"
+    phi: np.ndarray = 0.05
 
     def __post_init__(self):
         """Validate: every gain positive."""
+        check_switching(self, "SMCGains")
         for name in ("lam", "k1", "k2"):
             object.__setattr__(
                 self, name, gain_vector(getattr(self, name), "SMCGains", name)
