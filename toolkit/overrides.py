@@ -13,6 +13,7 @@ from collections.abc import Iterable, Mapping
 import numpy as np
 
 from .exceptions import InvalidParameter
+from .scenario import CONDITION_FIELDS
 
 #: Scenario fields that ``--set scenario.FIELD`` may change.
 SCENARIO_FIELDS = (
@@ -23,16 +24,7 @@ SCENARIO_FIELDS = (
     "substeps",
     "posture",
     "start_offset",
-    "disturbance",
-    "mass_scale",
-    "payload",
-    "noise_q",
-    "noise_v",
-    "seed",
-    "torque_limit",
-    "saturate",
-    "friction_viscous",
-    "friction_coulomb",
+    *CONDITION_FIELDS,
 )
 
 

@@ -8,7 +8,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .scenario import Run, Scenario
+from .scenario import CONDITION_FIELDS, Run, Scenario
 
 #: The paper's Table 3 (RMSE and max error, units m and rad), by controller.
 PAPER_TABLE3 = {
@@ -87,19 +87,7 @@ def study_document(
                 "v0": scenario.v0 if v0 is None else v0,
                 "axes": scenario.axes,
                 "conditions": {
-                    name: getattr(scenario, name)
-                    for name in (
-                        "disturbance",
-                        "mass_scale",
-                        "payload",
-                        "noise_q",
-                        "noise_v",
-                        "seed",
-                        "torque_limit",
-                        "saturate",
-                        "friction_viscous",
-                        "friction_coulomb",
-                    )
+                    name: getattr(scenario, name) for name in CONDITION_FIELDS
                 },
                 "circle": {
                     "center": circle.center,

@@ -407,6 +407,21 @@ def robot_scenario(
     )
 
 
+#: Scenario fields describing the robustness conditions (all off by default).
+CONDITION_FIELDS = (
+    "disturbance",
+    "mass_scale",
+    "payload",
+    "noise_q",
+    "noise_v",
+    "seed",
+    "torque_limit",
+    "saturate",
+    "friction_viscous",
+    "friction_coulomb",
+)
+
+
 @dataclass
 class Conditions:
     """What the plant does differently from the nominal model, for simulate()."""

@@ -61,6 +61,20 @@ def positive_scalar(value: float, owner: str, name: str) -> float:
     return number
 
 
+def odd_integer(value, owner: str, name: str) -> int:
+    """Validated positive odd integer (FTSMC's a, b; NFTSMC's p, q)."""
+    if (
+        isinstance(value, bool)
+        or not float(value).is_integer()
+        or value <= 0
+        or int(value) % 2 == 0
+    ):
+        raise InvalidGains(
+            f"{owner}.{name} must be a positive odd integer, got {value}"
+        )
+    return int(value)
+
+
 def check_switching(gains, owner: str) -> None:
     """Validate and freeze the ``switching``/``phi`` fields of a gains object."""
     from ..sliding_surfaces import SWITCHING_LAWS

@@ -23,6 +23,7 @@ from .controller import (
     Controller,
     check_switching,
     gain_vector,
+    odd_integer,
     per_joint,
     positive_scalar,
 )
@@ -63,17 +64,9 @@ class FTSMCGains:
                 self, name, gain_vector(getattr(self, name), "FTSMCGains", name)
             )
         for name in ("a", "b"):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not float(value).is_integer()
-                or value <= 0
-                or int(value) % 2 == 0
-            ):
-                raise InvalidGains(
-                    f"FTSMCGains.{name} must be a positive odd integer, got {value}"
-                )
-            object.__setattr__(self, name, int(value))
+            object.__setattr__(
+                self, name, odd_integer(getattr(self, name), "FTSMCGains", name)
+            )
         if not self.a < self.b:
             raise InvalidGains(
                 f"FTSMCGains needs a < b, got a = {self.a}, b = {self.b}"

@@ -27,7 +27,13 @@ import numpy as np
 
 from ..exceptions import InvalidGains
 from ..sliding_surfaces import odd_power
-from .controller import Controller, check_switching, gain_vector, per_joint
+from .controller import (
+    Controller,
+    check_switching,
+    gain_vector,
+    odd_integer,
+    per_joint,
+)
 
 
 @dataclass(frozen=True)
@@ -60,17 +66,9 @@ class NFTSMCGains:
                 self, name, gain_vector(getattr(self, name), "NFTSMCGains", name)
             )
         for name in ("p", "q"):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not float(value).is_integer()
-                or value <= 0
-                or int(value) % 2 == 0
-            ):
-                raise InvalidGains(
-                    f"NFTSMCGains.{name} must be a positive odd integer, got {value}"
-                )
-            object.__setattr__(self, name, int(value))
+            object.__setattr__(
+                self, name, odd_integer(getattr(self, name), "NFTSMCGains", name)
+            )
         if not 1 < self.p / self.q < 2:
             raise InvalidGains(
                 f"NFTSMCGains needs 1 < p/q < 2, got p = {self.p}, q = {self.q}"
