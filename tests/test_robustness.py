@@ -280,3 +280,32 @@ class TestCommands:
         assert doc["results"]["disturbance"]["rppsmc"]["diverged"] is False
         assert (tmp_path / "fig12_joint_errors_disturbed.png").exists()
         assert "| disturbance | rppsmc |" in (tmp_path / "robustness.md").read_text()
+
+
+def test_paper_disturbance_scaled_for_other_arms():
+    """On another arm the paper disturbance is scaled by M_ii ratios, so the
+    acceleration it causes matches the 2-DoF case."""
+    import dataclasses
+
+    from toolkit.scenario import (
+        desired_trajectory,
+        initial_state,
+        load_robot,
+        paper_scenario,
+        robot_scenario,
+        run_conditions,
+    )
+
+    scenario = dataclasses.replace(
+        robot_scenario("ur5"), duration=0.1, disturbance="paper"
+    )
+    model = load_robot(scenario)
+    q0, _ = initial_state(model, scenario, desired_trajectory(model, scenario))
+    d = run_conditions(model, scenario, q0).disturbance
+    paper = paper_scenario()
+    paper_model = load_robot(paper)
+    m_paper = np.diag(paper_model.mass_matrix(np.array(paper.q0)))
+    m_arm = np.diag(model.mass_matrix(q0))
+    # At t = 0.5 s the 2-DoF disturbance is (3, 1) N m.
+    expected = np.where(np.arange(6) == 0, 3.0 / m_paper[0], 1.0 / m_paper[1]) * m_arm
+    np.testing.assert_allclose(d(0.5), expected, rtol=1e-12)
