@@ -1,8 +1,13 @@
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from toolkit.controllers.controller import ControlOutput
+from toolkit.inverse_kinematics import JointTrajectory
 from toolkit.model import PinocchioModel
 from toolkit.scenario import desired_trajectory, paper_scenario
 
@@ -33,3 +38,42 @@ def random_states(rng, count=20):
         v = rng.uniform(-3.0, 3.0, 2)
         a = rng.uniform(-5.0, 5.0, 2)
         yield q, v, a
+
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def run_example(script, *args, timeout=300):
+    """Run ``examples/<script>`` with ``args``; stdout/stderr captured as text."""
+    return subprocess.run(
+        [sys.executable, str(EXAMPLES / script), *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        stdin=subprocess.DEVNULL,
+    )
+
+
+def hold(q_d, duration=1.0, dt=1e-3):
+    """Reference that holds the configuration q_d still for ``duration`` [s]."""
+    t = np.arange(round(duration / dt) + 1) * dt
+    zeros = np.zeros((len(t), len(q_d)))
+    return JointTrajectory(t, np.tile(q_d, (len(t), 1)), zeros, zeros.copy())
+
+
+class ConstantTorque:
+    """Test double: applies a fixed torque whatever the state."""
+
+    name = "constant"
+
+    def __init__(self, tau):
+        self.tau = np.asarray(tau, dtype=float)
+
+    def check_initial_state(self, e0, de0):
+        pass
+
+    def error(self, q, q_d):
+        return q - q_d
+
+    def compute(self, t, q, v, q_d, v_d, a_d):
+        return ControlOutput(self.tau, np.zeros_like(self.tau), None)

@@ -3,11 +3,11 @@ import pytest
 
 from toolkit.controllers import FTSMC, PPSMC, SMC, FTSMCGains, PPSMCGains, SMCGains
 from toolkit.exceptions import DimensionMismatch, InitialConditionError, InvalidGains
-from toolkit.inverse_kinematics import JointTrajectory
 from toolkit.model import RobotModel
 from toolkit.simulation import simulate
 from toolkit.sliding_surfaces import fast_terminal_reaching_time
 
+from conftest import hold
 from pendulum import Pendulum
 
 CONTROLLERS = [(SMC, SMCGains), (FTSMC, FTSMCGains), (PPSMC, PPSMCGains)]
@@ -174,20 +174,12 @@ class TestPPSMCInitialBound:
         )
 
 
-def _hold_reference(q_d, duration=1.0, dt=1e-3):
-    t = np.arange(round(duration / dt) + 1) * dt
-    n = len(q_d)
-    return JointTrajectory(
-        t, np.tile(q_d, (len(t), 1)), np.zeros((len(t), n)), np.zeros((len(t), n))
-    )
-
-
 class TestClosedLoop:
     def test_smc_reaching_law(self, model):
         """On the exact model, |s| decays as ṡ = -k1 s - k2 sign(s) until the
         sampling band, and V = ½ sᵀs never increases before it."""
         q0 = np.array([0.9, -0.8])
-        ref = _hold_reference(np.array([1.2, -1.1]))
+        ref = hold(np.array([1.2, -1.1]))
         res = simulate(model, SMC(model, SMCGains()), ref, q0, np.zeros(2))
         s = res.s
         lyap = 0.5 * np.sum(s * s, axis=1)
@@ -205,7 +197,7 @@ class TestClosedLoop:
         """Once near s = 0, |e| falls below 1e-4 within the corrected eq. (37)
         time t_s (plus 50 ms of sampling slack), and stays at 1e-5 after."""
         q0 = np.array([0.9, -0.8])
-        ref = _hold_reference(np.array([1.2, -1.1]), duration=3.0)
+        ref = hold(np.array([1.2, -1.1]), duration=3.0)
         res = simulate(model, FTSMC(model, FTSMCGains()), ref, q0, np.zeros(2))
         e = np.abs(res.q - res.q_d)
         reached = np.flatnonzero(np.abs(res.s).max(axis=1) > 0.02)[-1] + 1

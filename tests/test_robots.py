@@ -1,6 +1,4 @@
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +16,8 @@ from toolkit.scenario import (
     robot_scenario,
     run,
 )
+
+from conftest import run_example
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "circle_tracking.py"
 TOLERANCE_AFTER_2S = 1e-4  # [m] end-effector error verified after 2 s
@@ -124,23 +124,17 @@ class TestUserURDF:
         path = tmp_path / "arm3.urdf"
         path.write_text(ARM3)
         out = tmp_path / "arm3.json"
-        proc = subprocess.run(
-            [
-                sys.executable,
-                str(EXAMPLE),
-                "--robot",
-                str(path),
-                "--ctrl",
-                "all",
-                "--duration",
-                "3",
-                "--no-viewer",
-                "--json",
-                str(out),
-            ],
-            capture_output=True,
-            text=True,
-            timeout=300,
+        proc = run_example(
+            "circle_tracking.py",
+            "--robot",
+            str(path),
+            "--ctrl",
+            "all",
+            "--duration",
+            "3",
+            "--no-viewer",
+            "--json",
+            str(out),
         )
         assert proc.returncode == 0, proc.stderr
         doc = json.loads(out.read_text())
@@ -253,21 +247,15 @@ class TestErrors:
     def test_ppsmc_bound_suggests_psi0(self):
         """A 3-D arm whose start is outside PPSMC's bound gets the joint and a
         psi0 that works."""
-        proc = subprocess.run(
-            [
-                sys.executable,
-                str(EXAMPLE),
-                "--robot",
-                "ur5",
-                "--duration",
-                "1",
-                "--no-viewer",
-                "--set",
-                "ppsmc.psi0=0.1",
-            ],
-            capture_output=True,
-            text=True,
-            timeout=300,
+        proc = run_example(
+            "circle_tracking.py",
+            "--robot",
+            "ur5",
+            "--duration",
+            "1",
+            "--no-viewer",
+            "--set",
+            "ppsmc.psi0=0.1",
         )
         assert proc.returncode == 2
         assert proc.stderr.strip() == (
@@ -290,12 +278,7 @@ class TestErrors:
     )
     def test_cli_errors(self, args, start):
         """Each robot error is one line on stderr with exit status 2."""
-        proc = subprocess.run(
-            [sys.executable, str(EXAMPLE), *args, "--no-viewer"],
-            capture_output=True,
-            text=True,
-            timeout=300,
-        )
+        proc = run_example("circle_tracking.py", *args, "--no-viewer")
         assert proc.returncode == 2
         assert proc.stderr.startswith(start)
         assert len(proc.stderr.strip().splitlines()) == 1

@@ -1,6 +1,4 @@
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,17 +17,12 @@ from toolkit.controllers import (
 )
 from toolkit.disturbances import paper_disturbance, parse_disturbance
 from toolkit.exceptions import InvalidGains, InvalidParameter
-from toolkit.inverse_kinematics import JointTrajectory
 from toolkit.plant import Friction, FrictionPlant, mismatched_model
 from toolkit.simulation import MeasurementNoise, simulate
 
+from conftest import ConstantTorque, hold, run_example
+
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def hold(q_d, duration=2.0, dt=1e-3):
-    t = np.arange(round(duration / dt) + 1) * dt
-    zeros = np.zeros((len(t), len(q_d)))
-    return JointTrajectory(t, np.tile(q_d, (len(t), 1)), zeros, zeros.copy())
 
 
 class TestIngredients:
@@ -39,8 +32,10 @@ class TestIngredients:
         q = np.array([1.0, -1.0])
         d = np.array([2.0, -1.0])
         ctrl = SMC(model, SMCGains(switching="sat", phi=0.05))
-        plain = simulate(model, ctrl, hold(q), q, np.zeros(2))
-        pushed = simulate(model, ctrl, hold(q), q, np.zeros(2), disturbance=lambda t: d)
+        plain = simulate(model, ctrl, hold(q, 2.0), q, np.zeros(2))
+        pushed = simulate(
+            model, ctrl, hold(q, 2.0), q, np.zeros(2), disturbance=lambda t: d
+        )
         late = plain.t >= 1.5
         for res, extra in ((plain, 0.0), (pushed, d)):
             tau = res.tau[late].mean(axis=0)
@@ -101,19 +96,7 @@ class TestIngredients:
         plant = FrictionPlant(model, Friction(0.5, 0.0))
         q0 = np.array([0.3, -0.4])
 
-        class Zero:
-            name = "zero"
-
-            def check_initial_state(self, e0, de0):
-                pass
-
-            def error(self, q, q_d):
-                return q - q_d
-
-            def compute(self, t, q, v, q_d, v_d, a_d):
-                return np.zeros(2), np.zeros(2), None
-
-        res = simulate(plant, Zero(), hold(q0, 1.0), q0, np.zeros(2))
+        res = simulate(plant, ConstantTorque([0, 0]), hold(q0), q0, np.zeros(2))
         energy = [
             0.5 * v @ model.mass_matrix(q) @ v
             + pin.computePotentialEnergy(model.model, model.data, q)
@@ -211,23 +194,17 @@ class TestCommands:
     def test_cli_conditions(self, tmp_path):
         """The CLI options reach the run and the JSON."""
         out = tmp_path / "o.json"
-        proc = subprocess.run(
-            [
-                sys.executable,
-                str(ROOT / "examples" / "circle_tracking.py"),
-                "--ctrl",
-                "ppsmc",
-                "--duration",
-                "2",
-                "--disturbance",
-                "paper",
-                "--no-viewer",
-                "--json",
-                str(out),
-            ],
-            capture_output=True,
-            text=True,
-            timeout=300,
+        proc = run_example(
+            "circle_tracking.py",
+            "--ctrl",
+            "ppsmc",
+            "--duration",
+            "2",
+            "--disturbance",
+            "paper",
+            "--no-viewer",
+            "--json",
+            str(out),
         )
         assert proc.returncode == 0, proc.stderr
         doc = json.loads(out.read_text())
@@ -236,18 +213,7 @@ class TestCommands:
 
     def test_cli_bad_mismatch(self):
         """A malformed --mismatch is a one-line error with status 2."""
-        proc = subprocess.run(
-            [
-                sys.executable,
-                str(ROOT / "examples" / "circle_tracking.py"),
-                "--mismatch",
-                "heavy",
-                "--no-viewer",
-            ],
-            capture_output=True,
-            text=True,
-            timeout=300,
-        )
+        proc = run_example("circle_tracking.py", "--mismatch", "heavy", "--no-viewer")
         assert proc.returncode == 2
         assert proc.stderr.strip() == (
             "error: --mismatch heavy: expected 1 or 2 comma-separated numbers"
@@ -255,24 +221,18 @@ class TestCommands:
 
     def test_study_smoke(self, tmp_path):
         """A short study writes its JSON and Markdown table."""
-        proc = subprocess.run(
-            [
-                sys.executable,
-                str(ROOT / "examples" / "robustness_study.py"),
-                "--duration",
-                "1",
-                "--ctrl",
-                "smc",
-                "rppsmc",
-                "--conditions",
-                "nominal",
-                "disturbance",
-                "--out",
-                str(tmp_path),
-            ],
-            capture_output=True,
-            text=True,
-            timeout=300,
+        proc = run_example(
+            "robustness_study.py",
+            "--duration",
+            "1",
+            "--ctrl",
+            "smc",
+            "rppsmc",
+            "--conditions",
+            "nominal",
+            "disturbance",
+            "--out",
+            str(tmp_path),
         )
         assert proc.returncode == 0, proc.stderr
         doc = json.loads((tmp_path / "robustness.json").read_text())

@@ -3,34 +3,10 @@ import pinocchio as pin
 import pytest
 
 from toolkit.controllers import PPSMC, SMC, PPSMCGains, SMCGains
-from toolkit.controllers.controller import ControlOutput
 from toolkit.exceptions import InvalidParameter
-from toolkit.inverse_kinematics import JointTrajectory
 from toolkit.simulation import simulate
 
-
-class ConstantTorque:
-    """Test double: applies a fixed torque whatever the state."""
-
-    name = "constant"
-
-    def __init__(self, tau):
-        self.tau = np.asarray(tau, dtype=float)
-
-    def check_initial_state(self, e0, de0):
-        pass
-
-    def error(self, q, q_d):
-        return q - q_d
-
-    def compute(self, t, q, v, q_d, v_d, a_d):
-        return ControlOutput(self.tau, np.zeros_like(self.tau), None)
-
-
-def hold(q_d, duration=1.0, dt=1e-3):
-    t = np.arange(round(duration / dt) + 1) * dt
-    zeros = np.zeros((len(t), len(q_d)))
-    return JointTrajectory(t, np.tile(q_d, (len(t), 1)), zeros, zeros.copy())
+from conftest import ConstantTorque, hold
 
 
 def energy(model, q, v):
