@@ -150,6 +150,7 @@ def test_mesh_arm_is_drawn(page, tmp_path):
     """A UR5 run shows the robot's meshes (many non-background pixels) and its
     coloured end-effector marker."""
     import dataclasses
+    import io
 
     import numpy as np
     from PIL import Image
@@ -178,7 +179,7 @@ def test_mesh_arm_is_drawn(page, tmp_path):
     finally:
         viewer.close()
     keep("viewer_ur5.png", png)
-    image = np.asarray(Image.open(__import__("io").BytesIO(png)).convert("RGB"), float)
+    image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), float)
     dark = (image.max(axis=2) < 120).sum()  # mesh shading; the background is light
     assert dark > 2000, f"only {dark} dark pixels: meshes not drawn"
     assert colour_mask(png, COLORS["ppsmc"]).sum() > 30

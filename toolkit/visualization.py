@@ -29,6 +29,7 @@ try:
     import meshcat
     import meshcat.geometry as mg
     import meshcat.transformations as mtf
+    import zmq
     from meshcat.animation import Animation
 except ImportError as err:  # pragma: no cover - meshcat is a dependency
     raise ImportError("the viewer needs meshcat: pip install meshcat") from err
@@ -163,7 +164,7 @@ class ArmViewer:
         except Exception:
             stop_server(self._proc)
             raise
-        self.vis.window.zmq_socket.setsockopt(__import__("zmq").RCVTIMEO, 20000)
+        self.vis.window.zmq_socket.setsockopt(zmq.RCVTIMEO, 20000)  # never hang
         self._arms: list[tuple[str, MeshcatVisualizer, SimulationResult]] = []
         self.animation: Animation | None = None
         self.vis["/Background"].set_property("top_color", [1.0, 1.0, 1.0])
@@ -366,7 +367,7 @@ def show_runs(
     return viewer
 
 
-def wait_for_user(viewer: ArmViewer) -> None:
+def wait_for_user() -> None:
     """Serve until Enter or Ctrl+C when stdin is a terminal, else return."""
     if not (sys.stdin is not None and os.isatty(sys.stdin.fileno())):
         return
@@ -393,6 +394,6 @@ def present(
             print(f"wrote {html}")
         if live:
             print(f"meshcat viewer: {viewer.url}", flush=True)
-            wait_for_user(viewer)
+            wait_for_user()
     finally:
         viewer.close()
