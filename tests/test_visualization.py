@@ -202,4 +202,3 @@ class TestLifecycle:
 def test_no_server_leak_at_module_end():
     """No test of this module left a server running."""
     assert not meshcat_servers(), meshcat_servers()
-    assert np.isfinite(1.0)

@@ -84,7 +84,7 @@ class PinocchioModel:
         self.urdf_path: Path | None = None
         self.package_dirs: list[str] = []
         self._full_model, self._lock_ids = model, []
-        # Bound functions: one attribute lookup less on the hot path.
+        # Short names used by the per-step methods.
         self._model, self._data = model, self.data
 
     @classmethod

@@ -180,6 +180,7 @@ class Controller(abc.ABC):
             v_d: Desired velocity in [rad/s], shape (nv,).
             a_d: Desired acceleration in [rad/s^2], shape (nv,).
         """
+        # self.error(q, q_d), inlined: this runs at every control step.
         e = q - q_d if self._vector_space else self.model.difference(q_d, q)
         a, s, bound = self.acceleration(t, e, v - v_d, a_d)
         return ControlOutput(self._inverse_dynamics(q, v, a), s, bound)
