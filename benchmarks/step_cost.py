@@ -19,14 +19,10 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from toolkit.scenario import (
-    CONTROLLERS,
-    desired_trajectory,
-    load_robot,
-    make_controller,
-    paper_scenario,
-)
-from toolkit.simulation import simulate
+from toolkit.control import PAPER_CONTROLLERS
+from toolkit.sim import simulate
+from toolkit.study import make_controller, paper_scenario, prepare
+from toolkit.task import Timing
 
 
 def bare_pinocchio(model, reference, substeps: int, repeats: int) -> float:
@@ -50,25 +46,32 @@ def bare_pinocchio(model, reference, substeps: int, repeats: int) -> float:
 def main() -> None:
     """Print the benchmark table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--substeps", type=int, default=1)
+    parser.add_argument(
+        "--repeats", type=int, default=5, help="timings per figure, best kept"
+    )
+    parser.add_argument(
+        "--substeps", type=int, default=1, help="RK4 steps per control period"
+    )
     args = parser.parse_args()
-    scenario = dataclasses.replace(paper_scenario(), substeps=args.substeps)
-    model = load_robot(scenario)
-    reference = desired_trajectory(model, scenario)
+    scenario = dataclasses.replace(
+        paper_scenario(), timing=Timing(10.0, 1e-3, args.substeps)
+    )
+    experiment = prepare(scenario)
+    model, reference = experiment.model, experiment.reference
     steps = len(reference.t)
     bare = bare_pinocchio(model, reference, args.substeps, args.repeats)
     print(
-        f"paper scenario: {steps} control steps, T = {scenario.duration:g} s, "
-        f"Ts = {scenario.dt:g} s, RK4 x{args.substeps}; best of {args.repeats}"
+        f"paper scenario: {steps} control steps, T = {scenario.timing.duration:g} s, "
+        f"Ts = {scenario.timing.dt:g} s, RK4 x{args.substeps}; "
+        f"best of {args.repeats}"
     )
     print(
         f"bare Pinocchio calls per step (rnea + {4 * args.substeps} aba): "
         f"{bare * 1e6:.2f} us\n"
     )
     print(f"{'controller':<11}{'us/step':>9}{'ratio':>8}{'real-time x':>13}")
-    for name in CONTROLLERS:
-        controller = make_controller(name, model)
+    for name in PAPER_CONTROLLERS:
+        controller = make_controller(experiment, name)
         best = np.inf
         for _ in range(args.repeats):
             start = time.perf_counter()
@@ -76,15 +79,15 @@ def main() -> None:
                 model,
                 controller,
                 reference,
-                np.array(scenario.q0),
-                np.array(scenario.v0),
+                experiment.q0,
+                experiment.v0,
                 substeps=args.substeps,
             )
             best = min(best, time.perf_counter() - start)
         per_step = best / steps
         print(
             f"{name:<11}{per_step * 1e6:>9.2f}{per_step / bare:>8.2f}"
-            f"{scenario.duration / best:>13.1f}"
+            f"{scenario.timing.duration / best:>13.1f}"
         )
 
 

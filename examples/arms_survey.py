@@ -7,22 +7,16 @@ import dataclasses
 
 import numpy as np
 
+from toolkit.control import PAPER_CONTROLLERS
 from toolkit.exceptions import ToolkitError
-from toolkit.overrides import apply_overrides
-from toolkit.scenario import (
-    CONTROLLERS,
-    desired_trajectory,
-    initial_state,
-    load_robot,
-    robot_scenario,
-    run,
-)
+from toolkit.study import make_controller, prepare, robot_scenario, run
+from toolkit.task import Timing
 
 ARMS = [
     "planar_2dof",
-    "ur3",
     "ur5",
     "ur10",
+    "ur3_limited",
     "panda",
     "xarm7",
     "z1",
@@ -35,8 +29,12 @@ ARMS = [
 def main() -> None:
     """One row per arm and controller: what the toolkit reports."""
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--robots", nargs="+", default=ARMS)
-    parser.add_argument("--duration", type=float, default=10.0)
+    parser.add_argument(
+        "--robots", nargs="+", default=ARMS, help="arms to run (default: nine arms)"
+    )
+    parser.add_argument(
+        "--duration", type=float, default=10.0, help="simulated time [s] (default: 10)"
+    )
     args = parser.parse_args()
     print(
         "| arm | nq/nv | frame | ctrl | EE RMSE [m] | EE max error after 2 s [m] "
@@ -45,36 +43,31 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|")
     for robot in args.robots:
         try:
-            scenario = dataclasses.replace(
-                robot_scenario(robot), duration=args.duration
-            )
-            model = load_robot(scenario)
-            reference = desired_trajectory(model, scenario)
-            q0, v0 = initial_state(model, scenario, reference)
+            scenario = robot_scenario(robot)
+            scenario = dataclasses.replace(scenario, timing=Timing(args.duration))
+            experiment = prepare(scenario, len(PAPER_CONTROLLERS))
         except ToolkitError as err:
             print(f"| {robot} | | | | {err} | | | | |")
             continue
-        gains = apply_overrides(
-            {name: g() for name, (_, g) in CONTROLLERS.items()},
-            [a for a in scenario.gain_defaults],
-        )
-        for name, (cls, _) in CONTROLLERS.items():
-            r = run(model, cls(model, gains[name]), scenario, reference, q0=q0, v0=v0)
+        model, frame = experiment.model, scenario.robot.frame
+        for name in PAPER_CONTROLLERS:
+            r = run(experiment, make_controller(experiment, name))
             res, m = r.result, r.metrics
-            if m is None:
+            if m is None or res.ee_position is None or res.ee_desired is None:
+                when = f"at {res.divergence.time:.3f} s" if res.divergence else "?"
                 print(
-                    f"| {robot} | {model.nq}/{model.nv} | {scenario.frame} | {name} "
-                    f"| – | – | – | – | at {res.divergence.time:.3f} s |"
+                    f"| {robot} | {model.nq}/{model.nv} | {frame} | {name} "
+                    f"| – | – | – | – | {when} |"
                 )
                 continue
             err = np.linalg.norm(res.ee_position - res.ee_desired, axis=1)
             rmse = float(np.sqrt(np.mean(err**2)))
-            late = float(err[res.t >= 2.0].max())
+            late = float(err[res.t >= min(2.0, 0.5 * res.t[-1])].max())
             settle = (
                 "never" if m.settling_time_s is None else f"{m.settling_time_s:.3f}"
             )
             print(
-                f"| {robot} | {model.nq}/{model.nv} | {scenario.frame} | {name} "
+                f"| {robot} | {model.nq}/{model.nv} | {frame} | {name} "
                 f"| {rmse:.2e} | {late:.1e} | {settle} "
                 f"| {max(m.peak_torque.values()):.1f} | no |"
             )

@@ -6,15 +6,9 @@ import argparse
 
 import numpy as np
 
-from toolkit.report import PAPER_TABLE3
-from toolkit.scenario import (
-    CONTROLLERS,
-    desired_trajectory,
-    load_robot,
-    make_controller,
-    paper_scenario,
-    run,
-)
+from toolkit.control import PAPER_CONTROLLERS
+from toolkit.study import make_controller, paper_scenario, prepare, run
+from toolkit.study.report import PAPER_TABLE3
 
 
 def main() -> None:
@@ -26,34 +20,31 @@ def main() -> None:
         type=float,
         nargs="+",
         default=[0.0, 0.25, 0.5, 1.0],
-        help="window starts [s]",
+        help="window starts [s] (default: 0 0.25 0.5 1)",
     )
     args = parser.parse_args()
     scenario = paper_scenario()
-    model = load_robot(scenario)
-    reference = desired_trajectory(model, scenario)
-    labels = list(scenario.axes) + [f"q{i + 1}" for i in range(model.nv)]
+    experiment = prepare(scenario, len(PAPER_CONTROLLERS))
+    labels = list(scenario.axes) + [f"q{i + 1}" for i in range(experiment.model.nv)]
     print(
         f"{'ctrl':<6}{'window':>12}"
         + "".join(f"{x:>11}" for x in labels)
         + "   share of sum of squares before t0"
     )
-    for name in CONTROLLERS:
-        r = run(model, make_controller(name, model), scenario, reference)
-        t = r.result.t
+    duration = scenario.timing.duration
+    for name in PAPER_CONTROLLERS:
+        r = run(experiment, make_controller(experiment, name)).result
+        assert r.ee_position is not None and r.ee_desired is not None
         err = np.hstack(
-            [
-                (r.result.ee_position - r.result.ee_desired) @ scenario.projection.T,
-                r.result.q - r.result.q_d,
-            ]
+            [(r.ee_position - r.ee_desired) @ scenario.projection.T, r.q - r.q_d]
         )
         total = np.sum(err**2, axis=0)
         for t0 in args.starts:
-            late = t >= t0
+            late = r.t >= t0
             rmse = np.sqrt(np.mean(err[late] ** 2, axis=0))
             share = np.sum(err[~late] ** 2, axis=0) / total
             print(
-                f"{name:<6}{f'[{t0:g}, {scenario.duration:g}]':>12}"
+                f"{name:<6}{f'[{t0:g}, {duration:g}]':>12}"
                 + "".join(f"{x:>11.2e}" for x in rmse)
                 + "   "
                 + " ".join(f"{x:.4f}" for x in share)

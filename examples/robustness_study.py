@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 from pathlib import Path
 
-from toolkit.report import result_entry
-from toolkit.robustness import (
-    CONDITIONS,
+from toolkit.cli.terminal import fail
+from toolkit.exceptions import ToolkitError
+from toolkit.outputs import check_output_dir, write_text
+from toolkit.study.report import conditions_document, result_entry
+from toolkit.study.robustness import (
+    STUDY_CONDITIONS,
     STUDY_CONTROLLERS,
     markdown_table,
     save_study_figures,
@@ -19,46 +21,69 @@ from toolkit.robustness import (
 )
 
 
-def main() -> None:
-    """Run the study, print the table, write JSON, Markdown and figures."""
+def main() -> int:
+    """Run the study once, print the table, write JSON, Markdown and figures."""
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--duration", type=float, default=10.0, help="[s]")
-    parser.add_argument("--out", type=Path, default=Path("out/robustness"))
-    parser.add_argument("--ctrl", nargs="+", default=list(STUDY_CONTROLLERS))
-    parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS))
-    parser.add_argument("--no-figures", action="store_true")
+    parser.add_argument(
+        "--duration", type=float, default=10.0, help="simulated time [s] (default: 10)"
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out/robustness"),
+        help="output folder (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--ctrl",
+        nargs="+",
+        default=list(STUDY_CONTROLLERS),
+        choices=list(STUDY_CONTROLLERS),
+        help="controllers (default: all six)",
+    )
+    parser.add_argument(
+        "--conditions",
+        nargs="+",
+        default=list(STUDY_CONDITIONS),
+        choices=list(STUDY_CONDITIONS),
+        help="conditions (default: all six)",
+    )
+    parser.add_argument("--no-figures", action="store_true", help="skip the PNGs")
     args = parser.parse_args()
-    args.out.mkdir(parents=True, exist_ok=True)
+    try:
+        check_output_dir(args.out, "--out")
 
-    def progress(i, total, condition, ctrl):
-        print(f"[{i:2d}/{total}] {condition:<12} {ctrl}", file=sys.stderr, flush=True)
+        def progress(i, total, condition, ctrl):
+            print(f"[{i:2d}/{total}] {condition:<12} {ctrl}", file=sys.stderr)
 
-    scenario, runs = study(args.ctrl, args.conditions, args.duration, progress)
-    table = markdown_table(runs) + "\n\n" + switching_table(args.duration)
+        result = study(args.ctrl, args.conditions, args.duration, progress)
+    except ToolkitError as err:
+        return fail(err)
+    table = markdown_table(result) + "\n\n" + switching_table(result)
     print(table)
+    timing = result.scenario.timing
     document = {
         "scenario": {
-            "robot": scenario.robot,
-            "duration_s": scenario.duration,
-            "dt_s": scenario.dt,
+            "robot": result.scenario.robot.name,
+            "duration_s": timing.duration,
+            "dt_s": timing.dt,
         },
         "conditions": {
-            name: dataclasses.asdict(c)
-            for name, c in CONDITIONS.items()
-            if name in args.conditions
+            name: conditions_document(STUDY_CONDITIONS[name])
+            for name in args.conditions
         },
         "results": {
             cond: {ctrl: result_entry(r) for ctrl, r in by_ctrl.items()}
-            for cond, by_ctrl in runs.items()
+            for cond, by_ctrl in result.runs.items()
         },
     }
-    (args.out / "robustness.json").write_text(json.dumps(document, indent=2) + "\n")
-    (args.out / "robustness.md").write_text(table + "\n")
+    write_text(args.out / "robustness.json", json.dumps(document, indent=2) + "\n")
+    write_text(args.out / "robustness.md", table + "\n")
     print(f"\nwrote {args.out / 'robustness.json'} and {args.out / 'robustness.md'}")
     if not args.no_figures:
-        for path in save_study_figures(scenario, runs, args.out, args.duration):
+        for path in save_study_figures(result, args.out):
             print(f"wrote {path}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

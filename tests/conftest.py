@@ -6,10 +6,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from toolkit.controllers.controller import ControlOutput
-from toolkit.inverse_kinematics import JointTrajectory
-from toolkit.model import PinocchioModel
-from toolkit.scenario import desired_trajectory, paper_scenario
+from toolkit.control.controller import Controller, ControlOutput
+from toolkit.control.gains import Gains
+from toolkit.robot.source import load_robot
+from toolkit.study.experiment import desired_trajectory
+from toolkit.study.scenario import paper_scenario
+from toolkit.task.reference import JointTrajectory
 
 
 @pytest.fixture(scope="session")
@@ -19,12 +21,18 @@ def scenario():
 
 @pytest.fixture(scope="session")
 def model(scenario):
-    return PinocchioModel.from_urdf(scenario.urdf)
+    return load_robot(scenario.robot)
 
 
 @pytest.fixture(scope="session")
 def reference(model, scenario):
     return desired_trajectory(model, scenario)
+
+
+@pytest.fixture(scope="session")
+def q0(scenario):
+    """The paper's initial configuration (π/3, -π/3)."""
+    return np.array(scenario.start.q0)
 
 
 @pytest.fixture
@@ -61,19 +69,22 @@ def hold(q_d, duration=1.0, dt=1e-3):
     return JointTrajectory(t, np.tile(q_d, (len(t), 1)), zeros, zeros.copy())
 
 
-class ConstantTorque:
+class ConstantTorque(Controller):
     """Test double: applies a fixed torque whatever the state."""
 
     name = "constant"
+    gains_type = Gains
 
-    def __init__(self, tau):
+    def __init__(self, model, tau):
         self.tau = np.asarray(tau, dtype=float)
+        super().__init__(model, Gains())
 
-    def check_initial_state(self, e0, de0):
+    def _bind(self, nv):
         pass
 
-    def error(self, q, q_d):
-        return q - q_d
+    def acceleration(self, t, e, de, a_d, terms=None):
+        # The torque does not depend on (e, de): compute() applies it as is.
+        raise NotImplementedError("ConstantTorque sets the torque in compute()")
 
-    def compute(self, t, q, v, q_d, v_d, a_d):
+    def compute(self, t, q, v, q_d, v_d, a_d, terms=None):
         return ControlOutput(self.tau, np.zeros_like(self.tau), None)

@@ -10,7 +10,16 @@ class Pendulum:
 
     nq = nv = 1
     joint_names = ["hinge"]
+    coordinate_joints = ["hinge"]
+    frame_names = ["bob"]
     is_vector_space = True
+    lower_limits = np.array([-np.inf])
+    upper_limits = np.array([np.inf])
+    bounded_coordinates = np.array([False])
+    effort_limits = np.array([np.inf])
+
+    def neutral(self):
+        return np.zeros(1)
 
     def mass_matrix(self, q):
         return np.array([[MASS * LENGTH**2]])

@@ -12,10 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from toolkit.scenario import make_controller, run
-from toolkit.visualization import COLORS, ArmViewer, show_runs
+from toolkit.viewer import COLORS, LiveViewer, build_scene, open_live, write_html
 
-from viewer_utils import arm_pixels, frames_differ
+from viewer_utils import arm_pixels, arm_run, frames_differ, paper_runs
 
 CHROMIUM = "/usr/bin/chromium"
 FLAGS = [
@@ -62,11 +61,7 @@ def page():
 
 @pytest.fixture(scope="module")
 def three_runs(model, scenario, reference):
-    ref = reference.head(3001)
-    return {
-        name: (model, run(model, make_controller(name, model), scenario, ref).result)
-        for name in ("smc", "ftsmc", "ppsmc")
-    }
+    return paper_runs(("smc", "ftsmc", "ppsmc"), 3001)
 
 
 def frame_at(page, t: float) -> bytes:
@@ -96,13 +91,10 @@ def assert_arms_drawn(png: bytes, names) -> None:
 class TestBrowser:
     def test_live_viewer(self, page, three_runs):
         """The live page draws the three arms and the animation moves them."""
-        viewer = show_runs(three_runs)
-        try:
+        with open_live(three_runs) as viewer:
             page.goto(viewer.url)
             page.wait_for_function(READY, polling=100, timeout=30000)
             start, later = frame_at(page, 0.0), frame_at(page, 2.0)
-        finally:
-            viewer.close()
         keep("viewer_all.png", start)
         assert_arms_drawn(start, ["smc", "ftsmc", "ppsmc"])
         assert_arms_drawn(later, ["smc", "ftsmc", "ppsmc"])
@@ -111,12 +103,7 @@ class TestBrowser:
     def test_html_replay_offline(self, page, three_runs, tmp_path):
         """The exported HTML plays from file:// with every network request
         refused."""
-        viewer = show_runs({"ppsmc": three_runs["ppsmc"]})
-        try:
-            html = tmp_path / "replay.html"
-            html.write_text(viewer.static_html())
-        finally:
-            viewer.close()
+        html = write_html({"ppsmc": three_runs["ppsmc"]}, tmp_path / "replay.html")
         requests = []
 
         def refuse(route):
@@ -135,10 +122,11 @@ class TestBrowser:
         assert_arms_drawn(start, ["ppsmc"])
         assert frames_differ(start, later) > 200
 
-    def test_blank_scene_fails_the_check(self, page):
+    def test_blank_scene_fails_the_check(self, page, three_runs):
         """A loaded page with no arm drawn fails assert_arms_drawn."""
-        with ArmViewer() as viewer:
-            viewer.animate()  # only the ready marker: an empty scene
+        scene = build_scene({"ppsmc": three_runs["ppsmc"]})
+        scene.recorder.tree["meshcat"].clear()  # no arm: an empty scene
+        with LiveViewer(scene) as viewer:
             page.goto(viewer.url)
             page.wait_for_function(READY, polling=100, timeout=30000)
             png = page.screenshot()
@@ -146,40 +134,68 @@ class TestBrowser:
             assert_arms_drawn(png, ["ppsmc"])
 
 
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_mesh_arm_is_one_piece(page, tmp_path, robot):
+    """A mesh arm, tinted in its controller's colour, is drawn as one
+    connected silhouette (no floating base or caps), the labels and
+    markers aside."""
+
+    import numpy as np
+    from scipy import ndimage
+
+    from viewer_utils import colour_mask
+
+    model, result = arm_run(robot, "ppsmc", 0.5)
+    html = write_html({"ppsmc": (model, result)}, tmp_path / "arm.html")
+    page.goto(html.as_uri())
+    page.wait_for_function(READY, polling=100, timeout=60000)
+    # Hide everything but the arm's meshes, then look at one frame.
+    page.evaluate(
+        """() => { const arm = viewer.scene_tree.children['meshcat'].children['ppsmc'];
+        for (const [k, c] of Object.entries(arm.children))
+            if (k !== 'visuals') c.object.visible = false;
+        for (const k of ['legend', 'clock'])
+            viewer.scene_tree.children['meshcat'].children[k].object.visible = false;
+        }"""
+    )
+    png = frame_at(page, 0.0)
+    keep(f"viewer_{robot}.png", png)
+    mask = colour_mask(png, COLORS["ppsmc"], tolerance=0.35)
+    mask[:30] = False  # the "Open Controls" bar
+    labels, count = ndimage.label(ndimage.binary_closing(mask, iterations=1))
+    sizes = np.bincount(labels.ravel())[1:]
+    assert sizes.sum() > 2000, f"only {sizes.sum()} arm pixels"
+    big = sizes[sizes > 20]
+    assert len(big) == 1, f"{robot} drawn in {len(big)} pieces: {sorted(big)}"
+
+
+def test_silhouette_check_sees_pieces():
+    """The connectivity check counts two separated blobs as two pieces."""
+    import numpy as np
+    from scipy import ndimage
+
+    mask = np.zeros((50, 50), bool)
+    mask[5:15, 5:15] = mask[30:40, 30:40] = True
+    _, count = ndimage.label(ndimage.binary_closing(mask, iterations=1))
+    assert count == 2
+
+
 def test_mesh_arm_is_drawn(page, tmp_path):
     """A UR5 run shows the robot's meshes (many non-background pixels) and its
     coloured end-effector marker."""
-    import dataclasses
     import io
 
     import numpy as np
     from PIL import Image
 
-    from toolkit.scenario import (
-        desired_trajectory,
-        initial_state,
-        load_robot,
-        robot_scenario,
-    )
-
     from viewer_utils import colour_mask
 
-    scenario = dataclasses.replace(robot_scenario("ur5"), duration=0.5)
-    model = load_robot(scenario)
-    ref = desired_trajectory(model, scenario)
-    q0, v0 = initial_state(model, scenario, ref)
-    result = run(
-        model, make_controller("ppsmc", model), scenario, ref, q0=q0, v0=v0
-    ).result
-    viewer = show_runs({"ppsmc": (model, result)})
-    try:
+    model, result = arm_run("ur5", "ppsmc", 0.5)
+    with open_live({"ppsmc": (model, result)}) as viewer:
         page.goto(viewer.url)
         page.wait_for_function(READY, polling=100, timeout=60000)
         png = frame_at(page, 0.0)
-    finally:
-        viewer.close()
-    keep("viewer_ur5.png", png)
+    keep("viewer_ur5_live.png", png)
     image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), float)
-    dark = (image.max(axis=2) < 120).sum()  # mesh shading; the background is light
-    assert dark > 2000, f"only {dark} dark pixels: meshes not drawn"
-    assert colour_mask(png, COLORS["ppsmc"]).sum() > 30
+    assert colour_mask(png, COLORS["ppsmc"]).sum() > 2000, "meshes not drawn"
+    assert len(np.unique(image.reshape(-1, 3), axis=0)) > 200  # shaded, not flat

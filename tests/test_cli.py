@@ -109,16 +109,25 @@ class TestCircleTrackingCLI:
     @pytest.mark.parametrize(
         ("args", "message"),
         [
-            (["--duration", "-1"], "error: duration must be positive, got -1.0"),
-            (["--dt", "0"], "error: dt must be positive, got 0.0"),
+            (
+                ["--duration", "-1"],
+                "error: --duration/--dt/--substeps: duration must be positive and "
+                "finite, got -1.0",
+            ),
+            (
+                ["--dt", "0"],
+                "error: --duration/--dt/--substeps: dt must be positive and finite, "
+                "got 0.0",
+            ),
             (
                 ["--set", "ppsmc.delta=1.5"],
                 "error: --set ppsmc.delta=1.5: "
-                "PPSMCGains.delta must satisfy 0 < delta < 1, got [1.5]",
+                "PPSMCGains.delta must be in (0, 1), got [1.5]",
             ),
             (
                 ["--set", "smc.k2=a,b"],
-                "error: --set smc.k2=a,b: expected numbers separated by commas",
+                "error: --set smc.k2=a,b: expected numbers separated by commas "
+                "(finite)",
             ),
             (
                 ["--set", "ftsmc.a=4"],
@@ -129,7 +138,7 @@ class TestCircleTrackingCLI:
                 ["--set", "ppsmc.psi0=0.2"],
                 "error: PPSMC initial error of joint q1 is "
                 "-0.1820 rad, outside the bound ±delta*psi0 = ±0.1600 rad; use psi0 "
-                "above 0.2275 (e.g. --set ppsmc.psi0=0.284)",
+                "above 0.2275 (e.g. ppsmc.psi0=0.284)",
             ),
             (
                 ["--set", "scenario.q0=1"],
@@ -162,6 +171,24 @@ class TestCircleTrackingCLI:
             "(0.8000, 0.0000, 0.3000) m is out of reach"
         )
         assert "Traceback" not in proc.stderr
+
+    def test_output_checked_before_the_run(self, tmp_path):
+        """An unwritable --json path is refused before anything runs."""
+        proc = cli("--json", str(tmp_path))
+        assert proc.returncode == 2
+        assert proc.stderr.strip() == (
+            f"error: cannot write --json: {tmp_path} is a folder, give a file"
+        )
+        assert "Circle tracking" not in proc.stdout
+
+    def test_old_controller_name_is_an_alias(self, tmp_path):
+        """--ctrl nftsmc still runs the NTSMC law."""
+        out = tmp_path / "n.json"
+        proc = cli("--ctrl", "nftsmc", "--duration", "0.2", "--json", str(out))
+        assert proc.returncode == 0, proc.stderr
+        doc = json.loads(out.read_text())
+        assert set(doc["results"]) == {"nftsmc"}
+        assert doc["gains"]["nftsmc"]["p"] == 5
 
     def test_unknown_controller(self):
         """An unknown controller is refused by the parser with status 2."""

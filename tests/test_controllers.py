@@ -1,11 +1,11 @@
 import numpy as np
 import pytest
 
-from toolkit.controllers import FTSMC, PPSMC, SMC, FTSMCGains, PPSMCGains, SMCGains
+from toolkit.control import FTSMC, PPSMC, SMC, FTSMCGains, PPSMCGains, SMCGains
+from toolkit.control.sliding_surfaces import fast_terminal_reaching_time
 from toolkit.exceptions import DimensionMismatch, InitialConditionError, InvalidGains
-from toolkit.model import RobotModel
-from toolkit.simulation import simulate
-from toolkit.sliding_surfaces import fast_terminal_reaching_time
+from toolkit.robot.model import RobotModel
+from toolkit.sim.simulation import simulate
 
 from conftest import hold
 from pendulum import Pendulum
@@ -97,11 +97,11 @@ class TestGains:
         [
             (
                 lambda: SMCGains(k1=-1.0),
-                "SMCGains.k1 must be positive and finite, got -1.0",
+                "SMCGains.k1 must be positive and finite, got [-1.0]",
             ),
             (
                 lambda: SMCGains(lam=(10, 0)),
-                "SMCGains.lam must be positive and finite, got [10, 0]",
+                "SMCGains.lam must be positive and finite, got [10.0, 0.0]",
             ),
             (
                 lambda: FTSMCGains(a=4),
@@ -114,11 +114,11 @@ class TestGains:
             (lambda: FTSMCGains(a=7, b=5), "FTSMCGains needs a < b, got a = 7, b = 5"),
             (
                 lambda: FTSMCGains(guard=0.0),
-                "FTSMCGains.guard must be positive, got 0.0",
+                "FTSMCGains.guard must be positive and finite, got 0.0",
             ),
             (
                 lambda: PPSMCGains(delta=1.0),
-                "PPSMCGains.delta must satisfy 0 < delta < 1, got [1.0]",
+                "PPSMCGains.delta must be in (0, 1), got [1.0]",
             ),
             (
                 lambda: PPSMCGains(psi0=0.001),
@@ -127,7 +127,7 @@ class TestGains:
             ),
             (
                 lambda: PPSMCGains(mu=float("nan")),
-                "PPSMCGains.mu must be positive and finite, got nan",
+                "PPSMCGains.mu must be positive and finite, got [nan]",
             ),
         ],
     )
@@ -163,7 +163,7 @@ class TestPPSMCInitialBound:
             ctrl.check_initial_state(np.array([-0.182, 0.124]), np.zeros(2))
         assert str(info.value) == (
             "PPSMC initial error of joint q1 is -0.1820 rad, outside the bound "
-            "±delta*psi0 = ±0.1600 rad; use psi0 above 0.2275 (e.g. --set "
+            "±delta*psi0 = ±0.1600 rad; use psi0 above 0.2275 (e.g. "
             "ppsmc.psi0=0.284)"
         )
 
@@ -212,7 +212,10 @@ class TestFusedLaws:
 
     def test_ftsmc_matches_composition(self, model, rng):
         """FTSMC's fused law equals eq. (44) built from sliding_surfaces."""
-        from toolkit.sliding_surfaces import fast_terminal_surface, odd_power_slope
+        from toolkit.control.sliding_surfaces import (
+            fast_terminal_surface,
+            odd_power_slope,
+        )
 
         gains = FTSMCGains(alpha=(10, 7), beta=(3, 2), k3=5, k4=(5, 4))
         ctrl = FTSMC(model, gains)
@@ -228,16 +231,17 @@ class TestFusedLaws:
 
     def test_ppsmc_matches_composition(self, model, rng):
         """PPSMC's fused law equals eqs. (61)-(62) built from
-        prescribed_performance, with and without the prepared table."""
-        import toolkit.prescribed_performance as pp
+        prescribed_performance, with and without the precomputed terms."""
+        import toolkit.control.prescribed_performance as pp
 
         g = PPSMCGains(psi0=(0.3, 0.4), mu=(10, 5), c=(100, 50))
         psi0, psi_inf, mu = np.array([0.3, 0.4]), 0.002, np.array([10.0, 5.0])
         c, k5, k6, delta = np.array([100.0, 50.0]), 10.0, 20.0, 0.8
         times = np.linspace(0, 1, 11)
-        prepared = PPSMC(model, g)
-        prepared.prepare(times)
-        for t in times:
+        ctrl = PPSMC(model, g)
+        terms = ctrl.precompute(times)
+        assert len(terms) == len(times)
+        for k, t in enumerate(times):
             env = pp.performance_envelope(t, psi0, psi_inf, mu)
             e = rng.uniform(-0.7, 0.7, 2) * delta * env.psi
             de, a_d = rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 2)
@@ -248,8 +252,61 @@ class TestFusedLaws:
             dr = pp.transform_gain_rate(e, de, env.psi, env.dpsi, delta)
             s = r * th1 + c * z
             a = a_d - th2 + (-dr * th1 - c * r * th1 - k5 * s - k6 * np.sign(s)) / r
-            for ctrl in (prepared, PPSMC(model, g)):
-                got_a, got_s, bound = ctrl.acceleration(float(t), e, de, a_d)
+            for entry in (terms[k], None, ctrl.envelope(float(t))):
+                got_a, got_s, bound = ctrl.acceleration(float(t), e, de, a_d, entry)
                 np.testing.assert_allclose(got_s, s, rtol=1e-10)
                 np.testing.assert_allclose(got_a, a, rtol=1e-9, atol=1e-9)
                 np.testing.assert_allclose(bound, delta * env.psi, rtol=1e-14)
+            np.testing.assert_allclose(
+                ctrl.bound(float(t)), delta * env.psi, rtol=1e-14
+            )
+
+
+class TestRegistry:
+    def test_every_controller_has_a_name_and_gains(self, model):
+        """CONTROLLERS maps each name to its class; None gains are the defaults."""
+        from toolkit.control import (
+            ALIASES,
+            CONTROLLERS,
+            PAPER_CONTROLLERS,
+            controller_class,
+        )
+
+        assert list(CONTROLLERS) == ["smc", "ftsmc", "ppsmc", "ntsmc", "rppsmc", "ct"]
+        assert PAPER_CONTROLLERS == ("smc", "ftsmc", "ppsmc")
+        for name, cls in CONTROLLERS.items():
+            assert cls.name == name
+            ctrl = cls(model)
+            assert ctrl.gains == cls.gains_type()
+        assert controller_class("nftsmc") is CONTROLLERS[ALIASES["nftsmc"]]
+
+    def test_unknown_name(self):
+        """An unknown name lists the known ones."""
+        from toolkit.control import controller_class
+        from toolkit.exceptions import InvalidParameter
+
+        with pytest.raises(InvalidParameter) as info:
+            controller_class("pid")
+        assert str(info.value) == (
+            "unknown controller 'pid'; known: smc, ftsmc, ppsmc, ntsmc, rppsmc, ct"
+        )
+
+    def test_wrong_gains_type(self, model):
+        """A controller refuses another law's gains."""
+        with pytest.raises(InvalidGains) as info:
+            SMC(model, PPSMCGains())
+        assert str(info.value) == "SMC takes SMCGains, got PPSMCGains"
+
+
+def test_ppsmc_compute_raises_bound_violation(model):
+    """Outside ±δψ(t) PPSMC.compute raises BoundViolation with where and how much."""
+    from toolkit.exceptions import BoundViolation
+
+    ctrl = PPSMC(model)
+    q_d, zero = np.array([0.5, -0.5]), np.zeros(2)
+    with pytest.raises(BoundViolation) as info:
+        ctrl.compute(0.0, q_d + [0.0, 0.25], zero, q_d, zero, zero)
+    err = info.value
+    assert (err.time, err.joint) == (0.0, 1)
+    assert err.value == pytest.approx(0.25)
+    assert err.bound == pytest.approx(0.8 * 0.3)

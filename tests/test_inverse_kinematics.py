@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from toolkit.exceptions import UnreachableTarget
-from toolkit.inverse_kinematics import solve_position_ik, track_circle
-from toolkit.trajectory import Circle
+from toolkit.task.circle import Circle
+from toolkit.task.inverse_kinematics import solve_position_ik, track_circle
 
 import closed_form as cf
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from toolkit.metrics import chattering_index, settling_time, tracking_metrics
+from toolkit.study.metrics import chattering_index, settling_time, tracking_metrics
 
 
 class TestMetrics:

@@ -1,9 +1,11 @@
+import os
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from toolkit.exceptions import FrameNotFound, URDFLoadError
-from toolkit.model import PinocchioModel, RobotModel
+from toolkit.robot.model import PinocchioModel, RobotModel
 
 import closed_form as cf
 from conftest import random_states
@@ -140,6 +142,35 @@ class TestLoadingErrors:
         with pytest.raises(URDFLoadError) as info:
             PinocchioModel.from_urdf(path)
         assert str(info.value).startswith(f"cannot parse URDF {path}:")
+
+    def test_directory(self, tmp_path):
+        """A directory is not a URDF file."""
+        with pytest.raises(URDFLoadError) as info:
+            PinocchioModel.from_urdf(tmp_path)
+        assert str(info.value) == f"URDF path {tmp_path} is a directory, not a file"
+
+    def test_fifo(self, tmp_path):
+        """A FIFO is refused before anything tries to read from it."""
+        path = tmp_path / "pipe.urdf"
+        os.mkfifo(path)
+        with pytest.raises(URDFLoadError) as info:
+            PinocchioModel.from_urdf(path)
+        assert str(info.value) == f"URDF path {path} is not a regular file"
+
+    def test_negative_mass(self, tmp_path, scenario):
+        """A negative link mass is refused, naming the joint and the mass."""
+        text = scenario.robot.urdf.read_text().replace(
+            '<mass value="3.0"/>', '<mass value="-3.0"/>'
+        )
+        assert "-3.0" in text
+        path = tmp_path / "negative.urdf"
+        path.write_text(text)
+        with pytest.raises(URDFLoadError) as info:
+            PinocchioModel.from_urdf(path)
+        assert str(info.value) == (
+            "link of joint 'joint2' of negative.urdf has mass -3.0 kg; a mass "
+            "must be finite and >= 0"
+        )
 
     def test_unknown_frame_lists_frames(self, model):
         """An unknown frame lists every frame the model has."""

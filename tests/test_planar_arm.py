@@ -1,27 +1,40 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 import yourdfpy
 
 from toolkit.exceptions import InvalidParameter
-from toolkit.make_urdf import main
-from toolkit.planar_arm import planar_arm_urdf, planar_arm_urdf_string
-from toolkit.scenario import URDF_DIR
+from toolkit.robot.make_urdf import main
+from toolkit.robot.planar_arm import paper_urdf, planar_arm_urdf, planar_arm_urdf_string
 
 import closed_form as cf
 
-COMMITTED = URDF_DIR / "planar_2dof.urdf"
+ROOT = Path(__file__).resolve().parent.parent
+COMMITTED = ROOT / "urdf" / "planar_2dof.urdf"
+PACKAGED = ROOT / "toolkit" / "robot" / "urdf" / "planar_2dof.urdf"
 
 
 class TestPlanarArm:
-    def test_committed_urdf_is_fresh(self):
-        """urdf/planar_2dof.urdf is exactly what the generator writes today."""
-        assert COMMITTED.read_text() == planar_arm_urdf_string()
+    @pytest.mark.parametrize(
+        "committed", [COMMITTED, PACKAGED], ids=["urdf", "package"]
+    )
+    def test_committed_urdf_is_fresh(self, committed):
+        """Both committed copies are byte-equal to what the generator writes today."""
+        assert committed.read_bytes() == planar_arm_urdf_string().encode()
+
+    def test_paper_urdf_is_the_packaged_file(self):
+        """paper_urdf() is the copy shipped inside the package."""
+        assert paper_urdf().resolve() == PACKAGED.resolve()
 
     def test_command_regenerates(self, tmp_path):
-        """`python -m toolkit.make_urdf PATH` writes the committed file."""
-        out = tmp_path / "arm.urdf"
-        main([str(out)])
-        assert out.read_text() == COMMITTED.read_text()
+        """`python -m toolkit.robot.make_urdf PATH...` writes the committed file
+        to every path given."""
+        outs = [tmp_path / "arm.urdf", tmp_path / "copy" / "arm.urdf"]
+        outs[1].parent.mkdir()
+        main([str(p) for p in outs])
+        for out in outs:
+            assert out.read_bytes() == COMMITTED.read_bytes()
 
     def test_yourdfpy_fk_matches_eq3(self, rng):
         """yourdfpy's own FK of the committed file gives eq. (3) in x-z."""

@@ -1,6 +1,6 @@
 import numpy as np
 
-import toolkit.prescribed_performance as pp
+import toolkit.control.prescribed_performance as pp
 
 PSI0, PSI_INF, MU, DELTA = 0.5, 0.2, 1.5, 0.8
 H = 1e-5

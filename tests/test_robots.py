@@ -1,21 +1,21 @@
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from toolkit.exceptions import FrameNotFound, URDFLoadError
-from toolkit.model import PinocchioModel
-from toolkit.planar_arm import planar_arm_urdf_string
-from toolkit.robots import chain_tip, resolve_robot
-from toolkit.scenario import (
+from toolkit.exceptions import FrameNotFound, UnreachableTarget, URDFLoadError
+from toolkit.robot.model import PinocchioModel
+from toolkit.robot.planar_arm import planar_arm_urdf_string
+from toolkit.robot.source import chain_tip, load_robot, resolve_robot
+from toolkit.study.experiment import (
     desired_trajectory,
-    initial_state,
-    load_robot,
     make_controller,
-    robot_scenario,
+    prepare,
     run,
 )
+from toolkit.study.scenario import robot_scenario
 
 from conftest import run_example
 
@@ -27,22 +27,29 @@ ARMS = ["ur5", "panda"]
 @pytest.fixture(scope="module", params=ARMS)
 def arm(request):
     scenario = robot_scenario(request.param)
-    model = load_robot(scenario)
-    reference = desired_trajectory(model, scenario)
-    q0, v0 = initial_state(model, scenario, reference)
-    return request.param, scenario, model, reference, q0, v0
+    experiment = prepare(scenario, runs=3)
+    return (
+        request.param,
+        scenario,
+        experiment.model,
+        experiment.reference,
+        experiment.q0,
+        experiment.v0,
+        experiment,
+    )
 
 
 class TestSpatialArms:
     def test_reference_is_on_the_circle(self, arm):
         """FK of every q_d sample is on the circle to 1e-6 m."""
-        _, scenario, model, ref, _, _ = arm
-        p = np.array([model.frame_position(q, scenario.frame) for q in ref.q[::20]])
+        _, scenario, model, ref, _, _, _ = arm
+        frame = scenario.robot.frame
+        p = np.array([model.frame_position(q, frame) for q in ref.q[::20]])
         np.testing.assert_allclose(p, scenario.circle.position(ref.t[::20]), atol=1e-6)
 
     def test_reference_derivatives_consistent(self, arm):
         """q̇_d and q̈_d agree with finite differences of q_d and q̇_d."""
-        _, _, model, ref, _, _ = arm
+        _, _, model, ref, _, _, _ = arm
         dt = ref.t[1] - ref.t[0]
         fd_v = np.array(
             [model.difference(a, b) for a, b in zip(ref.q[:-2], ref.q[2:])]
@@ -53,7 +60,7 @@ class TestSpatialArms:
 
     def test_reference_within_limits_and_continuous(self, arm):
         """The lap stays inside the URDF limits, with no jump between samples."""
-        _, _, model, ref, _, _ = arm
+        _, _, model, ref, _, _, _ = arm
         mask = model.bounded_coordinates
         assert np.all(ref.q[:, mask] >= model.lower_limits[mask])
         assert np.all(ref.q[:, mask] <= model.upper_limits[mask])
@@ -61,8 +68,8 @@ class TestSpatialArms:
 
     def test_starts_like_the_paper(self, arm):
         """The arm starts at rest 5 cm / 4 cm from the circle's start."""
-        _, scenario, model, ref, q0, v0 = arm
-        offset = model.frame_position(q0, scenario.frame) - ref.position[0]
+        _, scenario, model, ref, q0, v0, _ = arm
+        offset = model.frame_position(q0, scenario.robot.frame) - ref.position[0]
         c = scenario.circle
         np.testing.assert_allclose(
             [offset @ c.axis_u, offset @ c.axis_w, offset @ c.normal],
@@ -75,8 +82,8 @@ class TestSpatialArms:
     def test_converges(self, arm, controller):
         """Each controller, with the paper's gains, puts the end effector
         within 0.1 mm of the circle after 2 s."""
-        _, scenario, model, ref, q0, v0 = arm
-        r = run(model, make_controller(controller, model), scenario, ref, q0=q0, v0=v0)
+        _, _, model, _, _, _, experiment = arm
+        r = run(experiment, make_controller(experiment, controller))
         assert not r.result.diverged, r.result.divergence
         err = np.linalg.norm(r.result.ee_position - r.result.ee_desired, axis=1)
         assert err[r.result.t >= 2.0].max() < TOLERANCE_AFTER_2S
@@ -88,19 +95,20 @@ class TestSpatialArms:
 def test_continuous_joints():
     """Kinova's continuous joints (nq = 9, nv = 6) track the circle."""
     scenario = robot_scenario("kinova")
-    scenario = type(scenario)(**{**scenario.__dict__, "duration": 3.0})
-    model = load_robot(scenario)
+    scenario = replace(scenario, timing=replace(scenario.timing, duration=3.0))
+    experiment = prepare(scenario)
+    model = experiment.model
     assert (model.nq, model.nv) == (9, 6)
-    ref = desired_trajectory(model, scenario)
-    q0, v0 = initial_state(model, scenario, ref)
-    r = run(model, make_controller("ppsmc", model), scenario, ref, q0=q0, v0=v0)
+    assert not model.is_vector_space
+    r = run(experiment, make_controller(experiment, "ppsmc"))
+    assert not r.result.diverged, r.result.divergence
     err = np.linalg.norm(r.result.ee_position - r.result.ee_desired, axis=1)
     assert err[r.result.t >= 2.0].max() < TOLERANCE_AFTER_2S
 
 
 def test_panda_fingers_locked():
     """Panda's fingers are locked by default; the arm keeps its 7 joints."""
-    model = load_robot(robot_scenario("panda"))
+    model = load_robot(robot_scenario("panda").robot)
     assert model.nv == 7
     assert "panda_finger_joint1" not in model.joint_names
 
@@ -216,8 +224,8 @@ class TestUserURDF:
         path = tmp_path / "tight.urdf"
         path.write_text(text)
         scenario = robot_scenario(str(path))
-        model = load_robot(scenario)
-        with pytest.raises(Exception) as info:
+        model = load_robot(scenario.robot)
+        with pytest.raises(UnreachableTarget) as info:
             desired_trajectory(model, scenario)
         assert "outside its limits [-0.200, +0.200]" in str(info.value)
         assert str(info.value).startswith("reference at t = ")
@@ -235,6 +243,30 @@ class TestErrors:
             "path or a fixed-base example-robot-data arm ("
         )
         assert "ur5" in message and "panda" in message and "talos," not in message
+
+    def test_ur3_is_refused(self):
+        """example-robot-data's ur3 loads the UR5 URDF: refused, naming ur5."""
+        with pytest.raises(URDFLoadError) as info:
+            resolve_robot("ur3")
+        assert str(info.value).startswith(
+            "example-robot-data's 'ur3' loads the URDF of 'ur5'; "
+        )
+
+    def test_floating_base_is_refused(self, tmp_path):
+        """A URDF whose base is a floating joint is not a fixed-base arm."""
+        text = ARM3.replace(
+            "</robot>",
+            '<link name="world"/><joint name="float" type="floating">'
+            '<parent link="world"/><child link="base_link"/></joint></robot>',
+        )
+        path = tmp_path / "floating.urdf"
+        path.write_text(text)
+        with pytest.raises(URDFLoadError) as info:
+            PinocchioModel.from_urdf(path)
+        assert str(info.value) == (
+            "joint 'float' of floating.urdf is a floating base joint: the "
+            "controllers need a fixed-base arm; fix the base with --lock float"
+        )
 
     def test_unknown_frame(self):
         """An unknown frame lists the frames that exist."""
@@ -260,7 +292,7 @@ class TestErrors:
         assert proc.returncode == 2
         assert proc.stderr.strip() == (
             "error: PPSMC initial error of joint q1 is +0.0838 rad, outside the "
-            "bound ±delta*psi0 = ±0.0800 rad; use psi0 above 0.1047 (e.g. --set "
+            "bound ±delta*psi0 = ±0.0800 rad; use psi0 above 0.1047 (e.g. "
             "ppsmc.psi0=0.131)"
         )
 
@@ -286,6 +318,6 @@ class TestErrors:
 
 def test_meshes_resolve():
     """UR5's visual geometry loads its mesh files from example-robot-data."""
-    model = load_robot(robot_scenario("ur5"))
+    model = load_robot(robot_scenario("ur5").robot)
     meshes = [g.meshPath for g in model.visual_model().geometryObjects]
     assert meshes and all(Path(m).is_file() for m in meshes)

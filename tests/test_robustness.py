@@ -5,20 +5,23 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from toolkit.controllers import (
-    NFTSMC,
+from toolkit.cli.parsing import parse_disturbance
+from toolkit.control import (
+    NTSMC,
     PPSMC,
     SMC,
-    NFTSMCGains,
+    NTSMCGains,
     PPSMCGains,
     RobustPPSMC,
     RobustPPSMCGains,
     SMCGains,
 )
-from toolkit.disturbances import paper_disturbance, parse_disturbance
 from toolkit.exceptions import InvalidGains, InvalidParameter
-from toolkit.plant import Friction, FrictionPlant, mismatched_model
-from toolkit.simulation import MeasurementNoise, simulate
+from toolkit.sim.conditions import Conditions, plant_conditions
+from toolkit.sim.disturbances import PaperDisturbance, resolve_disturbance
+from toolkit.sim.noise import MeasurementNoise
+from toolkit.sim.plant import Friction, mismatched_model
+from toolkit.sim.simulation import simulate
 
 from conftest import ConstantTorque, hold, run_example
 
@@ -48,22 +51,34 @@ class TestIngredients:
 
     def test_paper_disturbance_values(self):
         """d1 = 2 sin(πt) + 1 and d2 = sin(πt) [N m]."""
-        d = paper_disturbance()
+        d = PaperDisturbance().for_joints(2)
         np.testing.assert_allclose(d(0.5), [3.0, 1.0])
         np.testing.assert_allclose(d(1.5), [-1.0, -1.0])
-        np.testing.assert_allclose(parse_disturbance("paper", 2)(0.25), d(0.25))
+        spec = parse_disturbance("paper")
+        assert spec.spec == "paper"
+        np.testing.assert_allclose(resolve_disturbance(spec, 2)(0.25), d(0.25))
 
     def test_disturbance_specs(self):
-        """sin, step and sums parse; a bad spec names the form expected."""
-        d = parse_disturbance("sin:2,1/0.5/1,0+step:1/0.5", 2)
+        """sin, step and sums parse (and print back); a bad spec names the form
+        expected; a spec with the wrong number of joints is refused for the arm."""
+        spec = parse_disturbance("sin:2,1/0.5/1,0+step:1/0.5")
+        assert spec.spec == "sin:2,1/0.5/1,0/0+step:1/0.5"
+        assert parse_disturbance(spec.spec).spec == spec.spec
+        d = resolve_disturbance(spec, 2)
         np.testing.assert_allclose(d(0.5), [3.0, 1.0])
         np.testing.assert_allclose(d(1.5), [-1.0 + 0.5, -1.0 + 0.5])
-        assert parse_disturbance("none", 2) is None
+        assert parse_disturbance("none") is None
         with pytest.raises(InvalidParameter) as info:
-            parse_disturbance("sin:1,2,3/1", 2)
+            parse_disturbance("sin:1")
         assert str(info.value) == (
-            "bad disturbance 'sin:1,2,3/1': use none, paper, sin:A/F[/OFFSET] or "
-            "step:TIME/VALUE with 1 or 2 comma-separated values, joined by +"
+            "bad disturbance term 'sin:1': use none, paper, "
+            "sin:A/F[/OFFSET[/PHASE]] or step:TIME/VALUE (each field 1 or nv "
+            "comma-separated finite numbers), joined by +"
+        )
+        with pytest.raises(InvalidParameter) as info:
+            resolve_disturbance(parse_disturbance("sin:1,2,3/1"), 2)
+        assert str(info.value) == (
+            "disturbance amplitude has 3 values for a 2-joint arm; give 1 or 2"
         )
 
     def test_noise_reproducible(self, model):
@@ -78,13 +93,13 @@ class TestIngredients:
         np.testing.assert_array_equal(go(3), go(3))
         assert np.abs(go(3) - go(4)).max() > 1e-3
 
-    def test_saturation_never_exceeded(self, model, reference, scenario):
+    def test_saturation_never_exceeded(self, model, reference, q0):
         """With a 50 N m limit, no applied torque exceeds it."""
         res = simulate(
             model,
             PPSMC(model, PPSMCGains()),
             reference.head(501),
-            np.array(scenario.q0),
+            q0,
             np.zeros(2),
             torque_limit=50.0,
         )
@@ -93,10 +108,16 @@ class TestIngredients:
 
     def test_friction_dissipates(self, model):
         """A passive arm with viscous friction loses energy monotonically."""
-        plant = FrictionPlant(model, Friction(0.5, 0.0))
+        friction = Friction(0.5, 0.0)
         q0 = np.array([0.3, -0.4])
-
-        res = simulate(plant, ConstantTorque([0, 0]), hold(q0), q0, np.zeros(2))
+        res = simulate(
+            model,
+            ConstantTorque(model, [0, 0]),
+            hold(q0),
+            q0,
+            np.zeros(2),
+            friction=friction,
+        )
         energy = [
             0.5 * v @ model.mass_matrix(q) @ v
             + pin.computePotentialEnergy(model.model, model.data, q)
@@ -123,26 +144,57 @@ class TestIngredients:
         np.testing.assert_allclose(extra, expected, atol=1e-10)
         assert model.model.inertias[1].mass == 5.0  # the nominal model is untouched
 
+    def test_plant_conditions(self, model):
+        """Conditions become the plant, disturbance, limits, noise and friction
+        simulate() takes; the nominal conditions change nothing."""
+        nominal = plant_conditions(model, Conditions(), "end_effector")
+        assert nominal.plant is model
+        assert nominal.disturbance is None and nominal.torque_limit is None
+        assert nominal.noise is None and nominal.friction is None
+        cond = Conditions(
+            disturbance=PaperDisturbance(),
+            mass_scale=1.2,
+            noise_q=1e-4,
+            seed=3,
+            torque_limit=(50.0, 40.0),
+            friction_viscous=0.5,
+        )
+        pc = plant_conditions(model, cond, "end_effector")
+        assert pc.plant is not model
+        assert pc.plant.model.inertias[1].mass == pytest.approx(6.0)
+        np.testing.assert_allclose(pc.disturbance(0.5), [3.0, 1.0])
+        assert pc.torque_limit.tolist() == [50.0, 40.0]
+        assert pc.noise == MeasurementNoise(1e-4, 0.0, 3)
+        np.testing.assert_allclose(pc.friction.torque(np.array([2.0, -1.0])), [1, -0.5])
+
+    def test_friction_torque(self):
+        """τ_f = b q̇ + f_c sign(q̇), opposing motion."""
+        f = Friction(0.5, (1.0, 2.0))
+        np.testing.assert_allclose(f.torque(np.array([2.0, -1.0])), [2.0, -2.5])
+        with pytest.raises(InvalidParameter) as info:
+            Friction(-1.0)
+        assert str(info.value) == "Friction.viscous must be finite and >= 0, got [-1.0]"
+
 
 class TestVariants:
     @pytest.mark.parametrize(
         ("make", "message"),
         [
             (
-                lambda: NFTSMCGains(p=3, q=3),
-                "NFTSMCGains needs 1 < p/q < 2, got p = 3, q = 3",
+                lambda: NTSMCGains(p=3, q=3),
+                "NTSMCGains needs 1 < p/q < 2, got p = 3, q = 3",
             ),
             (
-                lambda: NFTSMCGains(p=4),
-                "NFTSMCGains.p must be a positive odd integer, got 4",
+                lambda: NTSMCGains(p=4),
+                "NTSMCGains.p must be a positive odd integer, got 4",
             ),
             (
-                lambda: NFTSMCGains(beta=0),
-                "NFTSMCGains.beta must be positive and finite, got 0",
+                lambda: NTSMCGains(beta=0),
+                "NTSMCGains.beta must be positive and finite, got [0.0]",
             ),
             (
                 lambda: RobustPPSMCGains(eta=-1),
-                "RobustPPSMCGains.eta must be positive and finite, got -1",
+                "RobustPPSMCGains.eta must be positive and finite, got [-1.0]",
             ),
             (
                 lambda: SMCGains(switching="foo"),
@@ -150,7 +202,7 @@ class TestVariants:
             ),
             (
                 lambda: SMCGains(switching="sat", phi=0),
-                "SMCGains.phi must be positive and finite, got 0",
+                "SMCGains.phi must be positive and finite, got [0.0]",
             ),
         ],
     )
@@ -161,19 +213,19 @@ class TestVariants:
         assert str(info.value) == message
 
     def test_nftsm_finite_at_zero(self, model):
-        """The NFTSM law is finite at e = ė = 0 and for tiny ė (no guard)."""
-        ctrl = NFTSMC(model, NFTSMCGains())
+        """The NTSMC law is finite at e = ė = 0 and for tiny ė (no guard)."""
+        ctrl = NTSMC(model, NTSMCGains())
         for de in (np.zeros(2), np.array([1e-300, -1e-12])):
             a, s, _ = ctrl.acceleration(0.0, np.zeros(2), de, np.zeros(2))
             assert np.all(np.isfinite(a)) and np.all(np.abs(a) < 10)
 
     def test_robust_ppsmc_keeps_bound_under_paper_disturbance(
-        self, model, reference, scenario
+        self, model, reference, q0
     ):
         """Under the paper disturbance the paper's PPSMC leaves its bound; the
         robust variant stays inside it over the same 2 s."""
         ref = reference.head(2001)
-        q0, d = np.array(scenario.q0), paper_disturbance()
+        d = PaperDisturbance().for_joints(2)
         paper = simulate(
             model, PPSMC(model, PPSMCGains()), ref, q0, np.zeros(2), disturbance=d
         )
@@ -216,7 +268,7 @@ class TestCommands:
         proc = run_example("circle_tracking.py", "--mismatch", "heavy", "--no-viewer")
         assert proc.returncode == 2
         assert proc.stderr.strip() == (
-            "error: --mismatch heavy: expected 1 or 2 comma-separated numbers"
+            "error: --mismatch heavy: expected 1 or 2 comma-separated finite numbers"
         )
 
     def test_study_smoke(self, tmp_path):
@@ -242,29 +294,51 @@ class TestCommands:
         assert "| disturbance | rppsmc |" in (tmp_path / "robustness.md").read_text()
 
 
+def test_study_runs_every_pair(tmp_path):
+    """study() runs each controller under each condition once; the paper's
+    PPSMC leaves its bound under the disturbance, the robust one does not."""
+    from toolkit.study.robustness import markdown_table, study, switching_table
+    from toolkit.study.robustness_figures import save_robustness_figures
+
+    result = study(
+        ["smc", "rppsmc"], ["nominal", "disturbance"], duration=1.0, switching=False
+    )
+    assert list(result.runs) == ["nominal", "disturbance"]
+    assert all(list(by) == ["smc", "rppsmc"] for by in result.runs.values())
+    assert result.scenario.timing.duration == 1.0
+    assert result.switching == {}
+    robust = result.runs["disturbance"]["rppsmc"]
+    assert not robust.result.diverged
+    assert np.all(np.abs(robust.result.q - robust.result.q_d) < robust.result.bound)
+    table = markdown_table(result)
+    assert "| disturbance | rppsmc |" in table and "| nominal | smc |" in table
+    assert switching_table(result).count("\n") == 1  # header only
+    paths = save_robustness_figures(result, tmp_path)
+    assert (tmp_path / "fig12_joint_errors_disturbed.png") in paths
+    assert all(p.exists() for p in paths)
+
+
 def test_paper_disturbance_scaled_for_other_arms():
     """On another arm the paper disturbance is scaled by M_ii ratios, so the
     acceleration it causes matches the 2-DoF case."""
     import dataclasses
 
-    from toolkit.scenario import (
-        desired_trajectory,
-        initial_state,
-        load_robot,
-        paper_scenario,
-        robot_scenario,
-        run_conditions,
-    )
+    from toolkit.robot.source import load_robot
+    from toolkit.study.experiment import prepare
+    from toolkit.study.scenario import paper_scenario, robot_scenario
+    from toolkit.task.timing import Timing
 
     scenario = dataclasses.replace(
-        robot_scenario("ur5"), duration=0.1, disturbance="paper"
+        robot_scenario("ur5"),
+        timing=Timing(0.1),
+        conditions=Conditions(disturbance=PaperDisturbance()),
     )
-    model = load_robot(scenario)
-    q0, _ = initial_state(model, scenario, desired_trajectory(model, scenario))
-    d = run_conditions(model, scenario, q0).disturbance
+    experiment = prepare(scenario)
+    model, q0 = experiment.model, experiment.q0
+    d = experiment.plant.disturbance
     paper = paper_scenario()
-    paper_model = load_robot(paper)
-    m_paper = np.diag(paper_model.mass_matrix(np.array(paper.q0)))
+    paper_model = load_robot(paper.robot)
+    m_paper = np.diag(paper_model.mass_matrix(np.array(paper.start.q0)))
     m_arm = np.diag(model.mass_matrix(q0))
     # At t = 0.5 s the 2-DoF disturbance is (3, 1) N m.
     expected = np.where(np.arange(6) == 0, 3.0 / m_paper[0], 1.0 / m_paper[1]) * m_arm

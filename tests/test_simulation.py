@@ -2,9 +2,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from toolkit.controllers import PPSMC, SMC, PPSMCGains, SMCGains
-from toolkit.exceptions import InvalidParameter
-from toolkit.simulation import simulate
+from toolkit.control import PPSMC, SMC, PPSMCGains, SMCGains
+from toolkit.exceptions import BoundViolation, DimensionMismatch, InvalidParameter
+from toolkit.sim.integrators import rk4_step, vector_space_rk4
+from toolkit.sim.simulation import simulate
 
 from conftest import ConstantTorque, hold
 
@@ -18,15 +19,15 @@ class TestSimulate:
     def test_passive_arm_conserves_energy(self, model):
         """With zero torque, RK4 at 1 ms keeps the total energy to 1e-7 J."""
         q0, v0 = np.array([0.3, -0.4]), np.array([0.5, 1.0])
-        res = simulate(model, ConstantTorque([0, 0]), hold(q0, 2.0), q0, v0)
+        res = simulate(model, ConstantTorque(model, [0, 0]), hold(q0, 2.0), q0, v0)
         e = np.array([energy(model, q, v) for q, v in zip(res.q, res.v)])
         assert np.abs(e - e[0]).max() < 1e-7
         assert np.abs(res.v).max() > 1.0  # it really swung
 
-    def test_substeps_converge(self, model, reference, scenario):
+    def test_substeps_converge(self, model, reference, q0):
         """Splitting the hold period into RK4 substeps changes little."""
         ref = reference.head(1001)
-        q0, v0 = np.array(scenario.q0), np.zeros(2)
+        v0 = np.zeros(2)
         one = simulate(model, SMC(model, SMCGains()), ref, q0, v0, substeps=1)
         four = simulate(model, SMC(model, SMCGains()), ref, q0, v0, substeps=4)
         assert np.abs(one.q - four.q).max() < 1e-6
@@ -36,16 +37,21 @@ class TestSimulate:
         q0, v0 = np.array([0.3, -0.4]), np.zeros(2)
         d = np.array([1.5, -0.5])
         disturbed = simulate(
-            model, ConstantTorque([0, 0]), hold(q0), q0, v0, disturbance=lambda t: d
+            model,
+            ConstantTorque(model, [0, 0]),
+            hold(q0),
+            q0,
+            v0,
+            disturbance=lambda t: d,
         )
-        pushed = simulate(model, ConstantTorque(d), hold(q0), q0, v0)
+        pushed = simulate(model, ConstantTorque(model, d), hold(q0), q0, v0)
         np.testing.assert_allclose(disturbed.q, pushed.q, atol=1e-14)
 
     def test_zero_order_hold(self, model):
         """The logged torque is the torque held over each period."""
         q0 = np.array([0.3, -0.4])
         res = simulate(
-            model, ConstantTorque([2.0, 1.0]), hold(q0, 0.1), q0, np.zeros(2)
+            model, ConstantTorque(model, [2.0, 1.0]), hold(q0, 0.1), q0, np.zeros(2)
         )
         assert np.all(res.tau == [2.0, 1.0])
         assert len(res.t) == 101 and res.t[-1] == pytest.approx(0.1)
@@ -53,24 +59,28 @@ class TestSimulate:
     def test_divergence_is_a_result(self, model):
         """A blow-up stops the run with time and joint, not NaN or a raise."""
         q0 = np.array([0.3, -0.4])
-        res = simulate(model, ConstantTorque([0.0, 1e9]), hold(q0), q0, np.zeros(2))
+        res = simulate(
+            model, ConstantTorque(model, [0.0, 1e9]), hold(q0), q0, np.zeros(2)
+        )
         assert res.diverged
         assert res.divergence.joint == 1
         assert str(res.divergence).startswith("diverged at t = 0.0010 s, joint q2: ")
         assert np.all(np.isfinite(res.q)) and len(res.t) == 1
 
-    def test_ppsmc_bound_exit_is_divergence(self, model, reference, scenario):
+    def test_ppsmc_bound_exit_is_divergence(self, model, reference, q0):
         """A disturbance too strong for PPSMC ends the run when e leaves ±δψ."""
         ref = reference.head(1001)
         res = simulate(
             model,
             PPSMC(model, PPSMCGains()),
             ref,
-            np.array(scenario.q0),
+            q0,
             np.zeros(2),
             disturbance=lambda t: np.array([0.0, -300.0]),
         )
         assert res.diverged
+        assert isinstance(res.divergence, BoundViolation)
+        assert abs(res.divergence.value) >= res.divergence.bound > 0
         assert "PPSMC error" in str(res.divergence)
         assert "left its bound" in str(res.divergence)
         assert np.all(np.abs(res.q - res.q_d) < res.bound)
@@ -79,17 +89,39 @@ class TestSimulate:
         """Substeps must be a positive integer."""
         q0 = np.zeros(2)
         with pytest.raises(InvalidParameter) as info:
-            simulate(model, ConstantTorque([0, 0]), hold(q0), q0, q0, substeps=0)
+            simulate(model, ConstantTorque(model, [0, 0]), hold(q0), q0, q0, substeps=0)
         assert str(info.value) == "substeps must be a positive integer, got 0"
 
+    def test_initial_state_shape(self, model):
+        """q0 and v0 are array-likes of shape (nq,) and (nv,)."""
+        q0 = [0.3, -0.4]
+        res = simulate(model, ConstantTorque(model, [0, 0]), hold(q0, 0.01), q0, (0, 0))
+        assert len(res.t) == 11
+        with pytest.raises(DimensionMismatch) as info:
+            simulate(model, ConstantTorque(model, [0, 0]), hold(q0), q0, [0.0])
+        assert str(info.value) == "v0 must have shape (2,), got (1,)"
 
-def test_result_holds_cartesian_traces(model, reference, scenario):
+
+class TestIntegrators:
+    def test_fused_rk4_equals_manifold_rk4(self, model, rng):
+        """vector_space_rk4 is rk4_step with integrate(q, dq) = q + dq."""
+        h = 1e-3
+        fused = vector_space_rk4(model.forward_dynamics, 2, h)
+        for _ in range(10):
+            q, v, tau = (rng.uniform(-2, 2, 2) for _ in range(3))
+            q1, v1 = fused(q, v, tau)
+            q2, v2 = rk4_step(model.forward_dynamics, model.integrate, q, v, tau, h)
+            np.testing.assert_allclose(q1, q2, rtol=0, atol=1e-14)
+            np.testing.assert_allclose(v1, v2, rtol=0, atol=1e-12)
+
+
+def test_result_holds_cartesian_traces(model, reference, scenario, q0):
     """A run on an IK reference records the frame's actual and desired path."""
     res = simulate(
         model,
         SMC(model, SMCGains()),
         reference.head(101),
-        np.array(scenario.q0),
+        q0,
         np.zeros(2),
     )
     np.testing.assert_allclose(

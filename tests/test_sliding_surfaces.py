@@ -1,7 +1,7 @@
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from toolkit.sliding_surfaces import (
+from toolkit.control.sliding_surfaces import (
     fast_terminal_reaching_time,
     fast_terminal_surface,
     odd_power,

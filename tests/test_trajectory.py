@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from toolkit.exceptions import InvalidParameter
-from toolkit.trajectory import Circle
+from toolkit.task.circle import Circle
+from toolkit.task.timing import Timing
 
 
 class TestCircle:
@@ -55,3 +56,32 @@ class TestCircle:
         """The circle's vectors cannot be changed in place."""
         with pytest.raises(ValueError):
             Circle().center[0] = 1.0
+
+
+class TestTiming:
+    def test_paper_grid(self):
+        """The default grid is 10 s at 1 ms: 10001 instants t_k = k Ts."""
+        timing = Timing()
+        assert timing.steps == 10000
+        assert timing.times.shape == (10001,)
+        assert timing.times[-1] == pytest.approx(10.0)
+        assert Timing(2.0, 0.01).steps == 200
+
+    @pytest.mark.parametrize(
+        ("args", "message"),
+        [
+            ((-1.0,), "duration must be positive and finite, got -1.0"),
+            ((1.0, 0.0), "dt must be positive and finite, got 0.0"),
+            ((float("inf"),), "duration must be positive and finite, got inf"),
+            ((1.0, 1e-3, 0), "substeps must be a positive integer, got 0"),
+            (
+                (1.0, 0.3),
+                "duration 1.0 s is not a whole number of control periods dt = 0.3 s",
+            ),
+        ],
+    )
+    def test_invalid(self, args, message):
+        """Invalid grids are refused at construction, naming the value."""
+        with pytest.raises(InvalidParameter) as info:
+            Timing(*args)
+        assert str(info.value) == message

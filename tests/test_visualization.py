@@ -1,3 +1,4 @@
+import dataclasses
 import os
 import pty
 import signal
@@ -5,16 +6,27 @@ import socket
 import subprocess
 import sys
 import time
+import tracemalloc
 import urllib.request
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
-from toolkit.scenario import make_controller, run
-from toolkit.visualization import ArmViewer, show_runs
+from toolkit.robot.source import load_robot
+from toolkit.study.scenario import robot_scenario
+from toolkit.viewer import (
+    ViewerError,
+    build_scene,
+    check_host,
+    check_visuals,
+    open_live,
+    viewing_axes,
+    write_html,
+)
 
-from viewer_utils import listening_addresses, meshcat_servers
+from viewer_utils import listening_addresses, meshcat_servers, paper_runs
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "circle_tracking.py"
 
@@ -25,32 +37,38 @@ def port_of(url: str) -> int:
 
 @pytest.fixture(scope="module")
 def short_runs(model, scenario, reference):
-    ref = reference.head(501)
-    return {
-        name: (model, run(model, make_controller(name, model), scenario, ref).result)
-        for name in ("smc", "ppsmc")
-    }
+    return paper_runs(("smc", "ppsmc"), 501)
+
+
+@dataclasses.dataclass
+class Postures:
+    """Stand-in for SimulationResult: a few postures, one per 1/30 s."""
+
+    t: np.ndarray
+    q: np.ndarray
+    ee_position: np.ndarray | None = None
+    ee_desired: np.ndarray | None = None
+    controller: str = "test"
+    divergence: object = None
 
 
 class TestServer:
-    def test_listens_on_loopback_only(self):
+    def test_listens_on_loopback_only(self, short_runs):
         """The web and ZMQ servers listen on 127.0.0.1 and nowhere else."""
-        with ArmViewer() as viewer:
-            web = port_of(viewer.url)
-            zmq_port = int(viewer.vis.window.zmq_url.rsplit(":", 1)[1])
-            for port in (web, zmq_port):
+        with open_live({"ppsmc": short_runs["ppsmc"]}) as viewer:
+            for port in (port_of(viewer.url), port_of(viewer.zmq_url)):
                 addresses = listening_addresses(port)
                 assert addresses == ["127.0.0.1"], (port, addresses)
 
-    def test_close_stops_the_server(self):
+    def test_close_stops_the_server(self, short_runs):
         """close() leaves no server process behind."""
-        viewer = ArmViewer()
+        viewer = open_live({"ppsmc": short_runs["ppsmc"]})
         pid = viewer.server_pid
-        assert pid in meshcat_servers()
+        assert pid in meshcat_servers(os.getpid())
         viewer.close()
         assert pid not in meshcat_servers()
 
-    def test_busy_port_moves(self):
+    def test_busy_port_moves(self, short_runs):
         """With the default port taken, the viewer serves on the URL it reports."""
         blocker = socket.socket()
         blocker.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -60,7 +78,7 @@ class TestServer:
         except OSError:
             pass  # already busy: the same situation
         try:
-            with ArmViewer() as viewer:
+            with open_live({"ppsmc": short_runs["ppsmc"]}) as viewer:
                 assert port_of(viewer.url) != 7000
                 with urllib.request.urlopen(viewer.url, timeout=10) as response:
                     assert response.status == 200
@@ -69,40 +87,194 @@ class TestServer:
             blocker.close()
 
 
+class TestCheckHost:
+    @pytest.mark.parametrize("host", ["127.0.0.1", "localhost", "::1"])
+    def test_loopback_passes(self, host):
+        """Loopback names and addresses pass."""
+        check_host(host)
+
+    @pytest.mark.parametrize(
+        "host, words",
+        [("not.a.host", "does not resolve"), ("8.8.8.8", "not an address")],
+    )
+    def test_bad_host_fails_fast(self, host, words):
+        """A name that does not resolve, or a foreign address, fails in < 1 s
+        with one line naming the host and the fix."""
+        start = time.monotonic()
+        with pytest.raises(ViewerError) as caught:
+            check_host(host)
+        assert time.monotonic() - start < 1.0
+        message = str(caught.value)
+        assert host in message and words in message and "--viewer-host" in message
+        assert "\n" not in message
+
+
+class TestChecks:
+    def test_check_visuals_missing_mesh(self, tmp_path):
+        """A URDF whose mesh is missing fails check_visuals with one line."""
+        from toolkit.exceptions import ToolkitError
+        from toolkit.robot.model import PinocchioModel
+
+        urdf = tmp_path / "arm.urdf"
+        urdf.write_text(
+            '<robot name="a"><link name="base"/><link name="l1">'
+            '<inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" '
+            'ixz="0" iyz="0"/></inertial><visual><geometry>'
+            '<mesh filename="missing.stl"/></geometry></visual></link>'
+            '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>'
+            '<axis xyz="0 0 1"/><limit effort="1" velocity="1" lower="-1" upper="1"/>'
+            "</joint></robot>"
+        )
+        model = PinocchioModel.from_urdf(urdf)
+        with pytest.raises(ToolkitError) as caught:
+            check_visuals(model)
+        assert "\n" not in str(caught.value).strip()
+
+    def test_playback_speed_must_be_positive(self, short_runs):
+        """playback_speed <= 0 or not finite is refused."""
+        for speed in (0.0, -1.0, float("nan"), float("inf")):
+            with pytest.raises(ValueError, match="playback_speed"):
+                build_scene(short_runs, speed)
+
+
+def _clip(scene, suffix):
+    return next(
+        c for p, c in scene.animation.clips.items() if p.lower().endswith(suffix)
+    )
+
+
+def _animated_transform(clip, frame):
+    track_p, track_q = clip.tracks["position"], clip.tracks["quaternion"]
+    i = track_p.frames.index(frame)
+    x, y, z, w = track_q.values[i]
+    matrix = np.eye(4)
+    matrix[:3, :3] = pin.Quaternion(w, x, y, z).matrix()
+    matrix[:3, 3] = track_p.values[i]
+    return matrix
+
+
 class TestScene:
-    def test_static_html_is_self_contained(self, short_runs):
-        """The HTML replay carries the scene and animation, with no external URL."""
-        viewer = show_runs(short_runs)
-        try:
-            html = viewer.static_html()
-        finally:
-            viewer.close()
+    def test_static_html_is_self_contained(self, short_runs, tmp_path):
+        """The HTML replay carries the scene and animation, with no external URL,
+        and is written without a server."""
+        path = write_html(short_runs, tmp_path / "out" / "replay.html")
+        html = path.read_text()
         assert "<html" in html.lower()
         assert 'src="http' not in html and "src='http" not in html
-        assert "animation" in html.lower()
+        assert "handle_command_bytearray" in html
         assert len(html) > 100_000
+        assert [p.name for p in path.parent.iterdir()] == ["replay.html"]
+        assert not meshcat_servers(os.getpid())
 
-    def test_animation_at_real_speed(self, short_runs):
-        """The baked animation has 30 frames per simulated second and moves
-        each arm's target point along its desired path."""
-        viewer = show_runs(short_runs)
-        try:
-            clips = viewer.animation.clips
-        finally:
-            viewer.close()
+    def test_html_write_is_atomic(self, short_runs, tmp_path, monkeypatch):
+        """A failure while writing leaves neither a half file nor a temp file."""
+        target = tmp_path / "replay.html"
+        target.write_text("old")
+
+        def broken(*args, **kwargs):
+            raise OSError(28, "No space left on device")
+
+        monkeypatch.setattr(os, "replace", broken)
+        with pytest.raises(ViewerError, match="No space left"):
+            write_html(short_runs, target)
+        assert target.read_text() == "old"
+        assert [p.name for p in tmp_path.iterdir()] == ["replay.html"]
+
+    @pytest.mark.parametrize("speed", [1.0, 0.1])
+    def test_animation_at_playback_speed(self, short_runs, speed):
+        """30 frames per second of playback; frame i shows the target at
+        simulated time i * speed / 30."""
         result = short_runs["ppsmc"][1]
-        target = next(
-            c for path, c in clips.items() if path.lower().endswith("ppsmc/target")
-        )
+        scene = build_scene(short_runs, speed)
+        target = _clip(scene, "ppsmc/target")
         assert target.fps == 30
         track = target.tracks["position"]
-        assert track.frames == list(range(16))  # 0.5 s at 30 fps, both ends
-        offset = np.asarray(track.values[0]) - result.ee_desired[0]
+        assert track.frames == list(range(round(0.5 / speed * 30) + 1))
         for frame, value in zip(track.frames, track.values):
-            k = round(frame / 30 / result.dt)
-            np.testing.assert_allclose(
-                np.asarray(value) - offset, result.ee_desired[k], atol=1e-6
-            )
+            k = round(frame * speed / 30 / (result.t[1] - result.t[0]))
+            np.testing.assert_allclose(value, result.ee_desired[k], atol=1e-6)
+
+    def test_trail_is_revealed_progressively(self, short_runs):
+        """Each piece of the actual path turns visible once, when the end
+        effector reaches it, and is hidden before."""
+        scene = build_scene(short_runs)
+        pieces = sorted(
+            (p.lower(), c)
+            for p, c in scene.animation.clips.items()
+            if "/ppsmc/trail/" in p.lower()
+        )
+        assert len(pieces) > 5
+        starts = []
+        for _, clip in pieces:
+            track = clip.tracks["visible"]
+            assert track.values[-1] is True
+            starts.append(track.frames[track.values.index(True)])
+        assert starts == sorted(starts) and starts[0] == 0 and starts[-1] > 10
+
+    @pytest.mark.parametrize("robot", ["ur5", "panda"])
+    def test_geometry_placements_match_pinocchio(self, robot):
+        """Every geometry object's transform (arm offset composed with its
+        animated node transform) equals offset @ oMg from
+        pin.updateGeometryPlacements, at several postures."""
+        model = load_robot(robot_scenario(robot).robot)
+        rng = np.random.default_rng(7)
+        low = np.where(np.isfinite(model.lower_limits), model.lower_limits, -np.pi)
+        high = np.where(np.isfinite(model.upper_limits), model.upper_limits, np.pi)
+        q = rng.uniform(low, high, (4, model.nq))
+        t = np.arange(4) / 30.0
+        ee = np.array(
+            [model.frame_position(qi, model.model.frames[-1].name) for qi in q]
+        )
+        arms = {
+            "smc": (model, Postures(t, q, ee, ee)),
+            "ppsmc": (model, Postures(t, q[::-1].copy(), ee[::-1], ee[::-1])),
+        }
+        scene = build_scene(arms)
+        visual = model.visual_model()
+        data, gdata = model.model.createData(), visual.createData()
+        checked = 0
+        for name, (_, postures) in arms.items():
+            offset = np.eye(4)
+            offset[:3, 3] = scene.offsets[name]
+            for frame, qf in enumerate(postures.q):
+                pin.forwardKinematics(model.model, data, qf)
+                pin.updateGeometryPlacements(model.model, data, visual, gdata)
+                for g, geom in enumerate(visual.geometryObjects):
+                    clip = _clip(scene, f"/{name}/visuals/{geom.name}".lower())
+                    mine = offset @ _animated_transform(clip, frame)
+                    expected = offset @ gdata.oMg[g].homogeneous
+                    np.testing.assert_allclose(mine, expected, atol=1e-5)
+                    checked += 1
+        assert checked == 2 * 4 * len(visual.geometryObjects)
+        assert np.linalg.norm(scene.offsets["smc"] - scene.offsets["ppsmc"]) > 0.3
+
+    def test_long_run_memory(self, model, scenario, tmp_path):
+        """A 50,000-sample run becomes an HTML file with a peak of traced
+        memory under 200 MB (no N x N matrix, everything decimated)."""
+        n = 50_000
+        t = np.arange(n) * 1e-3
+        q = np.column_stack([np.sin(t), np.cos(0.5 * t)])
+        frame = scenario.robot.frame
+        ee = np.array([model.frame_position(qi, frame) for qi in q[::50]])
+        ee = np.repeat(ee, 50, axis=0)[:n]
+        arms = {"smc": (model, Postures(t, q, ee, ee + 1e-3))}
+        tracemalloc.start()
+        try:
+            write_html(arms, tmp_path / "long.html")
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+        assert peak < 200e6, f"peak {peak / 1e6:.0f} MB"
+
+    def test_viewing_axes_of_a_large_path(self):
+        """viewing_axes of a 200,000-point circle gives its normal quickly."""
+        angle = np.linspace(0, 2 * np.pi, 200_000)
+        circle = np.column_stack(
+            [0.1 * np.cos(angle), np.full_like(angle, 0.5), 0.4 + 0.1 * np.sin(angle)]
+        )
+        normal, side = viewing_axes(circle)
+        np.testing.assert_allclose(np.abs(normal), [0, 1, 0], atol=1e-9)
+        np.testing.assert_allclose(np.abs(side), [1, 0, 0], atol=1e-9)
 
 
 def _start_live(tmp_path, duration="0.2"):
@@ -135,6 +307,21 @@ def _gone(pid, timeout=10.0):
     return pid not in meshcat_servers()
 
 
+def test_bad_viewer_host_fails_before_simulating():
+    """--viewer-host 8.8.8.8 exits with status 2 and one line, at once."""
+    start = time.monotonic()
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLE), "--viewer-host", "8.8.8.8"],
+        stdin=subprocess.DEVNULL,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert "8.8.8.8" in proc.stderr and "Circle tracking" not in proc.stdout
+    assert time.monotonic() - start < 30
+
+
 class TestLifecycle:
     @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
     def test_signal_stops_server(self, tmp_path, sig):
@@ -164,6 +351,7 @@ class TestLifecycle:
 
     def test_no_terminal_no_wait(self, tmp_path):
         """With stdin not a terminal, live mode shows and returns by itself."""
+        before = set(meshcat_servers())
         proc = subprocess.run(
             [sys.executable, str(EXAMPLE), "--duration", "0.2"],
             stdin=subprocess.DEVNULL,
@@ -173,11 +361,13 @@ class TestLifecycle:
         )
         assert proc.returncode == 0, proc.stderr
         assert "meshcat viewer: http://127.0.0.1:" in proc.stdout
-        assert not meshcat_servers()
+        assert "not waiting" in proc.stdout and "--html" in proc.stdout
+        assert not set(meshcat_servers()) - before
 
     def test_html_without_viewer(self, tmp_path):
         """--no-viewer --html writes the replay and starts no live viewer."""
         out = tmp_path / "replay.html"
+        before = set(meshcat_servers())
         proc = subprocess.run(
             [
                 sys.executable,
@@ -196,9 +386,9 @@ class TestLifecycle:
         assert proc.returncode == 0, proc.stderr
         assert "meshcat viewer:" not in proc.stdout
         assert out.stat().st_size > 100_000
-        assert not meshcat_servers()
+        assert not set(meshcat_servers()) - before
 
 
 def test_no_server_leak_at_module_end():
-    """No test of this module left a server running."""
-    assert not meshcat_servers(), meshcat_servers()
+    """No test of this module left a server of its own running."""
+    assert not meshcat_servers(os.getpid()), meshcat_servers(os.getpid())

@@ -33,7 +33,7 @@ def _decode(address: str, width: int) -> str:
 
 
 def meshcat_servers(parent: int | None = None) -> list[int]:
-    """PIDs of live toolkit.meshcat_server processes (children of parent)."""
+    """PIDs of live toolkit.viewer.server processes (children of parent)."""
     pids = []
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
@@ -43,7 +43,7 @@ def meshcat_servers(parent: int | None = None) -> list[int]:
             stat = (entry / "stat").read_text()
         except OSError:
             continue
-        if b"toolkit.meshcat_server" not in cmdline:
+        if b"toolkit.viewer.server" not in cmdline:
             continue
         fields = stat.rsplit(")", 1)[1].split()
         if fields[0] == "Z":
@@ -82,3 +82,36 @@ def frames_differ(png_a: bytes, png_b: bytes) -> int:
     a = np.asarray(Image.open(io.BytesIO(png_a)).convert("RGB"), dtype=int)
     b = np.asarray(Image.open(io.BytesIO(png_b)).convert("RGB"), dtype=int)
     return int((np.abs(a - b).sum(axis=2) > 60).sum())
+
+
+def arm_run(robot, controller, duration):
+    """(model, SimulationResult) of one short run of an arm's scenario."""
+    import dataclasses
+
+    from toolkit.study import make_controller, prepare, robot_scenario, run
+    from toolkit.task import Timing
+
+    scenario = dataclasses.replace(robot_scenario(robot), timing=Timing(duration))
+    experiment = prepare(scenario)
+    result = run(experiment, make_controller(experiment, controller)).result
+    return experiment.model, result
+
+
+def paper_runs(names, samples):
+    """{name: (model, result)} of the paper scenario over ``samples`` samples."""
+    import dataclasses
+
+    from toolkit.study import make_controller, paper_scenario, prepare, run
+    from toolkit.task import Timing
+
+    scenario = paper_scenario()
+    dt = scenario.timing.dt
+    scenario = dataclasses.replace(scenario, timing=Timing((samples - 1) * dt, dt))
+    experiment = prepare(scenario, len(names))
+    return {
+        name: (
+            experiment.model,
+            run(experiment, make_controller(experiment, name)).result,
+        )
+        for name in names
+    }

@@ -1,16 +1,24 @@
 """Sliding mode trajectory tracking for URDF robot arms, on Pinocchio."""
 
-from .controllers import (
+from .control import (
     FTSMC,
+    NTSMC,
     PPSMC,
     SMC,
+    Acceleration,
+    ComputedTorque,
+    ComputedTorqueGains,
     Controller,
     ControlOutput,
     FTSMCGains,
+    NTSMCGains,
     PPSMCGains,
+    RobustPPSMC,
+    RobustPPSMCGains,
     SMCGains,
 )
 from .exceptions import (
+    BoundViolation,
     DimensionMismatch,
     FrameNotFound,
     InitialConditionError,
@@ -21,43 +29,74 @@ from .exceptions import (
     UnreachableTarget,
     URDFLoadError,
 )
-from .inverse_kinematics import JointTrajectory, solve_position_ik, track_circle
-from .metrics import TrackingMetrics, tracking_metrics
-from .model import PinocchioModel, RobotModel
-from .planar_arm import planar_arm_urdf
-from .scenario import Scenario, paper_scenario
-from .simulation import SimulationResult, simulate
-from .trajectory import Circle
+from .robot import PinocchioModel, RobotModel, RobotSource, load_robot, resolve_robot
+from .sim import Conditions, MeasurementNoise, SimulationResult, simulate
+from .study import (
+    Experiment,
+    Run,
+    Scenario,
+    TrackingMetrics,
+    desired_trajectory,
+    initial_state,
+    make_controller,
+    paper_scenario,
+    prepare,
+    robot_scenario,
+    run,
+    tracking_metrics,
+)
+from .task import Circle, JointTrajectory, Timing, solve_position_ik, track_circle
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
+    "FTSMC",
+    "NTSMC",
+    "PPSMC",
+    "SMC",
+    "Acceleration",
+    "BoundViolation",
     "Circle",
+    "ComputedTorque",
+    "ComputedTorqueGains",
+    "Conditions",
     "ControlOutput",
     "Controller",
     "DimensionMismatch",
-    "FTSMC",
+    "Experiment",
     "FTSMCGains",
     "FrameNotFound",
     "InitialConditionError",
     "InvalidGains",
     "InvalidParameter",
     "JointTrajectory",
-    "PPSMC",
+    "MeasurementNoise",
+    "NTSMCGains",
     "PPSMCGains",
     "PinocchioModel",
     "RobotModel",
-    "SMC",
+    "RobotSource",
+    "RobustPPSMC",
+    "RobustPPSMCGains",
+    "Run",
     "SMCGains",
     "Scenario",
     "SimulationDiverged",
     "SimulationResult",
+    "Timing",
     "ToolkitError",
     "TrackingMetrics",
     "URDFLoadError",
     "UnreachableTarget",
+    "desired_trajectory",
+    "initial_state",
+    "load_robot",
+    "make_controller",
     "paper_scenario",
-    "planar_arm_urdf",
+    "prepare",
+    "resolve_robot",
+    "robot_scenario",
+    "run",
     "simulate",
     "solve_position_ik",
     "track_circle",

@@ -62,3 +62,26 @@ class SimulationDiverged(ToolkitError):
         self.joint = joint
         self.reason = reason
         super().__init__(f"diverged at t = {time:.4f} s, joint q{joint + 1}: {reason}")
+
+
+class BoundViolation(SimulationDiverged):
+    """A prescribed-performance error left its bound: the law is undefined.
+
+    Raised by a controller's ``compute``; a robot loop can catch it to stop
+    or fall back, and :func:`~toolkit.sim.simulate` reports it as the
+    divergence of the run.
+
+    Attributes:
+        time: Time of the event, in [s].
+        joint: Index of the offending joint (0-based).
+        value: The joint error e_i [rad].
+        bound: The bound δψ_i(t) it reached [rad].
+    """
+
+    def __init__(self, time: float, joint: int, value: float, bound: float):
+        """Store when, where and by how much the bound was left."""
+        self.value = value
+        self.bound = bound
+        super().__init__(
+            time, joint, f"PPSMC error {value:+.3e} rad left its bound ±{bound:.3e} rad"
+        )

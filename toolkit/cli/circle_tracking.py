@@ -1,0 +1,339 @@
+"""Track a circle with SMC, FTSMC, PPSMC or a variant and report the metrics.
+
+The command-line program behind ``examples/circle_tracking.py`` (also
+installed as ``smc-circle-tracking``). Its options and ``--json`` keys are a
+contract: extend, never rename.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import dataclasses
+import json
+import sys
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..control.registry import ALIASES, CONTROLLERS, PAPER_CONTROLLERS
+from ..control.robust_ppsmc import DiscreteTimeWarning
+from ..exceptions import InvalidParameter, ToolkitError
+from ..outputs import check_output_dir, check_output_file, write_text
+from ..study.experiment import Experiment, Run, make_controller, prepare, run
+from ..study.report import format_table, study_document
+from ..study.scenario import Scenario, robot_scenario
+from ..task.timing import Timing
+from .parsing import apply_overrides, valid_keys, with_condition_options
+from .terminal import (
+    Interrupted,
+    ProgressBar,
+    Terminated,
+    fail,
+    fix_negative_values,
+    on_sigterm,
+)
+
+EPILOG = """\
+examples:
+  %(prog)s --ctrl ppsmc          the paper's experiment, viewer in the browser
+  %(prog)s --ctrl all --no-viewer --json out/paper.json --plots out/plots
+  %(prog)s --robot ur5 --ctrl smc --set smc.k2=8 --duration 3 --no-viewer
+  %(prog)s --ctrl ppsmc --disturbance paper --mismatch 1.2,0.5 --no-viewer
+
+--set keys (all: --list-keys): smc.lam, smc.k1, smc.k2, ftsmc.alpha, ftsmc.beta,
+  ppsmc.psi0, ppsmc.c, ppsmc.k5, ppsmc.k6, circle.center, circle.radius,
+  scenario.q0, scenario.duration, scenario.disturbance, ...
+
+exit status: 0 when the runs completed (a diverged run is a result),
+  2 for bad input (one line on stderr, before anything runs),
+  1 when the viewer cannot start, 130 on Ctrl+C, 143 on SIGTERM.
+"""
+
+#: Options that take a value which may start with a minus sign.
+VALUE_OPTIONS = (
+    "--noise",
+    "--mismatch",
+    "--disturbance",
+    "--torque-limit",
+    "--set",
+    "--seed",
+    "--duration",
+    "--dt",
+    "--substeps",
+    "--playback-speed",
+)
+
+
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """Command line of the program (a contract: extend, never rename)."""
+    parser = argparse.ArgumentParser(
+        prog=prog,
+        description="Track a circle with sliding mode controllers and report "
+        "the paper's Table 3 metrics.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "--ctrl",
+        default="ppsmc",
+        choices=[*CONTROLLERS, *ALIASES, "all"],
+        help="controller to run; all = the paper's smc, ftsmc, ppsmc "
+        "(default: %(default)s)",
+    )
+    parser.add_argument(
+        "--robot",
+        default="planar_2dof",
+        help="planar_2dof, an example-robot-data arm (ur5, panda, ...) or a URDF "
+        "path (default: %(default)s)",
+    )
+    parser.add_argument("--ee-frame", help="tracked frame (default: per robot)")
+    parser.add_argument(
+        "--lock", help="JOINT,... joints to lock (default: per robot, e.g. grippers)"
+    )
+    parser.add_argument(
+        "--package-dir",
+        action="append",
+        default=[],
+        help="folder where package:// meshes resolve (repeatable)",
+    )
+    parser.add_argument(
+        "--duration", type=float, default=10.0, help="simulated time [s] (default: 10)"
+    )
+    parser.add_argument(
+        "--dt", type=float, default=1e-3, help="control period Ts [s] (default: 1e-3)"
+    )
+    parser.add_argument(
+        "--substeps", type=int, default=1, help="RK4 steps per period (default: 1)"
+    )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="change a gain or scenario parameter, repeatable, e.g. "
+        "ppsmc.psi0=0.25, smc.k2=5,5 (see --list-keys)",
+    )
+    parser.add_argument(
+        "--list-keys", action="store_true", help="print every --set key and exit"
+    )
+    parser.add_argument(
+        "--disturbance",
+        help="joint torque disturbance: none, paper, sin:A/F[/OFF[/PHASE]], "
+        "step:T/V, joined by + (default: none)",
+    )
+    parser.add_argument(
+        "--mismatch",
+        help="SCALE[,PAYLOAD]: plant masses x SCALE, + PAYLOAD kg at the end effector",
+    )
+    parser.add_argument(
+        "--noise", help="STD_Q[,STD_V]: measurement noise [rad, rad/s] (default: none)"
+    )
+    parser.add_argument(
+        "--saturate", action="store_true", help="saturate at the URDF effort limits"
+    )
+    parser.add_argument("--torque-limit", help="saturate at LIMIT[,...] N m")
+    parser.add_argument(
+        "--seed", type=int, help="seed of the measurement noise, >= 0 (default: 0)"
+    )
+    parser.add_argument("--json", help="write the results to this file")
+    parser.add_argument("--plots", help="write PNG figures to this folder")
+    parser.add_argument(
+        "--no-viewer", action="store_true", help="do not start the meshcat viewer"
+    )
+    parser.add_argument("--html", help="write a standalone HTML replay to this file")
+    parser.add_argument(
+        "--viewer-host",
+        default="127.0.0.1",
+        help="interface the viewer listens on (default: %(default)s, loopback)",
+    )
+    parser.add_argument(
+        "--playback-speed",
+        type=float,
+        default=1.0,
+        help="viewer playback speed, e.g. 0.1 for 10x slow motion (default: 1)",
+    )
+    return parser
+
+
+def build_scenario(args: argparse.Namespace) -> Scenario:
+    """The scenario the options describe (robot, timing, conditions, --set).
+
+    Raises:
+        ToolkitError: for any bad value, with a one-line message.
+    """
+    lock = None if args.lock is None else tuple(filter(None, args.lock.split(",")))
+    scenario = robot_scenario(args.robot, args.ee_frame, lock, tuple(args.package_dir))
+    try:
+        timing = Timing(args.duration, args.dt, args.substeps)
+    except InvalidParameter as err:
+        raise InvalidParameter(f"--duration/--dt/--substeps: {err}") from None
+    conditions = with_condition_options(
+        scenario.conditions,
+        args.disturbance,
+        args.mismatch,
+        args.noise,
+        args.saturate,
+        args.torque_limit,
+        args.seed,
+    )
+    scenario = dataclasses.replace(scenario, timing=timing, conditions=conditions)
+    return apply_overrides(scenario, args.overrides)
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    if args.json is not None:
+        args.json = check_output_file(args.json, "--json")
+    if args.plots is not None:
+        args.plots = check_output_dir(args.plots, "--plots")
+    if args.html is not None:
+        args.html = check_output_file(args.html, "--html")
+    if not (args.playback_speed > 0 and args.playback_speed < float("inf")):
+        raise InvalidParameter(
+            f"--playback-speed must be positive and finite, got {args.playback_speed}"
+        )
+
+
+def _simulate_all(experiment: Experiment, names: Sequence[str]) -> dict[str, Run]:
+    controllers = {name: make_controller(experiment, name) for name in names}
+    steps = experiment.scenario.timing.steps
+    runs: dict[str, Run] = {}
+    with ProgressBar(steps * len(names), "simulating") as bar:
+        for name, controller in controllers.items():
+            bar.describe(name, experiment.scenario.timing.dt)
+            try:
+                runs[name] = run_with_progress(experiment, controller, bar)
+            except KeyboardInterrupt:
+                raise Interrupted(name, bar.simulated_time) from None
+            if runs[name].result.diverged:
+                print(f"{name}: {runs[name].result.divergence}", file=sys.stderr)
+    return runs
+
+
+def run_with_progress(experiment: Experiment, controller, bar: ProgressBar) -> Run:
+    """:func:`~toolkit.study.run` reporting progress to ``bar``."""
+    return run(experiment, controller, progress=bar.advance)
+
+
+def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
+    """Run the study; 0 on success (diverged runs included), 2 on bad input."""
+    parser = build_parser(prog)
+    args = parser.parse_args(fix_negative_values(argv, VALUE_OPTIONS))
+    if args.list_keys:
+        print("\n".join(valid_keys()))
+        return 0
+    names = list(PAPER_CONTROLLERS) if args.ctrl == "all" else [args.ctrl]
+    live = not args.no_viewer
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", DiscreteTimeWarning)
+            experiment = _prepare(args, names, live)
+        for warning in caught:
+            print(f"warning: {warning.message}", file=sys.stderr)
+    except ToolkitError as err:
+        return fail(err)
+    try:
+        # Huge gains overflow to inf/NaN: reported as a divergence, not a warning.
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            runs = _simulate_all(experiment, names)
+    except Interrupted as stop:
+        print(f"interrupted: {stop}", file=sys.stderr)
+        return stop.exit_code
+    return _report(args, experiment, runs, live)
+
+
+def _prepare(args: argparse.Namespace, names: list[str], live: bool) -> Experiment:
+    """Everything checked and precomputed before the first simulation step."""
+    _check_outputs(args)
+    if live:
+        from ..viewer import check_host
+
+        check_host(args.viewer_host)
+    scenario = build_scenario(args)
+    experiment = prepare(scenario, len(names))
+    for name in names:
+        make_controller(experiment, name)  # gains and start, before any run
+    if live or args.html:
+        from ..viewer import check_visuals
+
+        check_visuals(experiment.model)
+    return experiment
+
+
+def _report(
+    args: argparse.Namespace, experiment: Experiment, runs: dict[str, Run], live: bool
+) -> int:
+    """Print the table, write the outputs, show the viewer."""
+    scenario = experiment.scenario
+    timing = scenario.timing
+    print(
+        f"Circle tracking: {scenario.robot.name}, T = {timing.duration:g} s, "
+        f"Ts = {timing.dt:g} s, RK4 x{timing.substeps}\n"
+    )
+    print(
+        format_table(
+            runs, list(scenario.axes), experiment.model.nv, paper=scenario.is_paper
+        )
+    )
+    if args.json is not None:
+        document = study_document(scenario, runs, experiment.q0, experiment.v0)
+        write_text(args.json, json.dumps(document, indent=2) + "\n")
+        print(f"\nwrote {args.json}")
+    if args.plots is not None:
+        from ..study.plotting import save_figures
+
+        for path in save_figures(runs, scenario, args.plots):
+            print(f"wrote {path}")
+    if live or args.html is not None:
+        return _show(experiment, runs, args)
+    return 0
+
+
+def _show(experiment: Experiment, runs: dict[str, Run], args) -> int:
+    from ..viewer import ViewerError, open_live, write_html
+    from ..viewer.server import LOCAL_HOSTS
+
+    arms = {name: (experiment.model, r.result) for name, r in runs.items()}
+    try:
+        if args.html:
+            write_html(arms, args.html, playback_speed=args.playback_speed)
+            print(f"wrote {args.html}")
+        if args.no_viewer:
+            return 0
+        if args.viewer_host not in LOCAL_HOSTS:
+            print(
+                f"warning: the viewer listens on {args.viewer_host}, not only on "
+                "this machine: anyone who can reach it sees the scene",
+                file=sys.stderr,
+            )
+        with open_live(arms, args.viewer_host, args.playback_speed) as viewer:
+            print(f"\nmeshcat viewer: {viewer.url}", flush=True)
+            if sys.stdin is None or not sys.stdin.isatty():
+                print(
+                    "stdin is not a terminal: not waiting; use --html FILE for a "
+                    "replay that outlives this run"
+                )
+                return 0
+            print("Press Enter (or Ctrl+C) to stop the viewer.", flush=True)
+            with contextlib.suppress(KeyboardInterrupt, EOFError):
+                sys.stdin.readline()
+    except ViewerError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def entry_point() -> None:
+    """Console-script entry: SIGTERM and Ctrl+C end the program cleanly."""
+    on_sigterm()
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt as stop:
+        print("interrupted before the simulation", file=sys.stderr)
+        sys.exit(143 if isinstance(stop, Terminated) else 130)
+
+
+if __name__ == "__main__":
+    entry_point()

@@ -1,0 +1,119 @@
+"""What the command-line programs do at the terminal: errors, progress, signals."""
+
+from __future__ import annotations
+
+import signal
+import sys
+from collections.abc import Sequence
+from types import TracebackType
+
+from ..exceptions import ToolkitError
+
+
+def fail(err: ToolkitError) -> int:
+    """Print ``error: <one line>`` on stderr and return exit status 2."""
+    text = " ".join(str(err).split())
+    print(f"error: {text}", file=sys.stderr)
+    return 2
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is so it stops like Ctrl+C."""
+
+
+def on_sigterm() -> None:
+    """Make SIGTERM raise :class:`Terminated` (exit 143) in the main thread."""
+
+    def handler(signum, frame):
+        raise Terminated()
+
+    signal.signal(signal.SIGTERM, handler)
+
+
+class Interrupted(Exception):
+    """A run stopped by Ctrl+C or SIGTERM: which controller, at what time."""
+
+    def __init__(self, controller: str, time: float, terminated: bool = False):
+        """Store where the run stopped."""
+        self.controller = controller
+        self.time = time
+        super().__init__(f"{controller} stopped at t = {time:.3f} s (simulated)")
+
+    @property
+    def exit_code(self) -> int:
+        """143 after SIGTERM, 130 after Ctrl+C."""
+        return 143 if isinstance(self.__context__, Terminated) else 130
+
+
+def fix_negative_values(
+    argv: Sequence[str] | None, options: Sequence[str]
+) -> list[str]:
+    """Join ``--opt -1,0`` into ``--opt=-1,0`` so argparse takes the value.
+
+    argparse reads a value that starts with a minus sign as an option unless
+    it looks like a plain negative number.
+    """
+    args = list(sys.argv[1:] if argv is None else argv)
+    out: list[str] = []
+    i = 0
+    while i < len(args):
+        arg = args[i]
+        if (
+            arg in options
+            and i + 1 < len(args)
+            and args[i + 1].startswith("-")
+            and not args[i + 1].startswith("--")
+        ):
+            out.append(f"{arg}={args[i + 1]}")
+            i += 2
+            continue
+        out.append(arg)
+        i += 1
+    return out
+
+
+class ProgressBar:
+    """tqdm progress on stderr in control steps, only when stderr is a terminal.
+
+    Shown after 2 s of wall time (tqdm's ``delay``), so short runs print
+    nothing extra; piped output never sees it.
+    """
+
+    def __init__(self, total: int, label: str):
+        """Prepare a bar over ``total`` control steps."""
+        self.total = total
+        self.label = label
+        self.simulated_time = 0.0
+        self._dt = 0.0
+        self._bar = None
+        if sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                total=total, desc=label, unit="step", delay=2.0, file=sys.stderr
+            )
+
+    def describe(self, name: str, dt: float) -> None:
+        """Start the next run (controller ``name``, control period ``dt`` [s])."""
+        self._dt = dt
+        self.simulated_time = 0.0
+        if self._bar is not None:
+            self._bar.set_description(name)
+
+    def advance(self, steps: int, k: int) -> None:
+        """``steps`` more control steps done; the run is at step k."""
+        self.simulated_time = k * self._dt
+        if self._bar is not None:
+            self._bar.update(steps)
+
+    def __enter__(self) -> ProgressBar:
+        return self
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        value: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        if self._bar is not None:
+            self._bar.close()

@@ -1,0 +1,176 @@
+r"""The controller contract: every law is a commanded acceleration plus ``rnea``.
+
+Every controller here computes a commanded joint acceleration a* from the
+tracking error and turns it into torque with the model's inverse dynamics,
+:math:`\tau = M(q) a^* + C(q, \dot q)\dot q + G(q)` (one ``rnea`` call, equal
+to ``crba(q) @ a* + nonLinearEffects(q, v)``). The paper's laws (eqs. 35, 44,
+61-62) all have this form, with g(x) = M⁻¹ and f(x) = -M⁻¹ (C q̇ + G).
+
+Contract of :meth:`Controller.compute`:
+
+- ``t`` is the time since the start of the reference, in [s]. Laws with a
+  time-varying part (PPSMC's envelope ψ(t)) read it as absolute: ψ(0) = ψ0.
+- Arrays: ``q``, ``q_d`` shape (nq,); ``v``, ``v_d``, ``a_d`` shape (nv,).
+- It returns :class:`ControlOutput` (torque, sliding variable, bound) and
+  keeps no state between calls: the same inputs give the same torque.
+- It raises :class:`~toolkit.exceptions.BoundViolation` when the law is
+  undefined at the given error (PPSMC's error outside ±δψ(t)).
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Sequence
+from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
+
+import numpy as np
+import numpy.typing as npt
+
+from ..robot.model import RobotModel
+from .gains import Gains
+from .sliding_surfaces import SwitchingFunction, sign
+
+
+class Acceleration(NamedTuple):
+    """What a control law gives before inverse dynamics."""
+
+    a: np.ndarray
+    """Commanded joint acceleration a* in [rad/s^2], shape (nv,)."""
+    s: np.ndarray
+    """Sliding variable, shape (nv,)."""
+    bound: np.ndarray | None
+    """Error bound δψ(t) per joint for prescribed performance, else None."""
+
+
+class ControlOutput(NamedTuple):
+    """What a controller returns at one control instant."""
+
+    tau: np.ndarray
+    """Joint torque in [N m], shape (nv,)."""
+    s: np.ndarray
+    """Sliding variable, shape (nv,)."""
+    bound: np.ndarray | None
+    """Error bound δψ(t) per joint for prescribed performance, else None."""
+
+
+G = TypeVar("G", bound=Gains)
+
+
+class Controller(abc.ABC, Generic[G]):
+    """Joint-space tracking controller over a :class:`RobotModel`.
+
+    Args:
+        model: Model the controller uses (need not be the plant's).
+        gains: Frozen gains of the concrete controller; default: its
+            ``gains_type()`` (the paper's Table 2 where the paper has one).
+        switching: Switching law applied to s; default: the one the gains
+            name (``sign``, as the paper, unless ``switching``/``phi`` are set).
+
+    Raises:
+        InvalidGains: gains of the wrong type.
+        DimensionMismatch: a per-joint gain of neither 1 nor nv values.
+    """
+
+    #: Short name used in tables and on the command line.
+    name: ClassVar[str] = "controller"
+    #: The gains class this controller takes.
+    gains_type: ClassVar[type[Gains]] = Gains
+
+    def __init__(
+        self,
+        model: RobotModel,
+        gains: G | None = None,
+        switching: SwitchingFunction | None = None,
+    ):
+        """Bind the gains to the model's dimension."""
+        from ..exceptions import InvalidGains
+
+        if gains is None:
+            gains = self.gains_type()  # type: ignore[assignment]
+        if not isinstance(gains, self.gains_type):
+            raise InvalidGains(
+                f"{type(self).__name__} takes {self.gains_type.__name__}, got "
+                f"{type(gains).__name__}"
+            )
+        self.model = model
+        self.gains: G = gains
+        self.switching: SwitchingFunction = (
+            switching or self.gains.switching_function(model.nv) or sign
+        )
+        self._inverse_dynamics = model.inverse_dynamics
+        self._difference = model.difference
+        self._vector_space = model.is_vector_space
+        self._bind(model.nv)
+
+    @abc.abstractmethod
+    def _bind(self, nv: int) -> None:
+        """Store per-joint gain arrays of shape (nv,)."""
+
+    @abc.abstractmethod
+    def acceleration(
+        self,
+        t: float,
+        e: np.ndarray,
+        de: np.ndarray,
+        a_d: np.ndarray,
+        terms: Any = None,
+    ) -> Acceleration:
+        """Commanded acceleration, sliding variable and bound (or None).
+
+        Args:
+            t: Time since the start of the reference, in [s].
+            e: Position error q - q_d, shape (nv,).
+            de: Velocity error v - v_d, shape (nv,).
+            a_d: Desired acceleration, shape (nv,).
+            terms: This instant's entry of :meth:`precompute`, or None to
+                compute the time-only terms from t.
+        """
+
+    def precompute(self, times: npt.ArrayLike) -> Sequence[Any] | None:
+        """Time-only terms of the law at the given instants, one per instant.
+
+        A loop on a fixed grid passes entry k to :meth:`compute` at t_k and
+        saves their evaluation; None when the law has no time-only terms.
+        """
+        return None
+
+    def check_initial_state(self, e0: np.ndarray, de0: np.ndarray) -> None:  # noqa: B027
+        """Raise if the law is undefined at t = 0 for this error (default: never).
+
+        Raises:
+            InitialConditionError: naming the joint and what would work.
+        """
+
+    def error(self, q: npt.ArrayLike, q_d: npt.ArrayLike) -> np.ndarray:
+        """Position error e = q - q_d, shape (nv,) (``difference`` off R^n)."""
+        q, q_d = np.asarray(q, dtype=float), np.asarray(q_d, dtype=float)
+        return q - q_d if self._vector_space else self._difference(q_d, q)
+
+    def compute(
+        self,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        q_d: np.ndarray,
+        v_d: np.ndarray,
+        a_d: np.ndarray,
+        terms: Any = None,
+    ) -> ControlOutput:
+        """Joint torque for state (q, v) and reference (q_d, v_d, a_d).
+
+        Args:
+            t: Time since the start of the reference, in [s].
+            q: Configuration, shape (nq,).
+            v: Joint velocity in [rad/s], shape (nv,).
+            q_d: Desired configuration, shape (nq,).
+            v_d: Desired velocity in [rad/s], shape (nv,).
+            a_d: Desired acceleration in [rad/s^2], shape (nv,).
+            terms: Entry of :meth:`precompute` for this instant, or None.
+
+        Raises:
+            BoundViolation: if the law is undefined at this error.
+        """
+        # self.error(q, q_d) without the conversions: this runs every step.
+        e = q - q_d if self._vector_space else self._difference(q_d, q)
+        a, s, bound = self.acceleration(t, e, v - v_d, a_d, terms)
+        return ControlOutput(self._inverse_dynamics(q, v, a), s, bound)

@@ -1,0 +1,113 @@
+r"""Fast terminal sliding mode control (paper §3.2, eqs. 36-44).
+
+.. math::
+    s = \dot e + \alpha e + \beta\,\mathrm{sig}(e)^{a/b}, \qquad
+    \ddot q^* = \ddot q_d - \alpha\dot e
+        - \beta\tfrac{a}{b}\max(|e|, \epsilon)^{a/b - 1}\dot e
+        - k_3 s - k_4\,\mathrm{sign}(s)
+
+with :math:`\mathrm{sig}(e)^{p} = \mathrm{sign}(e)|e|^{p}` (the real odd root
+the paper writes :math:`e^{a/b}`) and torque :math:`\tau = M\ddot q^* + C\dot
+q + G` (eq. 44). The term :math:`|e|^{a/b-1}` is infinite at e = 0 (a < b):
+the guard ε caps it (see
+:func:`toolkit.control.sliding_surfaces.odd_power_slope`); inside |e| < ε,
+ṡ = -k₃s - k₄ sign(s) holds only up to that term (docs/theory.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import InvalidGains
+from .controller import Acceleration, Controller
+from .gains import (
+    Gains,
+    layer_width,
+    odd_integer,
+    positive,
+    positive_number,
+    switching_law,
+)
+
+
+@dataclass(frozen=True, eq=False)
+class FTSMCGains(Gains):
+    """Gains of :class:`FTSMC`; defaults are the paper's Table 2.
+
+    Attributes:
+        alpha: Linear surface gain α in [1/s].
+        beta: Terminal surface gain β in [rad^(1-a/b)/s].
+        a: Numerator of the exponent a/b, positive odd integer, a < b.
+        b: Denominator of the exponent, positive odd integer.
+        k3: Proportional reaching gain in [1/s].
+        k4: Switching gain in [rad/s^2].
+        guard: Error ε [rad] below which |e|^(a/b-1) is frozen at
+            ε^(a/b-1) (not in the paper, which leaves it singular). Inside
+            |e| < ε the reaching law is not exact: one zero crossing adds at
+            most 2β(1-a/b)ε^(a/b) = 8.9e-5 to s, under 2 % of the sign band
+            k4·Ts = 5e-3. 1e-6 keeps Ts times the capped slope at 0.11 (much
+            smaller ε breaks the sampled loop: 5.7 at 1e-12) and the
+            per-crossing defect far below k4·Ts (which it reaches at 2.8e-4).
+        switching: Switching law: ``sign`` (paper), ``sat`` or ``tanh``.
+        phi: Boundary-layer width of ``sat``/``tanh``, in units of s.
+    """
+
+    alpha: npt.ArrayLike = positive(10.0)
+    beta: npt.ArrayLike = positive(3.0)
+    a: int = odd_integer(5)
+    b: int = odd_integer(7)
+    k3: npt.ArrayLike = positive(5.0)
+    k4: npt.ArrayLike = positive(5.0)
+    guard: float = positive_number(1e-6)
+    switching: str = switching_law()
+    phi: npt.ArrayLike = layer_width()
+
+    def validate(self) -> None:
+        """Require a < b (a terminal exponent below 1)."""
+        if not self.a < self.b:
+            raise InvalidGains(
+                f"FTSMCGains needs a < b, got a = {self.a}, b = {self.b}"
+            )
+
+    @property
+    def exponent(self) -> float:
+        """Terminal exponent a/b, in (0, 1)."""
+        return self.a / self.b
+
+
+class FTSMC(Controller[FTSMCGains]):
+    """Fast terminal sliding mode controller."""
+
+    name = "ftsmc"
+    gains_type = FTSMCGains
+
+    def _bind(self, nv: int) -> None:
+        g = self.gains
+        self._alpha = g.per_joint("alpha", nv)
+        self._beta = g.per_joint("beta", nv)
+        self._k3 = g.per_joint("k3", nv)
+        self._k4 = g.per_joint("k4", nv)
+        self._p = g.exponent
+        self._beta_p = self._beta * self._p
+        self._guard = np.full(nv, g.guard)
+
+    def acceleration(self, t, e, de, a_d, terms=None) -> Acceleration:
+        """Commanded acceleration of eq. (44) and s of eq. (36).
+
+        Fused form of :func:`~toolkit.control.sliding_surfaces.fast_terminal_surface`
+        and :func:`~toolkit.control.sliding_surfaces.odd_power_slope` (|e| and
+        |e|^(a/b) computed once; the tests check both agree).
+        """
+        abs_e = np.abs(e)
+        s = de + self._alpha * e + self._beta * np.copysign(abs_e**self._p, e)
+        slope = self._beta_p * np.maximum(abs_e, self._guard) ** (self._p - 1.0)
+        a = (
+            a_d
+            - (self._alpha + slope) * de
+            - self._k3 * s
+            - self._k4 * self.switching(s)
+        )
+        return Acceleration(a, s, None)

@@ -1,0 +1,162 @@
+r"""Prescribed performance sliding mode control (paper §3.3, eqs. 47-62).
+
+With the transformed error z of :mod:`toolkit.prescribed_performance`, the
+surface is :math:`s = \dot z + c z` (eq. 55) and the law makes
+:math:`\dot s = -k_5 s - k_6\,\mathrm{sign}(s)`:
+
+.. math::
+    \ddot q^* = \ddot q_d - \vartheta_2
+        + r^{-1}\left(-\dot r\vartheta_1 - c\dot z - k_5 s
+        - k_6\,\mathrm{sign}(s)\right), \qquad
+    \tau = M\ddot q^* + C\dot q + G
+
+which is eqs. (61)-(62) with the corrected ϑ2 and ṙ (eq. 65 as printed has
+c z for c ż and the wrong sign on k5, k6; see docs/errata.md).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import BoundViolation, InitialConditionError, InvalidGains
+from .controller import Acceleration, Controller
+from .gains import Gains, fraction, layer_width, positive, switching_law
+from .prescribed_performance import EnvelopeTerms, envelope_terms
+
+
+@dataclass(frozen=True, eq=False)
+class PPSMCGains(Gains):
+    """Gains of :class:`PPSMC`; defaults are the paper's Table 2.
+
+    Attributes:
+        psi0: Envelope at t = 0, ψ0 > ψ∞ [rad].
+        psi_inf: Envelope as t → ∞, ψ∞ > 0 [rad].
+        delta: Bound scale, 0 < δ < 1; the error stays in ±δψ(t).
+        mu: Envelope decay rate μ in [1/s].
+        c: Surface slope in [1/s].
+        k5: Proportional reaching gain in [1/s].
+        k6: Switching gain in [1/s^2] (s is dimensionless per second).
+        switching: Switching law of the k6 term: ``sign`` (paper), ``sat`` or
+            ``tanh``; RobustPPSMC applies the same function to its η term.
+        phi: Boundary-layer width of ``sat``/``tanh``, in units of s.
+    """
+
+    psi0: npt.ArrayLike = positive(0.3)
+    psi_inf: npt.ArrayLike = positive(0.002)
+    delta: npt.ArrayLike = fraction(0.8)
+    mu: npt.ArrayLike = positive(10.0)
+    c: npt.ArrayLike = positive(100.0)
+    k5: npt.ArrayLike = positive(10.0)
+    k6: npt.ArrayLike = positive(20.0)
+    switching: str = switching_law()
+    phi: npt.ArrayLike = layer_width()
+
+    def validate(self) -> None:
+        """Require ψ0 > ψ∞ (joint by joint)."""
+        psi0, psi_inf = np.asarray(self.psi0), np.asarray(self.psi_inf)
+        if psi0.size != psi_inf.size and 1 not in (psi0.size, psi_inf.size):
+            return  # a length mismatch is reported when bound to a robot
+        if np.any(psi0 <= psi_inf):
+            raise InvalidGains(
+                "PPSMCGains needs psi0 > psi_inf, got psi0 = "
+                f"{psi0.tolist()}, psi_inf = {psi_inf.tolist()}"
+            )
+
+
+class PPSMC(Controller[PPSMCGains]):
+    """Prescribed performance sliding mode controller.
+
+    The law is evaluated in a fused form (fewer array operations than
+    composing :mod:`toolkit.control.prescribed_performance`; the tests check
+    both agree). Its time-only terms (:class:`EnvelopeTerms`) are computed
+    from t, or taken from :meth:`precompute` on a fixed grid.
+    """
+
+    name = "ppsmc"
+    gains_type = PPSMCGains
+
+    def _bind(self, nv: int) -> None:
+        g = self.gains
+        self._psi0 = g.per_joint("psi0", nv)
+        self._psi_inf = g.per_joint("psi_inf", nv)
+        self._delta = g.per_joint("delta", nv)
+        self._mu = g.per_joint("mu", nv)
+        self._c = g.per_joint("c", nv)
+        self._k5 = g.per_joint("k5", nv)
+        self._k6 = g.per_joint("k6", nv)
+        self._delta_sq = self._delta * self._delta
+        self._inv_delta = 1.0 / self._delta
+
+    def envelope(self, t: npt.ArrayLike) -> EnvelopeTerms:
+        """Time-only terms at t [s]: shapes (nv,), or (N, nv) for N instants."""
+        t = np.asarray(t, dtype=float)
+        if t.ndim:
+            t = t[:, None]
+        return envelope_terms(t, self._psi0, self._psi_inf, self._mu, self._delta)
+
+    def precompute(self, times: npt.ArrayLike) -> Sequence[EnvelopeTerms]:
+        """:meth:`envelope` at each instant, as a list indexed like ``times``."""
+        grid = self.envelope(np.asarray(times, dtype=float).reshape(-1))
+        return [EnvelopeTerms(*row) for row in zip(*grid)]
+
+    def bound(self, t: float) -> np.ndarray:
+        """Error bound δψ(t) per joint [rad], shape (nv,)."""
+        return self.envelope(t).bound
+
+    def check_initial_state(self, e0: np.ndarray, de0: np.ndarray) -> None:
+        """Require |e_i(0)| < δψ0 for every joint (eq. 48 at t = 0).
+
+        Raises:
+            InitialConditionError: naming the joint and a ψ0 that works.
+        """
+        e0 = np.asarray(e0, dtype=float)
+        if not np.all(np.isfinite(e0)):
+            raise InitialConditionError(
+                f"PPSMC initial error {e0.tolist()} is not finite; check q0"
+            )
+        limit = self._delta * self._psi0
+        bad = np.flatnonzero(np.abs(e0) >= limit)
+        if bad.size:
+            i = int(bad[0])
+            need = float(np.max(np.abs(e0) / self._delta))
+            raise InitialConditionError(
+                f"PPSMC initial error of joint q{i + 1} is {e0[i]:+.4f} rad, "
+                f"outside the bound ±delta*psi0 = ±{limit[i]:.4f} rad; "
+                f"use psi0 above {need:.4f} (e.g. ppsmc.psi0={1.25 * need:.3g})"
+            )
+
+    def acceleration(self, t, e, de, a_d, terms=None) -> Acceleration:
+        r"""Commanded acceleration of eqs. (61)-(62), s of eq. (55).
+
+        With ρ = ψ̇/ψ, g = δ² - ν² and 1/r = ψ g / δ, eqs. (61)-(62) with the
+        corrected ϑ2 and ṙ reduce to
+
+        .. math:: \ddot q^* = \ddot q_d + e(\ddot\psi/\psi - 2\rho^2)
+            + 2\rho\dot e - \vartheta_1 (2\nu\vartheta_1/(\psi g) + c)
+            - (k_5 s + k_6 \mathrm{sign}(s)) / r
+
+        Raises:
+            BoundViolation: if some |e_i| >= δψ(t), where z is undefined.
+        """
+        env = self.envelope(t) if terms is None else terms
+        nu = e * env.inv_psi
+        gap = self._delta_sq - nu * nu  # δ² - ν², > 0 inside the bound
+        if not min(gap.tolist()) > 0.0:  # also catches NaN
+            i = int(np.argmin(np.where(np.isnan(gap), -np.inf, gap)))
+            raise BoundViolation(t, i, float(e[i]), float(env.bound[i]))
+        th1 = de - e * env.rate
+        inv_r = env.psi_over_delta * gap
+        s = th1 / inv_r + self._c * np.arctanh(nu * self._inv_delta)
+        reach = self._k5 * s + self._k6 * self.switching(s)
+        a = (
+            a_d
+            + e * env.curvature
+            + env.two_rate * de
+            - th1 * (nu * th1 * env.two_inv_psi / gap + self._c)
+            - reach * inv_r
+        )
+        return Acceleration(a, s, env.bound)

@@ -1,0 +1,60 @@
+r"""Sliding mode control with a linear surface (paper §3.1, eqs. 26-35).
+
+.. math::
+    s = \dot e + \lambda e, \qquad
+    \tau = M(q)\,(\ddot q_d - \lambda\dot e - k_1 s - k_2\,\mathrm{sign}(s))
+        + C(q, \dot q)\dot q + G(q)
+
+which is eq. (35), :math:`u = -g^{-1}[f - \ddot q_d + \lambda\dot e + k_1 s
++ k_2 \mathrm{sign}(s)]`, and gives :math:`\dot s = -k_1 s - k_2
+\mathrm{sign}(s)` on the exact model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy.typing as npt
+
+from .controller import Acceleration, Controller
+from .gains import Gains, layer_width, positive, switching_law
+from .sliding_surfaces import linear_surface
+
+
+@dataclass(frozen=True, eq=False)
+class SMCGains(Gains):
+    """Gains of :class:`SMC`; defaults are the paper's Table 2.
+
+    Each is a positive scalar (all joints) or one value per joint.
+
+    Attributes:
+        lam: Surface slope λ in [1/s].
+        k1: Proportional reaching gain in [1/s].
+        k2: Switching gain in [rad/s^2].
+        switching: Switching law: ``sign`` (paper), ``sat`` or ``tanh``.
+        phi: Boundary-layer width of ``sat``/``tanh``, in units of s.
+    """
+
+    lam: npt.ArrayLike = positive(10.0)
+    k1: npt.ArrayLike = positive(5.0)
+    k2: npt.ArrayLike = positive(5.0)
+    switching: str = switching_law()
+    phi: npt.ArrayLike = layer_width()
+
+
+class SMC(Controller[SMCGains]):
+    """Classical sliding mode controller."""
+
+    name = "smc"
+    gains_type = SMCGains
+
+    def _bind(self, nv: int) -> None:
+        self._lam = self.gains.per_joint("lam", nv)
+        self._k1 = self.gains.per_joint("k1", nv)
+        self._k2 = self.gains.per_joint("k2", nv)
+
+    def acceleration(self, t, e, de, a_d, terms=None) -> Acceleration:
+        """Commanded acceleration of eq. (35) and s of eq. (26)."""
+        s = linear_surface(e, de, self._lam)
+        a = a_d - self._lam * de - self._k1 * s - self._k2 * self.switching(s)
+        return Acceleration(a, s, None)

@@ -1,0 +1,477 @@
+"""Robot dynamics and kinematics behind one small interface.
+
+Every controller sees the robot only through :class:`RobotModel`. The one
+implementation shipped is :class:`PinocchioModel`, loaded from a URDF file.
+Joint-space quantities follow Pinocchio's names: ``q`` (shape ``(nq,)``),
+``v`` and ``a`` (shape ``(nv,)``), ``tau`` (shape ``(nv,)``, in [N m]).
+"""
+
+from __future__ import annotations
+
+import math
+import stat
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from ..exceptions import FrameNotFound, URDFLoadError
+
+
+@runtime_checkable
+class RobotModel(Protocol):
+    """What a controller or simulator needs to know about a robot."""
+
+    @property
+    def nq(self) -> int:
+        """Dimension of the configuration vector."""
+
+    @property
+    def nv(self) -> int:
+        """Dimension of the velocity vector (number of actuated DoFs)."""
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the actuated joints, in velocity order."""
+
+    @property
+    def coordinate_joints(self) -> list[str]:
+        """Name of the joint that owns each configuration entry, length nq."""
+
+    @property
+    def frame_names(self) -> list[str]:
+        """Names of the frames :meth:`frame_position` accepts."""
+
+    @property
+    def is_vector_space(self) -> bool:
+        """True when q lives in R^nv, so integrate(q, dq) is q + dq."""
+
+    @property
+    def lower_limits(self) -> np.ndarray:
+        """Lower position limits, shape (nq,); -inf where unbounded."""
+
+    @property
+    def upper_limits(self) -> np.ndarray:
+        """Upper position limits, shape (nq,); +inf where unbounded."""
+
+    @property
+    def bounded_coordinates(self) -> np.ndarray:
+        """Boolean mask (nq,) of the entries of q that have finite limits."""
+
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """Actuator torque limits [N m], shape (nv,); +inf where unspecified."""
+
+    def neutral(self) -> np.ndarray:
+        """Neutral configuration, shape (nq,)."""
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space inertia matrix M(q), symmetric, shape (nv, nv)."""
+
+    def nonlinear_effects(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Coriolis, centrifugal and gravity torques C(q, v) v + G(q)."""
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """Gravity torque G(q) in [N m], shape (nv,)."""
+
+    def inverse_dynamics(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray
+    ) -> np.ndarray:
+        """Torque M(q) a + C(q, v) v + G(q) in [N m], shape (nv,)."""
+
+    def forward_dynamics(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray
+    ) -> np.ndarray:
+        """Joint acceleration M^-1 (tau - C v - G) in [rad/s^2]."""
+
+    def integrate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Configuration reached from q by the displacement dq (nv,)."""
+
+    def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """Displacement dq (nv,) with integrate(q0, dq) = q1."""
+
+    def frame_position(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """World position of a frame's origin in [m], shape (3,)."""
+
+    def frame_jacobian(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """Linear Jacobian of a frame's origin in world axes, (3, nv)."""
+
+    def frame_jdot_v(self, q: np.ndarray, v: np.ndarray, frame: str) -> np.ndarray:
+        """Classical acceleration of a frame's origin at a = 0: J̇(q, v) v."""
+
+
+class PinocchioModel:
+    """A :class:`RobotModel` computed by Pinocchio from a URDF model.
+
+    Args:
+        model: Pinocchio model (gravity included, default -9.81 m/s^2 on z).
+        urdf_path: URDF file the model was built from, if any (for visuals).
+        package_dirs: Folders where the URDF's ``package://`` meshes resolve.
+        full_model: The model before joints were locked (default: ``model``).
+        locked_joints: Names of the joints locked out of ``full_model``.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        urdf_path: Path | None = None,
+        package_dirs: Sequence[str] = (),
+        full_model: pin.Model | None = None,
+        locked_joints: Sequence[str] = (),
+    ):
+        """Wrap a Pinocchio model and allocate its data."""
+        self.model = model
+        self.data = model.createData()
+        self.urdf_path = urdf_path
+        self.package_dirs = tuple(str(d) for d in package_dirs)
+        self.full_model = model if full_model is None else full_model
+        self.locked_joints = tuple(locked_joints)
+        self._frame_ids: dict[str, int] = {}
+        self._zero_v = np.zeros(model.nv)
+        # Short names used by the per-step methods.
+        self._model, self._data = model, self.data
+
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | Path,
+        package_dirs: Sequence[str] | None = None,
+        lock: Sequence[str] = (),
+    ) -> PinocchioModel:
+        """Load a fixed-base robot from a URDF file.
+
+        Args:
+            path: URDF file.
+            package_dirs: Folders where ``package://`` mesh paths resolve
+                (only needed for visual geometry, not for dynamics).
+            lock: Joints removed from the model (Pinocchio's reduced model),
+                held at their neutral position.
+
+        Raises:
+            URDFLoadError: if the file is not a readable regular file or cannot
+                be parsed, a joint to lock does not exist, the base is not
+                fixed (a floating or planar joint left unlocked), or the
+                dynamics are unusable (a moving joint carries no mass,
+                singular inertia).
+        """
+        path = Path(path)
+        check_urdf_file(path)
+        try:
+            full = pin.buildModelFromUrdf(str(path))
+        except (RuntimeError, ValueError) as err:
+            reason = " ".join(str(err).split())
+            raise URDFLoadError(f"cannot parse URDF {path}: {reason}") from err
+        lock_ids = []
+        for name in lock:
+            if not full.existJointName(name):
+                joints = ", ".join(list(full.names)[1:])
+                raise URDFLoadError(
+                    f"cannot lock unknown joint '{name}' of {path.name}; joints: "
+                    f"{joints}"
+                )
+            lock_ids.append(full.getJointId(name))
+        model = full
+        if lock_ids:
+            model = pin.buildReducedModel(full, lock_ids, pin.neutral(full))
+        if model.nv == 0:
+            raise URDFLoadError(f"URDF {path} has no moving joint")
+        for j in range(1, model.njoints):
+            kind = model.joints[j].shortname()
+            if kind in ("JointModelFreeFlyer", "JointModelPlanar"):
+                name = model.names[j]
+                raise URDFLoadError(
+                    f"joint '{name}' of {path.name} is a "
+                    f"{'floating' if 'Free' in kind else 'planar'} base joint: "
+                    f"the controllers need a fixed-base arm; fix the base with "
+                    f"--lock {name}"
+                )
+        instance = cls(model, path, package_dirs or (), full, tuple(lock))
+        instance._check_dynamics()
+        return instance
+
+    def _check_dynamics(self) -> None:
+        """Refuse models whose mass matrix would be singular or undefined."""
+        model = self.model
+        source = self.urdf_path.name if self.urdf_path else "the model"
+        for j in range(1, model.njoints):
+            body = model.inertias[j]
+            if not (math.isfinite(body.mass) and body.mass >= 0.0):
+                raise URDFLoadError(
+                    f"link of joint '{model.names[j]}' of {source} has mass "
+                    f"{body.mass} kg; a mass must be finite and >= 0"
+                )
+            if not np.all(np.isfinite(body.inertia)):
+                raise URDFLoadError(
+                    f"link of joint '{model.names[j]}' of {source} has a "
+                    "non-finite inertia tensor"
+                )
+        for j in range(1, model.njoints):
+            if model.joints[j].nv == 0:
+                continue
+            mass = sum(model.inertias[i].mass for i in model.subtrees[j])
+            if mass <= 0.0:
+                name = model.names[j]
+                raise URDFLoadError(
+                    f"joint '{name}' of {source} moves no mass (no "
+                    "<inertial> on its link or beyond); add inertial data or lock "
+                    f"it with --lock {name}"
+                )
+        mass_matrix = self.mass_matrix(self.neutral())
+        eig = np.linalg.eigvalsh(mass_matrix)
+        if eig[0] <= 1e-12 * max(eig[-1], 1e-12):
+            raise URDFLoadError(
+                f"the mass matrix of {source} is singular at the "
+                "neutral configuration (a moving link with no inertia about its "
+                "joint axis?)"
+            )
+
+    def with_model(self, model: pin.Model) -> PinocchioModel:
+        """Same robot (URDF, meshes, locks) with another Pinocchio model.
+
+        Used for plant-side variations (e.g. heavier links): ``model`` must
+        have the same joints as this one.
+        """
+        return PinocchioModel(
+            model,
+            self.urdf_path,
+            self.package_dirs,
+            self.full_model,
+            self.locked_joints,
+        )
+
+    def reduce_configuration(self, q_full: npt.ArrayLike | None) -> np.ndarray | None:
+        """Map a configuration of the full (unlocked) model onto this model.
+
+        Returns None for None or a vector of the wrong size.
+        """
+        full = self.full_model
+        if q_full is None:
+            return None
+        q_full = np.asarray(q_full, dtype=float)
+        if q_full.shape != (full.nq,):
+            return None
+        q = self.neutral()
+        for j in range(1, self.model.njoints):
+            src = full.joints[full.getJointId(self.model.names[j])]
+            dst = self.model.joints[j]
+            q[dst.idx_q : dst.idx_q + dst.nq] = q_full[src.idx_q : src.idx_q + src.nq]
+        return q
+
+    def base_position(self, q: np.ndarray) -> np.ndarray:
+        """World position of the first moving joint [m], shape (3,)."""
+        pin.forwardKinematics(self._model, self._data, q)
+        return self._data.oMi[1].translation.copy()
+
+    # Dimensions and names -------------------------------------------------
+    @property
+    def nq(self) -> int:
+        """Dimension of the configuration vector."""
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        """Dimension of the velocity vector."""
+        return self.model.nv
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the moving joints, in velocity order."""
+        return [
+            name
+            for name, joint in zip(self.model.names[1:], self.model.joints[1:])
+            if joint.nv > 0
+        ]
+
+    @property
+    def coordinate_joints(self) -> list[str]:
+        """Name of the joint that owns each configuration entry, length nq."""
+        names = [""] * self.model.nq
+        for j in range(1, self.model.njoints):
+            joint = self.model.joints[j]
+            for i in range(joint.idx_q, joint.idx_q + joint.nq):
+                names[i] = self.model.names[j]
+        return names
+
+    @property
+    def frame_names(self) -> list[str]:
+        """Names of all frames of the model."""
+        return [f.name for f in self.model.frames]
+
+    @property
+    def lower_limits(self) -> np.ndarray:
+        """Lower joint position limits from the URDF, shape (nq,)."""
+        return self.model.lowerPositionLimit.copy()
+
+    @property
+    def upper_limits(self) -> np.ndarray:
+        """Upper joint position limits from the URDF, shape (nq,)."""
+        return self.model.upperPositionLimit.copy()
+
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """Joint effort limits [N m], shape (nv,).
+
+        A URDF limit of 0 means "unspecified" and reads as +inf, not as
+        "zero torque".
+        """
+        limits = self.model.effortLimit.copy()
+        limits[limits <= 0.0] = np.inf
+        return limits
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        """Joint velocity limits [rad/s], shape (nv,); 0 reads as +inf."""
+        limits = self.model.velocityLimit.copy()
+        limits[limits <= 0.0] = np.inf
+        return limits
+
+    def visual_model(self) -> pin.GeometryModel:
+        """Visual geometry of the URDF (meshes resolved in package_dirs)."""
+        path = self.urdf_path
+        if path is None:
+            raise URDFLoadError("this model was not loaded from a URDF file")
+        try:
+            return pin.buildGeomFromUrdf(
+                self.model,
+                str(path),
+                pin.GeometryType.VISUAL,
+                package_dirs=[str(d) for d in self.package_dirs],
+            )
+        except (RuntimeError, ValueError) as err:
+            reason = " ".join(str(err).split())
+            raise URDFLoadError(
+                f"cannot load the visual geometry of {path}: {reason} (give the "
+                "folder that package:// paths start from as a package dir)"
+            ) from err
+
+    @property
+    def bounded_coordinates(self) -> np.ndarray:
+        """Mask (nq,) of the configuration entries with finite URDF limits.
+
+        Only 1-DoF joints with nq = nv count: a continuous joint's (cos, sin)
+        pair has no position limit.
+        """
+        mask = np.zeros(self.model.nq, dtype=bool)
+        lower, upper = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        for joint in self.model.joints[1:]:
+            if joint.nq == 1 and joint.nv == 1:
+                i = joint.idx_q
+                mask[i] = (
+                    np.isfinite(lower[i])
+                    and np.isfinite(upper[i])
+                    and (upper[i] > lower[i])
+                )
+        return mask
+
+    def neutral(self) -> np.ndarray:
+        """Neutral configuration, shape (nq,)."""
+        return pin.neutral(self.model)
+
+    def frame_id(self, frame: str) -> int:
+        """Index of a frame by name.
+
+        Raises:
+            FrameNotFound: with the list of frames that exist.
+        """
+        try:
+            return self._frame_ids[frame]
+        except KeyError:
+            pass
+        matches = [i for i, f in enumerate(self.model.frames) if f.name == frame]
+        if not matches:
+            raise FrameNotFound(frame, self.frame_names)
+        # A link and a joint may share a name: prefer the link (body) frame.
+        bodies = [i for i in matches if self.model.frames[i].type == pin.BODY]
+        self._frame_ids[frame] = fid = (bodies or matches)[0]
+        return fid
+
+    # Dynamics ---------------------------------------------------------------
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space inertia M(q) from ``crba``, full symmetric (nv, nv)."""
+        mass = pin.crba(self._model, self._data, q)
+        return np.triu(mass) + np.triu(mass, 1).T
+
+    def nonlinear_effects(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """C(q, v) v + G(q) in [N m] from ``nonLinearEffects``."""
+        return pin.nonLinearEffects(self._model, self._data, q, v).copy()
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """G(q) in [N m] from ``computeGeneralizedGravity``."""
+        return pin.computeGeneralizedGravity(self._model, self._data, q).copy()
+
+    def inverse_dynamics(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray
+    ) -> np.ndarray:
+        """M(q) a + C(q, v) v + G(q) in [N m] from ``rnea``."""
+        return pin.rnea(self._model, self._data, q, v, a)
+
+    def forward_dynamics(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray
+    ) -> np.ndarray:
+        """M^-1 (tau - C v - G) in [rad/s^2] from ``aba``."""
+        return pin.aba(self._model, self._data, q, v, tau)
+
+    def integrate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Configuration ``pin.integrate(q, dq)``."""
+        return pin.integrate(self._model, q, dq)
+
+    def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """Displacement ``pin.difference(q0, q1)``, shape (nv,)."""
+        return pin.difference(self._model, q0, q1)
+
+    @property
+    def is_vector_space(self) -> bool:
+        """True when q lives in R^nv, so integrate(q, dq) is q + dq."""
+        return self.model.nq == self.model.nv and all(
+            j.shortname().startswith(("JointModelR", "JointModelP"))
+            and "Unbounded" not in j.shortname()
+            for j in self.model.joints[1:]
+        )
+
+    # Kinematics -------------------------------------------------------------
+    def frame_position(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """World position of the frame's origin in [m], shape (3,)."""
+        fid = self.frame_id(frame)
+        pin.forwardKinematics(self._model, self._data, q)
+        return pin.updateFramePlacement(self._model, self._data, fid).translation.copy()
+
+    def frame_jacobian(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """Linear Jacobian (3, nv) of the frame origin, world axes."""
+        fid = self.frame_id(frame)
+        jac = pin.computeFrameJacobian(
+            self._model, self._data, q, fid, pin.LOCAL_WORLD_ALIGNED
+        )
+        return jac[:3].copy()
+
+    def frame_jdot_v(self, q: np.ndarray, v: np.ndarray, frame: str) -> np.ndarray:
+        """J̇(q, v) v of the frame origin, world axes, in [m/s^2], (3,)."""
+        fid = self.frame_id(frame)
+        pin.forwardKinematics(self._model, self._data, q, v, self._zero_v)
+        return pin.getFrameClassicalAcceleration(
+            self._model, self._data, fid, pin.LOCAL_WORLD_ALIGNED
+        ).linear.copy()
+
+
+def check_urdf_file(path: Path) -> None:
+    """Raise URDFLoadError unless ``path`` is a readable regular file.
+
+    Names the problem: missing, a directory, a device or FIFO, unreadable.
+    """
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        raise URDFLoadError(f"URDF file not found: {path}") from None
+    except OSError as err:
+        raise URDFLoadError(f"cannot read URDF {path}: {err.strerror}") from None
+    if stat.S_ISDIR(mode):
+        raise URDFLoadError(f"URDF path {path} is a directory, not a file")
+    if not stat.S_ISREG(mode):
+        raise URDFLoadError(f"URDF path {path} is not a regular file")
+    try:
+        with path.open("rb") as handle:
+            handle.read(1)
+    except OSError as err:
+        raise URDFLoadError(f"cannot read URDF {path}: {err.strerror}") from None

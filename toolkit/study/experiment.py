@@ -1,0 +1,218 @@
+"""An experiment: a scenario prepared once (model, reference, start), then run.
+
+:func:`prepare` does everything a run needs before the first simulation
+step, and checks it: the robot loads, the start fits it, the reference is
+reachable, the logs fit in memory, the conditions fit the robot. :func:`run`
+then simulates one controller and evaluates it.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control.controller import Controller
+from ..control.registry import controller_class
+from ..control.robust_ppsmc import (
+    DiscreteTimeWarning,
+    RobustPPSMCGains,
+    layer_loop_gain,
+)
+from ..exceptions import InvalidParameter, UnreachableTarget
+from ..robot.model import PinocchioModel, RobotModel
+from ..robot.source import PLANAR_2DOF, load_robot
+from ..sim.conditions import PlantConditions, plant_conditions
+from ..sim.disturbances import PaperDisturbance, Sum, paper_scale
+from ..sim.simulation import (
+    Progress,
+    SimulationResult,
+    check_log_size,
+    log_bytes,
+    simulate,
+)
+from ..task.inverse_kinematics import solve_position_ik, track_circle
+from ..task.reference import JointTrajectory
+from .metrics import TrackingMetrics, evaluate
+from .scenario import Scenario, paper_scenario
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A scenario with its model, reference, initial state and plant.
+
+    Attributes:
+        scenario: What is run.
+        model: The controller's (nominal) model.
+        reference: Desired joint trajectory on the scenario's time grid.
+        q0: Initial configuration, shape (nq,).
+        v0: Initial velocity [rad/s], shape (nv,).
+        plant: Plant model and conditions for :func:`~toolkit.sim.simulate`.
+    """
+
+    scenario: Scenario
+    model: PinocchioModel
+    reference: JointTrajectory
+    q0: np.ndarray
+    v0: np.ndarray
+    plant: PlantConditions
+
+
+@dataclass
+class Run:
+    """A simulated controller and its metrics (None if it diverged)."""
+
+    result: SimulationResult
+    metrics: TrackingMetrics | None
+
+
+def check_start(model: RobotModel, scenario: Scenario) -> None:
+    """Check the scenario's start vectors against the robot's dimensions.
+
+    Raises:
+        InvalidParameter: naming the field, the size needed and given.
+    """
+    start = scenario.start
+    for name, size in (("q0", model.nq), ("v0", model.nv), ("posture", model.nq)):
+        value = getattr(start, name)
+        if value is not None and len(value) != size:
+            raise InvalidParameter(
+                f"scenario.{name} needs {size} values for {scenario.robot.urdf.name}, "
+                f"got {len(value)}"
+            )
+
+
+def desired_trajectory(model: RobotModel, scenario: Scenario) -> JointTrajectory:
+    """Joint reference from IK of the circle, started near the posture or q0."""
+    start = scenario.start.posture or scenario.start.q0
+    q_init = model.neutral() if start is None else np.array(start, dtype=float)
+    return track_circle(
+        model, scenario.robot.frame, scenario.circle, scenario.timing.times, q_init
+    )
+
+
+def initial_state(
+    model: RobotModel, scenario: Scenario, reference: JointTrajectory
+) -> tuple[np.ndarray, np.ndarray]:
+    """(q0, v0): the scenario's, or at rest ``start_offset`` from p_d(0)."""
+    start = scenario.start
+    v0 = np.zeros(model.nv) if start.v0 is None else np.array(start.v0, dtype=float)
+    if start.q0 is not None:
+        return np.array(start.q0, dtype=float), v0
+    circle = scenario.circle
+    du, dw = start.start_offset
+    target = circle.position(0.0) + du * circle.axis_u + dw * circle.axis_w
+    try:
+        q0 = solve_position_ik(model, scenario.robot.frame, target, reference.q[0])
+    except UnreachableTarget as err:
+        raise UnreachableTarget(f"initial configuration: {err}") from None
+    return q0, v0
+
+
+def _uses_paper_disturbance(spec) -> bool:
+    if isinstance(spec, PaperDisturbance):
+        return True
+    return isinstance(spec, Sum) and any(_uses_paper_disturbance(p) for p in spec.parts)
+
+
+def _paper_scale(model: RobotModel, q0: np.ndarray) -> np.ndarray:
+    """Scale of the paper disturbance for another arm (see PaperDisturbance)."""
+    paper = paper_scenario()
+    paper_model = load_robot(paper.robot)
+    paper_diag = np.diag(paper_model.mass_matrix(np.array(paper.start.q0)))
+    return paper_scale(np.diag(model.mass_matrix(q0)), paper_diag)
+
+
+def prepare(scenario: Scenario, runs: int = 1) -> Experiment:
+    """Load, check and precompute everything ``runs`` runs of a scenario need.
+
+    Raises:
+        URDFLoadError, FrameNotFound: the robot does not load.
+        InvalidParameter: start vectors of the wrong size, fewer than two
+            moving joints, logs too large for memory, conditions that do not
+            fit the robot.
+        UnreachableTarget: the circle or the start is out of reach.
+    """
+    model = load_robot(scenario.robot)
+    if model.nv < 2:
+        raise InvalidParameter(
+            f"{scenario.robot.name} has {model.nv} moving joint after locking; a "
+            "circle in a plane needs at least 2 moving joints"
+        )
+    check_start(model, scenario)
+    samples = scenario.timing.steps + 1
+    reference_bytes = 8 * samples * (model.nq + 2 * model.nv + 3)
+    check_log_size(
+        runs * log_bytes(samples, model.nq, model.nv) + reference_bytes,
+        f"{runs} run{'s' if runs > 1 else ''} of {scenario.timing.duration:g} s "
+        f"at dt = {scenario.timing.dt:g} s",
+    )
+    reference = desired_trajectory(model, scenario)
+    q0, v0 = initial_state(model, scenario, reference)
+    scale = None
+    if scenario.robot.name != PLANAR_2DOF and _uses_paper_disturbance(
+        scenario.conditions.disturbance
+    ):
+        scale = _paper_scale(model, q0)
+    plant = plant_conditions(model, scenario.conditions, scenario.robot.frame, scale)
+    return Experiment(scenario, model, reference, q0, v0, plant)
+
+
+def make_controller(experiment: Experiment, name: str) -> Controller:
+    """Controller ``name`` on the experiment's model with the scenario's gains.
+
+    Raises:
+        InvalidParameter: unknown name.
+        DimensionMismatch: per-joint gains that do not fit the robot.
+        InitialConditionError: the law is undefined at the initial state.
+
+    Warns:
+        DiscreteTimeWarning: RobustPPSMC's boundary layer too thin for Ts.
+    """
+    gains = experiment.scenario.gains_for(name)
+    controller = controller_class(name)(experiment.model, gains)
+    dt = experiment.scenario.timing.dt
+    if isinstance(gains, RobustPPSMCGains) and gains.switching != "sign":
+        loop_gain = layer_loop_gain(gains, dt)
+        if loop_gain >= 2.0:
+            warnings.warn(
+                f"{name}: the boundary layer's sampled loop gain is {loop_gain:.2f} "
+                f">= 2 at Ts = {dt:g} s, so s will chatter like sign(s); use a "
+                "larger phi (docs/robustness.md)",
+                DiscreteTimeWarning,
+                stacklevel=2,
+            )
+    reference = experiment.reference
+    controller.check_initial_state(
+        controller.error(experiment.q0, reference.q[0]),
+        experiment.v0 - reference.v[0],
+    )
+    return controller
+
+
+def run(
+    experiment: Experiment, controller: Controller, progress: Progress | None = None
+) -> Run:
+    """Simulate one controller on the experiment and evaluate it.
+
+    ``progress`` is passed to :func:`~toolkit.sim.simulate`.
+    """
+    plant = experiment.plant
+    result = simulate(
+        plant.plant,
+        controller,
+        experiment.reference,
+        experiment.q0,
+        experiment.v0,
+        substeps=experiment.scenario.timing.substeps,
+        disturbance=plant.disturbance,
+        torque_limit=plant.torque_limit,
+        noise=plant.noise,
+        friction=plant.friction,
+        progress=progress,
+    )
+    metrics = None
+    if not result.diverged:
+        metrics = evaluate(result, experiment.model, experiment.scenario.axes)
+    return Run(result, metrics)

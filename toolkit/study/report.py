@@ -1,0 +1,213 @@
+"""Result tables and the JSON document of a circle-tracking study."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..sim.conditions import Conditions
+from .experiment import Run
+from .scenario import Scenario
+
+#: The paper's Table 3 (RMSE and max error, units m and rad), by controller.
+PAPER_TABLE3 = {
+    "rmse": {
+        "ppsmc": {"x": 7.8e-4, "y": 6.2e-4, "q1": 2.8e-3, "q2": 2.0e-3},
+        "ftsmc": {"x": 2.8e-3, "y": 2.3e-3, "q1": 9.9e-3, "q2": 6.1e-3},
+        "smc": {"x": 6.2e-3, "y": 4.8e-3, "q1": 2.3e-2, "q2": 1.6e-2},
+    },
+    "max_error": {
+        "ppsmc": {"x": 5.0e-2, "y": 4.0e-2, "q1": 1.8e-1, "q2": 1.8e-1},
+        "ftsmc": {"x": 5.0e-2, "y": 4.0e-2, "q1": 1.8e-1, "q2": 1.8e-1},
+        "smc": {"x": 5.0e-2, "y": 4.0e-2, "q1": 5.0e-1, "q2": 5.0e-1},
+    },
+}
+
+_UNITS = {"x": "m", "y": "m", "z": "m"}
+
+
+def _jsonable(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Mapping):
+        return {k: _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if hasattr(value, "__fspath__"):
+        return str(value)
+    return value
+
+
+def result_entry(run: Run) -> dict:
+    """JSON entry of one run: the metrics, or nulls and the divergence."""
+    div = run.result.divergence
+    entry = {
+        "rmse": None,
+        "max_error": None,
+        "settling_time_s": None,
+        "peak_torque": None,
+        "chattering_index": None,
+        "bound_violations": None,
+        "diverged": div is not None,
+        "diverged_at_s": None if div is None else div.time,
+        "divergence": None if div is None else str(div),
+    }
+    if run.metrics is not None:
+        entry.update(dataclasses.asdict(run.metrics))
+    return entry
+
+
+def conditions_document(conditions: Conditions) -> dict:
+    """The conditions as JSON values: the disturbance as its spec, saturate 0/1."""
+    document: dict = {}
+    for name in Conditions.field_names():
+        value = getattr(conditions, name)
+        if name == "disturbance":
+            value = "none" if value is None else value.spec
+        elif name == "saturate":
+            value = int(value)
+        document[name] = value
+    return document
+
+
+def study_document(
+    scenario: Scenario,
+    runs: Mapping[str, Run],
+    q0=None,
+    v0=None,
+) -> dict:
+    """The ``--json`` document: scenario, gains, results, paper values.
+
+    ``q0``/``v0`` are the initial state actually used (default: the
+    scenario's).
+    """
+    circle = scenario.circle
+    return _jsonable(
+        {
+            "scenario": {
+                "robot": scenario.robot.name,
+                "urdf": scenario.robot.urdf.name,
+                "frame": scenario.robot.frame,
+                "locked_joints": scenario.robot.lock,
+                "duration_s": scenario.timing.duration,
+                "dt_s": scenario.timing.dt,
+                "substeps": scenario.timing.substeps,
+                "q0": scenario.start.q0 if q0 is None else q0,
+                "v0": scenario.start.v0 if v0 is None else v0,
+                "axes": dict(scenario.axes),
+                "conditions": conditions_document(scenario.conditions),
+                "circle": {
+                    "center": circle.center,
+                    "radius": circle.radius,
+                    "frequency": circle.frequency,
+                    "axis_u": circle.axis_u,
+                    "axis_w": circle.axis_w,
+                    "normal": circle.normal,
+                },
+            },
+            "gains": {
+                name: dataclasses.asdict(scenario.gains_for(name)) for name in runs
+            },
+            "results": {name: result_entry(run) for name, run in runs.items()},
+            "paper_table3": PAPER_TABLE3,
+        }
+    )
+
+
+def _num(value: float | None) -> str:
+    if value is None:
+        return "-"
+    return f"{value:.2e}" if value != 0 else "0"
+
+
+def format_table(
+    runs: Mapping[str, Run], axes: list[str], nv: int, paper: bool = True
+) -> str:
+    """Table 3 layout (ours beside the paper's when ``paper``) plus more metrics.
+
+    Args:
+        runs: Runs by controller name.
+        axes: Reported Cartesian axis labels.
+        nv: Number of joints (labelled q1..qn).
+        paper: Show the paper's Table 3 beside ours (only for its scenario).
+    """
+    names = list(runs)
+    joints = [f"q{i + 1}" for i in range(nv)]
+    labels = list(axes) + joints
+    width = 20
+    head = f"{'':{width}}" + "".join(f"{n.upper():>22}" for n in names)
+    sub = f"{'':{width}}" + "".join(f"{'ours':>11}{'paper':>11}" for _ in names)
+    lines = []
+    for metric in ("rmse", "max_error"):
+        title = "RMSE" if metric == "rmse" else "Max error"
+        lines += ["", title, head, sub] if paper else ["", title, head]
+        for label in labels:
+            unit = _UNITS.get(label, "rad")
+            row = f"{label.upper() if unit == 'm' else label} ({unit})"
+            row = f"{row:{width}}"
+            for name in names:
+                m = runs[name].metrics
+                ours = _num(getattr(m, metric)[label]) if m else "-"
+                if paper:
+                    ref = PAPER_TABLE3[metric].get(name, {}).get(label)
+                    row += f"{ours:>11}{_num(ref):>11}"
+                else:
+                    row += f"{ours:>22}"
+            lines.append(row)
+    lines += [
+        "",
+        "Other metrics (not in the paper)" if paper else "Other metrics",
+        f"{'':{width}}" + "".join(f"{n.upper():>22}" for n in names),
+    ]
+
+    def metric_row(title, getter):
+        text = f"{title:{width}}"
+        for name in names:
+            m = runs[name].metrics
+            text += f"{(getter(m) if m else '-'):>22}"
+        return text
+
+    def settle(m):
+        return "never" if m.settling_time_s is None else f"{m.settling_time_s:.3f}"
+
+    lines.append(metric_row("settling time (s)", settle))
+    for j in joints:
+        lines.append(
+            metric_row(
+                f"peak |tau| {j} (N m)", lambda m, j=j: f"{m.peak_torque[j]:.2f}"
+            )
+        )
+    for j in joints:
+        lines.append(
+            metric_row(
+                f"chattering {j} (N m/s)", lambda m, j=j: f"{m.chattering_index[j]:.1f}"
+            )
+        )
+    lines.append(metric_row("bound violations", lambda m: str(m.bound_violations)))
+    text = f"{'diverged':{width}}"
+    for name in names:
+        div = runs[name].result.divergence
+        text += f"{('no' if div is None else f'at {div.time:.3f} s'):>22}"
+    lines.append(text)
+    for name in names:
+        div = runs[name].result.divergence
+        if div is not None:
+            lines.append(
+                f"{name.upper()} diverged at t = {div.time:.4f} s ({div.reason}, "
+                f"joint q{div.joint + 1}): no metrics"
+            )
+    if paper:
+        lines.append(
+            "paper = Table 3 of the paper (T = 10 s, Table 2 gains): "
+            "comparable only on the default scenario"
+        )
+    else:
+        lines.append(
+            "(the paper's Table 3 is not shown: this is not the paper's scenario)"
+        )
+    return "\n".join(lines[1:])
