@@ -22,9 +22,9 @@ from ..exceptions import DimensionMismatch, InvalidParameter, SimulationDiverged
 from ..robot.model import RobotModel
 from ..task.reference import JointTrajectory
 from .disturbances import Disturbance
-from .integrators import rk4_step, vector_space_rk4
 from .noise import MeasurementNoise
 from .plant import Friction
+from .plants import PinocchioPlant, Plant
 
 #: Joint speed [rad/s] beyond which a run counts as diverged.
 MAX_SPEED = 1e4
@@ -141,7 +141,7 @@ def torque_limits(limit: npt.ArrayLike | None, nv: int) -> np.ndarray | None:
 
 
 def simulate(
-    plant: RobotModel,
+    plant: RobotModel | Plant,
     controller: Controller,
     reference: JointTrajectory,
     q0: npt.ArrayLike,
@@ -156,20 +156,23 @@ def simulate(
     """Run the closed loop over the reference's sample times.
 
     Args:
-        plant: Model integrated as the real robot.
+        plant: The robot: a :class:`~toolkit.sim.plants.Plant` (e.g. another
+            engine), or a model integrated with RK4 (a
+            :class:`~toolkit.sim.plants.PinocchioPlant` with ``substeps``,
+            ``disturbance`` and ``friction``).
         controller: Controller evaluated at every reference sample.
         reference: Desired joint trajectory sampled at t_k = k Ts.
         q0: Initial configuration, shape (nq,).
         v0: Initial velocity in [rad/s], shape (nv,).
-        substeps: RK4 steps per control period (>= 1).
+        substeps: RK4 steps per control period (>= 1), for a model.
         disturbance: Optional d(t), added to the held torque at the start of
-            each RK4 step (held over that step).
+            each RK4 step (held over that step), for a model.
         torque_limit: Actuator saturation |tau_i| <= limit_i [N m], 1 or nv
             values, applied to the controller's output (the logged torque is
             the applied one); None for ideal actuators.
         noise: Measurement noise seen by the controller (the plant and the
             metrics use the true state); None for perfect sensors.
-        friction: Joint friction felt by the plant only; None for none.
+        friction: Joint friction felt by the plant only (for a model).
         progress: Called as progress(steps, k) every :data:`PROGRESS_STRIDE`
             control steps and at the end (for progress bars).
 
@@ -189,8 +192,14 @@ def simulate(
     dt = float(t[1] - t[0])
     if not (dt > 0 and np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12)):
         raise InvalidParameter("the reference must be sampled at a fixed step")
-    if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
-        raise InvalidParameter(f"substeps must be a positive integer, got {substeps}")
+    if isinstance(plant, Plant):
+        if disturbance is not None or friction is not None or substeps != 1:
+            raise InvalidParameter(
+                "substeps, disturbance and friction belong to the plant when "
+                "simulate is given a Plant; build the plant with them"
+            )
+    else:
+        plant = PinocchioPlant(plant, substeps, disturbance, friction)
     nq, nv, count = plant.nq, plant.nv, len(t)
     if controller.model.nv != nv:
         raise DimensionMismatch(
@@ -208,29 +217,16 @@ def simulate(
     v = _state(v0, nv, "v0")
     limit = torque_limits(torque_limit, nv)
     controller.check_initial_state(controller.error(q, qd[0]), v - vd[0])
+    plant.reset(q, v)
+    model = controller.model
 
     q_log = np.empty((count, nq))
     v_log = np.empty((count, nv))
     tau_log = np.empty((count, nv))
     s_log = np.empty((count, nv))
     bound_log = np.empty((count, nv))
-    h = dt / substeps
-    dynamics = plant.forward_dynamics
-    if friction is not None:
-        fd = plant.forward_dynamics
-
-        def dynamics(q, v, tau):
-            return fd(q, v, tau - friction.torque(v))
-
-    if plant.is_vector_space:
-        step = vector_space_rk4(dynamics, nv, h)
-    else:
-        integrate = plant.integrate
-
-        def step(q, v, tau):
-            return rk4_step(dynamics, integrate, q, v, tau, h)
-
     terms = controller.precompute(t) or [None] * count
+    step = plant.step
     compute = controller.compute
     times = t.tolist()
     limit_sq = MAX_SPEED**2
@@ -239,7 +235,7 @@ def simulate(
     report = PROGRESS_STRIDE if progress is not None else count + 1
     if noise is not None:
         noise_q, noise_v = noise.samples(count, nv)
-        shift = (lambda q, dq: q + dq) if plant.is_vector_space else plant.integrate
+        shift = (lambda q, dq: q + dq) if model.is_vector_space else model.integrate
     try:
         for k in range(count):
             tk = times[k]
@@ -269,11 +265,7 @@ def simulate(
             if k == report:
                 progress(PROGRESS_STRIDE, k)  # type: ignore[misc]
                 report += PROGRESS_STRIDE
-            for j in range(substeps):
-                if disturbance is None:
-                    q, v = step(q, v, tau)
-                else:
-                    q, v = step(q, v, tau + disturbance(tk + j * h))
+            q, v = step(tk, tau, dt)
             if not v.dot(v) < limit_sq:  # also catches NaN
                 joint = int(np.argmax(np.where(np.isfinite(v), np.abs(v), np.inf)))
                 raise SimulationDiverged(
@@ -291,7 +283,7 @@ def simulate(
     ee_position = ee_desired = None
     if reference.frame is not None:
         ee_position = np.array(
-            [plant.frame_position(q, reference.frame) for q in q_log[:reached]]
+            [model.frame_position(q, reference.frame) for q in q_log[:reached]]
         ).reshape(reached, 3)
         if reference.position is not None:
             ee_desired = reference.position[:reached].copy()
