@@ -30,7 +30,16 @@ from .exceptions import (
     URDFLoadError,
 )
 from .robot import PinocchioModel, RobotModel, RobotSource, load_robot, resolve_robot
-from .sim import Conditions, MeasurementNoise, SimulationResult, simulate
+from .sim import (
+    BatchRun,
+    Conditions,
+    MeasurementNoise,
+    PinocchioPlant,
+    Plant,
+    SimulationResult,
+    simulate,
+    simulate_batch,
+)
 from .study import (
     Experiment,
     Run,
@@ -55,6 +64,7 @@ __all__ = [
     "PPSMC",
     "SMC",
     "Acceleration",
+    "BatchRun",
     "BoundViolation",
     "Circle",
     "ComputedTorque",
@@ -74,6 +84,8 @@ __all__ = [
     "NTSMCGains",
     "PPSMCGains",
     "PinocchioModel",
+    "PinocchioPlant",
+    "Plant",
     "RobotModel",
     "RobotSource",
     "RobustPPSMC",
@@ -98,6 +110,7 @@ __all__ = [
     "robot_scenario",
     "run",
     "simulate",
+    "simulate_batch",
     "solve_position_ik",
     "track_circle",
     "tracking_metrics",

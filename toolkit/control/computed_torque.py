@@ -37,8 +37,8 @@ class ComputedTorque(Controller[ComputedTorqueGains]):
     gains_type = ComputedTorqueGains
 
     def _bind(self, nv: int) -> None:
-        self._kp = self.gains.per_joint("kp", nv)
-        self._kd = self.gains.per_joint("kd", nv)
+        self._kp = self._joint("kp")
+        self._kd = self._joint("kd")
         self._ratio = self._kp / self._kd
 
     def acceleration(self, t, e, de, a_d, terms=None) -> Acceleration:

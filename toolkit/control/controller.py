@@ -26,9 +26,10 @@ from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
 import numpy as np
 import numpy.typing as npt
 
-from ..robot.model import RobotModel
+from ..exceptions import InvalidGains, InvalidParameter
+from ..robot.model import PinocchioModel, RobotModel
 from .gains import Gains
-from .sliding_surfaces import SwitchingFunction, sign
+from .sliding_surfaces import SwitchingFunction, sign, switching_function
 
 
 class Acceleration(NamedTuple):
@@ -83,24 +84,85 @@ class Controller(abc.ABC, Generic[G]):
         switching: SwitchingFunction | None = None,
     ):
         """Bind the gains to the model's dimension."""
-        from ..exceptions import InvalidGains
-
         if gains is None:
             gains = self.gains_type()  # type: ignore[assignment]
-        if not isinstance(gains, self.gains_type):
-            raise InvalidGains(
-                f"{type(self).__name__} takes {self.gains_type.__name__}, got "
-                f"{type(gains).__name__}"
+        self._setup(model, [gains], switching, batched=False)  # type: ignore[list-item]
+
+    @classmethod
+    def batched(cls, model: PinocchioModel, gains: Sequence[G]) -> Controller[G]:
+        """One controller that evaluates B runs at once, one gains per run.
+
+        Its :meth:`compute` takes states of shape (B, nq) and (B, nv) and
+        returns torques of shape (B, nv), through the same law as the serial
+        controller (gains become (B, nv) arrays) and Pinocchio's batched
+        ``rnea``. The model must be a vector space (no continuous joints).
+        Where a run's law is undefined (PPSMC outside its bound) its row is
+        NaN instead of an exception; :func:`~toolkit.sim.simulate_batch`
+        reports it.
+
+        Raises:
+            InvalidParameter: no gains, a model that is not a vector space, or
+                gains that differ in a field that cannot vary per joint
+                (exponents, switching law).
+        """
+        from ..robot.batch import BatchDynamics
+
+        if not gains:
+            raise InvalidParameter("a batch needs the gains of at least one run")
+        if not model.is_vector_space:
+            raise InvalidParameter(
+                "batched control needs a model whose configuration is a vector "
+                "(no continuous or spherical joints); use the serial controller"
             )
+        controller = cls.__new__(cls)
+        controller._setup(model, list(gains), None, batched=True)
+        controller._inverse_dynamics = BatchDynamics(model).inverse_dynamics
+        return controller
+
+    def _setup(
+        self,
+        model: RobotModel,
+        gains: list[G],
+        switching: SwitchingFunction | None,
+        batched: bool,
+    ) -> None:
+        for g in gains:
+            if not isinstance(g, self.gains_type):
+                raise InvalidGains(
+                    f"{type(self).__name__} takes {self.gains_type.__name__}, got "
+                    f"{type(g).__name__}"
+                )
+        first = gains[0]
+        for g in gains[1:]:
+            name = first.first_shared_difference(g)
+            if name is not None:
+                raise InvalidParameter(
+                    f"the runs of a batch must share {type(first).__name__}.{name}: "
+                    f"{getattr(first, name)!r} vs {getattr(g, name)!r}"
+                )
         self.model = model
-        self.gains: G = gains
-        self.switching: SwitchingFunction = (
-            switching or self.gains.switching_function(model.nv) or sign
-        )
+        self.gains: G = first
+        #: Number of runs evaluated at once, or None for a serial controller.
+        self.batch_size: int | None = len(gains) if batched else None
+        self._gains = gains
+        nv = model.nv
+        if switching is None:
+            kind = getattr(first, "switching", None)
+            switching = (
+                sign if kind is None else (switching_function(kind, self._joint("phi")))
+            )
+        self.switching: SwitchingFunction = switching
         self._inverse_dynamics = model.inverse_dynamics
         self._difference = model.difference
         self._vector_space = model.is_vector_space
-        self._bind(model.nv)
+        self._bind(nv)
+
+    def _joint(self, name: str) -> np.ndarray:
+        """Gain ``name`` per joint: shape (nv,), or (B, nv) for a batch."""
+        nv = self.model.nv
+        if self.batch_size is None:
+            return self._gains[0].per_joint(name, nv)
+        return np.stack([g.per_joint(name, nv) for g in self._gains])
 
     @abc.abstractmethod
     def _bind(self, nv: int) -> None:

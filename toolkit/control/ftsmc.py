@@ -86,10 +86,10 @@ class FTSMC(Controller[FTSMCGains]):
 
     def _bind(self, nv: int) -> None:
         g = self.gains
-        self._alpha = g.per_joint("alpha", nv)
-        self._beta = g.per_joint("beta", nv)
-        self._k3 = g.per_joint("k3", nv)
-        self._k4 = g.per_joint("k4", nv)
+        self._alpha = self._joint("alpha")
+        self._beta = self._joint("beta")
+        self._k3 = self._joint("k3")
+        self._k4 = self._joint("k4")
         self._p = g.exponent
         self._beta_p = self._beta * self._p
         self._guard = np.full(nv, g.guard)

@@ -19,7 +19,7 @@ import numpy.typing as npt
 
 from ..exceptions import DimensionMismatch, InvalidGains
 from ..values import ArrayValue
-from .sliding_surfaces import SWITCHING_LAWS, SwitchingFunction, switching_function
+from .sliding_surfaces import SWITCHING_LAWS
 
 
 def positive(default: float) -> Any:
@@ -138,14 +138,18 @@ class Gains(ArrayValue):
             )
         return gain.astype(float).reshape(nv)
 
-    def switching_function(self, nv: int) -> SwitchingFunction | None:
-        """The switching law the gains name, or None if they name none."""
-        kind = getattr(self, "switching", None)
-        if kind is None:
-            return None
-        phi = np.asarray(getattr(self, "phi", 0.05), dtype=float).reshape(-1)
-        width = self.per_joint("phi", nv) if phi.size > 1 else float(phi[0])
-        return switching_function(kind, width)
+    def first_shared_difference(self, other: Gains) -> str | None:
+        """First field that must be shared across a batch and differs, or None.
+
+        Per-joint gains (``positive``/``fraction`` fields) may differ between
+        runs of a batch; exponents, scalars and the switching law may not.
+        """
+        for f in fields(self):
+            if f.metadata.get("kind") in ("positive", "fraction"):
+                continue
+            if getattr(self, f.name) != getattr(other, f.name):
+                return f.name
+        return None
 
 
 def as_vector(value: npt.ArrayLike) -> np.ndarray:

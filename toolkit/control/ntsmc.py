@@ -76,9 +76,9 @@ class NTSMC(Controller[NTSMCGains]):
 
     def _bind(self, nv: int) -> None:
         g = self.gains
-        self._beta = g.per_joint("beta", nv)
-        self._k = g.per_joint("k", nv)
-        self._eta = g.per_joint("eta", nv)
+        self._beta = self._joint("beta")
+        self._k = self._joint("k")
+        self._eta = self._joint("eta")
         self._gamma = g.exponent
         self._inv_beta = 1.0 / self._beta
         self._beta_gamma = self._beta / self._gamma

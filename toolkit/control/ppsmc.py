@@ -80,14 +80,13 @@ class PPSMC(Controller[PPSMCGains]):
     gains_type = PPSMCGains
 
     def _bind(self, nv: int) -> None:
-        g = self.gains
-        self._psi0 = g.per_joint("psi0", nv)
-        self._psi_inf = g.per_joint("psi_inf", nv)
-        self._delta = g.per_joint("delta", nv)
-        self._mu = g.per_joint("mu", nv)
-        self._c = g.per_joint("c", nv)
-        self._k5 = g.per_joint("k5", nv)
-        self._k6 = g.per_joint("k6", nv)
+        self._psi0 = self._joint("psi0")
+        self._psi_inf = self._joint("psi_inf")
+        self._delta = self._joint("delta")
+        self._mu = self._joint("mu")
+        self._c = self._joint("c")
+        self._k5 = self._joint("k5")
+        self._k6 = self._joint("k6")
         self._delta_sq = self._delta * self._delta
         self._inv_delta = 1.0 / self._delta
 
@@ -98,9 +97,22 @@ class PPSMC(Controller[PPSMCGains]):
             t = t[:, None]
         return envelope_terms(t, self._psi0, self._psi_inf, self._mu, self._delta)
 
-    def precompute(self, times: npt.ArrayLike) -> Sequence[EnvelopeTerms]:
-        """:meth:`envelope` at each instant, as a list indexed like ``times``."""
-        grid = self.envelope(np.asarray(times, dtype=float).reshape(-1))
+    def precompute(self, times: npt.ArrayLike) -> Sequence[EnvelopeTerms] | None:
+        """:meth:`envelope` at each instant, as a list indexed like ``times``.
+
+        A batch whose runs share the envelope (ψ0, ψ∞, μ, δ) gets the table
+        of one run; otherwise None, and the terms are computed at each step
+        (a table of B runs would take N x B x nv x 7 floats).
+        """
+        t = np.asarray(times, dtype=float).reshape(-1)
+        if self.batch_size is None:
+            grid = self.envelope(t)
+        else:
+            params = (self._psi0, self._psi_inf, self._mu, self._delta)
+            if not all(np.all(p == p[0]) for p in params):
+                return None
+            psi0, psi_inf, mu, delta = (p[0] for p in params)
+            grid = envelope_terms(t[:, None], psi0, psi_inf, mu, delta)
         return [EnvelopeTerms(*row) for row in zip(*grid)]
 
     def bound(self, t: float) -> np.ndarray:
@@ -118,15 +130,17 @@ class PPSMC(Controller[PPSMCGains]):
             raise InitialConditionError(
                 f"PPSMC initial error {e0.tolist()} is not finite; check q0"
             )
-        limit = self._delta * self._psi0
-        bad = np.flatnonzero(np.abs(e0) >= limit)
+        limit = np.broadcast_to(self._delta * self._psi0, e0.shape)
+        bad = np.argwhere(np.abs(e0) >= limit)
         if bad.size:
-            i = int(bad[0])
+            where = tuple(int(x) for x in bad[0])
+            run = f"run {where[0]}: " if e0.ndim == 2 else ""
             need = float(np.max(np.abs(e0) / self._delta))
             raise InitialConditionError(
-                f"PPSMC initial error of joint q{i + 1} is {e0[i]:+.4f} rad, "
-                f"outside the bound ±delta*psi0 = ±{limit[i]:.4f} rad; "
-                f"use psi0 above {need:.4f} (e.g. ppsmc.psi0={1.25 * need:.3g})"
+                f"{run}PPSMC initial error of joint q{where[-1] + 1} is "
+                f"{e0[where]:+.4f} rad, outside the bound ±delta*psi0 = "
+                f"±{limit[where]:.4f} rad; use psi0 above {need:.4f} (e.g. "
+                f"ppsmc.psi0={1.25 * need:.3g})"
             )
 
     def acceleration(self, t, e, de, a_d, terms=None) -> Acceleration:
@@ -140,12 +154,13 @@ class PPSMC(Controller[PPSMCGains]):
             - (k_5 s + k_6 \mathrm{sign}(s)) / r
 
         Raises:
-            BoundViolation: if some |e_i| >= δψ(t), where z is undefined.
+            BoundViolation: if some |e_i| >= δψ(t), where z is undefined (a
+                batch gives NaN rows instead).
         """
         env = self.envelope(t) if terms is None else terms
         nu = e * env.inv_psi
         gap = self._delta_sq - nu * nu  # δ² - ν², > 0 inside the bound
-        if not min(gap.tolist()) > 0.0:  # also catches NaN
+        if self.batch_size is None and not min(gap.tolist()) > 0.0:  # NaN too
             i = int(np.argmin(np.where(np.isnan(gap), -np.inf, gap)))
             raise BoundViolation(t, i, float(e[i]), float(env.bound[i]))
         th1 = de - e * env.rate

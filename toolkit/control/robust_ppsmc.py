@@ -71,7 +71,7 @@ class RobustPPSMC(PPSMC):
 
     def _bind(self, nv: int) -> None:
         super()._bind(nv)
-        self._eta = self.gains.per_joint("eta", nv)
+        self._eta = self._joint("eta")
 
     def acceleration(self, t, e, de, a_d, terms=None) -> Acceleration:
         """The PPSMC law minus η sw(s)."""

@@ -49,9 +49,9 @@ class SMC(Controller[SMCGains]):
     gains_type = SMCGains
 
     def _bind(self, nv: int) -> None:
-        self._lam = self.gains.per_joint("lam", nv)
-        self._k1 = self.gains.per_joint("k1", nv)
-        self._k2 = self.gains.per_joint("k2", nv)
+        self._lam = self._joint("lam")
+        self._k1 = self._joint("k1")
+        self._k2 = self._joint("k2")
 
     def acceleration(self, t, e, de, a_d, terms=None) -> Acceleration:
         """Commanded acceleration of eq. (35) and s of eq. (26)."""

@@ -20,6 +20,8 @@ import pinocchio as pin
 
 from ..exceptions import FrameNotFound, URDFLoadError
 
+_WORLD = pin.Convention.WORLD
+
 
 @runtime_checkable
 class RobotModel(Protocol):
@@ -411,8 +413,13 @@ class PinocchioModel:
     def forward_dynamics(
         self, q: np.ndarray, v: np.ndarray, tau: np.ndarray
     ) -> np.ndarray:
-        """M^-1 (tau - C v - G) in [rad/s^2] from ``aba``."""
-        return pin.aba(self._model, self._data, q, v, tau)
+        """M^-1 (tau - C v - G) in [rad/s^2] from ``aba``.
+
+        ABA in the WORLD convention: slightly faster than LOCAL, and the one
+        ``pin.abaInParallel`` uses, so serial and batched runs agree bit for
+        bit.
+        """
+        return pin.aba(self._model, self._data, q, v, tau, _WORLD)
 
     def integrate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Configuration ``pin.integrate(q, dq)``."""

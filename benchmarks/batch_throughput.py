@@ -1,0 +1,138 @@
+"""Throughput of the batched simulator against its floor and the serial loop.
+
+Run: python benchmarks/batch_throughput.py [--sizes 1 16 64 256] [--duration 1]
+
+For each arm (the paper's planar arm and the Panda) and controller, this
+prints the cost per run-step (one control period of one run) of:
+
+- ``batch``: :func:`toolkit.sim.simulate_batch` over B runs with mixed gains,
+  frame positions off (``batch+fk``: on, i.e. what the metrics need);
+- ``floor``: the bare batched Pinocchio calls a step makes (one
+  ``rneaInParallel`` and 4 ``abaInParallel`` over B states), timed alone;
+- ``serial``: :func:`toolkit.sim.simulate`, one run at a time (frame positions
+  included, as always there);
+
+and the ratios batch/floor and serial/batch (the batch's speed-up per core).
+Targets (paper arm, B >= 64): batch/floor <= 1.3, serial/batch >= 6.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from toolkit.control import CONTROLLERS
+from toolkit.sim import simulate
+from toolkit.sim.batch import BatchRun, simulate_batch
+from toolkit.study import paper_scenario, prepare, robot_scenario
+from toolkit.task import Timing
+
+
+def best_of(repeats: int, work) -> float:
+    """Best wall time [s] of ``repeats`` calls of ``work()``."""
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        work()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def floor(model, reference, size: int, repeats: int) -> float:
+    """Best time [s] per step of rnea + 4 aba batched over ``size`` states."""
+    pool = pin.ModelPool(model.model, 1)
+    q = np.ascontiguousarray(np.repeat(reference.q[:1], size, axis=0))
+    v = np.zeros((size, model.nv))
+    a = np.zeros((size, model.nv))
+    tau, acc = np.empty_like(a), np.empty_like(a)
+    steps = len(reference.t)
+
+    def work():
+        for _ in range(steps):
+            pin.rneaInParallel(1, pool, q.T, v.T, a.T, tau.T)
+            for _ in range(4):
+                pin.abaInParallel(1, pool, q.T, v.T, tau.T, acc.T)
+
+    return best_of(repeats, work) / steps
+
+
+def main() -> None:
+    """Print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--sizes", type=int, nargs="+", default=[1, 16, 64, 256], help="batch sizes B"
+    )
+    parser.add_argument(
+        "--duration", type=float, default=1.0, help="simulated time per run [s]"
+    )
+    parser.add_argument("--repeats", type=int, default=3, help="timings, best kept")
+    parser.add_argument(
+        "--ctrl", nargs="+", default=["smc", "ppsmc"], help="controllers to time"
+    )
+    parser.add_argument(
+        "--robots", nargs="+", default=["planar_2dof", "panda"], help="arms"
+    )
+    args = parser.parse_args()
+    print(
+        f"{'arm':<12}{'ctrl':<7}{'B':>5}{'batch':>9}{'batch+fk':>10}{'floor':>8}"
+        f"{'serial':>9}{'batch/floor':>13}{'serial/batch':>14}   [us per run-step]"
+    )
+    for robot in args.robots:
+        base = paper_scenario() if robot == "planar_2dof" else robot_scenario(robot)
+        scenario = dataclasses.replace(base, timing=Timing(args.duration))
+        experiment = prepare(scenario)
+        model, reference = experiment.model, experiment.reference
+        steps = len(reference.t)
+        for name in args.ctrl:
+            cls = CONTROLLERS[name]
+            serial_controller = cls(model, scenario.gains_for(name))
+            serial = best_of(
+                args.repeats,
+                lambda c=serial_controller: simulate(
+                    model, c, reference, experiment.q0, experiment.v0
+                ),
+            ) / steps
+            for size in args.sizes:
+                rng = np.random.default_rng(size)
+                base_gains = scenario.gains_for(name)
+                runs = [
+                    BatchRun(
+                        _scaled(base_gains, rng.uniform(0.9, 1.1)),
+                        experiment.q0,
+                        experiment.v0,
+                        reference,
+                    )
+                    for _ in range(size)
+                ]
+                per_step = size * steps
+                batch = best_of(
+                    args.repeats,
+                    lambda r=runs: simulate_batch(cls, model, r, frame_positions=False),
+                ) / per_step
+                with_fk = best_of(
+                    1, lambda r=runs: simulate_batch(cls, model, r)
+                ) / per_step
+                bare = floor(model, reference, size, args.repeats) / size
+                print(
+                    f"{robot:<12}{name:<7}{size:>5}{batch * 1e6:>9.2f}"
+                    f"{with_fk * 1e6:>10.2f}{bare * 1e6:>8.2f}{serial * 1e6:>9.2f}"
+                    f"{batch / bare:>13.2f}{serial / batch:>14.1f}"
+                )
+
+
+def _scaled(gains, factor: float):
+    """The gains with every switching or reaching gain scaled by ``factor``."""
+    changes = {
+        name: np.asarray(getattr(gains, name)) * factor
+        for name in ("k1", "k2", "k3", "k4", "k5", "k6", "kp", "kd", "k", "eta")
+        if hasattr(gains, name)
+    }
+    return dataclasses.replace(gains, **changes)
+
+
+if __name__ == "__main__":
+    main()

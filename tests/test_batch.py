@@ -1,0 +1,173 @@
+"""A batch of runs gives, run by run, exactly what the serial simulate gives."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from toolkit.control import CONTROLLERS, PPSMC, SMC, FTSMCGains, PPSMCGains, SMCGains
+from toolkit.exceptions import BoundViolation, InvalidParameter
+from toolkit.robot.batch import BatchDynamics
+from toolkit.sim import simulate
+from toolkit.sim.batch import BatchRun, simulate_batch
+from toolkit.sim.conditions import Conditions, plant_conditions
+from toolkit.sim.disturbances import PaperDisturbance, Step
+from toolkit.study import evaluate, paper_scenario, prepare
+from toolkit.task import Timing
+
+FIELDS = ("t", "q", "v", "tau", "s", "ee_position", "ee_desired")
+
+
+@pytest.fixture(scope="module")
+def experiment():
+    return prepare(dataclasses.replace(paper_scenario(), timing=Timing(1.0)))
+
+
+def serial(experiment, cls, run):
+    c = run.conditions or plant_conditions(experiment.model, Conditions(), "x")
+    return simulate(
+        c.plant,
+        cls(experiment.model, run.gains),
+        run.reference,
+        run.q0,
+        run.v0,
+        disturbance=c.disturbance,
+        torque_limit=c.torque_limit,
+        noise=c.noise,
+        friction=c.friction,
+    )
+
+
+def assert_same(batch, alone, model, axes):
+    for name in FIELDS:
+        a, b = getattr(alone, name), getattr(batch, name)
+        np.testing.assert_allclose(b, a, rtol=1e-12, atol=0)
+    assert (batch.bound is None) == (alone.bound is None)
+    assert str(batch.divergence) == str(alone.divergence)
+    if not alone.diverged:
+        m1, m2 = evaluate(alone, model, axes), evaluate(batch, model, axes)
+        for key in ("rmse", "max_error", "peak_torque", "chattering_index"):
+            for label, value in getattr(m1, key).items():
+                assert getattr(m2, key)[label] == pytest.approx(value, rel=1e-12)
+        assert m1.settling_time_s == m2.settling_time_s
+
+
+def conditions(model, **kwargs):
+    return plant_conditions(model, Conditions(**kwargs), "end_effector")
+
+
+@pytest.mark.parametrize("name", list(CONTROLLERS))
+def test_every_controller_matches_serial(experiment, name):
+    """Mixed gains, starts and conditions: each run equals its serial run."""
+    cls, ex = CONTROLLERS[name], experiment
+    base = cls.gains_type()
+    scaled = dataclasses.replace(
+        base,
+        **{
+            f: np.asarray(getattr(base, f)) * [1.2, 0.9]
+            for f in ("k1", "k2", "k4", "k6", "kp", "eta", "k")
+            if hasattr(base, f)
+        },
+    )
+    model = ex.model
+    runs = [
+        BatchRun(base, ex.q0, ex.v0, ex.reference),
+        BatchRun(scaled, ex.q0 + [0.01, -0.01], ex.v0, ex.reference),
+        BatchRun(
+            base,
+            ex.q0,
+            ex.v0,
+            ex.reference,
+            conditions(model, disturbance=PaperDisturbance(), noise_q=1e-4, seed=3),
+        ),
+        BatchRun(
+            scaled,
+            ex.q0,
+            ex.v0 + 0.1,
+            ex.reference,
+            conditions(model, mass_scale=1.2, payload=0.5, friction_coulomb=0.2),
+        ),
+    ]
+    results = simulate_batch(cls, model, runs)
+    for run, result in zip(runs, results):
+        assert_same(result, serial(ex, cls, run), model, ex.scenario.axes)
+
+
+def test_diverging_and_converging_runs(experiment):
+    """A run that leaves its bound is frozen with the serial reason; others go on."""
+    ex, model = experiment, experiment.model
+    runs = [
+        BatchRun(PPSMCGains(), ex.q0, ex.v0, ex.reference),
+        BatchRun(
+            PPSMCGains(),
+            ex.q0,
+            ex.v0,
+            ex.reference,
+            conditions(model, torque_limit=(50.0,)),
+        ),
+        BatchRun(PPSMCGains(k5=12.0), ex.q0, ex.v0, ex.reference),
+        BatchRun(
+            PPSMCGains(),
+            ex.q0,
+            ex.v0,
+            ex.reference,
+            conditions(model, disturbance=Step(0.3, [400.0, 0.0])),
+        ),
+    ]
+    results = simulate_batch(PPSMC, model, runs)
+    assert not results[0].diverged and not results[2].diverged
+    assert isinstance(results[1].divergence, BoundViolation)
+    assert results[1].divergence.time == pytest.approx(0.022)
+    assert results[3].diverged
+    for run, result in zip(runs, results):
+        assert_same(result, serial(ex, PPSMC, run), model, ex.scenario.axes)
+
+
+def test_runs_may_differ_in_envelope(experiment):
+    """PPSMC runs with different envelopes (per-step terms) still match."""
+    ex = experiment
+    runs = [
+        BatchRun(PPSMCGains(psi0=p, mu=m), ex.q0, ex.v0, ex.reference)
+        for p, m in ((0.3, 10.0), (0.5, 5.0), (0.25, 20.0))
+    ]
+    for run, result in zip(runs, simulate_batch(PPSMC, ex.model, runs)):
+        assert_same(result, serial(ex, PPSMC, run), ex.model, ex.scenario.axes)
+
+
+def test_shared_fields_must_agree(experiment):
+    """Gains that differ in a field that cannot vary per run are refused."""
+    ex = experiment
+    from toolkit.control import FTSMC
+
+    runs = [
+        BatchRun(FTSMCGains(a=5), ex.q0, ex.v0, ex.reference),
+        BatchRun(FTSMCGains(a=3), ex.q0, ex.v0, ex.reference),
+    ]
+    with pytest.raises(InvalidParameter, match="share FTSMCGains.a"):
+        simulate_batch(FTSMC, ex.model, runs)
+    with pytest.raises(InvalidParameter, match="at least one run"):
+        simulate_batch(SMC, ex.model, [])
+
+
+def test_batched_dynamics_equal_serial(experiment, rng):
+    """rneaInParallel/abaInParallel rows equal rnea/aba bit for bit."""
+    model = experiment.model
+    dynamics = BatchDynamics(model)
+    q, v, a = (rng.normal(size=(8, 2)) for _ in range(3))
+    tau = dynamics.inverse_dynamics(q, v, a)
+    acc = dynamics.forward_dynamics(q, v, tau)
+    for i in range(8):
+        assert np.array_equal(tau[i], model.inverse_dynamics(q[i], v[i], a[i]))
+        assert np.array_equal(acc[i], model.forward_dynamics(q[i], v[i], tau[i]))
+
+
+def test_batch_of_smc_law_equals_serial_law(experiment, rng):
+    """The batched law is the serial law row by row (same class, same math)."""
+    model = experiment.model
+    gains = [SMCGains(), SMCGains(k2=[3.0, 7.0])]
+    batch = SMC.batched(model, gains)
+    e, de, a_d = (rng.normal(size=(2, 2)) for _ in range(3))
+    out = batch.acceleration(0.1, e, de, a_d)
+    for i, g in enumerate(gains):
+        alone = SMC(model, g).acceleration(0.1, e[i], de[i], a_d[i])
+        assert np.array_equal(out.a[i], alone.a) and np.array_equal(out.s[i], alone.s)
