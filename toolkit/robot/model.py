@@ -133,6 +133,11 @@ class PinocchioModel:
         self.locked_joints = tuple(locked_joints)
         self._frame_ids: dict[str, int] = {}
         self._zero_v = np.zeros(model.nv)
+        self._vector_space = model.nq == model.nv and all(
+            j.shortname().startswith(("JointModelR", "JointModelP"))
+            and "Unbounded" not in j.shortname()
+            for j in model.joints[1:]
+        )
         # Short names used by the per-step methods.
         self._model, self._data = model, self.data
 
@@ -432,11 +437,7 @@ class PinocchioModel:
     @property
     def is_vector_space(self) -> bool:
         """True when q lives in R^nv, so integrate(q, dq) is q + dq."""
-        return self.model.nq == self.model.nv and all(
-            j.shortname().startswith(("JointModelR", "JointModelP"))
-            and "Unbounded" not in j.shortname()
-            for j in self.model.joints[1:]
-        )
+        return self._vector_space
 
     # Kinematics -------------------------------------------------------------
     def frame_position(self, q: np.ndarray, frame: str) -> np.ndarray:

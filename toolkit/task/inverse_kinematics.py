@@ -53,13 +53,13 @@ def solve_position_ik(
     """
     target = np.asarray(target, dtype=float)
     q = np.array(q_init, dtype=float)
-    eye = np.eye(3) * damping**2
+    damping_sq = damping**2
     for _ in range(max_iterations):
         error = target - model.frame_position(q, frame)
         if error @ error < tol * tol:
             return q
         jac = model.frame_jacobian(q, frame)
-        dq = jac.T @ np.linalg.solve(jac @ jac.T + eye, error)
+        dq = jac.T @ _solve3(jac @ jac.T, damping_sq, error)
         step = np.abs(dq).max()
         if step > 0.5:
             dq *= 0.5 / step
@@ -76,6 +76,31 @@ def solve_position_ik(
         f"target {_fmt(target)} m is out of reach of frame '{frame}' "
         f"(closest residual {residual:.2e} m after {max_iterations} "
         "iterations)"
+    )
+
+
+def _solve3(a: np.ndarray, damping_sq: float, b: np.ndarray) -> np.ndarray:
+    """Solve (a + damping_sq I) x = b for a 3x3 symmetric a (Cramer's rule).
+
+    The damping keeps the matrix positive definite. Plain floats: numpy's
+    ``linalg.solve`` costs about 15 µs a call on 3x3, more than the IK step.
+    """
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = a.tolist()
+    a00, a11, a22 = a00 + damping_sq, a11 + damping_sq, a22 + damping_sq
+    b0, b1, b2 = b.tolist()
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    return np.array(
+        [
+            (c00 * b0 + c01 * b1 + c02 * b2) / det,
+            (c01 * b0 + c11 * b1 + c12 * b2) / det,
+            (c02 * b0 + c12 * b1 + c22 * b2) / det,
+        ]
     )
 
 
@@ -162,6 +187,11 @@ def track_circle(
     return traj
 
 
+#: Position residual [m] of each reference sample (below the 1e-12 m the
+#: reference promises; one Newton step from the extrapolated start).
+_SAMPLE_TOL = 1e-13
+
+
 def _check_regular(sigma, rank, singular_tol, t, point, frame) -> None:
     if sigma[rank - 1] < singular_tol:
         raise UnreachableTarget(
@@ -173,73 +203,122 @@ def _check_regular(sigma, rank, singular_tol, t, point, frame) -> None:
 
 def _solve_sample(model, frame, point, q_init, t) -> np.ndarray:
     try:
-        return solve_position_ik(model, frame, point, q_init)
+        return solve_position_ik(model, frame, point, q_init, tol=_SAMPLE_TOL)
     except UnreachableTarget as err:
         raise UnreachableTarget(f"reference at t = {t:.3f} s: {err}") from None
 
 
 def _track_exact(model, frame, circle, times, q_init, rank, singular_tol):
+    """Exact IK sample by sample, then q̇ and q̈ for all samples at once.
+
+    Each sample starts from the quadratic extrapolation of the three before
+    it (error O(Ts³ q⃛), so one Newton step reaches the tolerance), and the
+    differential kinematics of all samples run as batched linear algebra.
+    """
     positions = circle.position(times)
     velocities = circle.velocity(times)
     accelerations = circle.acceleration(times)
     count = len(times)
     q_out = np.empty((count, model.nq))
-    v_out = np.empty((count, model.nv))
-    a_out = np.empty((count, model.nv))
     q = q_init
-    for k, t in enumerate(times):
-        q = _solve_sample(model, frame, positions[k], q, t)
-        jac = model.frame_jacobian(q, frame)
-        sigma = np.linalg.svd(jac, compute_uv=False)
-        _check_regular(sigma, rank, singular_tol, t, positions[k], frame)
-        jac_pinv = np.linalg.pinv(jac, rcond=singular_tol / sigma[0])
-        v = jac_pinv @ velocities[k]
-        a = jac_pinv @ (accelerations[k] - model.frame_jdot_v(q, v, frame))
-        q_out[k], v_out[k], a_out[k] = q, v, a
+    extrapolate = model.is_vector_space
+    for k in range(count):
+        if k >= 3 and extrapolate:
+            q = 3.0 * (q_out[k - 1] - q_out[k - 2]) + q_out[k - 3]
+        q = _solve_sample(model, frame, positions[k], q, times[k])
+        q_out[k] = q
+    jacobians = np.array([model.frame_jacobian(q, frame) for q in q_out])
+    sigma = np.linalg.svd(jacobians, compute_uv=False)  # (N, min(3, nv))
+    bad = np.flatnonzero(sigma[:, rank - 1] < singular_tol)
+    if bad.size:
+        k = int(bad[0])
+        _check_regular(sigma[k], rank, singular_tol, times[k], positions[k], frame)
+    pinv = np.linalg.pinv(jacobians, rcond=singular_tol / sigma[:, 0])
+    v_out = np.einsum("kij,kj->ki", pinv, velocities)
+    jdot_v = np.array(
+        [model.frame_jdot_v(q, v, frame) for q, v in zip(q_out, v_out)]
+    ).reshape(count, 3)
+    a_out = np.einsum("kij,kj->ki", pinv, accelerations - jdot_v)
     return JointTrajectory(
         t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=positions
     )
 
 
+def _solve_small(g: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve g x = b for a symmetric positive definite g of size 1 to 3."""
+    size = len(b)
+    if size == 3:
+        return _solve3(g, 0.0, b)
+    if size == 2:
+        (g00, g01), (_, g11) = g.tolist()
+        b0, b1 = b.tolist()
+        det = g00 * g11 - g01 * g01
+        return np.array([(g11 * b0 - g01 * b1) / det, (g00 * b1 - g01 * b0) / det])
+    return b / g[0, 0]
+
+
 def _track_redundant(
     model, frame, circle, times, q_init, rank, singular_tol, task_gain, posture_gain
 ):
+    """Closed-loop IK with a null-space posture term, integrated with RK4.
+
+    The field is q̇ = p + J⁺(ṗ_d + K (p_d - p(q)) - J p) with the posture term
+    p = K_n (q_posture - q), i.e. J⁺(...) + (I - J⁺J) p; J⁺ comes from the
+    rank-r rows of J in the task-space basis found at the start (the whole
+    of R³ for a 3-D arm, the motion plane for a planar one), through one
+    small r x r solve. Kinematic singularities are checked at the samples.
+    """
     nv = model.nv
-    eye = np.eye(nv)
-    positions = circle.position(times)
-
-    def field(t, q):
-        jac = model.frame_jacobian(q, frame)
-        u, sigma, vt = np.linalg.svd(jac, full_matrices=False)
-        _check_regular(sigma, rank, singular_tol, t, circle.position(t), frame)
-        jac_pinv = (vt[:rank].T / sigma[:rank]) @ u[:, :rank].T
-        task = circle.velocity(t) + task_gain * (
-            circle.position(t) - model.frame_position(q, frame)
-        )
-        posture = posture_gain * model.difference(q, q_init)
-        return jac_pinv @ task + (eye - jac_pinv @ jac) @ posture
-
     count = len(times)
+    h = float(times[1] - times[0]) if count > 1 else 1e-3
+    eps = 1e-5  # [s] time step of the central difference for q̈_d
+    u_jac = np.linalg.svd(model.frame_jacobian(q_init, frame))[0]
+    basis = None if rank == 3 else u_jac[:, :rank].T.copy()  # (r, 3)
+    stage_times = np.stack([times, times + h / 2, times + eps, times - eps])
+    stage_p, stage_v = circle.position(stage_times), circle.velocity(stage_times)
+    positions = stage_p[0]
+    frame_position, frame_jacobian = model.frame_position, model.frame_jacobian
+    difference, integrate = model.difference, model.integrate
+
+    def field(p_d: np.ndarray, pdot_d: np.ndarray, q: np.ndarray) -> np.ndarray:
+        jac = frame_jacobian(q, frame)
+        task = pdot_d + task_gain * (p_d - frame_position(q, frame))
+        if basis is not None:
+            jac, task = basis @ jac, basis @ task
+        posture = posture_gain * difference(q, q_init)
+        return posture + jac.T @ _solve_small(jac @ jac.T, task - jac @ posture)
+
     q_out = np.empty((count, model.nq))
     v_out = np.empty((count, nv))
     a_out = np.empty((count, nv))
     q = _solve_sample(model, frame, positions[0], q_init, times[0])
-    h = float(times[1] - times[0]) if count > 1 else 1e-3
-    eps = 1e-5  # [s] time step of the central difference for q̈_d
-    integrate = model.integrate
-    for k, t in enumerate(times):
-        v = field(t, q)
+    for k in range(count):
+        v = field(stage_p[0, k], stage_v[0, k], q)
         a = (
-            field(t + eps, integrate(q, eps * v))
-            - field(t - eps, integrate(q, -eps * v))
+            field(stage_p[2, k], stage_v[2, k], integrate(q, eps * v))
+            - field(stage_p[3, k], stage_v[3, k], integrate(q, -eps * v))
         ) / (2 * eps)
         q_out[k], v_out[k], a_out[k] = q, v, a
         if k == count - 1:
             break
-        k2 = field(t + h / 2, integrate(q, h / 2 * v))
-        k3 = field(t + h / 2, integrate(q, h / 2 * k2))
-        k4 = field(t + h, integrate(q, h * k3))
+        mid_p, mid_v = stage_p[1, k], stage_v[1, k]
+        k2 = field(mid_p, mid_v, integrate(q, h / 2 * v))
+        k3 = field(mid_p, mid_v, integrate(q, h / 2 * k2))
+        k4 = field(stage_p[0, k + 1], stage_v[0, k + 1], integrate(q, h * k3))
         q = integrate(q, h / 6 * (v + 2 * k2 + 2 * k3 + k4))
+    jacobians = np.array([frame_jacobian(x, frame) for x in q_out])
+    sigma = np.linalg.svd(jacobians, compute_uv=False)
+    bad = np.flatnonzero(sigma[:, rank - 1] < singular_tol)
+    if bad.size:
+        k = int(bad[0])
+        _check_regular(sigma[k], rank, singular_tol, times[k], positions[k], frame)
+    if basis is not None and sigma.shape[1] > rank:
+        if np.max(sigma[:, rank]) > singular_tol:
+            k = int(np.argmax(sigma[:, rank]))
+            raise UnreachableTarget(
+                f"reference at t = {times[k]:.3f} s: the frame's motion leaves the "
+                f"{rank}-dimensional task space it had at the start"
+            )
     return JointTrajectory(
         t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=positions
     )
