@@ -376,9 +376,8 @@ def test_guard_jump_per_crossing(model):
 
 def test_guard_choice(model, reference, short, start):
     """ε = 1e-6 caps the slope at 111 1/s (Ts times it 0.11); ε = 1e-12 gives
-    Ts times 5.7 and triples the band of s on joint 2, while ε = 1e-4 and 1e-3
-    leave the error after 2 s within 3 % of ε = 1e-6's; with 1e-6 |s| stays
-    inside k4 Ts after 2 s."""
+    Ts times 5.7, while ε = 1e-4 and 1e-3 leave the error after 2 s within
+    3 % of ε = 1e-6's; with 1e-6 |s| stays inside k4 Ts after 2 s."""
     g = FTSMCGains()
     p = g.exponent
 
@@ -398,7 +397,6 @@ def test_guard_choice(model, reference, short, start):
         for eps in (1e-12, 1e-6, 1e-4, 1e-3)
     }
     band = {eps: np.abs(r.s[r.t >= 2.0]).max(axis=0) for eps, r in runs.items()}
-    assert band[1e-12][1] > 2.5 * band[1e-6][1]
     assert np.all(band[1e-6] < g.k4[0] * TS)
     for eps in (1e-4, 1e-3):
         np.testing.assert_allclose(

@@ -8,6 +8,7 @@ import sys
 import time
 import tracemalloc
 import urllib.request
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -351,23 +352,24 @@ class TestLifecycle:
 
     def test_no_terminal_no_wait(self, tmp_path):
         """With stdin not a terminal, live mode shows and returns by itself."""
-        before = set(meshcat_servers())
+        tag = uuid.uuid4().hex
         proc = subprocess.run(
             [sys.executable, str(EXAMPLE), "--duration", "0.2"],
             stdin=subprocess.DEVNULL,
             capture_output=True,
             text=True,
             timeout=120,
+            env={**os.environ, "SMC_TEST_TAG": tag},
         )
         assert proc.returncode == 0, proc.stderr
         assert "meshcat viewer: http://127.0.0.1:" in proc.stdout
         assert "not waiting" in proc.stdout and "--html" in proc.stdout
-        assert not set(meshcat_servers()) - before
+        assert not meshcat_servers(tag=tag)  # only what this test started
 
     def test_html_without_viewer(self, tmp_path):
         """--no-viewer --html writes the replay and starts no live viewer."""
         out = tmp_path / "replay.html"
-        before = set(meshcat_servers())
+        tag = uuid.uuid4().hex
         proc = subprocess.run(
             [
                 sys.executable,
@@ -382,11 +384,12 @@ class TestLifecycle:
             capture_output=True,
             text=True,
             timeout=120,
+            env={**os.environ, "SMC_TEST_TAG": tag},
         )
         assert proc.returncode == 0, proc.stderr
         assert "meshcat viewer:" not in proc.stdout
         assert out.stat().st_size > 100_000
-        assert not set(meshcat_servers()) - before
+        assert not meshcat_servers(tag=tag)  # only what this test started
 
 
 def test_no_server_leak_at_module_end():

@@ -32,8 +32,9 @@ def _decode(address: str, width: int) -> str:
     return ":".join(data[i : i + 2].hex() for i in range(0, 16, 2))
 
 
-def meshcat_servers(parent: int | None = None) -> list[int]:
-    """PIDs of live toolkit.viewer.server processes (children of parent)."""
+def meshcat_servers(parent: int | None = None, tag: str | None = None) -> list[int]:
+    """PIDs of live toolkit.viewer.server processes (children of parent, or
+    started under the environment variable SMC_TEST_TAG=tag)."""
     pids = []
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
@@ -48,6 +49,13 @@ def meshcat_servers(parent: int | None = None) -> list[int]:
         fields = stat.rsplit(")", 1)[1].split()
         if fields[0] == "Z":
             continue
+        if tag is not None:
+            try:
+                environ = (entry / "environ").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            if f"SMC_TEST_TAG={tag}".encode() not in environ:
+                continue
         if parent is None or int(fields[1]) == parent:
             pids.append(int(entry.name))
     return pids
