@@ -9,6 +9,7 @@ from .experiment import (
     prepare,
     run,
 )
+from .logs import entry_from_logs, run_from_logs
 from .metrics import TrackingMetrics, evaluate, tracking_metrics
 from .scenario import Scenario, Start, paper_scenario, robot_scenario
 
@@ -19,6 +20,7 @@ __all__ = [
     "Start",
     "TrackingMetrics",
     "desired_trajectory",
+    "entry_from_logs",
     "evaluate",
     "initial_state",
     "make_controller",
@@ -26,5 +28,6 @@ __all__ = [
     "prepare",
     "robot_scenario",
     "run",
+    "run_from_logs",
     "tracking_metrics",
 ]
