@@ -67,7 +67,8 @@ def run_from_logs(
             scenario's ``axes`` (the planar arm: ``x`` = world x, ``y`` =
             world z).
         bound: The controllers' ``ControlOutput.bound`` per instant [rad],
-            (K, nv), for the count of bound violations; None for none.
+            (K, nv), for the count of bound violations; None, or the K
+            Nones a law without a bound returns, for none.
         controller: Name stored in the result.
         divergence: What stopped the loop early (e.g. a caught
             :class:`~toolkit.exceptions.BoundViolation`); the run then has
@@ -94,6 +95,8 @@ def run_from_logs(
     q_log = _array(q, (count, nq), "q")
     v_log = _array(v, (count, nv), "v")
     tau_log = _array(tau, (count, nv), "tau")
+    if bound is not None and all(b is None for b in np.asarray(bound, dtype=object)):
+        bound = None
     bound_log = None if bound is None else _array(bound, (count, nv), "bound")
     q_d = np.empty((count, nq))
     v_d = np.empty((count, nv))

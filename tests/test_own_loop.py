@@ -1,0 +1,101 @@
+"""The loop of docs/own_loop.md, run as written, gives toolkit.run's metrics."""
+
+import contextlib
+import io
+import json
+import os
+import re
+from pathlib import Path
+
+import pytest
+
+if not os.environ.get("SMC_REQUIRE_MUJOCO"):
+    pytest.importorskip("mujoco")
+
+from toolkit.study.experiment import make_controller, prepare, run
+from toolkit.study.report import result_entry
+from toolkit.study.scenario import paper_scenario
+
+from conftest import run_example
+
+PAGE = Path(__file__).resolve().parent.parent / "docs" / "own_loop.md"
+
+
+def page_loop() -> str:
+    """The first Python block of the page."""
+    return re.search(r"```python\n(.*?)```", PAGE.read_text(), re.S).group(1)
+
+
+def numbers(entry):
+    out = {}
+    for key, value in entry.items():
+        if isinstance(value, dict):
+            out.update({f"{key}.{k}": v for k, v in value.items()})
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            out[key] = value
+    return out
+
+
+def assert_same(actual, expected, rtol=1e-8):
+    a, b = numbers(actual), numbers(expected)
+    assert a.keys() == b.keys()
+    for key in b:
+        assert a[key] == pytest.approx(b[key], rel=rtol, abs=1e-300), key
+    assert actual["diverged"] is expected["diverged"] is False
+
+
+@pytest.fixture(scope="module")
+def experiment():
+    return prepare(paper_scenario())
+
+
+def test_the_loop_is_short():
+    """The page's loop stays under 30 lines, imports included."""
+    assert len(page_loop().strip().splitlines()) < 30
+
+
+def test_the_loop_uses_documented_names_only():
+    """It imports from the documented public modules, nothing private."""
+    imports = re.findall(r"^from (\S+) import (.+)$", page_loop(), re.M)
+    assert {module for module, _ in imports} == {"toolkit.mujoco", "toolkit.study"}
+    assert not any(
+        name.strip().startswith("_")
+        for _, names in imports
+        for name in names.split(",")
+    )
+
+
+@pytest.mark.parametrize("name", ["smc", "ftsmc", "ppsmc"])
+def test_page_loop_matches_toolkit_run(experiment, name):
+    """Run as written (controller swapped), it gives circle_tracking's metrics."""
+    code = page_loop().replace('"ppsmc"', repr(name))
+    namespace: dict = {}
+    with contextlib.redirect_stdout(io.StringIO()) as out:
+        exec(compile(code, str(PAGE), "exec"), namespace)
+    expected = result_entry(run(experiment, make_controller(experiment, name)))
+    assert_same(namespace["entry"], expected)
+    if name == "ppsmc":  # the page quotes what it prints
+        printed = eval(out.getvalue())
+        quoted = re.search(r"It prints `(\{.*?\})`", PAGE.read_text(), re.S).group(1)
+        assert printed == pytest.approx(eval(quoted.replace("\n", " ")), rel=1e-12)
+
+
+def test_example_matches_the_page(experiment):
+    """examples/own_loop.py at 1000 Hz gives the same entry."""
+    done = run_example("own_loop.py", "--ctrl", "ftsmc")
+    assert done.returncode == 0, done.stderr
+    expected = result_entry(run(experiment, make_controller(experiment, "ftsmc")))
+    assert_same(json.loads(done.stdout), expected)
+
+
+@pytest.mark.slow
+def test_realtime_loop_runs_at_its_rate():
+    """--realtime: t from the clock, the reference looked up between samples."""
+    done = run_example(
+        "own_loop.py", "--ctrl", "smc", "--rate", "500", "--realtime", "--duration", "1"
+    )
+    assert done.returncode == 0, done.stderr
+    entry = json.loads(done.stdout)
+    assert entry["diverged"] is False
+    assert entry["rmse"]["x"] < 0.02
+    assert re.search(r"smc: \d+ steps at 500 Hz, \d+ late", done.stderr)
