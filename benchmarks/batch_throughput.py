@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
+from functools import partial
 
 import numpy as np
 import pinocchio as pin
@@ -92,8 +93,13 @@ def main() -> None:
             serial_controller = cls(model, scenario.gains_for(name))
             serial = best_of(
                 args.repeats,
-                lambda c=serial_controller: simulate(
-                    model, c, reference, experiment.q0, experiment.v0
+                partial(
+                    simulate,
+                    model,
+                    serial_controller,
+                    reference,
+                    experiment.q0,
+                    experiment.v0,
                 ),
             ) / steps
             for size in args.sizes:
@@ -111,11 +117,10 @@ def main() -> None:
                 per_step = size * steps
                 batch = best_of(
                     args.repeats,
-                    lambda r=runs: simulate_batch(cls, model, r, frame_positions=False),
+                    partial(simulate_batch, cls, model, runs, frame_positions=False),
                 ) / per_step
-                with_fk = best_of(
-                    1, lambda r=runs: simulate_batch(cls, model, r)
-                ) / per_step
+                with_fk = best_of(1, partial(simulate_batch, cls, model, runs))
+                with_fk /= per_step
                 bare = floor(model, reference, size, args.repeats) / size
                 print(
                     f"{robot:<12}{name:<7}{size:>5}{batch * 1e6:>9.2f}"

@@ -29,7 +29,6 @@ napoleon_use_ivar = True
 # The pages link to files of the repository (README.md, examples/*.py) that
 # are not part of the site: those links stay plain links. robustness.md has a
 # code fence closed inside a line (after a quote), which Pygments cannot lex.
-suppress_warnings = ["myst.xref_missing", "misc.highlighting_failure"]
 html_theme = "alabaster"
 
 

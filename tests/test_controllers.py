@@ -3,7 +3,13 @@ import pytest
 
 from toolkit.control import FTSMC, PPSMC, SMC, FTSMCGains, PPSMCGains, SMCGains
 from toolkit.control.sliding_surfaces import fast_terminal_reaching_time
-from toolkit.exceptions import DimensionMismatch, InitialConditionError, InvalidGains
+from toolkit.exceptions import (
+    BoundViolation,
+    DimensionMismatch,
+    InitialConditionError,
+    InvalidGains,
+    InvalidParameter,
+)
 from toolkit.robot.model import RobotModel
 from toolkit.sim.simulation import simulate
 
@@ -310,3 +316,29 @@ def test_ppsmc_compute_raises_bound_violation(model):
     assert (err.time, err.joint) == (0.0, 1)
     assert err.value == pytest.approx(0.25)
     assert err.bound == pytest.approx(0.8 * 0.3)
+
+
+class TestStart:
+    def test_start_shifts_the_clock(self, model, rng):
+        """After start(t0), compute(t0 + τ) is what a fresh controller gives at τ."""
+        fresh, started = PPSMC(model), PPSMC(model)
+        started.start(5.0)
+        e, de, a_d = (rng.normal(0, 1e-4, 2) for _ in range(3))
+        q_d = np.array([1.0, -1.0])
+        for tau in (0.0, 0.1, 0.7):
+            out = fresh.compute(tau, q_d + e, de, q_d, np.zeros(2), a_d)
+            shifted = started.compute(5.0 + tau, q_d + e, de, q_d, np.zeros(2), a_d)
+            # (5 + τ) - 5 differs from τ by rounding: compare to 1e-12.
+            np.testing.assert_allclose(shifted.tau, out.tau, rtol=1e-12)
+            np.testing.assert_allclose(shifted.bound, out.bound, rtol=1e-12)
+        table = started.precompute(np.array([5.0, 5.1]))
+        np.testing.assert_allclose(table[1].bound, fresh.bound(0.1), rtol=1e-12)
+        assert not np.allclose(table[1].bound, fresh.bound(5.1))
+        with pytest.raises(BoundViolation) as caught:
+            started.compute(6.0, q_d + 0.1, np.zeros(2), q_d, np.zeros(2), a_d)
+        assert caught.value.time == 6.0  # the loop's time
+
+    def test_start_time_must_be_finite(self, model):
+        """A non-finite start time is refused."""
+        with pytest.raises(InvalidParameter, match="start time"):
+            SMC(model).start(float("nan"))

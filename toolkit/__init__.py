@@ -46,15 +46,24 @@ from .study import (
     Scenario,
     TrackingMetrics,
     desired_trajectory,
+    entry_from_logs,
     initial_state,
     make_controller,
     paper_scenario,
     prepare,
     robot_scenario,
     run,
+    run_from_logs,
     tracking_metrics,
 )
-from .task import Circle, JointTrajectory, Timing, solve_position_ik, track_circle
+from .task import (
+    Circle,
+    JointTrajectory,
+    OnlineCircleIK,
+    Timing,
+    solve_position_ik,
+    track_circle,
+)
 
 __version__ = "0.2.0"
 
@@ -82,6 +91,7 @@ __all__ = [
     "JointTrajectory",
     "MeasurementNoise",
     "NTSMCGains",
+    "OnlineCircleIK",
     "PPSMCGains",
     "PinocchioModel",
     "PinocchioPlant",
@@ -101,6 +111,7 @@ __all__ = [
     "URDFLoadError",
     "UnreachableTarget",
     "desired_trajectory",
+    "entry_from_logs",
     "initial_state",
     "load_robot",
     "make_controller",
@@ -109,6 +120,7 @@ __all__ = [
     "resolve_robot",
     "robot_scenario",
     "run",
+    "run_from_logs",
     "simulate",
     "simulate_batch",
     "solve_position_ik",

@@ -26,7 +26,7 @@ from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InvalidGains, InvalidParameter
+from ..exceptions import BoundViolation, InvalidGains, InvalidParameter
 from ..robot.model import PinocchioModel, RobotModel
 from .gains import Gains
 from .sliding_surfaces import SwitchingFunction, sign, switching_function
@@ -155,6 +155,8 @@ class Controller(abc.ABC, Generic[G]):
         self._inverse_dynamics = model.inverse_dynamics
         self._difference = model.difference
         self._vector_space = model.is_vector_space
+        #: Time [s] the law's clock starts at (see :meth:`start`).
+        self.t0 = 0.0
         self._bind(nv)
 
     def _joint(self, name: str) -> np.ndarray:
@@ -187,6 +189,18 @@ class Controller(abc.ABC, Generic[G]):
             terms: This instant's entry of :meth:`precompute`, or None to
                 compute the time-only terms from t.
         """
+
+    def start(self, t0: float = 0.0) -> None:
+        """Start (or restart) the law's clock at time ``t0`` [s].
+
+        ``compute(t, ...)`` then evaluates the law at t - t0: PPSMC's
+        envelope begins again at ψ0, so a loop that starts tracking a new
+        reference at t0 (or resets after a fault) gets the law as at t = 0.
+        Call :meth:`check_initial_state` with the error at t0 first.
+        """
+        if not np.isfinite(t0):
+            raise InvalidParameter(f"start time must be finite, got {t0}")
+        self.t0 = float(t0)
 
     def precompute(self, times: npt.ArrayLike) -> Sequence[Any] | None:
         """Time-only terms of the law at the given instants, one per instant.
@@ -227,12 +241,18 @@ class Controller(abc.ABC, Generic[G]):
             q_d: Desired configuration, shape (nq,).
             v_d: Desired velocity in [rad/s], shape (nv,).
             a_d: Desired acceleration in [rad/s^2], shape (nv,).
-            terms: Entry of :meth:`precompute` for this instant, or None.
+            terms: Entry of :meth:`precompute` for this instant (computed on
+                the same clock, times since :attr:`t0`), or None.
 
         Raises:
             BoundViolation: if the law is undefined at this error.
         """
         # self.error(q, q_d) without the conversions: this runs every step.
         e = q - q_d if self._vector_space else self._difference(q_d, q)
-        a, s, bound = self.acceleration(t, e, v - v_d, a_d, terms)
+        try:
+            a, s, bound = self.acceleration(t - self.t0, e, v - v_d, a_d, terms)
+        except BoundViolation as err:  # report the loop's time, not the law's
+            if not self.t0:
+                raise
+            raise BoundViolation(t, err.joint, err.value, err.bound) from None
         return ControlOutput(self._inverse_dynamics(q, v, a), s, bound)

@@ -100,11 +100,14 @@ class PPSMC(Controller[PPSMCGains]):
     def precompute(self, times: npt.ArrayLike) -> Sequence[EnvelopeTerms] | None:
         """:meth:`envelope` at each instant, as a list indexed like ``times``.
 
+        The instants are on the loop's clock: the table holds the terms at
+        t - :attr:`t0`.
+
         A batch whose runs share the envelope (ψ0, ψ∞, μ, δ) gets the table
         of one run; otherwise None, and the terms are computed at each step
         (a table of B runs would take N x B x nv x 7 floats).
         """
-        t = np.asarray(times, dtype=float).reshape(-1)
+        t = np.asarray(times, dtype=float).reshape(-1) - self.t0
         if self.batch_size is None:
             grid = self.envelope(t)
         else:
