@@ -1,0 +1,278 @@
+"""Physical and mathematical properties each stated once, each a known bug's catch.
+
+Every test names the property it checks in its docstring; each was checked
+to fail on the bug it is written against (docs/testing.md lists them).
+"""
+
+import dataclasses
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from two_link import TwoLink
+
+from toolkit.control import CONTROLLERS, NTSMC, ComputedTorque, NTSMCGains
+from toolkit.control.sliding_surfaces import odd_power, switching_function
+from toolkit.robot.model import PinocchioModel, RobotModel
+from toolkit.sim import MeasurementNoise, simulate
+from toolkit.sim.conditions import Conditions
+from toolkit.sim.plant import Friction
+from toolkit.study import make_controller, paper_scenario, prepare, run
+from toolkit.task import Circle, Timing, track_circle
+
+from conftest import ConstantTorque, hold
+
+
+class TestSwitchingLaws:
+    @pytest.mark.parametrize("phi", [0.05, 2.0])
+    def test_sat_is_linear_inside_the_layer(self, phi):
+        """Inside the layer sat(s/φ) = s/φ: at s = φ/2 it is 0.5; outside ±1."""
+        sat = switching_function("sat", phi)
+        np.testing.assert_allclose(sat(np.array([phi / 2, -phi / 4])), [0.5, -0.25])
+        np.testing.assert_array_equal(sat(np.array([3 * phi, -3 * phi])), [1, -1])
+
+    @pytest.mark.parametrize("phi", [0.05, 2.0])
+    def test_tanh_layer_width(self, phi):
+        """tanh(s/φ) at s = φ/2 is tanh(0.5)."""
+        law = switching_function("tanh", phi)
+        assert law(np.array([phi / 2]))[0] == pytest.approx(np.tanh(0.5), rel=1e-15)
+
+
+class TestNTSMC:
+    def test_surface_value(self, model):
+        """s = e + β⁻¹ sig(ė)^(p/q) at given (e, ė), γ = 5/3 by default."""
+        ctrl = NTSMC(model, NTSMCGains(beta=4.0))
+        e, de = np.array([0.01, -0.02]), np.array([-0.3, 0.5])
+        s = ctrl.acceleration(0.0, e, de, np.zeros(2)).s
+        expected = e + np.sign(de) * np.abs(de) ** (5 / 3) / 4.0
+        np.testing.assert_allclose(s, expected, rtol=1e-14)
+
+    def test_finite_time_on_the_surface(self):
+        """On s = 0, ė = -sig(β e)^(1/γ) brings e to zero in finite time: it
+        reaches e1 at t = γ/(γ-1) (e0^(1-1/γ) - e1^(1-1/γ)) / β^(1/γ), so the
+        time to 1e-6 e0 is already 99.6 % of the total (RK4 here)."""
+        beta, gamma, e0 = 10.0, 5 / 3, 0.2
+        e1 = 1e-6 * e0
+        power = 1 - 1 / gamma
+
+        def reach(e):
+            return gamma / (gamma - 1) * (e0**power - e**power) / beta ** (1 / gamma)
+
+        def rate(e):
+            return -np.sign(e) * abs(beta * e) ** (1 / gamma)
+
+        e, t, h = e0, 0.0, 1e-5
+        for _ in range(200_000):
+            if e <= e1:
+                break
+            k1 = rate(e)
+            k2 = rate(e + h / 2 * k1)
+            k3 = rate(e + h / 2 * k2)
+            k4 = rate(e + h * k3)
+            e += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            t += h
+        assert e <= e1
+        assert t == pytest.approx(reach(e1), rel=1e-3)
+        assert reach(e1) / reach(0.0) > 0.99
+        assert odd_power(np.array([-8.0]), 1 / 3)[0] == pytest.approx(-2.0)
+
+
+def test_computed_torque_error_dynamics(model):
+    """On the exact model computed torque gives ë + kd ė + kp e = 0: with the
+    default kp = 100, kd = 20 and ė(0) = 0, e(t) = e0 (1 + 10 t) e^(-10 t)
+    (up to the zero-order hold's O(Ts) lag: Ts = 0.1 ms here)."""
+    q_d = np.array([0.4, -0.6])
+    e0 = np.array([0.02, -0.01])
+    ref = hold(q_d, 1.0, dt=1e-4)
+    res = simulate(model, ComputedTorque(model), ref, q_d + e0, np.zeros(2))
+    t = res.t[:, None]
+    expected = e0 * (1 + 10 * t) * np.exp(-10 * t)
+    np.testing.assert_allclose(res.q - q_d, expected, atol=1e-5)
+
+
+def test_mismatched_plant_is_the_heavier_arm():
+    """With mass_scale 1.5 the settled holding torque is the heavier plant's
+    gravity, not the nominal model's: the plant really is the heavier arm."""
+    scenario = paper_scenario()
+    scenario = dataclasses.replace(
+        scenario, timing=Timing(3.0), conditions=Conditions(mass_scale=1.5)
+    )
+    experiment = prepare(scenario)
+    q = np.array([0.7, -0.5])
+    hold_ref = hold(q, 3.0)
+    result = simulate(
+        experiment.plant.plant,
+        make_controller(experiment, "ct"),
+        hold_ref,
+        q,
+        np.zeros(2),
+    )
+    tau_end, q_end = result.tau[-1], result.q[-1]
+    heavier = experiment.plant.plant.gravity(q_end)
+    np.testing.assert_allclose(tau_end, heavier, rtol=1e-4)
+    np.testing.assert_allclose(heavier, 1.5 * experiment.model.gravity(q_end))
+    assert not np.allclose(tau_end, experiment.model.gravity(q_end), rtol=0.1)
+
+
+def test_noise_changes_only_what_the_controller_sees(model):
+    """A controller that ignores the state gives a bit-identical plant
+    trajectory with and without measurement noise."""
+    q0 = np.array([0.3, -0.4])
+    ref = hold(q0, 0.5)
+    quiet = simulate(model, ConstantTorque(model, [1.0, 0.5]), ref, q0, np.zeros(2))
+    noisy = simulate(
+        model,
+        ConstantTorque(model, [1.0, 0.5]),
+        ref,
+        q0,
+        np.zeros(2),
+        noise=MeasurementNoise(1e-2, 1e-1, seed=4),
+    )
+    assert np.array_equal(quiet.q, noisy.q) and np.array_equal(quiet.v, noisy.v)
+
+
+def test_coulomb_friction_dissipates(model):
+    """With Coulomb friction alone a passive arm's energy never increases
+    (τ_f · q̇ ≤ 0), and it does lose energy."""
+    q0 = np.array([0.3, -0.4])
+    res = simulate(
+        model,
+        ConstantTorque(model, [0.0, 0.0]),
+        hold(q0, 1.0),
+        q0,
+        np.zeros(2),
+        friction=Friction(0.0, 0.8),
+        substeps=4,
+    )
+    energy = [
+        0.5 * v @ model.mass_matrix(q) @ v
+        + pin.computePotentialEnergy(model.model, model.data, q)
+        for q, v in zip(res.q, res.v)
+    ]
+    assert np.all(np.diff(energy) <= 1e-9)
+    assert energy[0] - energy[-1] > 0.05
+
+
+def test_saturation_is_symmetric(model):
+    """A command (-80, 80) N m under a 50 N m limit is applied and logged as
+    (-50, 50): both sides are clipped."""
+    q0 = np.array([0.3, -0.4])
+    ref = hold(q0, 0.01)
+    res = simulate(
+        model,
+        ConstantTorque(model, [-80.0, 80.0]),
+        ref,
+        q0,
+        np.zeros(2),
+        torque_limit=50,
+    )
+    assert np.all(res.tau == [-50.0, 50.0])
+    free = simulate(model, ConstantTorque(model, [-50.0, 50.0]), ref, q0, np.zeros(2))
+    assert np.array_equal(res.q, free.q)
+
+
+def test_zero_order_hold_timing(model):
+    """The torque computed at t_k is the one applied over [t_k, t_k + Ts): a
+    torque switched on at t_k moves the arm only after t_k."""
+
+    class StepAt(ConstantTorque):
+        def compute(self, t, q, v, q_d, v_d, a_d, terms=None):
+            tau = self.tau if t >= 0.0095 else np.zeros(2)
+            return super().compute(t, q, v, q_d, v_d, a_d)._replace(tau=tau)
+
+    q0 = np.array([0.0, 0.0])
+    g = model.gravity(q0)
+    ref = hold(q0, 0.02)
+    held = simulate(model, ConstantTorque(model, g), ref, q0, np.zeros(2))
+    stepped = simulate(model, StepAt(model, g + [5.0, 0.0]), ref, q0, np.zeros(2))
+    # Gravity alone moves the arm as in the held run until the step at t = 10 ms.
+    free = simulate(model, ConstantTorque(model, [0.0, 0.0]), ref, q0, np.zeros(2))
+    assert np.array_equal(stepped.q[:11], free.q[:11])
+    assert not np.array_equal(stepped.q[11], free.q[11])
+    assert np.all(stepped.tau[10:] == g + [5.0, 0.0]) and np.all(stepped.tau[:10] == 0)
+    assert np.allclose(held.q, q0, atol=1e-12)  # gravity compensation holds
+
+
+def test_manifold_integrator_conserves_energy():
+    """RK4 on a model with a continuous joint (q on the circle, integrated
+    with pin.integrate) conserves a passive arm's energy."""
+    from toolkit.study import robot_scenario
+
+    scenario = robot_scenario("kinova")
+    experiment = prepare(dataclasses.replace(scenario, timing=Timing(0.5)))
+    model = experiment.model
+    assert not model.is_vector_space
+    q0 = experiment.q0
+    res = simulate(
+        model,
+        ConstantTorque(model, np.zeros(model.nv)),
+        dataclasses.replace(experiment.reference),
+        q0,
+        np.full(model.nv, 0.3),
+        substeps=4,
+    )
+    energy = [
+        0.5 * v @ model.mass_matrix(q) @ v
+        + pin.computePotentialEnergy(model.model, model.data, q)
+        for q, v in zip(res.q, res.v)
+    ]
+    assert np.ptp(energy) < 1e-5 * max(1.0, abs(energy[0]))
+    assert np.ptp(res.v) > 0.1  # it did move
+
+
+@pytest.mark.parametrize("name", list(CONTROLLERS))
+def test_every_law_reduces_to_feedforward_at_zero_error(model, rng, name):
+    """With e = ė = 0 every controller's torque is M q̈_d + C q̇ + G."""
+    ctrl = CONTROLLERS[name](model)
+    for _ in range(5):
+        q, v, a = (rng.uniform(-1, 1, 2) for _ in range(3))
+        out = ctrl.compute(0.3, q, v, q.copy(), v.copy(), a)
+        expected = model.mass_matrix(q) @ a + model.nonlinear_effects(q, v)
+        np.testing.assert_allclose(out.tau, expected, atol=1e-12)
+
+
+class TestProtocolIsComplete:
+    def test_numpy_model_is_a_robot_model(self):
+        """A model written only against the protocol satisfies it."""
+        assert isinstance(TwoLink(), RobotModel)
+
+    def test_ik_controllers_and_simulator_run_on_it(self, model):
+        """IK, every controller and simulate run unchanged on the numpy model
+        and give the Pinocchio model's numbers (closed forms = Pinocchio)."""
+        scenario = paper_scenario()
+        times = Timing(1.0).times
+        numpy_model = TwoLink()
+        q_init = np.array(scenario.start.q0)
+        ref_np = track_circle(numpy_model, "end_effector", Circle(), times, q_init)
+        ref_pin = track_circle(model, "end_effector", Circle(), times, q_init)
+        np.testing.assert_allclose(ref_np.q, ref_pin.q, atol=1e-10)
+        np.testing.assert_allclose(ref_np.a, ref_pin.a, atol=1e-8)
+        for name, cls in CONTROLLERS.items():
+            a = simulate(numpy_model, cls(numpy_model), ref_np, q_init, np.zeros(2))
+            b = simulate(model, cls(model), ref_pin, q_init, np.zeros(2))
+            assert a.diverged == b.diverged, name
+            np.testing.assert_allclose(a.q[:200], b.q[:200], atol=1e-6, err_msg=name)
+
+    def test_three_dof_arm_tracks(self, tmp_path):
+        """The controllers are generic in n: on a 3-link planar arm every
+        paper controller brings the tip within 0.1 mm of the circle in 2 s."""
+        from toolkit.robot.planar_arm import planar_arm_urdf_string
+        from toolkit.study import robot_scenario
+
+        urdf = tmp_path / "arm3.urdf"
+        urdf.write_text(
+            planar_arm_urdf_string(lengths=(0.25, 0.2, 0.15), masses=(2, 1.5, 1))
+        )
+        scenario = robot_scenario(str(urdf))
+        experiment = prepare(dataclasses.replace(scenario, timing=Timing(3.0)), 3)
+        assert experiment.model.nv == 3
+        for name in ("smc", "ftsmc", "ppsmc"):
+            r = run(experiment, make_controller(experiment, name)).result
+            late = r.t >= 2.0
+            err = np.linalg.norm(r.ee_position - r.ee_desired, axis=1)[late]
+            assert not r.diverged and err.max() < 1e-4, name
+
+
+def test_pinocchio_model_is_a_robot_model(model):
+    """The shipped model satisfies the protocol it is used through."""
+    assert isinstance(model, PinocchioModel) and isinstance(model, RobotModel)
