@@ -99,14 +99,10 @@ def test_mismatched_plant_is_the_heavier_arm():
     )
     experiment = prepare(scenario)
     q = np.array([0.7, -0.5])
-    hold_ref = hold(q, 3.0)
-    result = simulate(
-        experiment.plant.plant,
-        make_controller(experiment, "ct"),
-        hold_ref,
-        q,
-        np.zeros(2),
+    held = dataclasses.replace(
+        experiment, reference=hold(q, 3.0), q0=q, v0=np.zeros(2)
     )
+    result = run(held, make_controller(held, "ct")).result
     tau_end, q_end = result.tau[-1], result.q[-1]
     heavier = experiment.plant.plant.gravity(q_end)
     np.testing.assert_allclose(tau_end, heavier, rtol=1e-4)

@@ -1,0 +1,86 @@
+"""Inject the seven bugs of the mutation study one at a time; each must be caught.
+
+Run from the repository root: python tests/mutation/inject_known_bugs.py
+"""
+
+import subprocess
+import sys
+
+#: (name, file, original text, injected text, test that must fail)
+BUGS = [
+    (
+        "sat phi^2",
+        "toolkit/control/sliding_surfaces.py",
+        "inv_phi = 1.0 / np.asarray(phi, dtype=float)",
+        "inv_phi = 1.0 / np.asarray(phi, dtype=float) ** 2",
+        "tests/test_properties.py::TestSwitchingLaws",
+    ),
+    (
+        "nominal plant",
+        "toolkit/study/experiment.py",
+        "        plant.plant,\n        controller,",
+        "        experiment.model,\n        controller,",
+        "tests/test_properties.py::test_mismatched_plant_is_the_heavier_arm",
+    ),
+    (
+        "ntsmc p/q inverted",
+        "toolkit/control/ntsmc.py",
+        "self._gamma = g.exponent",
+        "self._gamma = 1.0 / g.exponent",
+        "tests/test_properties.py::TestNTSMC",
+    ),
+    (
+        "ct kp kd swapped",
+        "toolkit/control/computed_torque.py",
+        'self._kp = self._joint("kp")\n        self._kd = self._joint("kd")',
+        'self._kp = self._joint("kd")\n        self._kd = self._joint("kp")',
+        "tests/test_properties.py::test_computed_torque_error_dynamics",
+    ),
+    (
+        "noise on true state",
+        "toolkit/sim/simulation.py",
+        "                tau, s, bound = compute(\n                    tk,\n                    shift(q, noise_q[k]),",
+        "                q = shift(q, noise_q[k])\n                tau, s, bound = compute(\n                    tk,\n                    q,",
+        "tests/test_properties.py::test_noise_changes_only_what_the_controller_sees",
+    ),
+    (
+        "coulomb sign",
+        "toolkit/sim/plant.py",
+        "return self.viscous * v + self.coulomb * np.sign(v)",
+        "return self.viscous * v - self.coulomb * np.sign(v)",
+        "tests/test_properties.py::test_coulomb_friction_dissipates",
+    ),
+    (
+        "saturation upper only",
+        "toolkit/sim/simulation.py",
+        "tau = np.clip(tau, -limit, limit)",
+        "tau = np.minimum(tau, limit)",
+        "tests/test_properties.py::test_saturation_is_symmetric",
+    ),
+]
+failures = 0
+for name, path, old, new, test in BUGS:
+    src = open(path).read()
+    assert old in src, (name, old)
+    open(path, "w").write(src.replace(old, new, 1))
+    try:
+        r = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "pytest",
+                "-q",
+                "-x",
+                "-p",
+                "no:cacheprovider",
+                test,
+            ],
+            capture_output=True,
+            text=True,
+        )
+        last = r.stdout.strip().splitlines()[-1]
+        print(f"{name:<24} {'CAUGHT' if r.returncode else 'MISSED'}  ({last})")
+        failures += r.returncode == 0
+    finally:
+        open(path, "w").write(src)
+sys.exit(1 if failures else 0)
