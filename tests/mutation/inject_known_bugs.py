@@ -39,8 +39,10 @@ BUGS = [
     (
         "noise on true state",
         "toolkit/sim/simulation.py",
-        "                tau, s, bound = compute(\n                    tk,\n                    shift(q, noise_q[k]),",
-        "                q = shift(q, noise_q[k])\n                tau, s, bound = compute(\n                    tk,\n                    q,",
+        "tau, s, bound = compute(\n                    tk,\n"
+        "                    shift(q, noise_q[k]),",
+        "q = shift(q, noise_q[k])\n                tau, s, bound = compute(\n"
+        "                    tk,\n                    q,",
         "tests/test_properties.py::test_noise_changes_only_what_the_controller_sees",
     ),
     (
