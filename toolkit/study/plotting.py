@@ -1,14 +1,24 @@
-"""PNG figures of a circle-tracking study, after the paper's Figs 4-9."""
+"""PNG figures of a circle-tracking study, after the paper's Figs 4-9 and more.
+
+:func:`make_figures` builds every figure as a :class:`matplotlib.figure.Figure`
+that pyplot does not manage (the user's backend and pyplot state are never
+touched); :func:`save_figures` writes them. A run that stopped early is
+marked where it stopped (a vertical line at that instant, a cross at the
+last state) and why, in its legend label.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
 
+from ..control.gains import Gains
+from ..exceptions import BoundViolation
 from ..outputs import atomic_open
 from .experiment import Run
+from .metrics import SETTLING_TOLERANCE
 from .scenario import Scenario
 
 COLORS = {
@@ -21,115 +31,501 @@ COLORS = {
     "ct": "tab:gray",
 }
 
+#: Gid of the artists that mark where a run stopped (for tests and tools).
+DIVERGENCE_GID = "divergence"
+
+#: Smallest value shown on a log axis (exact zeros are drawn there).
+LOG_FLOOR = 1e-12
+
+#: Length of the torque inset, from t = 0 [s].
+INSET_SECONDS = 0.3
+
 
 def _figure(figsize: tuple[float, float]):
-    """A matplotlib Figure not managed by pyplot (the user's backend untouched)."""
+    """A matplotlib Figure not managed by pyplot (the user's backend untouched).
+
+    Constrained layout keeps labels, titles and the figure legend inside.
+    """
     from matplotlib.figure import Figure
 
-    return Figure(figsize=figsize)
+    return Figure(figsize=figsize, layout="constrained")
 
 
 def save_figure(fig, path: Path) -> Path:
     """Lay out and write ``fig`` as PNG to ``path`` atomically."""
-    fig.tight_layout()
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
     with atomic_open(path, "wb") as handle:
         fig.savefig(handle, format="png", dpi=110)
     return path
 
 
-def save_figures(
-    runs: Mapping[str, Run], scenario: Scenario, folder: str | Path
-) -> list[Path]:
-    """Write path, Cartesian, joint, error and torque figures; return paths."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    labels = list(scenario.axes)
-    proj = scenario.projection
-    first = next(iter(runs.values()))
-    t_ref = scenario.timing.times
-    desired = scenario.circle.position(t_ref) @ proj.T
-    written = []
+def display_name(label: str) -> str:
+    """Controller names upper-case, as in the tables: "smc sat" -> "SMC sat"."""
+    head, _, tail = label.partition(" ")
+    return head.upper() + (" " + tail if tail else "")
 
-    def save(fig, name):
-        written.append(save_figure(fig, folder / name))
 
-    # Fig. 4: end-effector path.
-    fig = _figure((5.5, 5))
+def stop_note(run: Run) -> str | None:
+    """Why and when a run stopped early ("stopped at 0.652 s: ..."), or None."""
+    div = run.result.divergence
+    if div is None:
+        return None
+    if isinstance(div, BoundViolation):
+        why = f"|e{div.joint + 1}| reached its bound δψ"
+    else:
+        why = div.reason
+    return f"stopped at {div.time:.3f} s: {why}"
+
+
+def run_label(name: str, run: Run) -> str:
+    """Legend label: the controller's name, and why it stopped if it did."""
+    note = stop_note(run)
+    return display_name(name) + ("" if note is None else f" ({note})")
+
+
+def mark_stop(ax, run: Run, color, y: float | None = None) -> None:
+    """Mark a diverged run on a time axis: a vertical line, a cross at ``y``."""
+    div = run.result.divergence
+    if div is None:
+        return
+    ax.axvline(div.time, color=color, ls=":", lw=1.2, gid=DIVERGENCE_GID)
+    if y is not None:
+        ax.plot([div.time], [y], "x", color=color, ms=9, mew=2, gid=DIVERGENCE_GID)
+
+
+def _legend(fig, ncol: int | None = None) -> None:
+    """One legend for the whole figure, below the panels (never on data)."""
+    handles, labels, seen = [], [], set()
+    for ax in fig.axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in seen and not lab.startswith("_"):
+                seen.add(lab)
+                handles.append(h)
+                labels.append(lab)
+    if handles:
+        fig.legend(
+            handles,
+            labels,
+            loc="outside lower center",
+            ncol=ncol or min(len(labels), 4),
+            fontsize=8,
+            frameon=False,
+        )
+
+
+def _plain_ticks(ax) -> None:
+    """No offset text on y; scientific notation for very small or large."""
+    from matplotlib.ticker import ScalarFormatter
+
+    formatter = ScalarFormatter(useOffset=False)
+    formatter.set_powerlimits((-3, 4))
+    ax.yaxis.set_major_formatter(formatter)
+
+
+def _vector(v: np.ndarray) -> str:
+    return "(" + ", ".join(f"{x:.2f}".replace("-0.00", "0.00") for x in v) + ")"
+
+
+def _axis_name(scenario: Scenario, axis: np.ndarray, fallback: str) -> str:
+    """A reported axis's name when ``axis`` is one, else ``fallback`` + vector."""
+    for name, vector in scenario.axes.items():
+        if np.allclose(vector, axis, atol=1e-9):
+            return f"{name.upper()} = {fallback}"
+    return f"{fallback} {_vector(axis)}"
+
+
+def in_plane(points: np.ndarray, scenario: Scenario) -> np.ndarray:
+    """World points (K, 3) projected on the circle's (u, w) axes [m], (K, 2)."""
+    circle = scenario.circle
+    return points @ np.stack([circle.axis_u, circle.axis_w]).T
+
+
+def path_figure(runs: Mapping[str, Run], scenario: Scenario):
+    """Fig. 4: end-effector path in the circle's own plane, equal aspect."""
+    circle = scenario.circle
+    t = scenario.timing.times
+    desired = in_plane(circle.position(t), scenario)
+    fig = _figure((6, 6.2))
     ax = fig.subplots()
     ax.plot(desired[:, 0], desired[:, 1], "k--", lw=1, label="desired")
+    off_plane = 0.0
     for name, r in runs.items():
-        p = r.result.ee_position @ proj.T
-        ax.plot(p[:, 0], p[:, 1], color=COLORS.get(name), lw=1.2, label=name.upper())
-    ax.set_xlabel(f"{labels[0].upper()} [m]")
-    ax.set_ylabel(f"{labels[1].upper()} [m]")
-    ax.set_aspect("equal")
-    ax.legend()
-    ax.set_title("End-effector trajectory")
-    save(fig, "ee_path.png")
+        if r.result.ee_position is None:
+            continue
+        c = COLORS.get(name)
+        p = in_plane(r.result.ee_position, scenario)
+        off = (r.result.ee_position - circle.center) @ circle.normal
+        off_plane = max(off_plane, float(np.abs(off).max()))
+        ax.plot(p[:, 0], p[:, 1], color=c, lw=1.2, label=run_label(name, r))
+        ax.plot(p[0, 0], p[0, 1], "o", color=c, ms=4)
+        if r.result.diverged:
+            ax.plot(p[-1, 0], p[-1, 1], "x", color=c, ms=9, mew=2, gid=DIVERGENCE_GID)
+    ax.set_xlabel(f"{_axis_name(scenario, circle.axis_u, 'u')} [m]")
+    ax.set_ylabel(f"{_axis_name(scenario, circle.axis_w, 'w')} [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.locator_params(nbins=6)
+    ax.set_title(
+        "End-effector path in the circle's plane (dot: start)\n"
+        f"largest distance from the plane: {off_plane:.1e} m",
+        fontsize=10,
+    )
+    _legend(fig, ncol=2)
+    return fig
 
-    # Figs. 5-6: Cartesian tracking and error.
-    fig = _figure((10, 2.6 * len(labels)))
-    axes = fig.subplots(len(labels), 2, squeeze=False)
+
+def cartesian_figure(runs: Mapping[str, Run], scenario: Scenario):
+    """Figs. 5-6: position on each reported axis and its error (linear)."""
+    labels = list(scenario.axes)
+    proj = scenario.projection
+    t_ref = scenario.timing.times
+    desired = scenario.circle.position(t_ref) @ proj.T
+    fig = _figure((10, 2.4 * len(labels) + 0.6))
+    axes = fig.subplots(len(labels), 2, squeeze=False, sharex=True)
     for i, label in enumerate(labels):
         axes[i, 0].plot(t_ref, desired[:, i], "k--", lw=1, label="desired")
         for name, r in runs.items():
-            p = r.result.ee_position @ proj.T
-            d = r.result.ee_desired @ proj.T
+            res = r.result
+            if res.ee_position is None or res.ee_desired is None:
+                continue
+            p, d = res.ee_position @ proj.T, res.ee_desired @ proj.T
             c = COLORS.get(name)
-            axes[i, 0].plot(r.result.t, p[:, i], color=c, lw=1, label=name.upper())
-            axes[i, 1].plot(r.result.t, p[:, i] - d[:, i], color=c, lw=1)
+            axes[i, 0].plot(res.t, p[:, i], color=c, lw=1, label=run_label(name, r))
+            axes[i, 1].plot(res.t, p[:, i] - d[:, i], color=c, lw=1)
+            mark_stop(axes[i, 0], r, c, p[-1, i])
+            mark_stop(axes[i, 1], r, c, p[-1, i] - d[-1, i])
         axes[i, 0].set_ylabel(f"{label.upper()} [m]")
         axes[i, 1].set_ylabel(f"error {label.upper()} [m]")
-    axes[0, 0].legend(fontsize=8)
+        for ax in axes[i]:
+            _plain_ticks(ax)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    save(fig, "cartesian_tracking.png")
+    axes[0, 1].set_title("linear scale: see cartesian_error_log.png", fontsize=9)
+    _legend(fig)
+    return fig
 
-    # Figs. 7-8: joint tracking and errors with the PPSMC bounds.
-    nv = first.result.q.shape[1]
-    fig = _figure((13, 2.6 * nv))
-    axes = fig.subplots(nv, 3, squeeze=False)
+
+def _log(values: np.ndarray) -> np.ndarray:
+    return np.maximum(np.abs(values), LOG_FLOOR)
+
+
+def cartesian_log_figure(runs: Mapping[str, Run], scenario: Scenario):
+    """|e_i(t)| per reported axis and the end-effector error norm, log scale."""
+    labels = list(scenario.axes)
+    proj = scenario.projection
+    fig = _figure((9, 2.0 * (len(labels) + 1) + 0.6))
+    axes = fig.subplots(len(labels) + 1, 1, squeeze=False, sharex=True)[:, 0]
+    for name, r in runs.items():
+        res = r.result
+        if res.ee_position is None or res.ee_desired is None:
+            continue
+        c = COLORS.get(name)
+        err = res.ee_position - res.ee_desired
+        on_axes = err @ proj.T
+        for i in range(len(labels)):
+            axes[i].semilogy(res.t, _log(on_axes[:, i]), color=c, lw=0.8)
+            mark_stop(axes[i], r, c, float(_log(on_axes[-1:, i])[0]))
+        norm = np.linalg.norm(err, axis=1)
+        axes[-1].semilogy(res.t, _log(norm), color=c, lw=0.8, label=run_label(name, r))
+        mark_stop(axes[-1], r, c, float(_log(norm[-1:])[0]))
+    for i, label in enumerate(labels):
+        axes[i].set_ylabel(f"|e {label.upper()}| [m]")
+    axes[-1].axhline(
+        SETTLING_TOLERANCE, color="k", ls="--", lw=0.8, label="settling tolerance 1 mm"
+    )
+    axes[-1].set_ylabel("‖e_EE‖ [m]")
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title("End-effector errors (log scale)", fontsize=10)
+    _legend(fig)
+    return fig
+
+
+def joint_figure(runs: Mapping[str, Run], scenario: Scenario):
+    """Figs. 7-8: joint tracking and errors, with the PPSMC bounds ±δψ(t)."""
+    first = next(iter(runs.values())).result
+    nv = first.q.shape[1]
+    fig = _figure((13, 2.3 * nv + 0.6))
+    axes = fig.subplots(nv, 3, squeeze=False, sharex="col")
     for j in range(nv):
-        axes[j, 0].plot(
-            first.result.t, first.result.q_d[:, j], "k--", lw=1, label="desired"
-        )
+        axes[j, 0].plot(first.t, first.q_d[:, j], "k--", lw=1, label="desired")
         for name, r in runs.items():
             res, c = r.result, COLORS.get(name)
             e = res.q[:, j] - res.q_d[:, j]
-            axes[j, 0].plot(res.t, res.q[:, j], color=c, lw=1, label=name.upper())
+            axes[j, 0].plot(res.t, res.q[:, j], color=c, lw=1, label=run_label(name, r))
+            mark_stop(axes[j, 0], r, c, res.q[-1, j])
             for ax in axes[j, 1:]:
                 ax.plot(res.t, e, color=c, lw=1)
                 if res.bound is not None:
-                    ax.plot(res.t, res.bound[:, j], "k:", lw=1)
-                    ax.plot(res.t, -res.bound[:, j], "k:", lw=1)
+                    ax.plot(res.t, res.bound[:, j], ":", color=c, lw=1)
+                    ax.plot(res.t, -res.bound[:, j], ":", color=c, lw=1)
+                mark_stop(ax, r, c, _stop_value(r, j, e[-1]))
         axes[j, 0].set_ylabel(f"q{j + 1} [rad]")
         axes[j, 1].set_ylabel(f"e{j + 1} [rad]")
-        axes[j, 2].set_xlim(0, min(1.0, scenario.timing.duration))
-        axes[j, 2].set_title("first second; dotted: ±δψ(t)", fontsize=8)
-    axes[0, 0].legend(fontsize=8)
+        for ax in axes[j]:
+            _plain_ticks(ax)
+    axes[0, 2].set_xlim(0, min(1.0, scenario.timing.duration))
+    axes[0, 2].set_title("first second; dotted: ±δψ(t)", fontsize=9)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    save(fig, "joint_tracking.png")
+    _legend(fig)
+    return fig
 
-    # Fig. 9: control torques.
-    fig = _figure((9, 2.6 * nv))
-    axes = fig.subplots(nv, 1, squeeze=False)
-    for j in range(nv):
-        for name, r in runs.items():
-            axes[j, 0].plot(
-                r.result.t,
-                r.result.tau[:, j],
-                color=COLORS.get(name),
-                lw=0.8,
-                label=name.upper(),
-            )
-        axes[j, 0].set_ylabel(f"tau{j + 1} [N m]")
-        lim = np.percentile(
-            np.abs(np.concatenate([r.result.tau[:, j] for r in runs.values()])), 99.5
+
+def _stop_value(run: Run, joint: int, last: float) -> float:
+    """Where to put a run's stop cross on joint ``joint``'s error panel."""
+    div = run.result.divergence
+    if isinstance(div, BoundViolation) and div.joint == joint:
+        return div.value
+    return last
+
+
+def _inset_peak(ax, t, tau, color, limit: float | None) -> None:
+    """Inset of the first INSET_SECONDS with the true peak annotated."""
+    window = t <= INSET_SECONDS
+    inset = ax.inset_axes((0.56, 0.52, 0.42, 0.44), label="peak inset")
+    inset.plot(t[window], tau[window], color=color, lw=0.8)
+    k = int(np.argmax(np.abs(tau)))
+    inset.plot(t[k], tau[k], "v" if tau[k] > 0 else "^", color="k", ms=5)
+    inset.text(
+        0.97,
+        0.93,
+        f"first {INSET_SECONDS:g} s\npeak {tau[k]:.4g} N m\nat t = {t[k]:.3f} s",
+        transform=inset.transAxes,
+        fontsize=6.5,
+        ha="right",
+        va="top",
+    )
+    if limit is not None:
+        for sign in (1, -1):
+            inset.axhline(sign * limit, color="k", ls="--", lw=0.6)
+    inset.set_xlim(0, INSET_SECONDS)
+    inset.tick_params(labelsize=6)
+
+
+def torque_figure(runs: Mapping[str, Run], scenario: Scenario):
+    """Fig. 9: torques, one panel per joint and controller, with the peak inset.
+
+    The main panel's y range covers the 0.25-99.75th percentiles (the steady
+    part); the inset shows the first :data:`INSET_SECONDS` with the true peak.
+    """
+    names = list(runs)
+    nv = next(iter(runs.values())).result.tau.shape[1]
+    limits = scenario.conditions.torque_limit
+    fig = _figure((4.2 * len(names), 2.3 * nv + 0.8))
+    axes = fig.subplots(nv, len(names), squeeze=False, sharex=True)
+    for col, name in enumerate(names):
+        r = runs[name]
+        res, c = r.result, COLORS.get(name)
+        axes[0, col].set_title(run_label(name, r), fontsize=9)
+        for j in range(nv):
+            ax, tau = axes[j, col], res.tau[:, j]
+            ax.plot(res.t, tau, color=c, lw=0.6)
+            lo, hi = np.percentile(tau, [0.25, 99.75])
+            span = max(hi - lo, 1e-6 * max(1.0, abs(hi)))
+            # Data in the lower half: the inset sits in the upper right.
+            ax.set_ylim(lo - 0.1 * span, hi + 1.3 * span)
+            limit = None
+            if limits:
+                limit = float(limits[j] if len(limits) > 1 else limits[0])
+            _inset_peak(ax, res.t, tau, c, limit)
+            mark_stop(ax, r, c, tau[-1])
+            _plain_ticks(ax)
+            if col == 0:
+                ax.set_ylabel(f"τ{j + 1} [N m]")
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle(
+        "Control torques: main panels 0.25-99.75th percentile range, insets the "
+        "true peak",
+        fontsize=10,
+    )
+    return fig
+
+
+def _switching_width(gains: Gains) -> float | None:
+    """The boundary-layer width φ of a sat/tanh law (first joint), or None."""
+    if getattr(gains, "switching", "sign") == "sign":
+        return None
+    return float(np.atleast_1d(gains.phi)[0])  # type: ignore[attr-defined]
+
+
+def sliding_figure(runs: Mapping[str, Run], scenario: Scenario):
+    """|s_i(t)| on a log axis, one panel per joint and controller (units differ)."""
+    names = list(runs)
+    nv = next(iter(runs.values())).result.s.shape[1]
+    fig = _figure((3.6 * len(names) + 0.5, 1.9 * nv + 1.1))
+    axes = fig.subplots(nv, len(names), squeeze=False, sharex=True)
+    for col, name in enumerate(names):
+        r = runs[name]
+        res, c = r.result, COLORS.get(name)
+        phi = _switching_width(scenario.gains_for(name))
+        axes[0, col].set_title(
+            f"{run_label(name, r)}\n[{SLIDING_UNITS.get(name, '')}]", fontsize=9
         )
-        axes[j, 0].set_ylim(-1.3 * lim, 1.3 * lim)
-    axes[0, 0].legend(fontsize=8)
-    axes[-1, 0].set_xlabel("t [s]")
-    axes[0, 0].set_title("Control torques (y range: 99.5th percentile)")
-    save(fig, "torques.png")
-    return written
+        for j in range(nv):
+            ax = axes[j, col]
+            ax.semilogy(res.t, _log(res.s[:, j]), color=c, lw=0.6)
+            if phi is not None:
+                ax.axhline(phi, color="k", ls="--", lw=0.8, label="boundary layer φ")
+            mark_stop(ax, r, c, float(_log(res.s[-1:, j])[0]))
+            if col == 0:
+                ax.set_ylabel(f"|s{j + 1}|")
+            ax.tick_params(labelsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle("Sliding variables |s(t)| (log scale)", fontsize=10)
+    _legend(fig)
+    return fig
+
+
+#: What a controller's sliding variable measures.
+SLIDING_UNITS = {
+    "smc": "s = ė + λe, rad/s",
+    "ftsmc": "s = ė + αe + β sig(e)^(a/b), rad/s",
+    "ntsmc": "s = e + sig(ė)^γ / β, rad",
+    "nftsmc": "s = e + sig(ė)^γ / β, rad",
+    "ppsmc": "s = ż + cz of the transformed error, 1/s",
+    "rppsmc": "s = ż + cz of the transformed error, 1/s",
+    "ct": "no surface: s = 0",
+}
+
+
+def _prescribed(runs: Mapping[str, Run]) -> dict[str, Run]:
+    return {n: r for n, r in runs.items() if r.result.bound is not None}
+
+
+def normalised_error_figure(runs: Mapping[str, Run], scenario: Scenario):
+    """PPSMC's ν(t) = e/ψ against ±δ (linear) and |ν| against δ (log)."""
+    prescribed = _prescribed(runs)
+    nv = next(iter(prescribed.values())).result.q.shape[1]
+    fig = _figure((11, 2.0 * nv + 1.0))
+    axes = fig.subplots(nv, 2, squeeze=False, sharex=True)
+    for name, r in prescribed.items():
+        res, c = r.result, COLORS.get(name)
+        delta = scenario.gains_for(name).per_joint("delta", nv)
+        assert res.bound is not None  # filtered above
+        nu = delta * (res.q - res.q_d) / res.bound  # ψ = bound / δ
+        for j in range(nv):
+            label = run_label(name, r) if j == 0 else None
+            axes[j, 0].plot(res.t, nu[:, j], color=c, lw=0.8, label=label)
+            axes[j, 1].semilogy(res.t, _log(nu[:, j]), color=c, lw=0.8)
+            for sign in (1, -1):
+                axes[j, 0].axhline(sign * delta[j], color=c, ls="--", lw=0.8)
+            axes[j, 1].axhline(delta[j], color=c, ls="--", lw=0.8)
+            div = res.divergence
+            y = nu[-1, j]
+            if isinstance(div, BoundViolation) and div.joint == j:
+                y = float(np.sign(div.value) * delta[j])
+            mark_stop(axes[j, 0], r, c, y)
+            mark_stop(axes[j, 1], r, c, abs(y))
+            axes[j, 0].set_ylabel(f"ν{j + 1} = e{j + 1}/ψ{j + 1}")
+            axes[j, 1].set_ylabel(f"|ν{j + 1}|")
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    axes[0, 0].set_title(
+        "normalised error; dashed: ±δ (the law needs |ν| < δ)", fontsize=9
+    )
+    axes[0, 1].set_title("|ν| on a log scale; dashed: δ", fontsize=9)
+    _legend(fig)
+    return fig
+
+
+def sliding_curve(name: str, gains: Gains, joint: int, nv: int, e: np.ndarray):
+    """ė on the surface s = 0 as a function of e, or None if time-varying.
+
+    SMC: ė = -λe; FTSMC: ė = -αe - β sig(e)^(a/b); NTSMC: ė = -sig(βe)^(q/p).
+    PPSMC's surface lives in the transformed error and moves with ψ(t).
+    """
+    if name == "smc":
+        return -gains.per_joint("lam", nv)[joint] * e
+    if name == "ftsmc":
+        alpha = gains.per_joint("alpha", nv)[joint]
+        beta = gains.per_joint("beta", nv)[joint]
+        p = gains.a / gains.b  # type: ignore[attr-defined]
+        return -alpha * e - beta * np.sign(e) * np.abs(e) ** p
+    if name in ("ntsmc", "nftsmc"):
+        beta = gains.per_joint("beta", nv)[joint]
+        gamma = gains.p / gains.q  # type: ignore[attr-defined]
+        return -np.sign(e) * np.abs(beta * e) ** (1.0 / gamma)
+    return None
+
+
+def phase_figure(runs: Mapping[str, Run], scenario: Scenario):
+    """Phase portraits e-ė per joint and controller, with the sliding line."""
+    names = list(runs)
+    nv = next(iter(runs.values())).result.q.shape[1]
+    fig = _figure((3.3 * len(names) + 0.5, 2.5 * nv + 0.9))
+    axes = fig.subplots(nv, len(names), squeeze=False)
+    for col, name in enumerate(names):
+        r = runs[name]
+        res, c = r.result, COLORS.get(name)
+        gains = scenario.gains_for(name)
+        title = run_label(name, r)
+        if sliding_curve(name, gains, 0, nv, np.zeros(1)) is None:
+            title += (
+                "\ns = 0 moves with ψ(t): not drawn"
+                if res.bound is not None
+                else "\nno sliding surface"
+            )
+        axes[0, col].set_title(title, fontsize=9)
+        for j in range(nv):
+            ax = axes[j, col]
+            e = res.q[:, j] - res.q_d[:, j]
+            de = res.v[:, j] - res.v_d[:, j]
+            ax.plot(e, de, color=c, lw=0.8)
+            ax.plot(e[0], de[0], "o", color=c, ms=4, label="start")
+            if res.diverged:
+                ax.plot(e[-1], de[-1], "x", color=c, ms=9, mew=2, gid=DIVERGENCE_GID)
+            e_span = max(float(np.ptp(e)), 1e-12)
+            d_span = max(float(np.ptp(de)), 1e-12)
+            xlim = (e.min() - 0.08 * e_span, e.max() + 0.08 * e_span)
+            ylim = (de.min() - 0.08 * d_span, de.max() + 0.08 * d_span)
+            grid = np.linspace(*xlim, 401)
+            curve = sliding_curve(name, gains, j, nv, grid)
+            if curve is not None:
+                ax.plot(grid, curve, "k--", lw=0.8, label="sliding line s = 0")
+            ax.set_xlim(*xlim)
+            ax.set_ylim(*ylim)
+            ax.ticklabel_format(style="sci", scilimits=(-2, 3), useOffset=False)
+            ax.locator_params(nbins=5)
+            ax.tick_params(labelsize=7)
+            if col == 0:
+                ax.set_ylabel(f"ė{j + 1} [rad/s]")
+            ax.set_xlabel(f"e{j + 1} [rad]", fontsize=8)
+    _legend(fig, ncol=2)
+    return fig
+
+
+#: Figure builders by file name; the PPSMC-only ones are skipped without PPSMC.
+FIGURES: Mapping[str, Callable] = {
+    "ee_path.png": path_figure,
+    "cartesian_tracking.png": cartesian_figure,
+    "cartesian_error_log.png": cartesian_log_figure,
+    "joint_tracking.png": joint_figure,
+    "torques.png": torque_figure,
+    "sliding_variable.png": sliding_figure,
+    "normalised_error.png": normalised_error_figure,
+    "phase_portrait.png": phase_figure,
+}
+
+
+def make_figures(runs: Mapping[str, Run], scenario: Scenario) -> dict:
+    """Every figure by file name (``normalised_error.png`` needs a PPSMC run)."""
+    figures = {}
+    for file_name, build in FIGURES.items():
+        if build is normalised_error_figure and not _prescribed(runs):
+            continue
+        figures[file_name] = build(runs, scenario)
+    return figures
+
+
+def save_figures(
+    runs: Mapping[str, Run], scenario: Scenario, folder: str | Path
+) -> list[Path]:
+    """Write every figure of :func:`make_figures` to ``folder``; return paths."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    return [
+        save_figure(fig, folder / name)
+        for name, fig in make_figures(runs, scenario).items()
+    ]
