@@ -167,3 +167,20 @@ def test_display_names():
     """Controller names are upper-case, as in the tables."""
     assert display_name("ppsmc") == "PPSMC"
     assert display_name("smc sat φ=0.05") == "SMC sat φ=0.05"
+
+
+def test_robustness_heatmap(tmp_path):
+    """The study writes its heat map; a stopped run's cell says when it stopped."""
+    from toolkit.study.robustness import study
+    from toolkit.study.robustness_figures import heatmap_figure, save_robustness_figures
+
+    result = study(["smc", "ppsmc"], ["nominal", "disturbance"], 0.8, switching=False)
+    paths = save_robustness_figures(result, tmp_path)
+    heatmap = tmp_path / "robustness_heatmap.png"
+    assert heatmap in paths
+    png_size(heatmap)
+    fig = heatmap_figure(result)
+    texts = [t.get_text() for ax in fig.axes for t in ax.texts]
+    assert "stopped\n0.652 s" in texts
+    labels = [t.get_text() for t in fig.axes[0].get_yticklabels()]
+    assert labels == ["SMC", "PPSMC"]
