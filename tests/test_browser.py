@@ -100,6 +100,32 @@ class TestBrowser:
         assert_arms_drawn(later, ["smc", "ftsmc", "ppsmc"])
         assert frames_differ(start, later) > 500
 
+    def test_scene_is_centred_and_inside(self, page, three_runs, tmp_path):
+        """Arms, labels and legend lie inside the frame with a margin, and
+        their box is centred (the scene's centre on meshcat's orbit target)."""
+        import io
+
+        import numpy as np
+        from PIL import Image
+
+        from viewer_utils import colour_mask
+
+        html = write_html(three_runs, tmp_path / "three.html")
+        page.goto(html.as_uri())
+        page.wait_for_function(READY, polling=100, timeout=30000)
+        png = frame_at(page, 0.0)
+        image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), float) / 255
+        mask = image.max(axis=2) < 0.4  # dark text, legend swatches
+        for name in ("smc", "ftsmc", "ppsmc"):
+            mask |= colour_mask(png, COLORS[name])
+        mask[:30] = False  # the "Open Controls" bar
+        rows, cols = np.nonzero(mask)
+        height, width = mask.shape
+        assert cols.min() > 0.02 * width and cols.max() < 0.98 * width
+        assert rows.min() > 30 and rows.max() < 0.98 * height
+        assert abs(0.5 * (cols.min() + cols.max()) / width - 0.5) < 0.05
+        assert abs(0.5 * (rows.min() + rows.max()) / height - 0.5) < 0.1
+
     def test_html_replay_offline(self, page, three_runs, tmp_path):
         """The exported HTML plays from file:// with every network request
         refused."""

@@ -277,6 +277,100 @@ class TestScene:
         np.testing.assert_allclose(np.abs(side), [1, 0, 0], atol=1e-9)
 
 
+class TestFraming:
+    """Where the camera looks: centred on the scene, everything in view."""
+
+    @staticmethod
+    def _project(points, direction):
+        """Normalised image coordinates (-1..1 inside) of points seen from
+        the eye that layout places for them, around the orbit target."""
+        from toolkit.viewer import layout
+
+        target = layout.frame_target(points, direction)
+        eye = layout.camera_eye(points - target, direction)
+        right, up = layout.camera_axes(direction)
+        rel = points - target - eye  # from the eye
+        depth = -(rel @ direction)
+        half_v = np.tan(np.radians(layout.CAMERA_FOV) / 2)
+        x = (rel @ right) / depth / (half_v * layout.CAMERA_ASPECT)
+        y = (rel @ up) / depth / half_v
+        return x, y
+
+    def test_points_fill_the_frame_centred(self):
+        """A scene far from the origin is centred in the image and fills it
+        in its limiting direction, with every point inside."""
+        from toolkit.viewer import layout
+
+        rng = np.random.default_rng(3)
+        points = rng.uniform([2.0, 1.0, 0.5], [3.2, 1.1, 0.9], (200, 3))
+        direction = layout.camera_direction(np.array([0.0, -1.0, 0.0]))
+        x, y = self._project(points, direction)
+        assert np.abs(x).max() < 1 and np.abs(y).max() < 1
+        assert max(np.abs(x).max(), np.abs(y).max()) > 0.85
+        assert abs(0.5 * (x.max() + x.min())) < 0.05
+        assert abs(0.5 * (y.max() + y.min())) < 0.05
+
+    def test_camera_axes_are_the_images(self):
+        """Seen from -y, the image's right is +x and its up is +z."""
+        from toolkit.viewer import layout
+
+        right, up = layout.camera_axes(np.array([0.0, -1.0, 0.0]))
+        np.testing.assert_allclose(right, [1, 0, 0], atol=1e-12)
+        np.testing.assert_allclose(up, [0, 0, 1], atol=1e-12)
+
+    def test_complete_circle_from_an_arc(self):
+        """A 100° arc of a tilted circle gives the whole circle, from the arc's
+        first point; a path that is not a circle gives None."""
+        from toolkit.viewer import layout
+
+        u = np.array([1.0, 1.0, 0.0]) / np.sqrt(2)
+        w = np.array([0.0, 0.0, 1.0])
+        center, radius = np.array([0.4, 0.3, 0.5]), 0.12
+        angle = np.linspace(0.3, 0.3 + np.radians(100), 60)[:, None]
+        arc = center + radius * (np.cos(angle) * u + np.sin(angle) * w)
+        full = layout.complete_circle(arc)
+        assert full is not None
+        np.testing.assert_allclose(np.linalg.norm(full - center, axis=1), radius)
+        np.testing.assert_allclose(full[0], arc[0], atol=1e-9)
+        np.testing.assert_allclose(full[-1], arc[0], atol=1e-9)
+        turn = np.unwrap(np.arctan2((full - center) @ w, (full - center) @ u))
+        assert abs(abs(turn[-1] - turn[0]) - 2 * np.pi) < 1e-9
+        line = np.column_stack([np.linspace(0, 1, 50), np.zeros(50), np.zeros(50)])
+        assert layout.complete_circle(line) is None
+        ellipse = center + np.cos(angle) * 0.2 * u + np.sin(angle) * 0.1 * w
+        assert layout.complete_circle(ellipse) is None
+
+    def test_scene_shows_the_whole_desired_circle(self, short_runs):
+        """A half-second run (a fraction of a lap) still draws its whole
+        desired circle, and the scene is moved so that its centre is meshcat's
+        fixed orbit target."""
+        import umsgpack
+
+        scene = build_scene(short_runs)
+        commands = {
+            (kind, path): umsgpack.unpackb(packed)
+            for kind, path, packed in scene.recorder.commands()
+        }
+        dashed = commands[("set_object", "/meshcat/smc/desired")]["object"]
+        packed = dashed["geometries"][0]["data"]["attributes"]["position"]["array"]
+        points = np.frombuffer(packed.data, dtype=np.float32).reshape(-1, 3)
+        _, desired = short_runs["smc"]
+        center = np.array([0.3, 0.0, 0.3])
+        radii = np.linalg.norm(points - center, axis=1)
+        np.testing.assert_allclose(radii, 0.1, atol=1e-5)
+        angles = np.arctan2(points[:, 2] - 0.3, points[:, 0] - 0.3)
+        assert np.ptp(angles) > 1.9 * np.pi  # all the way round
+
+        def translation(path):
+            matrix = np.array(commands[("set_transform", path)]["matrix"])
+            return matrix.reshape(4, 4).T[:3, 3]  # column-major
+
+        # Scene.offsets are world translations: the shift and the arm's root.
+        world = translation("/meshcat") + translation("/meshcat/smc")
+        np.testing.assert_allclose(world, scene.offsets["smc"], atol=1e-6)
+        assert np.linalg.norm(translation("/meshcat")) > 0.05
+
+
 def _start_live(tmp_path, duration="0.2"):
     """Run the example in live mode with a terminal as stdin."""
     master, slave = pty.openpty()

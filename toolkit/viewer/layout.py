@@ -9,8 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: meshcat's default camera: vertical field of view [deg], image aspect.
-CAMERA_FOV = 75.0
+#: Vertical field of view the scene sets [deg] (meshcat's default is 75, whose
+#: perspective bends the outer arms' circles), and the image aspect.
+CAMERA_FOV = 40.0
 CAMERA_ASPECT = 4.0 / 3.0
 #: How far the camera looks down on the circle's plane [rad].
 CAMERA_ELEVATION = np.radians(18.0)
@@ -89,23 +90,45 @@ def facing_rotation(direction: np.ndarray) -> np.ndarray:
     return np.column_stack([right, up, toward])
 
 
-def camera_eye(
-    points: np.ndarray, direction: np.ndarray, margin: float = 1.1
-) -> np.ndarray:
-    """Eye position [m] that frames ``points`` (centred on the origin).
+def camera_axes(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(right, up) unit vectors of the image for a camera along ``direction``."""
+    right = np.cross([0.0, 0.0, 1.0], direction)
+    right /= np.linalg.norm(right)
+    return right, np.cross(direction, right)
 
-    The camera choice lives here: meshcat's orbit controls look at the
-    origin, so the scene is centred there and the eye is placed along
-    ``direction`` at the distance where every point fits the field of view.
+
+def frame_target(points: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Orbit target [m]: the centre of the points' box in the camera's axes.
+
+    meshcat 0.3.2 orbits the world origin and offers no way to move its
+    target, so the scene is translated by minus this point to centre the
+    image on what is shown.
 
     Args:
         points: What must be visible [m], shape (N, 3).
-        direction: Unit vector from the origin toward the eye.
-        margin: Extra room around the points (1.1 = 10 %).
+        direction: Unit vector from the scene toward the eye.
     """
-    right = np.cross(direction, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
-    up = np.cross(right, direction)
+    right, up = camera_axes(direction)
+    basis = np.stack([right, up, np.asarray(direction, dtype=float)])  # rows
+    coords = np.asarray(points, dtype=float) @ basis.T
+    return 0.5 * (coords.min(axis=0) + coords.max(axis=0)) @ basis
+
+
+def camera_eye(
+    points: np.ndarray, direction: np.ndarray, margin: float = 1.08
+) -> np.ndarray:
+    """Eye position [m], relative to the orbit target, that frames ``points``.
+
+    The eye is placed along ``direction`` at the distance where every point
+    fits the field of view (perspective included: a point nearer the eye
+    needs more room).
+
+    Args:
+        points: What must be visible [m], relative to the target, (N, 3).
+        direction: Unit vector from the target toward the eye.
+        margin: Extra room around the points (1.08 = 8 %).
+    """
+    right, up = camera_axes(direction)
     half_v = np.tan(np.radians(CAMERA_FOV) / 2)
     half_h = half_v * CAMERA_ASPECT
     depth = points @ direction  # toward the eye
@@ -115,6 +138,54 @@ def camera_eye(
         + depth
     )
     return float(max(np.max(needed), 0.3)) * direction
+
+
+def complete_circle(
+    path: np.ndarray, tolerance: float = 1e-4, count: int = 720
+) -> np.ndarray | None:
+    """The whole circle a partial circular path lies on, or None.
+
+    A run shorter than one lap traces only an arc of its desired circle;
+    the viewer shows the whole circle. The circle is fitted in the path's
+    plane (least squares, Kåsa's method) and kept only if every point lies
+    within ``tolerance`` times the radius of it (and of the plane).
+
+    Args:
+        path: Points [m], shape (N, 3).
+        tolerance: Largest distance from the fitted circle, relative to its
+            radius, for the path to count as circular.
+        count: Points of the returned circle.
+
+    Returns:
+        Shape (count + 1, 3), closed (first point repeated), starting at the
+        path's first point; None for a path that is not a circular arc.
+    """
+    points = np.asarray(path, dtype=float)
+    if len(points) < 5:
+        return None
+    normal, side = viewing_axes(points)
+    other = np.cross(normal, side)
+    center = points.mean(axis=0)
+    rel = points - center
+    a, b, out = rel @ side, rel @ other, rel @ normal
+    design = np.column_stack([2 * a, 2 * b, np.ones_like(a)])
+    (ca, cb, k), *_ = np.linalg.lstsq(design, a * a + b * b, rcond=None)
+    squared = k + ca * ca + cb * cb
+    if not squared > 0:
+        return None
+    radius = float(np.sqrt(squared))
+    distance = np.hypot(a - ca, b - cb) - radius
+    scale = tolerance * radius
+    if np.abs(distance).max() > scale or np.abs(out).max() > scale:
+        return None
+    start = np.arctan2(b[0] - cb, a[0] - ca)
+    angle = start + np.linspace(0.0, 2 * np.pi, count + 1)
+    middle = center + ca * side + cb * other
+    return (
+        middle
+        + radius * np.cos(angle)[:, None] * side
+        + radius * np.sin(angle)[:, None] * other
+    )
 
 
 @dataclass(frozen=True)
@@ -135,7 +206,7 @@ class Layout:
 def side_by_side(
     count: int,
     paths: np.ndarray,
-    half_width: float,
+    width: float,
     toward_camera: np.ndarray,
     side: np.ndarray,
 ) -> Layout:
@@ -144,12 +215,12 @@ def side_by_side(
     Args:
         count: Number of arms.
         paths: Every point any arm's end effector visits [m], shape (N, 3).
-        half_width: Largest distance [m] of an arm's geometry from its base
-            along the spreading direction, over the whole run.
+        width: Extent [m] of one arm's geometry and paths along the spreading
+            direction, over the whole run; copies are 1.15 widths apart.
         toward_camera: Unit normal of the circle's plane, from viewing_axes.
         side: Unit spreading direction, from viewing_axes.
     """
-    spacing = max(0.3, 2.0 * half_width + 0.1)
+    spacing = max(0.3, 1.15 * width)
     points = np.vstack([paths, np.zeros((1, 3))])
     center = 0.5 * (points.min(axis=0) + points.max(axis=0))
     offsets = np.array(

@@ -130,20 +130,23 @@ def build_scene(arms: Arms, playback_speed: float = 1.0) -> Scene:
     if not arms:
         raise InvalidParameter("build_scene needs at least one run")
     prepared = _prepare(arms, playback_speed)
+    desired_paths: dict[str, np.ndarray] = {}
     paths = []
     for arm in prepared:
         actual, desired = _decimated(arm.result, arm.frames)
-        paths += [p for p in (actual, desired) if p is not None]
+        if desired is not None:
+            # A run shorter than a lap still shows its whole desired circle.
+            full = layout.complete_circle(desired)
+            desired_paths[arm.name] = desired if full is None else full
+        paths += [p for p in (actual, desired_paths.get(arm.name)) if p is not None]
     path_points = np.vstack(paths) if paths else _origins(prepared[0])
-    desired_path = next(
-        (d for a in prepared if (d := _decimated(a.result, a.frames)[1]) is not None),
-        path_points,
-    )
+    desired_path = next(iter(desired_paths.values()), path_points)
     toward, side = layout.viewing_axes(desired_path)
     origins = np.vstack([_origins(a) for a in prepared])
-    half_width = float(np.max(np.abs(np.vstack([origins, path_points]) @ side)))
-    half_width += _MESH_MARGIN
-    placed = layout.side_by_side(len(prepared), path_points, half_width, toward, side)
+    along = np.vstack([origins, path_points]) @ side
+    half_width = float(np.max(np.abs(along))) + _MESH_MARGIN
+    width = float(along.max() - along.min()) + 2 * _MESH_MARGIN
+    placed = layout.side_by_side(len(prepared), path_points, width, toward, side)
     direction = layout.camera_direction(toward)
     size = 0.3 * max(0.3, half_width)
 
@@ -161,9 +164,8 @@ def build_scene(arms: Arms, playback_speed: float = 1.0) -> Scene:
         root = vis[arm.name]
         root.set_transform(mtf.translation_matrix(offset))
         _draw_arm(root, arm)
-        actual, desired = _decimated(arm.result, arm.frames)
-        if desired is not None:
-            _draw_desired(root["desired"], desired)
+        if arm.name in desired_paths:
+            _draw_desired(root["desired"], desired_paths[arm.name])
         _draw_markers(root, arm, facing, size)
         local = np.vstack([_origins(arm), path_points, np.zeros((1, 3))])
         top = float(local[:, 2].max()) + _MESH_MARGIN + 0.6 * size
@@ -172,28 +174,28 @@ def build_scene(arms: Arms, playback_speed: float = 1.0) -> Scene:
         readouts[arm.name] = _draw_label(root["label"], arm, anchor, facing, size)
         frame_points.append(local + offset)
         frame_points.append(anchor + offset + [0.0, 0.0, 0.5 * size])
+        for sign in (-1.0, 1.0):  # the label's plate and readout
+            frame_points.append(anchor + offset + sign * 0.5 * size * placed.side)
     everything = np.vstack(frame_points)
-    clock = _draw_legend_and_clock(vis, prepared, everything, placed.side, facing, size)
-    up = facing[:3, 1]
-    legend_corner = everything[np.argmin(everything @ placed.side)] @ placed.side
-    top = float(np.max(everything @ up))
-    everything = np.vstack(
-        [
-            everything,
-            (legend_corner - 0.5 * size) * placed.side + (top + 1.4 * size) * up,
-            (legend_corner + size) * placed.side + (top - 0.2 * size) * up,
-        ]
+    clock, overlay = _draw_legend_and_clock(
+        vis, prepared, everything, placed.side, facing, size
     )
+    everything = np.vstack([everything, overlay])
 
     animation = _bake(vis, prepared, readouts, clock)
     vis.set_animation(animation, play=True, repetitions=1)
-    eye = layout.camera_eye(everything, direction)
-    # The "rotated" node is three.js's y-up frame: (x, z, -y) of the world.
-    vis["/Cameras/default/rotated/<object>"].set_property(
-        "position", [float(eye[0]), float(eye[2]), float(-eye[1])]
-    )
+    # meshcat 0.3.2 orbits the world origin and cannot move its target, so
+    # the scene moves instead: its centre (in the camera's axes) goes to the
+    # origin, and the eye to the distance where everything fits. The
+    # "rotated" node is three.js's y-up frame: (x, z, -y) of the world.
+    target = layout.frame_target(everything, direction)
+    vis.set_transform(mtf.translation_matrix(-target))
+    eye = layout.camera_eye(everything - target, direction)
+    camera = vis["/Cameras/default/rotated/<object>"]
+    camera.set_property("fov", layout.CAMERA_FOV)
+    camera.set_property("position", [float(eye[0]), float(eye[2]), float(-eye[1])])
     vis["/ready"].set_object(mg.Sphere(1e-4), mg.MeshBasicMaterial(opacity=0))
-    offsets = {a.name: o.copy() for a, o in zip(prepared, placed.offsets)}
+    offsets = {a.name: o - target for a, o in zip(prepared, placed.offsets)}
     window = vis.window
     assert isinstance(window, SceneRecorder)
     return Scene(window, animation, offsets, FPS)
@@ -269,6 +271,9 @@ def _draw_label(
     node.set_transform(placement)
     node["plate"].set_object(text.plate(0.9 * size, 0.3 * size, shade(arm.rgb, 1.0)))
     node["name"].set_object(text.text_object(arm.name.upper(), size, font_size=72))
+    # The canvas puts the baseline at the square's centre: lower the glyphs
+    # by half their height to centre them on the plate.
+    node["name"].set_transform(mtf.translation_matrix([0.0, -0.1 * size, 0.0]))
     if arm.result.divergence is not None:
         note = node["diverged"]
         note.set_object(text.text_object("diverged", size, font_size=40))
@@ -291,34 +296,57 @@ def _draw_legend_and_clock(
     side: np.ndarray,
     facing: np.ndarray,
     size: float,
-) -> text.Readout:
-    """Legend at the top left, clock at the top centre; returns the clock."""
+) -> tuple[text.Readout, np.ndarray]:
+    """Legend at the top left, clock at the top centre, above ``points``.
+
+    Returns:
+        The clock's readout, and corners [m] of the legend's and the clock's
+        boxes, shape (4, 3), for the framing.
+    """
     up = facing[:3, 1]
     top = points[np.argmax(points @ up)] @ up
     left = points[np.argmin(points @ side)] @ side
+    right = points[np.argmax(points @ side)] @ side
     legend = vis["legend"]
     placement = facing.copy()
-    placement[:3, 3] = left * side + (top + 1.2 * size) * up
+    corner = left * side + (top + 1.2 * size) * up  # first swatch's centre
+    placement[:3, 3] = corner
     legend.set_transform(placement)
     entries = [(a.name.upper(), shade(a.rgb, 1.0)) for a in arms]
     entries += [("desired - -", _DARK), ("actual ——", _DARK), ("target ◯", _DARK)]
+    row = 0.22 * size
     for i, (label, color) in enumerate(entries):
-        y = -0.22 * size * i
+        y = -row * i
         legend[f"e{i}/swatch"].set_object(text.plate(0.12 * size, 0.12 * size, color))
         legend[f"e{i}/swatch"].set_transform(mtf.translation_matrix([0.0, y, 0.0]))
         legend[f"e{i}/text"].set_object(
             text.text_object(label, 0.9 * size, font_size=56)
         )
-        legend[f"e{i}/text"].set_transform(mtf.translation_matrix([0.5 * size, y, 0.0]))
+        legend[f"e{i}/text"].set_transform(
+            mtf.translation_matrix([0.5 * size, y - 0.06 * size, 0.0])
+        )
     clock = vis["clock"]
     placement = facing.copy()
-    placement[:3, 3] = (top + 0.35 * size) * up
+    # Centred over the arms, but clear of the legend (one narrow arm).
+    middle = max(0.5 * (left + right), left + 1.8 * size) * side
+    clock_at = middle + (top + 0.35 * size) * up
+    placement[:3, 3] = clock_at
     clock.set_transform(placement)
     clock["t"].set_object(text.text_object("t =", 0.5 * size, font_size=90))
     clock["t"].set_transform(mtf.translation_matrix([-0.45 * size, 0.0, 0.0]))
     clock["s"].set_object(text.text_object("s", 0.5 * size, font_size=90))
     clock["s"].set_transform(mtf.translation_matrix([0.42 * size, 0.0, 0.0]))
-    return text.Readout(clock["digits"], 0.25 * size)
+    # Text fills the middle of its square: about 0.22 of its side per line,
+    # as wide as the string (the legend's longest entry: 0.9 size wide).
+    overlay = np.array(
+        [
+            corner - 0.1 * size * side + 0.15 * size * up,
+            corner + 0.97 * size * side - (row * (len(entries) - 1) + 0.15 * size) * up,
+            clock_at - 0.7 * size * side + 0.15 * size * up,
+            clock_at + 0.7 * size * side - 0.15 * size * up,
+        ]
+    )
+    return text.Readout(clock["digits"], 0.25 * size), overlay
 
 
 def _bake(
