@@ -386,7 +386,7 @@ SLIDING_UNITS = {
     "nftsmc": "s = e + sig(ė)^γ / β, rad",
     "ppsmc": "s = ż + cz of the transformed error, 1/s",
     "rppsmc": "s = ż + cz of the transformed error, 1/s",
-    "ct": "no surface: s = 0",
+    "ct": "s = ė + (kp/kd)e, reported only, rad/s",
 }
 
 
@@ -433,11 +433,15 @@ def normalised_error_figure(runs: Mapping[str, Run], scenario: Scenario):
 def sliding_curve(name: str, gains: Gains, joint: int, nv: int, e: np.ndarray):
     """ė on the surface s = 0 as a function of e, or None if time-varying.
 
-    SMC: ė = -λe; FTSMC: ė = -αe - β sig(e)^(a/b); NTSMC: ė = -sig(βe)^(q/p).
+    SMC: ė = -λe; FTSMC: ė = -αe - β sig(e)^(a/b); NTSMC: ė = -sig(βe)^(q/p);
+    computed torque (which reports s = ė + (kp/kd)e): ė = -(kp/kd)e.
     PPSMC's surface lives in the transformed error and moves with ψ(t).
     """
     if name == "smc":
         return -gains.per_joint("lam", nv)[joint] * e
+    if name == "ct":
+        ratio = gains.per_joint("kp", nv) / gains.per_joint("kd", nv)
+        return -ratio[joint] * e
     if name == "ftsmc":
         alpha = gains.per_joint("alpha", nv)[joint]
         beta = gains.per_joint("beta", nv)[joint]
