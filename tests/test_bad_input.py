@@ -207,3 +207,30 @@ def test_unwritable_folder_is_refused(tmp_path):
     )
     assert proc.returncode == 2
     assert "not writable" in proc.stderr
+
+
+def test_written_files_are_readable_by_others(tmp_path):
+    """Atomic writes give the file the umask's mode (0644 here), not mkstemp's 0600."""
+    from toolkit.outputs import write_text
+
+    old = os.umask(0o022)
+    try:
+        path = write_text(tmp_path / "a.json", "{}")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644
+
+
+def test_errors_survive_pickling():
+    """Divergences and frame errors cross process boundaries (sweeps) intact."""
+    import pickle
+
+    from toolkit.exceptions import BoundViolation, FrameNotFound, SimulationDiverged
+
+    for err in (
+        SimulationDiverged(0.5, 1, "joint speed nan"),
+        BoundViolation(0.652, 0, -1.9e-3, 1.8e-3),
+        FrameNotFound("tool", ["a", "b"]),
+    ):
+        again = pickle.loads(pickle.dumps(err))
+        assert type(again) is type(err) and str(again) == str(err)

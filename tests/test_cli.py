@@ -75,9 +75,13 @@ class TestCircleTrackingCLI:
         assert proc.returncode == 0, proc.stderr
         names = sorted(p.name for p in tmp_path.glob("*.png"))
         assert names == [
+            "cartesian_error_log.png",
             "cartesian_tracking.png",
             "ee_path.png",
             "joint_tracking.png",
+            "normalised_error.png",
+            "phase_portrait.png",
+            "sliding_variable.png",
             "torques.png",
         ]
 

@@ -32,6 +32,10 @@ class FrameNotFound(ToolkitError, KeyError):
         self.available = available
         super().__init__(frame)
 
+    def __reduce__(self):
+        """Pickle with the constructor's arguments (results cross processes)."""
+        return (type(self), (self.frame, self.available))
+
     def __str__(self) -> str:
         """Name the missing frame and list the available ones."""
         return f"unknown frame '{self.frame}'; available frames: " + ", ".join(
@@ -63,6 +67,10 @@ class SimulationDiverged(ToolkitError):
         self.reason = reason
         super().__init__(f"diverged at t = {time:.4f} s, joint q{joint + 1}: {reason}")
 
+    def __reduce__(self):
+        """Pickle with the constructor's arguments (results cross processes)."""
+        return (type(self), (self.time, self.joint, self.reason))
+
 
 class BoundViolation(SimulationDiverged):
     """A prescribed-performance error left its bound: the law is undefined.
@@ -85,3 +93,7 @@ class BoundViolation(SimulationDiverged):
         super().__init__(
             time, joint, f"PPSMC error {value:+.3e} rad left its bound ±{bound:.3e} rad"
         )
+
+    def __reduce__(self):
+        """Pickle with the constructor's arguments (results cross processes)."""
+        return (type(self), (self.time, self.joint, self.value, self.bound))

@@ -72,6 +72,18 @@ def check_output_dir(path: Path | str, what: str = "output folder") -> Path:
     return path
 
 
+def _umask() -> int:
+    """The process's umask, read from /proc (022 where it cannot be read)."""
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except OSError:
+        pass
+    return 0o022
+
+
 @contextlib.contextmanager
 def atomic_open(path: Path | str, mode: str = "w") -> Iterator[IO]:
     """Open a temporary file beside ``path``; rename it over ``path`` on success.
@@ -81,6 +93,7 @@ def atomic_open(path: Path | str, mode: str = "w") -> Iterator[IO]:
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; files are 0644-like
         with os.fdopen(fd, mode) as handle:
             yield handle
             handle.flush()
