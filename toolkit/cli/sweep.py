@@ -1,0 +1,342 @@
+"""Run a parameter sweep: controllers × a grid of ``--set`` values, on Dask.
+
+The command-line program behind ``examples/sweep.py``. Its options and the
+columns of ``results.csv`` are a contract: extend, never rename.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from ..control.registry import ALIASES, CONTROLLERS, PAPER_CONTROLLERS
+from ..exceptions import InvalidParameter, ToolkitError
+from ..outputs import check_output_dir
+from ..robot.source import load_robot
+from ..sweep.chunks import Chunk, make_chunks
+from ..sweep.execution import dask_client, execute
+from ..sweep.results import ResultStore, columns
+from ..sweep.spec import SweepSpec, parse_axis, spec_from_document
+from .parsing import valid_keys
+from .terminal import ProgressBar, Terminated, fail, fix_negative_values, on_sigterm
+
+EPILOG = """\
+examples:
+  %(prog)s --ctrl smc --vary "smc.k2=5;10;20" --vary circle.radius=lin:0.05:0.1:3
+  %(prog)s --ctrl smc,ppsmc --set scenario.duration=2 --vary "ppsmc.psi0=0.3;0.5"
+  %(prog)s --spec sweep.json --scheduler tcp://127.0.0.1:8786
+
+--vary KEY=V1;V2;...   values as --set takes them (vectors: 5,8), or
+--vary KEY=lin:START:STOP:N / log:START:STOP:N   N numbers
+Every --set key can be varied (--list-keys). A controller runs only over the
+axes that concern it (varying smc.k2 does not multiply the PPSMC runs).
+
+results: OUT/chunks/chunk-*.parquet as chunks finish, then OUT/results.csv
+(one row per run). Run the same command again to resume: runs already in
+OUT are kept (ids are stable), the others run.
+
+exit status: 0 when every run is recorded (diverged and failed runs
+  included), 2 for bad input or an unreachable scheduler, 130 on Ctrl+C,
+  143 on SIGTERM (finished chunks are kept).
+"""
+
+#: Options that take a value which may start with a minus sign.
+VALUE_OPTIONS = ("--set", "--vary", "--duration", "--dt")
+
+
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """Command line of the program (a contract: extend, never rename)."""
+    parser = argparse.ArgumentParser(
+        prog=prog,
+        description="Sweep controllers over a grid of gains and scenario "
+        "parameters; one row of metrics per run.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "--ctrl",
+        help="controllers, comma-separated, or all (the paper's three) "
+        "(default: ppsmc, or the spec file's)",
+    )
+    parser.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="KEY=VALUES",
+        help="an axis of the grid (repeatable): KEY=V1;V2;... or "
+        "KEY=lin|log:START:STOP:N",
+    )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a gain or scenario parameter every run shares (repeatable)",
+    )
+    parser.add_argument("--spec", help="JSON file with controllers, vary, set, robot")
+    parser.add_argument("--robot", help="robot name or URDF (default: planar_2dof)")
+    parser.add_argument("--ee-frame", help="tracked frame (default: per robot)")
+    parser.add_argument("--lock", help="JOINT,... joints to lock (default: per robot)")
+    parser.add_argument(
+        "--package-dir", action="append", default=[], help="package:// folder"
+    )
+    parser.add_argument(
+        "--duration", type=float, help="simulated time per run [s] (default: 10)"
+    )
+    parser.add_argument("--dt", type=float, help="control period [s] (default: 1e-3)")
+    parser.add_argument("--substeps", type=int, help="RK4 steps per period")
+    parser.add_argument(
+        "--out",
+        default="out/sweep",
+        help="results folder (default: %(default)s); resumes what it holds",
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="local Dask worker processes, one thread each; 0 runs in this "
+        "process without Dask (default: %(default)s, the CPU count)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        help="address of a running Dask scheduler (tcp://HOST:PORT) instead of "
+        "a local cluster",
+    )
+    parser.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=5.0,
+        help="seconds to wait for --scheduler (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--chunk-size",
+        type=int,
+        default=64,
+        help="most runs per chunk, simulated as one batch (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--metric",
+        default="rmse.x",
+        help="column the summary ranks by, lower is better (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--plots", action="store_true", help="write figures to OUT/figures"
+    )
+    parser.add_argument(
+        "--dry-run", action="store_true", help="print the plan and exit"
+    )
+    parser.add_argument(
+        "--list-keys", action="store_true", help="print every key and exit"
+    )
+    return parser
+
+
+def _controllers(text: str) -> tuple[str, ...]:
+    if text == "all":
+        return tuple(PAPER_CONTROLLERS)
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    for name in names:
+        if name not in CONTROLLERS and name not in ALIASES:
+            raise InvalidParameter(
+                f"--ctrl: unknown controller '{name}'; known: {', '.join(CONTROLLERS)}"
+            )
+    return names
+
+
+def build_spec(args: argparse.Namespace) -> SweepSpec:
+    """The sweep the options (and the ``--spec`` file) describe.
+
+    Options add to the file: ``--vary`` axes after the file's, ``--set``
+    after its ``set``; ``--ctrl`` and ``--robot`` replace its values.
+
+    Raises:
+        InvalidParameter: one line naming the option or file and the problem.
+    """
+    kwargs: dict[str, Any] = {}
+    if args.spec is not None:
+        path = Path(args.spec)
+        try:
+            document = json.loads(path.read_text())
+        except OSError as err:
+            raise InvalidParameter(f"--spec {path}: {err.strerror}") from None
+        except json.JSONDecodeError as err:
+            raise InvalidParameter(f"--spec {path}: not JSON ({err})") from None
+        kwargs = spec_from_document(document, f"--spec {path}")
+    if args.ctrl is not None:
+        kwargs["controllers"] = _controllers(args.ctrl)
+    kwargs["axes"] = (
+        *kwargs.get("axes", ()),
+        *(parse_axis(text) for text in args.vary),
+    )
+    timing = [
+        f"scenario.{name}={value!r}"
+        for name, value in (
+            ("duration", args.duration),
+            ("dt", args.dt),
+            ("substeps", args.substeps),
+        )
+        if value is not None
+    ]
+    kwargs["fixed"] = (*kwargs.get("fixed", ()), *timing, *args.overrides)
+    if args.robot is not None:
+        kwargs["robot"] = args.robot
+    if args.ee_frame is not None:
+        kwargs["ee_frame"] = args.ee_frame
+    if args.lock is not None:
+        kwargs["lock"] = tuple(filter(None, args.lock.split(",")))
+    if args.package_dir:
+        kwargs["package_dirs"] = tuple(args.package_dir)
+    return SweepSpec(**kwargs)
+
+
+def _check(args: argparse.Namespace, names: Sequence[str]) -> None:
+    if args.workers < 0:
+        raise InvalidParameter(f"--workers must be >= 0, got {args.workers}")
+    if not args.connect_timeout > 0:
+        raise InvalidParameter(
+            f"--connect-timeout must be positive, got {args.connect_timeout}"
+        )
+    if args.metric not in names:
+        raise InvalidParameter(
+            f"--metric {args.metric}: not a column; columns: "
+            f"{', '.join(n for n in names if '.' in n or n.endswith('_s'))}"
+        )
+
+
+def _manifest(spec: SweepSpec) -> dict:
+    return {
+        "robot": spec.robot,
+        "ee_frame": spec.ee_frame,
+        "lock": spec.lock,
+        "package_dirs": list(spec.package_dirs),
+        "controllers": list(spec.controllers),
+        "set": list(spec.fixed),
+        "vary": {a.key: list(a.values) for a in spec.axes},
+    }
+
+
+def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
+    """Run the sweep; 0 when every run is recorded, 2 on bad input."""
+    parser = build_parser(prog)
+    args = parser.parse_args(fix_negative_values(argv, VALUE_OPTIONS))
+    if args.list_keys:
+        print("\n".join(valid_keys()))
+        return 0
+    try:
+        spec = build_spec(args)
+        out = check_output_dir(args.out, "--out")
+        base = spec.base_scenario()
+        model = load_robot(base.robot)
+        names = columns(spec, list(base.axes), model.nv)
+        _check(args, names)
+        store = ResultStore(out, spec, names)
+        runs = spec.runs()
+        done = {r.run_id for r in runs} & set(store.read_rows())
+        todo = [r for r in runs if r.run_id not in done]
+        chunks = make_chunks(spec, base, todo, args.chunk_size)
+    except ToolkitError as err:
+        return fail(err)
+    print(
+        f"sweep: {len(runs)} runs ({', '.join(spec.controllers)} over "
+        f"{len(spec.axes)} axes) on {spec.robot}; {len(done)} already in {out}, "
+        f"{len(todo)} to run in {len(chunks)} chunks"
+    )
+    if args.dry_run:
+        return 0
+    (out / "sweep.json").write_text(json.dumps(_manifest(spec), indent=2) + "\n")
+    start = time.perf_counter()
+    try:
+        _run(args, chunks, store, len(todo))
+    except ToolkitError as err:
+        return fail(err)
+    except KeyboardInterrupt as stop:
+        saved = len({r.run_id for r in runs} & set(store.read_rows()))
+        print(
+            f"interrupted: {saved} of {len(runs)} runs saved in {store.chunk_folder}; "
+            "run the same command again to resume",
+            file=sys.stderr,
+        )
+        return 143 if isinstance(stop, Terminated) else 130
+    elapsed = time.perf_counter() - start
+    rows = store.table(runs)
+    path = store.write_csv(rows)
+    _summary(rows, spec.varied_keys, args.metric, elapsed, len(todo))
+    print(f"wrote {path}")
+    if args.plots:
+        from ..sweep.figures import save_sweep_figures
+
+        for figure in save_sweep_figures(rows, spec, args.metric, out / "figures"):
+            print(f"wrote {figure}")
+    return 0
+
+
+def _run(
+    args: argparse.Namespace, chunks: list[Chunk], store: ResultStore, total: int
+) -> None:
+    with ProgressBar(total, "runs") as bar:
+
+        def on_chunk(chunk: Chunk, rows: list[dict]) -> None:
+            store.write_chunk(chunk.chunk_id, rows)
+            bar.advance(len(rows), 0)
+
+        if not chunks:
+            return
+        if args.workers == 0 and args.scheduler is None:
+            execute(chunks, on_chunk)
+            return
+        with dask_client(args.scheduler, args.workers, args.connect_timeout) as client:
+            execute(chunks, on_chunk, client)
+
+
+def _summary(
+    rows: list[dict], keys: Sequence[str], metric: str, elapsed: float, ran: int
+) -> None:
+    counts = {s: sum(r["status"] == s for r in rows) for s in ("ok", "diverged")}
+    failed = len(rows) - counts["ok"] - counts["diverged"]
+    print(
+        f"done: {len(rows)} runs ({counts['ok']} ok, {counts['diverged']} diverged, "
+        f"{failed} failed); {ran} ran in {elapsed:.1f} s"
+    )
+    by_controller: dict[str, dict] = {}
+    for row in rows:
+        value = row.get(metric)
+        if value is None:
+            continue
+        best = by_controller.get(row["controller"])
+        if best is None or value < best[metric]:
+            by_controller[row["controller"]] = row
+    for name, row in by_controller.items():
+        varied = [
+            f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+            for k in keys
+            if (v := row.get(k)) is not None
+        ]
+        print(f"best {metric} {name}: {row[metric]:.3e} ({' '.join(varied) or '-'})")
+    if failed:
+        first = next(r for r in rows if r["status"] == "failed")
+        print(
+            f"warning: {failed} runs failed (error column of results.csv), e.g. "
+            f"{first['error']}",
+            file=sys.stderr,
+        )
+
+
+def entry_point() -> None:
+    """Console-script entry: SIGTERM and Ctrl+C end the program cleanly."""
+    on_sigterm()
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt as stop:
+        print("interrupted before the sweep started", file=sys.stderr)
+        sys.exit(143 if isinstance(stop, Terminated) else 130)
+
+
+if __name__ == "__main__":
+    entry_point()

@@ -1,0 +1,33 @@
+"""Parameter sweeps: controllers × a grid of ``--set`` values, run as batches.
+
+:class:`SweepSpec` says what to run; :func:`make_chunks` groups the runs into
+batches; :func:`execute` runs them in this process or on Dask
+(:func:`dask_client`); :class:`ResultStore` keeps one tidy row per run, per
+chunk, resumable by run id. See ``docs/sweeps.md``.
+"""
+
+from .chunks import Chunk, make_chunks
+from .exceptions import MissingDependency, SchedulerUnreachable, SweepError
+from .execution import dask_client, execute
+from .results import ResultStore, columns, metric_columns
+from .runner import run_chunk
+from .spec import Axis, RunSpec, SweepSpec, parse_axis, scenario_of
+
+__all__ = [
+    "Axis",
+    "Chunk",
+    "MissingDependency",
+    "ResultStore",
+    "RunSpec",
+    "SchedulerUnreachable",
+    "SweepError",
+    "SweepSpec",
+    "columns",
+    "dask_client",
+    "execute",
+    "make_chunks",
+    "metric_columns",
+    "parse_axis",
+    "run_chunk",
+    "scenario_of",
+]

@@ -1,0 +1,110 @@
+"""Runs grouped into chunks: each chunk is one batch a worker can simulate.
+
+Runs go to the same chunk only when :func:`~toolkit.sim.simulate_batch` can
+run them together: the same reference (robot, circle, timing, start), the
+same controller class and the same non-per-joint gain fields (exponents,
+switching law). Within a chunk the IK reference is computed once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass, fields
+
+from ..cli.parsing import SCENARIO_KEYS
+from ..control.gains import Gains
+from ..control.registry import controller_class
+from ..study.scenario import Scenario
+from .spec import RunSpec, SweepSpec, scenario_of
+
+#: ``--set`` keys that change the reference, the start or the time grid.
+REFERENCE_PARTS = ("start", "timing")
+
+
+def is_reference_key(key: str) -> bool:
+    """Whether a ``--set`` key changes the IK reference or the initial state."""
+    group, _, name = key.partition(".")
+    if group == "circle":
+        return True
+    return group == "scenario" and SCENARIO_KEYS.get(name, ("", ""))[0] in (
+        REFERENCE_PARTS
+    )
+
+
+def reference_key(assignments: Sequence[str]) -> tuple[str, ...]:
+    """The assignments that shape the reference: runs equal in them share it."""
+    return tuple(a for a in assignments if is_reference_key(a.partition("=")[0]))
+
+
+def shared_fields(gains: Gains) -> tuple[tuple[str, Hashable], ...]:
+    """The gain fields a batch must share (see ``Gains.first_shared_difference``)."""
+    return tuple(
+        (f.name, getattr(gains, f.name))
+        for f in fields(gains)
+        if f.metadata.get("kind") not in ("positive", "fraction")
+    )
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Runs simulated together, in one batch where the model allows it.
+
+    Attributes:
+        spec: The sweep the runs belong to.
+        runs: The runs, in sweep order.
+    """
+
+    spec: SweepSpec
+    runs: tuple[RunSpec, ...]
+
+    @property
+    def chunk_id(self) -> str:
+        """Stable id (12 hex digits) of the chunk's run ids."""
+        text = ",".join(r.run_id for r in self.runs)
+        return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def batch_key(spec: SweepSpec, run: RunSpec, scenario: Scenario) -> Hashable:
+    """Runs with equal keys can be simulated in one batch."""
+    gains = scenario.gains_for(run.controller)
+    return (
+        reference_key(spec.assignments(run)),
+        controller_class(run.controller).name,
+        shared_fields(gains),
+    )
+
+
+def make_chunks(
+    spec: SweepSpec, base: Scenario, runs: Sequence[RunSpec], size: int
+) -> list[Chunk]:
+    """Group runs by :func:`batch_key` and split groups into even chunks.
+
+    Every run's assignments are applied here (on the driver), so a bad value
+    fails before anything is simulated.
+
+    Args:
+        spec: The sweep.
+        base: Its base scenario (:meth:`SweepSpec.base_scenario`).
+        runs: The runs to chunk (those not yet done).
+        size: Most runs per chunk (the batch size B), >= 1.
+
+    Raises:
+        InvalidParameter: a bad value, or a size below 1.
+    """
+    from ..exceptions import InvalidParameter
+
+    if isinstance(size, bool) or not isinstance(size, int) or size < 1:
+        raise InvalidParameter(f"--chunk-size must be an integer >= 1, got {size}")
+    groups: dict[Hashable, list[RunSpec]] = {}
+    for run in runs:
+        key = batch_key(spec, run, scenario_of(spec, base, run))
+        groups.setdefault(key, []).append(run)
+    chunks = []
+    for group in groups.values():
+        pieces = math.ceil(len(group) / size)
+        step = math.ceil(len(group) / pieces)
+        for i in range(0, len(group), step):
+            chunks.append(Chunk(spec, tuple(group[i : i + step])))
+    return chunks

@@ -1,0 +1,141 @@
+"""Where chunks run: in this process, on a local Dask cluster, or a scheduler.
+
+:func:`dask_client` gives a ``distributed.Client``: to a scheduler already
+running at an address (``--scheduler tcp://HOST:PORT``; refused within
+``timeout`` seconds when nobody answers), or to a :class:`LocalCluster` of
+single-threaded worker processes it starts on 127.0.0.1 (no dashboard) and
+stops on exit. Its workers import the toolkit from the folder this process
+imports it from (the folder is put first on their ``PYTHONPATH``).
+:func:`execute` submits every chunk and hands each finished chunk's rows to
+a callback as it arrives, in completion order.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+from .chunks import Chunk
+from .exceptions import MissingDependency, SchedulerUnreachable
+from .results import failed_row
+from .runner import run_chunk
+
+#: Called with each finished chunk and its rows.
+OnChunk = Callable[[Chunk, list[dict]], None]
+
+
+def toolkit_root() -> str:
+    """The folder the ``toolkit`` package is imported from."""
+    return str(Path(__file__).resolve().parents[2])
+
+
+def worker_environment() -> dict[str, str]:
+    """Environment of local workers: this toolkit first on ``PYTHONPATH``."""
+    existing = os.environ.get("PYTHONPATH", "")
+    parts = [toolkit_root(), *(p for p in existing.split(os.pathsep) if p)]
+    return {"PYTHONPATH": os.pathsep.join(dict.fromkeys(parts))}
+
+
+def _distributed() -> Any:
+    try:
+        import distributed
+    except ImportError:
+        raise MissingDependency(
+            "Dask is not installed: pip install 'smc-toolkit[sweep]', or run in "
+            "this process with --workers 0"
+        ) from None
+    return distributed
+
+
+@contextlib.contextmanager
+def dask_client(
+    scheduler: str | None = None, workers: int = 1, timeout: float = 5.0
+) -> Iterator[Any]:
+    """A Dask client, closed (and its local cluster stopped) on exit.
+
+    Args:
+        scheduler: Address of a running scheduler (``tcp://127.0.0.1:8786``),
+            or None to start a local cluster.
+        workers: Worker processes of the local cluster (one thread each).
+        timeout: Seconds to wait for the scheduler [s].
+
+    Raises:
+        SchedulerUnreachable: no scheduler answered within ``timeout``.
+        MissingDependency: Dask is not installed.
+    """
+    distributed = _distributed()
+    if scheduler is not None:
+        try:
+            client = distributed.Client(scheduler, timeout=timeout)
+        except (OSError, TimeoutError, ValueError) as err:
+            raise SchedulerUnreachable(
+                f"--scheduler {scheduler}: no Dask scheduler answered within "
+                f"{timeout:g} s ({type(err).__name__}: {' '.join(str(err).split())})"
+            ) from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    cluster = distributed.LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        env=worker_environment(),
+    )
+    try:
+        client = distributed.Client(cluster)
+        try:
+            yield client
+        finally:
+            client.close()
+    finally:
+        cluster.close()
+
+
+def _chunk_failed(chunk: Chunk, err: BaseException) -> list[dict]:
+    text = f"chunk failed on its worker: {type(err).__name__}: {err}"
+    return [failed_row(chunk.spec, r, " ".join(text.split())) for r in chunk.runs]
+
+
+def execute(chunks: Sequence[Chunk], on_chunk: OnChunk, client: Any = None) -> None:
+    """Run every chunk; call ``on_chunk(chunk, rows)`` as each one finishes.
+
+    Args:
+        chunks: The chunks to run.
+        on_chunk: Receives each finished chunk and its rows (one per run).
+        client: A Dask client to submit to, or None to run the chunks one
+            after the other in this process.
+
+    A chunk whose task fails as a whole (its worker died twice) gives
+    ``failed`` rows naming the error; the others go on. On an exception
+    (Ctrl+C included) the chunks not yet finished are cancelled.
+    """
+    if client is None:
+        for chunk in chunks:
+            on_chunk(chunk, run_chunk(chunk))
+        return
+    distributed = _distributed()
+    futures = {
+        client.submit(
+            run_chunk, chunk, key=f"sweep-chunk-{chunk.chunk_id}", retries=1
+        ): chunk
+        for chunk in chunks
+    }
+    try:
+        for future in distributed.as_completed(futures):
+            chunk = futures.pop(future)
+            try:
+                rows = future.result()
+            except Exception as err:  # the task failed: record its runs
+                rows = _chunk_failed(chunk, err)
+            on_chunk(chunk, rows)
+            future.release()
+    finally:
+        if futures:
+            client.cancel(list(futures))

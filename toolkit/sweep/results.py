@@ -1,0 +1,223 @@
+"""The tidy results of a sweep: one row per run, written per chunk, then as CSV.
+
+Columns, in order: ``run_id`` (stable, see :mod:`toolkit.sweep.spec`),
+``index`` (position in the sweep), ``controller``, one column per varied
+``--set`` key (a number where every value of the axis is one, else the
+text), ``status`` (``ok``, ``diverged`` or ``failed``), the metrics of the
+``--json`` contract flattened with dots (``rmse.x``, ``max_error.q1``,
+``settling_time_s``, ``peak_torque.q1``, ``chattering_index.q1``,
+``bound_violations``, ``diverged``, ``diverged_at_s``, ``divergence``),
+``batch_size`` (runs simulated together) and ``error``/``warning`` text.
+Metrics of a diverged or failed run are null.
+
+A :class:`ResultStore` is a folder: ``chunks/chunk-<id>.parquet`` (one file
+per finished chunk, written atomically, so an interrupted sweep keeps every
+chunk it finished) and ``results.csv`` (every run of the sweep, by index).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from ..outputs import atomic_open
+from ..study.experiment import Run
+from ..study.report import result_entry
+from .exceptions import MissingDependency
+from .spec import RunSpec, SweepSpec
+
+#: Status of a run that completed, diverged (a result) or could not run.
+STATUSES = ("ok", "diverged", "failed")
+
+_PER_LABEL = ("rmse", "max_error")
+_PER_JOINT = ("peak_torque", "chattering_index")
+
+
+def metric_columns(axes: Sequence[str], nv: int) -> list[str]:
+    """The metric columns for reported ``axes`` and ``nv`` joints, in order."""
+    joints = [f"q{i + 1}" for i in range(nv)]
+    labels = [*axes, *joints]
+    return [
+        *(f"{m}.{label}" for m in _PER_LABEL for label in labels),
+        "settling_time_s",
+        *(f"{m}.{j}" for m in _PER_JOINT for j in joints),
+        "bound_violations",
+        "diverged",
+        "diverged_at_s",
+        "divergence",
+    ]
+
+
+def _number(text: str) -> float | None:
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    return value if math.isfinite(value) else None
+
+
+def numeric_keys(spec: SweepSpec) -> set[str]:
+    """Varied keys whose every value is one number (numeric columns)."""
+    return {a.key for a in spec.axes if all(_number(v) is not None for v in a.values)}
+
+
+def _base_row(spec: SweepSpec, run: RunSpec) -> dict[str, Any]:
+    numeric = numeric_keys(spec)
+    row: dict[str, Any] = {
+        "run_id": run.run_id,
+        "index": run.index,
+        "controller": run.controller,
+    }
+    for key, text in run.values:
+        row[key] = _number(text) if key in numeric else text
+    return row
+
+
+def _flatten(entry: dict, prefix: str = "") -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for key, value in entry.items():
+        if isinstance(value, dict):
+            flat.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
+def run_row(
+    spec: SweepSpec, run: RunSpec, result: Run, batch_size: int, warning: str | None
+) -> dict[str, Any]:
+    """The row of a simulated run (``ok`` or ``diverged``)."""
+    row = _base_row(spec, run)
+    row["status"] = "diverged" if result.result.diverged else "ok"
+    entry = _flatten(result_entry(result))
+    for key, value in entry.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            value = None
+        row[key] = value
+    row["batch_size"] = batch_size
+    row["error"] = None
+    row["warning"] = warning
+    return row
+
+
+def failed_row(spec: SweepSpec, run: RunSpec, error: str) -> dict[str, Any]:
+    """The row of a run that could not be prepared or simulated."""
+    row = _base_row(spec, run)
+    row["status"] = "failed"
+    row["batch_size"] = 0
+    row["error"] = error
+    row["warning"] = None
+    return row
+
+
+def columns(spec: SweepSpec, axes: Sequence[str], nv: int) -> list[str]:
+    """Every column of the sweep's table, in order."""
+    return [
+        "run_id",
+        "index",
+        "controller",
+        *spec.varied_keys,
+        "status",
+        *metric_columns(axes, nv),
+        "batch_size",
+        "error",
+        "warning",
+    ]
+
+
+def _pyarrow() -> Any:
+    try:
+        import pyarrow  # noqa: F401
+        import pyarrow.csv
+        import pyarrow.parquet
+    except ImportError:
+        raise MissingDependency(
+            "sweeps need pyarrow: pip install 'smc-toolkit[sweep]'"
+        ) from None
+    return pyarrow
+
+
+def _schema(spec: SweepSpec, names: Sequence[str]) -> Any:
+    pa = _pyarrow()
+    numeric = numeric_keys(spec)
+    text = {"run_id", "controller", "status", "divergence", "error", "warning"}
+    integers = {"index", "bound_violations", "batch_size"}
+    fields = []
+    for name in names:
+        if name in text or (name in spec.varied_keys and name not in numeric):
+            kind = pa.string()
+        elif name in integers:
+            kind = pa.int64()
+        elif name == "diverged":
+            kind = pa.bool_()
+        else:
+            kind = pa.float64()
+        fields.append(pa.field(name, kind))
+    return pa.schema(fields)
+
+
+class ResultStore:
+    """The folder of a sweep's results (see module docstring).
+
+    Args:
+        folder: Output folder (created if missing).
+        spec: The sweep whose rows are written.
+        names: The table's columns (:func:`columns`).
+    """
+
+    def __init__(self, folder: Path | str, spec: SweepSpec, names: Sequence[str]):
+        """Bind the folder, the sweep and the columns."""
+        self.folder = Path(folder)
+        self.spec = spec
+        self.names = list(names)
+        self.chunk_folder = self.folder / "chunks"
+
+    def chunk_files(self) -> list[Path]:
+        """The finished chunk files, sorted by name."""
+        if not self.chunk_folder.is_dir():
+            return []
+        return sorted(self.chunk_folder.glob("chunk-*.parquet"))
+
+    def read_rows(self) -> dict[str, dict[str, Any]]:
+        """Every row already written, by run id (later files win)."""
+        pa = _pyarrow()
+        rows: dict[str, dict[str, Any]] = {}
+        for path in self.chunk_files():
+            for row in pa.parquet.read_table(path).to_pylist():
+                rows[row["run_id"]] = row
+        return rows
+
+    def write_chunk(self, chunk_id: str, rows: Iterable[dict[str, Any]]) -> Path:
+        """Write one chunk's rows atomically; return the file."""
+        pa = _pyarrow()
+        self.chunk_folder.mkdir(parents=True, exist_ok=True)
+        table = pa.Table.from_pylist(
+            [self._complete(r) for r in rows], schema=_schema(self.spec, self.names)
+        )
+        path = self.chunk_folder / f"chunk-{chunk_id}.parquet"
+        with atomic_open(path, "wb") as handle:
+            pa.parquet.write_table(table, handle)
+        return path
+
+    def _complete(self, row: dict[str, Any]) -> dict[str, Any]:
+        return {name: row.get(name) for name in self.names}
+
+    def table(self, runs: Sequence[RunSpec]) -> list[dict[str, Any]]:
+        """The rows of ``runs`` that are written, in sweep order."""
+        written = self.read_rows()
+        return [self._complete(written[r.run_id]) for r in runs if r.run_id in written]
+
+    def write_csv(
+        self, rows: Sequence[dict[str, Any]], name: str = "results.csv"
+    ) -> Path:
+        """Write ``rows`` as CSV (header = the columns) atomically; return it."""
+        pa = _pyarrow()
+        table = pa.Table.from_pylist(
+            [self._complete(r) for r in rows], schema=_schema(self.spec, self.names)
+        )
+        path = self.folder / name
+        with atomic_open(path, "wb") as handle:
+            pa.csv.write_csv(table, handle)
+        return path

@@ -1,0 +1,177 @@
+"""One chunk of a sweep, simulated where it lands (a Dask worker or this process).
+
+:func:`run_chunk` is what a worker executes: it rebuilds each run's scenario
+from its text, prepares one experiment per distinct reference (the IK is the
+expensive part), builds each run's plant conditions on the shared model, and
+simulates the chunk's runs in one :func:`~toolkit.sim.simulate_batch` call
+(serially where the model is not a vector space or the batch refuses).
+Every run gives a row; a run that cannot be prepared or simulated gives a
+``failed`` row with its error instead of stopping the chunk.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from collections.abc import Hashable
+from typing import Any
+
+import numpy as np
+
+from ..control.controller import Controller
+from ..control.registry import controller_class
+from ..robot.source import PLANAR_2DOF, load_robot
+from ..sim.batch import BatchRun, simulate_batch
+from ..sim.conditions import Conditions, PlantConditions, plant_conditions
+from ..sim.disturbances import PaperDisturbance, Sum, paper_scale
+from ..sim.simulation import SimulationResult
+from ..study.experiment import Experiment, Run, make_controller, prepare, run
+from ..study.metrics import evaluate
+from ..study.scenario import Scenario, paper_scenario
+from ..values import values_equal
+from .chunks import Chunk, reference_key, shared_fields
+from .results import failed_row, run_row
+from .spec import RunSpec, scenario_of
+
+
+def _uses_paper(spec: Any) -> bool:
+    if isinstance(spec, PaperDisturbance):
+        return True
+    return isinstance(spec, Sum) and any(_uses_paper(p) for p in spec.parts)
+
+
+def _plant(experiment: Experiment, conditions: Conditions) -> PlantConditions:
+    """The run's plant conditions on the shared model (as :func:`prepare` does)."""
+    if values_equal(conditions, experiment.scenario.conditions):
+        return experiment.plant
+    scenario = experiment.scenario
+    scale = None
+    if scenario.robot.name != PLANAR_2DOF and _uses_paper(conditions.disturbance):
+        paper = paper_scenario()
+        paper_model = load_robot(paper.robot)
+        paper_diag = np.diag(paper_model.mass_matrix(np.array(paper.start.q0)))
+        model_diag = np.diag(experiment.model.mass_matrix(experiment.q0))
+        scale = paper_scale(model_diag, paper_diag)
+    return plant_conditions(experiment.model, conditions, scenario.robot.frame, scale)
+
+
+@dataclasses.dataclass
+class _Ready:
+    """A run whose controller is built, waiting for its batch."""
+
+    run: RunSpec
+    experiment: Experiment
+    controller: Controller
+    warning: str | None
+
+
+def _describe(err: BaseException) -> str:
+    return f"{type(err).__name__}: {' '.join(str(err).split())}"
+
+
+def _prepare_runs(chunk: Chunk) -> tuple[list[_Ready], dict[str, dict]]:
+    spec = chunk.spec
+    failed: dict[str, dict] = {}
+    ready: list[_Ready] = []
+    try:
+        base = spec.base_scenario()
+    except Exception as err:  # recorded per run
+        for r in chunk.runs:
+            failed[r.run_id] = failed_row(spec, r, _describe(err))
+        return ready, failed
+    experiments: dict[tuple[str, ...], Experiment | BaseException] = {}
+    for r in chunk.runs:
+        try:
+            scenario: Scenario = scenario_of(spec, base, r)
+            key = reference_key(spec.assignments(r))
+            if key not in experiments:
+                try:
+                    experiments[key] = prepare(scenario)
+                except Exception as err:  # recorded per run
+                    experiments[key] = err
+            cached = experiments[key]
+            if isinstance(cached, BaseException):
+                raise cached
+            experiment = dataclasses.replace(
+                cached,
+                scenario=scenario,
+                plant=_plant(cached, scenario.conditions),
+            )
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                controller = make_controller(experiment, r.controller)
+            note = "; ".join(str(w.message) for w in caught) or None
+            ready.append(_Ready(r, experiment, controller, note))
+        except Exception as err:  # recorded per run
+            failed[r.run_id] = failed_row(spec, r, _describe(err))
+    return ready, failed
+
+
+def _simulate_group(group: list[_Ready]) -> list[tuple[SimulationResult, int]]:
+    """Results of runs that share model, reference grid, class, shared gains."""
+    first = group[0].experiment
+    model = first.model
+    cls = type(group[0].controller)
+    if model.is_vector_space:
+        batch = [
+            BatchRun(
+                g.controller.gains,
+                g.experiment.q0,
+                g.experiment.v0,
+                g.experiment.reference,
+                g.experiment.plant,
+            )
+            for g in group
+        ]
+        try:
+            results = simulate_batch(
+                cls, model, batch, substeps=first.scenario.timing.substeps
+            )
+            return [(r, len(group)) for r in results]
+        except Exception:  # the serial runs say which run fails
+            pass
+    out = []
+    for g in group:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            out.append((run(g.experiment, g.controller).result, 1))
+    return out
+
+
+def run_chunk(chunk: Chunk) -> list[dict]:
+    """Simulate a chunk; one row per run, in the chunk's order.
+
+    Rows hold the run's id, index, controller and varied values, its status
+    (``ok``, ``diverged`` or ``failed``), the metrics of the ``--json``
+    contract flattened (``rmse.x``, ``peak_torque.q1``, ...), the batch
+    size it ran in, and its error or warning text.
+    """
+    spec = chunk.spec
+    ready, rows = _prepare_runs(chunk)
+    groups: dict[Hashable, list[_Ready]] = {}
+    for g in ready:
+        key = (
+            id(g.experiment.model),
+            id(g.experiment.reference),
+            controller_class(g.run.controller).name,
+            shared_fields(g.controller.gains),
+        )
+        groups.setdefault(key, []).append(g)
+    for group in groups.values():
+        try:
+            results = _simulate_group(group)
+        except Exception as err:  # recorded per run
+            for g in group:
+                rows[g.run.run_id] = failed_row(spec, g.run, _describe(err))
+            continue
+        for g, (result, size) in zip(group, results):
+            try:
+                metrics = None
+                if not result.diverged:
+                    ex = g.experiment
+                    metrics = evaluate(result, ex.model, ex.scenario.axes)
+                rows[g.run.run_id] = run_row(
+                    spec, g.run, Run(result, metrics), size, g.warning
+                )
+            except Exception as err:  # recorded per run
+                rows[g.run.run_id] = failed_row(spec, g.run, _describe(err))
+    return [rows[r.run_id] for r in chunk.runs]

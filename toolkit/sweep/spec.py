@@ -1,0 +1,340 @@
+"""What a sweep runs: controllers × a grid of ``--set`` values, validated up front.
+
+A :class:`SweepSpec` names the robot, the controllers, the assignments every
+run shares (``fixed``) and the axes of the grid (:class:`Axis`: one ``--set``
+key and its values). Values stay the text of ``--set`` (``"5,8"``,
+``"sin:1/0.5"``): that text is the run's portable description, shipped to
+workers and written to the results table; :func:`plan` applies it with
+:func:`~toolkit.cli.parsing.apply_overrides` once per run on the driver, so a
+bad value is refused before anything is simulated.
+
+A run's id is a hash of the robot, the controller and its assignments in
+order: the same spec gives the same ids, which is what makes a sweep
+resumable.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..cli.parsing import apply_overrides, valid_keys
+from ..control.registry import controller_class
+from ..exceptions import InvalidParameter
+from ..study.scenario import Scenario, robot_scenario
+
+#: Most runs a sweep may hold.
+MAX_RUNS = 1_000_000
+
+
+def _key(assignment: str) -> str:
+    return assignment.partition("=")[0].strip()
+
+
+def _check_key(key: str, where: str) -> None:
+    if key not in valid_keys():
+        raise InvalidParameter(f"{where}: unknown --set key '{key}' (see --list-keys)")
+
+
+def _gains_owner(key: str) -> str | None:
+    """The controller whose gains a key sets, or None (circle, scenario)."""
+    group = key.partition(".")[0]
+    if group in ("circle", "scenario"):
+        return None
+    return controller_class(group).name
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One axis of the grid: a ``--set`` key and the values it takes.
+
+    Attributes:
+        key: A ``--set`` key (``smc.k2``, ``circle.radius``, ...).
+        values: Its values as ``--set`` text, at least one, no repeats.
+    """
+
+    key: str
+    values: tuple[str, ...]
+
+    def __post_init__(self):
+        """Validate: a known key, non-empty distinct values."""
+        _check_key(self.key, f"--vary {self.key}")
+        values = tuple(str(v).strip() for v in self.values)
+        if not values or not all(values):
+            raise InvalidParameter(
+                f"--vary {self.key}: give at least one non-empty value"
+            )
+        if len(set(values)) != len(values):
+            raise InvalidParameter(
+                f"--vary {self.key}: repeated value in {';'.join(values)}"
+            )
+        object.__setattr__(self, "values", values)
+
+
+def _grid_values(text: str, key: str) -> tuple[str, ...]:
+    """``V1;V2;...``, ``lin:START:STOP:N`` or ``log:START:STOP:N`` as texts."""
+    head, _, rest = text.partition(":")
+    if head in ("lin", "log") and rest.count(":") == 2:
+        a, b, n = rest.split(":")
+        try:
+            start, stop, count = float(a), float(b), int(n)
+        except ValueError:
+            raise InvalidParameter(
+                f"--vary {key}={text}: expected {head}:START:STOP:N (numbers, N an "
+                "integer >= 1)"
+            ) from None
+        ok = math.isfinite(start) and math.isfinite(stop) and count >= 1
+        if head == "log":
+            ok = ok and start > 0 and stop > 0
+        if not ok:
+            raise InvalidParameter(
+                f"--vary {key}={text}: {head} needs finite "
+                f"{'positive ' if head == 'log' else ''}bounds and N >= 1"
+            )
+        if head == "lin":
+            points = np.linspace(start, stop, count)
+        else:
+            points = np.geomspace(start, stop, count)
+        return tuple(f"{x:.12g}" for x in points)
+    return tuple(v.strip() for v in text.split(";"))
+
+
+def parse_axis(text: str) -> Axis:
+    """An axis from ``KEY=V1;V2;...`` or ``KEY=lin|log:START:STOP:N``.
+
+    Raises:
+        InvalidParameter: one line naming the option and the expected form.
+    """
+    key, sep, values = text.partition("=")
+    key = key.strip()
+    if not sep or not values.strip():
+        raise InvalidParameter(
+            f"--vary expects KEY=V1;V2;... or KEY=lin:START:STOP:N, got '{text}'"
+        )
+    return Axis(key, _grid_values(values.strip(), key))
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep, as text that any worker can apply.
+
+    Attributes:
+        index: Position in the sweep's order (controllers, then the grid).
+        run_id: Stable id (16 hex digits) of robot, controller, assignments.
+        controller: Controller name.
+        values: The varied ``(key, value)`` pairs of this run, in axis order.
+    """
+
+    index: int
+    run_id: str
+    controller: str
+    values: tuple[tuple[str, str], ...]
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A sweep: every controller on every point of the grid.
+
+    Attributes:
+        controllers: Controller names (``smc``, ``ppsmc``, ...), no repeats.
+        axes: The grid's axes; their product is the set of points (none: one
+            point, the fixed scenario).
+        fixed: ``KEY=VALUE`` assignments applied to every run first (the
+            ``--set`` options), keys distinct from the axes'.
+        robot: ``planar_2dof``, an example-robot-data arm or a URDF path.
+        ee_frame: Tracked frame, or None for the robot's default.
+        lock: Joints to lock, or None for the robot's default.
+        package_dirs: Folders where ``package://`` meshes resolve.
+    """
+
+    controllers: tuple[str, ...] = ("ppsmc",)
+    axes: tuple[Axis, ...] = ()
+    fixed: tuple[str, ...] = ()
+    robot: str = "planar_2dof"
+    ee_frame: str | None = None
+    lock: tuple[str, ...] | None = None
+    package_dirs: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        """Validate names, keys and size; no value is applied yet (see plan)."""
+        controllers = tuple(self.controllers)
+        if not controllers:
+            raise InvalidParameter("a sweep needs at least one controller (--ctrl)")
+        for name in controllers:
+            controller_class(name)
+        if len(set(controllers)) != len(controllers):
+            raise InvalidParameter(f"--ctrl: repeated controller in {controllers}")
+        axes = tuple(self.axes)
+        keys = [a.key for a in axes]
+        if len(set(keys)) != len(keys):
+            raise InvalidParameter(f"--vary: key given twice in {', '.join(keys)}")
+        fixed = tuple(str(a).strip() for a in self.fixed)
+        for assignment in fixed:
+            key, sep, value = assignment.partition("=")
+            if not sep or not value.strip():
+                raise InvalidParameter(f"--set expects KEY=VALUE, got '{assignment}'")
+            _check_key(key.strip(), f"--set {assignment}")
+            if key.strip() in keys:
+                raise InvalidParameter(
+                    f"--set {assignment}: {key.strip()} is also varied (--vary)"
+                )
+        if not self.robot or not str(self.robot).strip():
+            raise InvalidParameter("--robot: give a robot name or URDF path")
+        object.__setattr__(self, "controllers", controllers)
+        object.__setattr__(self, "axes", axes)
+        object.__setattr__(self, "fixed", fixed)
+        object.__setattr__(self, "package_dirs", tuple(self.package_dirs))
+        if self.lock is not None:
+            object.__setattr__(self, "lock", tuple(self.lock))
+        if self.size > MAX_RUNS:
+            raise InvalidParameter(
+                f"the sweep has {self.size} runs, more than {MAX_RUNS}; split it"
+            )
+
+    @property
+    def varied_keys(self) -> tuple[str, ...]:
+        """The axes' keys, in order (the varied columns of the results)."""
+        return tuple(a.key for a in self.axes)
+
+    def base_scenario(self) -> Scenario:
+        """The robot's circle-tracking scenario, before any assignment.
+
+        Raises:
+            URDFLoadError, FrameNotFound, InvalidParameter: see
+                :func:`~toolkit.study.robot_scenario`.
+        """
+        return robot_scenario(self.robot, self.ee_frame, self.lock, self.package_dirs)
+
+    def assignments(self, run: RunSpec) -> list[str]:
+        """Every ``KEY=VALUE`` of a run: the fixed ones, then its varied ones."""
+        return [*self.fixed, *(f"{k}={v}" for k, v in run.values)]
+
+    def axes_for(self, controller: str) -> tuple[Axis, ...]:
+        """The axes that matter to a controller: all but other laws' gains.
+
+        Varying ``smc.k2`` does not change a PPSMC run, so PPSMC runs only
+        over the other axes (and its rows leave ``smc.k2`` empty).
+        """
+        own = controller_class(controller).name
+        return tuple(a for a in self.axes if _gains_owner(a.key) in (None, own))
+
+    @property
+    def size(self) -> int:
+        """Number of runs: per controller, the product of its axes' sizes."""
+        return sum(
+            math.prod(len(a.values) for a in self.axes_for(name))
+            for name in self.controllers
+        )
+
+    def runs(self) -> list[RunSpec]:
+        """Every run, controllers outermost, then the grid in axis order."""
+        runs: list[RunSpec] = []
+        for name in self.controllers:
+            axes = self.axes_for(name)
+            for point in itertools.product(*(a.values for a in axes)):
+                values = tuple(zip((a.key for a in axes), point))
+                runs.append(
+                    RunSpec(len(runs), self._run_id(name, values), name, values)
+                )
+        return runs
+
+    def _run_id(self, controller: str, values: tuple[tuple[str, str], ...]) -> str:
+        identity = {
+            "robot": [self.robot, self.ee_frame, self.lock, self.package_dirs],
+            "controller": controller,
+            "set": [*self.fixed, *(f"{k}={v}" for k, v in values)],
+        }
+        text = json.dumps(identity, sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def scenario_of(spec: SweepSpec, base: Scenario, run: RunSpec) -> Scenario:
+    """The scenario of one run: ``base`` with the run's assignments applied.
+
+    Raises:
+        InvalidParameter: a value that does not parse or that its object
+            rejects, naming the key and the value.
+    """
+    return apply_overrides(base, spec.assignments(run))
+
+
+def spec_from_document(document: dict, where: str = "spec") -> dict[str, object]:
+    """Keyword arguments of :class:`SweepSpec` from a JSON spec document.
+
+    The document holds ``controllers`` (list), ``vary`` (object: key -> list
+    of values, numbers or text, or one ``lin:...``/``log:...`` text),
+    ``set`` (list of ``KEY=VALUE``), and optionally ``robot``, ``ee_frame``,
+    ``lock`` and ``package_dirs``.
+
+    Raises:
+        InvalidParameter: an unknown field or a value of the wrong type.
+    """
+    known = {"controllers", "vary", "set", "robot", "ee_frame", "lock", "package_dirs"}
+    if not isinstance(document, dict):
+        raise InvalidParameter(f"{where}: expected a JSON object")
+    unknown = sorted(set(document) - known)
+    if unknown:
+        raise InvalidParameter(
+            f"{where}: unknown field(s) {', '.join(unknown)}; known: "
+            f"{', '.join(sorted(known))}"
+        )
+    kwargs: dict[str, object] = {}
+
+    def texts(value: object, name: str) -> tuple[str, ...]:
+        if isinstance(value, str) or not isinstance(value, Sequence):
+            raise InvalidParameter(f"{where}: {name} must be a list")
+        return tuple(_text(v, f"{where}: {name}") for v in value)
+
+    if "controllers" in document:
+        kwargs["controllers"] = texts(document["controllers"], "controllers")
+    if "set" in document:
+        kwargs["fixed"] = texts(document["set"], "set")
+    if "vary" in document:
+        vary = document["vary"]
+        if not isinstance(vary, dict):
+            raise InvalidParameter(f"{where}: vary must be an object key -> values")
+        axes = []
+        for key, values in vary.items():
+            if isinstance(values, str):
+                axes.append(Axis(key, _grid_values(values, key)))
+            else:
+                axes.append(Axis(key, texts(values, f"vary.{key}")))
+        kwargs["axes"] = tuple(axes)
+    for name in ("robot", "ee_frame"):
+        if name in document:
+            kwargs[name] = _text(document[name], f"{where}: {name}")
+    for name in ("lock", "package_dirs"):
+        if name in document:
+            kwargs[name] = texts(document[name], name)
+    return kwargs
+
+
+def _text(value: object, where: str) -> str:
+    """A JSON value as ``--set`` text: numbers, text, lists of numbers."""
+    if isinstance(value, bool):
+        return "1" if value else "0"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return value
+    if isinstance(value, list) and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+    ):
+        return ",".join(repr(v) for v in value)
+    raise InvalidParameter(f"{where}: expected a number, text or list of numbers")
+
+
+def check_values(spec: SweepSpec, base: Scenario, runs: Iterable[RunSpec]) -> None:
+    """Apply every run's assignments once, so a bad value fails before any run.
+
+    Raises:
+        InvalidParameter: the first bad value, naming its key.
+    """
+    for run in runs:
+        scenario_of(spec, base, run)
