@@ -1,0 +1,230 @@
+"""A sweep gives the metrics circle_tracking gives, on any scheduler, resumably."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+from test_sweep_spec import SWEEP, sweep_cli
+
+import toolkit
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "examples" / "circle_tracking.py"
+#: The environment children get: this checkout's toolkit first.
+ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
+
+
+def read_csv(path):
+    with open(path, newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def number(text):
+    return None if text == "" else float(text)
+
+
+def comparable(rows):
+    """Rows keyed by run id, every column but the batch size."""
+    return {
+        r["run_id"]: {k: v for k, v in r.items() if k != "batch_size"} for r in rows
+    }
+
+
+@pytest.fixture(scope="module")
+def reference_sweep(tmp_path_factory):
+    """A small in-process sweep (no Dask) of the three paper controllers."""
+    out = tmp_path_factory.mktemp("sweep") / "out"
+    proc = sweep_cli(
+        "--ctrl", "all", "--duration", "1", "--vary", "smc.k2=5;8",
+        "--vary", "scenario.seed=0;1", "--set", "scenario.noise_q=1e-4",
+        "--workers", "0", "--out", out,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    return out, read_csv(out / "results.csv"), proc
+
+
+class TestSweepResults:
+    def test_table_shape(self, reference_sweep):
+        """One row per run with the --json metric names; all completed."""
+        out, rows, proc = reference_sweep
+        assert len(rows) == 4 + 2 + 2  # smc: k2 x seed; ftsmc, ppsmc: seed
+        assert {r["status"] for r in rows} == {"ok"}
+        for name in ("rmse.x", "max_error.q1", "settling_time_s", "peak_torque.q1"):
+            assert name in rows[0]
+        assert [int(r["index"]) for r in rows] == list(range(8))
+        assert "wrote " in proc.stdout and "done: 8 runs (8 ok" in proc.stdout
+        assert len(list((out / "chunks").glob("chunk-*.parquet"))) >= 3
+
+    def test_equals_circle_tracking_json(self, reference_sweep, tmp_path):
+        """Each run's metrics equal circle_tracking --json's to 1e-9."""
+        _, rows, _ = reference_sweep
+        for seed in ("0", "1"):
+            doc_path = tmp_path / f"ct{seed}.json"
+            proc = subprocess.run(
+                [
+                    sys.executable, str(EXAMPLE), "--no-viewer", "--ctrl", "all",
+                    "--duration", "1", "--set", "smc.k2=8", "--noise", "1e-4,0",
+                    "--seed", seed, "--json", str(doc_path),
+                ],
+                capture_output=True, text=True, timeout=300, env=ENV,
+            )  # fmt: skip
+            assert proc.returncode == 0, proc.stderr
+            results = json.loads(doc_path.read_text())["results"]
+            for name, entry in results.items():
+                row = next(
+                    r
+                    for r in rows
+                    if r["controller"] == name
+                    and r["scenario.seed"] == seed
+                    and r["smc.k2"] in ("8", "")
+                )
+                compared = 0
+                for metric, values in entry.items():
+                    if isinstance(values, dict):
+                        for label, value in values.items():
+                            got = number(row[f"{metric}.{label}"])
+                            assert got == pytest.approx(value, rel=1e-9, abs=1e-12)
+                            compared += 1
+                    elif isinstance(values, (int, float)) and metric != "diverged":
+                        assert number(row[metric]) == pytest.approx(values, rel=1e-9)
+                assert (
+                    compared == 12
+                )  # rmse, max_error: x, y, q1, q2; peak, chatter: q1, q2
+
+    def test_failing_run_is_recorded(self, tmp_path):
+        """A run whose law is undefined at t = 0 is a failed row, the rest run."""
+        proc = sweep_cli(
+            "--ctrl", "ppsmc", "--duration", "0.2",
+            "--vary", "circle.radius=0.08;0.1", "--workers", "0", "--out", tmp_path,
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        rows = read_csv(tmp_path / "results.csv")
+        assert [r["status"] for r in rows] == ["failed", "ok"]
+        assert rows[0]["error"].startswith("InitialConditionError: PPSMC initial")
+        assert rows[0]["rmse.x"] == ""
+        assert "warning: 1 runs failed" in proc.stderr
+
+
+def test_local_cluster_is_loopback_and_imports_this_toolkit():
+    """The local cluster listens on 127.0.0.1; workers import this toolkit."""
+    from toolkit.sweep import dask_client
+
+    with dask_client(workers=1) as client:
+        info = client.scheduler_info()
+        assert info["address"].startswith("tcp://127.0.0.1:")
+        assert all(a.startswith("tcp://127.0.0.1:") for a in info["workers"])
+        files = client.run(lambda: __import__("toolkit").__file__)
+        assert set(files.values()) == {toolkit.__file__}
+        pids = set(client.run(os.getpid).values())
+    time.sleep(0.5)
+    assert not any(psutil.pid_exists(p) for p in pids)
+
+
+@pytest.fixture
+def loopback_scheduler(tmp_path):
+    """A dask scheduler and one worker on 127.0.0.1, stopped afterwards."""
+    info = tmp_path / "scheduler.json"
+    common = {"env": ENV, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    scheduler = subprocess.Popen(
+        [
+            sys.executable, "-m", "distributed.cli.dask_scheduler", "--host",
+            "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file",
+            str(info),
+        ],
+        **common,
+    )  # fmt: skip
+    procs = [scheduler]
+    try:
+        deadline = time.monotonic() + 30
+        while not info.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        address = json.loads(info.read_text())["address"]
+        assert address.startswith("tcp://127.0.0.1:")
+        procs.append(
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "distributed.cli.dask_worker",
+                    address,
+                    "--host",
+                    "127.0.0.1",
+                    "--nthreads",
+                    "1",
+                    "--nworkers",
+                    "1",
+                    "--no-dashboard",
+                ],
+                **common,
+            )  # fmt: skip
+        )
+        yield address
+    finally:
+        for proc in reversed(procs):
+            proc.terminate()
+        for proc in reversed(procs):
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+
+def test_scheduler_on_loopback_gives_the_same_table(
+    reference_sweep, loopback_scheduler, tmp_path
+):
+    """The same sweep on a separate scheduler + worker gives the same rows."""
+    _, rows, _ = reference_sweep
+    proc = sweep_cli(
+        "--ctrl", "all", "--duration", "1", "--vary", "smc.k2=5;8",
+        "--vary", "scenario.seed=0;1", "--set", "scenario.noise_q=1e-4",
+        "--scheduler", loopback_scheduler, "--chunk-size", "1", "--out", tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert comparable(read_csv(tmp_path / "results.csv")) == comparable(rows)
+
+
+def test_interrupt_then_resume(reference_sweep, tmp_path):
+    """SIGINT keeps finished chunks and stops the cluster; a rerun completes."""
+    _, rows, _ = reference_sweep
+    args = [
+        "--ctrl", "all", "--duration", "1", "--vary", "smc.k2=5;8",
+        "--vary", "scenario.seed=0;1", "--set", "scenario.noise_q=1e-4",
+        "--chunk-size", "1", "--out", str(tmp_path),
+    ]  # fmt: skip
+    proc = subprocess.Popen(
+        [sys.executable, str(SWEEP), *args, "--workers", "1"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
+    chunks = tmp_path / "chunks"
+    deadline = time.monotonic() + 120
+    children = []
+    while time.monotonic() < deadline and proc.poll() is None:
+        children = psutil.Process(proc.pid).children(recursive=True) or children
+        if chunks.is_dir() and any(chunks.glob("chunk-*.parquet")):
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, proc.communicate()
+    children = psutil.Process(proc.pid).children(recursive=True) or children
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted: " in err and "run the same command again" in err
+    gone, alive = psutil.wait_procs(children, timeout=20)
+    assert not alive, alive
+    saved = len(list(chunks.glob("chunk-*.parquet")))
+    assert 1 <= saved < 8
+    resumed = sweep_cli(*args, "--workers", "0")
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"{saved} already in" in resumed.stdout
+    assert comparable(read_csv(tmp_path / "results.csv")) == comparable(rows)
