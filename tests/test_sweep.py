@@ -103,6 +103,7 @@ class TestSweepResults:
         proc = sweep_cli(
             "--ctrl", "ppsmc", "--duration", "0.2",
             "--vary", "circle.radius=0.08;0.1", "--workers", "0", "--out", tmp_path,
+            "--plots",
         )  # fmt: skip
         assert proc.returncode == 0, proc.stderr
         rows = read_csv(tmp_path / "results.csv")
@@ -110,6 +111,8 @@ class TestSweepResults:
         assert rows[0]["error"].startswith("InitialConditionError: PPSMC initial")
         assert rows[0]["rmse.x"] == ""
         assert "warning: 1 runs failed" in proc.stderr
+        figure = tmp_path / "figures" / "rmse_x_vs_circle_radius.png"
+        assert f"wrote {figure}" in proc.stdout and figure.stat().st_size > 0
 
 
 def test_local_cluster_is_loopback_and_imports_this_toolkit():
