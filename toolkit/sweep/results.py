@@ -75,11 +75,12 @@ def _base_row(spec: SweepSpec, run: RunSpec) -> dict[str, Any]:
     return row
 
 
-def _flatten(entry: dict, prefix: str = "") -> dict[str, Any]:
+def flatten_entry(entry: dict, prefix: str = "") -> dict[str, Any]:
+    """A --json entry with nested keys joined by dots (rmse.x, ...)."""
     flat: dict[str, Any] = {}
     for key, value in entry.items():
         if isinstance(value, dict):
-            flat.update(_flatten(value, f"{prefix}{key}."))
+            flat.update(flatten_entry(value, f"{prefix}{key}."))
         else:
             flat[f"{prefix}{key}"] = value
     return flat
@@ -91,7 +92,7 @@ def run_row(
     """The row of a simulated run (``ok`` or ``diverged``)."""
     row = _base_row(spec, run)
     row["status"] = "diverged" if result.result.diverged else "ok"
-    entry = _flatten(result_entry(result))
+    entry = flatten_entry(result_entry(result))
     for key, value in entry.items():
         if isinstance(value, float) and not math.isfinite(value):
             value = None

@@ -1,0 +1,11 @@
+"""Tune a controller's gains by differential evolution on the batched simulator.
+
+The documented entry point: ``python examples/tune_gains.py --ctrl smc
+--tune smc.k2=1:40`` (see ``--help``). The program itself is
+:mod:`toolkit.cli.tune`.
+"""
+
+from toolkit.cli.tune import entry_point
+
+if __name__ == "__main__":
+    entry_point()
