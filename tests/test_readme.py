@@ -49,6 +49,12 @@ EXPECTED = {
     ),
     "python examples/quickstart.py": "(should be < 1e-6 after 2 s)",
     "python benchmarks/step_cost.py --repeats 3": "bare Pinocchio calls per step",
+    "python examples/sweep.py --ctrl smc,ppsmc --duration 2 --grid "
+    "smc.k2=5,10,20 --grid ppsmc.psi0=0.35,0.5 --plots": (
+        "wrote out/sweep/results.csv"
+    ),
+    "python examples/tune_gains.py --ctrl smc --tune smc.k2=1:40 --tune "
+    "smc.lam=1:30 --duration 2 --popsize 4 --maxiter 3": "best rmse.x = ",
 }
 
 

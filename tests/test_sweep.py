@@ -42,8 +42,8 @@ def reference_sweep(tmp_path_factory):
     """A small in-process sweep (no Dask) of the three paper controllers."""
     out = tmp_path_factory.mktemp("sweep") / "out"
     proc = sweep_cli(
-        "--ctrl", "all", "--duration", "1", "--vary", "smc.k2=5;8",
-        "--vary", "scenario.seed=0;1", "--set", "scenario.noise_q=1e-4",
+        "--ctrl", "all", "--duration", "1", "--grid", "smc.k2=5;8",
+        "--grid", "scenario.seed=0;1", "--set", "scenario.noise_q=1e-4",
         "--workers", "0", "--out", out,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
@@ -102,7 +102,7 @@ class TestSweepResults:
         """A run whose law is undefined at t = 0 is a failed row, the rest run."""
         proc = sweep_cli(
             "--ctrl", "ppsmc", "--duration", "0.2",
-            "--vary", "circle.radius=0.08;0.1", "--workers", "0", "--out", tmp_path,
+            "--grid", "circle.radius=0.08;0.1", "--workers", "0", "--out", tmp_path,
             "--plots",
         )  # fmt: skip
         assert proc.returncode == 0, proc.stderr
@@ -186,8 +186,8 @@ def test_scheduler_on_loopback_gives_the_same_table(
     """The same sweep on a separate scheduler + worker gives the same rows."""
     _, rows, _ = reference_sweep
     proc = sweep_cli(
-        "--ctrl", "all", "--duration", "1", "--vary", "smc.k2=5;8",
-        "--vary", "scenario.seed=0;1", "--set", "scenario.noise_q=1e-4",
+        "--ctrl", "all", "--duration", "1", "--grid", "smc.k2=5;8",
+        "--grid", "scenario.seed=0;1", "--set", "scenario.noise_q=1e-4",
         "--scheduler", loopback_scheduler, "--chunk-size", "1", "--out", tmp_path,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
@@ -198,8 +198,8 @@ def test_interrupt_then_resume(reference_sweep, tmp_path):
     """SIGINT keeps finished chunks and stops the cluster; a rerun completes."""
     _, rows, _ = reference_sweep
     args = [
-        "--ctrl", "all", "--duration", "1", "--vary", "smc.k2=5;8",
-        "--vary", "scenario.seed=0;1", "--set", "scenario.noise_q=1e-4",
+        "--ctrl", "all", "--duration", "1", "--grid", "smc.k2=5;8",
+        "--grid", "scenario.seed=0;1", "--set", "scenario.noise_q=1e-4",
         "--chunk-size", "1", "--out", str(tmp_path),
     ]  # fmt: skip
     proc = subprocess.Popen(

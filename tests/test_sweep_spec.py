@@ -27,12 +27,13 @@ def sweep_cli(*args, cwd=None, timeout=120):
 
 class TestAxis:
     def test_values_split_on_semicolons(self):
-        """KEY=V1;V2 gives the texts, vectors kept whole."""
+        """KEY=V1,V2 gives the texts; with ';' vectors are kept whole."""
+        assert parse_axis("smc.k2=5,8").values == ("5", "8")
         assert parse_axis("smc.k2=5,8;6,9").values == ("5,8", "6,9")
 
     def test_lin_and_log_ranges(self):
-        """lin:/log: give N evenly spaced numbers, bounds included."""
-        assert parse_axis("smc.lam=lin:1:3:3").values == ("1", "2", "3")
+        """LO:HI:N and log:LO:HI:N give N spaced numbers, bounds included."""
+        assert parse_axis("smc.lam=1:3:3").values == ("1", "2", "3")
         assert parse_axis("smc.k2=log:1:100:3").values == ("1", "10", "100")
 
     def test_unknown_key(self):
@@ -40,7 +41,7 @@ class TestAxis:
         with pytest.raises(InvalidParameter) as err:
             Axis("smc.nope", ("1",))
         assert str(err.value) == (
-            "--vary smc.nope: unknown --set key 'smc.nope' (see --list-keys)"
+            "--grid smc.nope: unknown --set key 'smc.nope' (see --list-keys)"
         )
 
     def test_repeated_value(self):
@@ -50,18 +51,18 @@ class TestAxis:
 
     def test_bad_range(self):
         """A malformed range names the expected form."""
-        with pytest.raises(InvalidParameter, match="expected lin:START:STOP:N"):
-            parse_axis("smc.k2=lin:1:x:3")
+        with pytest.raises(InvalidParameter, match="expected LO:HI:N"):
+            parse_axis("smc.k2=1:3:2.5")
         with pytest.raises(InvalidParameter, match="positive bounds"):
             parse_axis("smc.k2=log:0:1:3")
 
 
 class TestSweepSpec:
     def test_key_both_fixed_and_varied(self):
-        """A key cannot be both --set and --vary."""
+        """A key cannot be both --set and --grid."""
         with pytest.raises(InvalidParameter) as err:
             SweepSpec(("smc",), (parse_axis("smc.k2=5;8"),), ("smc.k2=3",))
-        assert str(err.value) == "--set smc.k2=3: smc.k2 is also varied (--vary)"
+        assert str(err.value) == "--set smc.k2=3: smc.k2 is also varied (--grid)"
 
     def test_unknown_controller(self):
         """An unknown controller is refused, listing the known ones."""
@@ -120,7 +121,7 @@ class TestSweepSpec:
     def test_document(self):
         """A JSON spec gives the same spec as the options."""
         kwargs = spec_from_document(
-            {"controllers": ["smc"], "vary": {"smc.k2": [5, "8,9"]}, "set": []}
+            {"controllers": ["smc"], "grid": {"smc.k2": [5, "8,9"]}, "set": []}
         )
         spec = SweepSpec(**kwargs)
         assert spec.axes[0].values == ("5", "8,9")
@@ -130,8 +131,8 @@ class TestSweepSpec:
 
 class TestSweepCLIInput:
     def test_bad_value_exits_2_before_running(self, tmp_path):
-        """A bad --vary value: exit 2, one line, no results written."""
-        proc = sweep_cli("--ctrl", "smc", "--vary", "smc.k2=5;x", "--out", tmp_path)
+        """A bad --grid value: exit 2, one line, no results written."""
+        proc = sweep_cli("--ctrl", "smc", "--grid", "smc.k2=5;x", "--out", tmp_path)
         assert proc.returncode == 2
         assert proc.stderr.strip().splitlines() == [
             "error: --set smc.k2=x: expected numbers separated by commas (finite)"

@@ -28,12 +28,12 @@ from .terminal import ProgressBar, Terminated, fail, fix_negative_values, on_sig
 
 EPILOG = """\
 examples:
-  %(prog)s --ctrl smc --vary "smc.k2=5;10;20" --vary circle.radius=lin:0.05:0.1:3
-  %(prog)s --ctrl smc,ppsmc --set scenario.duration=2 --vary "ppsmc.psi0=0.3;0.5"
+  %(prog)s --ctrl smc --grid smc.k2=5,10,20 --grid circle.radius=0.05:0.1:3
+  %(prog)s --ctrl smc,ppsmc --set scenario.duration=2 --grid ppsmc.psi0=0.35,0.5
   %(prog)s --spec sweep.json --scheduler tcp://127.0.0.1:8786
 
---vary KEY=V1;V2;...   values as --set takes them (vectors: 5,8), or
---vary KEY=lin:START:STOP:N / log:START:STOP:N   N numbers
+--grid KEY=V1,V2,...   values as --set takes them; vectors: "KEY=5,8;6,9"
+--grid KEY=LO:HI:N     N evenly spaced numbers (log:LO:HI:N: log-spaced)
 Every --set key can be varied (--list-keys). A controller runs only over the
 axes that concern it (varying smc.k2 does not multiply the PPSMC runs).
 
@@ -47,7 +47,7 @@ exit status: 0 when every run is recorded (diverged and failed runs
 """
 
 #: Options that take a value which may start with a minus sign.
-VALUE_OPTIONS = ("--set", "--vary", "--duration", "--dt")
+VALUE_OPTIONS = ("--set", "--grid", "--duration", "--dt")
 
 
 def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
@@ -65,12 +65,12 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         "(default: ppsmc, or the spec file's)",
     )
     parser.add_argument(
-        "--vary",
+        "--grid",
         action="append",
         default=[],
         metavar="KEY=VALUES",
-        help="an axis of the grid (repeatable): KEY=V1;V2;... or "
-        "KEY=lin|log:START:STOP:N",
+        help="an axis of the grid (repeatable): KEY=V1,V2,..., KEY=V1;V2 for "
+        "vector values, or KEY=LO:HI:N",
     )
     parser.add_argument(
         "--set",
@@ -80,7 +80,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="a gain or scenario parameter every run shares (repeatable)",
     )
-    parser.add_argument("--spec", help="JSON file with controllers, vary, set, robot")
+    parser.add_argument("--spec", help="JSON file with controllers, grid, set, robot")
     parser.add_argument("--robot", help="robot name or URDF (default: planar_2dof)")
     parser.add_argument("--ee-frame", help="tracked frame (default: per robot)")
     parser.add_argument("--lock", help="JOINT,... joints to lock (default: per robot)")
@@ -106,8 +106,9 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--scheduler",
+        default=os.environ.get("DASK_SCHEDULER_ADDRESS"),
         help="address of a running Dask scheduler (tcp://HOST:PORT) instead of "
-        "a local cluster",
+        "a local cluster (default: $DASK_SCHEDULER_ADDRESS if set)",
     )
     parser.add_argument(
         "--connect-timeout",
@@ -153,7 +154,7 @@ def _controllers(text: str) -> tuple[str, ...]:
 def build_spec(args: argparse.Namespace) -> SweepSpec:
     """The sweep the options (and the ``--spec`` file) describe.
 
-    Options add to the file: ``--vary`` axes after the file's, ``--set``
+    Options add to the file: ``--grid`` axes after the file's, ``--set``
     after its ``set``; ``--ctrl`` and ``--robot`` replace its values.
 
     Raises:
@@ -173,7 +174,7 @@ def build_spec(args: argparse.Namespace) -> SweepSpec:
         kwargs["controllers"] = _controllers(args.ctrl)
     kwargs["axes"] = (
         *kwargs.get("axes", ()),
-        *(parse_axis(text) for text in args.vary),
+        *(parse_axis(text) for text in args.grid),
     )
     timing = [
         f"scenario.{name}={value!r}"
@@ -218,7 +219,7 @@ def _manifest(spec: SweepSpec) -> dict:
         "package_dirs": list(spec.package_dirs),
         "controllers": list(spec.controllers),
         "set": list(spec.fixed),
-        "vary": {a.key: list(a.values) for a in spec.axes},
+        "grid": {a.key: list(a.values) for a in spec.axes},
     }
 
 

@@ -64,49 +64,58 @@ class Axis:
 
     def __post_init__(self):
         """Validate: a known key, non-empty distinct values."""
-        _check_key(self.key, f"--vary {self.key}")
+        _check_key(self.key, f"--grid {self.key}")
         values = tuple(str(v).strip() for v in self.values)
         if not values or not all(values):
             raise InvalidParameter(
-                f"--vary {self.key}: give at least one non-empty value"
+                f"--grid {self.key}: give at least one non-empty value"
             )
         if len(set(values)) != len(values):
             raise InvalidParameter(
-                f"--vary {self.key}: repeated value in {';'.join(values)}"
+                f"--grid {self.key}: repeated value in {';'.join(values)}"
             )
         object.__setattr__(self, "values", values)
 
 
 def _grid_values(text: str, key: str) -> tuple[str, ...]:
-    """``V1;V2;...``, ``lin:START:STOP:N`` or ``log:START:STOP:N`` as texts."""
-    head, _, rest = text.partition(":")
-    if head in ("lin", "log") and rest.count(":") == 2:
-        a, b, n = rest.split(":")
+    """``V1,V2,...``, ``V1;V2;...`` (vector values), ``LO:HI:N``, ``log:LO:HI:N``."""
+    log = text.startswith("log:")
+    fields = text[4:].split(":") if log else text.split(":")
+    if len(fields) == 3 and (log or _numbers(fields)):
         try:
-            start, stop, count = float(a), float(b), int(n)
+            start, stop, count = float(fields[0]), float(fields[1]), int(fields[2])
         except ValueError:
             raise InvalidParameter(
-                f"--vary {key}={text}: expected {head}:START:STOP:N (numbers, N an "
-                "integer >= 1)"
+                f"--grid {key}={text}: expected {'log:' if log else ''}LO:HI:N "
+                "(numbers, N an integer >= 1)"
             ) from None
         ok = math.isfinite(start) and math.isfinite(stop) and count >= 1
-        if head == "log":
+        if log:
             ok = ok and start > 0 and stop > 0
         if not ok:
             raise InvalidParameter(
-                f"--vary {key}={text}: {head} needs finite "
-                f"{'positive ' if head == 'log' else ''}bounds and N >= 1"
+                f"--grid {key}={text}: needs finite "
+                f"{'positive ' if log else ''}bounds and N >= 1"
             )
-        if head == "lin":
-            points = np.linspace(start, stop, count)
-        else:
+        if log:
             points = np.geomspace(start, stop, count)
+        else:
+            points = np.linspace(start, stop, count)
         return tuple(f"{x:.12g}" for x in points)
-    return tuple(v.strip() for v in text.split(";"))
+    separator = ";" if ";" in text else ","
+    return tuple(v.strip() for v in text.split(separator))
+
+
+def _numbers(fields: Sequence[str]) -> bool:
+    try:
+        [float(f) for f in fields]
+    except ValueError:
+        return False
+    return True
 
 
 def parse_axis(text: str) -> Axis:
-    """An axis from ``KEY=V1;V2;...`` or ``KEY=lin|log:START:STOP:N``.
+    """An axis from ``KEY=V1,V2,...``, ``KEY=V1;V2`` or ``KEY=LO:HI:N``.
 
     Raises:
         InvalidParameter: one line naming the option and the expected form.
@@ -115,7 +124,7 @@ def parse_axis(text: str) -> Axis:
     key = key.strip()
     if not sep or not values.strip():
         raise InvalidParameter(
-            f"--vary expects KEY=V1;V2;... or KEY=lin:START:STOP:N, got '{text}'"
+            f"--grid expects KEY=V1,V2,... or KEY=LO:HI:N, got '{text}'"
         )
     return Axis(key, _grid_values(values.strip(), key))
 
@@ -173,7 +182,7 @@ class SweepSpec:
         axes = tuple(self.axes)
         keys = [a.key for a in axes]
         if len(set(keys)) != len(keys):
-            raise InvalidParameter(f"--vary: key given twice in {', '.join(keys)}")
+            raise InvalidParameter(f"--grid: key given twice in {', '.join(keys)}")
         fixed = tuple(str(a).strip() for a in self.fixed)
         for assignment in fixed:
             key, sep, value = assignment.partition("=")
@@ -182,7 +191,7 @@ class SweepSpec:
             _check_key(key.strip(), f"--set {assignment}")
             if key.strip() in keys:
                 raise InvalidParameter(
-                    f"--set {assignment}: {key.strip()} is also varied (--vary)"
+                    f"--set {assignment}: {key.strip()} is also varied (--grid)"
                 )
         if not self.robot or not str(self.robot).strip():
             raise InvalidParameter("--robot: give a robot name or URDF path")
@@ -267,7 +276,7 @@ def scenario_of(spec: SweepSpec, base: Scenario, run: RunSpec) -> Scenario:
 def spec_from_document(document: dict, where: str = "spec") -> dict[str, object]:
     """Keyword arguments of :class:`SweepSpec` from a JSON spec document.
 
-    The document holds ``controllers`` (list), ``vary`` (object: key -> list
+    The document holds ``controllers`` (list), ``grid`` (object: key -> list
     of values, numbers or text, or one ``lin:...``/``log:...`` text),
     ``set`` (list of ``KEY=VALUE``), and optionally ``robot``, ``ee_frame``,
     ``lock`` and ``package_dirs``.
@@ -275,7 +284,7 @@ def spec_from_document(document: dict, where: str = "spec") -> dict[str, object]
     Raises:
         InvalidParameter: an unknown field or a value of the wrong type.
     """
-    known = {"controllers", "vary", "set", "robot", "ee_frame", "lock", "package_dirs"}
+    known = {"controllers", "grid", "set", "robot", "ee_frame", "lock", "package_dirs"}
     if not isinstance(document, dict):
         raise InvalidParameter(f"{where}: expected a JSON object")
     unknown = sorted(set(document) - known)
@@ -295,16 +304,16 @@ def spec_from_document(document: dict, where: str = "spec") -> dict[str, object]
         kwargs["controllers"] = texts(document["controllers"], "controllers")
     if "set" in document:
         kwargs["fixed"] = texts(document["set"], "set")
-    if "vary" in document:
-        vary = document["vary"]
-        if not isinstance(vary, dict):
-            raise InvalidParameter(f"{where}: vary must be an object key -> values")
+    if "grid" in document:
+        grid = document["grid"]
+        if not isinstance(grid, dict):
+            raise InvalidParameter(f"{where}: grid must be an object key -> values")
         axes = []
-        for key, values in vary.items():
+        for key, values in grid.items():
             if isinstance(values, str):
                 axes.append(Axis(key, _grid_values(values, key)))
             else:
-                axes.append(Axis(key, texts(values, f"vary.{key}")))
+                axes.append(Axis(key, texts(values, f"grid.{key}")))
         kwargs["axes"] = tuple(axes)
     for name in ("robot", "ee_frame"):
         if name in document:

@@ -102,7 +102,7 @@ class TuningSpec:
     def __post_init__(self):
         """Validate: one controller, tunable keys, positive sizes."""
         if len(self.sweep.controllers) != 1 or self.sweep.axes:
-            raise InvalidParameter("tuning takes one controller and no --vary axes")
+            raise InvalidParameter("tuning takes one controller and no --grid axes")
         name = controller_class(self.controller).name
         tunable = {
             f"{name}.{f.name}"
