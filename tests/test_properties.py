@@ -99,9 +99,12 @@ def test_mismatched_plant_is_the_heavier_arm():
     )
     experiment = prepare(scenario)
     q = np.array([0.7, -0.5])
-    held = dataclasses.replace(
-        experiment, reference=hold(q, 3.0), q0=q, v0=np.zeros(2)
+    still = hold(q, 3.0)
+    tip = experiment.model.frame_position(q, "end_effector")
+    still = dataclasses.replace(
+        still, frame="end_effector", position=np.tile(tip, (len(still.t), 1))
     )
+    held = dataclasses.replace(experiment, reference=still, q0=q, v0=np.zeros(2))
     result = run(held, make_controller(held, "ct")).result
     tau_end, q_end = result.tau[-1], result.q[-1]
     heavier = experiment.plant.plant.gravity(q_end)

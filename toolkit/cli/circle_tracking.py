@@ -29,10 +29,9 @@ from .parsing import apply_overrides, valid_keys, with_condition_options
 from .terminal import (
     Interrupted,
     ProgressBar,
-    Terminated,
     fail,
     fix_negative_values,
-    on_sigterm,
+    run_program,
 )
 
 EPILOG = """\
@@ -327,12 +326,7 @@ def _show(experiment: Experiment, runs: dict[str, Run], args) -> int:
 
 def entry_point() -> None:
     """Console-script entry: SIGTERM and Ctrl+C end the program cleanly."""
-    on_sigterm()
-    try:
-        sys.exit(main())
-    except KeyboardInterrupt as stop:
-        print("interrupted before the simulation", file=sys.stderr)
-        sys.exit(143 if isinstance(stop, Terminated) else 130)
+    run_program(main, "before the simulation")
 
 
 if __name__ == "__main__":

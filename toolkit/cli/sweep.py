@@ -24,7 +24,7 @@ from ..sweep.execution import dask_client, execute
 from ..sweep.results import ResultStore, columns
 from ..sweep.spec import SweepSpec, parse_axis, spec_from_document
 from .parsing import valid_keys
-from .terminal import ProgressBar, Terminated, fail, fix_negative_values, on_sigterm
+from .terminal import ProgressBar, Terminated, fail, fix_negative_values, run_program
 
 EPILOG = """\
 examples:
@@ -331,12 +331,7 @@ def _summary(
 
 def entry_point() -> None:
     """Console-script entry: SIGTERM and Ctrl+C end the program cleanly."""
-    on_sigterm()
-    try:
-        sys.exit(main())
-    except KeyboardInterrupt as stop:
-        print("interrupted before the sweep started", file=sys.stderr)
-        sys.exit(143 if isinstance(stop, Terminated) else 130)
+    run_program(main, "before the sweep started")
 
 
 if __name__ == "__main__":

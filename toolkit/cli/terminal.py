@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from types import TracebackType
 
 from ..exceptions import ToolkitError
@@ -43,6 +43,25 @@ class Interrupted(Exception):
     def exit_code(self) -> int:
         """143 after SIGTERM, 130 after Ctrl+C."""
         return 143 if isinstance(self.__context__, Terminated) else 130
+
+
+def run_program(main: Callable[[], int], stage: str = "") -> None:
+    """Run a command-line ``main`` and exit with its status.
+
+    SIGTERM ends it like Ctrl+C (:func:`on_sigterm`); an interruption that
+    ``main`` did not handle itself prints one line and exits 130 (Ctrl+C) or
+    143 (SIGTERM).
+
+    Args:
+        main: The program; returns its exit status.
+        stage: What was interrupted, for the message (e.g. "before the run").
+    """
+    on_sigterm()
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt as stop:
+        print(f"interrupted {stage}".rstrip(), file=sys.stderr)
+        sys.exit(143 if isinstance(stop, Terminated) else 130)
 
 
 def fix_negative_values(

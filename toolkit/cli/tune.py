@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from collections.abc import Sequence
 
@@ -16,7 +15,7 @@ from ..exceptions import ToolkitError
 from ..outputs import check_output_file, write_text
 from ..sweep.spec import SweepSpec
 from ..sweep.tuning import TuningSpec, parse_bound, tune
-from .terminal import Terminated, fail, fix_negative_values, on_sigterm
+from .terminal import fail, fix_negative_values, run_program
 
 EPILOG = """\
 examples:
@@ -138,12 +137,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
 
 def entry_point() -> None:
     """Console-script entry: SIGTERM and Ctrl+C end the program cleanly."""
-    on_sigterm()
-    try:
-        sys.exit(main())
-    except KeyboardInterrupt as stop:
-        print("interrupted", file=sys.stderr)
-        sys.exit(143 if isinstance(stop, Terminated) else 130)
+    run_program(main, "")
 
 
 if __name__ == "__main__":

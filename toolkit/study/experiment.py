@@ -23,7 +23,7 @@ from ..control.robust_ppsmc import (
 from ..exceptions import InvalidParameter, UnreachableTarget
 from ..robot.model import PinocchioModel, RobotModel
 from ..robot.source import PLANAR_2DOF, load_robot
-from ..sim.conditions import PlantConditions, plant_conditions
+from ..sim.conditions import Conditions, PlantConditions, plant_conditions
 from ..sim.disturbances import PaperDisturbance, Sum, paper_scale
 from ..sim.simulation import (
     Progress,
@@ -150,13 +150,28 @@ def prepare(scenario: Scenario, runs: int = 1) -> Experiment:
     )
     reference = desired_trajectory(model, scenario)
     q0, v0 = initial_state(model, scenario, reference)
+    plant = plant_for(model, scenario, q0)
+    return Experiment(scenario, model, reference, q0, v0, plant)
+
+
+def plant_for(
+    model: PinocchioModel,
+    scenario: Scenario,
+    q0: np.ndarray,
+    conditions: Conditions | None = None,
+) -> PlantConditions:
+    """The plant of a run: the scenario's conditions (or ``conditions``) on ``model``.
+
+    The ``paper`` disturbance is scaled per joint for an arm other than the
+    paper's (by diag M(q0), see :class:`~toolkit.sim.PaperDisturbance`).
+    """
+    conditions = scenario.conditions if conditions is None else conditions
     scale = None
     if scenario.robot.name != PLANAR_2DOF and _uses_paper_disturbance(
-        scenario.conditions.disturbance
+        conditions.disturbance
     ):
         scale = _paper_scale(model, q0)
-    plant = plant_conditions(model, scenario.conditions, scenario.robot.frame, scale)
-    return Experiment(scenario, model, reference, q0, v0, plant)
+    return plant_conditions(model, conditions, scenario.robot.frame, scale)
 
 
 def make_controller(experiment: Experiment, name: str) -> Controller:

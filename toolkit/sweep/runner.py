@@ -14,45 +14,28 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from collections.abc import Hashable
-from typing import Any
 
 import numpy as np
 
 from ..control.controller import Controller
 from ..control.registry import controller_class
-from ..robot.source import PLANAR_2DOF, load_robot
 from ..sim.batch import BatchRun, simulate_batch
-from ..sim.conditions import Conditions, PlantConditions, plant_conditions
-from ..sim.disturbances import PaperDisturbance, Sum, paper_scale
+from ..sim.conditions import Conditions, PlantConditions
 from ..sim.simulation import SimulationResult
-from ..study.experiment import Experiment, Run, make_controller, prepare, run
+from ..study.experiment import Experiment, Run, make_controller, plant_for, prepare, run
 from ..study.metrics import evaluate
-from ..study.scenario import Scenario, paper_scenario
+from ..study.scenario import Scenario
 from ..values import values_equal
 from .chunks import Chunk, reference_key, shared_fields
 from .results import failed_row, run_row
 from .spec import RunSpec, scenario_of
 
 
-def _uses_paper(spec: Any) -> bool:
-    if isinstance(spec, PaperDisturbance):
-        return True
-    return isinstance(spec, Sum) and any(_uses_paper(p) for p in spec.parts)
-
-
 def _plant(experiment: Experiment, conditions: Conditions) -> PlantConditions:
     """The run's plant conditions on the shared model (as :func:`prepare` does)."""
     if values_equal(conditions, experiment.scenario.conditions):
         return experiment.plant
-    scenario = experiment.scenario
-    scale = None
-    if scenario.robot.name != PLANAR_2DOF and _uses_paper(conditions.disturbance):
-        paper = paper_scenario()
-        paper_model = load_robot(paper.robot)
-        paper_diag = np.diag(paper_model.mass_matrix(np.array(paper.start.q0)))
-        model_diag = np.diag(experiment.model.mass_matrix(experiment.q0))
-        scale = paper_scale(model_diag, paper_diag)
-    return plant_conditions(experiment.model, conditions, scenario.robot.frame, scale)
+    return plant_for(experiment.model, experiment.scenario, experiment.q0, conditions)
 
 
 @dataclasses.dataclass
