@@ -85,13 +85,17 @@ CASES = [
     ("html-onto-dir", lambda p: ["--html", str(p)], ["--html", "is a folder"]),
     ("lock-unknown", lambda p: ["--lock", "nothere"], ["nothere"]),
     ("lock-to-1-dof", lambda p: ["--lock", "joint2"], ["at least 2 moving joints"]),
-    ("floating-base", lambda p: ["--robot", urdf(p, FLOATING)], ["floating", "--lock"]),
+    (
+        "floating-base",
+        lambda p: ["--robot", urdf(p, FLOATING)],
+        ["floating", "(use --lock base)"],
+    ),
     ("negative-mass", lambda p: ["--robot", urdf(p, NEGATIVE_MASS)], ["mass", "-1"]),
     ("urdf-dir", lambda p: ["--robot", str(_dir(p, "arm.urdf"))], ["directory"]),
     ("urdf-devnull", lambda p: ["--robot", "/dev/null"], ["not a regular file"]),
     ("urdf-not-robot", lambda p: ["--robot", urdf(p, "<foo/>")], ["<foo>"]),
     ("urdf-loop", lambda p: ["--robot", urdf(p, LOOP)], ["no leaf link"]),
-    ("ur3-alias", lambda p: ["--robot", "ur3"], ["ur5"]),
+    ("ur3-alias", lambda p: ["--robot", "ur3"], ["ur5", "(use --robot ur5)"]),
     ("q0-nan", lambda p: ["--set", "scenario.q0=nan,0"], ["scenario.q0"]),
     ("posture-nan", lambda p: ["--set", "scenario.posture=nan,nan"], ["posture"]),
     ("v0-nan", lambda p: ["--set", "scenario.v0=nan,0"], ["scenario.v0"]),
@@ -117,7 +121,11 @@ CASES = [
     ("gain-length", lambda p: ["--ctrl", "smc", "--set", "smc.k2=1,2,3"], ["k2"]),
     ("unknown-key", lambda p: ["--set", "smc.nope=1"], ["unknown --set key"]),
     ("psi0-small", lambda p: ["--set", "ppsmc.psi0=0.01"], ["psi0 above"]),
-    ("viewer-host-bad", lambda p: ["--viewer-host", "not.a.host"], ["not.a.host"]),
+    (
+        "viewer-host-bad",
+        lambda p: ["--viewer-host", "not.a.host"],
+        ["not.a.host", "(use --viewer-host 127.0.0.1)"],
+    ),
     ("viewer-host-remote", lambda p: ["--viewer-host", "8.8.8.8"], ["8.8.8.8"]),
     ("playback-zero", lambda p: ["--playback-speed", "0"], ["--playback-speed"]),
     (
@@ -234,3 +242,39 @@ def test_errors_survive_pickling():
     ):
         again = pickle.loads(pickle.dumps(err))
         assert type(again) is type(err) and str(again) == str(err)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig, code", [("SIGTERM", 143), ("SIGINT", 130)])
+def test_signal_during_simulation(tmp_path, sig, code):
+    """Ctrl+C or SIGTERM during a run: one line saying where it stopped, exit
+    130/143, no traceback and no output file."""
+    import signal
+
+    out = tmp_path / "run.json"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            str(SCRIPT),
+            "--ctrl",
+            "all",
+            "--no-viewer",
+            "--duration",
+            "300",
+            "--json",
+            str(out),
+        ],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    # The 300 s reference (IK) takes several seconds; then the runs start.
+    time.sleep(12)
+    proc.send_signal(getattr(signal, sig))
+    _, stderr = proc.communicate(timeout=60)
+    lines = stderr.strip().splitlines()
+    assert proc.returncode == code, stderr
+    assert len(lines) == 1 and "Traceback" not in stderr
+    assert lines[0].startswith("interrupted")
+    assert not out.exists() and list(tmp_path.iterdir()) == []

@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from toolkit.control import CONTROLLERS as REGISTRY
 from toolkit.control import FTSMC, PPSMC, SMC, FTSMCGains, PPSMCGains, SMCGains
 from toolkit.control.sliding_surfaces import fast_terminal_reaching_time
 from toolkit.exceptions import (
@@ -16,8 +17,9 @@ from toolkit.sim.simulation import simulate
 from conftest import hold
 from pendulum import Pendulum
 
-CONTROLLERS = [(SMC, SMCGains), (FTSMC, FTSMCGains), (PPSMC, PPSMCGains)]
-IDS = ["smc", "ftsmc", "ppsmc"]
+#: The contract suite runs over every controller of the registry.
+CONTROLLERS = [(cls, cls.gains_type) for cls in REGISTRY.values()]
+IDS = list(REGISTRY)
 
 
 @pytest.fixture(params=CONTROLLERS, ids=IDS)
@@ -174,10 +176,16 @@ class TestPPSMCInitialBound:
         )
 
     def test_inside_bound(self, model):
-        """The paper's initial error is inside the paper's bound."""
-        PPSMC(model, PPSMCGains()).check_initial_state(
-            np.array([-0.182, 0.124]), np.zeros(2)
-        )
+        """The paper's initial error is inside the paper's bound (0.24 rad), by
+        a margin: the check passes, and fails once ψ0 shrinks below |e|/δ."""
+        e0 = np.array([-0.182, 0.124])
+        ctrl = PPSMC(model, PPSMCGains())
+        assert ctrl.check_initial_state(e0, np.zeros(2)) is None
+        assert np.all(np.abs(e0) < 0.8 * 0.3)
+        with pytest.raises(InitialConditionError):
+            PPSMC(model, PPSMCGains(psi0=0.182 / 0.8 - 1e-6)).check_initial_state(
+                e0, np.zeros(2)
+            )
 
 
 class TestClosedLoop:

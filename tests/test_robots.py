@@ -179,8 +179,9 @@ class TestUserURDF:
             chain_tip(path)
         assert str(info.value) == (
             "the kinematic tree of branch.urdf branches (leaves: end_effector, "
-            "camera); choose the tracked frame with --ee-frame"
+            "camera); name the tracked frame"
         )
+        assert info.value.fix == ("frame", "end_effector")
         assert resolve_robot(str(path), frame="link3").frame == "link3"
 
     def test_massless_moving_link(self, tmp_path):
@@ -192,8 +193,9 @@ class TestUserURDF:
             PinocchioModel.from_urdf(path)
         assert str(info.value) == (
             "joint 'joint3' of massless.urdf moves no mass (no <inertial> on its "
-            "link or beyond); add inertial data or lock it with --lock joint3"
+            "link or beyond); add inertial data or lock joint 'joint3'"
         )
+        assert info.value.fix == ("lock", "joint3")
 
     def test_unknown_lock(self, tmp_path):
         """Locking a joint that does not exist lists the joints."""
@@ -265,8 +267,10 @@ class TestErrors:
             PinocchioModel.from_urdf(path)
         assert str(info.value) == (
             "joint 'float' of floating.urdf is a floating base joint: the "
-            "controllers need a fixed-base arm; fix the base with --lock float"
+            "controllers need a fixed-base arm; fix the base by locking joint "
+            "'float'"
         )
+        assert info.value.fix == ("lock", "float")
 
     def test_unknown_frame(self):
         """An unknown frame lists the frames that exist."""

@@ -106,7 +106,8 @@ class TestCheckHost:
             check_host(host)
         assert time.monotonic() - start < 1.0
         message = str(caught.value)
-        assert host in message and words in message and "--viewer-host" in message
+        assert host in message and words in message and "127.0.0.1" in message
+        assert caught.value.fix == ("host", "127.0.0.1")
         assert "\n" not in message
 
 

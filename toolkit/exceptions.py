@@ -4,7 +4,17 @@ from __future__ import annotations
 
 
 class ToolkitError(Exception):
-    """Base class of every error the toolkit raises on purpose."""
+    """Base class of every error the toolkit raises on purpose.
+
+    Attributes:
+        fix: (parameter, value) that would fix it, or None; a program adds its
+            own spelling of the parameter (the CLI: ``--lock base``).
+    """
+
+    def __init__(self, *args: object, fix: tuple[str, str] | None = None):
+        """Store the message and the fix."""
+        super().__init__(*args)
+        self.fix = fix
 
 
 class InvalidParameter(ToolkitError, ValueError):

@@ -9,10 +9,26 @@ from types import TracebackType
 
 from ..exceptions import ToolkitError
 
+#: How the command lines spell the parameters an error's ``fix`` names.
+FLAGS = {
+    "lock": "--lock",
+    "frame": "--ee-frame",
+    "robot": "--robot",
+    "host": "--viewer-host",
+    "package_dirs": "--package-dir",
+}
+
 
 def fail(err: ToolkitError) -> int:
-    """Print ``error: <one line>`` on stderr and return exit status 2."""
+    """Print ``error: <one line>`` on stderr and return exit status 2.
+
+    An error that names its fix gets the option that applies it, e.g.
+    ``(use --lock base)``.
+    """
     text = " ".join(str(err).split())
+    fix = getattr(err, "fix", None)
+    if fix is not None and fix[0] in FLAGS:
+        text += f" (use {FLAGS[fix[0]]} {fix[1]})"
     print(f"error: {text}", file=sys.stderr)
     return 2
 

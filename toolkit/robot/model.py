@@ -192,8 +192,9 @@ class PinocchioModel:
                 raise URDFLoadError(
                     f"joint '{name}' of {path.name} is a "
                     f"{'floating' if 'Free' in kind else 'planar'} base joint: "
-                    f"the controllers need a fixed-base arm; fix the base with "
-                    f"--lock {name}"
+                    f"the controllers need a fixed-base arm; fix the base by "
+                    f"locking joint '{name}'",
+                    fix=("lock", name),
                 )
         instance = cls(model, path, package_dirs or (), full, tuple(lock))
         instance._check_dynamics()
@@ -224,7 +225,8 @@ class PinocchioModel:
                 raise URDFLoadError(
                     f"joint '{name}' of {source} moves no mass (no "
                     "<inertial> on its link or beyond); add inertial data or lock "
-                    f"it with --lock {name}"
+                    f"joint '{name}'",
+                    fix=("lock", name),
                 )
         mass_matrix = self.mass_matrix(self.neutral())
         eig = np.linalg.eigvalsh(mass_matrix)

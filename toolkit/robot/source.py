@@ -171,7 +171,8 @@ def chain_tip(path: Path) -> str:
     if len(leaves) != 1:
         raise URDFLoadError(
             f"the kinematic tree of {path.name} branches (leaves: "
-            f"{', '.join(leaves)}); choose the tracked frame with --ee-frame"
+            f"{', '.join(leaves)}); name the tracked frame",
+            fix=("frame", leaves[0]),
         )
     return leaves[0]
 
@@ -217,7 +218,8 @@ def resolve_robot(
     if robot in aliases:
         raise URDFLoadError(
             f"example-robot-data's '{robot}' loads the URDF of '{aliases[robot]}'; "
-            f"use --robot {aliases[robot]} (or another arm)"
+            f"use '{aliases[robot]}' (or another arm)",
+            fix=("robot", aliases[robot]),
         )
     known = example_robot_names()
     if robot not in known:

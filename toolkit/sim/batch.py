@@ -67,6 +67,21 @@ class BatchRun:
     conditions: PlantConditions | None = field(default=None)
 
 
+@dataclass(frozen=True, eq=False)
+class _StackedSinusoid:
+    """B sinusoids evaluated at once; fields (B, nv), the Sinusoid formula."""
+
+    amplitude: np.ndarray
+    frequency: np.ndarray
+    offset: np.ndarray
+    phase: np.ndarray
+
+    def __call__(self, t: float) -> np.ndarray:
+        """Disturbance torques of every run at time t [s], shape (B, nv)."""
+        angle = 2.0 * math.pi * self.frequency * t + self.phase
+        return self.offset + self.amplitude * np.sin(angle)
+
+
 def _stacked_disturbance(
     parts: Sequence[Disturbance | None], nv: int
 ) -> Callable[[float], np.ndarray] | None:
@@ -86,10 +101,8 @@ def _stacked_disturbance(
                 ]
             )
 
-        sinusoid = Sinusoid.__new__(Sinusoid)  # fields (B, nv), validated per run
-        for name in ("amplitude", "frequency", "offset", "phase"):
-            object.__setattr__(sinusoid, name, field_of(name))
-        return sinusoid
+        names = ("amplitude", "frequency", "offset", "phase")
+        return _StackedSinusoid(*(field_of(name) for name in names))
     zeros = np.zeros(nv)
     return lambda t: np.stack([zeros if d is None else d(t) for d in parts])
 

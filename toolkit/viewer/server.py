@@ -55,7 +55,8 @@ def _resolve(host: str) -> list[str]:
         reason = failure[0] if failure else "no answer in time"
         raise ViewerError(
             f"viewer host '{host}' does not resolve ({reason}); "
-            "use --viewer-host 127.0.0.1 (the default) or an address of this machine"
+            "use 127.0.0.1 (the default) or an address of this machine",
+            fix=("host", LOOPBACK),
         )
     return found[0]
 
@@ -89,8 +90,9 @@ def check_host(host: str) -> None:
         if not _is_local(address):
             raise ViewerError(
                 f"viewer host '{host}' ({address}) is not an address of this "
-                "machine; use --viewer-host 127.0.0.1 (the default) and an SSH "
-                "tunnel, or one of this machine's addresses"
+                "machine; use 127.0.0.1 (the default) and an SSH tunnel, or one of "
+                "this machine's addresses",
+                fix=("host", LOOPBACK),
             )
 
 
