@@ -402,3 +402,30 @@ def test_guard_choice(model, reference, short, start):
         np.testing.assert_allclose(
             late_error(runs[eps]), late_error(runs[1e-6]), rtol=0.03
         )
+
+
+def test_layer_loop_gain_warns():
+    """RobustPPSMC's sampled loop gain Ts (1 + c Ts/2)(k5 + (k6 + η r∞)/φ) is
+    1.33 at the default φ = 10 and crosses 2 at φ = 6.61: a thinner layer
+    warns (DiscreteTimeWarning) when the controller is made, a thicker one
+    does not."""
+    import warnings
+
+    from toolkit.control.robust_ppsmc import DiscreteTimeWarning, layer_loop_gain
+    from toolkit.study import make_controller, paper_scenario, prepare
+    from toolkit.task import Timing
+
+    assert layer_loop_gain(RobustPPSMCGains(), 1e-3) == pytest.approx(1.3251)
+    assert layer_loop_gain(RobustPPSMCGains(phi=6.62), 1e-3) < 2.0
+    assert layer_loop_gain(RobustPPSMCGains(phi=6.60), 1e-3) > 2.0
+    assert layer_loop_gain(RobustPPSMCGains(switching="sign"), 1e-3) == np.inf
+    for phi, warns in ((6.0, True), (10.0, False)):
+        scenario = dataclasses.replace(
+            paper_scenario(), gains={"rppsmc": RobustPPSMCGains(phi=phi)}
+        )
+        experiment = prepare(dataclasses.replace(scenario, timing=Timing(0.1)))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            make_controller(experiment, "rppsmc")
+        found = [w for w in caught if issubclass(w.category, DiscreteTimeWarning)]
+        assert bool(found) == warns, phi

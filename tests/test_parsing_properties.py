@@ -106,3 +106,16 @@ def test_paper_plus_paper_is_twice_paper():
     one = resolve_disturbance(parse_disturbance("paper"), 2)
     two = resolve_disturbance(parse_disturbance("paper+paper"), 2)
     assert (two(0.3) == 2 * one(0.3)).all()
+
+
+@settings(max_examples=60, deadline=None)
+@given(text=st.text(alphabet="joint12,_ xyz", max_size=20))
+def test_lock_lists(text):
+    """Any --lock text gives a loadable robot or one ToolkitError line."""
+    from toolkit.study import prepare, robot_scenario
+
+    lock = tuple(filter(None, text.split(",")))
+    try:
+        prepare(robot_scenario("planar_2dof", lock=lock))
+    except ToolkitError as err:
+        _one_line(err)

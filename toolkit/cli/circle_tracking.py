@@ -17,6 +17,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..control.controller import Controller
 from ..control.registry import ALIASES, CONTROLLERS, PAPER_CONTROLLERS
 from ..control.robust_ppsmc import DiscreteTimeWarning
 from ..exceptions import InvalidParameter, ToolkitError
@@ -195,8 +196,10 @@ def _check_outputs(args: argparse.Namespace) -> None:
         )
 
 
-def _simulate_all(experiment: Experiment, names: Sequence[str]) -> dict[str, Run]:
-    controllers = {name: make_controller(experiment, name) for name in names}
+def _simulate_all(
+    experiment: Experiment, controllers: dict[str, Controller]
+) -> dict[str, Run]:
+    names = list(controllers)
     steps = experiment.scenario.timing.steps
     runs: dict[str, Run] = {}
     with ProgressBar(steps * len(names), "simulating") as bar:
@@ -228,7 +231,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", DiscreteTimeWarning)
-            experiment = _prepare(args, names, live)
+            experiment, controllers = _prepare(args, names, live)
         for warning in caught:
             print(f"warning: {warning.message}", file=sys.stderr)
     except ToolkitError as err:
@@ -236,14 +239,16 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     try:
         # Huge gains overflow to inf/NaN: reported as a divergence, not a warning.
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            runs = _simulate_all(experiment, names)
+            runs = _simulate_all(experiment, controllers)
     except Interrupted as stop:
         print(f"interrupted: {stop}", file=sys.stderr)
         return stop.exit_code
     return _report(args, experiment, runs, live)
 
 
-def _prepare(args: argparse.Namespace, names: list[str], live: bool) -> Experiment:
+def _prepare(
+    args: argparse.Namespace, names: list[str], live: bool
+) -> tuple[Experiment, dict[str, Controller]]:
     """Everything checked and precomputed before the first simulation step."""
     _check_outputs(args)
     if live:
@@ -252,13 +257,14 @@ def _prepare(args: argparse.Namespace, names: list[str], live: bool) -> Experime
         check_host(args.viewer_host)
     scenario = build_scenario(args)
     experiment = prepare(scenario, len(names))
+    controllers: dict[str, Controller] = {}
     for name in names:
-        make_controller(experiment, name)  # gains and start, before any run
+        controllers[name] = make_controller(experiment, name)  # checks the start
     if live or args.html:
         from ..viewer import check_visuals
 
         check_visuals(experiment.model)
-    return experiment
+    return experiment, controllers
 
 
 def _report(
