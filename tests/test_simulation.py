@@ -86,11 +86,29 @@ class TestSimulate:
         assert np.all(np.abs(res.q - res.q_d) < res.bound)
 
     def test_bad_substeps(self, model):
-        """Substeps must be a positive integer."""
+        """Substeps must be an integer from 1 to 10000."""
         q0 = np.zeros(2)
-        with pytest.raises(InvalidParameter) as info:
-            simulate(model, ConstantTorque(model, [0, 0]), hold(q0), q0, q0, substeps=0)
-        assert str(info.value) == "substeps must be a positive integer, got 0"
+        for bad in (0, 2.5, 10**20):
+            with pytest.raises(InvalidParameter) as info:
+                simulate(
+                    model, ConstantTorque(model, [0, 0]), hold(q0), q0, q0, substeps=bad
+                )
+            assert str(info.value) == (
+                f"substeps must be an integer from 1 to 10000, got {bad}"
+            )
+
+    def test_nonfinite_torque_ends_the_run(self, model):
+        """A law whose torque overflows ends the run at that instant, with no
+        non-finite torque logged (the batch says the same)."""
+        from toolkit.control import SMC, SMCGains
+
+        q0 = np.array([0.3, -0.4])
+        huge = SMC(model, SMCGains(lam=1e308, k1=1e308, k2=1e308))
+        with np.errstate(over="ignore", invalid="ignore"):
+            res = simulate(model, huge, hold(q0 + 0.1, 0.01), q0, np.zeros(2))
+        assert res.diverged and res.divergence.time == 0.0
+        assert "control torque is not finite" in str(res.divergence)
+        assert np.all(np.isfinite(res.tau))
 
     def test_initial_state_shape(self, model):
         """q0 and v0 are array-likes of shape (nq,) and (nv,)."""

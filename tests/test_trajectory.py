@@ -73,7 +73,7 @@ class TestTiming:
             ((-1.0,), "duration must be positive and finite, got -1.0"),
             ((1.0, 0.0), "dt must be positive and finite, got 0.0"),
             ((float("inf"),), "duration must be positive and finite, got inf"),
-            ((1.0, 1e-3, 0), "substeps must be a positive integer, got 0"),
+            ((1.0, 1e-3, 0), "substeps must be an integer from 1 to 10000, got 0"),
             (
                 (1.0, 0.3),
                 "duration 1.0 s is not a whole number of control periods dt = 0.3 s",

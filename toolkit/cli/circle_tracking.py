@@ -206,17 +206,12 @@ def _simulate_all(
         for name, controller in controllers.items():
             bar.describe(name, experiment.scenario.timing.dt)
             try:
-                runs[name] = run_with_progress(experiment, controller, bar)
+                runs[name] = run(experiment, controller, progress=bar.advance)
             except KeyboardInterrupt:
                 raise Interrupted(name, bar.simulated_time) from None
             if runs[name].result.diverged:
                 print(f"{name}: {runs[name].result.divergence}", file=sys.stderr)
     return runs
-
-
-def run_with_progress(experiment: Experiment, controller, bar: ProgressBar) -> Run:
-    """:func:`~toolkit.study.run` reporting progress to ``bar``."""
-    return run(experiment, controller, progress=bar.advance)
 
 
 def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
@@ -243,7 +238,10 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     except Interrupted as stop:
         print(f"interrupted: {stop}", file=sys.stderr)
         return stop.exit_code
-    return _report(args, experiment, runs, live)
+    try:
+        return _report(args, experiment, runs, live)
+    except (ToolkitError, OSError) as err:  # a failed write, after the runs
+        return fail(InvalidParameter(f"writing the outputs failed: {err}"))
 
 
 def _prepare(
@@ -284,7 +282,7 @@ def _report(
     )
     if args.json is not None:
         document = study_document(scenario, runs, experiment.q0, experiment.v0)
-        write_text(args.json, json.dumps(document, indent=2) + "\n")
+        write_text(args.json, json.dumps(document, indent=2, allow_nan=False) + "\n")
         print(f"\nwrote {args.json}")
     if args.plots is not None:
         from ..study.plotting import save_figures

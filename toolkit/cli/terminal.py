@@ -49,7 +49,7 @@ def on_sigterm() -> None:
 class Interrupted(Exception):
     """A run stopped by Ctrl+C or SIGTERM: which controller, at what time."""
 
-    def __init__(self, controller: str, time: float, terminated: bool = False):
+    def __init__(self, controller: str, time: float):
         """Store where the run stopped."""
         self.controller = controller
         self.time = time

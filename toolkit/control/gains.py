@@ -15,7 +15,6 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from ..exceptions import DimensionMismatch, InvalidGains
 from ..values import ArrayValue
@@ -70,14 +69,12 @@ def _check(kind: str, value: Any, owner: str, name: str) -> Any:
     if kind == "fraction":
         return _array(value, owner, name, "in (0, 1)", lambda x: (x > 0) & (x < 1))
     if kind == "odd":
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, (int, float, np.integer, np.floating))
-            or not math.isfinite(value)
-            or not float(value).is_integer()
-            or value <= 0
-            or int(value) % 2 == 0
-        ):
+        whole = isinstance(value, (int, np.integer)) or (
+            isinstance(value, (float, np.floating))
+            and math.isfinite(value)
+            and float(value).is_integer()
+        )
+        if isinstance(value, bool) or not whole or value <= 0 or int(value) % 2 == 0:
             raise InvalidGains(
                 f"{owner}.{name} must be a positive odd integer, got {value}"
             )
@@ -150,8 +147,3 @@ class Gains(ArrayValue):
             if getattr(self, f.name) != getattr(other, f.name):
                 return f.name
         return None
-
-
-def as_vector(value: npt.ArrayLike) -> np.ndarray:
-    """Read-only float view of a gain, shape (k,) (for reports and checks)."""
-    return np.asarray(value, dtype=float).reshape(-1)

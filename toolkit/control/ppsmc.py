@@ -67,6 +67,11 @@ class PPSMCGains(Gains):
             )
 
 
+#: Longest grid :meth:`PPSMC.precompute` tabulates (about 1 KB an instant);
+#: longer runs compute the terms at each step instead (about 4 µs more).
+MAX_TABLE = 200_000
+
+
 class PPSMC(Controller[PPSMCGains]):
     """Prescribed performance sliding mode controller.
 
@@ -105,9 +110,12 @@ class PPSMC(Controller[PPSMCGains]):
 
         A batch whose runs share the envelope (ψ0, ψ∞, μ, δ) gets the table
         of one run; otherwise None, and the terms are computed at each step
-        (a table of B runs would take N x B x nv x 7 floats).
+        (a table of B runs would take N x B x nv x 7 floats); None too for
+        grids longer than :data:`MAX_TABLE`.
         """
         t = np.asarray(times, dtype=float).reshape(-1) - self.t0
+        if len(t) > MAX_TABLE:
+            return None
         if self.batch_size is None:
             grid = self.envelope(t)
         else:
@@ -138,7 +146,9 @@ class PPSMC(Controller[PPSMCGains]):
         if bad.size:
             where = tuple(int(x) for x in bad[0])
             run = f"run {where[0]}: " if e0.ndim == 2 else ""
-            need = float(np.max(np.abs(e0) / self._delta))
+            rows = e0[where[0]] if e0.ndim == 2 else e0
+            delta = self._delta[where[0]] if self._delta.ndim == 2 else self._delta
+            need = float(np.max(np.abs(rows) / delta))
             raise InitialConditionError(
                 f"{run}PPSMC initial error of joint q{where[-1] + 1} is "
                 f"{e0[where]:+.4f} rad, outside the bound ±delta*psi0 = "
@@ -163,7 +173,7 @@ class PPSMC(Controller[PPSMCGains]):
         env = self.envelope(t) if terms is None else terms
         nu = e * env.inv_psi
         gap = self._delta_sq - nu * nu  # δ² - ν², > 0 inside the bound
-        if self.batch_size is None and not min(gap.tolist()) > 0.0:  # NaN too
+        if self.batch_size is None and not all(x > 0.0 for x in gap.tolist()):
             i = int(np.argmin(np.where(np.isnan(gap), -np.inf, gap)))
             raise BoundViolation(t, i, float(e[i]), float(env.bound[i]))
         th1 = de - e * env.rate

@@ -36,6 +36,7 @@ from .conditions import PlantConditions
 from .disturbances import Disturbance, Sinusoid
 from .integrators import vector_space_rk4
 from .plant import Friction
+from .plants import check_substeps
 from .simulation import (
     MAX_SPEED,
     PROGRESS_STRIDE,
@@ -43,6 +44,9 @@ from .simulation import (
     SimulationResult,
     check_log_size,
     log_bytes,
+    nonfinite_torque,
+    state_vector,
+    too_fast,
     torque_limits,
 )
 
@@ -186,8 +190,7 @@ def simulate_batch(
     """
     if not runs:
         raise InvalidParameter("simulate_batch needs at least one run")
-    if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
-        raise InvalidParameter(f"substeps must be a positive integer, got {substeps}")
+    substeps = check_substeps(substeps)
     first = runs[0].reference
     t = np.asarray(first.t, dtype=float)
     if len(t) < 2:
@@ -214,8 +217,8 @@ def simulate_batch(
         return np.stack(arrays, axis=1)
 
     qd, vd, ad = stack("q", nq), stack("v", nv), stack("a", nv)
-    q = np.array([_vector(x.q0, nq, f"run {i}: q0") for i, x in enumerate(runs)])
-    v = np.array([_vector(x.v0, nv, f"run {i}: v0") for i, x in enumerate(runs)])
+    q = np.array([state_vector(x.q0, nq, f"run {i}: q0") for i, x in enumerate(runs)])
+    v = np.array([state_vector(x.v0, nv, f"run {i}: v0") for i, x in enumerate(runs)])
     conditions = [x.conditions or PlantConditions(model) for x in runs]
     limits = [torque_limits(c.torque_limit, nv) for c in conditions]
     limit = (
@@ -256,6 +259,7 @@ def simulate_batch(
     limit_sq = MAX_SPEED**2
     report = PROGRESS_STRIDE if progress is not None else count + 1
     compute = controller.compute
+    terms = controller.precompute(t) or [None] * count
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for k in range(count):
             tk = times[k]
@@ -263,14 +267,14 @@ def simulate_batch(
                 qm, vm = q + noise_q[k], v + noise_v[k]
             else:
                 qm, vm = q, v
-            tau, s, bound = compute(tk, qm, vm, qd[k], vd[k], ad[k])
+            tau, s, bound = compute(tk, qm, vm, qd[k], vd[k], ad[k], terms[k])
             if not all_alive:  # frozen runs: no torque (their law may be NaN)
                 tau = np.where(alive[:, None], tau, 0.0)
             if not math.isfinite(tau.sum()):  # one check for all runs
                 undefined = alive & ~np.isfinite(tau).all(axis=1)
                 e = qm - qd[k]
                 for row in np.flatnonzero(undefined).tolist():
-                    divergence[row] = _undefined_law(tk, e[row], bound, row)
+                    divergence[row] = _undefined_law(tk, e[row], tau[row], bound, row)
                     reached[row] = k
                 alive &= ~undefined
                 all_alive = False
@@ -297,7 +301,7 @@ def simulate_batch(
             if not np.einsum("ij,ij->", v, v) < limit_sq:  # NaN too; then per run
                 fast = alive & ~(np.einsum("ij,ij->i", v, v) < limit_sq)
                 for row in np.flatnonzero(fast).tolist():
-                    divergence[row] = _too_fast(times[k + 1], v[row])
+                    divergence[row] = too_fast(times[k + 1], v[row])
                     reached[row] = k + 1
                 alive &= ~fast
                 all_alive = False
@@ -338,31 +342,18 @@ def simulate_batch(
     return results
 
 
-def _vector(value: npt.ArrayLike, size: int, name: str) -> np.ndarray:
-    array = np.array(value, dtype=float)
-    if array.shape != (size,):
-        raise DimensionMismatch(f"{name} must have shape ({size},), got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise InvalidParameter(f"{name} must be finite, got {array.tolist()}")
-    return array
-
-
 def _undefined_law(
-    t: float, e: np.ndarray, bound: np.ndarray | None, run: int
+    t: float, e: np.ndarray, tau: np.ndarray, bound: np.ndarray | None, run: int
 ) -> SimulationDiverged:
-    """Why a run's torque is not finite: its bound left, or another cause."""
+    """Why a run's torque is not finite, as :func:`simulate` would say.
+
+    Its bound left (what the serial law raises), else a non-finite torque.
+    ``bound`` is (nv,) when the runs share an envelope, else (B, nv).
+    """
     if bound is not None:
-        ratio = np.abs(e) / bound[run]
+        row = bound if bound.ndim == 1 else bound[run]
+        ratio = np.abs(e) / row
         i = int(np.argmax(np.where(np.isnan(ratio), np.inf, ratio)))
         if not ratio[i] < 1.0:
-            return BoundViolation(t, i, float(e[i]), float(bound[run][i]))
-    return SimulationDiverged(t, 0, "the control torque is not finite")
-
-
-def _too_fast(t: float, v: np.ndarray) -> SimulationDiverged:
-    joint = int(np.argmax(np.where(np.isfinite(v), np.abs(v), np.inf)))
-    return SimulationDiverged(
-        t,
-        joint,
-        f"joint speed {v[joint]:.3g} rad/s is not finite or above {MAX_SPEED:g} rad/s",
-    )
+            return BoundViolation(t, i, float(e[i]), float(row[i]))
+    return nonfinite_torque(t, tau)

@@ -14,8 +14,9 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InvalidParameter
+from ..exceptions import DimensionMismatch
 from ..robot.model import RobotModel
+from ..task.timing import check_substeps
 from .disturbances import Disturbance
 from .integrators import Step, rk4_step, vector_space_rk4
 from .plant import Friction
@@ -65,12 +66,22 @@ class PinocchioPlant:
         friction: Friction | None = None,
     ):
         """Prepare the integrator (the state is set by :meth:`reset`)."""
-        if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
-            raise InvalidParameter(
-                f"substeps must be a positive integer, got {substeps}"
-            )
         self.model = model
-        self.substeps = int(substeps)
+        self.substeps = check_substeps(substeps)
+        nv = model.nv
+        if disturbance is not None and np.shape(disturbance(0.0)) not in ((nv,), (1,)):
+            raise DimensionMismatch(
+                f"the disturbance gives shape {np.shape(disturbance(0.0))} at t = 0; "
+                f"the plant needs ({nv},)"
+            )
+        if friction is not None:
+            for name in ("viscous", "coulomb"):
+                size = np.size(getattr(friction, name))
+                if size not in (1, nv):
+                    raise DimensionMismatch(
+                        f"Friction.{name} has {size} values for a {nv}-joint arm; "
+                        f"give 1 or {nv}"
+                    )
         self.disturbance = disturbance
         self.friction = friction
         self._q = model.neutral()

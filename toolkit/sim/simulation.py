@@ -10,6 +10,7 @@ controller does.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -109,7 +110,8 @@ class SimulationResult:
         return self.divergence is not None
 
 
-def _state(value: npt.ArrayLike, size: int, name: str) -> np.ndarray:
+def state_vector(value: npt.ArrayLike, size: int, name: str) -> np.ndarray:
+    """A finite float vector of shape (size,), or a one-line error naming it."""
     try:
         array = np.array(value, dtype=float)
     except (TypeError, ValueError):
@@ -119,6 +121,22 @@ def _state(value: npt.ArrayLike, size: int, name: str) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise InvalidParameter(f"{name} must be finite, got {array.tolist()}")
     return array
+
+
+def nonfinite_torque(t: float, tau: np.ndarray) -> SimulationDiverged:
+    """The divergence of a run whose control torque at t [s] is not finite."""
+    joint = int(np.argmin(np.isfinite(tau)))
+    return SimulationDiverged(t, joint, "the control torque is not finite")
+
+
+def too_fast(t: float, v: np.ndarray) -> SimulationDiverged:
+    """The divergence of a run whose joint speed at t [s] is too high or NaN."""
+    joint = int(np.argmax(np.where(np.isfinite(v), np.abs(v), np.inf)))
+    return SimulationDiverged(
+        t,
+        joint,
+        f"joint speed {v[joint]:.3g} rad/s is not finite or above {MAX_SPEED:g} rad/s",
+    )
 
 
 def torque_limits(limit: npt.ArrayLike | None, nv: int) -> np.ndarray | None:
@@ -212,9 +230,10 @@ def simulate(
             f"the reference must have q ({count}, {nq}), v and a ({count}, {nv}); "
             f"got {qd.shape}, {vd.shape}, {ad.shape}"
         )
-    check_log_size(log_bytes(count, nq, nv))
-    q = _state(q0, nq, "q0")
-    v = _state(v0, nv, "v0")
+    noise_bytes = 0 if noise is None else 16 * count * nv
+    check_log_size(log_bytes(count, nq, nv) + noise_bytes)
+    q = state_vector(q0, nq, "q0")
+    v = state_vector(v0, nv, "v0")
     limit = torque_limits(torque_limit, nv)
     controller.check_initial_state(controller.error(q, qd[0]), v - vd[0])
     plant.reset(q, v)
@@ -251,6 +270,8 @@ def simulate(
                     ad[k],
                     terms[k],
                 )
+            if not math.isfinite(tau.sum()):  # before saturation clips inf away
+                raise nonfinite_torque(tk, tau)
             if limit is not None:
                 tau = np.clip(tau, -limit, limit)
             q_log[k] = q
@@ -267,13 +288,7 @@ def simulate(
                 report += PROGRESS_STRIDE
             q, v = step(tk, tau, dt)
             if not v.dot(v) < limit_sq:  # also catches NaN
-                joint = int(np.argmax(np.where(np.isfinite(v), np.abs(v), np.inf)))
-                raise SimulationDiverged(
-                    times[k + 1],
-                    joint,
-                    f"joint speed {v[joint]:.3g} rad/s is not finite or above "
-                    f"{MAX_SPEED:g} rad/s",
-                )
+                raise too_fast(times[k + 1], v)
     except SimulationDiverged as err:
         divergence = err
     if progress is not None:

@@ -34,7 +34,7 @@ from ..sim.simulation import (
 )
 from ..task.inverse_kinematics import solve_position_ik, track_circle
 from ..task.reference import JointTrajectory
-from .metrics import TrackingMetrics, evaluate
+from .metrics import TrackingMetrics, evaluate, joint_error
 from .scenario import Scenario, paper_scenario
 
 
@@ -61,10 +61,30 @@ class Experiment:
 
 @dataclass
 class Run:
-    """A simulated controller and its metrics (None if it diverged)."""
+    """A simulated controller and its metrics (None if it diverged).
+
+    Attributes:
+        result: The time series.
+        metrics: The metrics, or None for a run that stopped early.
+        joint_error: q - q_d per sample [rad], shape (K, nv) (a ``difference``
+            on non-flat joints); None where not computed.
+    """
 
     result: SimulationResult
     metrics: TrackingMetrics | None
+    joint_error: np.ndarray | None = None
+
+    @property
+    def error(self) -> np.ndarray:
+        """Q - q_d per sample, shape (K, nv) (flat joints if not computed)."""
+        if self.joint_error is not None:
+            return self.joint_error
+        res = self.result
+        if res.q.shape[1] != res.v.shape[1]:
+            raise InvalidParameter(
+                "this run's joint error needs the model (q is not a vector)"
+            )
+        return res.q - res.q_d
 
 
 def check_start(model: RobotModel, scenario: Scenario) -> None:
@@ -230,4 +250,5 @@ def run(
     metrics = None
     if not result.diverged:
         metrics = evaluate(result, experiment.model, experiment.scenario.axes)
-    return Run(result, metrics)
+    error = joint_error(experiment.model, result.q, result.q_d)
+    return Run(result, metrics, error)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..exceptions import InvalidParameter
 from ..robot.model import RobotModel
 from ..sim.simulation import SimulationResult
 
@@ -108,7 +109,9 @@ def cartesian_error(
 ) -> np.ndarray:
     """Frame position error on the reported axes [m], shape (K, len(axes))."""
     if result.ee_position is None or result.ee_desired is None:
-        raise ValueError("the run logged no frame position (reference without frame)")
+        raise InvalidParameter(
+            "the run logged no frame position (its reference names no frame)"
+        )
     projection = np.array(list(axes.values()), dtype=float)
     return (result.ee_position - result.ee_desired) @ projection.T
 

@@ -243,14 +243,14 @@ def cartesian_log_figure(runs: Mapping[str, Run], scenario: Scenario):
 def joint_figure(runs: Mapping[str, Run], scenario: Scenario):
     """Figs. 7-8: joint tracking and errors, with the PPSMC bounds ±δψ(t)."""
     first = next(iter(runs.values())).result
-    nv = first.q.shape[1]
+    nv = first.v.shape[1]
     fig = _figure((13, 2.3 * nv + 0.6))
     axes = fig.subplots(nv, 3, squeeze=False, sharex="col")
     for j in range(nv):
         axes[j, 0].plot(first.t, first.q_d[:, j], "k--", lw=1, label="desired")
         for name, r in runs.items():
             res, c = r.result, COLORS.get(name)
-            e = res.q[:, j] - res.q_d[:, j]
+            e = r.error[:, j]
             axes[j, 0].plot(res.t, res.q[:, j], color=c, lw=1, label=run_label(name, r))
             mark_stop(axes[j, 0], r, c, res.q[-1, j])
             for ax in axes[j, 1:]:
@@ -397,14 +397,14 @@ def _prescribed(runs: Mapping[str, Run]) -> dict[str, Run]:
 def normalised_error_figure(runs: Mapping[str, Run], scenario: Scenario):
     """PPSMC's ν(t) = e/ψ against ±δ (linear) and |ν| against δ (log)."""
     prescribed = _prescribed(runs)
-    nv = next(iter(prescribed.values())).result.q.shape[1]
+    nv = next(iter(prescribed.values())).result.v.shape[1]
     fig = _figure((11, 2.0 * nv + 1.0))
     axes = fig.subplots(nv, 2, squeeze=False, sharex=True)
     for name, r in prescribed.items():
         res, c = r.result, COLORS.get(name)
         delta = scenario.gains_for(name).per_joint("delta", nv)
         assert res.bound is not None  # filtered above
-        nu = delta * (res.q - res.q_d) / res.bound  # ψ = bound / δ
+        nu = delta * r.error / res.bound  # ψ = bound / δ
         for j in range(nv):
             label = run_label(name, r) if j == 0 else None
             axes[j, 0].plot(res.t, nu[:, j], color=c, lw=0.8, label=label)
@@ -457,7 +457,7 @@ def sliding_curve(name: str, gains: Gains, joint: int, nv: int, e: np.ndarray):
 def phase_figure(runs: Mapping[str, Run], scenario: Scenario):
     """Phase portraits e-ė per joint and controller, with the sliding line."""
     names = list(runs)
-    nv = next(iter(runs.values())).result.q.shape[1]
+    nv = next(iter(runs.values())).result.v.shape[1]
     fig = _figure((3.3 * len(names) + 0.5, 2.5 * nv + 0.9))
     axes = fig.subplots(nv, len(names), squeeze=False)
     for col, name in enumerate(names):
@@ -474,7 +474,7 @@ def phase_figure(runs: Mapping[str, Run], scenario: Scenario):
         axes[0, col].set_title(title, fontsize=9)
         for j in range(nv):
             ax = axes[j, col]
-            e = res.q[:, j] - res.q_d[:, j]
+            e = r.error[:, j]
             de = res.v[:, j] - res.v_d[:, j]
             ax.plot(e, de, color=c, lw=0.8)
             ax.plot(e[0], de[0], "o", color=c, ms=4, label="start")

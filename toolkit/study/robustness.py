@@ -27,6 +27,7 @@ from ..control.smc import SMCGains
 from ..sim.conditions import Conditions
 from ..sim.disturbances import PaperDisturbance
 from .experiment import Run, make_controller, prepare, run
+from .metrics import cartesian_error
 from .scenario import Scenario, paper_scenario
 
 #: The study's conditions by name.
@@ -109,8 +110,10 @@ def study(
         short = dataclasses.replace(
             base, timing=dataclasses.replace(base.timing, duration=min(duration, 3.0))
         )
+        nominal = prepare(short, len(SWITCHING_VARIANTS))  # one IK for all
         for label, (name, gains) in SWITCHING_VARIANTS.items():
-            experiment = prepare(dataclasses.replace(short, gains={name: gains}))
+            scenario = dataclasses.replace(short, gains={name: gains})
+            experiment = dataclasses.replace(nominal, scenario=scenario)
             compared[label] = run(experiment, make_controller(experiment, name))
     return StudyResult(base, runs, compared)
 
@@ -127,9 +130,8 @@ def _fmt(x: float | None, spec: str = ".2e") -> str:
 def late_error(run: Run, projection: np.ndarray) -> np.ndarray:
     """Largest |error| per reported axis after :func:`late_start` [m]."""
     res = run.result
-    if res.ee_position is None or res.ee_desired is None:
-        raise ValueError("the run logged no end-effector positions")
-    err = (res.ee_position - res.ee_desired) @ projection.T
+    axes = {str(i): tuple(row) for i, row in enumerate(projection)}
+    err = cartesian_error(res, axes)
     return np.abs(err[res.t >= late_start(res.t)]).max(axis=0)
 
 

@@ -85,7 +85,7 @@ def disturbed_errors_figure(disturbed: dict[str, Run]):
         res, c = r.result, COLORS.get(name)
         top = 3 if name in _ON_TOP else 2
         for j, ax in enumerate(axes):
-            e = np.abs(res.q[:, j] - res.q_d[:, j])
+            e = np.abs(r.error[:, j])
             label = run_label(name, r) if j == 0 else None
             ax.semilogy(
                 res.t,

@@ -9,6 +9,28 @@ import numpy as np
 
 from ..exceptions import InvalidParameter
 
+#: Most RK4 steps per control period.
+MAX_SUBSTEPS = 10_000
+
+
+def check_substeps(substeps: object) -> int:
+    """Substeps as an int in [1, MAX_SUBSTEPS] (an integral float is accepted).
+
+    Raises:
+        InvalidParameter: for anything else.
+    """
+    whole = isinstance(substeps, (int, np.integer)) or (
+        isinstance(substeps, (float, np.floating))
+        and math.isfinite(substeps)
+        and float(substeps).is_integer()
+    )
+    count = int(substeps) if whole and not isinstance(substeps, bool) else 0  # type: ignore[call-overload]
+    if not 1 <= count <= MAX_SUBSTEPS:
+        raise InvalidParameter(
+            f"substeps must be an integer from 1 to {MAX_SUBSTEPS}, got {substeps}"
+        )
+    return count
+
 
 @dataclass(frozen=True)
 class Timing:
@@ -37,16 +59,7 @@ class Timing:
                 raise InvalidParameter(
                     f"{name} must be positive and finite, got {value}"
                 )
-        if (
-            isinstance(self.substeps, bool)
-            or not isinstance(self.substeps, (int, float))
-            or not float(self.substeps).is_integer()
-            or self.substeps < 1
-        ):
-            raise InvalidParameter(
-                f"substeps must be a positive integer, got {self.substeps}"
-            )
-        object.__setattr__(self, "substeps", int(self.substeps))
+        object.__setattr__(self, "substeps", check_substeps(self.substeps))
         steps = self.duration / self.dt
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
             raise InvalidParameter(

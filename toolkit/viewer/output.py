@@ -6,14 +6,13 @@ calls them does that (print :attr:`LiveViewer.url`, wait, then close).
 
 from __future__ import annotations
 
-import contextlib
 import os
-import tempfile
 from pathlib import Path
 from types import TracebackType
 from typing import Any
 
 from ..exceptions import ToolkitError
+from ..outputs import atomic_open
 from ..robot.model import PinocchioModel
 from .errors import ViewerError
 from .geometry import meshcat_geometry
@@ -58,24 +57,10 @@ def write_html(
     html = build_scene(arms, playback_speed).recorder.static_html()
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        fd, temporary = tempfile.mkstemp(
-            prefix=f".{target.name}.", suffix=".tmp", dir=target.parent
-        )
+        with atomic_open(target, "w") as file:
+            file.write(html)
     except OSError as err:
         raise ViewerError(f"cannot write {target}: {err.strerror or err}") from err
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as file:
-            file.write(html)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)  # mkstemp makes it private
-        os.replace(temporary, target)
-    except BaseException as err:
-        with contextlib.suppress(OSError):
-            os.unlink(temporary)
-        if isinstance(err, OSError):
-            raise ViewerError(f"cannot write {target}: {err.strerror or err}") from err
-        raise
     return target
 
 
