@@ -9,7 +9,7 @@ import pytest
 
 from toolkit.exceptions import InvalidParameter
 from toolkit.sweep import Axis, SweepSpec, make_chunks, parse_axis
-from toolkit.sweep.spec import spec_from_document
+from toolkit.sweep.spec import parse_sample, spec_from_document
 
 SWEEP = Path(__file__).resolve().parent.parent / "examples" / "sweep.py"
 
@@ -167,3 +167,155 @@ class TestSweepCLIInput:
         )
         assert len(proc.stderr.strip().splitlines()) == 1
         assert elapsed < 20
+
+
+class TestMonteCarlo:
+    def spec(self, seed=7, samples=5, **kwargs):
+        return SweepSpec(
+            ("smc", "ppsmc"),
+            (parse_axis("circle.radius=0.08;0.1"),),
+            distributions=(
+                parse_sample("scenario.payload=uniform:0:2"),
+                parse_sample("scenario.seed=uniform:0:9"),
+                parse_sample("smc.k2=loguniform:1:100"),
+            ),
+            samples=samples,
+            seed=seed,
+            **kwargs,
+        )
+
+    def test_n_draws_for_every_grid_point(self):
+        """Each controller's grid point gets N runs; other laws' keys are not drawn."""
+        runs = self.spec().runs()
+        assert len(runs) == self.spec().size == 2 * 2 * 5
+        smc = [r for r in runs if r.controller == "smc"]
+        ppsmc = [r for r in runs if r.controller == "ppsmc"]
+        assert [r.sample for r in smc] == [0, 1, 2, 3, 4] * 2
+        assert all(len(r.values) == 4 for r in smc)
+        assert all("smc.k2" not in dict(r.values) for r in ppsmc)
+
+    def test_reproducible_from_the_seed(self):
+        """The same spec gives the same ids and values; another seed others."""
+        a, b, c = self.spec().runs(), self.spec().runs(), self.spec(seed=8).runs()
+        assert [(r.run_id, r.values) for r in a] == [(r.run_id, r.values) for r in b]
+        assert {r.run_id for r in a}.isdisjoint(r.run_id for r in c)
+        assert len({r.run_id for r in a}) == len(a)
+
+    def test_draws_do_not_depend_on_order_or_grid(self):
+        """A key's draws are the same whatever the other keys and the grid."""
+        alone = SweepSpec(
+            ("smc",),
+            distributions=(parse_sample("scenario.payload=uniform:0:2"),),
+            samples=5,
+            seed=7,
+        )
+        payloads = [dict(r.values)["scenario.payload"] for r in alone.runs()]
+        mixed = [dict(r.values) for r in self.spec().runs()]
+        assert [m["scenario.payload"] for m in mixed[:5]] == payloads
+        assert [m["scenario.payload"] for m in mixed[5:10]] == payloads
+
+    def test_values_follow_their_distribution(self):
+        """Floats in range and round-trip exactly; integer keys drawn as integers."""
+        draws = [dict(r.values) for r in self.spec(samples=200).runs()]
+        payload = [float(d["scenario.payload"]) for d in draws]
+        assert all(0 <= p < 2 for p in payload)
+        assert all(repr(float(d["scenario.payload"])) == d["scenario.payload"]
+                   for d in draws)  # fmt: skip
+        seeds = {d["scenario.seed"] for d in draws}
+        assert seeds == {str(i) for i in range(10)}
+        k2 = [float(d["smc.k2"]) for d in draws if "smc.k2" in d]
+        assert all(1 <= k < 100 for k in k2) and min(k2) < 3 and max(k2) > 30
+
+    @pytest.mark.parametrize(
+        "text, message",
+        [
+            ("scenario.payload=uniform:1:1",
+             "--sample scenario.payload=uniform:1:1: need LO < HI, got 1:1"),
+            ("scenario.payload=normal:0:-1",
+             "--sample scenario.payload=normal:0:-1: STD must be >= 0, got -1"),
+            ("scenario.payload=loguniform:0:1",
+             "--sample scenario.payload=loguniform:0:1: loguniform needs LO > 0, "
+             "got 0"),
+            ("scenario.payload=beta:0:1",
+             "--sample scenario.payload=beta:0:1: unknown distribution 'beta'; use "
+             "KEY=uniform:LO:HI, KEY=normal:MEAN:STD, KEY=loguniform:LO:HI"),
+            ("scenario.nope=uniform:0:1",
+             "--sample scenario.nope: unknown --set key 'scenario.nope' (see "
+             "--list-keys)"),
+            ("smc.switching=uniform:0:1",
+             "--sample smc.switching: cannot be sampled (takes string values); "
+             "numeric keys only"),
+            ("scenario.payload=uniform:a:1",
+             "--sample scenario.payload=uniform:a:1: expected uniform:LO:HI "
+             "(numbers)"),
+            ("scenario.seed=uniform:0.2:0.8",
+             "--sample scenario.seed=uniform:0.2:0.8: no integer between 0.2 and "
+             "0.8"),
+        ],
+    )  # fmt: skip
+    def test_bad_distribution(self, text, message):
+        """Bad distributions and keys are refused with one exact line."""
+        with pytest.raises(InvalidParameter) as err:
+            parse_sample(text)
+        assert str(err.value) == message
+
+    def test_spec_conflicts(self):
+        """A drawn key cannot be fixed or varied; --samples needs a --sample."""
+        payload = (parse_sample("scenario.payload=uniform:0:1"),)
+        with pytest.raises(InvalidParameter, match="also fixed"):
+            SweepSpec(("smc",), fixed=("scenario.payload=1",), distributions=payload)
+        with pytest.raises(InvalidParameter, match="also varied"):
+            SweepSpec(("smc",), (parse_axis("scenario.payload=0,1"),),
+                      distributions=payload)  # fmt: skip
+        with pytest.raises(InvalidParameter, match="--samples needs at least one"):
+            SweepSpec(("smc",), samples=3)
+        with pytest.raises(InvalidParameter, match="--samples must be >= 1"):
+            SweepSpec(("smc",), distributions=payload, samples=0)
+
+    def test_document(self):
+        """A JSON spec's sample, samples and seed give the same runs."""
+        kwargs = spec_from_document(
+            {"controllers": ["smc", "ppsmc"], "grid": {"circle.radius": [0.08, 0.1]},
+             "sample": {"scenario.payload": "uniform:0:2",
+                        "scenario.seed": "uniform:0:9",
+                        "smc.k2": "loguniform:1:100"},
+             "samples": 5, "seed": 7}
+        )  # fmt: skip
+        assert [r.run_id for r in SweepSpec(**kwargs).runs()] == [
+            r.run_id for r in self.spec().runs()
+        ]
+
+    def test_cli_bad_distribution_exits_2(self, tmp_path):
+        """A bad --sample: exit 2 and one line before anything runs."""
+        proc = sweep_cli(
+            "--ctrl", "smc", "--sample", "scenario.payload=uniform:2:1",
+            "--samples", "3", "--out", tmp_path,
+        )  # fmt: skip
+        assert proc.returncode == 2
+        assert proc.stderr.strip().splitlines() == [
+            "error: --sample scenario.payload=uniform:2:1: need LO < HI, got 2:1"
+        ]
+        assert not (tmp_path / "chunks").exists()
+
+    def test_cli_monte_carlo_table_and_figures(self, tmp_path):
+        """Drawn columns, the same table twice, and the distribution figures."""
+        args = (
+            "--ctrl", "smc,ppsmc", "--duration", "0.3", "--set",
+            "scenario.noise_q=1e-4", "--sample", "scenario.payload=uniform:0:0.5",
+            "--sample", "scenario.seed=uniform:0:99", "--samples", "3", "--seed",
+            "4", "--workers", "0", "--plots", "--plot-metrics",
+            "rmse.x,peak_torque.q1",
+        )  # fmt: skip
+        first = sweep_cli(*args, "--out", tmp_path / "a")
+        second = sweep_cli(*args, "--out", tmp_path / "b")
+        assert first.returncode == second.returncode == 0, first.stderr
+        a = (tmp_path / "a" / "results.csv").read_text()
+        assert a == (tmp_path / "b" / "results.csv").read_text()
+        header = a.splitlines()[0]
+        assert '"controller","sample","scenario.payload","scenario.seed","status"' in (
+            header
+        )
+        assert "monte carlo ppsmc: median rmse.x" in first.stdout
+        for name in ("mc_rmse_x", "mc_peak_torque_q1", "mc_failure_rate"):
+            figure = tmp_path / "a" / "figures" / f"{name}.png"
+            assert f"wrote {figure}" in first.stdout and figure.stat().st_size > 0

@@ -21,8 +21,8 @@ from ..outputs import check_output_dir
 from ..robot.source import load_robot
 from ..sweep.chunks import Chunk, make_chunks
 from ..sweep.execution import dask_client, execute
-from ..sweep.results import ResultStore, columns
-from ..sweep.spec import SweepSpec, parse_axis, spec_from_document
+from ..sweep.results import ResultStore, columns, parameter_keys
+from ..sweep.spec import SweepSpec, parse_axis, parse_sample, spec_from_document
 from .parsing import valid_keys
 from .terminal import ProgressBar, Terminated, fail, fix_negative_values, run_program
 
@@ -31,9 +31,15 @@ examples:
   %(prog)s --ctrl smc --grid smc.k2=5,10,20 --grid circle.radius=0.05:0.1:3
   %(prog)s --ctrl smc,ppsmc --set scenario.duration=2 --grid ppsmc.psi0=0.35,0.5
   %(prog)s --spec sweep.json --scheduler tcp://127.0.0.1:8786
+  %(prog)s --ctrl all --duration 2 --sample scenario.payload=uniform:0:1 \
+      --sample scenario.seed=uniform:0:999 --samples 50 --seed 1 --plots
 
 --grid KEY=V1,V2,...   values as --set takes them; vectors: "KEY=5,8;6,9"
 --grid KEY=LO:HI:N     N evenly spaced numbers (log:LO:HI:N: log-spaced)
+--sample KEY=uniform:LO:HI (or normal:MEAN:STD, loguniform:LO:HI) with
+  --samples N --seed S: N Monte Carlo draws for every grid point, the same
+  N for every point and controller, reproducible from S (integer keys such
+  as scenario.seed are drawn as integers)
 Every --set key can be varied (--list-keys). A controller runs only over the
 axes that concern it (varying smc.k2 does not multiply the PPSMC runs).
 
@@ -47,7 +53,7 @@ exit status: 0 when every run is recorded (diverged and failed runs
 """
 
 #: Options that take a value which may start with a minus sign.
-VALUE_OPTIONS = ("--set", "--grid", "--duration", "--dt")
+VALUE_OPTIONS = ("--set", "--grid", "--sample", "--duration", "--dt")
 
 
 def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
@@ -79,6 +85,22 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         default=[],
         metavar="KEY=VALUE",
         help="a gain or scenario parameter every run shares (repeatable)",
+    )
+    parser.add_argument(
+        "--sample",
+        action="append",
+        default=[],
+        metavar="KEY=DIST",
+        help="a Monte Carlo key (repeatable): KEY=uniform:LO:HI, "
+        "KEY=normal:MEAN:STD or KEY=loguniform:LO:HI",
+    )
+    parser.add_argument(
+        "--samples",
+        type=int,
+        help="Monte Carlo draws per grid point (default: 1, or the spec file's)",
+    )
+    parser.add_argument(
+        "--seed", type=int, help="seed of the draws (default: 0, or the spec file's)"
     )
     parser.add_argument("--spec", help="JSON file with controllers, grid, set, robot")
     parser.add_argument("--robot", help="robot name or URDF (default: planar_2dof)")
@@ -126,6 +148,12 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         "--metric",
         default="rmse.x",
         help="column the summary ranks by, lower is better (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--plot-metrics",
+        metavar="M1,M2",
+        help="metrics whose distribution --plots draws in a Monte Carlo sweep "
+        "(default: --metric)",
     )
     parser.add_argument(
         "--plots", action="store_true", help="write figures to OUT/figures"
@@ -186,6 +214,14 @@ def build_spec(args: argparse.Namespace) -> SweepSpec:
         if value is not None
     ]
     kwargs["fixed"] = (*kwargs.get("fixed", ()), *timing, *args.overrides)
+    kwargs["distributions"] = (
+        *kwargs.get("distributions", ()),
+        *(parse_sample(text) for text in args.sample),
+    )
+    if args.samples is not None:
+        kwargs["samples"] = args.samples
+    if args.seed is not None:
+        kwargs["seed"] = args.seed
     if args.robot is not None:
         kwargs["robot"] = args.robot
     if args.ee_frame is not None:
@@ -204,11 +240,22 @@ def _check(args: argparse.Namespace, names: Sequence[str]) -> None:
         raise InvalidParameter(
             f"--connect-timeout must be positive, got {args.connect_timeout}"
         )
-    if args.metric not in names:
-        raise InvalidParameter(
-            f"--metric {args.metric}: not a column; columns: "
-            f"{', '.join(n for n in names if '.' in n or n.endswith('_s'))}"
-        )
+    for option, metric in (
+        ("--metric", args.metric),
+        *(("--plot-metrics", m) for m in plot_metrics(args)),
+    ):
+        if metric not in names:
+            raise InvalidParameter(
+                f"{option} {metric}: not a column; columns: "
+                f"{', '.join(n for n in names if '.' in n or n.endswith('_s'))}"
+            )
+
+
+def plot_metrics(args: argparse.Namespace) -> list[str]:
+    """The metrics of the Monte Carlo figures (``--plot-metrics``)."""
+    if args.plot_metrics is None:
+        return [args.metric]
+    return [m.strip() for m in args.plot_metrics.split(",") if m.strip()]
 
 
 def _manifest(spec: SweepSpec) -> dict:
@@ -220,6 +267,9 @@ def _manifest(spec: SweepSpec) -> dict:
         "controllers": list(spec.controllers),
         "set": list(spec.fixed),
         "grid": {a.key: list(a.values) for a in spec.axes},
+        "sample": {d.key: d.text for d in spec.distributions},
+        "samples": spec.samples,
+        "seed": spec.seed,
     }
 
 
@@ -244,10 +294,15 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
         chunks = make_chunks(spec, base, todo, args.chunk_size)
     except ToolkitError as err:
         return fail(err)
+    drawn = (
+        f", {spec.samples} draws of {len(spec.distributions)} keys per point"
+        if spec.monte_carlo
+        else ""
+    )
     print(
         f"sweep: {len(runs)} runs ({', '.join(spec.controllers)} over "
-        f"{len(spec.axes)} axes) on {spec.robot}; {len(done)} already in {out}, "
-        f"{len(todo)} to run in {len(chunks)} chunks"
+        f"{len(spec.axes)} axes{drawn}) on {spec.robot}; {len(done)} already in "
+        f"{out}, {len(todo)} to run in {len(chunks)} chunks"
     )
     if args.dry_run:
         return 0
@@ -268,12 +323,21 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     elapsed = time.perf_counter() - start
     rows = store.table(runs)
     path = store.write_csv(rows)
-    _summary(rows, spec.varied_keys, args.metric, elapsed, len(todo))
+    _summary(rows, parameter_keys(spec), args.metric, elapsed, len(todo))
+    if spec.monte_carlo:
+        _monte_carlo_summary(rows, spec, args.metric)
     print(f"wrote {path}")
     if args.plots:
         from ..sweep.figures import save_sweep_figures
 
-        for figure in save_sweep_figures(rows, spec, args.metric, out / "figures"):
+        figures = save_sweep_figures(rows, spec, args.metric, out / "figures")
+        if spec.monte_carlo:
+            from ..sweep.figures import save_monte_carlo_figures
+
+            figures += save_monte_carlo_figures(
+                rows, spec, plot_metrics(args), out / "figures"
+            )
+        for figure in figures:
             print(f"wrote {figure}")
     return 0
 
@@ -326,6 +390,23 @@ def _summary(
             f"warning: {failed} runs failed (error column of results.csv), e.g. "
             f"{first['error']}",
             file=sys.stderr,
+        )
+
+
+def _monte_carlo_summary(rows: list[dict], spec: SweepSpec, metric: str) -> None:
+    from ..sweep.figures import failure_rates
+
+    for name, rates in failure_rates(rows, spec).items():
+        values = sorted(
+            r[metric]
+            for r in rows
+            if r["controller"] == name and r.get(metric) is not None
+        )
+        median = f"{values[len(values) // 2]:.3e}" if values else "-"
+        print(
+            f"monte carlo {name}: median {metric} {median} over {len(values)} runs; "
+            f"diverged {rates['diverged']:.1%}, bound violated "
+            f"{rates['bound violated']:.1%}, failed {rates['failed']:.1%}"
         )
 
 

@@ -5,6 +5,12 @@ axis per controller, the median over the other axes with their min-max
 band. For the first two numeric axes, ``<metric>_<key1>_<key2>.png``: one
 heat map per controller of the best (lowest) metric over the other axes.
 Runs without the metric (diverged, failed) are left out.
+
+For a Monte Carlo sweep, :func:`save_monte_carlo_figures` adds
+``mc_<metric>.png`` (per controller, the distribution of the metric over
+its completed runs: a box plot over a violin) and ``mc_failure_rate.png``
+(per controller, the share of runs that diverged, that left the PPSMC
+bound, and that could not start).
 """
 
 from __future__ import annotations
@@ -105,4 +111,99 @@ def save_sweep_figures(
                 fig.colorbar(image, ax=ax)
             path = folder / f"{_safe(metric)}_{_safe(kx)}_{_safe(ky)}.png"
             written.append(save_figure(fig, path))
+    return written
+
+
+#: Failure kinds of :func:`failure_rates`, in plotting order.
+FAILURES = ("diverged", "bound violated", "failed")
+
+
+def failure_rates(
+    rows: Sequence[dict[str, Any]], spec: SweepSpec
+) -> dict[str, dict[str, float]]:
+    """Per controller, the share of its runs of each kind of :data:`FAILURES`.
+
+    ``diverged``: the run diverged; ``bound violated``: it completed with
+    ``bound_violations`` > 0; ``failed``: it could not start or run.
+    """
+    rates = {}
+    for name in spec.controllers:
+        mine = [r for r in rows if r["controller"] == name]
+        count = max(len(mine), 1)
+        rates[name] = {
+            "diverged": sum(r["status"] == "diverged" for r in mine) / count,
+            "bound violated": sum(
+                r["status"] == "ok" and (r.get("bound_violations") or 0) > 0
+                for r in mine
+            )
+            / count,
+            "failed": sum(r["status"] == "failed" for r in mine) / count,
+        }
+    return rates
+
+
+def save_monte_carlo_figures(
+    rows: Sequence[dict[str, Any]],
+    spec: SweepSpec,
+    metrics: Sequence[str],
+    folder: str | Path,
+) -> list[Path]:
+    """Distributions per controller and failure rates; return the paths.
+
+    Args:
+        rows: The sweep's table.
+        spec: The sweep (a Monte Carlo one).
+        metrics: Metric columns to draw, one figure each.
+        folder: Output folder (created if missing).
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    names = list(spec.controllers)
+    pooled = " (pooled over the grid)" if spec.axes else ""
+    written = []
+    for metric in metrics:
+        fig = _figure((1.6 * len(names) + 2.5, 4))
+        ax = fig.subplots()
+        data = [
+            [
+                float(r[metric])
+                for r in rows
+                if r["controller"] == n and r.get(metric) is not None
+            ]
+            for n in names
+        ]
+        positions = [i + 1 for i, d in enumerate(data) if d]
+        present = [d for d in data if d]
+        if present:
+            parts = ax.violinplot(present, positions, showextrema=False)
+            for body, i in zip(parts["bodies"], positions):
+                body.set_facecolor(COLORS.get(names[i - 1], "grey"))
+                body.set_alpha(0.3)
+            ax.boxplot(present, positions=positions, widths=0.25)
+        ax.set_xticks(
+            range(1, len(names) + 1),
+            [f"{n.upper()}\n{len(d)} runs" for n, d in zip(names, data)],
+        )
+        ax.set_ylabel(metric)
+        if present and min(min(d) for d in present) > 0:
+            ax.set_yscale("log")
+        ax.set_title(f"{metric}: {spec.samples} draws per point{pooled}")
+        path = folder / f"mc_{_safe(metric)}.png"
+        written.append(save_figure(fig, path))
+    rates = failure_rates(rows, spec)
+    fig = _figure((1.6 * len(names) + 2.5, 4))
+    ax = fig.subplots()
+    width = 0.8 / len(FAILURES)
+    for k, kind in enumerate(FAILURES):
+        xs = [i + (k - 1) * width for i in range(len(names))]
+        heights = [100 * rates[n][kind] for n in names]
+        bars = ax.bar(xs, heights, width, label=kind)
+        ax.bar_label(bars, fmt="%.0f", fontsize=7)
+    ax.set_xticks(range(len(names)), [n.upper() for n in names])
+    ax.set_ylabel("runs [%]")
+    ax.set_ylim(0, 105)
+    ax.legend()
+    ax.set_title(f"failure rate over {spec.samples} draws per point{pooled}")
+    path = folder / "mc_failure_rate.png"
+    written.append(save_figure(fig, path))
     return written

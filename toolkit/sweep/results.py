@@ -3,10 +3,12 @@
 Columns, in order: ``run_id`` (stable, see :mod:`toolkit.sweep.spec`),
 ``index`` (position in the sweep), ``controller``, one column per varied
 ``--set`` key (a number where every value of the axis is one, else the
-text), ``status`` (``ok``, ``diverged`` or ``failed``), the metrics of the
-``--json`` contract flattened with dots (``rmse.x``, ``max_error.q1``,
-``settling_time_s``, ``peak_torque.q1``, ``chattering_index.q1``,
-``bound_violations``, ``diverged``, ``diverged_at_s``, ``divergence``),
+text), in a Monte Carlo sweep ``sample`` (the draw, 0 to N - 1) and one
+numeric column per ``--sample`` key (the drawn value), ``status`` (``ok``,
+``diverged`` or ``failed``), the metrics of the ``--json`` contract
+flattened with dots (``rmse.x``, ``max_error.q1``, ``settling_time_s``,
+``peak_torque.q1``, ``chattering_index.q1``, ``bound_violations``,
+``diverged``, ``diverged_at_s``, ``divergence``),
 ``batch_size`` (runs simulated together) and ``error``/``warning`` text.
 Metrics of a diverged or failed run are null.
 
@@ -59,8 +61,18 @@ def _number(text: str) -> float | None:
 
 
 def numeric_keys(spec: SweepSpec) -> set[str]:
-    """Varied keys whose every value is one number (numeric columns)."""
-    return {a.key for a in spec.axes if all(_number(v) is not None for v in a.values)}
+    """Varied keys whose every value is one number, and the drawn keys."""
+    return {
+        *(a.key for a in spec.axes if all(_number(v) is not None for v in a.values)),
+        *spec.sampled_keys,
+    }
+
+
+def parameter_keys(spec: SweepSpec) -> tuple[str, ...]:
+    """The parameter columns: varied keys, then ``sample`` and drawn keys."""
+    if not spec.monte_carlo:
+        return spec.varied_keys
+    return (*spec.varied_keys, "sample", *spec.sampled_keys)
 
 
 def _base_row(spec: SweepSpec, run: RunSpec) -> dict[str, Any]:
@@ -70,8 +82,14 @@ def _base_row(spec: SweepSpec, run: RunSpec) -> dict[str, Any]:
         "index": run.index,
         "controller": run.controller,
     }
+    if spec.monte_carlo:
+        row["sample"] = run.sample
+    integers = {d.key for d in spec.distributions if d.integer}
     for key, text in run.values:
-        row[key] = _number(text) if key in numeric else text
+        if key in integers:
+            row[key] = int(text)
+        else:
+            row[key] = _number(text) if key in numeric else text
     return row
 
 
@@ -119,7 +137,7 @@ def columns(spec: SweepSpec, axes: Sequence[str], nv: int) -> list[str]:
         "run_id",
         "index",
         "controller",
-        *spec.varied_keys,
+        *parameter_keys(spec),
         "status",
         *metric_columns(axes, nv),
         "batch_size",
@@ -144,7 +162,8 @@ def _schema(spec: SweepSpec, names: Sequence[str]) -> Any:
     pa = _pyarrow()
     numeric = numeric_keys(spec)
     text = {"run_id", "controller", "status", "divergence", "error", "warning"}
-    integers = {"index", "bound_violations", "batch_size"}
+    integers = {"index", "bound_violations", "batch_size", "sample"}
+    integers |= {d.key for d in spec.distributions if d.integer}
     fields = []
     for name in names:
         if name in text or (name in spec.varied_keys and name not in numeric):
