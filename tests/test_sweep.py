@@ -231,3 +231,64 @@ def test_interrupt_then_resume(reference_sweep, tmp_path):
     assert resumed.returncode == 0, resumed.stderr
     assert f"{saved} already in" in resumed.stdout
     assert comparable(read_csv(tmp_path / "results.csv")) == comparable(rows)
+
+
+def test_worker_killed_mid_sweep_is_survived():
+    """SIGKILL to a busy worker: Dask reschedules; same table, each run once."""
+    from toolkit.sweep import SweepSpec, dask_client, execute, make_chunks, parse_axis
+
+    spec = SweepSpec(
+        ("smc",),
+        (parse_axis("smc.k2=2;4;6;8;10;12;14;16"),),
+        ("scenario.duration=1",),
+    )
+    chunks = make_chunks(spec, spec.base_scenario(), spec.runs(), 1)
+    expected: dict[str, dict] = {}
+    execute(chunks, lambda c, rows: expected.update((r["run_id"], r) for r in rows))
+    seen: list[str] = []
+    got: dict[str, dict] = {}
+    killed: list[int] = []
+    with dask_client(workers=2) as client:
+        pids = client.run(os.getpid)
+
+        def on_chunk(chunk, rows):
+            seen.extend(r["run_id"] for r in rows)
+            got.update((r["run_id"], r) for r in rows)
+            if killed:
+                return
+            deadline = time.monotonic() + 30
+            while time.monotonic() < deadline:  # a worker with a chunk running
+                busy = [w for w, keys in client.processing().items() if keys]
+                if busy and busy[0] in pids:
+                    killed.append(pids[busy[0]])
+                    os.kill(pids[busy[0]], signal.SIGKILL)
+                    return
+                time.sleep(0.01)
+
+        execute(chunks, on_chunk, client)
+        pids = {**pids, **client.run(os.getpid)}
+    assert killed and not psutil.pid_exists(killed[0])
+    assert sorted(seen) == sorted(expected)  # every run exactly once
+    assert {r["status"] for r in got.values()} == {"ok"}
+    assert got == expected
+    time.sleep(0.5)
+    assert not any(psutil.pid_exists(p) for p in pids.values())
+
+
+def test_lost_chunks_run_again_on_resume(tmp_path):
+    """Rows of a lost chunk are not outcomes: resume reruns them; theirs win."""
+    from toolkit.sweep import SweepSpec, make_chunks, parse_axis
+    from toolkit.sweep.execution import _chunk_failed
+    from toolkit.sweep.results import ResultStore, columns
+
+    spec = SweepSpec(("smc",), (parse_axis("smc.k2=2;4"),), ("scenario.duration=0.2",))
+    store = ResultStore(tmp_path, spec, columns(spec, ["x", "y"], 2))
+    chunks = make_chunks(spec, spec.base_scenario(), spec.runs(), 1)
+    from toolkit.sweep import run_chunk
+
+    store.write_chunk("zzz-lost", _chunk_failed(chunks[0], RuntimeError("gone")))
+    store.write_chunk(chunks[1].chunk_id, run_chunk(chunks[1]))
+    assert store.done_ids() == {chunks[1].runs[0].run_id}
+    store.write_chunk("aaa-rerun", run_chunk(chunks[0]))  # sorts before the lost
+    assert store.done_ids() == {r.run_id for r in spec.runs()}
+    assert {r["status"] for r in store.table(spec.runs())} == {"ok"}

@@ -289,7 +289,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
         _check(args, names)
         store = ResultStore(out, spec, names)
         runs = spec.runs()
-        done = {r.run_id for r in runs} & set(store.read_rows())
+        done = {r.run_id for r in runs} & store.done_ids()
         todo = [r for r in runs if r.run_id not in done]
         chunks = make_chunks(spec, base, todo, args.chunk_size)
     except ToolkitError as err:
@@ -313,7 +313,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     except ToolkitError as err:
         return fail(err)
     except KeyboardInterrupt as stop:
-        saved = len({r.run_id for r in runs} & set(store.read_rows()))
+        saved = len({r.run_id for r in runs} & store.done_ids())
         print(
             f"interrupted: {saved} of {len(runs)} runs saved in {store.chunk_folder}; "
             "run the same command again to resume",

@@ -20,7 +20,7 @@ from typing import Any
 
 from .chunks import Chunk
 from .exceptions import MissingDependency, SchedulerUnreachable
-from .results import failed_row
+from .results import LOST, failed_row
 from .runner import run_chunk
 
 #: Called with each finished chunk and its rows.
@@ -99,7 +99,7 @@ def dask_client(
 
 
 def _chunk_failed(chunk: Chunk, err: BaseException) -> list[dict]:
-    text = f"chunk failed on its worker: {type(err).__name__}: {err}"
+    text = f"{LOST}: {type(err).__name__}: {err}"
     return [failed_row(chunk.spec, r, " ".join(text.split())) for r in chunk.runs]
 
 
@@ -112,8 +112,12 @@ def execute(chunks: Sequence[Chunk], on_chunk: OnChunk, client: Any = None) -> N
         client: A Dask client to submit to, or None to run the chunks one
             after the other in this process.
 
-    A chunk whose task fails as a whole (its worker died twice) gives
-    ``failed`` rows naming the error; the others go on. On an exception
+    A chunk whose worker dies is rescheduled by Dask on another worker (up
+    to ``distributed.scheduler.allowed-failures`` times, 3 by default). A
+    chunk whose task fails as a whole (an exception outside the runs, or
+    too many dead workers) gives ``failed`` rows whose error starts with
+    :data:`~toolkit.sweep.results.LOST`; the others go on, and a resumed
+    sweep runs those again. On an exception
     (Ctrl+C included) the chunks not yet finished are cancelled.
     """
     if client is None:

@@ -33,6 +33,18 @@ from .spec import RunSpec, SweepSpec
 #: Status of a run that completed, diverged (a result) or could not run.
 STATUSES = ("ok", "diverged", "failed")
 
+#: Error text of a run whose chunk was lost (its worker died, again and
+#: again): not the run's fault, so a resumed sweep runs it again.
+LOST = "chunk failed on its worker"
+
+
+def is_lost(row: dict[str, Any]) -> bool:
+    """Whether a row records a lost chunk rather than the run's own outcome."""
+    return row.get("status") == "failed" and str(row.get("error") or "").startswith(
+        LOST
+    )
+
+
 _PER_LABEL = ("rmse", "max_error")
 _PER_JOINT = ("peak_torque", "chattering_index")
 
@@ -201,13 +213,25 @@ class ResultStore:
         return sorted(self.chunk_folder.glob("chunk-*.parquet"))
 
     def read_rows(self) -> dict[str, dict[str, Any]]:
-        """Every row already written, by run id (later files win)."""
+        """Every row already written, by run id.
+
+        A run's outcome (ok, diverged, failed on its own) wins over a row
+        that records its chunk as lost (:func:`is_lost`), whatever file
+        holds which; otherwise later files win.
+        """
         pa = _pyarrow()
         rows: dict[str, dict[str, Any]] = {}
         for path in self.chunk_files():
             for row in pa.parquet.read_table(path).to_pylist():
+                old = rows.get(row["run_id"])
+                if old is not None and is_lost(row) and not is_lost(old):
+                    continue
                 rows[row["run_id"]] = row
         return rows
+
+    def done_ids(self) -> set[str]:
+        """Ids of the runs with an outcome: what a resumed sweep skips."""
+        return {k for k, row in self.read_rows().items() if not is_lost(row)}
 
     def write_chunk(self, chunk_id: str, rows: Iterable[dict[str, Any]]) -> Path:
         """Write one chunk's rows atomically; return the file."""
