@@ -54,7 +54,7 @@ EXPECTED = {
         "wrote out/sweep/results.csv"
     ),
     "python examples/tune_gains.py --ctrl smc --tune smc.k2=1:40 --tune "
-    "smc.lam=1:30 --duration 2 --popsize 4 --maxiter 3": "best rmse.x = ",
+    "smc.lam=1:30 --duration 2 --popsize 4 --maxiter 3": "best rmse.ee = ",
 }
 
 

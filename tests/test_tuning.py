@@ -1,14 +1,17 @@
 """Tuning searches gains one batch per population; its best cost is a real run's."""
 
 import json
+import math
+import shlex
 
+import numpy as np
 import pytest
 
 from toolkit.cli.parsing import apply_overrides
 from toolkit.exceptions import InvalidParameter
 from toolkit.study import make_controller, prepare, run
 from toolkit.sweep import SweepSpec
-from toolkit.sweep.tuning import TuningSpec, parse_bound, tune
+from toolkit.sweep.tuning import PENALTY, TuningSpec, parse_bound, tune, violation
 
 from conftest import run_example
 
@@ -43,7 +46,7 @@ def test_each_population_is_one_batch_and_best_is_a_real_run():
         maxiter=2,
     )
     generations = []
-    result = tune(spec, lambda g, c: generations.append((g, c)))
+    result = tune(spec, lambda g, c, f, n: generations.append((g, c)))
     assert result.generations == len(generations) == 3  # initial + 2
     assert result.evaluations == 3 * 3 * 2
     costs = [c for _, c in generations]
@@ -53,14 +56,18 @@ def test_each_population_is_one_batch_and_best_is_a_real_run():
     )
     experiment = prepare(scenario)
     alone = run(experiment, make_controller(experiment, "smc"))
-    assert alone.metrics.rmse["x"] == pytest.approx(result.cost, rel=1e-9)
+    ee = math.hypot(alone.metrics.rmse["x"], alone.metrics.rmse["y"])
+    assert ee == pytest.approx(result.cost, rel=1e-9)
+    assert result.feasible
     default = run(
         experiment,
         make_controller(
             prepare(apply_overrides(SWEEP.base_scenario(), SWEEP.fixed)), "smc"
         ),
     )
-    assert result.cost < default.metrics.rmse["x"]
+    assert result.cost < math.hypot(
+        default.metrics.rmse["x"], default.metrics.rmse["y"]
+    )
 
 
 def test_cli_writes_json(tmp_path):
@@ -68,7 +75,7 @@ def test_cli_writes_json(tmp_path):
     out = tmp_path / "t.json"
     proc = run_example(
         "tune_gains.py", "--ctrl", "smc", "--tune", "smc.k2=1:40", "--duration",
-        "0.5", "--popsize", "3", "--maxiter", "1", "--json", out,
+        "0.5", "--popsize", "3", "--maxiter", "1", "--json", out, "--workers", "0",
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert "check: python examples/circle_tracking.py --ctrl smc" in proc.stdout
@@ -76,3 +83,114 @@ def test_cli_writes_json(tmp_path):
     assert set(doc["best"]) == {"smc.k2"} and doc["generations"] == 2
     bad = run_example("tune_gains.py", "--tune", "smc.nope=1:2")
     assert bad.returncode == 2 and bad.stderr.startswith("error: --tune smc.nope")
+
+
+BUDGET = ("--duration", "0.5", "--torque-limit", "50")
+
+
+class TestPenalty:
+    def test_violations_are_ordered_and_finite(self):
+        """Cannot start > diverged early > late > any other; more is worse."""
+        limits = np.array([50.0, 50.0])
+        ok = {"status": "ok", "bound_violations": 0, "peak_torque.q1": 50.0,
+              "peak_torque.q2": 10.0}  # fmt: skip
+        rows = [
+            {"status": "failed"},
+            {"status": "diverged", "diverged_at_s": 0.01},
+            {"status": "diverged", "diverged_at_s": 0.4},
+            {**ok, "bound_violations": 5000, "peak_torque.q2": 60.0},
+            {**ok, "bound_violations": 5000},
+            {**ok, "bound_violations": 3},
+            ok,
+        ]
+        v = [violation(r, limits, 0.5) for r in rows]
+        assert v == sorted(v, reverse=True) and len(set(v)) == len(v)
+        more = violation({**ok, "peak_torque.q2": 70.0}, limits, 0.5)
+        assert more > violation({**ok, "peak_torque.q2": 60.0}, limits, 0.5) >= 1
+        assert v[-1] == 0 and all(x >= 1 for x in v[:-1])
+        assert all(math.isfinite(PENALTY * (1 + x)) for x in v)
+
+
+class TestTorqueBudget:
+    @pytest.fixture(scope="class")
+    def tuned(self, tmp_path_factory):
+        """PPSMC tuned under 50 N m on a short scenario, run twice."""
+        out = tmp_path_factory.mktemp("tune")
+        args = ("--ctrl", "ppsmc", "--tune", "ppsmc.mu=0.5:10", "--tune",
+                "ppsmc.c=5:150", *BUDGET, "--popsize", "3", "--maxiter", "2",
+                "--seed", "3", "--workers", "0")  # fmt: skip
+        procs = [run_example("tune_gains.py", *args, "--json", out / f"{i}.json")
+                 for i in range(2)]  # fmt: skip
+        for proc in procs:
+            assert proc.returncode == 0, proc.stderr
+        docs = [json.loads((out / f"{i}.json").read_text()) for i in range(2)]
+        return procs[0], docs
+
+    def test_same_seed_same_result(self, tuned):
+        """The same command gives the same gains and cost."""
+        _, (a, b) = tuned
+        assert a["best"] == b["best"] and a["cost"] == b["cost"]
+
+    def test_constraints_hold_and_no_worse(self, tuned):
+        """The paper's PPSMC leaves its bound under 50 N m; the tuned one does not."""
+        proc, (doc, _) = tuned
+        before, after = doc["before"], doc["after"]
+        assert before["status"] == "diverged"
+        assert before["diverged_at_s"] == pytest.approx(0.022, abs=1.5e-3)
+        assert doc["feasible"] and after["status"] == "ok"
+        assert after["bound_violations"] == 0
+        assert max(after["peak_torque.q1"], after["peak_torque.q2"]) <= 50.0
+        assert after["rmse.ee"] == doc["cost"]
+        assert "generation 3: best rmse.ee = " in proc.stdout
+        assert doc["set_arguments"] == [f"--set {k}={v!r}" for k, v in
+                                        doc["best"].items()]  # fmt: skip
+
+    def test_circle_tracking_reproduces_the_tuned_metrics(self, tuned, tmp_path):
+        """The printed check command gives the tuned metrics to 1e-9."""
+        proc, (doc, _) = tuned
+        line = next(x for x in proc.stdout.splitlines() if x.startswith("check: "))
+        words = shlex.split(line[len("check: ") :])
+        assert words[:2] == ["python", "examples/circle_tracking.py"]
+        assert "--torque-limit" in words
+        ct = run_example("circle_tracking.py", *words[2:], "--json",
+                         tmp_path / "ct.json")  # fmt: skip
+        assert ct.returncode == 0, ct.stderr
+        entry = json.loads((tmp_path / "ct.json").read_text())["results"]["ppsmc"]
+        after = doc["after"]
+        ee = math.hypot(entry["rmse"]["x"], entry["rmse"]["y"])
+        assert ee == pytest.approx(after["rmse.ee"], rel=1e-9)
+        for metric in ("rmse", "max_error", "peak_torque", "chattering_index"):
+            for label, value in entry[metric].items():
+                assert after[f"{metric}.{label}"] == pytest.approx(value, rel=1e-9)
+
+
+def test_dask_workers_and_robust_quantile(tmp_path):
+    """On 2 loopback workers, robust tuning (quantile) agrees with one process."""
+    args = ("--ctrl", "smc", "--tune", "smc.k2=1:40", *BUDGET, "--popsize", "3",
+            "--maxiter", "1", "--sample", "scenario.payload=uniform:0:1",
+            "--samples", "3", "--quantile", "0.5")  # fmt: skip
+    local = run_example("tune_gains.py", *args, "--workers", "0", "--json",
+                        tmp_path / "a.json")  # fmt: skip
+    dask = run_example("tune_gains.py", *args, "--workers", "2", "--json",
+                       tmp_path / "b.json")  # fmt: skip
+    assert local.returncode == dask.returncode == 0, dask.stderr
+    a, b = (json.loads((tmp_path / f"{n}.json").read_text()) for n in "ab")
+    assert a["best"].keys() == b["best"].keys()
+    assert a["cost"] == pytest.approx(b["cost"], rel=1e-9)
+    assert a["samples"] == 3 and set(a["robust_cost"]) == {"before", "after"}
+    assert a["robust_cost"]["after"] <= a["robust_cost"]["before"]
+    assert "x 3 conditions (q0.5)" in local.stdout
+
+
+def test_bad_tuning_options_exit_2():
+    """Bad budget, quantile or sample: one line, exit 2."""
+    for extra, start in [
+        (("--torque-limit", "-1"), "error: --torque-limit must be positive"),
+        (("--quantile", "1.5"), "error: --quantile must be in (0, 1]"),
+        (("--sample", "scenario.payload=normal:0:-1"), "error: --sample scenario"),
+        (("--set", "scenario.torque_limit=5"), "error: tuning: give the budget"),
+    ]:
+        proc = run_example("tune_gains.py", "--tune", "smc.k2=1:2", "--workers",
+                           "0", *extra)  # fmt: skip
+        assert proc.returncode == 2 and proc.stderr.startswith(start), proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1

@@ -7,34 +7,61 @@ The command-line program behind ``examples/tune_gains.py``. Its options and
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
+import shlex
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from typing import Any
 
-from ..exceptions import ToolkitError
+from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_file, write_text
-from ..sweep.spec import SweepSpec
-from ..sweep.tuning import TuningSpec, parse_bound, tune
+from ..sweep.execution import dask_client
+from ..sweep.results import EE_RMSE
+from ..sweep.spec import SweepSpec, parse_sample
+from ..sweep.tuning import PENALTY, Evaluator, TuningSpec, parse_bound, tune
 from .terminal import fail, fix_negative_values, run_program
 
 EPILOG = """\
 examples:
   %(prog)s --ctrl smc --tune smc.k2=1:40 --tune smc.lam=1:30 --duration 2
-  %(prog)s --ctrl ppsmc --tune ppsmc.c=10:200 --metric max_error.q1 --json out/t.json
+  %(prog)s --ctrl ppsmc --tune ppsmc.c=10:200 --torque-limit 50 --duration 2
+  %(prog)s --ctrl smc --tune smc.k2=1:40 --torque-limit 50 \\
+      --sample scenario.payload=uniform:0:1 --samples 8 --quantile 0.9
 
-The population of each generation (popsize x number of gains) is simulated
-as one batch. A member that diverges or cannot start costs 1e6.
+Objective: --metric (default rmse.ee, the Cartesian RMSE: the norm of the
+per-axis RMSEs, sqrt(mean |e|^2) of the frame's position error [m]) plus
+--chattering-weight x the mean chattering index [N m/s]. settling_time_s of
+a run that never settles counts as the duration plus its rmse.ee.
 
-exit status: 0 when the search ran, 2 for bad input, 130 on Ctrl+C, 143 on
-  SIGTERM.
+Constraints: the run starts, does not diverge, has no bound violation
+(PPSMC), and peak |tau| <= --torque-limit (the simulation saturates there
+too) or the URDF limits (--saturate). A violated run costs 1e6 x (1 + v),
+v >= 1 ordered by the violation, so the evolution still ranks it.
+
+Robust tuning: --sample KEY=DIST --samples N (as the sweep) runs every
+member on N drawn conditions; its cost is the worst case, or --quantile Q.
+
+Each generation's population (popsize x number of gains, x N conditions)
+is split into batches over the Dask workers (--workers, --scheduler as
+the sweep; --workers 0 runs in this process). The same --seed gives the
+same result.
+
+exit status: 0 when the search ran, 2 for bad input or an unreachable
+  scheduler, 130 on Ctrl+C, 143 on SIGTERM.
 """
+
+#: Columns of the before/after metrics in the JSON document and the table.
+SHOWN = (EE_RMSE, "settling_time_s", "bound_violations", "diverged_at_s")
 
 
 def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     """Command line of the program (a contract: extend, never rename)."""
     parser = argparse.ArgumentParser(
         prog=prog,
-        description="Tune a controller's gains to minimise a tracking metric.",
+        description="Tune a controller's gains to minimise a tracking metric "
+        "under a torque budget.",
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -60,7 +87,44 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     )
     parser.add_argument("--dt", type=float, help="control period [s]")
     parser.add_argument(
-        "--metric", default="rmse.x", help="metric to minimise (default: rmse.x)"
+        "--metric",
+        default=EE_RMSE,
+        help="metric to minimise: a results column (default: %(default)s, the "
+        "Cartesian RMSE [m]; also rmse.x, settling_time_s, max_error.q1, ...)",
+    )
+    parser.add_argument(
+        "--chattering-weight",
+        type=float,
+        default=0.0,
+        help="add W x the mean chattering index [N m/s] to the metric (default: 0)",
+    )
+    parser.add_argument(
+        "--torque-limit",
+        type=float,
+        help="torque budget [N m]: saturate there and require peak |tau| <= it",
+    )
+    parser.add_argument(
+        "--saturate",
+        action="store_true",
+        help="saturate at the URDF effort limits and require peak |tau| <= them",
+    )
+    parser.add_argument(
+        "--sample",
+        action="append",
+        default=[],
+        metavar="KEY=DIST",
+        help="robust tuning: a Monte Carlo condition, as the sweep's --sample",
+    )
+    parser.add_argument(
+        "--samples", type=int, help="conditions drawn per member (default: 1)"
+    )
+    parser.add_argument(
+        "--sample-seed", type=int, help="seed of the draws (default: --seed)"
+    )
+    parser.add_argument(
+        "--quantile",
+        type=float,
+        help="robust cost: this quantile over the conditions (default: worst)",
     )
     parser.add_argument(
         "--popsize", type=int, default=8, help="population per gain (default: 8)"
@@ -69,67 +133,203 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         "--maxiter", type=int, default=10, help="generations at most (default: 10)"
     )
     parser.add_argument("--seed", type=int, default=0, help="seed (default: 0)")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="local Dask worker processes, one thread each; 0 runs in this "
+        "process (default: %(default)s, the CPU count)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=os.environ.get("DASK_SCHEDULER_ADDRESS"),
+        help="address of a running Dask scheduler (default: "
+        "$DASK_SCHEDULER_ADDRESS if set)",
+    )
+    parser.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=5.0,
+        help="seconds to wait for --scheduler (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--chunk-size",
+        type=int,
+        help="most runs per batch (default: a population split evenly over the "
+        "workers)",
+    )
     parser.add_argument("--json", help="write the best gains and cost here")
     return parser
+
+
+def build_spec(args: argparse.Namespace) -> TuningSpec:
+    """The tuning the options describe.
+
+    Raises:
+        InvalidParameter: one line naming the option and the problem.
+    """
+    fixed = [
+        f"scenario.{name}={value!r}"
+        for name, value in (("duration", args.duration), ("dt", args.dt))
+        if value is not None
+    ]
+    kwargs: dict[str, Any] = {}
+    if args.sample:
+        kwargs["distributions"] = tuple(parse_sample(t) for t in args.sample)
+        kwargs["samples"] = 1 if args.samples is None else args.samples
+        kwargs["seed"] = args.seed if args.sample_seed is None else args.sample_seed
+    elif args.samples is not None and args.samples != 1:
+        raise InvalidParameter("--samples needs at least one --sample KEY=DIST")
+    sweep = SweepSpec((args.ctrl,), (), (*fixed, *args.overrides), args.robot, **kwargs)
+    if args.chunk_size is not None and args.chunk_size < 1:
+        raise InvalidParameter(f"--chunk-size must be >= 1, got {args.chunk_size}")
+    if args.workers < 0:
+        raise InvalidParameter(f"--workers must be >= 0, got {args.workers}")
+    return TuningSpec(
+        sweep,
+        tuple(parse_bound(text) for text in args.tune),
+        args.metric,
+        args.popsize,
+        args.maxiter,
+        args.seed,
+        args.chattering_weight,
+        args.torque_limit,
+        args.saturate,
+        args.quantile,
+    )
+
+
+@contextlib.contextmanager
+def _client(args: argparse.Namespace) -> Iterator[Any]:
+    if args.workers == 0 and args.scheduler is None:
+        yield None
+        return
+    with dask_client(args.scheduler, args.workers, args.connect_timeout) as client:
+        yield client
+
+
+def check_command(spec: TuningSpec, assignments: Sequence[str]) -> list[str]:
+    """circle_tracking.py arguments that run the tuned gains on the scenario."""
+    words = ["python", "examples/circle_tracking.py", "--ctrl", spec.controller]
+    if spec.sweep.robot != "planar_2dof":
+        words += ["--robot", spec.sweep.robot]
+    if spec.torque_limit is not None:
+        words += ["--torque-limit", f"{float(spec.torque_limit)!r}"]
+    elif spec.saturate:
+        words.append("--saturate")
+    for assignment in (*spec.sweep.fixed, *assignments):
+        words += ["--set", assignment]
+    return [*words, "--no-viewer"]
+
+
+def _metrics(row: dict) -> dict[str, Any]:
+    return {
+        k: v
+        for k, v in row.items()
+        if k == "status"
+        or k in ("bound_violations", "diverged", "diverged_at_s", "error")
+        or k.startswith(("rmse.", "max_error.", "peak_torque.", "chattering_index."))
+        or k == "settling_time_s"
+    }
 
 
 def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     """Run the search; 0 when it ran, 2 on bad input."""
     parser = build_parser(prog)
-    args = parser.parse_args(fix_negative_values(argv, ("--set", "--tune")))
+    args = parser.parse_args(fix_negative_values(argv, ("--set", "--tune", "--sample")))
     try:
-        fixed = [
-            f"scenario.{name}={value!r}"
-            for name, value in (("duration", args.duration), ("dt", args.dt))
-            if value is not None
-        ]
-        sweep = SweepSpec((args.ctrl,), (), (*fixed, *args.overrides), args.robot)
-        spec = TuningSpec(
-            sweep,
-            tuple(parse_bound(text) for text in args.tune),
-            args.metric,
-            args.popsize,
-            args.maxiter,
-            args.seed,
-        )
+        spec = build_spec(args)
         if args.json is not None:
             args.json = check_output_file(args.json, "--json")
+        sweep = spec.sweep
         members = spec.popsize * len(spec.bounds)
+        conditions = sweep.samples if sweep.monte_carlo else 1
+        robust = ""
+        if sweep.monte_carlo:
+            how = "worst case" if spec.quantile is None else f"q{spec.quantile:g}"
+            robust = f" x {conditions} conditions ({how})"
+        budget = (
+            f"peak |tau| <= {spec.torque_limit:g} N m"
+            if spec.torque_limit is not None
+            else "peak |tau| <= URDF limits"
+            if spec.saturate
+            else "no torque budget"
+        )
         print(
             f"tuning {spec.controller} on {sweep.robot}: {len(spec.bounds)} gains, "
-            f"{members} runs per generation (one batch each), metric {spec.metric}"
+            f"{members} members per generation{robust}, objective {spec.metric}"
+            + (
+                f" + {spec.chattering_weight:g} x chattering"
+                if spec.chattering_weight
+                else ""
+            )
+            + f"; constraints: starts, no divergence, no bound violation, {budget}"
         )
         start = time.perf_counter()
 
-        def report(generation: int, cost: float) -> None:
-            print(f"generation {generation}: best {spec.metric} = {cost:.4e}")
+        def report(generation: int, cost: float, feasible: int, count: int) -> None:
+            shown = f"{cost:.4e}" if cost < PENALTY else f"{cost:.4e} (infeasible)"
+            print(
+                f"generation {generation}: best {spec.metric} = {shown}; "
+                f"{feasible}/{count} feasible; {time.perf_counter() - start:.1f} s",
+                flush=True,
+            )
 
-        result = tune(spec, report)
+        with _client(args) as client:
+            result = tune(spec, report, client, args.chunk_size)
+            evaluator = Evaluator(spec, client, args.chunk_size)
+            tuned = tuple(spec.assignments(result.best.values()))
+            before, after = (r[0] for r in evaluator.rows_of([(), tuned], True))
+            robust_costs = None
+            if sweep.monte_carlo:
+                before_all, after_all = evaluator.rows_of([(), tuned])
+                robust_costs = (evaluator.cost(before_all), evaluator.cost(after_all))
     except ToolkitError as err:
         return fail(err)
     elapsed = time.perf_counter() - start
-    sets = " ".join(f"--set {a}" for a in (*sweep.fixed, *result.assignments))
+    sets = " ".join(f"--set {a}" for a in result.assignments)
     print(
-        f"best {spec.metric} = {result.cost:.4e} with "
-        f"{' '.join(result.assignments)} ({result.evaluations} runs in "
-        f"{result.generations} batches, {elapsed:.1f} s)"
+        f"best {spec.metric} = {result.cost:.4e} with {sets} "
+        f"({'feasible' if result.feasible else 'INFEASIBLE'}; {result.evaluations} "
+        f"runs in {result.generations} generations, {elapsed:.1f} s)"
     )
-    print(
-        f"check: python examples/circle_tracking.py --ctrl {args.ctrl} {sets} "
-        "--no-viewer"
-    )
+    print(f"{'':<8}" + "".join(f"{k:>18}" for k in (*SHOWN, "status")))
+    for name, row in (("before", before), ("after", after)):
+        cells = ["-" if row.get(k) is None else f"{row[k]:.4g}" for k in SHOWN] + [
+            row["status"]
+        ]
+        print(f"{name:<8}" + "".join(f"{c:>18}" for c in cells))
+    command = check_command(spec, result.assignments)
+    print(f"check: {shlex.join(command)}")
     if args.json is not None:
         document = {
             "controller": spec.controller,
             "robot": sweep.robot,
             "set": list(sweep.fixed),
             "metric": spec.metric,
+            "chattering_weight": spec.chattering_weight,
+            "torque_limit": spec.torque_limit,
+            "saturate": spec.saturate,
+            "sample": {d.key: d.text for d in sweep.distributions},
+            "samples": conditions,
+            "quantile": spec.quantile,
             "bounds": {b.key: [b.low, b.high] for b in spec.bounds},
             "best": result.best,
             "cost": result.cost,
+            "feasible": result.feasible,
             "evaluations": result.evaluations,
             "generations": result.generations,
+            "seed": spec.seed,
+            "set_arguments": [f"--set {a}" for a in result.assignments],
+            "check": command,
+            "before": _metrics(before),
+            "after": _metrics(after),
         }
+        if robust_costs is not None:
+            document["robust_cost"] = {
+                "before": robust_costs[0],
+                "after": robust_costs[1],
+            }
         write_text(args.json, json.dumps(document, indent=2) + "\n")
         print(f"wrote {args.json}")
     return 0

@@ -8,7 +8,8 @@ numeric column per ``--sample`` key (the drawn value), ``status`` (``ok``,
 ``diverged`` or ``failed``), the metrics of the ``--json`` contract
 flattened with dots (``rmse.x``, ``max_error.q1``, ``settling_time_s``,
 ``peak_torque.q1``, ``chattering_index.q1``, ``bound_violations``,
-``diverged``, ``diverged_at_s``, ``divergence``),
+``diverged``, ``diverged_at_s``, ``divergence``, and ``rmse.ee``: see
+:data:`EE_RMSE`),
 ``batch_size`` (runs simulated together) and ``error``/``warning`` text.
 Metrics of a diverged or failed run are null.
 
@@ -46,6 +47,16 @@ def is_lost(row: dict[str, Any]) -> bool:
 
 
 _PER_LABEL = ("rmse", "max_error")
+
+#: Cartesian RMSE [m]: the norm of the per-axis RMSEs, which is the RMS of
+#: the frame's position error norm, sqrt(mean |e|^2). Not in the --json
+#: contract (computed from it: sqrt(rmse.x^2 + rmse.y^2 [+ rmse.z^2])).
+EE_RMSE = "rmse.ee"
+
+
+def ee_rmse(rmse: dict[str, float], axes: Sequence[str]) -> float:
+    """The Cartesian RMSE [m] from the per-axis RMSEs (see :data:`EE_RMSE`)."""
+    return math.sqrt(sum(rmse[a] ** 2 for a in axes))
 _PER_JOINT = ("peak_torque", "chattering_index")
 
 
@@ -61,6 +72,7 @@ def metric_columns(axes: Sequence[str], nv: int) -> list[str]:
         "diverged",
         "diverged_at_s",
         "divergence",
+        EE_RMSE,
     ]
 
 
@@ -117,9 +129,17 @@ def flatten_entry(entry: dict, prefix: str = "") -> dict[str, Any]:
 
 
 def run_row(
-    spec: SweepSpec, run: RunSpec, result: Run, batch_size: int, warning: str | None
+    spec: SweepSpec,
+    run: RunSpec,
+    result: Run,
+    batch_size: int,
+    warning: str | None,
+    axes: Sequence[str] = (),
 ) -> dict[str, Any]:
-    """The row of a simulated run (``ok`` or ``diverged``)."""
+    """The row of a simulated run (``ok`` or ``diverged``).
+
+    ``axes`` are the Cartesian labels whose RMSEs make ``rmse.ee``.
+    """
     row = _base_row(spec, run)
     row["status"] = "diverged" if result.result.diverged else "ok"
     entry = flatten_entry(result_entry(result))
@@ -127,6 +147,8 @@ def run_row(
         if isinstance(value, float) and not math.isfinite(value):
             value = None
         row[key] = value
+    if result.metrics is not None and axes:
+        row[EE_RMSE] = ee_rmse(result.metrics.rmse, axes)
     row["batch_size"] = batch_size
     row["error"] = None
     row["warning"] = warning

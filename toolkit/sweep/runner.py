@@ -153,7 +153,12 @@ def run_chunk(chunk: Chunk) -> list[dict]:
                     ex = g.experiment
                     metrics = evaluate(result, ex.model, ex.scenario.axes)
                 rows[g.run.run_id] = run_row(
-                    spec, g.run, Run(result, metrics), size, g.warning
+                    spec,
+                    g.run,
+                    Run(result, metrics),
+                    size,
+                    g.warning,
+                    list(g.experiment.scenario.axes),
                 )
             except Exception as err:  # recorded per run
                 rows[g.run.run_id] = failed_row(spec, g.run, _describe(err))

@@ -1,35 +1,63 @@
-"""Gain tuning by differential evolution, each population simulated as one batch.
+"""Gain tuning by differential evolution, each population run as sweep chunks.
 
-:func:`tune` minimises one metric of the results table (``rmse.x`` by
-default) over box bounds on per-joint gains of one controller (a scalar per
-key, applied to every joint), with scipy's ``differential_evolution`` in
-its vectorized form: every generation's population is one
-:func:`~toolkit.sim.simulate_batch` call on a reference prepared once.
-A member whose run diverges, or whose law is undefined at t = 0, costs
-:data:`PENALTY`.
+:func:`tune` minimises an objective over box bounds on per-joint gains of
+one controller (a scalar per key, applied to every joint), with scipy's
+``differential_evolution`` in its vectorized form. Every generation's
+population (× the Monte Carlo conditions, for robust tuning) is one set of
+runs, split into chunks of the batched simulator and run by
+:func:`~toolkit.sweep.execute`: in this process or spread over Dask
+workers. Members are written as ``--set`` text (``repr`` of the float, which
+round-trips), so a tuned member is exactly what ``circle_tracking.py
+--set ...`` runs.
+
+Objective: a column of the results table (``rmse.ee`` by default, the
+Cartesian RMSE, see :data:`~toolkit.sweep.results.EE_RMSE`), plus
+``chattering_weight`` × the mean chattering index over the joints.
+``settling_time_s`` of a run that never settles counts as its duration plus
+its ``rmse.ee`` (a tie-breaker between unsettled runs).
+
+Constraints: the run starts (PPSMC inside its bound at t = 0), does not
+diverge, has no bound violation (PPSMC), and its peak |τ| stays within the
+torque budget (``torque_limit``, or the URDF effort limits with
+``saturate``; the simulation saturates there too, so with the same limit
+the budget binds through the saturation). A violated run costs
+:data:`PENALTY` × (1 + v), v >= 1 growing with the violation (see
+:func:`run_cost`): finite and ordered, so the evolution still ranks
+infeasible members and moves towards feasibility.
+
+Robust tuning: with Monte Carlo conditions (``SweepSpec.distributions``),
+a member's cost is the worst (``quantile=None``) or the ``quantile`` of its
+costs over the N drawn conditions (penalties included).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 
 from ..cli.parsing import apply_overrides, gain_keys
 from ..control.registry import ALIASES, controller_class
-from ..exceptions import InvalidParameter, ToolkitError
-from ..sim.batch import BatchRun, simulate_batch
-from ..study.experiment import Run, prepare
-from ..study.metrics import evaluate
-from ..study.report import result_entry
-from .results import flatten_entry
-from .spec import SweepSpec
+from ..exceptions import InvalidParameter
+from ..robot.source import load_robot
+from ..sim.simulation import torque_limits
+from .chunks import make_chunks
+from .execution import execute
+from .results import EE_RMSE
+from .spec import RunSpec, SweepSpec
 
-#: Cost of a member that diverges or cannot start.
+#: Scale of the cost of a member that violates a constraint.
 PENALTY = 1e6
+
+#: Violation (v in PENALTY × (1 + v)) of a run that cannot start.
+V_FAILED = 1000.0
+
+#: Relative tolerance of the torque budget (saturated torques sit on it).
+TORQUE_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -80,24 +108,39 @@ def parse_bound(text: str) -> Bound:
 
 @dataclass(frozen=True)
 class TuningSpec:
-    """What to tune: one controller's gains within bounds, on one scenario.
+    """What to tune: one controller's gains within bounds, under constraints.
 
     Attributes:
-        sweep: Robot, the one controller, and the ``--set`` assignments.
+        sweep: Robot, the one controller, the ``--set`` assignments, and
+            optionally the Monte Carlo conditions (``distributions``,
+            ``samples``, ``seed``) of robust tuning.
         bounds: One interval per tuned gain, distinct per-joint gain keys of
             that controller.
-        metric: Column to minimise (``rmse.x``, ``max_error.q1``, ...).
+        metric: Column to minimise (``rmse.ee``, ``rmse.x``,
+            ``settling_time_s``, ``max_error.q1``, ...).
         popsize: Population per generation is ``popsize`` × len(bounds).
         maxiter: Generations at most.
         seed: Seed of the evolution.
+        chattering_weight: Weight of the mean chattering index [N m/s] added
+            to the metric, in [metric unit / (N m/s)]; 0 for none.
+        torque_limit: Torque budget [N m] (every joint): the simulation
+            saturates there, and peak |τ| <= it is a constraint.
+        saturate: Saturate at the URDF effort limits and constrain peak |τ|
+            to them (when ``torque_limit`` is None).
+        quantile: Robust cost over the conditions: None for the worst case,
+            else this quantile (0 < Q <= 1).
     """
 
     sweep: SweepSpec
     bounds: tuple[Bound, ...]
-    metric: str = "rmse.x"
+    metric: str = EE_RMSE
     popsize: int = 8
     maxiter: int = 10
     seed: int = 0
+    chattering_weight: float = 0.0
+    torque_limit: float | None = None
+    saturate: bool = False
+    quantile: float | None = None
 
     def __post_init__(self):
         """Validate: one controller, tunable keys, positive sizes."""
@@ -123,15 +166,56 @@ class TuningSpec:
                 )
         if len(set(keys)) != len(keys):
             raise InvalidParameter(f"--tune: key given twice in {', '.join(keys)}")
+        fixed = {a.partition("=")[0].strip() for a in self.sweep.fixed}
+        for key in keys:
+            if key in fixed or key in self.sweep.sampled_keys:
+                raise InvalidParameter(f"--tune {key}: also given to --set/--sample")
         for name_, value in (("popsize", self.popsize), ("maxiter", self.maxiter)):
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise InvalidParameter(f"--{name_} must be an integer >= 1")
+        weight = float(self.chattering_weight)
+        if not (math.isfinite(weight) and weight >= 0):
+            raise InvalidParameter(
+                f"--chattering-weight must be finite and >= 0, got {weight:g}"
+            )
+        if self.torque_limit is not None:
+            limit = float(self.torque_limit)
+            if not (math.isfinite(limit) and limit > 0):
+                raise InvalidParameter(
+                    f"--torque-limit must be positive and finite, got {limit:g}"
+                )
+        if "scenario.torque_limit" in fixed or "scenario.saturate" in fixed:
+            raise InvalidParameter(
+                "tuning: give the budget with --torque-limit or --saturate, not "
+                "--set scenario.torque_limit/saturate (it is also a constraint)"
+            )
+        if self.quantile is not None and not 0 < self.quantile <= 1:
+            raise InvalidParameter(
+                f"--quantile must be in (0, 1], got {self.quantile:g}"
+            )
         object.__setattr__(self, "bounds", bounds)
 
     @property
     def controller(self) -> str:
         """The tuned controller's name."""
         return self.sweep.controllers[0]
+
+    @property
+    def budget(self) -> tuple[str, ...]:
+        """The ``--set`` assignments of the torque budget (saturation)."""
+        if self.torque_limit is not None:
+            return (f"scenario.torque_limit={float(self.torque_limit)!r}",)
+        if self.saturate:
+            return ("scenario.saturate=1",)
+        return ()
+
+    def simulated(self) -> SweepSpec:
+        """The sweep every member runs in: ``sweep`` with the budget's saturation."""
+        return dataclasses.replace(self.sweep, fixed=(*self.sweep.fixed, *self.budget))
+
+    def assignments(self, x: Iterable[float]) -> tuple[tuple[str, str], ...]:
+        """A member's gains as ``(key, --set text)``, per bound."""
+        return tuple((b.key, repr(float(v))) for b, v in zip(self.bounds, x))
 
 
 @dataclass(frozen=True)
@@ -140,86 +224,215 @@ class TuningResult:
 
     Attributes:
         best: Best value per tuned key.
-        cost: The metric at ``best`` (:data:`PENALTY` if every member failed).
+        cost: The objective at ``best`` (>= :data:`PENALTY` if infeasible).
+        feasible: Whether ``best`` satisfies every constraint on every
+            condition.
         evaluations: Runs simulated.
-        generations: Batches simulated (one per population).
+        generations: Populations simulated (the initial one included).
         assignments: ``KEY=VALUE`` of the best gains, for ``--set``.
     """
 
     best: dict[str, float]
     cost: float
+    feasible: bool
     evaluations: int
     generations: int
     assignments: tuple[str, ...]
 
 
+def limits_of(spec: TuningSpec) -> np.ndarray | None:
+    """The torque budget per joint [N m], or None without one."""
+    scenario = spec.sweep.base_scenario()
+    nv = load_robot(scenario.robot).nv
+    if spec.torque_limit is not None:
+        return np.full(nv, float(spec.torque_limit))
+    if spec.saturate:
+        return torque_limits(load_robot(scenario.robot).effort_limits, nv)
+    return None
+
+
+def violation(row: dict[str, Any], limits: np.ndarray | None, duration: float) -> float:
+    """How much a run violates the constraints: 0 when it satisfies them.
+
+    Ordered from the worst: cannot start (:data:`V_FAILED`); diverged at t_d
+    (100 to 200, earlier is worse); otherwise the sum of a bound term
+    (1 + n / (n + 1000) for n violating samples) and a torque term
+    (1 + peak/limit - 1 above the budget, worst joint).
+    """
+    if row["status"] == "failed":
+        return V_FAILED
+    if row["status"] == "diverged":
+        at = row.get("diverged_at_s") or 0.0
+        return 100.0 + 100.0 * (1.0 - min(at / duration, 1.0))
+    v = 0.0
+    count = row.get("bound_violations") or 0
+    if count > 0:
+        v += 1.0 + count / (count + 1000.0)
+    if limits is not None:
+        ratio = max(
+            row[f"peak_torque.q{i + 1}"] / limit for i, limit in enumerate(limits)
+        )
+        if ratio > 1.0 + TORQUE_TOLERANCE:
+            v += ratio
+    return v
+
+
+def objective(
+    row: dict[str, Any], metric: str, weight: float, duration: float
+) -> float:
+    """The objective of a feasible run (see the module docstring)."""
+    value = row.get(metric)
+    if value is None and metric == "settling_time_s":
+        value = duration + row[EE_RMSE]
+    if value is None or not math.isfinite(value):
+        return PENALTY * 2.0
+    if weight:
+        chatter = [v for k, v in row.items() if k.startswith("chattering_index.")]
+        value += weight * float(np.mean(chatter))
+    return float(value)
+
+
+def run_cost(
+    row: dict[str, Any], spec: TuningSpec, limits: np.ndarray | None, duration: float
+) -> float:
+    """One run's cost: its objective, or PENALTY × (1 + violation)."""
+    v = violation(row, limits, duration)
+    if v > 0:
+        return PENALTY * (1.0 + v)
+    return objective(row, spec.metric, spec.chattering_weight, duration)
+
+
+def aggregate(costs: np.ndarray, quantile: float | None) -> float:
+    """A member's cost over its conditions: worst case or a quantile."""
+    if quantile is None:
+        return float(np.max(costs))
+    return float(np.quantile(costs, quantile, method="inverted_cdf"))
+
+
+#: Called after each generation with (generation, best cost so far,
+#: feasible members in it, members in it).
+OnGeneration = Callable[[int, float, int, int], None]
+
+
+class Evaluator:
+    """Members' costs through sweep chunks (one population = one set of runs).
+
+    Args:
+        spec: What is tuned.
+        client: A Dask client, or None to run in this process.
+        chunk_size: Most runs per chunk; None: the population split evenly
+            over the client's workers (one chunk in this process).
+    """
+
+    def __init__(
+        self, spec: TuningSpec, client: Any = None, chunk_size: int | None = None
+    ):
+        """Prepare the base scenario, the conditions and the budget."""
+        self.spec = spec
+        self.sweep = spec.simulated()
+        self.base = self.sweep.base_scenario()
+        self.duration = apply_overrides(self.base, self.sweep.fixed).timing.duration
+        self.limits = limits_of(spec)
+        self.client = client
+        self.chunk_size = chunk_size
+        self.draws = (
+            self.sweep.draws(spec.controller) if self.sweep.monte_carlo else [()]
+        )
+        self.runs = 0
+
+    def _chunk_size(self, count: int) -> int:
+        if self.chunk_size is not None:
+            return self.chunk_size
+        workers = 1
+        if self.client is not None:
+            workers = max(len(self.client.scheduler_info()["workers"]), 1)
+        return max(math.ceil(count / workers), 1)
+
+    def rows(self, members: Iterable[Iterable[float]]) -> list[list[dict]]:
+        """The rows of each member, one per condition, in condition order."""
+        return self.rows_of([self.spec.assignments(x) for x in members])
+
+    def rows_of(
+        self,
+        gains_list: Sequence[tuple[tuple[str, str], ...]],
+        nominal: bool = False,
+    ) -> list[list[dict]]:
+        """The rows of each set of ``(key, text)`` gains, one per condition.
+
+        With ``nominal`` the conditions are not drawn: one row each, on the
+        ``--set`` scenario alone.
+        """
+        runs: list[RunSpec] = []
+        sweep = self.sweep
+        draws = [()] if nominal else self.draws
+        monte_carlo = sweep.monte_carlo and not nominal
+        for gains in gains_list:
+            for i, drawn in enumerate(draws):
+                values = (*gains, *drawn)
+                sample = i if monte_carlo else None
+                run_id = sweep._run_id(self.spec.controller, values, sample)
+                runs.append(
+                    RunSpec(len(runs), run_id, self.spec.controller, values, sample)
+                )
+        chunks = make_chunks(sweep, self.base, runs, self._chunk_size(len(runs)))
+        by_index: dict[int, dict] = {}
+
+        def on_chunk(chunk, rows):
+            for run, row in zip(chunk.runs, rows):
+                by_index[run.index] = row
+
+        execute(chunks, on_chunk, self.client)
+        self.runs += len(runs)
+        n = len(draws)
+        return [[by_index[j * n + i] for i in range(n)] for j in range(len(gains_list))]
+
+    def cost(self, rows: Sequence[dict]) -> float:
+        """A member's cost from its rows over the conditions."""
+        costs = [run_cost(r, self.spec, self.limits, self.duration) for r in rows]
+        return aggregate(np.array(costs), self.spec.quantile)
+
+    def costs(self, members: Iterable[Iterable[float]]) -> np.ndarray:
+        """Each member's aggregated cost."""
+        return np.array([self.cost(rows) for rows in self.rows(members)])
+
+
 def tune(
-    spec: TuningSpec, on_generation: Callable[[int, float], None] | None = None
+    spec: TuningSpec,
+    on_generation: OnGeneration | None = None,
+    client: Any = None,
+    chunk_size: int | None = None,
 ) -> TuningResult:
-    """Minimise ``spec.metric`` over the bounds; see the module docstring.
+    """Minimise the objective over the bounds; see the module docstring.
 
     Args:
         spec: What to tune.
-        on_generation: Called as on_generation(batches_done, best_cost).
+        on_generation: Called after each population (see :data:`OnGeneration`).
+        client: A Dask client to spread each population over, or None to run
+            it in this process.
+        chunk_size: Most runs per chunk (default: the population split
+            evenly over the workers).
+
+    The result depends only on ``spec`` (and the chunking, through the
+    batches' floating-point order): the same seed gives the same gains.
 
     Raises:
         ToolkitError: the scenario does not prepare (bad robot, unreachable
-            circle, ...).
+            circle, ...), or a bad value.
     """
     from scipy.optimize import differential_evolution
 
-    scenario = apply_overrides(spec.sweep.base_scenario(), spec.sweep.fixed)
-    experiment = prepare(scenario)
-    name = spec.controller
-    cls = controller_class(name)
-    base = scenario.gains_for(name)
-    model = experiment.model
-    substeps = scenario.timing.substeps
-    counts = {"runs": 0, "batches": 0}
-    best = {"cost": math.inf}
+    evaluator = Evaluator(spec, client, chunk_size)
+    generations = [0]
+    best = [math.inf]
 
     def costs(x: np.ndarray) -> np.ndarray:
-        """Metric of each member, x of shape (len(bounds), S) -> (S,)."""
-        members = x.shape[1]
-        out = np.full(members, PENALTY)
-        runs, rows = [], []
-        for j in range(members):
-            changes = {b.field: float(x[i, j]) for i, b in enumerate(spec.bounds)}
-            try:
-                gains = dataclasses.replace(base, **changes)
-                controller = cls(model, gains)
-                controller.check_initial_state(
-                    controller.error(experiment.q0, experiment.reference.q[0]),
-                    experiment.v0 - experiment.reference.v[0],
-                )
-            except ToolkitError:
-                continue
-            runs.append(
-                BatchRun(
-                    gains,
-                    experiment.q0,
-                    experiment.v0,
-                    experiment.reference,
-                    experiment.plant,
-                )
-            )
-            rows.append(j)
-        if runs:
-            results = simulate_batch(cls, model, runs, substeps=substeps)
-            counts["runs"] += len(runs)
-            for j, result in zip(rows, results):
-                if result.diverged:
-                    continue
-                metrics = evaluate(result, model, scenario.axes)
-                value = flatten_entry(result_entry(Run(result, metrics))).get(
-                    spec.metric
-                )
-                if value is not None and math.isfinite(value):
-                    out[j] = value
-        counts["batches"] += 1
-        best["cost"] = min(best["cost"], float(out.min()))
+        """Cost of each member, x of shape (len(bounds), S) -> (S,)."""
+        out = evaluator.costs(x.T)
+        generations[0] += 1
+        best[0] = min(best[0], float(out.min()))
         if on_generation is not None:
-            on_generation(counts["batches"], best["cost"])
+            feasible = int(np.sum(out < PENALTY))
+            on_generation(generations[0], best[0], feasible, len(out))
         return out
 
     result = differential_evolution(
@@ -232,11 +445,13 @@ def tune(
         vectorized=True,
         updating="deferred",
     )
-    values = {b.key: float(v) for b, v in zip(spec.bounds, np.atleast_1d(result.x))}
+    x = np.atleast_1d(result.x)
+    values = {key: float(text) for key, text in spec.assignments(x)}
     return TuningResult(
         best=values,
         cost=float(result.fun),
-        evaluations=counts["runs"],
-        generations=counts["batches"],
-        assignments=tuple(f"{k}={v!r}" for k, v in values.items()),
+        feasible=bool(result.fun < PENALTY),
+        evaluations=evaluator.runs,
+        generations=generations[0],
+        assignments=tuple(f"{k}={t}" for k, t in spec.assignments(x)),
     )
