@@ -20,6 +20,7 @@ chunk it finished) and ``results.csv`` (every run of the sweep, by index).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -57,6 +58,8 @@ EE_RMSE = "rmse.ee"
 def ee_rmse(rmse: dict[str, float], axes: Sequence[str]) -> float:
     """The Cartesian RMSE [m] from the per-axis RMSEs (see :data:`EE_RMSE`)."""
     return math.sqrt(sum(rmse[a] ** 2 for a in axes))
+
+
 _PER_JOINT = ("peak_torque", "chattering_index")
 
 
@@ -84,12 +87,22 @@ def _number(text: str) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def numeric_keys(spec: SweepSpec) -> set[str]:
-    """Varied keys whose every value is one number, and the drawn keys."""
-    return {
-        *(a.key for a in spec.axes if all(_number(v) is not None for v in a.values)),
-        *spec.sampled_keys,
-    }
+@functools.lru_cache(maxsize=64)
+def numeric_keys(spec: SweepSpec) -> frozenset[str]:
+    """Varied keys whose every value is one number, and the drawn keys.
+
+    Cached per spec: every row asks, and an axis may hold 1,000 values.
+    """
+    return frozenset(
+        {
+            *(
+                a.key
+                for a in spec.axes
+                if all(_number(v) is not None for v in a.values)
+            ),
+            *spec.sampled_keys,
+        }
+    )
 
 
 def parameter_keys(spec: SweepSpec) -> tuple[str, ...]:

@@ -7,13 +7,21 @@ simulates the chunk's runs in one :func:`~toolkit.sim.simulate_batch` call
 (serially where the model is not a vector space or the batch refuses).
 Every run gives a row; a run that cannot be prepared or simulated gives a
 ``failed`` row with its error instead of stopping the chunk.
+
+A worker keeps the base scenarios and prepared experiments of the last
+chunks it ran (:data:`CACHE_SIZE`, keyed by the robot and the assignments
+that shape the reference), so the chunks of one sweep, or the generations
+of a tuning, compute the IK reference once per process, not once per chunk.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import warnings
-from collections.abc import Hashable
+from collections import OrderedDict
+from collections.abc import Callable, Hashable
+from typing import TypeVar
 
 import numpy as np
 
@@ -29,6 +37,32 @@ from ..values import values_equal
 from .chunks import Chunk, reference_key, shared_fields
 from .results import failed_row, run_row
 from .spec import RunSpec, scenario_of
+
+#: Prepared experiments (and base scenarios) a worker process keeps.
+CACHE_SIZE = 16
+
+_T = TypeVar("_T")
+_cache: OrderedDict[Hashable, object] = OrderedDict()
+
+
+def _cached(key: Hashable, make: Callable[[], _T]) -> _T:
+    """``make()``, kept for the next calls with ``key`` (LRU, per process).
+
+    An exception is not kept: the next chunk tries again (and fails the
+    same way, recording its runs).
+    """
+    if key in _cache:
+        _cache.move_to_end(key)
+        return _cache[key]  # type: ignore[return-value]
+    value = make()
+    _cache[key] = value
+    while len(_cache) > CACHE_SIZE:
+        _cache.popitem(last=False)
+    return value
+
+
+def _robot_identity(spec) -> tuple:
+    return (spec.robot, spec.ee_frame, spec.lock, spec.package_dirs)
 
 
 def _plant(experiment: Experiment, conditions: Conditions) -> PlantConditions:
@@ -56,8 +90,9 @@ def _prepare_runs(chunk: Chunk) -> tuple[list[_Ready], dict[str, dict]]:
     spec = chunk.spec
     failed: dict[str, dict] = {}
     ready: list[_Ready] = []
+    robot = _robot_identity(spec)
     try:
-        base = spec.base_scenario()
+        base = _cached(("base", robot), spec.base_scenario)
     except Exception as err:  # recorded per run
         for r in chunk.runs:
             failed[r.run_id] = failed_row(spec, r, _describe(err))
@@ -69,7 +104,9 @@ def _prepare_runs(chunk: Chunk) -> tuple[list[_Ready], dict[str, dict]]:
             key = reference_key(spec.assignments(r))
             if key not in experiments:
                 try:
-                    experiments[key] = prepare(scenario)
+                    experiments[key] = _cached(
+                        ("experiment", robot, key), functools.partial(prepare, scenario)
+                    )
                 except Exception as err:  # recorded per run
                     experiments[key] = err
             cached = experiments[key]
