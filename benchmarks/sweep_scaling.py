@@ -1,93 +1,160 @@
-"""Throughput of a sweep: serial runs, batched chunks, and Dask workers.
+"""Throughput of one sweep: serial simulate, batched in one process, Dask workers.
 
-Run: python benchmarks/sweep_scaling.py [--runs 128] [--duration 1] [--workers 1 2]
+Run: python benchmarks/sweep_scaling.py [--runs 1000] [--duration 2]
+     [--workers 1 2] [--chunk-size 64] [--skip-serial]
 
-One sweep of ``--runs`` SMC runs (``smc.k2`` varied) on the paper arm is
-timed, wall clock, as:
+The issue's benchmark: one sweep of ``--runs`` runs on the paper scenario
+(``--duration`` s each; default 1,000 runs of 2 s), the three paper
+controllers in turn with their switching gain varied (``smc.k2``,
+``ftsmc.k4``, ``ppsmc.k6``), timed wall clock as:
 
-- ``serial``: one :func:`toolkit.study.run` per run after one ``prepare``
-  (what calling circle_tracking in a loop costs, minus the start-up);
-- ``chunks``: :func:`toolkit.sweep.execute` in this process, chunks of
-  ``--chunk-size`` runs, each one batch (IK and base scenario per chunk);
+- ``serial``: :func:`toolkit.sim.simulate` once per run, after one
+  ``prepare``, plus the same metrics (what circle_tracking in a loop costs,
+  minus start-up);
+- ``batched``: :func:`toolkit.sweep.execute` in this process, chunks of
+  ``--chunk-size`` runs, each one ``simulate_batch`` call, rows with
+  metrics;
 - ``dask xN``: the same chunks on a local cluster of N single-threaded
-  workers (start-up and imports excluded: timed from the first submit).
+  worker processes (cluster start-up excluded: timed from the first
+  submit, after the workers imported the toolkit).
 
-It prints runs per second and the speed-up over ``serial``.
+It prints runs per second and the ratios (batched / serial, and each
+worker count against one worker). Shrink it with ``--runs`` and
+``--duration``; ``--serial-runs`` times the serial loop on fewer runs and
+scales it (the serial loop is the slow one).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
+import os
 import time
 
 import numpy as np
 
-from toolkit.study import make_controller, paper_scenario, prepare, run
+from toolkit.study import make_controller, paper_scenario, prepare
+from toolkit.study.metrics import evaluate
 from toolkit.sweep import SweepSpec, dask_client, execute, make_chunks, parse_axis
-from toolkit.task import Timing
+
+#: The switching gain varied per controller.
+VARIED = {"smc": "k2", "ftsmc": "k4", "ppsmc": "k6"}
+
+
+def sweep(runs: int, duration: float) -> SweepSpec:
+    """The benchmark's sweep: ``runs`` runs over the three paper controllers."""
+    counts = [runs // 3 + (i < runs % 3) for i in range(3)]
+    axes = tuple(
+        parse_axis(
+            f"{name}.{gain}="
+            + ";".join(f"{v:.9g}" for v in np.linspace(2.0, 40.0, count))
+        )
+        for (name, gain), count in zip(VARIED.items(), counts)
+    )
+    return SweepSpec(tuple(VARIED), axes, (f"scenario.duration={duration!r}",))
+
+
+def serial(spec: SweepSpec, count: int) -> float:
+    """Seconds for ``count`` runs, one ``simulate`` + metrics each."""
+    import dataclasses
+
+    from toolkit.sim import simulate
+
+    scenario = paper_scenario()
+    runs = spec.runs()[:: max(len(spec.runs()) // count, 1)][:count]
+    start = time.perf_counter()
+    from toolkit.cli.parsing import apply_overrides
+
+    experiment = prepare(apply_overrides(scenario, spec.fixed))
+    for run in runs:
+        sc = apply_overrides(experiment.scenario, spec.assignments(run))
+        ex = dataclasses.replace(experiment, scenario=sc)
+        controller = make_controller(ex, run.controller)
+        plant = ex.plant
+        with np.errstate(all="ignore"):
+            result = simulate(
+                plant.plant,
+                controller,
+                ex.reference,
+                ex.q0,
+                ex.v0,
+                substeps=sc.timing.substeps,
+                disturbance=plant.disturbance,
+                torque_limit=plant.torque_limit,
+                noise=plant.noise,
+                friction=plant.friction,
+            )
+        if not result.diverged:
+            evaluate(result, ex.model, sc.axes)
+    return time.perf_counter() - start
 
 
 def main() -> None:
-    """Print the table."""
+    """Print the table and the ratios."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=128, help="runs in the sweep")
-    parser.add_argument("--duration", type=float, default=1.0, help="per run [s]")
+    parser.add_argument("--runs", type=int, default=1000, help="runs in the sweep")
+    parser.add_argument("--duration", type=float, default=2.0, help="per run [s]")
     parser.add_argument("--chunk-size", type=int, default=64, help="runs per chunk")
     parser.add_argument(
         "--workers", type=int, nargs="*", default=[1, 2], help="Dask worker counts"
     )
-    args = parser.parse_args()
-    values = ";".join(f"{k:.6g}" for k in np.linspace(2.0, 20.0, args.runs))
-    spec = SweepSpec(
-        ("smc",),
-        (parse_axis(f"smc.k2={values}"),),
-        (f"scenario.duration={args.duration}",),
+    parser.add_argument(
+        "--serial-runs",
+        type=int,
+        help="time the serial loop on this many runs and scale (default: all)",
     )
+    args = parser.parse_args()
+    spec = sweep(args.runs, args.duration)
+    total = spec.size
     base = spec.base_scenario()
     chunks = make_chunks(spec, base, spec.runs(), args.chunk_size)
+    print(
+        f"{total} runs of {args.duration:g} s (paper scenario; SMC, FTSMC, PPSMC, "
+        f"switching gain varied), {len(chunks)} chunks of <= {args.chunk_size}; "
+        f"{os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}",
+        flush=True,
+    )
+    results: list[tuple[str, float, int | None]] = []
+    count = total if args.serial_runs is None else min(args.serial_runs, total)
+    wall = serial(spec, count) * total / count
+    results.append(("serial" + ("" if count == total else f" ({count}, scaled)"),
+                    wall, None))  # fmt: skip
+    print(f"serial done: {wall:.1f} s", flush=True)
 
-    scenario = dataclasses.replace(paper_scenario(), timing=Timing(args.duration))
-    start = time.perf_counter()
-    experiment = prepare(scenario)
-    for k in np.linspace(2.0, 20.0, args.runs):
-        gains = dataclasses.replace(scenario.gains_for("smc"), k2=k)
-        ex = dataclasses.replace(
-            experiment, scenario=dataclasses.replace(scenario, gains={"smc": gains})
-        )
-        run(ex, make_controller(ex, "smc"))
-    serial = time.perf_counter() - start
-
-    def rows_counter():
-        count = [0]
+    def counter():
+        done = [0]
 
         def on_chunk(chunk, rows):
-            count[0] += sum(r["status"] == "ok" for r in rows)
+            done[0] += sum(r["status"] != "failed" for r in rows)
 
-        return count, on_chunk
+        return done, on_chunk
 
-    results = [("serial", serial, args.runs)]
-    count, on_chunk = rows_counter()
+    done, on_chunk = counter()
     start = time.perf_counter()
     execute(chunks, on_chunk)
-    results.append(("chunks", time.perf_counter() - start, count[0]))
+    results.append(("batched", time.perf_counter() - start, done[0]))
+    print(f"batched done: {results[-1][1]:.1f} s", flush=True)
     for n in args.workers:
         with dask_client(workers=n) as client:
             client.run(__import__, "toolkit.sweep.runner")  # imports: start-up
-            count, on_chunk = rows_counter()
+            done, on_chunk = counter()
             start = time.perf_counter()
             execute(chunks, on_chunk, client)
-            results.append((f"dask x{n}", time.perf_counter() - start, count[0]))
-    print(
-        f"{args.runs} SMC runs of {args.duration:g} s, {len(chunks)} chunks of <= "
-        f"{args.chunk_size}"
-    )
-    print(f"{'mode':<10}{'wall [s]':>10}{'runs/s':>10}{'vs serial':>11}{'ok':>6}")
-    for name, wall, ok in results:
+            results.append((f"dask x{n}", time.perf_counter() - start, done[0]))
+        print(f"dask x{n} done: {results[-1][1]:.1f} s", flush=True)
+    print(f"{'mode':<22}{'wall [s]':>10}{'runs/s':>10}{'vs serial':>11}{'rows':>6}")
+    for name, t, rows in results:
         print(
-            f"{name:<10}{wall:>10.2f}{args.runs / wall:>10.1f}{serial / wall:>11.1f}"
-            f"{ok:>6}"
+            f"{name:<22}{t:>10.2f}{total / t:>10.1f}{results[0][1] / t:>11.2f}"
+            f"{'' if rows is None else rows:>6}"
         )
+    times = dict((name, t) for name, t, _ in results)
+    print(f"batched / serial: {results[0][1] / times['batched']:.2f}x (target >= 5)")
+    if "dask x1" in times:
+        for n in args.workers:
+            if n != 1:
+                ratio = times["dask x1"] / times[f"dask x{n}"]
+                target = " (target >= 1.8)" if n == 2 else ""
+                print(f"dask x{n} / dask x1: {ratio:.2f}x{target}")
 
 
 if __name__ == "__main__":

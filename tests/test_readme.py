@@ -55,6 +55,15 @@ EXPECTED = {
     ),
     "python examples/tune_gains.py --ctrl smc --tune smc.k2=1:40 --tune "
     "smc.lam=1:30 --duration 2 --popsize 4 --maxiter 3": "best rmse.ee = ",
+    "python examples/sweep.py --ctrl smc,ppsmc --duration 1 --sample "
+    "scenario.payload=uniform:0:1 --sample scenario.seed=uniform:0:99 --set "
+    "scenario.noise_q=1e-4 --samples 8 --seed 1 --plots --out out/mc": (
+        "wrote out/mc/figures/mc_failure_rate.png"
+    ),
+    "python examples/tune_gains.py --ctrl ppsmc --tune ppsmc.mu=0.5:10 --tune "
+    "ppsmc.c=5:200 --torque-limit 50 --duration 1 --popsize 4 --maxiter 3": (
+        "check: python examples/circle_tracking.py --ctrl ppsmc --torque-limit 50.0"
+    ),
 }
 
 
