@@ -1,7 +1,8 @@
 """Sweep controllers over a grid of gains and scenario parameters.
 
-The documented entry point: ``python examples/sweep.py --ctrl smc --vary
-"smc.k2=5;10"`` (see ``--help``). The program itself is
+The documented entry point: ``python examples/sweep.py --ctrl smc --grid
+smc.k2=5,10`` (see ``--help``; ``--sample KEY=uniform:LO:HI --samples N``
+for Monte Carlo). The program itself is
 :mod:`toolkit.cli.sweep`.
 """
 

@@ -1,7 +1,7 @@
 """Tune a controller's gains by differential evolution on the batched simulator.
 
 The documented entry point: ``python examples/tune_gains.py --ctrl smc
---tune smc.k2=1:40`` (see ``--help``). The program itself is
+--tune smc.k2=1:40 --torque-limit 50`` (see ``--help``). The program itself is
 :mod:`toolkit.cli.tune`.
 """
 

@@ -1,6 +1,7 @@
 """Parameter sweeps: controllers × a grid of ``--set`` values, run as batches.
 
-:class:`SweepSpec` says what to run; :func:`make_chunks` groups the runs into
+:class:`SweepSpec` says what to run (a grid, and Monte Carlo draws of
+:class:`Sample` keys); :func:`make_chunks` groups the runs into
 batches; :func:`execute` runs them in this process or on Dask
 (:func:`dask_client`); :class:`ResultStore` keeps one tidy row per run, per
 chunk, resumable by run id. See ``docs/sweeps.md``.
@@ -11,7 +12,15 @@ from .exceptions import MissingDependency, SchedulerUnreachable, SweepError
 from .execution import dask_client, execute
 from .results import ResultStore, columns, metric_columns
 from .runner import run_chunk
-from .spec import Axis, RunSpec, SweepSpec, parse_axis, scenario_of
+from .spec import (
+    Axis,
+    RunSpec,
+    Sample,
+    SweepSpec,
+    parse_axis,
+    parse_sample,
+    scenario_of,
+)
 
 __all__ = [
     "Axis",
@@ -19,6 +28,7 @@ __all__ = [
     "MissingDependency",
     "ResultStore",
     "RunSpec",
+    "Sample",
     "SchedulerUnreachable",
     "SweepError",
     "SweepSpec",
@@ -28,6 +38,7 @@ __all__ = [
     "make_chunks",
     "metric_columns",
     "parse_axis",
+    "parse_sample",
     "run_chunk",
     "scenario_of",
 ]
