@@ -3,10 +3,13 @@
 Columns, in order: ``run_id`` (stable, see :mod:`toolkit.sweep.spec`),
 ``index`` (position in the sweep), ``controller``, one column per varied
 ``--set`` key (a number where every value of the axis is one, else the
-text), ``status`` (``ok``, ``diverged`` or ``failed``), the metrics of the
-``--json`` contract flattened with dots (``rmse.x``, ``max_error.q1``,
-``settling_time_s``, ``peak_torque.q1``, ``chattering_index.q1``,
-``bound_violations``, ``diverged``, ``diverged_at_s``, ``divergence``),
+text), in a Monte Carlo sweep ``sample`` (the draw, 0 to N - 1) and one
+numeric column per ``--sample`` key (the drawn value), ``status`` (``ok``,
+``diverged`` or ``failed``), the metrics of the ``--json`` contract
+flattened with dots (``rmse.x``, ``max_error.q1``, ``settling_time_s``,
+``peak_torque.q1``, ``chattering_index.q1``, ``bound_violations``,
+``diverged``, ``diverged_at_s``, ``divergence``, and ``rmse.ee``: see
+:data:`EE_RMSE`),
 ``batch_size`` (runs simulated together) and ``error``/``warning`` text.
 Metrics of a diverged or failed run are null.
 
@@ -17,6 +20,7 @@ chunk it finished) and ``results.csv`` (every run of the sweep, by index).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -31,7 +35,31 @@ from .spec import RunSpec, SweepSpec
 #: Status of a run that completed, diverged (a result) or could not run.
 STATUSES = ("ok", "diverged", "failed")
 
+#: Error text of a run whose chunk was lost (its worker died, again and
+#: again): not the run's fault, so a resumed sweep runs it again.
+LOST = "chunk failed on its worker"
+
+
+def is_lost(row: dict[str, Any]) -> bool:
+    """Whether a row records a lost chunk rather than the run's own outcome."""
+    return row.get("status") == "failed" and str(row.get("error") or "").startswith(
+        LOST
+    )
+
+
 _PER_LABEL = ("rmse", "max_error")
+
+#: Cartesian RMSE [m]: the norm of the per-axis RMSEs, which is the RMS of
+#: the frame's position error norm, sqrt(mean |e|^2). Not in the --json
+#: contract (computed from it: sqrt(rmse.x^2 + rmse.y^2 [+ rmse.z^2])).
+EE_RMSE = "rmse.ee"
+
+
+def ee_rmse(rmse: dict[str, float], axes: Sequence[str]) -> float:
+    """The Cartesian RMSE [m] from the per-axis RMSEs (see :data:`EE_RMSE`)."""
+    return math.sqrt(sum(rmse[a] ** 2 for a in axes))
+
+
 _PER_JOINT = ("peak_torque", "chattering_index")
 
 
@@ -47,6 +75,7 @@ def metric_columns(axes: Sequence[str], nv: int) -> list[str]:
         "diverged",
         "diverged_at_s",
         "divergence",
+        EE_RMSE,
     ]
 
 
@@ -58,9 +87,29 @@ def _number(text: str) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def numeric_keys(spec: SweepSpec) -> set[str]:
-    """Varied keys whose every value is one number (numeric columns)."""
-    return {a.key for a in spec.axes if all(_number(v) is not None for v in a.values)}
+@functools.lru_cache(maxsize=64)
+def numeric_keys(spec: SweepSpec) -> frozenset[str]:
+    """Varied keys whose every value is one number, and the drawn keys.
+
+    Cached per spec: every row asks, and an axis may hold 1,000 values.
+    """
+    return frozenset(
+        {
+            *(
+                a.key
+                for a in spec.axes
+                if all(_number(v) is not None for v in a.values)
+            ),
+            *spec.sampled_keys,
+        }
+    )
+
+
+def parameter_keys(spec: SweepSpec) -> tuple[str, ...]:
+    """The parameter columns: varied keys, then ``sample`` and drawn keys."""
+    if not spec.monte_carlo:
+        return spec.varied_keys
+    return (*spec.varied_keys, "sample", *spec.sampled_keys)
 
 
 def _base_row(spec: SweepSpec, run: RunSpec) -> dict[str, Any]:
@@ -70,8 +119,14 @@ def _base_row(spec: SweepSpec, run: RunSpec) -> dict[str, Any]:
         "index": run.index,
         "controller": run.controller,
     }
+    if spec.monte_carlo:
+        row["sample"] = run.sample
+    integers = {d.key for d in spec.distributions if d.integer}
     for key, text in run.values:
-        row[key] = _number(text) if key in numeric else text
+        if key in integers:
+            row[key] = int(text)
+        else:
+            row[key] = _number(text) if key in numeric else text
     return row
 
 
@@ -87,9 +142,17 @@ def flatten_entry(entry: dict, prefix: str = "") -> dict[str, Any]:
 
 
 def run_row(
-    spec: SweepSpec, run: RunSpec, result: Run, batch_size: int, warning: str | None
+    spec: SweepSpec,
+    run: RunSpec,
+    result: Run,
+    batch_size: int,
+    warning: str | None,
+    axes: Sequence[str] = (),
 ) -> dict[str, Any]:
-    """The row of a simulated run (``ok`` or ``diverged``)."""
+    """The row of a simulated run (``ok`` or ``diverged``).
+
+    ``axes`` are the Cartesian labels whose RMSEs make ``rmse.ee``.
+    """
     row = _base_row(spec, run)
     row["status"] = "diverged" if result.result.diverged else "ok"
     entry = flatten_entry(result_entry(result))
@@ -97,6 +160,8 @@ def run_row(
         if isinstance(value, float) and not math.isfinite(value):
             value = None
         row[key] = value
+    if result.metrics is not None and axes:
+        row[EE_RMSE] = ee_rmse(result.metrics.rmse, axes)
     row["batch_size"] = batch_size
     row["error"] = None
     row["warning"] = warning
@@ -119,7 +184,7 @@ def columns(spec: SweepSpec, axes: Sequence[str], nv: int) -> list[str]:
         "run_id",
         "index",
         "controller",
-        *spec.varied_keys,
+        *parameter_keys(spec),
         "status",
         *metric_columns(axes, nv),
         "batch_size",
@@ -144,7 +209,8 @@ def _schema(spec: SweepSpec, names: Sequence[str]) -> Any:
     pa = _pyarrow()
     numeric = numeric_keys(spec)
     text = {"run_id", "controller", "status", "divergence", "error", "warning"}
-    integers = {"index", "bound_violations", "batch_size"}
+    integers = {"index", "bound_violations", "batch_size", "sample"}
+    integers |= {d.key for d in spec.distributions if d.integer}
     fields = []
     for name in names:
         if name in text or (name in spec.varied_keys and name not in numeric):
@@ -182,13 +248,25 @@ class ResultStore:
         return sorted(self.chunk_folder.glob("chunk-*.parquet"))
 
     def read_rows(self) -> dict[str, dict[str, Any]]:
-        """Every row already written, by run id (later files win)."""
+        """Every row already written, by run id.
+
+        A run's outcome (ok, diverged, failed on its own) wins over a row
+        that records its chunk as lost (:func:`is_lost`), whatever file
+        holds which; otherwise later files win.
+        """
         pa = _pyarrow()
         rows: dict[str, dict[str, Any]] = {}
         for path in self.chunk_files():
             for row in pa.parquet.read_table(path).to_pylist():
+                old = rows.get(row["run_id"])
+                if old is not None and is_lost(row) and not is_lost(old):
+                    continue
                 rows[row["run_id"]] = row
         return rows
+
+    def done_ids(self) -> set[str]:
+        """Ids of the runs with an outcome: what a resumed sweep skips."""
+        return {k for k, row in self.read_rows().items() if not is_lost(row)}
 
     def write_chunk(self, chunk_id: str, rows: Iterable[dict[str, Any]]) -> Path:
         """Write one chunk's rows atomically; return the file."""
