@@ -45,6 +45,9 @@ class Pendulum:
     def frame_position(self, q, frame):
         return LENGTH * np.array([np.cos(q[0]), 0.0, np.sin(q[0])])
 
+    def frame_positions(self, q, frame):
+        return np.array([self.frame_position(x, frame) for x in q]).reshape(-1, 3)
+
     def frame_jacobian(self, q, frame):
         return LENGTH * np.array([[-np.sin(q[0])], [0.0], [np.cos(q[0])]])
 

@@ -52,6 +52,9 @@ class TwoLink:
         x, y = cf.fk(q)
         return np.array([x, 0.0, y])
 
+    def frame_positions(self, q, frame):
+        return np.array([self.frame_position(x, frame) for x in q]).reshape(-1, 3)
+
     def frame_jacobian(self, q, frame):
         s1, s12 = np.sin(q[0]), np.sin(q[0] + q[1])
         c1, c12 = np.cos(q[0]), np.cos(q[0] + q[1])

@@ -98,6 +98,9 @@ class RobotModel(Protocol):
     def frame_position(self, q: np.ndarray, frame: str) -> np.ndarray:
         """World position of a frame's origin in [m], shape (3,)."""
 
+    def frame_positions(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """World positions of a frame's origin at K configurations, (K, 3) [m]."""
+
     def frame_jacobian(self, q: np.ndarray, frame: str) -> np.ndarray:
         """Linear Jacobian of a frame's origin in world axes, (3, nv)."""
 
@@ -447,6 +450,22 @@ class PinocchioModel:
         fid = self.frame_id(frame)
         pin.forwardKinematics(self._model, self._data, q)
         return pin.updateFramePlacement(self._model, self._data, fid).translation.copy()
+
+    def frame_positions(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """World positions of the frame's origin at K configurations, (K, 3).
+
+        Args:
+            q: Configurations, shape (K, nq).
+            frame: Frame name.
+        """
+        fid = self.frame_id(frame)
+        model, data = self._model, self._data
+        forward, update = pin.forwardKinematics, pin.updateFramePlacement
+        out = np.empty((len(q), 3))
+        for k, qk in enumerate(q):
+            forward(model, data, qk)
+            out[k] = update(model, data, fid).translation
+        return out
 
     def frame_jacobian(self, q: np.ndarray, frame: str) -> np.ndarray:
         """Linear Jacobian (3, nv) of the frame origin, world axes."""

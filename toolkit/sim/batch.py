@@ -316,9 +316,7 @@ def simulate_batch(
         n = int(reached[r])
         ee_position = ee_desired = None
         if frame is not None:
-            ee_position = np.array(
-                [model.frame_position(x, frame) for x in q_log[:n, r]]
-            ).reshape(n, 3)
+            ee_position = model.frame_positions(q_log[:n, r], frame)
             if batch_run.reference.position is not None:
                 ee_desired = batch_run.reference.position[:n].copy()
         results.append(

@@ -297,9 +297,7 @@ def simulate(
     has_bound = bound is not None  # from the last instant computed
     ee_position = ee_desired = None
     if reference.frame is not None:
-        ee_position = np.array(
-            [model.frame_position(q, reference.frame) for q in q_log[:reached]]
-        ).reshape(reached, 3)
+        ee_position = model.frame_positions(q_log[:reached], reference.frame)
         if reference.position is not None:
             ee_desired = reference.position[:reached].copy()
     return SimulationResult(
