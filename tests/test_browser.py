@@ -16,6 +16,8 @@ from toolkit.viewer import COLORS, LiveViewer, build_scene, open_live, write_htm
 
 from viewer_utils import arm_pixels, arm_run, frames_differ, paper_runs
 
+pytestmark = pytest.mark.slow  # a real browser: seconds per test
+
 CHROMIUM = "/usr/bin/chromium"
 FLAGS = [
     "--no-sandbox",

@@ -69,6 +69,7 @@ class TestCircleTrackingCLI:
         assert proc.returncode == 0, proc.stderr
         assert json.loads(out.read_text())["gains"]["smc"]["k2"] == [4.0, 6.0]
 
+    @pytest.mark.slow
     def test_plots(self, tmp_path):
         """--plots writes the PNG figures."""
         proc = cli("--ctrl", "ppsmc", "--duration", "0.5", "--plots", str(tmp_path))

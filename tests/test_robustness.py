@@ -271,6 +271,7 @@ class TestCommands:
             "error: --mismatch heavy: expected 1 or 2 comma-separated finite numbers"
         )
 
+    @pytest.mark.slow
     def test_study_smoke(self, tmp_path):
         """A short study writes its JSON and Markdown table."""
         proc = run_example(

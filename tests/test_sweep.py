@@ -180,6 +180,7 @@ def loopback_scheduler(tmp_path):
                 proc.wait()
 
 
+@pytest.mark.slow
 def test_scheduler_on_loopback_gives_the_same_table(
     reference_sweep, loopback_scheduler, tmp_path
 ):
@@ -194,6 +195,7 @@ def test_scheduler_on_loopback_gives_the_same_table(
     assert comparable(read_csv(tmp_path / "results.csv")) == comparable(rows)
 
 
+@pytest.mark.slow
 def test_interrupt_then_resume(reference_sweep, tmp_path):
     """SIGINT keeps finished chunks and stops the cluster; a rerun completes."""
     _, rows, _ = reference_sweep

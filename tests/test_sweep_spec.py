@@ -139,6 +139,7 @@ class TestSweepCLIInput:
         ]
         assert not (tmp_path / "chunks").exists()
 
+    @pytest.mark.slow
     def test_unreachable_scheduler_fails_within_seconds(self, tmp_path):
         """Nobody at --scheduler: exit 2 with one line, within seconds."""
         import socket

@@ -417,6 +417,7 @@ def test_bad_viewer_host_fails_before_simulating():
     assert time.monotonic() - start < 30
 
 
+@pytest.mark.slow
 class TestLifecycle:
     @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
     def test_signal_stops_server(self, tmp_path, sig):
