@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from toolkit.control import CONTROLLERS, PPSMC, SMC, FTSMCGains, PPSMCGains, SMCGains
-from toolkit.exceptions import BoundViolation, InvalidParameter
+from toolkit.exceptions import BoundViolation, DimensionMismatch, InvalidParameter
 from toolkit.robot.batch import BatchDynamics
 from toolkit.sim import simulate
 from toolkit.sim.batch import BatchRun, simulate_batch
 from toolkit.sim.conditions import Conditions, plant_conditions
-from toolkit.sim.disturbances import PaperDisturbance, Step
+from toolkit.sim.disturbances import PaperDisturbance, Sinusoid, Step
 from toolkit.study import evaluate, paper_scenario, prepare
 from toolkit.task import Timing
 
@@ -171,3 +171,116 @@ def test_batch_of_smc_law_equals_serial_law(experiment, rng):
     for i, g in enumerate(gains):
         alone = SMC(model, g).acceleration(0.1, e[i], de[i], a_d[i])
         assert np.array_equal(out.a[i], alone.a) and np.array_equal(out.s[i], alone.s)
+
+
+def short(reference, count=200, t0=0.0):
+    """The first ``count`` samples of ``reference``, its clock shifted by t0."""
+    head = reference.head(count)
+    return dataclasses.replace(head, t=head.t + t0)
+
+
+def test_one_run_on_a_late_grid_matches_serial(experiment):
+    """A batch of one run whose grid starts at t = 0.5 s is that serial run."""
+    ex = experiment
+    run = BatchRun(SMCGains(), ex.q0, ex.v0, short(ex.reference, t0=0.5))
+    (result,) = simulate_batch(SMC, ex.model, [run])
+    assert_same(result, serial(ex, SMC, run), ex.model, ex.scenario.axes)
+
+
+def test_runs_with_their_own_references_match_serial(experiment):
+    """Runs tracking different references each equal their serial run."""
+    ex = experiment
+    ref = short(ex.reference)
+    other = dataclasses.replace(ref, q=ref.q + [0.01, -0.02])
+    runs = [
+        BatchRun(SMCGains(), ex.q0, ex.v0, ref),
+        BatchRun(SMCGains(), ex.q0, ex.v0, other),
+    ]
+    for run, result in zip(runs, simulate_batch(SMC, ex.model, runs)):
+        assert_same(result, serial(ex, SMC, run), ex.model, ex.scenario.axes)
+
+
+@pytest.mark.parametrize(
+    "disturbances",
+    [
+        [Sinusoid([2.0, 1.0], 3.0), Sinusoid(1.0, [2.0, 5.0], phase=0.5)],
+        [Step(0.05, [5.0, -3.0]), PaperDisturbance()],
+    ],
+    ids=["sinusoids", "others"],
+)
+def test_every_run_conditioned_matches_serial(experiment, disturbances):
+    """When every run has a disturbance, a torque limit and viscous and
+    Coulomb friction, each run still equals its serial run."""
+    ex, model = experiment, experiment.model
+    runs = [
+        BatchRun(
+            SMCGains(),
+            ex.q0,
+            ex.v0,
+            short(ex.reference),
+            conditions(
+                model,
+                disturbance=d,
+                torque_limit=(limit,),
+                friction_viscous=viscous,
+                friction_coulomb=0.1,
+            ),
+        )
+        for d, limit, viscous in zip(disturbances, (30.0, 40.0), (0.5, 1.5))
+    ]
+    for run, result in zip(runs, simulate_batch(SMC, model, runs)):
+        assert_same(result, serial(ex, SMC, run), model, ex.scenario.axes)
+
+
+def test_run_too_fast_is_frozen_with_the_serial_reason(experiment):
+    """A run driven above the speed limit stops with the serial run's time,
+    joint and reason; the other run goes on."""
+    ex, model = experiment, experiment.model
+    runs = [
+        BatchRun(SMCGains(), ex.q0, ex.v0, short(ex.reference)),
+        BatchRun(
+            SMCGains(),
+            ex.q0,
+            ex.v0,
+            short(ex.reference),
+            conditions(model, disturbance=Step(0.02, [0.0, 1e7])),
+        ),
+    ]
+    results = simulate_batch(SMC, model, runs)
+    assert not results[0].diverged
+    assert "joint speed" in str(results[1].divergence)
+    for run, result in zip(runs, results):
+        assert_same(result, serial(ex, SMC, run), model, ex.scenario.axes)
+
+
+def test_grid_and_substeps_are_checked(experiment):
+    """Two samples are enough; one is refused, and so are substeps that are
+    not a positive integer and references of the wrong shape."""
+    ex = experiment
+    two = BatchRun(SMCGains(), ex.q0, ex.v0, short(ex.reference, 2))
+    assert len(simulate_batch(SMC, ex.model, [two])[0].t) == 2
+    one = BatchRun(SMCGains(), ex.q0, ex.v0, short(ex.reference, 1))
+    with pytest.raises(InvalidParameter, match="at least two samples"):
+        simulate_batch(SMC, ex.model, [one])
+    for substeps in (0, 1.5, True):
+        with pytest.raises(InvalidParameter, match="substeps must be a positive"):
+            simulate_batch(SMC, ex.model, [two], substeps=substeps)
+    ref = short(ex.reference, 2)
+    bad = dataclasses.replace(ref, v=np.zeros((2, 3)))
+    runs = [two, BatchRun(SMCGains(), ex.q0, ex.v0, bad)]
+    with pytest.raises(DimensionMismatch, match=r"run 1: reference.v must have"):
+        simulate_batch(SMC, ex.model, runs)
+
+
+def test_logs_of_the_whole_batch_are_limited(experiment, monkeypatch):
+    """The memory check counts every run: two runs whose logs fit one by
+    one but not together are refused before running."""
+    import toolkit.sim.simulation as simulation
+
+    ex = experiment
+    run = BatchRun(SMCGains(), ex.q0, ex.v0, short(ex.reference))
+    one = simulation.log_bytes(200, ex.model.nq, ex.model.nv)
+    monkeypatch.setattr(simulation, "memory_limit", lambda: int(1.5 * one))
+    simulate_batch(SMC, ex.model, [run])
+    with pytest.raises(InvalidParameter):
+        simulate_batch(SMC, ex.model, [run, run])
