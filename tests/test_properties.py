@@ -13,10 +13,11 @@ from two_link import TwoLink
 
 from toolkit.control import CONTROLLERS, NTSMC, ComputedTorque, NTSMCGains
 from toolkit.control.sliding_surfaces import odd_power, switching_function
+from toolkit.exceptions import InvalidParameter
 from toolkit.robot.model import PinocchioModel, RobotModel
 from toolkit.sim import MeasurementNoise, simulate
 from toolkit.sim.conditions import Conditions
-from toolkit.sim.plant import Friction
+from toolkit.sim.plant import Friction, mismatched_model
 from toolkit.study import make_controller, paper_scenario, prepare, run
 from toolkit.task import Circle, Timing, track_circle
 
@@ -275,3 +276,51 @@ class TestProtocolIsComplete:
 def test_pinocchio_model_is_a_robot_model(model):
     """The shipped model satisfies the protocol it is used through."""
     assert isinstance(model, PinocchioModel) and isinstance(model, RobotModel)
+
+
+class TestPlantVariations:
+    def test_mass_scale_scales_the_whole_mass_matrix(self, model, rng):
+        """Scaling every link's mass and rotational inertia by c scales M(q)
+        and g(q) by c; the defaults leave the model as it is."""
+        heavy = mismatched_model(model, mass_scale=0.6)
+        same = mismatched_model(model)
+        for q in rng.uniform(-np.pi, np.pi, (5, model.nq)):
+            m = model.mass_matrix(q)
+            np.testing.assert_allclose(heavy.mass_matrix(q), 0.6 * m, rtol=1e-12)
+            np.testing.assert_allclose(heavy.gravity(q), 0.6 * model.gravity(q))
+            np.testing.assert_allclose(same.mass_matrix(q), m, rtol=1e-15)
+
+    @pytest.mark.parametrize(
+        "kwargs",
+        [
+            {"mass_scale": 0.0},
+            {"mass_scale": np.inf},
+            {"payload": -0.1},
+            {"payload": np.inf, "frame": "end_effector"},
+        ],
+    )
+    def test_mismatch_must_be_physical(self, model, kwargs):
+        """A mass scale must be positive and finite, a payload finite, >= 0."""
+        with pytest.raises(InvalidParameter):
+            mismatched_model(model, **kwargs)
+
+    @pytest.mark.parametrize("field", ["viscous", "coulomb"])
+    def test_friction_is_non_negative_and_read_only(self, field):
+        """Friction coefficients are >= 0 and cannot be changed afterwards."""
+        with pytest.raises(InvalidParameter):
+            Friction(**{field: [0.5, -0.1]})
+        friction = Friction(**{field: [0.5, 0.2]})
+        with pytest.raises(ValueError):
+            getattr(friction, field)[0] = 0.0
+
+
+def test_start_without_argument_restarts_the_clock_at_zero(model):
+    """start() makes compute(t) the law at t, like a fresh controller."""
+    from toolkit.control import PPSMC
+
+    fresh, restarted = PPSMC(model), PPSMC(model)
+    restarted.start(2.0)
+    restarted.start()
+    q_d, zero = np.array([0.4, -0.6]), np.zeros(2)
+    args = (0.3, q_d + [0.005, -0.002], zero, q_d, zero, zero)
+    np.testing.assert_array_equal(restarted.compute(*args)[0], fresh.compute(*args)[0])

@@ -36,6 +36,11 @@ class TestSlidingSurfaces:
         s = fast_terminal_surface(np.array([-0.5]), np.array([0.2]), 10.0, 3.0, P)
         assert s[0] == 0.2 - 5.0 - 3.0 * 0.5**P
 
+    def test_reaching_time_from_the_origin_is_zero(self):
+        """From e0 = 0 the reaching time is 0, for any α, β > 0."""
+        for alpha, beta in ((10.0, 3.0), (0.5, 0.2)):
+            assert fast_terminal_reaching_time(0.0, alpha, beta, P) == 0.0
+
     def test_reaching_time(self):
         """On s = 0, e reaches 0 at the corrected eq. (37) time."""
         alpha, beta, e0 = 10.0, 3.0, 0.18
