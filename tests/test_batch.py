@@ -15,10 +15,12 @@ from toolkit.sim.disturbances import PaperDisturbance, Sinusoid, Step
 from toolkit.study import evaluate, paper_scenario, prepare
 from toolkit.task import Timing
 
+from conftest import per_module
+
 FIELDS = ("t", "q", "v", "tau", "s", "ee_position", "ee_desired")
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=per_module)
 def experiment():
     return prepare(dataclasses.replace(paper_scenario(), timing=Timing(1.0)))
 

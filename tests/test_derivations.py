@@ -24,7 +24,7 @@ from toolkit.sim.conditions import Conditions, plant_conditions
 from toolkit.sim.disturbances import PaperDisturbance
 from toolkit.study.experiment import Experiment, initial_state, run
 
-from conftest import hold
+from conftest import hold, per_module
 
 TS = 1e-3  # the paper's control period [s]
 NOISE_Q, NOISE_V = 1e-4, 1e-3  # the study's noise levels [rad], [rad/s]
@@ -43,7 +43,7 @@ def envelope(g: PPSMCGains, t: float) -> float:
     return float((g.psi0[0] - g.psi_inf[0]) * np.exp(-g.mu[0] * t) + g.psi_inf[0])
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=per_module)
 def short(scenario):
     """The paper scenario cut to 3 s."""
     return dataclasses.replace(
@@ -51,7 +51,7 @@ def short(scenario):
     )
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=per_module)
 def start(model, scenario, reference):
     return initial_state(model, scenario, reference)
 
