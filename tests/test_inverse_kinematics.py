@@ -1,11 +1,18 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
 from toolkit.exceptions import UnreachableTarget
 from toolkit.task.circle import Circle
-from toolkit.task.inverse_kinematics import solve_position_ik, track_circle
+from toolkit.task.inverse_kinematics import (
+    _solve_small,
+    solve_position_ik,
+    track_circle,
+)
 
 import closed_form as cf
+from conftest import per_module
 
 EE = "end_effector"
 
@@ -65,3 +72,71 @@ class TestTrackCircle:
         np.testing.assert_allclose(
             model.frame_position(q, EE), [0.2, 0, 0.35], atol=1e-10
         )
+
+
+@pytest.fixture(scope=per_module, params=["planar3", "ur5"])
+def redundant(request, tmp_path_factory):
+    """A redundant arm's 1 s circle reference: the planar 3-link arm (task
+    rank 2, a plane) or the UR5 (task rank 3)."""
+    from toolkit.robot.planar_arm import planar_arm_urdf_string
+    from toolkit.robot.source import load_robot
+    from toolkit.study import robot_scenario
+    from toolkit.study.experiment import desired_trajectory
+    from toolkit.task import Timing
+
+    name = request.param
+    if name == "planar3":
+        name = str(tmp_path_factory.mktemp("arm") / "arm3.urdf")
+        with open(name, "w") as f:
+            f.write(
+                planar_arm_urdf_string(lengths=(0.25, 0.2, 0.15), masses=(2, 1.5, 1))
+            )
+    scenario = dataclasses.replace(robot_scenario(name), timing=Timing(1.0))
+    model = load_robot(scenario.robot)
+    return model, scenario.circle, desired_trajectory(model, scenario)
+
+
+class TestRedundantArms:
+    def test_frame_is_on_the_circle(self, redundant):
+        """FK of every q_d sample of a redundant arm is on the circle to 1e-10 m."""
+        model, circle, ref = redundant
+        assert model.nv > 2
+        p = np.array([model.frame_position(q, ref.frame) for q in ref.q])
+        np.testing.assert_allclose(p, circle.position(ref.t), rtol=0, atol=1e-10)
+
+    def test_velocity_maps_onto_the_circle_velocity(self, redundant):
+        """J(q_d) q̇_d equals the circle's velocity ṗ_d to 1e-9 m/s."""
+        model, circle, ref = redundant
+        jac = np.array([model.frame_jacobian(q, ref.frame) for q in ref.q])
+        jv = np.einsum("kij,kj->ki", jac, ref.v)
+        np.testing.assert_allclose(jv, circle.velocity(ref.t), rtol=0, atol=1e-9)
+
+    def test_derivatives_consistent(self, redundant):
+        """q̇_d and q̈_d agree with central differences of q_d and q̇_d."""
+        _, _, ref = redundant
+        dt = ref.t[1] - ref.t[0]
+        fd_v = (ref.q[2:] - ref.q[:-2]) / (2 * dt)
+        fd_a = (ref.v[2:] - ref.v[:-2]) / (2 * dt)
+        np.testing.assert_allclose(ref.v[1:-1], fd_v, rtol=0, atol=1e-7)
+        np.testing.assert_allclose(ref.a[1:-1], fd_a, rtol=0, atol=1e-7)
+
+    def test_grid_step_and_length_do_not_change_the_solution(self, redundant):
+        """From the same start, a 10 ms grid gives the 1 ms grid's q_d and q̇_d
+        at their common instants, and a one-sample grid its first sample."""
+        model, circle, ref = redundant
+        fine = track_circle(model, ref.frame, circle, np.arange(50) * 1e-3, ref.q[0])
+        coarse = track_circle(model, ref.frame, circle, np.arange(5) * 1e-2, ref.q[0])
+        one = track_circle(model, ref.frame, circle, [0.0], ref.q[0])
+        np.testing.assert_allclose(coarse.q, fine.q[::10], rtol=0, atol=1e-7)
+        np.testing.assert_allclose(coarse.v, fine.v[::10], rtol=0, atol=1e-6)
+        np.testing.assert_allclose(one.q[0], fine.q[0], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(one.v[0], fine.v[0], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("size", [1, 2, 3])
+def test_small_solve_is_a_linear_solve(size, rng):
+    """_solve_small(g, b) solves g x = b for a symmetric positive definite g."""
+    m = rng.normal(size=(size, size))
+    g = m @ m.T + 0.1 * np.eye(size)
+    b = rng.normal(size=size)
+    np.testing.assert_allclose(_solve_small(g, b), np.linalg.solve(g, b), rtol=1e-10)
