@@ -20,6 +20,7 @@ from toolkit import (
     simulate,
 )
 from toolkit.control import NTSMC, NTSMCGains, RobustPPSMC, RobustPPSMCGains
+from toolkit.control.robust_ppsmc import layer_loop_gain
 from toolkit.sim.conditions import Conditions, plant_conditions
 from toolkit.sim.disturbances import PaperDisturbance
 from toolkit.study.experiment import Experiment, initial_state, run
@@ -180,6 +181,23 @@ def layer_gains(phi: float, g: RobustPPSMCGains) -> tuple[float, float]:
         TS * (1 + g.c[0] * TS / 2) * (g.k5[0] + (g.k6[0] + g.eta[0] * r_inf) / phi)
     )
     return first, sampled
+
+
+def test_layer_loop_gain():
+    """layer_loop_gain is the sampled loop gain of the worst joint: 1.33 for
+    the defaults at Ts = 1 ms, 2 at φ = 6.61, infinite without a layer."""
+    g = RobustPPSMCGains()
+    assert layer_loop_gain(g, TS) == pytest.approx(1.3251, rel=1e-12)
+    assert layer_loop_gain(g, TS) == pytest.approx(layer_gains(10.0, g)[1])
+    assert layer_loop_gain(dataclasses.replace(g, phi=6.61), TS) == pytest.approx(
+        2.0, abs=2e-3
+    )
+    assert layer_loop_gain(dataclasses.replace(g, switching="sign"), TS) == np.inf
+    # per joint: the larger of the two joints' gains, at another period
+    mixed = dataclasses.replace(g, eta=[20.0, 30.0], phi=[10.0, 8.0], k5=[10.0, 5.0])
+    dt, r_inf = 2e-3, 1 / (0.8 * 0.002)
+    joint2 = dt * (1 + 100 * dt / 2) * (5.0 + (20.0 + 30.0 * r_inf) / 8.0)
+    assert layer_loop_gain(mixed, dt) == pytest.approx(joint2, rel=1e-12)
 
 
 def test_layer_gain_bound(model, reference, short, start):
