@@ -13,7 +13,7 @@ from two_link import TwoLink
 
 from toolkit.control import CONTROLLERS, NTSMC, ComputedTorque, NTSMCGains
 from toolkit.control.sliding_surfaces import odd_power, switching_function
-from toolkit.exceptions import InvalidParameter
+from toolkit.exceptions import InvalidGains, InvalidParameter
 from toolkit.robot.model import PinocchioModel, RobotModel
 from toolkit.sim import MeasurementNoise, simulate
 from toolkit.sim.conditions import Conditions
@@ -47,6 +47,12 @@ class TestNTSMC:
         s = ctrl.acceleration(0.0, e, de, np.zeros(2)).s
         expected = e + np.sign(de) * np.abs(de) ** (5 / 3) / 4.0
         np.testing.assert_allclose(s, expected, rtol=1e-14)
+
+    @pytest.mark.parametrize("p, q", [(3, 3), (7, 7)])
+    def test_exponent_one_is_refused(self, p, q):
+        """γ = p/q must be strictly above 1 (γ = 1 is not a terminal surface)."""
+        with pytest.raises(InvalidGains, match="NTSMCGains"):
+            NTSMCGains(p=p, q=q)
 
     def test_finite_time_on_the_surface(self):
         """On s = 0, ė = -sig(β e)^(1/γ) brings e to zero in finite time: it
