@@ -330,3 +330,28 @@ def test_start_without_argument_restarts_the_clock_at_zero(model):
     q_d, zero = np.array([0.4, -0.6]), np.zeros(2)
     args = (0.3, q_d + [0.005, -0.002], zero, q_d, zero, zero)
     np.testing.assert_array_equal(restarted.compute(*args)[0], fresh.compute(*args)[0])
+
+
+class TestGainFields:
+    LAWS = ("smc", "ftsmc", "ppsmc", "ntsmc", "rppsmc")
+
+    @pytest.mark.parametrize("name", LAWS)
+    def test_switching_and_layer_are_checked_by_name(self, name):
+        """An unknown switching law or a layer width <= 0 is refused, naming
+        the gains class and the field."""
+        gains = CONTROLLERS[name].gains_type
+        with pytest.raises(InvalidGains, match=rf"{gains.__name__}\.switching"):
+            gains(switching="sgn")
+        with pytest.raises(InvalidGains, match=rf"{gains.__name__}\.phi"):
+            gains(phi=0.0)
+
+    @pytest.mark.parametrize("name", LAWS)
+    def test_switching_and_layer_are_keyword_only(self, name):
+        """switching and phi are keyword-only fields; φ defaults to 0.05 (10
+        with sat for the robust PPSMC)."""
+        gains = CONTROLLERS[name].gains_type
+        kw_only = {f.name: f.kw_only for f in dataclasses.fields(gains)}
+        assert kw_only["switching"] is True and kw_only["phi"] is True
+        default = gains()
+        expected = (10.0, "sat") if name == "rppsmc" else (0.05, "sign")
+        assert (float(default.phi[0]), default.switching) == expected
