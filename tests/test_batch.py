@@ -15,9 +15,9 @@ from toolkit.sim.disturbances import PaperDisturbance, Sinusoid, Step
 from toolkit.study import evaluate, paper_scenario, prepare
 from toolkit.task import Timing
 
-from conftest import per_module
+from conftest import hold, per_module
 
-FIELDS = ("t", "q", "v", "tau", "s", "ee_position", "ee_desired")
+FIELDS = ("t", "q", "v", "q_d", "v_d", "tau", "s", "ee_position", "ee_desired")
 
 
 @pytest.fixture(scope=per_module)
@@ -43,10 +43,18 @@ def serial(experiment, cls, run):
 def assert_same(batch, alone, model, axes):
     for name in FIELDS:
         a, b = getattr(alone, name), getattr(batch, name)
+        if a is None:
+            assert b is None, name
+            continue
         np.testing.assert_allclose(b, a, rtol=1e-12, atol=0)
     assert (batch.bound is None) == (alone.bound is None)
+    assert (batch.controller, batch.dt, batch.duration) == (
+        alone.controller,
+        alone.dt,
+        alone.duration,
+    )
     assert str(batch.divergence) == str(alone.divergence)
-    if not alone.diverged:
+    if not alone.diverged and alone.ee_desired is not None:
         m1, m2 = evaluate(alone, model, axes), evaluate(batch, model, axes)
         for key in ("rmse", "max_error", "peak_torque", "chattering_index"):
             for label, value in getattr(m1, key).items():
@@ -245,12 +253,12 @@ def test_run_too_fast_is_frozen_with_the_serial_reason(experiment):
             ex.q0,
             ex.v0,
             short(ex.reference),
-            conditions(model, disturbance=Step(0.02, [0.0, 1e7])),
+            conditions(model, disturbance=Step(0.02, [0.0, 3e5])),
         ),
     ]
     results = simulate_batch(SMC, model, runs)
     assert not results[0].diverged
-    assert "joint speed" in str(results[1].divergence)
+    assert "joint speed -1.82e+05 rad/s" in str(results[1].divergence)  # < 1e6
     for run, result in zip(runs, results):
         assert_same(result, serial(ex, SMC, run), model, ex.scenario.axes)
 
@@ -286,3 +294,72 @@ def test_logs_of_the_whole_batch_are_limited(experiment, monkeypatch):
     simulate_batch(SMC, ex.model, [run])
     with pytest.raises(InvalidParameter):
         simulate_batch(SMC, ex.model, [run, run])
+
+
+def test_substeps_noise_and_progress_match_serial(experiment):
+    """With two RK4 substeps, a sinusoidal disturbance, noise on q and q̇ in
+    every run and a progress callback, each run equals its serial run and the
+    progress calls are the serial ones."""
+    ex, model = experiment, experiment.model
+    reference = hold(ex.q0, duration=4.5)
+    runs = [
+        BatchRun(
+            SMCGains(),
+            ex.q0,
+            ex.v0,
+            reference,
+            conditions(
+                model,
+                disturbance=Sinusoid([3.0, 1.0], 40.0),
+                noise_q=1e-4,
+                noise_v=1e-2,
+                seed=seed,
+            ),
+        )
+        for seed in (1, 2)
+    ]
+
+    def recorder(calls):
+        return lambda steps, k: calls.append((steps, k))
+
+    calls = []
+    batch = simulate_batch(SMC, model, runs, substeps=2, progress=recorder(calls))
+    for run, result in zip(runs, batch):
+        alone_calls = []
+        c = run.conditions
+        alone = simulate(
+            c.plant,
+            SMC(model, run.gains),
+            run.reference,
+            run.q0,
+            run.v0,
+            disturbance=c.disturbance,
+            noise=c.noise,
+            substeps=2,
+            progress=recorder(alone_calls),
+        )
+        assert_same(result, alone, model, ex.scenario.axes)
+        assert calls == alone_calls == [(2000, 2000), (2000, 4000), (500, 4500)]
+
+
+def test_tight_torque_limit_and_no_frame_positions(experiment):
+    """A limit that clips torques of both signs gives the serial numbers; with
+    frame_positions=False no frame position is logged."""
+    ex, model = experiment, experiment.model
+    runs = [
+        BatchRun(
+            SMCGains(),
+            ex.q0,
+            ex.v0 + dv,
+            short(ex.reference),
+            conditions(model, torque_limit=(2.0,)),
+        )
+        for dv in (8.0, -8.0)
+    ]
+    results = simulate_batch(SMC, model, runs)
+    assert results[0].tau.min() == -2.0 and results[1].tau.max() == 2.0
+    for run, result in zip(runs, results):
+        assert_same(result, serial(ex, SMC, run), model, ex.scenario.axes)
+    bare = simulate_batch(SMC, model, runs, frame_positions=False)
+    assert bare[0].ee_position is None and bare[0].ee_desired is None
+    np.testing.assert_array_equal(bare[0].q, results[0].q)
