@@ -1,7 +1,12 @@
 import numpy as np
 import pytest
 
-from toolkit.study.metrics import chattering_index, settling_time, tracking_metrics
+from toolkit.study.metrics import (
+    chattering_index,
+    joint_error,
+    settling_time,
+    tracking_metrics,
+)
 
 
 class TestMetrics:
@@ -40,3 +45,29 @@ class TestMetrics:
     def test_chattering_of_constant_is_zero(self):
         """A constant torque has no total variation."""
         assert chattering_index(np.ones((10, 2)), 1.0).tolist() == [0.0, 0.0]
+
+
+class TestBoundariesAndShifts:
+    def test_late_clock_and_no_bound(self):
+        """On a grid from t = 1 s the chattering index divides by T = t_end -
+        t_0; without a bound there are no violations; an error exactly at
+        the bound counts as one."""
+        t = np.array([1.0, 1.5, 2.0])
+        tau = np.array([[0.0], [1.0], [0.0]])
+        joint = np.array([[0.2], [0.0], [0.0]])
+        cart = np.zeros((3, 1))
+        m = tracking_metrics(t, cart, ["x"], joint, tau)
+        assert m.chattering_index["q1"] == pytest.approx(2.0 / 1.0)
+        assert m.bound_violations == 0
+        at_bound = tracking_metrics(t, cart, ["x"], joint, tau, np.full((3, 1), 0.2))
+        assert at_bound.bound_violations == 1
+
+    def test_settling_at_the_tolerance_is_not_settled(self):
+        """An error norm equal to the tolerance is outside it."""
+        t = np.array([0.0, 1.0, 2.0])
+        assert settling_time(t, np.array([1e-3, 1e-3, 0.0])) == 2.0
+
+    def test_joint_error_is_q_minus_q_d(self, model, rng):
+        """On a vector-space model the joint error is q - q_d, shape (K, nv)."""
+        q, q_d = rng.normal(size=(4, 2)), rng.normal(size=(4, 2))
+        np.testing.assert_array_equal(joint_error(model, q, q_d), q - q_d)
