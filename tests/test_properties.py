@@ -13,7 +13,7 @@ from two_link import TwoLink
 
 from toolkit.control import CONTROLLERS, NTSMC, ComputedTorque, NTSMCGains
 from toolkit.control.sliding_surfaces import odd_power, switching_function
-from toolkit.exceptions import InvalidGains, InvalidParameter
+from toolkit.exceptions import InitialConditionError, InvalidGains, InvalidParameter
 from toolkit.robot.model import PinocchioModel, RobotModel
 from toolkit.sim import MeasurementNoise, simulate
 from toolkit.sim.conditions import Conditions
@@ -355,3 +355,88 @@ class TestGainFields:
         default = gains()
         expected = (10.0, "sat") if name == "rppsmc" else (0.05, "sign")
         assert (float(default.phi[0]), default.switching) == expected
+
+
+class TestGainRules:
+    @pytest.mark.parametrize(
+        "make",
+        [
+            lambda: CONTROLLERS["ftsmc"].gains_type(a=5, b=5),  # a/b must be < 1
+            lambda: NTSMCGains(p=7, q=3),  # p/q must be < 2
+            lambda: CONTROLLERS["ppsmc"].gains_type(psi0=0.002, psi_inf=0.002),
+            lambda: CONTROLLERS["ppsmc"].gains_type(
+                psi0=[0.5, 0.002], psi_inf=[0.01, 0.002]
+            ),
+            lambda: CONTROLLERS["ppsmc"].gains_type(psi0=0.001, psi_inf=[0.002, 1e-4]),
+        ],
+        ids=["ftsmc a=b", "ntsmc p/q>2", "psi0=psi_inf", "per joint", "scalar psi0"],
+    )
+    def test_cross_field_rules(self, make):
+        """Exponent ratios stay inside their open intervals and ψ0 > ψ∞ on
+        every joint, scalars broadcast."""
+        with pytest.raises(InvalidGains):
+            make()
+
+    def test_envelope_sizes_are_checked_against_the_robot(self, model):
+        """ψ0 and ψ∞ of different lengths are accepted as gains and refused
+        when bound to a robot, naming the field."""
+        from toolkit.control import PPSMC
+        from toolkit.exceptions import DimensionMismatch
+
+        gains = CONTROLLERS["ppsmc"].gains_type(
+            psi0=[0.5, 0.4, 0.3], psi_inf=[0.01, 0.02]
+        )
+        with pytest.raises(DimensionMismatch, match="PPSMCGains.psi0"):
+            PPSMC(model, gains)
+
+    def test_error_at_the_bound_is_refused(self, model):
+        """PPSMC refuses a start whose error equals its bound δψ(0)."""
+        from toolkit.control import PPSMC
+
+        ctrl = PPSMC(model)
+        limit = float(ctrl.gains.delta[0] * ctrl.gains.psi0[0])  # δ ψ0
+        with pytest.raises(InitialConditionError):
+            ctrl.check_initial_state(np.array([limit, 0.0]), np.zeros(2))
+        ctrl.check_initial_state(np.array([0.99 * limit, 0.0]), np.zeros(2))
+
+    def test_batch_runs_may_differ_in_a_fraction_gain(self, model):
+        """Per-joint gains, fractions included, may differ between the runs
+        of a batch; exponents may not."""
+        ppsmc = CONTROLLERS["ppsmc"].gains_type
+        assert ppsmc(delta=0.7).first_shared_difference(ppsmc(delta=0.9)) is None
+        ftsmc = CONTROLLERS["ftsmc"].gains_type
+        assert ftsmc(a=3).first_shared_difference(ftsmc(a=5)) == "a"
+
+
+def test_computed_torque_reports_its_surface(model):
+    """Computed torque reports s = ė + (kp/kd) e, its error dynamics' surface."""
+    from toolkit.control import ComputedTorqueGains
+
+    ctrl = ComputedTorque(model, ComputedTorqueGains(kp=[100.0, 64.0], kd=[20.0, 8.0]))
+    e, de = np.array([0.01, -0.02]), np.array([0.3, 0.1])
+    s = ctrl.acceleration(0.0, e, de, np.zeros(2)).s
+    np.testing.assert_allclose(s, de + np.array([5.0, 8.0]) * e, rtol=1e-15)
+
+
+def test_ntsmc_acceleration_closed_form(model):
+    """NTSMC commands q̈* = q̈_d - (β/γ) sig(ė)^(2-γ) - k s - η sign(s)."""
+    g = NTSMCGains(beta=4.0, k=30.0, eta=2.0)
+    e, de = np.array([0.01, -0.02]), np.array([-0.3, 0.5])
+    a_d = np.array([0.2, -0.1])
+    out = NTSMC(model, g).acceleration(0.0, e, de, a_d)
+    gamma = 5 / 3
+    expected = (
+        a_d
+        - 4.0 / gamma * odd_power(de, 2 - gamma)
+        - 30.0 * out.s
+        - 2.0 * np.sign(out.s)
+    )
+    np.testing.assert_allclose(out.a, expected, rtol=1e-14)
+
+
+def test_switching_function_defaults():
+    """switching_function() is sign(s); sat and tanh default to φ = 0.05."""
+    s = np.array([-0.3, 0.01, 0.0])
+    np.testing.assert_array_equal(switching_function()(s), np.sign(s))
+    np.testing.assert_allclose(switching_function("sat")(s), [-1.0, 0.2, 0.0])
+    np.testing.assert_allclose(switching_function("tanh")(s), np.tanh(s / 0.05))
