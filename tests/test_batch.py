@@ -269,6 +269,8 @@ def test_grid_and_substeps_are_checked(experiment):
     ex = experiment
     two = BatchRun(SMCGains(), ex.q0, ex.v0, short(ex.reference, 2))
     assert len(simulate_batch(SMC, ex.model, [two])[0].t) == 2
+    alone = simulate(ex.model, SMC(ex.model), two.reference, ex.q0, ex.v0)
+    assert len(alone.t) == 2
     one = BatchRun(SMCGains(), ex.q0, ex.v0, short(ex.reference, 1))
     with pytest.raises(InvalidParameter, match="at least two samples"):
         simulate_batch(SMC, ex.model, [one])

@@ -285,15 +285,24 @@ def test_pinocchio_model_is_a_robot_model(model):
 
 
 class TestPlantVariations:
-    def test_mass_scale_scales_the_whole_mass_matrix(self, model, rng):
+    @pytest.mark.parametrize("arm", ["paper", "ur5"])
+    def test_mass_scale_scales_the_whole_mass_matrix(self, model, rng, arm):
         """Scaling every link's mass and rotational inertia by c scales M(q)
-        and g(q) by c; the defaults leave the model as it is."""
+        and g(q) by c; the defaults leave the model as it is (the UR5 has
+        rotational inertia, the paper arm's links are point masses)."""
+        if arm == "ur5":
+            from toolkit.robot.source import load_robot
+            from toolkit.study import robot_scenario
+
+            model = load_robot(robot_scenario("ur5").robot)
         heavy = mismatched_model(model, mass_scale=0.6)
         same = mismatched_model(model)
         for q in rng.uniform(-np.pi, np.pi, (5, model.nq)):
             m = model.mass_matrix(q)
             np.testing.assert_allclose(heavy.mass_matrix(q), 0.6 * m, rtol=1e-12)
-            np.testing.assert_allclose(heavy.gravity(q), 0.6 * model.gravity(q))
+            np.testing.assert_allclose(
+                heavy.gravity(q), 0.6 * model.gravity(q), rtol=1e-10, atol=1e-10
+            )
             np.testing.assert_allclose(same.mass_matrix(q), m, rtol=1e-15)
 
     @pytest.mark.parametrize(
