@@ -13,10 +13,11 @@ from two_link import TwoLink
 
 from toolkit.control import CONTROLLERS, NTSMC, ComputedTorque, NTSMCGains
 from toolkit.control.sliding_surfaces import odd_power, switching_function
+from toolkit.exceptions import InitialConditionError, InvalidGains, InvalidParameter
 from toolkit.robot.model import PinocchioModel, RobotModel
 from toolkit.sim import MeasurementNoise, simulate
 from toolkit.sim.conditions import Conditions
-from toolkit.sim.plant import Friction
+from toolkit.sim.plant import Friction, mismatched_model
 from toolkit.study import make_controller, paper_scenario, prepare, run
 from toolkit.task import Circle, Timing, track_circle
 
@@ -46,6 +47,12 @@ class TestNTSMC:
         s = ctrl.acceleration(0.0, e, de, np.zeros(2)).s
         expected = e + np.sign(de) * np.abs(de) ** (5 / 3) / 4.0
         np.testing.assert_allclose(s, expected, rtol=1e-14)
+
+    @pytest.mark.parametrize("p, q", [(3, 3), (7, 7)])
+    def test_exponent_one_is_refused(self, p, q):
+        """γ = p/q must be strictly above 1 (γ = 1 is not a terminal surface)."""
+        with pytest.raises(InvalidGains, match="NTSMCGains"):
+            NTSMCGains(p=p, q=q)
 
     def test_finite_time_on_the_surface(self):
         """On s = 0, ė = -sig(β e)^(1/γ) brings e to zero in finite time: it
@@ -275,3 +282,170 @@ class TestProtocolIsComplete:
 def test_pinocchio_model_is_a_robot_model(model):
     """The shipped model satisfies the protocol it is used through."""
     assert isinstance(model, PinocchioModel) and isinstance(model, RobotModel)
+
+
+class TestPlantVariations:
+    @pytest.mark.parametrize("arm", ["paper", "ur5"])
+    def test_mass_scale_scales_the_whole_mass_matrix(self, model, rng, arm):
+        """Scaling every link's mass and rotational inertia by c scales M(q)
+        and g(q) by c; the defaults leave the model as it is (the UR5 has
+        rotational inertia, the paper arm's links are point masses)."""
+        if arm == "ur5":
+            from toolkit.robot.source import load_robot
+            from toolkit.study import robot_scenario
+
+            model = load_robot(robot_scenario("ur5").robot)
+        heavy = mismatched_model(model, mass_scale=0.6)
+        same = mismatched_model(model)
+        for q in rng.uniform(-np.pi, np.pi, (5, model.nq)):
+            m = model.mass_matrix(q)
+            np.testing.assert_allclose(heavy.mass_matrix(q), 0.6 * m, rtol=1e-12)
+            np.testing.assert_allclose(
+                heavy.gravity(q), 0.6 * model.gravity(q), rtol=1e-10, atol=1e-10
+            )
+            np.testing.assert_allclose(same.mass_matrix(q), m, rtol=1e-15)
+
+    @pytest.mark.parametrize(
+        "kwargs",
+        [
+            {"mass_scale": 0.0},
+            {"mass_scale": np.inf},
+            {"payload": -0.1},
+            {"payload": np.inf, "frame": "end_effector"},
+        ],
+    )
+    def test_mismatch_must_be_physical(self, model, kwargs):
+        """A mass scale must be positive and finite, a payload finite, >= 0."""
+        with pytest.raises(InvalidParameter):
+            mismatched_model(model, **kwargs)
+
+    @pytest.mark.parametrize("field", ["viscous", "coulomb"])
+    def test_friction_is_non_negative_and_read_only(self, field):
+        """Friction coefficients are >= 0 and cannot be changed afterwards."""
+        with pytest.raises(InvalidParameter):
+            Friction(**{field: [0.5, -0.1]})
+        friction = Friction(**{field: [0.5, 0.2]})
+        with pytest.raises(ValueError):
+            getattr(friction, field)[0] = 0.0
+
+
+def test_start_without_argument_restarts_the_clock_at_zero(model):
+    """start() makes compute(t) the law at t, like a fresh controller."""
+    from toolkit.control import PPSMC
+
+    fresh, restarted = PPSMC(model), PPSMC(model)
+    restarted.start(2.0)
+    restarted.start()
+    q_d, zero = np.array([0.4, -0.6]), np.zeros(2)
+    args = (0.3, q_d + [0.005, -0.002], zero, q_d, zero, zero)
+    np.testing.assert_array_equal(restarted.compute(*args)[0], fresh.compute(*args)[0])
+
+
+class TestGainFields:
+    LAWS = ("smc", "ftsmc", "ppsmc", "ntsmc", "rppsmc")
+
+    @pytest.mark.parametrize("name", LAWS)
+    def test_switching_and_layer_are_checked_by_name(self, name):
+        """An unknown switching law or a layer width <= 0 is refused, naming
+        the gains class and the field."""
+        gains = CONTROLLERS[name].gains_type
+        with pytest.raises(InvalidGains, match=rf"{gains.__name__}\.switching"):
+            gains(switching="sgn")
+        with pytest.raises(InvalidGains, match=rf"{gains.__name__}\.phi"):
+            gains(phi=0.0)
+
+    @pytest.mark.parametrize("name", LAWS)
+    def test_switching_and_layer_are_keyword_only(self, name):
+        """switching and phi are keyword-only fields; φ defaults to 0.05 (10
+        with sat for the robust PPSMC)."""
+        gains = CONTROLLERS[name].gains_type
+        kw_only = {f.name: f.kw_only for f in dataclasses.fields(gains)}
+        assert kw_only["switching"] is True and kw_only["phi"] is True
+        default = gains()
+        expected = (10.0, "sat") if name == "rppsmc" else (0.05, "sign")
+        assert (float(default.phi[0]), default.switching) == expected
+
+
+class TestGainRules:
+    @pytest.mark.parametrize(
+        "make",
+        [
+            lambda: CONTROLLERS["ftsmc"].gains_type(a=5, b=5),  # a/b must be < 1
+            lambda: NTSMCGains(p=7, q=3),  # p/q must be < 2
+            lambda: CONTROLLERS["ppsmc"].gains_type(psi0=0.002, psi_inf=0.002),
+            lambda: CONTROLLERS["ppsmc"].gains_type(
+                psi0=[0.5, 0.002], psi_inf=[0.01, 0.002]
+            ),
+            lambda: CONTROLLERS["ppsmc"].gains_type(psi0=0.001, psi_inf=[0.002, 1e-4]),
+        ],
+        ids=["ftsmc a=b", "ntsmc p/q>2", "psi0=psi_inf", "per joint", "scalar psi0"],
+    )
+    def test_cross_field_rules(self, make):
+        """Exponent ratios stay inside their open intervals and ψ0 > ψ∞ on
+        every joint, scalars broadcast."""
+        with pytest.raises(InvalidGains):
+            make()
+
+    def test_envelope_sizes_are_checked_against_the_robot(self, model):
+        """ψ0 and ψ∞ of different lengths are accepted as gains and refused
+        when bound to a robot, naming the field."""
+        from toolkit.control import PPSMC
+        from toolkit.exceptions import DimensionMismatch
+
+        gains = CONTROLLERS["ppsmc"].gains_type(
+            psi0=[0.5, 0.4, 0.3], psi_inf=[0.01, 0.02]
+        )
+        with pytest.raises(DimensionMismatch, match="PPSMCGains.psi0"):
+            PPSMC(model, gains)
+
+    def test_error_at_the_bound_is_refused(self, model):
+        """PPSMC refuses a start whose error equals its bound δψ(0)."""
+        from toolkit.control import PPSMC
+
+        ctrl = PPSMC(model)
+        limit = float(ctrl.gains.delta[0] * ctrl.gains.psi0[0])  # δ ψ0
+        with pytest.raises(InitialConditionError):
+            ctrl.check_initial_state(np.array([limit, 0.0]), np.zeros(2))
+        ctrl.check_initial_state(np.array([0.99 * limit, 0.0]), np.zeros(2))
+
+    def test_batch_runs_may_differ_in_a_fraction_gain(self, model):
+        """Per-joint gains, fractions included, may differ between the runs
+        of a batch; exponents may not."""
+        ppsmc = CONTROLLERS["ppsmc"].gains_type
+        assert ppsmc(delta=0.7).first_shared_difference(ppsmc(delta=0.9)) is None
+        ftsmc = CONTROLLERS["ftsmc"].gains_type
+        assert ftsmc(a=3).first_shared_difference(ftsmc(a=5)) == "a"
+
+
+def test_computed_torque_reports_its_surface(model):
+    """Computed torque reports s = ė + (kp/kd) e, its error dynamics' surface."""
+    from toolkit.control import ComputedTorqueGains
+
+    ctrl = ComputedTorque(model, ComputedTorqueGains(kp=[100.0, 64.0], kd=[20.0, 8.0]))
+    e, de = np.array([0.01, -0.02]), np.array([0.3, 0.1])
+    s = ctrl.acceleration(0.0, e, de, np.zeros(2)).s
+    np.testing.assert_allclose(s, de + np.array([5.0, 8.0]) * e, rtol=1e-15)
+
+
+def test_ntsmc_acceleration_closed_form(model):
+    """NTSMC commands q̈* = q̈_d - (β/γ) sig(ė)^(2-γ) - k s - η sign(s)."""
+    g = NTSMCGains(beta=4.0, k=30.0, eta=2.0)
+    e, de = np.array([0.01, -0.02]), np.array([-0.3, 0.5])
+    a_d = np.array([0.2, -0.1])
+    out = NTSMC(model, g).acceleration(0.0, e, de, a_d)
+    gamma = 5 / 3
+    expected = (
+        a_d
+        - 4.0 / gamma * odd_power(de, 2 - gamma)
+        - 30.0 * out.s
+        - 2.0 * np.sign(out.s)
+    )
+    np.testing.assert_allclose(out.a, expected, rtol=1e-14)
+
+
+def test_switching_function_defaults():
+    """switching_function() is sign(s); sat and tanh default to φ = 0.05."""
+    s = np.array([-0.3, 0.01, 0.0])
+    np.testing.assert_array_equal(switching_function()(s), np.sign(s))
+    np.testing.assert_allclose(switching_function("sat")(s), [-1.0, 0.2, 0.0])
+    np.testing.assert_allclose(switching_function("tanh")(s), np.tanh(s / 0.05))
