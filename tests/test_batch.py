@@ -275,7 +275,8 @@ def test_grid_and_substeps_are_checked(experiment):
     with pytest.raises(InvalidParameter, match="at least two samples"):
         simulate_batch(SMC, ex.model, [one])
     for substeps in (0, 1.5, True):
-        with pytest.raises(InvalidParameter, match="substeps must be an integer from 1 to 10000"):
+        message = "substeps must be an integer from 1 to 10000"
+        with pytest.raises(InvalidParameter, match=message):
             simulate_batch(SMC, ex.model, [two], substeps=substeps)
     ref = short(ex.reference, 2)
     bad = dataclasses.replace(ref, v=np.zeros((2, 3)))
