@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from collections.abc import Sequence
@@ -24,7 +23,14 @@ from ..sweep.execution import dask_client, execute
 from ..sweep.results import ResultStore, columns, parameter_keys
 from ..sweep.spec import SweepSpec, parse_axis, parse_sample, spec_from_document
 from .parsing import valid_keys
-from .terminal import ProgressBar, Terminated, fail, fix_negative_values, run_program
+from .terminal import (
+    ProgressBar,
+    Terminated,
+    add_execution_options,
+    fail,
+    fix_negative_values,
+    run_program,
+)
 
 EPILOG = """\
 examples:
@@ -119,25 +125,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         default="out/sweep",
         help="results folder (default: %(default)s); resumes what it holds",
     )
-    parser.add_argument(
-        "--workers",
-        type=int,
-        default=os.cpu_count() or 1,
-        help="local Dask worker processes, one thread each; 0 runs in this "
-        "process without Dask (default: %(default)s, the CPU count)",
-    )
-    parser.add_argument(
-        "--scheduler",
-        default=os.environ.get("DASK_SCHEDULER_ADDRESS"),
-        help="address of a running Dask scheduler (tcp://HOST:PORT) instead of "
-        "a local cluster (default: $DASK_SCHEDULER_ADDRESS if set)",
-    )
-    parser.add_argument(
-        "--connect-timeout",
-        type=float,
-        default=5.0,
-        help="seconds to wait for --scheduler (default: %(default)s)",
-    )
+    add_execution_options(parser)
     parser.add_argument(
         "--chunk-size",
         type=int,

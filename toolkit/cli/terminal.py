@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+import os
 import signal
 import sys
 from collections.abc import Callable, Sequence
@@ -78,6 +80,29 @@ def run_program(main: Callable[[], int], stage: str = "") -> None:
     except KeyboardInterrupt as stop:
         print(f"interrupted {stage}".rstrip(), file=sys.stderr)
         sys.exit(143 if isinstance(stop, Terminated) else 130)
+
+
+def add_execution_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--workers``, ``--scheduler``, ``--connect-timeout`` (sweep, tune)."""
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="local Dask worker processes, one thread each; 0 runs in this "
+        "process without Dask (default: %(default)s, the CPU count)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=os.environ.get("DASK_SCHEDULER_ADDRESS"),
+        help="address of a running Dask scheduler (tcp://HOST:PORT) instead of "
+        "a local cluster (default: $DASK_SCHEDULER_ADDRESS if set)",
+    )
+    parser.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=5.0,
+        help="seconds to wait for --scheduler (default: %(default)s)",
+    )
 
 
 def fix_negative_values(

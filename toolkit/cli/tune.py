@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import os
 import shlex
 import time
 from collections.abc import Iterator, Sequence
@@ -21,7 +20,7 @@ from ..sweep.execution import dask_client
 from ..sweep.results import EE_RMSE
 from ..sweep.spec import SweepSpec, parse_sample
 from ..sweep.tuning import PENALTY, Evaluator, TuningSpec, parse_bound, tune
-from .terminal import fail, fix_negative_values, run_program
+from .terminal import add_execution_options, fail, fix_negative_values, run_program
 
 EPILOG = """\
 examples:
@@ -133,25 +132,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         "--maxiter", type=int, default=10, help="generations at most (default: 10)"
     )
     parser.add_argument("--seed", type=int, default=0, help="seed (default: 0)")
-    parser.add_argument(
-        "--workers",
-        type=int,
-        default=os.cpu_count() or 1,
-        help="local Dask worker processes, one thread each; 0 runs in this "
-        "process (default: %(default)s, the CPU count)",
-    )
-    parser.add_argument(
-        "--scheduler",
-        default=os.environ.get("DASK_SCHEDULER_ADDRESS"),
-        help="address of a running Dask scheduler (default: "
-        "$DASK_SCHEDULER_ADDRESS if set)",
-    )
-    parser.add_argument(
-        "--connect-timeout",
-        type=float,
-        default=5.0,
-        help="seconds to wait for --scheduler (default: %(default)s)",
-    )
+    add_execution_options(parser)
     parser.add_argument(
         "--chunk-size",
         type=int,
