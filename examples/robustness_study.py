@@ -15,10 +15,10 @@ from toolkit.study.robustness import (
     STUDY_CONDITIONS,
     STUDY_CONTROLLERS,
     markdown_table,
-    save_study_figures,
     study,
     switching_table,
 )
+from toolkit.study.robustness_figures import save_robustness_figures
 
 
 def main() -> int:
@@ -80,7 +80,7 @@ def main() -> int:
     write_text(args.out / "robustness.md", table + "\n")
     print(f"\nwrote {args.out / 'robustness.json'} and {args.out / 'robustness.md'}")
     if not args.no_figures:
-        for path in save_study_figures(result, args.out):
+        for path in save_robustness_figures(result, args.out):
             print(f"wrote {path}")
     return 0
 

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
 from ..sim.conditions import Conditions
 from .experiment import Run
+from .metrics import TrackingMetrics
 from .scenario import Scenario
 
 #: The paper's Table 3 (RMSE and max error, units m and rad), by controller.
@@ -127,21 +128,13 @@ def _num(value: float | None) -> str:
     return f"{value:.2e}" if value != 0 else "0"
 
 
-def format_table(
-    runs: Mapping[str, Run], axes: list[str], nv: int, paper: bool = True
-) -> str:
-    """Table 3 layout (ours beside the paper's when ``paper``) plus more metrics.
+_WIDTH = 20
 
-    Args:
-        runs: Runs by controller name.
-        axes: Reported Cartesian axis labels.
-        nv: Number of joints (labelled q1..qn).
-        paper: Show the paper's Table 3 beside ours (only for its scenario).
-    """
+
+def _error_rows(runs: Mapping[str, Run], labels: list[str], paper: bool) -> list[str]:
+    """RMSE and max-error blocks: one row per axis and joint, one column each."""
     names = list(runs)
-    joints = [f"q{i + 1}" for i in range(nv)]
-    labels = list(axes) + joints
-    width = 20
+    width = _WIDTH
     head = f"{'':{width}}" + "".join(f"{n.upper():>22}" for n in names)
     sub = f"{'':{width}}" + "".join(f"{'ours':>11}{'paper':>11}" for _ in names)
     lines = []
@@ -161,48 +154,67 @@ def format_table(
                 else:
                     row += f"{ours:>22}"
             lines.append(row)
-    lines += [
-        "",
-        "Other metrics (not in the paper)" if paper else "Other metrics",
-        f"{'':{width}}" + "".join(f"{n.upper():>22}" for n in names),
-    ]
+    return lines
 
-    def metric_row(title, getter):
-        text = f"{title:{width}}"
-        for name in names:
-            m = runs[name].metrics
-            text += f"{(getter(m) if m else '-'):>22}"
-        return text
 
-    def settle(m):
-        return "never" if m.settling_time_s is None else f"{m.settling_time_s:.3f}"
+def _settle(m: TrackingMetrics) -> str:
+    return "never" if m.settling_time_s is None else f"{m.settling_time_s:.3f}"
 
-    lines.append(metric_row("settling time (s)", settle))
+
+def _other_rows(runs: Mapping[str, Run], joints: list[str]) -> list[str]:
+    """Settling, peak torque, chattering, bound violations, divergence rows."""
+
+    def row(title: str, cell: Callable[[TrackingMetrics], str]) -> str:
+        cells = (cell(r.metrics) if r.metrics else "-" for r in runs.values())
+        return f"{title:{_WIDTH}}" + "".join(f"{c:>22}" for c in cells)
+
+    lines = [row("settling time (s)", _settle)]
     for j in joints:
-        lines.append(
-            metric_row(
-                f"peak |tau| {j} (N m)", lambda m, j=j: f"{m.peak_torque[j]:.2f}"
-            )
-        )
+        lines.append(row(f"peak |tau| {j} (N m)", _formatted("peak_torque", j, ".2f")))
     for j in joints:
-        lines.append(
-            metric_row(
-                f"chattering {j} (N m/s)", lambda m, j=j: f"{m.chattering_index[j]:.1f}"
-            )
+        cell = _formatted("chattering_index", j, ".1f")
+        lines.append(row(f"chattering {j} (N m/s)", cell))
+    lines.append(row("bound violations", lambda m: str(m.bound_violations)))
+    divergences = [r.result.divergence for r in runs.values()]
+    lines.append(
+        f"{'diverged':{_WIDTH}}"
+        + "".join(
+            f"{('no' if d is None else f'at {d.time:.3f} s'):>22}" for d in divergences
         )
-    lines.append(metric_row("bound violations", lambda m: str(m.bound_violations)))
-    text = f"{'diverged':{width}}"
-    for name in names:
-        div = runs[name].result.divergence
-        text += f"{('no' if div is None else f'at {div.time:.3f} s'):>22}"
-    lines.append(text)
-    for name in names:
-        div = runs[name].result.divergence
+    )
+    for name, div in zip(runs, divergences):
         if div is not None:
             lines.append(
                 f"{name.upper()} diverged at t = {div.time:.4f} s ({div.reason}, "
                 f"joint q{div.joint + 1}): no metrics"
             )
+    return lines
+
+
+def _formatted(metric: str, joint: str, spec: str) -> Callable[[TrackingMetrics], str]:
+    """Cell of a per-joint metric (``peak_torque``, ...) formatted with ``spec``."""
+    return lambda m: format(getattr(m, metric)[joint], spec)
+
+
+def format_table(
+    runs: Mapping[str, Run], axes: list[str], nv: int, paper: bool = True
+) -> str:
+    """Table 3 layout (ours beside the paper's when ``paper``) plus more metrics.
+
+    Args:
+        runs: Runs by controller name.
+        axes: Reported Cartesian axis labels.
+        nv: Number of joints (labelled q1..qn).
+        paper: Show the paper's Table 3 beside ours (only for its scenario).
+    """
+    joints = [f"q{i + 1}" for i in range(nv)]
+    lines = _error_rows(runs, list(axes) + joints, paper)
+    lines += [
+        "",
+        "Other metrics (not in the paper)" if paper else "Other metrics",
+        f"{'':{_WIDTH}}" + "".join(f"{n.upper():>22}" for n in runs),
+    ]
+    lines += _other_rows(runs, joints)
     if paper:
         lines.append(
             "paper = Table 3 of the paper (T = 10 s, Table 2 gains): "

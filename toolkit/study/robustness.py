@@ -18,7 +18,6 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -192,10 +191,3 @@ def switching_table(result: StudyResult) -> str:
         chat = ", ".join(f"{v:.0f}" for v in m.chattering_index.values())
         rows.append(f"| {label} | {chat} | {', '.join(f'{x:.1e}' for x in late)} |")
     return "\n".join(rows)
-
-
-def save_study_figures(result: StudyResult, folder: Path) -> list[Path]:
-    """Figs 10-12 analogues and the chattering comparison; returns the paths."""
-    from .robustness_figures import save_robustness_figures
-
-    return save_robustness_figures(result, folder)

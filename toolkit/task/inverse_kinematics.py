@@ -9,6 +9,8 @@ kinematics, q̇ = J⁺ ṗ and q̈ = J⁺ (p̈ - J̇ q̇).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import numpy.typing as npt
 
@@ -166,17 +168,8 @@ def track_circle(
     if rank >= model.nv:
         traj = _track_exact(model, frame, circle, times, q_init, rank, singular_tol)
     else:
-        traj = _track_redundant(
-            model,
-            frame,
-            circle,
-            times,
-            q_init,
-            rank,
-            singular_tol,
-            task_gain,
-            posture_gain,
-        )
+        gains = _ClosedLoopGains(singular_tol, task_gain, posture_gain)
+        traj = _track_redundant(model, frame, circle, times, q_init, rank, gains)
     violation = _limit_violation(model, traj.q)
     if violation is not None:
         k, name, value, lower, upper = violation
@@ -257,9 +250,16 @@ def _solve_small(g: np.ndarray, b: np.ndarray) -> np.ndarray:
     return b / g[0, 0]
 
 
-def _track_redundant(
-    model, frame, circle, times, q_init, rank, singular_tol, task_gain, posture_gain
-):
+@dataclass(frozen=True)
+class _ClosedLoopGains:
+    """Settings of the closed-loop IK: [m/rad], [1/s], [1/s] (see track_circle)."""
+
+    singular_tol: float
+    task_gain: float
+    posture_gain: float
+
+
+def _track_redundant(model, frame, circle, times, q_init, rank, gains):
     """Closed-loop IK with a null-space posture term, integrated with RK4.
 
     The field is q̇ = p + J⁺(ṗ_d + K (p_d - p(q)) - J p) with the posture term
@@ -268,6 +268,8 @@ def _track_redundant(
     of R³ for a 3-D arm, the motion plane for a planar one), through one
     small r x r solve. Kinematic singularities are checked at the samples.
     """
+    singular_tol, task_gain = gains.singular_tol, gains.task_gain
+    posture_gain = gains.posture_gain
     nv = model.nv
     count = len(times)
     h = float(times[1] - times[0]) if count > 1 else 1e-3

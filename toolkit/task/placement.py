@@ -4,12 +4,20 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
 
-from ..robot.model import PinocchioModel
+from ..robot.model import RobotModel
 from .circle import Circle
+
+
+class ArmWithBase(RobotModel, Protocol):
+    """A :class:`~toolkit.robot.RobotModel` that also locates its base."""
+
+    def base_position(self, q: np.ndarray) -> np.ndarray:
+        """World position [m] of the base (the root link's frame), shape (3,)."""
 
 
 def horizontal_axes(point: npt.ArrayLike) -> tuple[tuple[float, float, float], ...]:
@@ -28,7 +36,7 @@ def horizontal_axes(point: npt.ArrayLike) -> tuple[tuple[float, float, float], .
 
 
 def place_circle(
-    model: PinocchioModel,
+    model: ArmWithBase,
     frame: str,
     posture: np.ndarray,
     radius: float = 0.1,
