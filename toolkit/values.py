@@ -7,6 +7,8 @@ ambiguous for arrays; :class:`ArrayValue` compares them element by element.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Hashable, Mapping
+from pathlib import PurePath
 
 import numpy as np
 
@@ -37,3 +39,38 @@ class ArrayValue:
         return values_equal(self, other)
 
     __hash__ = None  # type: ignore[assignment]
+
+
+def canonical(value: object) -> Hashable:
+    """A hashable form of a parameter value, equal exactly when the values are.
+
+    Floats keep every bit (numpy scalars and arrays become Python floats in
+    nested tuples); dataclasses become their type name and fields, mappings
+    their sorted items, paths their text.
+    """
+    if isinstance(value, np.ndarray):
+        return ("array", value.shape, tuple(canonical(x) for x in value.ravel()))
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    if isinstance(value, (tuple, list)):
+        return (type(value).__name__, tuple(canonical(x) for x in value))
+    if isinstance(value, Mapping):
+        items = ((canonical(k), canonical(v)) for k, v in value.items())
+        return ("mapping", tuple(sorted(items, key=repr)))
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return (
+            type(value).__qualname__,
+            tuple(
+                (f.name, canonical(getattr(value, f.name)))
+                for f in dataclasses.fields(value)
+            ),
+        )
+    if isinstance(value, PurePath):
+        return ("path", str(value))
+    if value is None or isinstance(value, str):
+        return value
+    raise TypeError(f"no canonical form for {type(value).__name__}")

@@ -16,7 +16,7 @@ Conditions (all on the paper's 2-DoF arm and circle, 1 ms control period):
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,7 +25,8 @@ from ..control.robust_ppsmc import RobustPPSMCGains
 from ..control.smc import SMCGains
 from ..sim.conditions import Conditions
 from ..sim.disturbances import PaperDisturbance
-from .experiment import Run, make_controller, prepare, run
+from .engine import Trial, run_trials
+from .experiment import Run
 from .metrics import cartesian_error
 from .scenario import Scenario, paper_scenario
 
@@ -85,35 +86,50 @@ def study(
 
     The switching comparison (:data:`SWITCHING_VARIANTS`) runs on the
     nominal scenario over min(duration, 3 s) when ``switching`` is true.
+    Everything goes through :func:`~toolkit.study.engine.run_trials`: the
+    circle's IK is solved once per time grid, and each controller runs
+    under all conditions in one batch. ``progress(i, total, condition,
+    controller)`` is called for each run as its batch starts.
+
+    Raises:
+        ToolkitError: a run that cannot start (nothing is simulated then).
     """
     paper = paper_scenario()
     base = dataclasses.replace(
         paper, timing=dataclasses.replace(paper.timing, duration=duration)
     )
-    controllers, conditions = list(controllers), list(conditions)
-    total, i = len(controllers) * len(conditions), 0
-    runs: dict[str, dict[str, Run]] = {}
-    for cond in conditions:
-        experiment = prepare(
-            dataclasses.replace(base, conditions=STUDY_CONDITIONS[cond]),
-            len(controllers),
-        )
-        runs[cond] = {}
-        for name in controllers:
-            i += 1
-            if progress:
-                progress(i, total, cond, name)
-            runs[cond][name] = run(experiment, make_controller(experiment, name))
-    compared: dict[str, Run] = {}
+    cells = [(c, n) for n in controllers for c in conditions]
+    trials = [
+        Trial(dataclasses.replace(base, conditions=STUDY_CONDITIONS[c]), n)
+        for c, n in cells
+    ]
+    labels = {id(t): cell for t, cell in zip(trials, cells)}
+    count = iter(range(1, len(trials) + 1))
+
+    def announce(group: Sequence[Trial]) -> None:
+        for trial in group:
+            if id(trial) in labels and progress is not None:
+                progress(next(count), len(trials), *labels[id(trial)])
+
     if switching:
         short = dataclasses.replace(
             base, timing=dataclasses.replace(base.timing, duration=min(duration, 3.0))
         )
-        nominal = prepare(short, len(SWITCHING_VARIANTS))  # one IK for all
-        for label, (name, gains) in SWITCHING_VARIANTS.items():
-            scenario = dataclasses.replace(short, gains={name: gains})
-            experiment = dataclasses.replace(nominal, scenario=scenario)
-            compared[label] = run(experiment, make_controller(experiment, name))
+        trials += [
+            Trial(dataclasses.replace(short, gains={name: gains}), name)
+            for name, gains in SWITCHING_VARIANTS.values()
+        ]
+    outcomes = run_trials(trials, strict=True, progress=announce)
+    done = [o.run for o in outcomes]
+    runs: dict[str, dict[str, Run]] = {c: {} for c in conditions}
+    for (c, n), r in zip(cells, done):
+        assert r is not None  # strict: every trial ran
+        runs[c][n] = r
+    compared = {
+        label: r
+        for label, r in zip(SWITCHING_VARIANTS, done[len(cells) :])
+        if r is not None
+    }
     return StudyResult(base, runs, compared)
 
 
