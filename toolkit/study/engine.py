@@ -41,6 +41,9 @@ from .scenario import Scenario
 #: Prepared experiments a process keeps between calls (LRU).
 CACHE_SIZE = 16
 
+#: progress(trials of a group) -> the simulator's progress callback for it.
+GroupProgress = Callable[[Sequence["Trial"]], Progress | None]
+
 
 @dataclass(frozen=True)
 class Trial:
@@ -126,13 +129,35 @@ def experiment_for(prepared: Experiment, scenario: Scenario) -> Experiment:
 
 
 @dataclass
-class _Ready:
-    """A trial with its experiment and controller, waiting for its batch."""
+class PreparedTrial:
+    """A trial with its experiment and controller, waiting for its batch.
+
+    Attributes:
+        index: Position of the trial in the plan's trials.
+        experiment: Its experiment (shared reference, own plant conditions).
+        controller: Its controller, start checked.
+        warning: Warnings raised while building the controller, or None.
+    """
 
     index: int
     experiment: Experiment
     controller: Controller
     warning: str | None
+
+
+@dataclass
+class Plan:
+    """Trials checked and prepared, nothing simulated yet (see :func:`plan_trials`).
+
+    Attributes:
+        trials: The trials, in order.
+        ready: The trials that can run.
+        failed: Why the others cannot, by index in ``trials``.
+    """
+
+    trials: Sequence[Trial]
+    ready: list[PreparedTrial]
+    failed: dict[int, str]
 
 
 def _describe(err: BaseException) -> str:
@@ -148,31 +173,29 @@ def _shared_fields(gains: Gains) -> tuple[tuple[str, Hashable], ...]:
     )
 
 
-def _ready(index: int, trial: Trial, cache: ExperimentCache, runs: int) -> _Ready:
+def _ready(
+    index: int, trial: Trial, cache: ExperimentCache, runs: int
+) -> PreparedTrial:
     experiment = experiment_for(cache.get(trial.scenario, runs), trial.scenario)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         controller = make_controller(experiment, trial.controller)
     note = "; ".join(str(w.message) for w in caught) or None
-    return _Ready(index, experiment, controller, note)
+    return PreparedTrial(index, experiment, controller, note)
 
 
-def prepare_trials(
+def plan_trials(
     trials: Sequence[Trial],
     cache: ExperimentCache | None = None,
     strict: bool = False,
-) -> tuple[list[_Ready], dict[int, str]]:
+) -> Plan:
     """Experiments and controllers of every trial, before anything is simulated.
-
-    Returns:
-        The trials ready to run, and the errors of those that are not (by
-        index in ``trials``).
 
     Raises:
         ToolkitError: the first trial that cannot start, with ``strict``.
     """
     cache = ExperimentCache() if cache is None else cache
-    ready: list[_Ready] = []
+    ready: list[PreparedTrial] = []
     failed: dict[int, str] = {}
     for i, trial in enumerate(trials):
         try:
@@ -181,12 +204,12 @@ def prepare_trials(
             if strict:
                 raise
             failed[i] = _describe(err)
-    return ready, failed
+    return Plan(trials, ready, failed)
 
 
-def _groups(ready: Sequence[_Ready]) -> list[list[_Ready]]:
+def _groups(ready: Sequence[PreparedTrial]) -> list[list[PreparedTrial]]:
     """Trials that can share a batch: model, reference, class, shared gains."""
-    groups: dict[Hashable, list[_Ready]] = {}
+    groups: dict[Hashable, list[PreparedTrial]] = {}
     for r in ready:
         key = (
             id(r.experiment.model),
@@ -198,7 +221,7 @@ def _groups(ready: Sequence[_Ready]) -> list[list[_Ready]]:
     return list(groups.values())
 
 
-def _evaluated(ready: _Ready, result: SimulationResult) -> Run:
+def _evaluated(ready: PreparedTrial, result: SimulationResult) -> Run:
     """A batched run with its metrics and joint error, as :func:`run` gives it."""
     ex = ready.experiment
     metrics = None
@@ -207,7 +230,7 @@ def _evaluated(ready: _Ready, result: SimulationResult) -> Run:
     return Run(result, metrics, joint_error(ex.model, result.q, result.q_d))
 
 
-def _simulate_group(group: list[_Ready], progress: Progress | None) -> list[Run]:
+def _simulate_group(group: list[PreparedTrial], progress: Progress | None) -> list[Run]:
     """Simulate a group: alone (serial) for one, else one batch."""
     first = group[0].experiment
     if len(group) > 1 and first.model.is_vector_space:
@@ -241,7 +264,7 @@ def run_trials(
     trials: Sequence[Trial],
     cache: ExperimentCache | None = None,
     strict: bool = False,
-    progress: Callable[[Sequence[Trial]], Progress | None] | None = None,
+    progress: GroupProgress | None = None,
 ) -> list[Outcome]:
     """Run every trial (see the module docstring); one outcome per trial, in order.
 
@@ -251,15 +274,28 @@ def run_trials(
             process); a new one by default.
         strict: Raise the first error (bad input, a failing batch) instead
             of recording it; nothing is simulated when a trial cannot start.
-        progress: Called with the trials of each group before it runs;
-            returns the simulator's progress callback for it (or None).
+        progress: See :func:`execute`.
 
     Raises:
         ToolkitError: with ``strict``, a trial that cannot start or run.
     """
-    ready, failed = prepare_trials(trials, cache, strict)
-    outcomes = {i: Outcome(trials[i], None, error) for i, error in failed.items()}
-    for group in _groups(ready):
+    return execute(plan_trials(trials, cache, strict), strict, progress)
+
+
+def execute(
+    plan: Plan, strict: bool = False, progress: GroupProgress | None = None
+) -> list[Outcome]:
+    """Simulate and evaluate a plan's trials; one outcome per trial, in order.
+
+    Args:
+        plan: From :func:`plan_trials`.
+        strict: Raise a group's error instead of recording it per trial.
+        progress: Called with the trials of each group before it runs; returns
+            the simulator's progress callback for that group (or None).
+    """
+    trials = plan.trials
+    outcomes = {i: Outcome(trials[i], None, error) for i, error in plan.failed.items()}
+    for group in _groups(plan.ready):
         callback = progress([trials[g.index] for g in group]) if progress else None
         try:
             runs = _simulate_group(group, callback)
