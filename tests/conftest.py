@@ -110,3 +110,33 @@ class ConstantTorque(Controller):
 
     def compute(self, t, q, v, q_d, v_d, a_d, terms=None):
         return ControlOutput(self.tau, np.zeros_like(self.tau), None)
+
+
+CHECKOUT = Path(__file__).resolve().parent.parent
+
+
+def _listing(folder: Path) -> dict[str, tuple[int, int]]:
+    """Every file under ``folder`` with its size and mtime (empty if none)."""
+    if not folder.is_dir():
+        return {}
+    return {
+        str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns)
+        for p in folder.rglob("*")
+        if p.is_file()
+    }
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _outside_the_checkout(tmp_path_factory):
+    """Run the suite from a temporary folder and check the checkout's out/.
+
+    Programs write relative outputs (``out/sweep``, ``out/robustness``) into
+    their working folder: the suite's is a temporary one, so a user's
+    ``out/`` is never touched; the check fails the session if it was.
+    """
+    before = _listing(CHECKOUT / "out")
+    here = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp("cwd"))
+    yield
+    os.chdir(here)
+    assert _listing(CHECKOUT / "out") == before, "a test wrote into the checkout's out/"

@@ -89,16 +89,27 @@ def test_first_run_numbers_are_in_the_readme():
     assert "`X (m) 3.16e-03 7.80e-04`" in text
 
 
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    """A folder that looks like the checkout (examples/, urdf/ linked), so the
+    commands' relative outputs (out/...) land there, never in the checkout;
+    shared by the commands in README order (arm3.urdf is made, then used)."""
+    folder = tmp_path_factory.mktemp("readme")
+    for name in ("examples", "urdf", "benchmarks"):
+        (folder / name).symlink_to(ROOT / name, target_is_directory=True)
+    return folder
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("command", list(EXPECTED), ids=range(len(EXPECTED)))
-def test_command_runs_as_shown(command):
+def test_command_runs_as_shown(command, workdir):
     """The command exits 0 and prints what the README says it prints."""
     args = shlex.split(command)
     if args[0] == "python":
         args[0] = sys.executable
     proc = subprocess.run(
         args,
-        cwd=ROOT,
+        cwd=workdir,
         capture_output=True,
         text=True,
         timeout=600,
