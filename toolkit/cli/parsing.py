@@ -1,10 +1,13 @@
-"""Command-line text to typed values: ``--set`` keys, disturbances, number lists.
+"""Command-line text to typed values: ``--set`` values, disturbances, number lists.
 
 Strings are parsed here, at the boundary, and nowhere else: what leaves this
-module is a typed, validated value (gains, a :class:`~toolkit.study.Scenario`),
-and every failure is an :class:`~toolkit.exceptions.InvalidParameter` whose
-one-line message names the option, the text and the expected form.
+module is a typed, validated value (a key's value as the schema of
+:mod:`toolkit.study.parameters` types it, a
+:class:`~toolkit.study.Scenario`), and every failure is an
+:class:`~toolkit.exceptions.InvalidParameter` whose one-line message names
+the option, the text and the expected form.
 """
+
 
 from __future__ import annotations
 
@@ -15,52 +18,33 @@ from typing import Any
 
 import numpy as np
 
-from ..control.gains import Gains
-from ..control.registry import ALIASES, CONTROLLERS
-from ..exceptions import InvalidParameter, ToolkitError
+from ..exceptions import InvalidParameter
 from ..sim.conditions import Conditions
 from ..sim.disturbances import DisturbanceSpec, PaperDisturbance, Sinusoid, Step, Sum
+from ..study.parameters import (
+    ParameterError,
+    parameters,
+    valid_keys,
+    with_parameters,
+)
+from ..study.parameters import shown as shown_value
 from ..study.scenario import Scenario
 
-#: ``scenario.KEY`` -> (part of the scenario, kind of value).
-SCENARIO_KEYS: Mapping[str, tuple[str, str]] = {
-    "q0": ("start", "vector"),
-    "v0": ("start", "vector"),
-    "posture": ("start", "vector"),
-    "start_offset": ("start", "vector"),
-    "duration": ("timing", "number"),
-    "dt": ("timing", "number"),
-    "substeps": ("timing", "integer"),
-    "disturbance": ("conditions", "disturbance"),
-    "mass_scale": ("conditions", "number"),
-    "payload": ("conditions", "number"),
-    "noise_q": ("conditions", "number"),
-    "noise_v": ("conditions", "number"),
-    "seed": ("conditions", "integer"),
-    "torque_limit": ("conditions", "vector"),
-    "saturate": ("conditions", "boolean"),
-    "friction_viscous": ("conditions", "number"),
-    "friction_coulomb": ("conditions", "number"),
-}
+__all__ = [
+    "apply_overrides",
+    "apply_values",
+    "format_assignment",
+    "format_value",
+    "gain_keys",
+    "parse_assignment",
+    "parse_disturbance",
+    "parse_numbers",
+    "parse_text",
+    "parse_value",
+    "valid_keys",
+    "with_condition_options",
+]
 
-#: ``circle.KEY`` -> kind of value (``normal`` rotates the circle's plane).
-CIRCLE_KEYS: Mapping[str, str] = {
-    "center": "vector",
-    "radius": "number",
-    "frequency": "number",
-    "axis_u": "vector",
-    "axis_w": "vector",
-    "phase": "number",
-    "normal": "vector",
-}
-
-_GAIN_KINDS = {
-    "positive": "vector",
-    "fraction": "vector",
-    "odd": "integer",
-    "number": "number",
-    "law": "string",
-}
 
 _EXPECTED = {
     "vector": "numbers separated by commas",
@@ -85,7 +69,7 @@ def _float(text: str) -> float:
 
 
 def parse_value(text: str, kind: str) -> Any:
-    """Parse ``text`` as a value of ``kind`` (see :data:`SCENARIO_KEYS`).
+    """Parse ``text`` as a value of ``kind`` (see :data:`~toolkit.study.parameters.KINDS`).
 
     Raises:
         ValueError: if it does not parse (NaN and inf never do).
@@ -114,100 +98,131 @@ def parse_value(text: str, kind: str) -> Any:
 
 def gain_keys() -> dict[str, str]:
     """``controller.field`` -> kind, for every controller and alias."""
-    keys = {}
-    names = {**{n: n for n in CONTROLLERS}, **ALIASES}
-    for name, target in names.items():
-        for f in dataclasses.fields(CONTROLLERS[target].gains_type):
-            keys[f"{name}.{f.name}"] = _GAIN_KINDS[f.metadata["kind"]]
-    return keys
+    return {k: p.kind for k, p in parameters().items() if p.part == "gains"}
 
 
-def valid_keys() -> list[str]:
-    """Every key ``--set`` accepts."""
-    return [
-        *gain_keys(),
-        *(f"circle.{k}" for k in CIRCLE_KEYS),
-        *(f"scenario.{k}" for k in SCENARIO_KEYS),
-    ]
+def unknown_key(key: str, option: str = "--set") -> InvalidParameter:
+    """The error of an unknown key, as the command line shows it."""
+    return InvalidParameter(
+        f"unknown {option} key '{_shown(key)}'; valid keys: "
+        f"{', '.join(valid_keys())} (see --list-keys)"
+    )
 
 
-def _replace(value: Any, key: str, text: str, **changes: Any) -> Any:
+def parse_text(key: str, text: str, option: str = "--set") -> Any:
+    """The typed value of ``key`` that ``text`` spells (as ``--set`` takes it).
+
+    Raises:
+        InvalidParameter: an unknown key, or text that does not parse; one
+            line naming the option, the key and the text.
+    """
+    found = parameters().get(key)
+    if found is None:
+        raise unknown_key(key, option)
+    shown = _shown(text.strip())
     try:
-        return dataclasses.replace(value, **changes)
-    except ToolkitError as err:
-        raise InvalidParameter(f"--set {key}={text}: {err}") from None
+        return found.check(parse_value(text, found.kind))
+    except ValueError:
+        raise InvalidParameter(
+            f"{option} {key}={shown}: expected {_EXPECTED[found.kind]} (finite)"
+        ) from None
+    except InvalidParameter as err:
+        raise InvalidParameter(f"{option} {key}={shown}: {err}") from None
+
+
+def parse_assignment(assignment: str, option: str = "--set") -> tuple[str, Any]:
+    """``KEY=VALUE`` as ``(key, typed value)``.
+
+    Raises:
+        InvalidParameter: a malformed assignment, an unknown key, a value
+            that does not parse.
+    """
+    key, sep, text = assignment.partition("=")
+    key = key.strip()
+    if not sep or not text.strip():
+        raise InvalidParameter(f"{option} expects KEY=VALUE, got '{_shown(assignment)}'")
+    return key, parse_text(key, text, option)
+
+
+def format_value(value: Any) -> str:
+    """A typed value as ``--set`` text that parses back to it exactly."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, tuple):
+        return ",".join(format_value(v) for v in value)
+    if value is None:
+        return "none"
+    if isinstance(value, (Sinusoid, Step, PaperDisturbance, Sum)):
+        return _disturbance_text(value)
+    return str(value)
+
+
+def _numbers_text(array: Any) -> str:
+    return ",".join(repr(float(x)) for x in np.asarray(array, dtype=float).reshape(-1))
+
+
+def _disturbance_text(value: DisturbanceSpec) -> str:
+    """A disturbance as the spec :func:`parse_disturbance` reads back exactly."""
+    if isinstance(value, Sum):
+        return "+".join(_disturbance_text(p) for p in value.parts)
+    if isinstance(value, Sinusoid):
+        fields = (value.amplitude, value.frequency, value.offset, value.phase)
+        return "sin:" + "/".join(_numbers_text(f) for f in fields)
+    if isinstance(value, Step):
+        return f"step:{value.time!r}/{_numbers_text(value.value)}"
+    return "paper"
+
+
+def format_assignment(key: str, value: Any) -> str:
+    """``KEY=VALUE`` text of a typed value (``--set`` parses it back)."""
+    return f"{key}={format_value(value)}"
 
 
 def apply_overrides(scenario: Scenario, assignments: Iterable[str]) -> Scenario:
     """The scenario with each ``KEY=VALUE`` of ``--set`` applied in order.
 
-    Gains keys (``ppsmc.psi0``) change the scenario's gains of that
-    controller (starting from its per-robot or default gains). A circle center
-    may be given on the reported axes (two values for the planar arm: the
-    paper's X, Y) or in world coordinates.
+    The text is parsed here; :func:`~toolkit.study.parameters.with_parameters`
+    applies the typed value (see it for the keys).
 
     Raises:
         InvalidParameter: for a malformed assignment, an unknown key, a value
             that does not parse, or one its object rejects; one line that
             names the key and the value.
     """
-    gains_kinds = gain_keys()
     for assignment in assignments:
-        key, sep, text = assignment.partition("=")
-        key = key.strip()
-        if not sep or not text.strip():
-            raise InvalidParameter(
-                f"--set expects KEY=VALUE, got '{_shown(assignment)}'"
-            )
-        text = text.strip()
-        shown = _shown(text)
-        group, _, name = key.partition(".")
-        if key in gains_kinds:
-            kind = gains_kinds[key]
-        elif group == "circle" and name in CIRCLE_KEYS:
-            kind = CIRCLE_KEYS[name]
-        elif group == "scenario" and name in SCENARIO_KEYS:
-            kind = SCENARIO_KEYS[name][1]
-        else:
-            raise InvalidParameter(
-                f"unknown --set key '{_shown(key)}'; valid keys: "
-                f"{', '.join(valid_keys())} (see --list-keys)"
-            )
-        try:
-            value = parse_value(text, kind)
-        except ValueError:
-            raise InvalidParameter(
-                f"--set {key}={shown}: expected {_EXPECTED[kind]} (finite)"
-            ) from None
-        except InvalidParameter as err:
-            raise InvalidParameter(f"--set {key}={shown}: {err}") from None
-        scenario = _assign(scenario, key, group, name, value, shown)
+        key, value = parse_assignment(assignment)
+        scenario = apply_values(scenario, ((key, value),), {key: assignment})
     return scenario
 
 
-def _assign(
-    scenario: Scenario, key: str, group: str, name: str, value: Any, text: str
+def apply_values(
+    scenario: Scenario,
+    values: Iterable[tuple[str, Any]],
+    texts: Mapping[str, str] | None = None,
+    option: str = "--set",
 ) -> Scenario:
-    if group == "circle":
-        circle = scenario.circle
-        if name == "normal":
-            try:
-                circle = circle.with_normal(value)
-            except ToolkitError as err:
-                raise InvalidParameter(f"--set {key}={text}: {err}") from None
+    """:func:`~toolkit.study.parameters.with_parameters`, errors with the option.
+
+    Args:
+        scenario: The scenario to change.
+        values: ``(key, typed value)`` pairs.
+        texts: The assignment text of a key, shown in its error.
+        option: The option the values came from.
+
+    Raises:
+        InvalidParameter: ``--set KEY=TEXT: reason``.
+    """
+    try:
+        return with_parameters(scenario, values)
+    except ParameterError as err:
+        text = (texts or {}).get(err.key)
+        if text is not None:
+            shown = _shown(text.partition("=")[2].strip())
         else:
-            if name == "center" and len(value) == len(scenario.axes) != 3:
-                value = tuple(scenario.projection.T @ np.array(value))
-            circle = _replace(circle, key, text, **{name: value})
-        return dataclasses.replace(scenario, circle=circle)
-    if group == "scenario":
-        part = SCENARIO_KEYS[name][0]
-        changed = _replace(getattr(scenario, part), key, text, **{name: value})
-        return dataclasses.replace(scenario, **{part: changed})
-    target = ALIASES.get(group, group)
-    gains: Gains = scenario.gains_for(target)
-    gains = _replace(gains, key, text, **{name: value})
-    return dataclasses.replace(scenario, gains={**scenario.gains, target: gains})
+            shown = shown_value(err.value)
+        raise InvalidParameter(f"{option} {err.key}={shown}: {err.reason}") from None
 
 
 def parse_numbers(text: str, option: str, counts: Iterable[int]) -> list[float]:

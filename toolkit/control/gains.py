@@ -21,14 +21,14 @@ from ..values import ArrayValue
 from .sliding_surfaces import SWITCHING_LAWS
 
 
-def positive(default: float) -> Any:
+def positive(default: float, unit: str = "") -> Any:
     """A positive finite gain, scalar or per joint (read-only float array)."""
-    return field(default=default, metadata={"kind": "positive"})
+    return field(default=default, metadata={"kind": "positive", "unit": unit})
 
 
-def fraction(default: float) -> Any:
+def fraction(default: float, unit: str = "") -> Any:
     """A gain in the open interval (0, 1), scalar or per joint."""
-    return field(default=default, metadata={"kind": "fraction"})
+    return field(default=default, metadata={"kind": "fraction", "unit": unit})
 
 
 def odd_integer(default: int) -> Any:
@@ -36,9 +36,9 @@ def odd_integer(default: int) -> Any:
     return field(default=default, metadata={"kind": "odd"})
 
 
-def positive_number(default: float) -> Any:
+def positive_number(default: float, unit: str = "") -> Any:
     """A positive finite scalar (a float, not per joint)."""
-    return field(default=default, metadata={"kind": "number"})
+    return field(default=default, metadata={"kind": "number", "unit": unit})
 
 
 def switching_law(default: str = "sign") -> Any:
@@ -48,7 +48,7 @@ def switching_law(default: str = "sign") -> Any:
 
 def layer_width(default: float = 0.05) -> Any:
     """Boundary-layer width φ of ``sat``/``tanh`` (keyword only), in units of s."""
-    return field(default=default, metadata={"kind": "positive"}, kw_only=True)
+    return field(default=default, metadata={"kind": "positive", "unit": "s"}, kw_only=True)
 
 
 def _array(value: Any, owner: str, name: str, rule: str, ok) -> np.ndarray:

@@ -1,0 +1,449 @@
+"""The parameter schema: every key a scenario can be changed by, typed.
+
+The schema is derived from the dataclass fields of the scenario's parts
+(:class:`~toolkit.task.Circle`, :class:`~toolkit.task.timing.Timing`,
+:class:`~toolkit.study.scenario.Start`,
+:class:`~toolkit.sim.conditions.Conditions`) and from the field metadata of
+every controller's :class:`~toolkit.control.gains.Gains`: ``smc.k2``,
+``circle.radius``, ``scenario.payload``, ... map to a :class:`Parameter`
+(kind, unit, where it lives). :func:`with_parameters` applies typed values
+(``{"smc.k2": (5.0, 8.0), "circle.radius": 0.08}``) to a scenario;
+:func:`canonical` gives a value's exact JSON form (what run ids hash and
+``sweep.json`` stores) and :func:`from_canonical` reads it back.
+
+No text grammar lives here: ``--set KEY=TEXT`` is parsed by the command line
+(:mod:`toolkit.cli.parsing`), which then calls :func:`with_parameters`.
+Errors are :class:`ParameterError`: they name the key, never an option.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from ..control.registry import ALIASES, CONTROLLERS
+from ..exceptions import InvalidParameter, ToolkitError
+from ..sim.conditions import Conditions
+from ..sim.disturbances import DisturbanceSpec, PaperDisturbance, Sinusoid, Step, Sum
+from ..task.circle import Circle
+from ..task.timing import Timing
+from .scenario import Scenario, Start
+
+#: Kinds of value a parameter takes.
+KINDS = ("vector", "number", "integer", "boolean", "string", "disturbance")
+
+#: Kinds whose values are numbers (they can be sampled and tuned).
+NUMERIC_KINDS = ("vector", "number", "integer")
+
+#: Units of the scenario parts' fields (the gains carry theirs as metadata).
+UNITS: Mapping[str, str] = MappingProxyType(
+    {
+        "circle.center": "m",
+        "circle.radius": "m",
+        "circle.frequency": "Hz",
+        "circle.axis_u": "",
+        "circle.axis_w": "",
+        "circle.phase": "rad",
+        "circle.normal": "",
+        "scenario.q0": "rad",
+        "scenario.v0": "rad/s",
+        "scenario.posture": "rad",
+        "scenario.start_offset": "m",
+        "scenario.duration": "s",
+        "scenario.dt": "s",
+        "scenario.substeps": "",
+        "scenario.disturbance": "N m",
+        "scenario.mass_scale": "",
+        "scenario.payload": "kg",
+        "scenario.noise_q": "rad",
+        "scenario.noise_v": "rad/s",
+        "scenario.seed": "",
+        "scenario.torque_limit": "N m",
+        "scenario.saturate": "",
+        "scenario.friction_viscous": "N m s/rad",
+        "scenario.friction_coulomb": "N m",
+    }
+)
+
+#: Kind of a gains field, by the kind its field helper declares.
+_GAIN_KINDS = {
+    "positive": "vector",
+    "fraction": "vector",
+    "odd": "integer",
+    "number": "number",
+    "law": "string",
+}
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One key of the schema.
+
+    Attributes:
+        key: ``group.name`` (``smc.k2``, ``circle.radius``, ``scenario.dt``).
+        kind: One of :data:`KINDS`.
+        unit: Unit of its values (``""``: dimensionless or not known).
+        part: Where it lives: ``gains``, ``circle``, ``start``, ``timing`` or
+            ``conditions``.
+        name: The field (``k2``), or ``normal`` for the circle's plane.
+        controller: The controller whose gains it sets (canonical name), or
+            None.
+    """
+
+    key: str
+    kind: str
+    unit: str
+    part: str
+    name: str
+    controller: str | None = None
+
+    @property
+    def numeric(self) -> bool:
+        """Whether its values are numbers (sampled, tuned, plotted)."""
+        return self.kind in NUMERIC_KINDS
+
+    @property
+    def shapes_reference(self) -> bool:
+        """Whether it changes the IK reference, the start or the time grid."""
+        return self.part in ("circle", "start", "timing")
+
+    def check(self, value: Any) -> Any:
+        """``value`` in the canonical type of this key's kind.
+
+        A vector is a tuple of floats (a lone number is one value for every
+        joint), a number a float, an integer an int, a disturbance a
+        :data:`~toolkit.sim.disturbances.DisturbanceSpec` or None.
+
+        Raises:
+            ParameterError: a value of the wrong type, or not finite.
+        """
+        try:
+            return _CHECKS[self.kind](value)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                self.key, value, f"expected {_EXPECTED[self.kind]}"
+            ) from None
+
+
+class ParameterError(InvalidParameter):
+    """A parameter value its key or its object rejects.
+
+    Attributes:
+        key: The key (``smc.k2``).
+        value: The value given.
+        reason: What is wrong, without the key.
+    """
+
+    def __init__(self, key: str, value: Any, reason: str):
+        """Store the key, the value and the reason."""
+        self.key = key
+        self.value = value
+        self.reason = reason
+        super().__init__(f"{key}={shown(value)}: {reason}")
+
+    def __reduce__(self):
+        """Pickle with the constructor's arguments (errors cross processes)."""
+        return (type(self), (self.key, self.value, self.reason))
+
+
+class UnknownParameter(InvalidParameter):
+    """A key the schema does not have; the message lists those it has."""
+
+    def __init__(self, key: str):
+        """Store the unknown key."""
+        self.key = key
+        super().__init__(
+            f"unknown key '{key}'; valid keys: {', '.join(valid_keys())}",
+            fix=("list_keys", ""),
+        )
+
+    def __reduce__(self):
+        """Pickle with the constructor's arguments."""
+        return (type(self), (self.key,))
+
+
+_EXPECTED = {
+    "vector": "finite numbers (one, or one per joint)",
+    "number": "a finite number",
+    "integer": "an integer",
+    "boolean": "true or false",
+    "string": "a name",
+    "disturbance": "a disturbance value or none",
+}
+
+
+def _real(value: Any) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
+        raise TypeError(value)
+    number = float(value)
+    if not math.isfinite(number):
+        raise ValueError(value)
+    return number
+
+
+def _vector(value: Any) -> tuple[float, ...]:
+    if isinstance(value, (str, bytes)):
+        raise TypeError(value)
+    if np.ndim(value) == 0:
+        return (_real(value),)
+    values = tuple(_real(v) for v in np.asarray(value, dtype=object).reshape(-1))
+    if not values:
+        raise ValueError(value)
+    return values
+
+
+def _integer(value: Any) -> int:
+    number = _real(value)
+    if not number.is_integer():
+        raise ValueError(value)
+    return int(number)
+
+
+def _boolean(value: Any) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(value)
+    return bool(value)
+
+
+def _string(value: Any) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise TypeError(value)
+    return value.strip()
+
+
+def _disturbance(value: Any) -> DisturbanceSpec | None:
+    if value is None or isinstance(value, (Sinusoid, Step, PaperDisturbance, Sum)):
+        return value
+    raise TypeError(value)
+
+
+_CHECKS = {
+    "vector": _vector,
+    "number": _real,
+    "integer": _integer,
+    "boolean": _boolean,
+    "string": _string,
+    "disturbance": _disturbance,
+}
+
+
+def _field_kind(annotation: object) -> str:
+    """The kind of a scenario part's field, from its (string) annotation."""
+    text = str(annotation)
+    if "Disturbance" in text:
+        return "disturbance"
+    if text.startswith(("tuple", "np.ndarray")):
+        return "vector"
+    for name in ("bool", "int", "float", "str"):
+        if text == name:
+            return {"float": "number", "int": "integer", "bool": "boolean"}.get(
+                name, "string"
+            )
+    raise AssertionError(f"no kind for a field of type {text}")  # programming error
+
+
+def _part_parameters(group: str, part: str, cls: type) -> list[Parameter]:
+    return [
+        Parameter(
+            f"{group}.{f.name}",
+            _field_kind(f.type),
+            UNITS[f"{group}.{f.name}"],
+            part,
+            f.name,
+        )
+        for f in dataclasses.fields(cls)
+    ]
+
+
+@functools.lru_cache(maxsize=1)
+def parameters() -> Mapping[str, Parameter]:
+    """Every key, in ``--list-keys`` order: gains, circle, scenario."""
+    table: dict[str, Parameter] = {}
+    names = {**{n: n for n in CONTROLLERS}, **ALIASES}
+    for name, target in names.items():
+        for f in dataclasses.fields(CONTROLLERS[target].gains_type):
+            key = f"{name}.{f.name}"
+            kind = _GAIN_KINDS[f.metadata["kind"]]
+            unit = f.metadata.get("unit", "")
+            table[key] = Parameter(key, kind, unit, "gains", f.name, target)
+    found = [
+        *_part_parameters("circle", "circle", Circle),
+        Parameter("circle.normal", "vector", "", "circle", "normal"),
+        *_part_parameters("scenario", "start", Start),
+        *_part_parameters("scenario", "timing", Timing),
+        *_part_parameters("scenario", "conditions", Conditions),
+    ]
+    table.update({p.key: p for p in found})
+    return MappingProxyType(table)
+
+
+def valid_keys() -> list[str]:
+    """Every key, in order."""
+    return list(parameters())
+
+
+def parameter(key: str) -> Parameter:
+    """The schema entry of a key.
+
+    Raises:
+        UnknownParameter: a key the schema does not have.
+    """
+    found = parameters().get(key)
+    if found is None:
+        raise UnknownParameter(key)
+    return found
+
+
+def check_value(key: str, value: Any) -> Any:
+    """``value`` as the canonical type of ``key`` (see :meth:`Parameter.check`).
+
+    Raises:
+        UnknownParameter, ParameterError: naming the key.
+    """
+    return parameter(key).check(value)
+
+
+def _apply_circle(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
+    circle = scenario.circle
+    if p.name == "normal":
+        return dataclasses.replace(scenario, circle=circle.with_normal(value))
+    if p.name == "center" and len(value) == len(scenario.axes) != 3:
+        value = tuple(scenario.projection.T @ np.array(value))
+    changed = dataclasses.replace(circle, **{p.name: value})
+    return dataclasses.replace(scenario, circle=changed)
+
+
+def _apply_part(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
+    changed = dataclasses.replace(getattr(scenario, p.part), **{p.name: value})
+    return dataclasses.replace(scenario, **{p.part: changed})
+
+
+def _apply_gains(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
+    assert p.controller is not None  # a gains key has its controller
+    gains = dataclasses.replace(scenario.gains_for(p.controller), **{p.name: value})
+    return dataclasses.replace(scenario, gains={**scenario.gains, p.controller: gains})
+
+
+_APPLY = {
+    "circle": _apply_circle,
+    "gains": _apply_gains,
+    "start": _apply_part,
+    "timing": _apply_part,
+    "conditions": _apply_part,
+}
+
+#: Typed values by key: a mapping, or (key, value) pairs applied in order.
+Values = Mapping[str, Any] | Iterable[tuple[str, Any]]
+
+
+def pairs(values: Values) -> tuple[tuple[str, Any], ...]:
+    """``values`` as ``(key, value)`` pairs, in order."""
+    if isinstance(values, Mapping):
+        return tuple(values.items())
+    return tuple(values)
+
+
+def with_parameters(scenario: Scenario, values: Values) -> Scenario:
+    """The scenario with typed values applied in order.
+
+    Gains keys (``ppsmc.psi0``) change the gains of that controller (starting
+    from the scenario's, else its defaults). A circle center may be given on
+    the reported axes (two values for the planar arm: the paper's X, Y) or in
+    world coordinates; ``circle.normal`` turns the circle's plane.
+
+    Args:
+        scenario: The scenario to change (left untouched).
+        values: ``{"smc.k2": (5.0, 8.0), "circle.radius": 0.08}``, or pairs.
+
+    Raises:
+        UnknownParameter: a key the schema does not have.
+        ParameterError: a value of the wrong type, or one its object
+            rejects; the message names the key and the value.
+    """
+    for key, value in pairs(values):
+        p = parameter(key)
+        typed = p.check(value)
+        try:
+            scenario = _APPLY[p.part](scenario, p, typed)
+        except ParameterError:
+            raise
+        except ToolkitError as err:
+            raise ParameterError(key, typed, str(err)) from None
+    return scenario
+
+
+_DISTURBANCES = {cls.__name__: cls for cls in (Sinusoid, Step, PaperDisturbance, Sum)}
+
+
+def canonical(value: Any) -> Any:
+    """A typed value's exact JSON form: floats as floats (``json`` writes
+    their ``repr``, which round-trips), tuples as lists, a disturbance as its
+    type and fields.
+    """
+    if isinstance(value, (Sinusoid, Step, PaperDisturbance, Sum)):
+        document: dict[str, Any] = {"type": type(value).__name__}
+        for f in dataclasses.fields(value):
+            document[f.name] = canonical(getattr(value, f.name))
+        return document
+    if isinstance(value, np.ndarray):
+        return [canonical(v) for v in value.tolist()]
+    if isinstance(value, (tuple, list)):
+        return [canonical(v) for v in value]
+    if isinstance(value, (np.bool_, bool)):
+        return bool(value)
+    if isinstance(value, (np.integer, int)):
+        return int(value)
+    if isinstance(value, (np.floating, float)):
+        return float(value)
+    return value
+
+
+def canonical_text(value: Any) -> str:
+    """:func:`canonical` as compact JSON text (hashable, order-exact)."""
+    return json.dumps(canonical(value), sort_keys=True, separators=(",", ":"))
+
+
+def _disturbance_from(document: Any) -> DisturbanceSpec | None:
+    if document is None:
+        return None
+    if not isinstance(document, dict) or document.get("type") not in _DISTURBANCES:
+        raise TypeError(document)
+    fields = {k: v for k, v in document.items() if k != "type"}
+    if document["type"] == "Sum":
+        fields["parts"] = tuple(_disturbance_from(p) for p in fields.get("parts", ()))
+    return _DISTURBANCES[document["type"]](**fields)
+
+
+def from_canonical(key: str, document: Any) -> Any:
+    """The typed value of ``key`` whose :func:`canonical` form is ``document``.
+
+    Raises:
+        UnknownParameter, ParameterError: naming the key.
+    """
+    p = parameter(key)
+    if p.kind == "disturbance":
+        try:
+            return _disturbance_from(document)
+        except (TypeError, ValueError, ToolkitError):
+            raise ParameterError(key, document, f"expected {_EXPECTED[p.kind]}") from None
+    return p.check(document)
+
+
+def shown(value: Any) -> str:
+    """A value as a one-line message shows it."""
+    if isinstance(value, str):
+        return value if value.isprintable() else repr(value)
+    try:
+        return canonical_text(value)
+    except TypeError:
+        return repr(value)
