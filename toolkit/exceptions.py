@@ -107,3 +107,15 @@ class BoundViolation(SimulationDiverged):
     def __reduce__(self):
         """Pickle with the constructor's arguments (results cross processes)."""
         return (type(self), (self.time, self.joint, self.value, self.bound))
+
+
+class SweepError(ToolkitError):
+    """Base class of the errors a sweep (or a tuning) raises on purpose."""
+
+
+class SchedulerUnreachable(SweepError):
+    """No Dask scheduler answers at the given address within the timeout."""
+
+
+class MissingDependency(SweepError):
+    """An optional package the sweep needs (Dask, pyarrow) is not installed."""

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import dataclasses
 import json
 import sys
 import warnings
@@ -24,9 +23,8 @@ from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_dir, check_output_file, write_text
 from ..study.experiment import Experiment, Run, make_controller, prepare, run
 from ..study.report import format_table, study_document
-from ..study.scenario import Scenario, robot_scenario
-from ..task.timing import Timing
-from .parsing import apply_overrides, valid_keys, with_condition_options
+from .parsing import valid_keys
+from .scenario_options import CONDITIONS, ROBOT, TIMING, add_options, build_scenario
 from .terminal import (
     Interrupted,
     ProgressBar,
@@ -82,61 +80,8 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         help="controller to run; all = the paper's smc, ftsmc, ppsmc "
         "(default: %(default)s)",
     )
-    parser.add_argument(
-        "--robot",
-        default="planar_2dof",
-        help="planar_2dof, an example-robot-data arm (ur5, panda, ...) or a URDF "
-        "path (default: %(default)s)",
-    )
-    parser.add_argument("--ee-frame", help="tracked frame (default: per robot)")
-    parser.add_argument(
-        "--lock", help="JOINT,... joints to lock (default: per robot, e.g. grippers)"
-    )
-    parser.add_argument(
-        "--package-dir",
-        action="append",
-        default=[],
-        help="folder where package:// meshes resolve (repeatable)",
-    )
-    parser.add_argument(
-        "--duration", type=float, default=10.0, help="simulated time [s] (default: 10)"
-    )
-    parser.add_argument(
-        "--dt", type=float, default=1e-3, help="control period Ts [s] (default: 1e-3)"
-    )
-    parser.add_argument(
-        "--substeps", type=int, default=1, help="RK4 steps per period (default: 1)"
-    )
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="change a gain or scenario parameter, repeatable, e.g. "
-        "ppsmc.psi0=0.25, smc.k2=5,5 (see --list-keys)",
-    )
-    parser.add_argument(
-        "--list-keys", action="store_true", help="print every --set key and exit"
-    )
-    parser.add_argument(
-        "--disturbance",
-        help="joint torque disturbance: none, paper, sin:A/F[/OFF[/PHASE]], "
-        "step:T/V, joined by + (default: none)",
-    )
-    parser.add_argument(
-        "--mismatch",
-        help="SCALE[,PAYLOAD]: plant masses x SCALE, + PAYLOAD kg at the end effector",
-    )
-    parser.add_argument(
-        "--noise", help="STD_Q[,STD_V]: measurement noise [rad, rad/s] (default: none)"
-    )
-    parser.add_argument(
-        "--saturate", action="store_true", help="saturate at the URDF effort limits"
-    )
-    parser.add_argument("--torque-limit", help="saturate at LIMIT[,...] N m")
-    parser.add_argument(
-        "--seed", type=int, help="seed of the measurement noise, >= 0 (default: 0)"
+    add_options(
+        parser, "circle_tracking", *ROBOT, *TIMING, "--set", "--list-keys", *CONDITIONS
     )
     parser.add_argument("--json", help="write the results to this file")
     parser.add_argument("--plots", help="write PNG figures to this folder")
@@ -156,31 +101,6 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         help="viewer playback speed, e.g. 0.1 for 10x slow motion (default: 1)",
     )
     return parser
-
-
-def build_scenario(args: argparse.Namespace) -> Scenario:
-    """The scenario the options describe (robot, timing, conditions, --set).
-
-    Raises:
-        ToolkitError: for any bad value, with a one-line message.
-    """
-    lock = None if args.lock is None else tuple(filter(None, args.lock.split(",")))
-    scenario = robot_scenario(args.robot, args.ee_frame, lock, tuple(args.package_dir))
-    try:
-        timing = Timing(args.duration, args.dt, args.substeps)
-    except InvalidParameter as err:
-        raise InvalidParameter(f"--duration/--dt/--substeps: {err}") from None
-    conditions = with_condition_options(
-        scenario.conditions,
-        args.disturbance,
-        args.mismatch,
-        args.noise,
-        args.saturate,
-        args.torque_limit,
-        args.seed,
-    )
-    scenario = dataclasses.replace(scenario, timing=timing, conditions=conditions)
-    return apply_overrides(scenario, args.overrides)
 
 
 def _check_outputs(args: argparse.Namespace) -> None:

@@ -8,7 +8,6 @@ module is a typed, validated value (a key's value as the schema of
 the option, the text and the expected form.
 """
 
-
 from __future__ import annotations
 
 import dataclasses
@@ -69,7 +68,7 @@ def _float(text: str) -> float:
 
 
 def parse_value(text: str, kind: str) -> Any:
-    """Parse ``text`` as a value of ``kind`` (see :data:`~toolkit.study.parameters.KINDS`).
+    """Parse ``text`` as a value of ``kind`` (a :data:`~.parameters.KINDS` name).
 
     Raises:
         ValueError: if it does not parse (NaN and inf never do).
@@ -140,7 +139,9 @@ def parse_assignment(assignment: str, option: str = "--set") -> tuple[str, Any]:
     key, sep, text = assignment.partition("=")
     key = key.strip()
     if not sep or not text.strip():
-        raise InvalidParameter(f"{option} expects KEY=VALUE, got '{_shown(assignment)}'")
+        raise InvalidParameter(
+            f"{option} expects KEY=VALUE, got '{_shown(assignment)}'"
+        )
     return key, parse_text(key, text, option)
 
 

@@ -21,8 +21,17 @@ from ..robot.source import load_robot
 from ..sweep.chunks import Chunk, make_chunks
 from ..sweep.execution import dask_client, execute
 from ..sweep.results import ResultStore, columns, parameter_keys
-from ..sweep.spec import SweepSpec, parse_axis, parse_sample, spec_from_document
-from .parsing import valid_keys
+from ..sweep.spec import FORMAT, SweepSpec, spec_document
+from .grammar import parse_axis, parse_sample, spec_from_document
+from .parsing import parse_assignment, valid_keys
+from .scenario_options import (
+    ROBOT,
+    TIMING,
+    add_options,
+    lock_of,
+    sweep_spec,
+    timing_values,
+)
 from .terminal import (
     ProgressBar,
     Terminated,
@@ -84,14 +93,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         help="an axis of the grid (repeatable): KEY=V1,V2,..., KEY=V1;V2 for "
         "vector values, or KEY=LO:HI:N",
     )
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="a gain or scenario parameter every run shares (repeatable)",
-    )
+    add_options(parser, "sweep", "--set")
     parser.add_argument(
         "--sample",
         action="append",
@@ -109,17 +111,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         "--seed", type=int, help="seed of the draws (default: 0, or the spec file's)"
     )
     parser.add_argument("--spec", help="JSON file with controllers, grid, set, robot")
-    parser.add_argument("--robot", help="robot name or URDF (default: planar_2dof)")
-    parser.add_argument("--ee-frame", help="tracked frame (default: per robot)")
-    parser.add_argument("--lock", help="JOINT,... joints to lock (default: per robot)")
-    parser.add_argument(
-        "--package-dir", action="append", default=[], help="package:// folder"
-    )
-    parser.add_argument(
-        "--duration", type=float, help="simulated time per run [s] (default: 10)"
-    )
-    parser.add_argument("--dt", type=float, help="control period [s] (default: 1e-3)")
-    parser.add_argument("--substeps", type=int, help="RK4 steps per period")
+    add_options(parser, "sweep", *ROBOT, *TIMING)
     parser.add_argument(
         "--out",
         default="out/sweep",
@@ -149,9 +141,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument(
         "--dry-run", action="store_true", help="print the plan and exit"
     )
-    parser.add_argument(
-        "--list-keys", action="store_true", help="print every key and exit"
-    )
+    add_options(parser, "sweep", "--list-keys")
     return parser
 
 
@@ -192,16 +182,11 @@ def build_spec(args: argparse.Namespace) -> SweepSpec:
         *kwargs.get("axes", ()),
         *(parse_axis(text) for text in args.grid),
     )
-    timing = [
-        f"scenario.{name}={value!r}"
-        for name, value in (
-            ("duration", args.duration),
-            ("dt", args.dt),
-            ("substeps", args.substeps),
-        )
-        if value is not None
-    ]
-    kwargs["fixed"] = (*kwargs.get("fixed", ()), *timing, *args.overrides)
+    kwargs["fixed"] = (
+        *kwargs.get("fixed", ()),
+        *timing_values(args),
+        *(parse_assignment(text) for text in args.overrides),
+    )
     kwargs["distributions"] = (
         *kwargs.get("distributions", ()),
         *(parse_sample(text) for text in args.sample),
@@ -215,13 +200,17 @@ def build_spec(args: argparse.Namespace) -> SweepSpec:
     if args.ee_frame is not None:
         kwargs["ee_frame"] = args.ee_frame
     if args.lock is not None:
-        kwargs["lock"] = tuple(filter(None, args.lock.split(",")))
+        kwargs["lock"] = lock_of(args)
     if args.package_dir:
         kwargs["package_dirs"] = tuple(args.package_dir)
-    return SweepSpec(**kwargs)
+    return sweep_spec(kwargs)
 
 
 def _check(args: argparse.Namespace, names: Sequence[str]) -> None:
+    if args.chunk_size < 1:
+        raise InvalidParameter(
+            f"--chunk-size must be an integer >= 1, got {args.chunk_size}"
+        )
     if args.workers < 0:
         raise InvalidParameter(f"--workers must be >= 0, got {args.workers}")
     if not args.connect_timeout > 0:
@@ -246,19 +235,30 @@ def plot_metrics(args: argparse.Namespace) -> list[str]:
     return [m.strip() for m in args.plot_metrics.split(",") if m.strip()]
 
 
-def _manifest(spec: SweepSpec) -> dict:
-    return {
-        "robot": spec.robot,
-        "ee_frame": spec.ee_frame,
-        "lock": spec.lock,
-        "package_dirs": list(spec.package_dirs),
-        "controllers": list(spec.controllers),
-        "set": list(spec.fixed),
-        "grid": {a.key: list(a.values) for a in spec.axes},
-        "sample": {d.key: d.text for d in spec.distributions},
-        "samples": spec.samples,
-        "seed": spec.seed,
-    }
+def check_folder(out: Path) -> None:
+    """Refuse a results folder an older smc-toolkit wrote (see ``FORMAT``).
+
+    Raises:
+        InvalidParameter: one line saying why and what to do.
+    """
+    manifest = out / "sweep.json"
+    chunks = out / "chunks"
+    if not manifest.exists():
+        if chunks.is_dir() and any(chunks.glob("chunk-*.parquet")):
+            raise InvalidParameter(
+                f"{out} holds chunks but no sweep.json (an older smc-toolkit or "
+                "another program wrote it); use a new --out"
+            )
+        return
+    try:
+        found = json.loads(manifest.read_text()).get("format", 1)
+    except (OSError, ValueError, AttributeError):
+        found = "unknown"
+    if found != FORMAT:
+        raise InvalidParameter(
+            f"{out} was written by an older smc-toolkit (format {found}); "
+            "use a new --out"
+        )
 
 
 def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
@@ -271,6 +271,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     try:
         spec = build_spec(args)
         out = check_output_dir(args.out, "--out")
+        check_folder(out)
         base = spec.base_scenario()
         model = load_robot(base.robot)
         names = columns(spec, list(base.axes), model.nv)
@@ -294,7 +295,8 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     )
     if args.dry_run:
         return 0
-    (out / "sweep.json").write_text(json.dumps(_manifest(spec), indent=2) + "\n")
+    document = json.dumps(spec_document(spec), indent=2, allow_nan=False)
+    (out / "sweep.json").write_text(document + "\n")
     start = time.perf_counter()
     try:
         _run(args, chunks, store, len(todo))

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import shlex
 import time
 from collections.abc import Iterator, Sequence
@@ -18,8 +19,10 @@ from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_file, write_text
 from ..sweep.execution import dask_client
 from ..sweep.results import EE_RMSE
-from ..sweep.spec import SweepSpec, parse_sample
-from ..sweep.tuning import PENALTY, Evaluator, TuningSpec, parse_bound, tune
+from ..sweep.tuning import PENALTY, Evaluator, TuningSpec, tune
+from .grammar import parse_bound, parse_sample, sample_text
+from .parsing import format_assignment, parse_assignment
+from .scenario_options import add_options, sweep_spec, timing_values
 from .terminal import add_execution_options, fail, fix_negative_values, run_program
 
 EPILOG = """\
@@ -72,19 +75,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         metavar="KEY=LOW:HIGH",
         help="a per-joint gain and its search interval (repeatable)",
     )
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="a gain or scenario parameter, as circle_tracking --set",
-    )
-    parser.add_argument("--robot", default="planar_2dof", help="robot or URDF")
-    parser.add_argument(
-        "--duration", type=float, help="simulated time [s] (default: 10)"
-    )
-    parser.add_argument("--dt", type=float, help="control period [s]")
+    add_options(parser, "tune", "--set", "--robot", "--duration", "--dt")
     parser.add_argument(
         "--metric",
         default=EE_RMSE,
@@ -149,35 +140,48 @@ def build_spec(args: argparse.Namespace) -> TuningSpec:
     Raises:
         InvalidParameter: one line naming the option and the problem.
     """
-    fixed = [
-        f"scenario.{name}={value!r}"
-        for name, value in (("duration", args.duration), ("dt", args.dt))
-        if value is not None
-    ]
-    kwargs: dict[str, Any] = {}
+    fixed = (
+        *timing_values(args),
+        *(parse_assignment(text) for text in args.overrides),
+    )
+    kwargs: dict[str, Any] = {"controllers": (args.ctrl,), "fixed": fixed}
+    kwargs["robot"] = args.robot
     if args.sample:
         kwargs["distributions"] = tuple(parse_sample(t) for t in args.sample)
         kwargs["samples"] = 1 if args.samples is None else args.samples
         kwargs["seed"] = args.seed if args.sample_seed is None else args.sample_seed
     elif args.samples is not None and args.samples != 1:
         raise InvalidParameter("--samples needs at least one --sample KEY=DIST")
-    sweep = SweepSpec((args.ctrl,), (), (*fixed, *args.overrides), args.robot, **kwargs)
+    for key, _ in fixed:
+        if key in ("scenario.torque_limit", "scenario.saturate"):
+            raise InvalidParameter(
+                "tuning: give the budget with --torque-limit or --saturate, not "
+                "--set scenario.torque_limit/saturate (it is also a constraint)"
+            )
+    sweep = sweep_spec(kwargs)
     if args.chunk_size is not None and args.chunk_size < 1:
         raise InvalidParameter(f"--chunk-size must be >= 1, got {args.chunk_size}")
     if args.workers < 0:
         raise InvalidParameter(f"--workers must be >= 0, got {args.workers}")
-    return TuningSpec(
-        sweep,
-        tuple(parse_bound(text) for text in args.tune),
-        args.metric,
-        args.popsize,
-        args.maxiter,
-        args.seed,
-        args.chattering_weight,
-        args.torque_limit,
-        args.saturate,
-        args.quantile,
-    )
+    _check_settings(args)
+    if not args.tune:
+        raise InvalidParameter("give at least one --tune KEY=LOW:HIGH")
+    bounds = tuple(parse_bound(text) for text in args.tune)
+    try:
+        return TuningSpec(
+            sweep,
+            bounds,
+            args.metric,
+            args.popsize,
+            args.maxiter,
+            args.seed,
+            args.chattering_weight,
+            args.torque_limit,
+            args.saturate,
+            args.quantile,
+        )
+    except InvalidParameter as err:
+        raise InvalidParameter(f"--tune {err}") from None
 
 
 @contextlib.contextmanager
@@ -189,6 +193,30 @@ def _client(args: argparse.Namespace) -> Iterator[Any]:
         yield client
 
 
+def _check_settings(args: argparse.Namespace) -> None:
+    """The tuning's own numbers, checked with their options."""
+    for option, value in (("--popsize", args.popsize), ("--maxiter", args.maxiter)):
+        if value < 1:
+            raise InvalidParameter(f"{option} must be an integer >= 1")
+    weight = args.chattering_weight
+    if not (math.isfinite(weight) and weight >= 0):
+        raise InvalidParameter(
+            f"--chattering-weight must be finite and >= 0, got {weight:g}"
+        )
+    limit = args.torque_limit
+    if limit is not None and not (math.isfinite(limit) and limit > 0):
+        raise InvalidParameter(
+            f"--torque-limit must be positive and finite, got {limit:g}"
+        )
+    if args.quantile is not None and not 0 < args.quantile <= 1:
+        raise InvalidParameter(f"--quantile must be in (0, 1], got {args.quantile:g}")
+
+
+def set_texts(assignments: Sequence[tuple[str, Any]]) -> list[str]:
+    """Typed ``(key, value)`` pairs as ``KEY=VALUE`` text for ``--set``."""
+    return [format_assignment(key, value) for key, value in assignments]
+
+
 def check_command(spec: TuningSpec, assignments: Sequence[str]) -> list[str]:
     """circle_tracking.py arguments that run the tuned gains on the scenario."""
     words = ["python", "examples/circle_tracking.py", "--ctrl", spec.controller]
@@ -198,7 +226,7 @@ def check_command(spec: TuningSpec, assignments: Sequence[str]) -> list[str]:
         words += ["--torque-limit", f"{float(spec.torque_limit)!r}"]
     elif spec.saturate:
         words.append("--saturate")
-    for assignment in (*spec.sweep.fixed, *assignments):
+    for assignment in (*set_texts(spec.sweep.fixed), *assignments):
         words += ["--set", assignment]
     return [*words, "--no-viewer"]
 
@@ -268,7 +296,8 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     except ToolkitError as err:
         return fail(err)
     elapsed = time.perf_counter() - start
-    sets = " ".join(f"--set {a}" for a in result.assignments)
+    tuned_sets = set_texts(result.assignments)
+    sets = " ".join(f"--set {a}" for a in tuned_sets)
     print(
         f"best {spec.metric} = {result.cost:.4e} with {sets} "
         f"({'feasible' if result.feasible else 'INFEASIBLE'}; {result.evaluations} "
@@ -280,18 +309,18 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
             row["status"]
         ]
         print(f"{name:<8}" + "".join(f"{c:>18}" for c in cells))
-    command = check_command(spec, result.assignments)
+    command = check_command(spec, tuned_sets)
     print(f"check: {shlex.join(command)}")
     if args.json is not None:
         document = {
             "controller": spec.controller,
             "robot": sweep.robot,
-            "set": list(sweep.fixed),
+            "set": set_texts(sweep.fixed),
             "metric": spec.metric,
             "chattering_weight": spec.chattering_weight,
             "torque_limit": spec.torque_limit,
             "saturate": spec.saturate,
-            "sample": {d.key: d.text for d in sweep.distributions},
+            "sample": {d.key: sample_text(d) for d in sweep.distributions},
             "samples": conditions,
             "quantile": spec.quantile,
             "bounds": {b.key: [b.low, b.high] for b in spec.bounds},
@@ -301,7 +330,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
             "evaluations": result.evaluations,
             "generations": result.generations,
             "seed": spec.seed,
-            "set_arguments": [f"--set {a}" for a in result.assignments],
+            "set_arguments": [f"--set {a}" for a in tuned_sets],
             "check": command,
             "before": _metrics(before),
             "after": _metrics(after),

@@ -48,7 +48,9 @@ def switching_law(default: str = "sign") -> Any:
 
 def layer_width(default: float = 0.05) -> Any:
     """Boundary-layer width φ of ``sat``/``tanh`` (keyword only), in units of s."""
-    return field(default=default, metadata={"kind": "positive", "unit": "s"}, kw_only=True)
+    return field(
+        default=default, metadata={"kind": "positive", "unit": "s"}, kw_only=True
+    )
 
 
 def _array(value: Any, owner: str, name: str, rule: str, ok) -> np.ndarray:

@@ -386,9 +386,10 @@ _DISTURBANCES = {cls.__name__: cls for cls in (Sinusoid, Step, PaperDisturbance,
 
 
 def canonical(value: Any) -> Any:
-    """A typed value's exact JSON form: floats as floats (``json`` writes
-    their ``repr``, which round-trips), tuples as lists, a disturbance as its
-    type and fields.
+    """A typed value's exact JSON form (what run ids hash, sweep.json holds).
+
+    Floats stay floats (``json`` writes their ``repr``, which round-trips),
+    tuples and arrays become lists, a disturbance its type and fields.
     """
     if isinstance(value, (Sinusoid, Step, PaperDisturbance, Sum)):
         document: dict[str, Any] = {"type": type(value).__name__}
@@ -435,7 +436,9 @@ def from_canonical(key: str, document: Any) -> Any:
         try:
             return _disturbance_from(document)
         except (TypeError, ValueError, ToolkitError):
-            raise ParameterError(key, document, f"expected {_EXPECTED[p.kind]}") from None
+            raise ParameterError(
+                key, document, f"expected {_EXPECTED[p.kind]}"
+            ) from None
     return p.check(document)
 
 

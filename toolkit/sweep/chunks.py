@@ -12,30 +12,33 @@ import hashlib
 import math
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, fields
+from typing import Any
 
-from ..cli.parsing import SCENARIO_KEYS
 from ..control.gains import Gains
 from ..control.registry import controller_class
+from ..exceptions import InvalidParameter
+from ..study.parameters import canonical_text, parameter
 from ..study.scenario import Scenario
 from .spec import RunSpec, SweepSpec, scenario_of
 
-#: ``--set`` keys that change the reference, the start or the time grid.
-REFERENCE_PARTS = ("start", "timing")
-
 
 def is_reference_key(key: str) -> bool:
-    """Whether a ``--set`` key changes the IK reference or the initial state."""
-    group, _, name = key.partition(".")
-    if group == "circle":
-        return True
-    return group == "scenario" and SCENARIO_KEYS.get(name, ("", ""))[0] in (
-        REFERENCE_PARTS
+    """Whether a key changes the IK reference, the start or the time grid."""
+    return parameter(key).shapes_reference
+
+
+def reference_key(
+    assignments: Sequence[tuple[str, Any]],
+) -> tuple[tuple[str, str], ...]:
+    """The values that shape the reference (key, canonical JSON text), in order.
+
+    Runs equal in them share the reference.
+    """
+    return tuple(
+        (key, canonical_text(value))
+        for key, value in assignments
+        if is_reference_key(key)
     )
-
-
-def reference_key(assignments: Sequence[str]) -> tuple[str, ...]:
-    """The assignments that shape the reference: runs equal in them share it."""
-    return tuple(a for a in assignments if is_reference_key(a.partition("=")[0]))
 
 
 def shared_fields(gains: Gains) -> tuple[tuple[str, Hashable], ...]:
@@ -91,12 +94,11 @@ def make_chunks(
         size: Most runs per chunk (the batch size B), >= 1.
 
     Raises:
-        InvalidParameter: a bad value, or a size below 1.
+        ParameterError: a bad value, naming its key.
+        InvalidParameter: a size below 1.
     """
-    from ..exceptions import InvalidParameter
-
     if isinstance(size, bool) or not isinstance(size, int) or size < 1:
-        raise InvalidParameter(f"--chunk-size must be an integer >= 1, got {size}")
+        raise InvalidParameter(f"chunk size must be an integer >= 1, got {size}")
     groups: dict[Hashable, list[RunSpec]] = {}
     for run in runs:
         key = batch_key(spec, run, scenario_of(spec, base, run))

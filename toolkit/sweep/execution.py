@@ -18,8 +18,8 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from ..exceptions import MissingDependency, SchedulerUnreachable
 from .chunks import Chunk
-from .exceptions import MissingDependency, SchedulerUnreachable
 from .results import LOST, failed_row
 from .runner import run_chunk
 

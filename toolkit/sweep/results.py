@@ -2,9 +2,8 @@
 
 Columns, in order: ``run_id`` (stable, see :mod:`toolkit.sweep.spec`),
 ``index`` (position in the sweep), ``controller``, one column per varied
-``--set`` key (a number where every value of the axis is one, else the
-text), in a Monte Carlo sweep ``sample`` (the draw, 0 to N - 1) and one
-numeric column per ``--sample`` key (the drawn value), ``status`` (``ok``,
+key, in a Monte Carlo sweep ``sample`` (the draw, 0 to N - 1) and one
+numeric column per drawn key (the drawn value), ``status`` (``ok``,
 ``diverged`` or ``failed``), the metrics of the ``--json`` contract
 flattened with dots (``rmse.x``, ``max_error.q1``, ``settling_time_s``,
 ``peak_torque.q1``, ``chattering_index.q1``, ``bound_violations``,
@@ -13,6 +12,13 @@ flattened with dots (``rmse.x``, ``max_error.q1``, ``settling_time_s``,
 ``batch_size`` (runs simulated together) and ``error``/``warning`` text.
 Metrics of a diverged or failed run are null.
 
+Parameter columns are typed by the key's kind alone (:func:`stored_type`), so
+every chunk of a folder has the same schema whatever the values: numbers
+are float64, integers int64, booleans bool, per-joint vectors lists of
+float64, names and disturbances text. The table (``results.csv``,
+:meth:`ResultStore.table`) shows a vector axis whose every value has one
+element as a number (``smc.k2=5,10,20``), any other as text (``5,8``).
+
 A :class:`ResultStore` is a folder: ``chunks/chunk-<id>.parquet`` (one file
 per finished chunk, written atomically, so an interrupted sweep keeps every
 chunk it finished) and ``results.csv`` (every run of the sweep, by index).
@@ -20,16 +26,18 @@ chunk it finished) and ``results.csv`` (every run of the sweep, by index).
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from ..exceptions import MissingDependency
 from ..outputs import atomic_open
 from ..study.experiment import Run
+from ..study.parameters import parameter
 from ..study.report import result_entry
-from .exceptions import MissingDependency
 from .spec import RunSpec, SweepSpec
 
 #: Status of a run that completed, diverged (a result) or could not run.
@@ -63,6 +71,17 @@ def ee_rmse(rmse: dict[str, float], axes: Sequence[str]) -> float:
 _PER_JOINT = ("peak_torque", "chattering_index")
 
 
+def joint_columns(metric: str, nv: int) -> list[str]:
+    """The columns of a per-joint metric (``peak_torque.q1``, ...), joint order."""
+    return [f"{metric}.q{i + 1}" for i in range(nv)]
+
+
+def per_joint(row: dict[str, Any], metric: str, nv: int) -> np.ndarray:
+    """A per-joint metric of a row, shape (nv,) (NaN where it is null)."""
+    values = [row.get(name) for name in joint_columns(metric, nv)]
+    return np.array([np.nan if v is None else v for v in values], dtype=float)
+
+
 def metric_columns(axes: Sequence[str], nv: int) -> list[str]:
     """The metric columns for reported ``axes`` and ``nv`` joints, in order."""
     joints = [f"q{i + 1}" for i in range(nv)]
@@ -70,7 +89,7 @@ def metric_columns(axes: Sequence[str], nv: int) -> list[str]:
     return [
         *(f"{m}.{label}" for m in _PER_LABEL for label in labels),
         "settling_time_s",
-        *(f"{m}.{j}" for m in _PER_JOINT for j in joints),
+        *(name for m in _PER_JOINT for name in joint_columns(m, nv)),
         "bound_violations",
         "diverged",
         "diverged_at_s",
@@ -79,27 +98,19 @@ def metric_columns(axes: Sequence[str], nv: int) -> list[str]:
     ]
 
 
-def _number(text: str) -> float | None:
-    try:
-        value = float(text)
-    except ValueError:
-        return None
-    return value if math.isfinite(value) else None
+def _scalar(key: str, values: Iterable[Any]) -> bool:
+    """Whether a key's values show as numbers in the table."""
+    kind = parameter(key).kind
+    if kind == "vector":
+        return all(len(v) == 1 for v in values)
+    return kind in ("number", "integer")
 
 
-@functools.lru_cache(maxsize=64)
 def numeric_keys(spec: SweepSpec) -> frozenset[str]:
-    """Varied keys whose every value is one number, and the drawn keys.
-
-    Cached per spec: every row asks, and an axis may hold 1,000 values.
-    """
+    """Varied keys whose every value shows as a number, and the drawn keys."""
     return frozenset(
         {
-            *(
-                a.key
-                for a in spec.axes
-                if all(_number(v) is not None for v in a.values)
-            ),
+            *(a.key for a in spec.axes if _scalar(a.key, a.values)),
             *spec.sampled_keys,
         }
     )
@@ -112,8 +123,26 @@ def parameter_keys(spec: SweepSpec) -> tuple[str, ...]:
     return (*spec.varied_keys, "sample", *spec.sampled_keys)
 
 
+def _stored(key: str, value: Any) -> Any:
+    """A typed value as its chunk column holds it (see :func:`stored_type`)."""
+    kind = parameter(key).kind
+    if kind == "vector":
+        return [float(x) for x in value]
+    if kind == "disturbance":
+        return "none" if value is None else value.spec
+    return value
+
+
+def _shown(value: Any, scalar: bool) -> Any:
+    """A stored value as the table shows it."""
+    if not isinstance(value, list):
+        return value
+    if scalar:
+        return value[0]
+    return ",".join(f"{x:.12g}" for x in value)
+
+
 def _base_row(spec: SweepSpec, run: RunSpec) -> dict[str, Any]:
-    numeric = numeric_keys(spec)
     row: dict[str, Any] = {
         "run_id": run.run_id,
         "index": run.index,
@@ -121,12 +150,8 @@ def _base_row(spec: SweepSpec, run: RunSpec) -> dict[str, Any]:
     }
     if spec.monte_carlo:
         row["sample"] = run.sample
-    integers = {d.key for d in spec.distributions if d.integer}
-    for key, text in run.values:
-        if key in integers:
-            row[key] = int(text)
-        else:
-            row[key] = _number(text) if key in numeric else text
+    for key, value in run.values:
+        row[key] = _stored(key, value)
     return row
 
 
@@ -205,24 +230,42 @@ def _pyarrow() -> Any:
     return pyarrow
 
 
-def _schema(spec: SweepSpec, names: Sequence[str]) -> Any:
+_TEXT = {"run_id", "controller", "status", "divergence", "error", "warning"}
+_INTEGERS = {"index", "bound_violations", "batch_size", "sample"}
+
+
+def stored_type(key: str) -> Any:
+    """The Arrow type of a parameter column in the chunk files: by kind alone."""
     pa = _pyarrow()
-    numeric = numeric_keys(spec)
-    text = {"run_id", "controller", "status", "divergence", "error", "warning"}
-    integers = {"index", "bound_violations", "batch_size", "sample"}
-    integers |= {d.key for d in spec.distributions if d.integer}
-    fields = []
-    for name in names:
-        if name in text or (name in spec.varied_keys and name not in numeric):
-            kind = pa.string()
-        elif name in integers:
-            kind = pa.int64()
-        elif name == "diverged":
-            kind = pa.bool_()
-        else:
-            kind = pa.float64()
-        fields.append(pa.field(name, kind))
-    return pa.schema(fields)
+    kind = parameter(key).kind
+    return {
+        "vector": pa.list_(pa.float64()),
+        "number": pa.float64(),
+        "integer": pa.int64(),
+        "boolean": pa.bool_(),
+    }.get(kind, pa.string())
+
+
+def _column_type(spec: SweepSpec, name: str, table: bool) -> Any:
+    pa = _pyarrow()
+    if name in _TEXT:
+        return pa.string()
+    if name in _INTEGERS:
+        return pa.int64()
+    if name == "diverged":
+        return pa.bool_()
+    if name in spec.varied_keys or name in spec.sampled_keys:
+        kind = stored_type(name)
+        if table and pa.types.is_list(kind):
+            return pa.float64() if name in numeric_keys(spec) else pa.string()
+        return kind
+    return pa.float64()
+
+
+def _schema(spec: SweepSpec, names: Sequence[str], table: bool = False) -> Any:
+    """The chunk files' schema, or (``table``) the table's."""
+    pa = _pyarrow()
+    return pa.schema([pa.field(n, _column_type(spec, n, table)) for n in names])
 
 
 class ResultStore:
@@ -284,9 +327,24 @@ class ResultStore:
         return {name: row.get(name) for name in self.names}
 
     def table(self, runs: Sequence[RunSpec]) -> list[dict[str, Any]]:
-        """The rows of ``runs`` that are written, in sweep order."""
+        """The rows of ``runs`` that are written, in sweep order, as shown.
+
+        The parameter columns come from the runs themselves (their ids hash
+        them), shown as :func:`numeric_keys` says.
+        """
         written = self.read_rows()
-        return [self._complete(written[r.run_id]) for r in runs if r.run_id in written]
+        numeric = numeric_keys(self.spec)
+        keys = [*self.spec.varied_keys, *self.spec.sampled_keys]
+        rows = []
+        for run in runs:
+            if run.run_id not in written:
+                continue
+            row = self._complete(written[run.run_id])
+            stored = _base_row(self.spec, run)
+            for key in keys:
+                row[key] = _shown(stored.get(key), key in numeric)
+            rows.append(row)
+        return rows
 
     def write_csv(
         self, rows: Sequence[dict[str, Any]], name: str = "results.csv"
@@ -294,7 +352,8 @@ class ResultStore:
         """Write ``rows`` as CSV (header = the columns) atomically; return it."""
         pa = _pyarrow()
         table = pa.Table.from_pylist(
-            [self._complete(r) for r in rows], schema=_schema(self.spec, self.names)
+            [self._complete(r) for r in rows],
+            schema=_schema(self.spec, self.names, table=True),
         )
         path = self.folder / name
         with atomic_open(path, "wb") as handle:

@@ -1,7 +1,7 @@
 """One chunk of a sweep, simulated where it lands (a Dask worker or this process).
 
 :func:`run_chunk` is what a worker executes: it rebuilds each run's scenario
-from its text, prepares one experiment per distinct reference (the IK is the
+from its typed values, prepares one experiment per distinct reference (the IK is the
 expensive part), builds each run's plant conditions on the shared model, and
 simulates the chunk's runs in one :func:`~toolkit.sim.simulate_batch` call
 (serially where the model is not a vector space or the batch refuses).
@@ -97,7 +97,7 @@ def _prepare_runs(chunk: Chunk) -> tuple[list[_Ready], dict[str, dict]]:
         for r in chunk.runs:
             failed[r.run_id] = failed_row(spec, r, _describe(err))
         return ready, failed
-    experiments: dict[tuple[str, ...], Experiment | BaseException] = {}
+    experiments: dict[Hashable, Experiment | BaseException] = {}
     for r in chunk.runs:
         try:
             scenario: Scenario = scenario_of(spec, base, r)

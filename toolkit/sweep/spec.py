@@ -1,29 +1,36 @@
-"""What a sweep runs: controllers × a grid of ``--set`` values, validated up front.
+"""What a sweep runs: controllers × a grid of typed parameter values.
 
-A :class:`SweepSpec` names the robot, the controllers, the assignments every
-run shares (``fixed``) and the axes of the grid (:class:`Axis`: one ``--set``
-key and its values). Values stay the text of ``--set`` (``"5,8"``,
-``"sin:1/0.5"``): that text is the run's portable description, shipped to
-workers and written to the results table; :func:`plan` applies it with
-:func:`~toolkit.cli.parsing.apply_overrides` once per run on the driver, so a
-bad value is refused before anything is simulated.
+A :class:`SweepSpec` names the robot, the controllers, the typed values every
+run shares (``fixed``) and the axes of the grid (:class:`Axis`: one
+parameter key of :mod:`toolkit.study.parameters` and its values). Values are
+typed (``(5.0, 8.0)`` for a per-joint gain, ``0.08`` for a radius, a
+:data:`~toolkit.sim.disturbances.DisturbanceSpec`): they are checked by the
+schema when the spec is built, shipped to workers as they are, and
+:func:`scenario_of` applies them with
+:func:`~toolkit.study.parameters.with_parameters`. No text is parsed here
+(the command line does that, :mod:`toolkit.cli.grammar`).
 
-Monte Carlo: each :class:`Sample` names a ``--set`` key and a distribution
-(``uniform:LO:HI``, ``normal:MEAN:STD``, ``loguniform:LO:HI``); with
-``samples=N`` every grid point runs N draws. Draw ``i`` of key ``k`` comes
-from its own stream, seeded by ``(seed, i, k)``: the same spec gives the
-same values, whatever the order of the keys or the grid, and every grid
+Monte Carlo: each :class:`Sample` names a numeric key and a distribution
+(uniform on [a, b], normal with mean a and std b, log-uniform on [a, b]);
+with ``samples=N`` every grid point runs N draws. Draw ``i`` of key ``k``
+comes from its own stream, seeded by ``(seed, i, k)``: the same spec gives
+the same values, whatever the order of the keys or the grid, and every grid
 point and controller sees the same N conditions (common random numbers, so
 differences between them are not sampling noise). Integer keys
 (``scenario.seed``, ``scenario.substeps``) are drawn as integers.
 
-A run's id is a hash of the robot, the controller and its assignments in
-order (drawn values included, and the draw's index in a Monte Carlo sweep):
-the same spec gives the same ids, which is what makes a sweep resumable.
+A run's id is a hash of the robot's contents (the URDF's bytes, tracked
+frame, locked joints: not its path), the controller and the canonical form
+of its values in order (:func:`~toolkit.study.parameters.canonical`; drawn
+values included, and the draw's index in a Monte Carlo sweep): the same
+spec gives the same ids, which is what makes a sweep resumable, and an
+edited URDF gives new ones. :func:`spec_document` is the spec as JSON
+(``sweep.json``, :data:`FORMAT`), from which the same spec reads back.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -31,145 +38,118 @@ import math
 import zlib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from ..cli.parsing import (
-    CIRCLE_KEYS,
-    SCENARIO_KEYS,
-    apply_overrides,
-    gain_keys,
-    valid_keys,
-)
 from ..control.registry import controller_class
 from ..exceptions import InvalidParameter
+from ..robot.source import resolve_robot
+from ..study.parameters import (
+    canonical,
+    canonical_text,
+    pairs,
+    parameter,
+    shown,
+    with_parameters,
+)
 from ..study.scenario import Scenario, robot_scenario
 
 #: Most runs a sweep may hold.
 MAX_RUNS = 1_000_000
 
-
-def _key(assignment: str) -> str:
-    return assignment.partition("=")[0].strip()
-
-
-def _check_key(key: str, where: str) -> None:
-    if key not in valid_keys():
-        raise InvalidParameter(f"{where}: unknown --set key '{key}' (see --list-keys)")
+#: Version of the results a sweep writes (``sweep.json``'s ``format``): 2 has
+#: typed parameter columns and run ids of the robot's contents.
+FORMAT = 2
 
 
 def _gains_owner(key: str) -> str | None:
     """The controller whose gains a key sets, or None (circle, scenario)."""
-    group = key.partition(".")[0]
-    if group in ("circle", "scenario"):
-        return None
-    return controller_class(group).name
+    owner = parameter(key).controller
+    return None if owner is None else controller_class(owner).name
 
 
 @dataclass(frozen=True)
 class Axis:
-    """One axis of the grid: a ``--set`` key and the values it takes.
+    """One axis of the grid: a parameter key and the typed values it takes.
 
     Attributes:
-        key: A ``--set`` key (``smc.k2``, ``circle.radius``, ...).
-        values: Its values as ``--set`` text, at least one, no repeats.
+        key: A parameter key (``smc.k2``, ``circle.radius``, ...).
+        values: Its values, at least one, no repeats (checked and converted
+            by the key's kind: a vector becomes a tuple of floats).
     """
 
     key: str
-    values: tuple[str, ...]
+    values: tuple[Any, ...]
 
     def __post_init__(self):
-        """Validate: a known key, non-empty distinct values."""
-        _check_key(self.key, f"--grid {self.key}")
-        values = tuple(str(v).strip() for v in self.values)
-        if not values or not all(values):
-            raise InvalidParameter(
-                f"--grid {self.key}: give at least one non-empty value"
-            )
-        if len(set(values)) != len(values):
-            raise InvalidParameter(
-                f"--grid {self.key}: repeated value in {';'.join(values)}"
-            )
+        """Validate: a known key, non-empty distinct values of its kind."""
+        p = parameter(self.key)
+        values = tuple(p.check(v) for v in self.values)
+        if not values:
+            raise InvalidParameter(f"{self.key}: give at least one value")
+        seen: set[str] = set()
+        for value in values:
+            text = canonical_text(value)
+            if text in seen:
+                raise InvalidParameter(f"{self.key}: repeated value {shown(value)}")
+            seen.add(text)
         object.__setattr__(self, "values", values)
 
 
-def _grid_values(text: str, key: str) -> tuple[str, ...]:
-    """``V1,V2,...``, ``V1;V2;...`` (vector values), ``LO:HI:N``, ``log:LO:HI:N``."""
-    log = text.startswith("log:")
-    fields = text[4:].split(":") if log else text.split(":")
-    if len(fields) == 3 and (log or _numbers(fields)):
-        try:
-            start, stop, count = float(fields[0]), float(fields[1]), int(fields[2])
-        except ValueError:
-            raise InvalidParameter(
-                f"--grid {key}={text}: expected {'log:' if log else ''}LO:HI:N "
-                "(numbers, N an integer >= 1)"
-            ) from None
-        ok = math.isfinite(start) and math.isfinite(stop) and count >= 1
-        if log:
-            ok = ok and start > 0 and stop > 0
-        if not ok:
-            raise InvalidParameter(
-                f"--grid {key}={text}: needs finite "
-                f"{'positive ' if log else ''}bounds and N >= 1"
-            )
-        if log:
-            points = np.geomspace(start, stop, count)
-        else:
-            points = np.linspace(start, stop, count)
-        return tuple(f"{x:.12g}" for x in points)
-    separator = ";" if ";" in text else ","
-    return tuple(v.strip() for v in text.split(separator))
+def spaced(
+    start: float, stop: float, count: int, log: bool = False
+) -> tuple[float, ...]:
+    """``count`` evenly (``log``: log-) spaced numbers from start to stop.
 
-
-def _numbers(fields: Sequence[str]) -> bool:
-    try:
-        [float(f) for f in fields]
-    except ValueError:
-        return False
-    return True
-
-
-def parse_axis(text: str) -> Axis:
-    """An axis from ``KEY=V1,V2,...``, ``KEY=V1;V2`` or ``KEY=LO:HI:N``.
+    Each is rounded to 12 significant digits, so that 1 to 100 in 3 gives
+    10.0, not 10.000000000000002.
 
     Raises:
-        InvalidParameter: one line naming the option and the expected form.
+        InvalidParameter: bounds not finite (not positive with ``log``), or
+            count below 1.
     """
-    key, sep, values = text.partition("=")
-    key = key.strip()
-    if not sep or not values.strip():
+    ok = math.isfinite(start) and math.isfinite(stop) and count >= 1
+    if log:
+        ok = ok and start > 0 and stop > 0
+    if not ok:
         raise InvalidParameter(
-            f"--grid expects KEY=V1,V2,... or KEY=LO:HI:N, got '{text}'"
+            f"needs finite {'positive ' if log else ''}bounds and N >= 1"
         )
-    return Axis(key, _grid_values(values.strip(), key))
+    points = (
+        np.geomspace(start, stop, count) if log else np.linspace(start, stop, count)
+    )
+    return tuple(float(f"{x:.12g}") for x in points)
 
 
-#: Distributions a ``--sample`` may name, with the form of their parameters.
+#: Distributions a :class:`Sample` may name, with the meaning of (a, b).
 DISTRIBUTIONS = {
-    "uniform": "uniform:LO:HI",
-    "normal": "normal:MEAN:STD",
-    "loguniform": "loguniform:LO:HI",
+    "uniform": ("LO", "HI"),
+    "normal": ("MEAN", "STD"),
+    "loguniform": ("LO", "HI"),
 }
 
 
-def key_kind(key: str) -> str:
-    """The kind of value a ``--set`` key takes (``number``, ``vector``, ...)."""
-    group, _, name = key.partition(".")
-    if group == "circle":
-        return CIRCLE_KEYS[name]
-    if group == "scenario":
-        return SCENARIO_KEYS[name][1]
-    return gain_keys()[key]
+def _check_distribution(key: str, distribution: str, a: float, b: float) -> None:
+    where = f"{key} {distribution}({a:g}, {b:g})"
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise InvalidParameter(f"{where}: parameters must be finite")
+    if distribution == "normal":
+        if b < 0:
+            raise InvalidParameter(f"{where}: STD must be >= 0, got {b:g}")
+    elif not a < b:
+        raise InvalidParameter(f"{where}: need LO < HI, got {a:g}:{b:g}")
+    elif distribution == "loguniform" and a <= 0:
+        raise InvalidParameter(f"{where}: loguniform needs LO > 0, got {a:g}")
 
 
 @dataclass(frozen=True)
 class Sample:
-    """One Monte Carlo key: a ``--set`` key and the distribution it is drawn from.
+    """One Monte Carlo key: a parameter key and the distribution it is drawn from.
 
     Attributes:
-        key: A numeric ``--set`` key (a number, an integer, or a per-joint
-            vector, which gets one drawn value for every joint).
+        key: A numeric key (a number, an integer, or a per-joint vector,
+            which gets one drawn value for every joint).
         distribution: ``uniform``, ``normal`` or ``loguniform``.
         a: LO (uniform, loguniform) or MEAN (normal).
         b: HI (uniform, loguniform) or STD (normal).
@@ -182,57 +162,44 @@ class Sample:
 
     def __post_init__(self):
         """Validate: a numeric key, a known distribution, sound parameters."""
-        where = f"--sample {self.key}={self.text}"
-        _check_key(self.key, f"--sample {self.key}")
-        kind = key_kind(self.key)
-        if kind not in ("number", "integer", "vector"):
+        p = parameter(self.key)
+        if not p.numeric:
             raise InvalidParameter(
-                f"--sample {self.key}: cannot be sampled (takes {kind} values); "
+                f"{self.key}: cannot be sampled (takes {p.kind} values); "
                 "numeric keys only"
             )
         if self.distribution not in DISTRIBUTIONS:
             raise InvalidParameter(
-                f"{where}: unknown distribution '{self.distribution}'; use "
-                f"{', '.join(DISTRIBUTIONS.values())}"
+                f"{self.key}: unknown distribution '{self.distribution}'; use "
+                f"{', '.join(DISTRIBUTIONS)}"
             )
         a, b = float(self.a), float(self.b)
-        if not (math.isfinite(a) and math.isfinite(b)):
-            raise InvalidParameter(f"{where}: parameters must be finite")
-        if self.distribution == "normal":
-            if b < 0:
-                raise InvalidParameter(f"{where}: STD must be >= 0, got {b:g}")
-        elif not a < b:
-            raise InvalidParameter(f"{where}: need LO < HI, got {a:g}:{b:g}")
-        elif self.distribution == "loguniform" and a <= 0:
-            raise InvalidParameter(f"{where}: loguniform needs LO > 0, got {a:g}")
+        _check_distribution(self.key, self.distribution, a, b)
         if self.integer and self.distribution != "normal":
             if math.floor(b) < math.ceil(a):
-                raise InvalidParameter(f"{where}: no integer between {a:g} and {b:g}")
+                raise InvalidParameter(
+                    f"{self.key}: no integer between {a:g} and {b:g}"
+                )
         object.__setattr__(self, "a", a)
         object.__setattr__(self, "b", b)
 
     @property
-    def text(self) -> str:
-        """The distribution as ``--sample`` writes it (``uniform:1:2``)."""
-        return f"{self.distribution}:{self.a:g}:{self.b:g}"
-
-    @property
     def integer(self) -> bool:
         """Whether the key takes integers (its draws are integers)."""
-        return key_kind(self.key) == "integer"
+        return parameter(self.key).kind == "integer"
 
-    def draw(self, seed: int, index: int) -> str:
-        """Draw ``index`` of this key under ``seed``, as ``--set`` text.
+    def draw(self, seed: int, index: int) -> Any:
+        """Draw ``index`` of this key under ``seed``, as the key's typed value.
 
         The stream is seeded by (seed, index, CRC-32 of the key): a draw does
         not depend on the other keys or on the order anything is listed in.
-        Floats are written with ``repr`` (they round-trip exactly).
         """
         tag = zlib.crc32(self.key.encode())
         rng = np.random.default_rng([seed, index, tag])
+        p = parameter(self.key)
         if self.integer and self.distribution == "uniform":
             lo, hi = math.ceil(self.a), math.floor(self.b)
-            return str(int(rng.integers(lo, hi, endpoint=True)))
+            return int(rng.integers(lo, hi, endpoint=True))
         if self.distribution == "uniform":
             x = rng.uniform(self.a, self.b)
         elif self.distribution == "normal":
@@ -240,55 +207,78 @@ class Sample:
         else:
             x = math.exp(rng.uniform(math.log(self.a), math.log(self.b)))
         if self.integer:
-            return str(int(round(x)))
-        return repr(float(x))
-
-
-def parse_sample(text: str) -> Sample:
-    """A :class:`Sample` from ``KEY=uniform:LO:HI`` (or ``normal``, ``loguniform``).
-
-    Raises:
-        InvalidParameter: one line naming the option and the expected form.
-    """
-    key, sep, body = text.partition("=")
-    key = key.strip()
-    fields = body.strip().split(":")
-    form = ", ".join(f"KEY={f}" for f in DISTRIBUTIONS.values())
-    if not sep or not key or len(fields) != 3:
-        raise InvalidParameter(f"--sample expects {form}, got '{text}'")
-    name = fields[0].strip()
-    if name not in DISTRIBUTIONS:
-        _check_key(key, f"--sample {key}")
-        raise InvalidParameter(
-            f"--sample {text}: unknown distribution '{name}'; use {form}"
-        )
-    try:
-        a, b = float(fields[1]), float(fields[2])
-    except ValueError:
-        raise InvalidParameter(
-            f"--sample {text}: expected {DISTRIBUTIONS[name]} (numbers)"
-        ) from None
-    return Sample(key, name, a, b)
+            return int(round(x))
+        return p.check(float(x))
 
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run of a sweep, as text that any worker can apply.
+    """One run of a sweep, as typed values any worker can apply.
 
     Attributes:
         index: Position in the sweep's order (controllers, then the grid).
-        run_id: Stable id (16 hex digits) of robot, controller, assignments.
+        run_id: Stable id (16 hex digits) of robot, controller, values.
         controller: Controller name.
         values: The varied ``(key, value)`` pairs of this run, in axis order,
-            then the drawn ones in ``--sample`` order.
+            then the drawn ones in ``distributions`` order.
         sample: Index of the Monte Carlo draw (0 to N - 1), or None.
     """
 
     index: int
     run_id: str
     controller: str
-    values: tuple[tuple[str, str], ...]
+    values: tuple[tuple[str, Any], ...]
     sample: int | None = None
+
+
+def _check_controllers(controllers: tuple[str, ...]) -> None:
+    if not controllers:
+        raise InvalidParameter("a sweep needs at least one controller")
+    for name in controllers:
+        controller_class(name)
+    if len(set(controllers)) != len(controllers):
+        raise InvalidParameter(f"repeated controller in {', '.join(controllers)}")
+
+
+def _distinct(keys: Sequence[str], what: str) -> None:
+    if len(set(keys)) != len(keys):
+        raise InvalidParameter(f"{what}: key given twice in {', '.join(keys)}")
+
+
+def _check_keys(
+    axes: Sequence[Axis], fixed: Sequence[tuple[str, Any]], drawn: Sequence[str]
+) -> None:
+    """Each key is varied, drawn or fixed: at most one of them."""
+    varied = [a.key for a in axes]
+    _distinct(varied, "grid")
+    _distinct(drawn, "samples")
+    for key, _ in fixed:
+        if key in varied:
+            raise InvalidParameter(f"{key}: both fixed and varied (a grid axis)")
+    fixed_keys = {key for key, _ in fixed}
+    for key in drawn:
+        if key in varied:
+            raise InvalidParameter(f"{key}: both drawn and varied (a grid axis)")
+        if key in fixed_keys:
+            raise InvalidParameter(f"{key}: both drawn and fixed")
+
+
+def _check_counts(samples: object, seed: object, drawn: bool) -> None:
+    for name, value in (("samples", samples), ("seed", seed)):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InvalidParameter(f"{name} must be an integer, got {value!r}")
+    assert isinstance(samples, int) and isinstance(seed, int)  # checked above
+    if samples < 1:
+        raise InvalidParameter(f"samples must be >= 1, got {samples}")
+    if seed < 0:
+        raise InvalidParameter(f"seed must be >= 0, got {seed}")
+    if samples > 1 and not drawn:
+        raise InvalidParameter("more than one sample needs a key to draw")
+
+
+def _fixed(values: Any) -> tuple[tuple[str, Any], ...]:
+    """Fixed values as checked ``(key, value)`` pairs."""
+    return tuple((key, parameter(key).check(value)) for key, value in pairs(values))
 
 
 @dataclass(frozen=True)
@@ -299,8 +289,8 @@ class SweepSpec:
         controllers: Controller names (``smc``, ``ppsmc``, ...), no repeats.
         axes: The grid's axes; their product is the set of points (none: one
             point, the fixed scenario).
-        fixed: ``KEY=VALUE`` assignments applied to every run first (the
-            ``--set`` options), keys distinct from the axes'.
+        fixed: ``(key, value)`` pairs applied to every run first, in order,
+            keys distinct from the axes' (a mapping is taken too).
         robot: ``planar_2dof``, an example-robot-data arm or a URDF path.
         ee_frame: Tracked frame, or None for the robot's default.
         lock: Joints to lock, or None for the robot's default.
@@ -314,7 +304,7 @@ class SweepSpec:
 
     controllers: tuple[str, ...] = ("ppsmc",)
     axes: tuple[Axis, ...] = ()
-    fixed: tuple[str, ...] = ()
+    fixed: tuple[tuple[str, Any], ...] = ()
     robot: str = "planar_2dof"
     ee_frame: str | None = None
     lock: tuple[str, ...] | None = None
@@ -325,55 +315,19 @@ class SweepSpec:
 
     def __post_init__(self):
         """Validate names, keys and size; no value is applied yet (see plan)."""
-        controllers = tuple(self.controllers)
-        if not controllers:
-            raise InvalidParameter("a sweep needs at least one controller (--ctrl)")
-        for name in controllers:
-            controller_class(name)
-        if len(set(controllers)) != len(controllers):
-            raise InvalidParameter(f"--ctrl: repeated controller in {controllers}")
-        axes = tuple(self.axes)
-        keys = [a.key for a in axes]
-        if len(set(keys)) != len(keys):
-            raise InvalidParameter(f"--grid: key given twice in {', '.join(keys)}")
-        fixed = tuple(str(a).strip() for a in self.fixed)
-        for assignment in fixed:
-            key, sep, value = assignment.partition("=")
-            if not sep or not value.strip():
-                raise InvalidParameter(f"--set expects KEY=VALUE, got '{assignment}'")
-            _check_key(key.strip(), f"--set {assignment}")
-            if key.strip() in keys:
-                raise InvalidParameter(
-                    f"--set {assignment}: {key.strip()} is also varied (--grid)"
-                )
-        distributions = tuple(self.distributions)
-        drawn = [d.key for d in distributions]
-        if len(set(drawn)) != len(drawn):
-            raise InvalidParameter(f"--sample: key given twice in {', '.join(drawn)}")
-        fixed_keys = {_key(a) for a in fixed}
-        for key in drawn:
-            if key in keys:
-                raise InvalidParameter(f"--sample {key}: also varied (--grid)")
-            if key in fixed_keys:
-                raise InvalidParameter(f"--sample {key}: also fixed (--set)")
-        for name, value in (("samples", self.samples), ("seed", self.seed)):
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise InvalidParameter(f"--{name} must be an integer, got {value!r}")
-        if self.samples < 1:
-            raise InvalidParameter(f"--samples must be >= 1, got {self.samples}")
-        if self.seed < 0:
-            raise InvalidParameter(f"--seed must be >= 0, got {self.seed}")
-        if self.samples > 1 and not distributions:
-            raise InvalidParameter("--samples needs at least one --sample KEY=DIST")
-        object.__setattr__(self, "distributions", distributions)
-        if not self.robot or not str(self.robot).strip():
-            raise InvalidParameter("--robot: give a robot name or URDF path")
-        object.__setattr__(self, "controllers", controllers)
-        object.__setattr__(self, "axes", axes)
-        object.__setattr__(self, "fixed", fixed)
-        object.__setattr__(self, "package_dirs", tuple(self.package_dirs))
+        set_ = object.__setattr__
+        set_(self, "controllers", tuple(self.controllers))
+        set_(self, "axes", tuple(self.axes))
+        set_(self, "fixed", _fixed(self.fixed))
+        set_(self, "distributions", tuple(self.distributions))
+        set_(self, "package_dirs", tuple(self.package_dirs))
         if self.lock is not None:
-            object.__setattr__(self, "lock", tuple(self.lock))
+            set_(self, "lock", tuple(self.lock))
+        _check_controllers(self.controllers)
+        _check_keys(self.axes, self.fixed, self.sampled_keys)
+        _check_counts(self.samples, self.seed, bool(self.distributions))
+        if not self.robot or not str(self.robot).strip():
+            raise InvalidParameter("give a robot name or URDF path")
         if self.size > MAX_RUNS:
             raise InvalidParameter(
                 f"the sweep has {self.size} runs, more than {MAX_RUNS}; split it"
@@ -391,7 +345,7 @@ class SweepSpec:
 
     @property
     def monte_carlo(self) -> bool:
-        """Whether runs are drawn (``--sample``): rows then carry ``sample``."""
+        """Whether runs are drawn (``distributions``): rows then carry ``sample``."""
         return bool(self.distributions)
 
     def distributions_for(self, controller: str) -> tuple[Sample, ...]:
@@ -401,8 +355,8 @@ class SweepSpec:
             d for d in self.distributions if _gains_owner(d.key) in (None, own)
         )
 
-    def draws(self, controller: str) -> list[tuple[tuple[str, str], ...]]:
-        """The N draws a controller's grid points take, as ``(key, text)``."""
+    def draws(self, controller: str) -> list[tuple[tuple[str, Any], ...]]:
+        """The N draws a controller's grid points take, as ``(key, value)``."""
         mine = self.distributions_for(controller)
         return [
             tuple((d.key, d.draw(self.seed, i)) for d in mine)
@@ -410,7 +364,7 @@ class SweepSpec:
         ]
 
     def base_scenario(self) -> Scenario:
-        """The robot's circle-tracking scenario, before any assignment.
+        """The robot's circle-tracking scenario, before any value is applied.
 
         Raises:
             URDFLoadError, FrameNotFound, InvalidParameter: see
@@ -418,9 +372,9 @@ class SweepSpec:
         """
         return robot_scenario(self.robot, self.ee_frame, self.lock, self.package_dirs)
 
-    def assignments(self, run: RunSpec) -> list[str]:
-        """Every ``KEY=VALUE`` of a run: the fixed ones, then its varied ones."""
-        return [*self.fixed, *(f"{k}={v}" for k, v in run.values)]
+    def assignments(self, run: RunSpec) -> tuple[tuple[str, Any], ...]:
+        """Every ``(key, value)`` of a run: the fixed ones, then its varied ones."""
+        return (*self.fixed, *run.values)
 
     def axes_for(self, controller: str) -> tuple[Axis, ...]:
         """The axes that matter to a controller: all but other laws' gains.
@@ -440,7 +394,11 @@ class SweepSpec:
         )
 
     def runs(self) -> list[RunSpec]:
-        """Every run: controllers outermost, the grid in axis order, the draws."""
+        """Every run: controllers outermost, the grid in axis order, the draws.
+
+        Raises:
+            URDFLoadError: the robot cannot be found (its contents make the ids).
+        """
         runs: list[RunSpec] = []
         for name in self.controllers:
             axes = self.axes_for(name)
@@ -450,20 +408,32 @@ class SweepSpec:
                 for i, drawn in enumerate(draws):
                     values = (*grid, *drawn)
                     sample = i if self.monte_carlo else None
-                    run_id = self._run_id(name, values, sample)
+                    run_id = self.run_id(name, values, sample)
                     runs.append(RunSpec(len(runs), run_id, name, values, sample))
         return runs
 
-    def _run_id(
+    @functools.cached_property
+    def robot_identity(self) -> dict[str, object]:
+        """What identifies the robot in run ids: its URDF's SHA-256, frame, locks.
+
+        Raises:
+            URDFLoadError: the robot cannot be found.
+        """
+        source = resolve_robot(self.robot, self.ee_frame, self.lock, self.package_dirs)
+        digest = hashlib.sha256(source.urdf.read_bytes()).hexdigest()
+        return {"urdf_sha256": digest, "frame": source.frame, "lock": list(source.lock)}
+
+    def run_id(
         self,
         controller: str,
-        values: tuple[tuple[str, str], ...],
+        values: Sequence[tuple[str, Any]],
         sample: int | None = None,
     ) -> str:
+        """The id of a run: robot contents, controller, canonical values, draw."""
         identity: dict[str, object] = {
-            "robot": [self.robot, self.ee_frame, self.lock, self.package_dirs],
+            "robot": self.robot_identity,
             "controller": controller,
-            "set": [*self.fixed, *(f"{k}={v}" for k, v in values)],
+            "values": [[k, canonical(v)] for k, v in (*self.fixed, *values)],
         }
         if sample is not None:
             identity["sample"] = sample
@@ -472,115 +442,42 @@ class SweepSpec:
 
 
 def scenario_of(spec: SweepSpec, base: Scenario, run: RunSpec) -> Scenario:
-    """The scenario of one run: ``base`` with the run's assignments applied.
+    """The scenario of one run: ``base`` with the run's values applied.
 
     Raises:
-        InvalidParameter: a value that does not parse or that its object
-            rejects, naming the key and the value.
+        ParameterError: a value its object rejects, naming the key.
     """
-    return apply_overrides(base, spec.assignments(run))
+    return with_parameters(base, spec.assignments(run))
 
 
-def spec_from_document(document: dict, where: str = "spec") -> dict[str, object]:
-    """Keyword arguments of :class:`SweepSpec` from a JSON spec document.
+def spec_document(spec: SweepSpec) -> dict[str, Any]:
+    """The spec as JSON (``sweep.json``): every value in canonical form.
 
-    The document holds ``controllers`` (list), ``grid`` (object: key -> list
-    of values, numbers or text, or one ``lin:...``/``log:...`` text),
-    ``set`` (list of ``KEY=VALUE``), ``sample`` (object: key -> distribution
-    text, ``"uniform:LO:HI"``), ``samples`` and ``seed`` (integers), and
-    optionally ``robot``, ``ee_frame``, ``lock`` and ``package_dirs``.
-
-    Raises:
-        InvalidParameter: an unknown field or a value of the wrong type.
+    Reading it back (``--spec``) gives the same spec, hence the same run ids.
     """
-    known = {
-        "controllers",
-        "grid",
-        "set",
-        "sample",
-        "samples",
-        "seed",
-        "robot",
-        "ee_frame",
-        "lock",
-        "package_dirs",
+    return {
+        "format": FORMAT,
+        "robot": spec.robot,
+        "ee_frame": spec.ee_frame,
+        "lock": None if spec.lock is None else list(spec.lock),
+        "package_dirs": list(spec.package_dirs),
+        "controllers": list(spec.controllers),
+        "set": [{key: canonical(value)} for key, value in spec.fixed],
+        "grid": {a.key: [canonical(v) for v in a.values] for a in spec.axes},
+        "sample": {
+            d.key: {"distribution": d.distribution, "a": d.a, "b": d.b}
+            for d in spec.distributions
+        },
+        "samples": spec.samples,
+        "seed": spec.seed,
     }
-    if not isinstance(document, dict):
-        raise InvalidParameter(f"{where}: expected a JSON object")
-    unknown = sorted(set(document) - known)
-    if unknown:
-        raise InvalidParameter(
-            f"{where}: unknown field(s) {', '.join(unknown)}; known: "
-            f"{', '.join(sorted(known))}"
-        )
-    kwargs: dict[str, object] = {}
-
-    def texts(value: object, name: str) -> tuple[str, ...]:
-        if isinstance(value, str) or not isinstance(value, Sequence):
-            raise InvalidParameter(f"{where}: {name} must be a list")
-        return tuple(_text(v, f"{where}: {name}") for v in value)
-
-    if "controllers" in document:
-        kwargs["controllers"] = texts(document["controllers"], "controllers")
-    if "set" in document:
-        kwargs["fixed"] = texts(document["set"], "set")
-    if "grid" in document:
-        grid = document["grid"]
-        if not isinstance(grid, dict):
-            raise InvalidParameter(f"{where}: grid must be an object key -> values")
-        axes = []
-        for key, values in grid.items():
-            if isinstance(values, str):
-                axes.append(Axis(key, _grid_values(values, key)))
-            else:
-                axes.append(Axis(key, texts(values, f"grid.{key}")))
-        kwargs["axes"] = tuple(axes)
-    if "sample" in document:
-        sample = document["sample"]
-        if not isinstance(sample, dict) or not all(
-            isinstance(v, str) for v in sample.values()
-        ):
-            raise InvalidParameter(
-                f'{where}: sample must be an object key -> "uniform:LO:HI"'
-            )
-        kwargs["distributions"] = tuple(
-            parse_sample(f"{k}={v}") for k, v in sample.items()
-        )
-    for name in ("samples", "seed"):
-        if name in document:
-            value = document[name]
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise InvalidParameter(f"{where}: {name} must be an integer")
-            kwargs[name] = value
-    for name in ("robot", "ee_frame"):
-        if name in document:
-            kwargs[name] = _text(document[name], f"{where}: {name}")
-    for name in ("lock", "package_dirs"):
-        if name in document:
-            kwargs[name] = texts(document[name], name)
-    return kwargs
-
-
-def _text(value: object, where: str) -> str:
-    """A JSON value as ``--set`` text: numbers, text, lists of numbers."""
-    if isinstance(value, bool):
-        return "1" if value else "0"
-    if isinstance(value, (int, float)):
-        return repr(value)
-    if isinstance(value, str):
-        return value
-    if isinstance(value, list) and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
-    ):
-        return ",".join(repr(v) for v in value)
-    raise InvalidParameter(f"{where}: expected a number, text or list of numbers")
 
 
 def check_values(spec: SweepSpec, base: Scenario, runs: Iterable[RunSpec]) -> None:
-    """Apply every run's assignments once, so a bad value fails before any run.
+    """Apply every run's values once, so a bad value fails before any run.
 
     Raises:
-        InvalidParameter: the first bad value, naming its key.
+        ParameterError: the first bad value, naming its key.
     """
     for run in runs:
         scenario_of(spec, base, run)

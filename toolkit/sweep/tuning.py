@@ -6,9 +6,9 @@ one controller (a scalar per key, applied to every joint), with scipy's
 population (× the Monte Carlo conditions, for robust tuning) is one set of
 runs, split into chunks of the batched simulator and run by
 :func:`~toolkit.sweep.execute`: in this process or spread over Dask
-workers. Members are written as ``--set`` text (``repr`` of the float, which
-round-trips), so a tuned member is exactly what ``circle_tracking.py
---set ...`` runs.
+workers. Members are typed values (a float per key, applied to every joint):
+the command line writes them as ``--set`` text that round-trips, so a tuned
+member is exactly what ``circle_tracking.py --set ...`` runs.
 
 Objective: a column of the results table (``rmse.ee`` by default, the
 Cartesian RMSE, see :data:`~toolkit.sweep.results.EE_RMSE`), plus
@@ -40,14 +40,14 @@ from typing import Any
 
 import numpy as np
 
-from ..cli.parsing import apply_overrides, gain_keys
-from ..control.registry import ALIASES, controller_class
+from ..control.registry import controller_class
 from ..exceptions import InvalidParameter
 from ..robot.source import load_robot
 from ..sim.simulation import torque_limits
+from ..study.parameters import parameter, parameters, with_parameters
 from .chunks import make_chunks
 from .execution import execute
-from .results import EE_RMSE
+from .results import EE_RMSE, per_joint
 from .spec import RunSpec, SweepSpec
 
 #: Scale of the cost of a member that violates a constraint.
@@ -76,12 +76,13 @@ class Bound:
 
     def __post_init__(self):
         """Validate: finite, ordered bounds."""
-        if not (math.isfinite(self.low) and math.isfinite(self.high)):
-            raise InvalidParameter(f"--tune {self.key}: bounds must be finite")
-        if not self.low < self.high:
-            raise InvalidParameter(
-                f"--tune {self.key}: need LOW < HIGH, got {self.low:g}:{self.high:g}"
-            )
+        low, high = float(self.low), float(self.high)
+        if not (math.isfinite(low) and math.isfinite(high)):
+            raise InvalidParameter(f"{self.key}: bounds must be finite")
+        if not low < high:
+            raise InvalidParameter(f"{self.key}: need LOW < HIGH, got {low:g}:{high:g}")
+        object.__setattr__(self, "low", low)
+        object.__setattr__(self, "high", high)
 
     @property
     def field(self) -> str:
@@ -89,21 +90,60 @@ class Bound:
         return self.key.partition(".")[2]
 
 
-def parse_bound(text: str) -> Bound:
-    """``KEY=LOW:HIGH`` as a :class:`Bound`.
+def tunable_keys(controller: str) -> set[str]:
+    """The keys a tuning of ``controller`` may vary: its per-joint gains."""
+    name = controller_class(controller).name
+    return {
+        f"{name}.{f.name}"
+        for f in fields(controller_class(name).gains_type)
+        if f.metadata.get("kind") in ("positive", "fraction")
+    }
 
-    Raises:
-        InvalidParameter: naming the option and the expected form.
-    """
-    key, _, interval = text.partition("=")
-    low, _, high = interval.partition(":")
-    try:
-        bounds = float(low), float(high)
-    except ValueError:
+
+def _check_bounds(name: str, bounds: tuple[Bound, ...], sweep: SweepSpec) -> None:
+    """Distinct tunable keys of the controller, neither fixed nor drawn."""
+    if not bounds:
+        raise InvalidParameter("give at least one gain to tune")
+    tunable = tunable_keys(name)
+    keys = [b.key for b in bounds]
+    for key in keys:
+        p = parameters().get(key)
+        if p is None or f"{p.controller}.{p.name}" not in tunable:
+            kind = "unknown key" if p is None or p.part != "gains" else "not tunable"
+            raise InvalidParameter(
+                f"{key}: {kind} for {name}; tunable: {', '.join(sorted(tunable))}"
+            )
+    if len(set(keys)) != len(keys):
+        raise InvalidParameter(f"tuned key given twice in {', '.join(keys)}")
+    fixed = {key for key, _ in sweep.fixed}
+    for key in keys:
+        if key in fixed or key in sweep.sampled_keys:
+            raise InvalidParameter(f"{key}: tuned, and also fixed or drawn")
+    if "scenario.torque_limit" in fixed or "scenario.saturate" in fixed:
         raise InvalidParameter(
-            f"--tune expects KEY=LOW:HIGH (numbers), got '{text}'"
-        ) from None
-    return Bound(key.strip(), *bounds)
+            "tuning: give the budget as the tuning's torque_limit or saturate, "
+            "not as scenario.torque_limit/saturate (it is also a constraint)"
+        )
+
+
+def _check_settings(spec: TuningSpec) -> None:
+    """Positive sizes, a sound weight, budget and quantile."""
+    for name, value in (("popsize", spec.popsize), ("maxiter", spec.maxiter)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise InvalidParameter(f"{name} must be an integer >= 1")
+    weight = float(spec.chattering_weight)
+    if not (math.isfinite(weight) and weight >= 0):
+        raise InvalidParameter(
+            f"chattering_weight must be finite and >= 0, got {weight:g}"
+        )
+    if spec.torque_limit is not None:
+        limit = float(spec.torque_limit)
+        if not (math.isfinite(limit) and limit > 0):
+            raise InvalidParameter(
+                f"torque_limit must be positive and finite, got {limit:g}"
+            )
+    if spec.quantile is not None and not 0 < spec.quantile <= 1:
+        raise InvalidParameter(f"quantile must be in (0, 1], got {spec.quantile:g}")
 
 
 @dataclass(frozen=True)
@@ -145,54 +185,10 @@ class TuningSpec:
     def __post_init__(self):
         """Validate: one controller, tunable keys, positive sizes."""
         if len(self.sweep.controllers) != 1 or self.sweep.axes:
-            raise InvalidParameter("tuning takes one controller and no --grid axes")
-        name = controller_class(self.controller).name
-        tunable = {
-            f"{name}.{f.name}"
-            for f in fields(controller_class(name).gains_type)
-            if f.metadata.get("kind") in ("positive", "fraction")
-        }
+            raise InvalidParameter("tuning takes one controller and no grid axes")
         bounds = tuple(self.bounds)
-        if not bounds:
-            raise InvalidParameter("give at least one --tune KEY=LOW:HIGH")
-        keys = [b.key for b in bounds]
-        for key in keys:
-            group, _, rest = key.partition(".")
-            if f"{ALIASES.get(group, group)}.{rest}" not in tunable:
-                kind = "unknown key" if key not in gain_keys() else "not tunable"
-                raise InvalidParameter(
-                    f"--tune {key}: {kind} for {name}; tunable: "
-                    f"{', '.join(sorted(tunable))}"
-                )
-        if len(set(keys)) != len(keys):
-            raise InvalidParameter(f"--tune: key given twice in {', '.join(keys)}")
-        fixed = {a.partition("=")[0].strip() for a in self.sweep.fixed}
-        for key in keys:
-            if key in fixed or key in self.sweep.sampled_keys:
-                raise InvalidParameter(f"--tune {key}: also given to --set/--sample")
-        for name_, value in (("popsize", self.popsize), ("maxiter", self.maxiter)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise InvalidParameter(f"--{name_} must be an integer >= 1")
-        weight = float(self.chattering_weight)
-        if not (math.isfinite(weight) and weight >= 0):
-            raise InvalidParameter(
-                f"--chattering-weight must be finite and >= 0, got {weight:g}"
-            )
-        if self.torque_limit is not None:
-            limit = float(self.torque_limit)
-            if not (math.isfinite(limit) and limit > 0):
-                raise InvalidParameter(
-                    f"--torque-limit must be positive and finite, got {limit:g}"
-                )
-        if "scenario.torque_limit" in fixed or "scenario.saturate" in fixed:
-            raise InvalidParameter(
-                "tuning: give the budget with --torque-limit or --saturate, not "
-                "--set scenario.torque_limit/saturate (it is also a constraint)"
-            )
-        if self.quantile is not None and not 0 < self.quantile <= 1:
-            raise InvalidParameter(
-                f"--quantile must be in (0, 1], got {self.quantile:g}"
-            )
+        _check_bounds(controller_class(self.controller).name, bounds, self.sweep)
+        _check_settings(self)
         object.__setattr__(self, "bounds", bounds)
 
     @property
@@ -201,21 +197,23 @@ class TuningSpec:
         return self.sweep.controllers[0]
 
     @property
-    def budget(self) -> tuple[str, ...]:
-        """The ``--set`` assignments of the torque budget (saturation)."""
+    def budget(self) -> tuple[tuple[str, Any], ...]:
+        """The ``(key, value)`` pairs of the torque budget (saturation)."""
         if self.torque_limit is not None:
-            return (f"scenario.torque_limit={float(self.torque_limit)!r}",)
+            return (("scenario.torque_limit", (float(self.torque_limit),)),)
         if self.saturate:
-            return ("scenario.saturate=1",)
+            return (("scenario.saturate", True),)
         return ()
 
     def simulated(self) -> SweepSpec:
         """The sweep every member runs in: ``sweep`` with the budget's saturation."""
         return dataclasses.replace(self.sweep, fixed=(*self.sweep.fixed, *self.budget))
 
-    def assignments(self, x: Iterable[float]) -> tuple[tuple[str, str], ...]:
-        """A member's gains as ``(key, --set text)``, per bound."""
-        return tuple((b.key, repr(float(v))) for b, v in zip(self.bounds, x))
+    def assignments(self, x: Iterable[float]) -> tuple[tuple[str, Any], ...]:
+        """A member's gains as typed ``(key, value)`` pairs, per bound."""
+        return tuple(
+            (b.key, parameter(b.key).check(float(v))) for b, v in zip(self.bounds, x)
+        )
 
 
 @dataclass(frozen=True)
@@ -229,7 +227,7 @@ class TuningResult:
             condition.
         evaluations: Runs simulated.
         generations: Populations simulated (the initial one included).
-        assignments: ``KEY=VALUE`` of the best gains, for ``--set``.
+        assignments: The best gains as typed ``(key, value)`` pairs.
     """
 
     best: dict[str, float]
@@ -237,7 +235,7 @@ class TuningResult:
     feasible: bool
     evaluations: int
     generations: int
-    assignments: tuple[str, ...]
+    assignments: tuple[tuple[str, Any], ...]
 
 
 def limits_of(spec: TuningSpec) -> np.ndarray | None:
@@ -269,37 +267,48 @@ def violation(row: dict[str, Any], limits: np.ndarray | None, duration: float) -
     if count > 0:
         v += 1.0 + count / (count + 1000.0)
     if limits is not None:
-        ratio = max(
-            row[f"peak_torque.q{i + 1}"] / limit for i, limit in enumerate(limits)
-        )
+        ratio = float(np.max(per_joint(row, "peak_torque", len(limits)) / limits))
         if ratio > 1.0 + TORQUE_TOLERANCE:
             v += ratio
     return v
 
 
 def objective(
-    row: dict[str, Any], metric: str, weight: float, duration: float
+    row: dict[str, Any],
+    metric: str,
+    weight: float,
+    duration: float,
+    nv: int | None = None,
 ) -> float:
-    """The objective of a feasible run (see the module docstring)."""
+    """The objective of a feasible run (see the module docstring).
+
+    ``nv`` is the number of joints whose chattering the weight adds (None:
+    as many as the row has).
+    """
     value = row.get(metric)
     if value is None and metric == "settling_time_s":
         value = duration + row[EE_RMSE]
     if value is None or not math.isfinite(value):
         return PENALTY * 2.0
     if weight:
-        chatter = [v for k, v in row.items() if k.startswith("chattering_index.")]
-        value += weight * float(np.mean(chatter))
+        if nv is None:
+            nv = sum(k.startswith("chattering_index.") for k in row)
+        value += weight * float(np.mean(per_joint(row, "chattering_index", nv)))
     return float(value)
 
 
 def run_cost(
-    row: dict[str, Any], spec: TuningSpec, limits: np.ndarray | None, duration: float
+    row: dict[str, Any],
+    spec: TuningSpec,
+    limits: np.ndarray | None,
+    duration: float,
+    nv: int | None = None,
 ) -> float:
     """One run's cost: its objective, or PENALTY × (1 + violation)."""
     v = violation(row, limits, duration)
     if v > 0:
         return PENALTY * (1.0 + v)
-    return objective(row, spec.metric, spec.chattering_weight, duration)
+    return objective(row, spec.metric, spec.chattering_weight, duration, nv)
 
 
 def aggregate(costs: np.ndarray, quantile: float | None) -> float:
@@ -331,7 +340,8 @@ class Evaluator:
         self.spec = spec
         self.sweep = spec.simulated()
         self.base = self.sweep.base_scenario()
-        self.duration = apply_overrides(self.base, self.sweep.fixed).timing.duration
+        self.duration = with_parameters(self.base, self.sweep.fixed).timing.duration
+        self.nv = load_robot(self.base.robot).nv
         self.limits = limits_of(spec)
         self.client = client
         self.chunk_size = chunk_size
@@ -354,10 +364,10 @@ class Evaluator:
 
     def rows_of(
         self,
-        gains_list: Sequence[tuple[tuple[str, str], ...]],
+        gains_list: Sequence[tuple[tuple[str, Any], ...]],
         nominal: bool = False,
     ) -> list[list[dict]]:
-        """The rows of each set of ``(key, text)`` gains, one per condition.
+        """The rows of each set of ``(key, value)`` gains, one per condition.
 
         With ``nominal`` the conditions are not drawn: one row each, on the
         ``--set`` scenario alone.
@@ -370,7 +380,7 @@ class Evaluator:
             for i, drawn in enumerate(draws):
                 values = (*gains, *drawn)
                 sample = i if monte_carlo else None
-                run_id = sweep._run_id(self.spec.controller, values, sample)
+                run_id = sweep.run_id(self.spec.controller, values, sample)
                 runs.append(
                     RunSpec(len(runs), run_id, self.spec.controller, values, sample)
                 )
@@ -388,7 +398,9 @@ class Evaluator:
 
     def cost(self, rows: Sequence[dict]) -> float:
         """A member's cost from its rows over the conditions."""
-        costs = [run_cost(r, self.spec, self.limits, self.duration) for r in rows]
+        costs = [
+            run_cost(r, self.spec, self.limits, self.duration, self.nv) for r in rows
+        ]
         return aggregate(np.array(costs), self.spec.quantile)
 
     def costs(self, members: Iterable[Iterable[float]]) -> np.ndarray:
@@ -446,12 +458,11 @@ def tune(
         updating="deferred",
     )
     x = np.atleast_1d(result.x)
-    values = {key: float(text) for key, text in spec.assignments(x)}
     return TuningResult(
-        best=values,
+        best={b.key: float(v) for b, v in zip(spec.bounds, x)},
         cost=float(result.fun),
         feasible=bool(result.fun < PENALTY),
         evaluations=evaluator.runs,
         generations=generations[0],
-        assignments=tuple(f"{k}={t}" for k, t in spec.assignments(x)),
+        assignments=spec.assignments(x),
     )
