@@ -7,9 +7,10 @@ from pathlib import Path
 
 import pytest
 
+from toolkit.cli.grammar import parse_axis, parse_sample, spec_from_document
 from toolkit.exceptions import InvalidParameter
-from toolkit.sweep import Axis, SweepSpec, make_chunks, parse_axis
-from toolkit.sweep.spec import parse_sample, spec_from_document
+from toolkit.study.parameters import ParameterError, UnknownParameter
+from toolkit.sweep import Axis, SweepSpec, make_chunks, spec_document
 
 SWEEP = Path(__file__).resolve().parent.parent / "examples" / "sweep.py"
 
@@ -27,27 +28,42 @@ def sweep_cli(*args, cwd=None, timeout=120):
 
 class TestAxis:
     def test_values_split_on_semicolons(self):
-        """KEY=V1,V2 gives the texts; with ';' vectors are kept whole."""
-        assert parse_axis("smc.k2=5,8").values == ("5", "8")
-        assert parse_axis("smc.k2=5,8;6,9").values == ("5,8", "6,9")
+        """KEY=V1,V2 gives typed values; with ';' vectors are kept whole."""
+        assert parse_axis("smc.k2=5,8").values == ((5.0,), (8.0,))
+        assert parse_axis("smc.k2=5,8;6,9").values == ((5.0, 8.0), (6.0, 9.0))
+        assert parse_axis("circle.radius=0.08,0.1").values == (0.08, 0.1)
 
     def test_lin_and_log_ranges(self):
         """LO:HI:N and log:LO:HI:N give N spaced numbers, bounds included."""
-        assert parse_axis("smc.lam=1:3:3").values == ("1", "2", "3")
-        assert parse_axis("smc.k2=log:1:100:3").values == ("1", "10", "100")
+        assert parse_axis("smc.lam=1:3:3").values == ((1.0,), (2.0,), (3.0,))
+        assert parse_axis("smc.k2=log:1:100:3").values == ((1.0,), (10.0,), (100.0,))
 
     def test_unknown_key(self):
-        """A key --set does not know is refused, naming it."""
+        """An unknown key is refused, naming it (the CLI adds its option)."""
+        with pytest.raises(UnknownParameter) as err:
+            Axis("smc.nope", (1.0,))
+        assert str(err.value).startswith("unknown key 'smc.nope'; valid keys: smc.lam")
         with pytest.raises(InvalidParameter) as err:
-            Axis("smc.nope", ("1",))
+            parse_axis("smc.nope=1")
         assert str(err.value) == (
             "--grid smc.nope: unknown --set key 'smc.nope' (see --list-keys)"
         )
 
+    def test_typed_values_are_checked_by_the_schema(self):
+        """A value of the wrong type is refused by the axis, naming the key."""
+        with pytest.raises(ParameterError) as err:
+            Axis("smc.k2", ("5",))
+        assert str(err.value) == (
+            "smc.k2=5: expected finite numbers (one, or one per joint)"
+        )
+        with pytest.raises(ParameterError, match="circle.radius"):
+            Axis("circle.radius", (float("nan"),))
+
     def test_repeated_value(self):
         """A value given twice is refused."""
-        with pytest.raises(InvalidParameter, match="repeated value in 5;5"):
+        with pytest.raises(InvalidParameter) as err:
             parse_axis("smc.k2=5;5")
+        assert str(err.value) == "--grid smc.k2: repeated value [5.0]"
 
     def test_bad_range(self):
         """A malformed range names the expected form."""
@@ -59,10 +75,10 @@ class TestAxis:
 
 class TestSweepSpec:
     def test_key_both_fixed_and_varied(self):
-        """A key cannot be both --set and --grid."""
+        """A key cannot be both fixed and varied."""
         with pytest.raises(InvalidParameter) as err:
-            SweepSpec(("smc",), (parse_axis("smc.k2=5;8"),), ("smc.k2=3",))
-        assert str(err.value) == "--set smc.k2=3: smc.k2 is also varied (--grid)"
+            SweepSpec(("smc",), (parse_axis("smc.k2=5;8"),), {"smc.k2": 3.0})
+        assert str(err.value) == "smc.k2: both fixed and varied (a grid axis)"
 
     def test_unknown_controller(self):
         """An unknown controller is refused, listing the known ones."""
@@ -78,8 +94,8 @@ class TestSweepSpec:
         runs = spec.runs()
         assert spec.size == len(runs) == 3 * 2 + 2
         assert [dict(r.values) for r in runs if r.controller == "ppsmc"] == [
-            {"circle.radius": "0.08"},
-            {"circle.radius": "0.1"},
+            {"circle.radius": 0.08},
+            {"circle.radius": 0.1},
         ]
 
     def test_ids_are_stable_and_distinct(self):
@@ -93,15 +109,33 @@ class TestSweepSpec:
 
     def test_changing_a_fixed_value_changes_the_ids(self):
         """A run of another duration is another run."""
-        a = SweepSpec(("smc",), fixed=("scenario.duration=1",)).runs()[0]
-        b = SweepSpec(("smc",), fixed=("scenario.duration=2",)).runs()[0]
+        a = SweepSpec(("smc",), fixed={"scenario.duration": 1.0}).runs()[0]
+        b = SweepSpec(("smc",), fixed={"scenario.duration": 2.0}).runs()[0]
         assert a.run_id != b.run_id
 
-    def test_bad_value_fails_when_chunked(self):
-        """A value that does not parse fails before anything is simulated."""
-        spec = SweepSpec(("smc",), (parse_axis("smc.k2=5;x"),))
-        with pytest.raises(InvalidParameter, match="--set smc.k2=x: expected"):
+    def test_equal_values_give_equal_ids(self):
+        """An id hashes the typed value, not its spelling: 5 and 5.0 are one run."""
+        a = SweepSpec(("smc",), (parse_axis("smc.k2=5;8"),)).runs()
+        b = SweepSpec(("smc",), (Axis("smc.k2", (5.0, (8.0,))),)).runs()
+        assert [r.run_id for r in a] == [r.run_id for r in b]
+
+    def test_bad_value_fails_when_parsed(self):
+        """Text that does not parse fails in the grammar, naming the option."""
+        with pytest.raises(InvalidParameter) as err:
+            parse_axis("smc.k2=5;x")
+        assert str(err.value) == (
+            "--grid smc.k2=x: expected numbers separated by commas (finite)"
+        )
+
+    def test_rejected_value_fails_when_chunked(self):
+        """A value its object rejects fails before anything is simulated."""
+        spec = SweepSpec(("smc",), (parse_axis("smc.k2=5;-1"),))
+        with pytest.raises(ParameterError) as err:
             make_chunks(spec, spec.base_scenario(), spec.runs(), 64)
+        assert str(err.value) == (
+            "smc.k2=[-1.0]: SMCGains.k2 must be positive and finite, got [-1.0]"
+        )
+        assert err.value.key == "smc.k2"
 
     def test_chunks_group_batchable_runs(self):
         """Runs sharing the reference and shared gains go in one chunk."""
@@ -124,9 +158,32 @@ class TestSweepSpec:
             {"controllers": ["smc"], "grid": {"smc.k2": [5, "8,9"]}, "set": []}
         )
         spec = SweepSpec(**kwargs)
-        assert spec.axes[0].values == ("5", "8,9")
+        assert spec.axes[0].values == ((5.0,), (8.0, 9.0))
         with pytest.raises(InvalidParameter, match="unknown field"):
             spec_from_document({"controler": ["smc"]})
+
+    def test_document_round_trips(self):
+        """spec_document read back is the same spec: the same run ids."""
+        spec = SweepSpec(
+            ("smc", "ppsmc"),
+            (
+                parse_axis("smc.k2=5;6,9"),
+                parse_axis("scenario.disturbance=none;paper;sin:1/0.5+step:0.1/2"),
+                parse_axis("circle.radius=log:0.05:0.1:3"),
+            ),
+            {"scenario.duration": 0.2, "ftsmc.switching": "tanh", "smc.phi": 0.1},
+            distributions=(parse_sample("scenario.payload=uniform:0:0.3"),),
+            samples=2,
+            seed=3,
+        )
+        again = SweepSpec(**spec_from_document(spec_document(spec)))
+        assert [r.run_id for r in again.runs()] == [r.run_id for r in spec.runs()]
+        assert len({r.run_id for r in spec.runs()}) == spec.size == 2 * 3 * 3 * 2 + 9 * 2
+
+    def test_document_of_another_format_is_refused(self):
+        """A format this version does not read is one clear error."""
+        with pytest.raises(InvalidParameter, match="format 3; this smc-toolkit reads"):
+            spec_from_document({"format": 3})
 
 
 class TestSweepCLIInput:
@@ -135,7 +192,7 @@ class TestSweepCLIInput:
         proc = sweep_cli("--ctrl", "smc", "--grid", "smc.k2=5;x", "--out", tmp_path)
         assert proc.returncode == 2
         assert proc.stderr.strip().splitlines() == [
-            "error: --set smc.k2=x: expected numbers separated by commas (finite)"
+            "error: --grid smc.k2=x: expected numbers separated by commas (finite)"
         ]
         assert not (tmp_path / "chunks").exists()
 
@@ -218,13 +275,13 @@ class TestMonteCarlo:
     def test_values_follow_their_distribution(self):
         """Floats in range and round-trip exactly; integer keys drawn as integers."""
         draws = [dict(r.values) for r in self.spec(samples=200).runs()]
-        payload = [float(d["scenario.payload"]) for d in draws]
-        assert all(0 <= p < 2 for p in payload)
-        assert all(repr(float(d["scenario.payload"])) == d["scenario.payload"]
-                   for d in draws)  # fmt: skip
+        payload = [d["scenario.payload"] for d in draws]
+        assert all(isinstance(p, float) and 0 <= p < 2 for p in payload)
         seeds = {d["scenario.seed"] for d in draws}
-        assert seeds == {str(i) for i in range(10)}
-        k2 = [float(d["smc.k2"]) for d in draws if "smc.k2" in d]
+        assert seeds == set(range(10))
+        assert all(type(d["scenario.seed"]) is int for d in draws)
+        assert all(len(d["smc.k2"]) == 1 for d in draws if "smc.k2" in d)
+        k2 = [d["smc.k2"][0] for d in draws if "smc.k2" in d]
         assert all(1 <= k < 100 for k in k2) and min(k2) < 3 and max(k2) > 30
 
     @pytest.mark.parametrize(
@@ -244,8 +301,8 @@ class TestMonteCarlo:
              "--sample scenario.nope: unknown --set key 'scenario.nope' (see "
              "--list-keys)"),
             ("smc.switching=uniform:0:1",
-             "--sample smc.switching: cannot be sampled (takes string values); "
-             "numeric keys only"),
+             "--sample smc.switching=uniform:0:1: cannot be sampled (takes string "
+             "values); numeric keys only"),
             ("scenario.payload=uniform:a:1",
              "--sample scenario.payload=uniform:a:1: expected uniform:LO:HI "
              "(numbers)"),
@@ -261,17 +318,22 @@ class TestMonteCarlo:
         assert str(err.value) == message
 
     def test_spec_conflicts(self):
-        """A drawn key cannot be fixed or varied; --samples needs a --sample."""
+        """A drawn key cannot be fixed or varied; several samples need a key."""
         payload = (parse_sample("scenario.payload=uniform:0:1"),)
-        with pytest.raises(InvalidParameter, match="also fixed"):
-            SweepSpec(("smc",), fixed=("scenario.payload=1",), distributions=payload)
-        with pytest.raises(InvalidParameter, match="also varied"):
+        with pytest.raises(InvalidParameter, match="both drawn and fixed"):
+            SweepSpec(("smc",), fixed={"scenario.payload": 1.0}, distributions=payload)
+        with pytest.raises(InvalidParameter, match="both drawn and varied"):
             SweepSpec(("smc",), (parse_axis("scenario.payload=0,1"),),
                       distributions=payload)  # fmt: skip
-        with pytest.raises(InvalidParameter, match="--samples needs at least one"):
+        with pytest.raises(InvalidParameter, match="needs a key to draw"):
             SweepSpec(("smc",), samples=3)
-        with pytest.raises(InvalidParameter, match="--samples must be >= 1"):
+        with pytest.raises(InvalidParameter, match="samples must be >= 1"):
             SweepSpec(("smc",), distributions=payload, samples=0)
+        proc = sweep_cli("--ctrl", "smc", "--samples", "3", "--dry-run")
+        assert proc.returncode == 2
+        assert proc.stderr == (
+            "error: --samples needs at least one --sample KEY=DIST\n"
+        )
 
     def test_document(self):
         """A JSON spec's sample, samples and seed give the same runs."""

@@ -120,7 +120,11 @@ def parse_sample(text: str) -> Sample:
         raise InvalidParameter(
             f"--sample {text}: expected {SAMPLE_FORMS[name]} (numbers)"
         ) from None
-    return _with_option("--sample", lambda: Sample(key, name, a, b))
+    try:
+        return Sample(key, name, a, b)
+    except InvalidParameter as err:
+        reason = str(err).removeprefix(f"{key}: ")
+        raise InvalidParameter(f"--sample {text.strip()}: {reason}") from None
 
 
 def sample_text(sample: Sample) -> str:

@@ -102,8 +102,13 @@ def gain_keys() -> dict[str, str]:
 
 def unknown_key(key: str, option: str = "--set") -> InvalidParameter:
     """The error of an unknown key, as the command line shows it."""
+    if option != "--set":
+        return InvalidParameter(
+            f"{option} {_shown(key)}: unknown --set key '{_shown(key)}' "
+            "(see --list-keys)"
+        )
     return InvalidParameter(
-        f"unknown {option} key '{_shown(key)}'; valid keys: "
+        f"unknown --set key '{_shown(key)}'; valid keys: "
         f"{', '.join(valid_keys())} (see --list-keys)"
     )
 

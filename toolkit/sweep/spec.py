@@ -131,7 +131,7 @@ DISTRIBUTIONS = {
 
 
 def _check_distribution(key: str, distribution: str, a: float, b: float) -> None:
-    where = f"{key} {distribution}({a:g}, {b:g})"
+    where = key
     if not (math.isfinite(a) and math.isfinite(b)):
         raise InvalidParameter(f"{where}: parameters must be finite")
     if distribution == "normal":
