@@ -237,12 +237,13 @@ def test_interrupt_then_resume(reference_sweep, tmp_path):
 
 def test_worker_killed_mid_sweep_is_survived():
     """SIGKILL to a busy worker: Dask reschedules; same table, each run once."""
-    from toolkit.sweep import SweepSpec, dask_client, execute, make_chunks, parse_axis
+    from toolkit.cli.grammar import parse_axis
+    from toolkit.sweep import SweepSpec, dask_client, execute, make_chunks
 
     spec = SweepSpec(
         ("smc",),
         (parse_axis("smc.k2=2;4;6;8;10;12;14;16"),),
-        ("scenario.duration=1",),
+        {"scenario.duration": 1.0},
     )
     chunks = make_chunks(spec, spec.base_scenario(), spec.runs(), 1)
     expected: dict[str, dict] = {}
@@ -279,11 +280,12 @@ def test_worker_killed_mid_sweep_is_survived():
 
 def test_lost_chunks_run_again_on_resume(tmp_path):
     """Rows of a lost chunk are not outcomes: resume reruns them; theirs win."""
-    from toolkit.sweep import SweepSpec, make_chunks, parse_axis
+    from toolkit.cli.grammar import parse_axis
+    from toolkit.sweep import SweepSpec, make_chunks
     from toolkit.sweep.execution import _chunk_failed
     from toolkit.sweep.results import ResultStore, columns
 
-    spec = SweepSpec(("smc",), (parse_axis("smc.k2=2;4"),), ("scenario.duration=0.2",))
+    spec = SweepSpec(("smc",), (parse_axis("smc.k2=2;4"),), {"scenario.duration": 0.2})
     store = ResultStore(tmp_path, spec, columns(spec, ["x", "y"], 2))
     chunks = make_chunks(spec, spec.base_scenario(), spec.runs(), 1)
     from toolkit.sweep import run_chunk

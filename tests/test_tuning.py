@@ -7,32 +7,42 @@ import shlex
 import numpy as np
 import pytest
 
-from toolkit.cli.parsing import apply_overrides
+from toolkit.cli.grammar import parse_bound
 from toolkit.exceptions import InvalidParameter
 from toolkit.study import make_controller, prepare, run
+from toolkit.study.parameters import with_parameters
 from toolkit.sweep import SweepSpec
-from toolkit.sweep.tuning import PENALTY, TuningSpec, parse_bound, tune, violation
+from toolkit.sweep.tuning import PENALTY, Bound, TuningSpec, tune, violation
 
 from conftest import run_example
 
-SWEEP = SweepSpec(("smc",), fixed=("scenario.duration=0.5",))
+SWEEP = SweepSpec(("smc",), fixed={"scenario.duration": 0.5})
 
 
 class TestTuningSpec:
     def test_not_tunable_key(self):
         """A shared (non per-joint) gain cannot be tuned; the message lists keys."""
-        with pytest.raises(InvalidParameter, match="--tune ftsmc.a: not tunable"):
-            TuningSpec(SweepSpec(("ftsmc",)), (parse_bound("ftsmc.a=1:9"),))
+        with pytest.raises(InvalidParameter, match="^ftsmc.a: not tunable"):
+            TuningSpec(SweepSpec(("ftsmc",)), (Bound("ftsmc.a", 1.0, 9.0),))
 
     def test_other_controllers_key(self):
         """A key of another controller is refused."""
-        with pytest.raises(InvalidParameter, match="--tune ppsmc.c: not tunable"):
-            TuningSpec(SweepSpec(("smc",)), (parse_bound("ppsmc.c=1:9"),))
+        with pytest.raises(InvalidParameter, match="^ppsmc.c: not tunable"):
+            TuningSpec(SweepSpec(("smc",)), (Bound("ppsmc.c", 1.0, 9.0),))
+
+    def test_budget_is_typed(self):
+        """The torque budget is typed scenario values, members typed gains."""
+        spec = TuningSpec(SWEEP, (Bound("smc.k2", 1.0, 9.0),), torque_limit=50)
+        assert spec.budget == (("scenario.torque_limit", (50.0,)),)
+        assert spec.assignments([2.5]) == (("smc.k2", (2.5,)),)
 
     def test_bad_interval(self):
         """LOW must be below HIGH; the form is KEY=LOW:HIGH."""
-        with pytest.raises(InvalidParameter, match="need LOW < HIGH, got 5:1"):
+        with pytest.raises(InvalidParameter) as err:
             parse_bound("smc.k2=5:1")
+        assert str(err.value) == "--tune smc.k2: need LOW < HIGH, got 5:1"
+        with pytest.raises(InvalidParameter, match="^smc.k2: need LOW < HIGH"):
+            Bound("smc.k2", 5.0, 1.0)
         with pytest.raises(InvalidParameter, match="expects KEY=LOW:HIGH"):
             parse_bound("smc.k2=5")
 
@@ -51,7 +61,7 @@ def test_each_population_is_one_batch_and_best_is_a_real_run():
     assert result.evaluations == 3 * 3 * 2
     costs = [c for _, c in generations]
     assert costs == sorted(costs, reverse=True)
-    scenario = apply_overrides(
+    scenario = with_parameters(
         SWEEP.base_scenario(), [*SWEEP.fixed, *result.assignments]
     )
     experiment = prepare(scenario)
@@ -62,7 +72,7 @@ def test_each_population_is_one_batch_and_best_is_a_real_run():
     default = run(
         experiment,
         make_controller(
-            prepare(apply_overrides(SWEEP.base_scenario(), SWEEP.fixed)), "smc"
+            prepare(with_parameters(SWEEP.base_scenario(), SWEEP.fixed)), "smc"
         ),
     )
     assert result.cost < math.hypot(
