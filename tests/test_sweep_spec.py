@@ -178,7 +178,8 @@ class TestSweepSpec:
         )
         again = SweepSpec(**spec_from_document(spec_document(spec)))
         assert [r.run_id for r in again.runs()] == [r.run_id for r in spec.runs()]
-        assert len({r.run_id for r in spec.runs()}) == spec.size == 2 * 3 * 3 * 2 + 9 * 2
+        runs = spec.runs()
+        assert len({r.run_id for r in runs}) == spec.size == 2 * 3 * 3 * 2 + 9 * 2
 
     def test_document_of_another_format_is_refused(self):
         """A format this version does not read is one clear error."""

@@ -114,7 +114,22 @@ class SweepError(ToolkitError):
 
 
 class SchedulerUnreachable(SweepError):
-    """No Dask scheduler answers at the given address within the timeout."""
+    """No Dask scheduler answers at the given address within the timeout.
+
+    Attributes:
+        address: The scheduler's address (``tcp://HOST:PORT``).
+        reason: What happened (``no Dask scheduler answered within 2 s (...)``).
+    """
+
+    def __init__(self, address: str, reason: str):
+        """Store the address and the reason."""
+        self.address = address
+        self.reason = reason
+        super().__init__(f"{address}: {reason}")
+
+    def __reduce__(self):
+        """Pickle with the constructor's arguments."""
+        return (type(self), (self.address, self.reason))
 
 
 class MissingDependency(SweepError):

@@ -9,7 +9,7 @@ import sys
 from collections.abc import Callable, Sequence
 from types import TracebackType
 
-from ..exceptions import ToolkitError
+from ..exceptions import SchedulerUnreachable, ToolkitError
 
 #: How the command lines spell the parameters an error's ``fix`` names.
 FLAGS = {
@@ -18,6 +18,8 @@ FLAGS = {
     "robot": "--robot",
     "host": "--viewer-host",
     "package_dirs": "--package-dir",
+    "workers": "--workers",
+    "list_keys": "--list-keys",
 }
 
 
@@ -28,9 +30,11 @@ def fail(err: ToolkitError) -> int:
     ``(use --lock base)``.
     """
     text = " ".join(str(err).split())
+    if isinstance(err, SchedulerUnreachable):
+        text = f"--scheduler {text}"
     fix = getattr(err, "fix", None)
     if fix is not None and fix[0] in FLAGS:
-        text += f" (use {FLAGS[fix[0]]} {fix[1]})"
+        text += f" (use {' '.join(filter(None, (FLAGS[fix[0]], fix[1])))})"
     print(f"error: {text}", file=sys.stderr)
     return 2
 

@@ -446,6 +446,10 @@ def shown(value: Any) -> str:
     """A value as a one-line message shows it."""
     if isinstance(value, str):
         return value if value.isprintable() else repr(value)
+    if isinstance(value, (float, int, np.floating, np.integer)):
+        return repr(value.item() if isinstance(value, np.generic) else value)
+    if isinstance(value, (tuple, list)):
+        return "[" + ",".join(shown(v) for v in value) + "]"
     try:
         return canonical_text(value)
     except TypeError:

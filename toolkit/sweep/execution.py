@@ -1,7 +1,7 @@
 """Where chunks run: in this process, on a local Dask cluster, or a scheduler.
 
 :func:`dask_client` gives a ``distributed.Client``: to a scheduler already
-running at an address (``--scheduler tcp://HOST:PORT``; refused within
+running at an address (``tcp://HOST:PORT``; refused within
 ``timeout`` seconds when nobody answers), or to a :class:`LocalCluster` of
 single-threaded worker processes it starts on 127.0.0.1 (no dashboard) and
 stops on exit. Its workers import the toolkit from the folder this process
@@ -45,7 +45,8 @@ def _distributed() -> Any:
     except ImportError:
         raise MissingDependency(
             "Dask is not installed: pip install 'smc-toolkit[sweep]', or run in "
-            "this process with --workers 0"
+            "this process",
+            fix=("workers", "0"),
         ) from None
     return distributed
 
@@ -72,8 +73,9 @@ def dask_client(
             client = distributed.Client(scheduler, timeout=timeout)
         except (OSError, TimeoutError, ValueError) as err:
             raise SchedulerUnreachable(
-                f"--scheduler {scheduler}: no Dask scheduler answered within "
-                f"{timeout:g} s ({type(err).__name__}: {' '.join(str(err).split())})"
+                scheduler,
+                f"no Dask scheduler answered within {timeout:g} s "
+                f"({type(err).__name__}: {' '.join(str(err).split())})",
             ) from None
         try:
             yield client

@@ -151,7 +151,7 @@ class TuningSpec:
     """What to tune: one controller's gains within bounds, under constraints.
 
     Attributes:
-        sweep: Robot, the one controller, the ``--set`` assignments, and
+        sweep: Robot, the one controller, the fixed values, and
             optionally the Monte Carlo conditions (``distributions``,
             ``samples``, ``seed``) of robust tuning.
         bounds: One interval per tuned gain, distinct per-joint gain keys of
@@ -370,7 +370,7 @@ class Evaluator:
         """The rows of each set of ``(key, value)`` gains, one per condition.
 
         With ``nominal`` the conditions are not drawn: one row each, on the
-        ``--set`` scenario alone.
+        fixed values alone.
         """
         runs: list[RunSpec] = []
         sweep = self.sweep
