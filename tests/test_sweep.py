@@ -296,3 +296,94 @@ def test_lost_chunks_run_again_on_resume(tmp_path):
     store.write_chunk("aaa-rerun", run_chunk(chunks[0]))  # sorts before the lost
     assert store.done_ids() == {r.run_id for r in spec.runs()}
     assert {r["status"] for r in store.table(spec.runs())} == {"ok"}
+
+
+class TestTypedResults:
+    """Parameter columns, run ids and sweep.json are typed and stable."""
+
+    ARGS = ("--ctrl", "smc", "--duration", "0.2", "--workers", "0")
+
+    def test_text_then_number_axis_into_the_same_out(self, tmp_path):
+        """Numbers, then vectors, of one key into one --out: both run, one schema."""
+        import pyarrow.parquet as pq
+
+        first = sweep_cli(*self.ARGS, "--grid", "smc.k2=5,8", "--out", tmp_path)
+        assert first.returncode == 0, first.stderr
+        assert [r["smc.k2"] for r in read_csv(tmp_path / "results.csv")] == ["5", "8"]
+        second = sweep_cli(*self.ARGS, "--grid", "smc.k2=5;6,9", "--out", tmp_path)
+        assert second.returncode == 0, second.stderr
+        assert f"1 already in {tmp_path}, 1 to run" in second.stdout
+        rows = read_csv(tmp_path / "results.csv")
+        assert [(r["smc.k2"], r["status"]) for r in rows] == [
+            ("5", "ok"),
+            ("6,9", "ok"),
+        ]
+        table = pq.read_table(tmp_path / "chunks")  # every chunk file at once
+        assert str(table.schema.field("smc.k2").type) == "list<element: double>"
+        assert sorted(map(tuple, table.column("smc.k2").to_pylist())) == [
+            (5.0,), (6.0, 9.0), (8.0,)
+        ]  # fmt: skip
+        third = sweep_cli(*self.ARGS, "--grid", "smc.k2=5,8", "--out", tmp_path)
+        assert third.returncode == 0, third.stderr
+        assert f"2 already in {tmp_path}, 0 to run" in third.stdout
+
+    def test_sweep_json_reads_back_with_the_same_ids(self, tmp_path):
+        """--spec OUT/sweep.json is the same sweep: every run is already done."""
+        proc = sweep_cli(
+            *self.ARGS, "--grid", "smc.k2=5;6,9", "--grid",
+            "scenario.disturbance=none;sin:1/0.5", "--set", "circle.radius=0.09",
+            "--sample", "scenario.payload=uniform:0:0.3", "--samples", "2",
+            "--out", tmp_path,
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        manifest = json.loads((tmp_path / "sweep.json").read_text())
+        assert manifest["format"] == 2
+        table = read_csv(tmp_path / "results.csv")
+        again = sweep_cli(
+            "--spec", tmp_path / "sweep.json", "--workers", "0", "--out", tmp_path
+        )
+        assert again.returncode == 0, again.stderr
+        assert "8 runs (smc over 2 axes, 2 draws of 1 keys per point)" in again.stdout
+        assert f"8 already in {tmp_path}, 0 to run" in again.stdout
+        assert read_csv(tmp_path / "results.csv") == table
+        assert json.loads((tmp_path / "sweep.json").read_text()) == manifest
+
+    def test_folder_of_an_older_version_is_refused(self, tmp_path):
+        """A format-1 sweep.json (or chunks without one): one line, exit 2."""
+        (tmp_path / "sweep.json").write_text('{"robot": "planar_2dof"}\n')
+        proc = sweep_cli(*self.ARGS, "--out", tmp_path)
+        assert proc.returncode == 2
+        assert proc.stderr == (
+            f"error: {tmp_path} was written by an older smc-toolkit (format 1); "
+            "use a new --out\n"
+        )
+        (tmp_path / "sweep.json").unlink()
+        (tmp_path / "chunks").mkdir()
+        (tmp_path / "chunks" / "chunk-0.parquet").write_bytes(b"")
+        proc = sweep_cli(*self.ARGS, "--out", tmp_path)
+        assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1
+        assert "use a new --out" in proc.stderr
+
+
+def test_run_ids_hash_the_urdf_contents(tmp_path):
+    """Editing the robot file changes the ids; the same bytes elsewhere do not."""
+    from toolkit.cli.grammar import parse_axis
+    from toolkit.sweep import SweepSpec
+
+    source = ROOT / "toolkit" / "robot" / "urdf" / "planar_2dof.urdf"
+    first, second = tmp_path / "a" / "arm.urdf", tmp_path / "b" / "arm.urdf"
+    for path in (first, second):
+        path.parent.mkdir()
+        path.write_bytes(source.read_bytes())
+
+    def ids(path):
+        axis = parse_axis("smc.k2=5;8")
+        return [r.run_id for r in SweepSpec(("smc",), (axis,), robot=str(path)).runs()]
+
+    before = ids(first)
+    assert ids(second) == before
+    text = first.read_text()
+    assert '<mass value="' in text
+    first.write_text(text.replace('<mass value="', '<mass value="1', 1))
+    after = ids(first)
+    assert set(after).isdisjoint(before) and len(set(after)) == 2
