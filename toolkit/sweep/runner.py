@@ -9,8 +9,8 @@ Every run gives a row; a run that cannot be prepared or simulated gives a
 ``failed`` row with its error instead of stopping the chunk.
 
 A worker keeps the base scenarios and prepared experiments of the last
-chunks it ran (:data:`CACHE_SIZE`, keyed by the robot and the assignments
-that shape the reference), so the chunks of one sweep, or the generations
+chunks it ran (:data:`CACHE_SIZE`, keyed by the robot's contents and the
+values that shape the reference), so the chunks of one sweep, or the generations
 of a tuning, compute the IK reference once per process, not once per chunk.
 """
 
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import json
 import warnings
 from collections import OrderedDict
 from collections.abc import Callable, Hashable
@@ -62,7 +63,9 @@ def _cached(key: Hashable, make: Callable[[], _T]) -> _T:
 
 
 def _robot_identity(spec) -> tuple:
-    return (spec.robot, spec.ee_frame, spec.lock, spec.package_dirs)
+    """The robot as the cache knows it: by its contents, so an edited URDF is new."""
+    contents = json.dumps(spec.robot_identity, sort_keys=True)
+    return (spec.robot, contents, spec.ee_frame, spec.lock, spec.package_dirs)
 
 
 def _plant(experiment: Experiment, conditions: Conditions) -> PlantConditions:
@@ -90,8 +93,8 @@ def _prepare_runs(chunk: Chunk) -> tuple[list[_Ready], dict[str, dict]]:
     spec = chunk.spec
     failed: dict[str, dict] = {}
     ready: list[_Ready] = []
-    robot = _robot_identity(spec)
     try:
+        robot = _robot_identity(spec)
         base = _cached(("base", robot), spec.base_scenario)
     except Exception as err:  # recorded per run
         for r in chunk.runs:
