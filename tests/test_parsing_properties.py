@@ -13,12 +13,20 @@ from hypothesis import strategies as st
 
 from toolkit.cli.parsing import (
     apply_overrides,
+    format_value,
     parse_disturbance,
     parse_numbers,
+    parse_text,
     valid_keys,
     with_condition_options,
 )
 from toolkit.exceptions import ToolkitError
+from toolkit.study.parameters import (
+    ParameterError,
+    canonical,
+    from_canonical,
+    with_parameters,
+)
 from toolkit.sim.conditions import Conditions
 from toolkit.sim.disturbances import resolve_disturbance
 from toolkit.study.scenario import paper_scenario
@@ -45,6 +53,44 @@ def test_set_values(key, text):
     for name in ("q0", "v0", "posture", "start_offset"):
         value = getattr(scenario.start, name)
         assert value is None or all(math.isfinite(x) for x in value)
+    assert math.isfinite(scenario.timing.duration)
+
+
+@settings(max_examples=300, deadline=None)
+@given(key=st.sampled_from(valid_keys()), text=ANY_TEXT)
+def test_parsed_values_round_trip(key, text):
+    """A value --set parses prints back and stores (canonical JSON) exactly."""
+    try:
+        value = parse_text(key, text)
+    except ToolkitError as err:
+        _one_line(err)
+        return
+    assert canonical(parse_text(key, format_value(value))) == canonical(value)
+    assert canonical(from_canonical(key, canonical(value))) == canonical(value)
+
+
+TYPED = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-5, 5),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.tuples(st.floats(-10, 10)),
+    st.lists(st.floats(-10, 10), min_size=0, max_size=4).map(tuple),
+    st.text(max_size=8),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(key=st.sampled_from(valid_keys()), value=TYPED)
+def test_typed_values(key, value):
+    """Any typed value for any key is applied, or refused naming that key."""
+    try:
+        scenario = with_parameters(SCENARIO, {key: value})
+    except ParameterError as err:
+        _one_line(err)
+        assert err.key == key and str(err).startswith(f"{key}=")
+        assert "--" not in err.reason
+        return
     assert math.isfinite(scenario.timing.duration)
 
 
