@@ -21,14 +21,14 @@ from toolkit.cli.parsing import (
     with_condition_options,
 )
 from toolkit.exceptions import ToolkitError
+from toolkit.sim.conditions import Conditions
+from toolkit.sim.disturbances import resolve_disturbance
 from toolkit.study.parameters import (
     ParameterError,
     canonical,
     from_canonical,
     with_parameters,
 )
-from toolkit.sim.conditions import Conditions
-from toolkit.sim.disturbances import resolve_disturbance
 from toolkit.study.scenario import paper_scenario
 
 SCENARIO = paper_scenario()
