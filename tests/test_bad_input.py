@@ -278,3 +278,49 @@ def test_signal_during_simulation(tmp_path, sig, code):
     assert len(lines) == 1 and "Traceback" not in stderr
     assert lines[0].startswith("interrupted")
     assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+SWEEP_SCRIPT = ROOT / "examples" / "sweep.py"
+TUNE_SCRIPT = ROOT / "examples" / "tune_gains.py"
+
+
+@pytest.mark.parametrize(
+    "script, args, line",
+    [
+        (SWEEP_SCRIPT, ["--grid", "smc.nope=1,2"],
+         "error: --grid smc.nope: unknown --set key 'smc.nope' (see --list-keys)"),
+        (SWEEP_SCRIPT, ["--grid", "smc.k2=5;5.0"],
+         "error: --grid smc.k2: repeated value [5.0]"),
+        (SWEEP_SCRIPT, ["--ctrl", "smc", "--grid", "smc.k2=5;-1"],
+         "error: --grid smc.k2=-1.0: SMCGains.k2 must be positive and finite, "
+         "got [-1.0]"),
+        (SWEEP_SCRIPT, ["--set", "circle.radius=x"],
+         "error: --set circle.radius=x: expected a number (finite)"),
+        (SWEEP_SCRIPT, ["--set", "smc.k2=3", "--grid", "smc.k2=5,8"],
+         "error: smc.k2: both fixed and varied (a grid axis)"),
+        (SWEEP_SCRIPT, ["--chunk-size", "0"],
+         "error: --chunk-size must be an integer >= 1, got 0"),
+        (TUNE_SCRIPT, ["--tune", "smc.switching=1:2"],
+         "error: --tune smc.switching: not tunable for smc; tunable: smc.k1, "
+         "smc.k2, smc.lam, smc.phi"),
+        (TUNE_SCRIPT, ["--tune", "smc.k2=2:1"],
+         "error: --tune smc.k2: need LOW < HIGH, got 2:1"),
+        (TUNE_SCRIPT, ["--tune", "smc.k2=1:2", "--set", "smc.lam=-1"],
+         "error: --set smc.lam=-1.0: SMCGains.lam must be positive and finite, "
+         "got [-1.0]"),
+    ],
+)  # fmt: skip
+def test_sweep_and_tune_bad_input(script, args, line, tmp_path):
+    """A bad key or value of sweep/tune: exit 2, one line naming the option."""
+    proc = subprocess.run(
+        [sys.executable, str(script), *args, "--workers", "0", "--out", tmp_path]
+        if script == SWEEP_SCRIPT
+        else [sys.executable, str(script), *args, "--workers", "0"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        stdin=subprocess.DEVNULL,
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.splitlines() == [line]
+    assert not (tmp_path / "chunks").exists()

@@ -18,12 +18,14 @@ from ..control.registry import ALIASES, CONTROLLERS, PAPER_CONTROLLERS
 from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_dir
 from ..robot.source import load_robot
+from ..study.parameters import ParameterError
+from ..study.scenario import Scenario
 from ..sweep.chunks import Chunk, make_chunks
 from ..sweep.execution import dask_client, execute
 from ..sweep.results import ResultStore, columns, parameter_keys
-from ..sweep.spec import FORMAT, SweepSpec, spec_document
+from ..sweep.spec import FORMAT, RunSpec, SweepSpec, spec_document
 from .grammar import parse_axis, parse_sample, spec_from_document
-from .parsing import parse_assignment, valid_keys
+from .parsing import format_value, parse_assignment, valid_keys
 from .scenario_options import (
     ROBOT,
     TIMING,
@@ -261,6 +263,30 @@ def check_folder(out: Path) -> None:
         )
 
 
+def option_of(spec: SweepSpec, key: str) -> str:
+    """The option a key's values came from: ``--grid``, ``--sample`` or ``--set``."""
+    if key in spec.varied_keys:
+        return "--grid"
+    return "--sample" if key in spec.sampled_keys else "--set"
+
+
+def plan(
+    spec: SweepSpec, base: Scenario, runs: list[RunSpec], size: int
+) -> list[Chunk]:
+    """:func:`~toolkit.sweep.make_chunks`, a rejected value shown with its option.
+
+    Raises:
+        InvalidParameter: ``--grid smc.k2=-1.0: SMCGains.k2 must be ...``.
+    """
+    try:
+        return make_chunks(spec, base, runs, size)
+    except ParameterError as err:
+        raise InvalidParameter(
+            f"{option_of(spec, err.key)} {err.key}={format_value(err.value)}: "
+            f"{err.reason}"
+        ) from None
+
+
 def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     """Run the sweep; 0 when every run is recorded, 2 on bad input."""
     parser = build_parser(prog)
@@ -280,7 +306,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
         runs = spec.runs()
         done = {r.run_id for r in runs} & store.done_ids()
         todo = [r for r in runs if r.run_id not in done]
-        chunks = make_chunks(spec, base, todo, args.chunk_size)
+        chunks = plan(spec, base, todo, args.chunk_size)
     except ToolkitError as err:
         return fail(err)
     drawn = (

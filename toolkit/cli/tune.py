@@ -17,11 +17,12 @@ from typing import Any
 
 from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_file, write_text
+from ..study.parameters import ParameterError
 from ..sweep.execution import dask_client
 from ..sweep.results import EE_RMSE
 from ..sweep.tuning import PENALTY, Evaluator, TuningSpec, tune
 from .grammar import parse_bound, parse_sample, sample_text
-from .parsing import format_assignment, parse_assignment
+from .parsing import format_assignment, format_value, parse_assignment
 from .scenario_options import add_options, sweep_spec, timing_values
 from .terminal import add_execution_options, fail, fix_negative_values, run_program
 
@@ -193,6 +194,18 @@ def _client(args: argparse.Namespace) -> Iterator[Any]:
         yield client
 
 
+def with_option(spec: TuningSpec, err: ParameterError) -> InvalidParameter:
+    """A rejected value's error with the option it came from."""
+    if err.key in {b.key for b in spec.bounds}:
+        option = "--tune"
+    elif err.key in spec.sweep.sampled_keys:
+        option = "--sample"
+    else:
+        option = "--set"
+    value = format_value(err.value)
+    return InvalidParameter(f"{option} {err.key}={value}: {err.reason}")
+
+
 def _check_settings(args: argparse.Namespace) -> None:
     """The tuning's own numbers, checked with their options."""
     for option, value in (("--popsize", args.popsize), ("--maxiter", args.maxiter)):
@@ -293,6 +306,8 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
             if sweep.monte_carlo:
                 before_all, after_all = evaluator.rows_of([(), tuned])
                 robust_costs = (evaluator.cost(before_all), evaluator.cost(after_all))
+    except ParameterError as err:
+        return fail(with_option(spec, err))
     except ToolkitError as err:
         return fail(err)
     elapsed = time.perf_counter() - start

@@ -237,6 +237,15 @@ _CHECKS = {
 }
 
 
+#: Kind of a scenario part's field, by its scalar annotation.
+_ANNOTATION_KINDS = {
+    "float": "number",
+    "int": "integer",
+    "bool": "boolean",
+    "str": "string",
+}
+
+
 def _field_kind(annotation: object) -> str:
     """The kind of a scenario part's field, from its (string) annotation."""
     text = str(annotation)
@@ -244,11 +253,8 @@ def _field_kind(annotation: object) -> str:
         return "disturbance"
     if text.startswith(("tuple", "np.ndarray")):
         return "vector"
-    for name in ("bool", "int", "float", "str"):
-        if text == name:
-            return {"float": "number", "int": "integer", "bool": "boolean"}.get(
-                name, "string"
-            )
+    if text in _ANNOTATION_KINDS:
+        return _ANNOTATION_KINDS[text]
     raise AssertionError(f"no kind for a field of type {text}")  # programming error
 
 
