@@ -125,13 +125,17 @@ def parse_text(key: str, text: str, option: str = "--set") -> Any:
         raise unknown_key(key, option)
     shown = _shown(text.strip())
     try:
-        return found.check(parse_value(text, found.kind))
+        value = parse_value(text, found.kind)
+    except InvalidParameter as err:  # a malformed disturbance says why
+        raise InvalidParameter(f"{option} {key}={shown}: {err}") from None
     except ValueError:
         raise InvalidParameter(
             f"{option} {key}={shown}: expected {_EXPECTED[found.kind]} (finite)"
         ) from None
-    except InvalidParameter as err:
-        raise InvalidParameter(f"{option} {key}={shown}: {err}") from None
+    try:
+        return found.check(value)
+    except ParameterError as err:
+        raise InvalidParameter(f"{option} {key}={shown}: {err.reason}") from None
 
 
 def parse_assignment(assignment: str, option: str = "--set") -> tuple[str, Any]:
