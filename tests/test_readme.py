@@ -21,6 +21,7 @@ RUN_BY_CI = {
     "pytest",
     "ruff check .",
     "mypy toolkit",
+    "lint-imports",
 }
 
 #: command -> text its output must contain.
