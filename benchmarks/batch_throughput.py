@@ -91,17 +91,20 @@ def main() -> None:
         for name in args.ctrl:
             cls = CONTROLLERS[name]
             serial_controller = cls(model, scenario.gains_for(name))
-            serial = best_of(
-                args.repeats,
-                partial(
-                    simulate,
-                    model,
-                    serial_controller,
-                    reference,
-                    experiment.q0,
-                    experiment.v0,
-                ),
-            ) / steps
+            serial = (
+                best_of(
+                    args.repeats,
+                    partial(
+                        simulate,
+                        model,
+                        serial_controller,
+                        reference,
+                        experiment.q0,
+                        experiment.v0,
+                    ),
+                )
+                / steps
+            )
             for size in args.sizes:
                 rng = np.random.default_rng(size)
                 base_gains = scenario.gains_for(name)
@@ -115,10 +118,15 @@ def main() -> None:
                     for _ in range(size)
                 ]
                 per_step = size * steps
-                batch = best_of(
-                    args.repeats,
-                    partial(simulate_batch, cls, model, runs, frame_positions=False),
-                ) / per_step
+                batch = (
+                    best_of(
+                        args.repeats,
+                        partial(
+                            simulate_batch, cls, model, runs, frame_positions=False
+                        ),
+                    )
+                    / per_step
+                )
                 with_fk = best_of(1, partial(simulate_batch, cls, model, runs))
                 with_fk /= per_step
                 bare = floor(model, reference, size, args.repeats) / size

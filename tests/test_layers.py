@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-
 from pathlib import Path
 
 import grimp
@@ -23,9 +22,7 @@ def contract_layers() -> list[list[str]]:
     """The layers of the import-linter contract, top first, as module lists."""
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())
     (contract,) = [
-        c
-        for c in config["tool"]["importlinter"]["contracts"]
-        if c["type"] == "layers"
+        c for c in config["tool"]["importlinter"]["contracts"] if c["type"] == "layers"
     ]
     return [[m.strip() for m in layer.split("|")] for layer in contract["layers"]]
 
