@@ -107,3 +107,7 @@ class BoundViolation(SimulationDiverged):
     def __reduce__(self):
         """Pickle with the constructor's arguments (results cross processes)."""
         return (type(self), (self.time, self.joint, self.value, self.bound))
+
+
+class ViewerError(ToolkitError):
+    """The viewer cannot be shown: bad host, missing meshes, server failure."""

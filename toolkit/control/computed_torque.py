@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy.typing as npt
 
 from .controller import Acceleration, Controller
+from .description import ControllerInfo
 from .gains import Gains, positive
 
 
@@ -35,6 +36,18 @@ class ComputedTorque(Controller[ComputedTorqueGains]):
 
     name = "ct"
     gains_type = ComputedTorqueGains
+    info = ControllerInfo(
+        label="CT",
+        color="#7f7f7f",  # matplotlib's tab:gray
+        surface="s = ė + (kp/kd)e, reported only",
+        surface_unit="rad/s",
+    )
+
+    @classmethod
+    def sliding_curve(cls, gains, joint, nv, e):
+        """ė = -(kp/kd)e, where the reported s vanishes."""
+        ratio = gains.per_joint("kp", nv) / gains.per_joint("kd", nv)
+        return -ratio[joint] * e
 
     def _bind(self, nv: int) -> None:
         self._kp = self._joint("kp")

@@ -15,6 +15,27 @@ Contract of :meth:`Controller.compute`:
   keeps no state between calls: the same inputs give the same torque.
 - It raises :class:`~toolkit.exceptions.BoundViolation` when the law is
   undefined at the given error (PPSMC's error outside ±δψ(t)).
+
+A law also describes itself, at class level, so that figures, the viewer and
+the experiment never switch on its name (every one has a default, so a new
+law works with none of them):
+
+- :attr:`Controller.name` and :attr:`Controller.info`, a
+  :class:`~toolkit.control.description.ControllerInfo`: display name,
+  colour (one ``#rrggbb`` for matplotlib and the viewer), the sliding
+  variable's formula and unit, whether it has prescribed bounds, whether
+  overlays draw it last. :meth:`Controller.description` fills in the
+  defaults (upper-case name, a spare colour).
+- :meth:`Controller.sliding_curve`: ė on s = 0 as a function of e, for the
+  phase portrait (default None: not drawn).
+- :meth:`Controller.boundary_layer`: the switching law and φ when it is
+  ``sat``/``tanh`` (default: read from the gains' ``switching``/``phi``).
+- :meth:`Controller.bound_fraction`: δ of prescribed bounds δψ(t) (default
+  None); the bounds themselves are ``ControlOutput.bound``.
+- :meth:`Controller.layer_condition`: the linearised loop inside the layer
+  (:class:`~toolkit.control.sampled_layer.LayerCondition`, derived per law;
+  default None, no check) and :meth:`Controller.sampled_layer_warning`, the
+  check of that loop under zero-order hold at the control period.
 """
 
 from __future__ import annotations
@@ -28,7 +49,9 @@ import numpy.typing as npt
 
 from ..exceptions import BoundViolation, InvalidGains, InvalidParameter
 from ..robot.model import PinocchioModel, RobotModel
+from .description import ControllerInfo, resolved
 from .gains import Gains
+from .sampled_layer import LayerCondition, round_up
 from .sliding_surfaces import SwitchingFunction, sign, switching_function
 
 
@@ -54,6 +77,15 @@ class ControlOutput(NamedTuple):
     """Error bound δψ(t) per joint for prescribed performance, else None."""
 
 
+class BoundaryLayer(NamedTuple):
+    """A continuous switching law and its layer."""
+
+    switching: str
+    """``sat`` or ``tanh``."""
+    phi: np.ndarray
+    """Layer width φ in units of s, shape (1,) or (nv,) as the gains give it."""
+
+
 G = TypeVar("G", bound=Gains)
 
 
@@ -76,6 +108,79 @@ class Controller(abc.ABC, Generic[G]):
     name: ClassVar[str] = "controller"
     #: The gains class this controller takes.
     gains_type: ClassVar[type[Gains]] = Gains
+    #: How the law presents itself; see :meth:`description` for the defaults.
+    info: ClassVar[ControllerInfo] = ControllerInfo()
+
+    @classmethod
+    def description(cls) -> ControllerInfo:
+        """:attr:`info` with its defaults filled in from :attr:`name`."""
+        return resolved(cls.info, cls.name)
+
+    @classmethod
+    def sliding_curve(
+        cls, gains: Gains, joint: int, nv: int, e: np.ndarray
+    ) -> np.ndarray | None:
+        """ė [rad/s] on the surface s = 0 at errors ``e`` [rad] of one joint.
+
+        For the phase portrait; None (the default) when the law has no fixed
+        curve in the (e, ė) plane.
+
+        Args:
+            gains: The law's gains.
+            joint: Joint index.
+            nv: Number of joints the gains are bound to.
+            e: Position errors, shape (K,).
+        """
+        return None
+
+    @classmethod
+    def boundary_layer(cls, gains: Gains) -> BoundaryLayer | None:
+        """The gains' ``sat``/``tanh`` law and φ; None for ``sign`` or none."""
+        kind = getattr(gains, "switching", None)
+        if kind is None or kind == "sign":
+            return None
+        phi = gains.phi  # type: ignore[attr-defined]
+        return BoundaryLayer(kind, np.atleast_1d(np.asarray(phi, dtype=float)))
+
+    @classmethod
+    def bound_fraction(cls, gains: Gains, nv: int) -> np.ndarray | None:
+        """δ per joint, shape (nv,), of prescribed bounds δψ(t); else None."""
+        return None
+
+    @classmethod
+    def layer_condition(cls, gains: Gains) -> LayerCondition | None:
+        """The law's loop inside its boundary layer, linearised at e = 0.
+
+        None (the default) when not derived: no sampled-layer check.
+        """
+        return None
+
+    @classmethod
+    def sampled_layer_warning(cls, gains: Gains, dt: float) -> str | None:
+        """Why the boundary layer chatters at period ``dt`` [s], or None.
+
+        The layer's zero-order-hold loop is stable iff Ts (λ + k + g/φ) < 2
+        on every joint (:mod:`toolkit.control.sampled_layer`); the message
+        names the φ that is needed.
+        """
+        layer = cls.boundary_layer(gains)
+        condition = cls.layer_condition(gains)
+        if layer is None or condition is None:
+            return None
+        need = condition.min_width(dt)
+        if np.all(layer.phi > need):
+            return None
+        loop_gain = float(np.max(condition.loop_gain(dt, layer.phi)))
+        fix = (
+            "no phi is enough at this period; shorten Ts"
+            if not np.all(np.isfinite(need))
+            else f"use phi > {round_up(float(np.max(need)))}"
+        )
+        return (
+            f"the {layer.switching} boundary layer's sampled loop gain "
+            f"Ts (λ + k + g/φ) is {loop_gain:.3f} >= 2 at Ts = {dt:g} s, so s "
+            f"will chatter like sign(s); {fix} (docs/robustness.md)"
+        )
 
     def __init__(
         self,

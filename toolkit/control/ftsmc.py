@@ -23,6 +23,7 @@ import numpy.typing as npt
 
 from ..exceptions import InvalidGains
 from .controller import Acceleration, Controller
+from .description import ControllerInfo
 from .gains import (
     Gains,
     layer_width,
@@ -31,6 +32,7 @@ from .gains import (
     positive_number,
     switching_law,
 )
+from .sampled_layer import LayerCondition
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,6 +85,38 @@ class FTSMC(Controller[FTSMCGains]):
 
     name = "ftsmc"
     gains_type = FTSMCGains
+    info = ControllerInfo(
+        label="FTSMC",
+        color="#2ca02c",  # matplotlib's tab:green
+        surface="s = ė + αe + β sig(e)^(a/b)",
+        surface_unit="rad/s",
+    )
+
+    @classmethod
+    def sliding_curve(cls, gains, joint, nv, e):
+        """ė = -αe - β sig(e)^(a/b)."""
+        alpha = gains.per_joint("alpha", nv)[joint]
+        beta = gains.per_joint("beta", nv)[joint]
+        p = gains.exponent
+        return -alpha * e - beta * np.sign(e) * np.abs(e) ** p
+
+    @classmethod
+    def layer_condition(cls, gains):
+        r"""λ = α + βp ε^(p-1) (the capped slope), k = k₃, g = k₄.
+
+        Derived: with σ(e) = αe + β sig(e)^p and s = ė + σ(e) the law gives
+        ë = -σ'(e) ė - (k₃ + k₄/φ) s, the SMC loop with λ = σ'(e). The slope
+        is largest, and the condition Ts (σ' + k₃ + k₄/φ) < 2 strictest, at
+        the guard's cap σ' = α + βp ε^(p-1) (121 1/s for Table 2 and ε =
+        1e-6: φ > 0.00267 at Ts = 1 ms); it is a frozen-slope (local)
+        condition, exact only while |e| < ε.
+        """
+        p = gains.exponent
+        alpha, beta, k3, k4 = (
+            np.asarray(getattr(gains, n), dtype=float)
+            for n in ("alpha", "beta", "k3", "k4")
+        )
+        return LayerCondition(alpha + beta * p * gains.guard ** (p - 1.0), k3, k4)
 
     def _bind(self, nv: int) -> None:
         g = self.gains

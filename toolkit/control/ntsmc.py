@@ -25,10 +25,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import InvalidGains
 from .controller import Acceleration, Controller
+from .description import ControllerInfo
 from .gains import Gains, layer_width, odd_integer, positive, switching_law
 from .sliding_surfaces import odd_power
 
@@ -73,6 +75,22 @@ class NTSMC(Controller[NTSMCGains]):
 
     name = "ntsmc"
     gains_type = NTSMCGains
+    info = ControllerInfo(
+        label="NTSMC",
+        color="#9467bd",  # matplotlib's tab:purple
+        surface="s = e + sig(ė)^γ / β",
+        surface_unit="rad",
+    )
+
+    @classmethod
+    def sliding_curve(cls, gains, joint, nv, e):
+        """ė = -sig(βe)^(1/γ).
+
+        No sampled-layer condition is derived: s is not linear in ė at
+        ė = 0 (γ > 1), so the layer's loop has no linearisation there.
+        """
+        beta = gains.per_joint("beta", nv)[joint]
+        return -np.sign(e) * np.abs(beta * e) ** (1.0 / gains.exponent)
 
     def _bind(self, nv: int) -> None:
         g = self.gains

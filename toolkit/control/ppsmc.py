@@ -24,8 +24,10 @@ import numpy.typing as npt
 
 from ..exceptions import BoundViolation, InitialConditionError, InvalidGains
 from .controller import Acceleration, Controller
+from .description import ControllerInfo
 from .gains import Gains, fraction, layer_width, positive, switching_law
 from .prescribed_performance import EnvelopeTerms, envelope_terms
+from .sampled_layer import LayerCondition
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,6 +85,33 @@ class PPSMC(Controller[PPSMCGains]):
 
     name = "ppsmc"
     gains_type = PPSMCGains
+    info = ControllerInfo(
+        label="PPSMC",
+        color="#d62728",  # matplotlib's tab:red
+        surface="s = ż + cz of the transformed error",
+        surface_unit="1/s",
+        prescribed=True,
+        drawn_last=True,
+    )
+
+    @classmethod
+    def bound_fraction(cls, gains, nv):
+        """δ per joint: the error stays inside ±δψ(t)."""
+        return gains.per_joint("delta", nv)
+
+    @classmethod
+    def layer_condition(cls, gains):
+        r"""λ = c, k = k₅, g = k₆, once the envelope has closed (ψ = ψ∞).
+
+        Derived: at e = 0 the transformed error is z = r e with r = 1/(δψ),
+        so s = r(ė + ce), and with ψ̇ = ψ̈ = 0 the law is ë = -cė - (k₅ +
+        k₆/φ)(ė + ce) (r cancels). Sampled with zero-order hold this needs
+        Ts (c + k₅ + k₆/φ) < 2: φ > 0.0106 for Table 2 at Ts = 1 ms.
+        (The sliding curve is not drawn: s = 0 moves with ψ(t).)
+        """
+        return LayerCondition(
+            *(np.asarray(getattr(gains, n), dtype=float) for n in ("c", "k5", "k6"))
+        )
 
     def _bind(self, nv: int) -> None:
         self._psi0 = self._joint("psi0")

@@ -26,11 +26,20 @@ additive d on an exact model; under model mismatch the error enters
 multiplied by q̈*, as (M_p⁻¹M̂ − I) q̈*, and that η = 20 covers the study's
 mismatch is shown by simulation only.
 
-Sampling bounds φ from below: inside the layer the loop gain of s is about
-Ts (1 + c Ts/2)(k₅ + (k₆ + r η)/φ), which must stay below 2 (φ > 6.61 at ψ∞
-with Table 2's values, η = 20, Ts = 1 ms; a run chatters like sign up to
-φ = 6.58). :func:`layer_loop_gain` computes it; the experiment warns with
-:class:`DiscreteTimeWarning` when it is 2 or more.
+Sampling bounds φ from below. Inside the layer, once the envelope has
+closed (ψ = ψ∞, r = r∞ = 1/(δψ∞)) and linearised at e = 0, s = r(ė + ce)
+and the law gives ë = -cė - (k₅ + (k₆ + r∞η)/φ)(ė + ce). Held over each
+period Ts (zero-order hold) this loop of (e, ė) is stable iff (Jury's
+conditions, :mod:`toolkit.control.sampled_layer`)
+
+.. math:: T_s\left(c + k_5 + \frac{k_6 + \eta r_\infty}{\phi}\right) < 2,
+
+φ > 6.624 with Table 2's values, η = 20, Ts = 1 ms (the first-order estimate
+Ts(1 + cTs/2)(k₅ + (k₆ + ηr∞)/φ) < 2 used before gave 6.608). Below, a pole
+leaves the unit circle at -1 and s chatters like sign(s). r∞ is the largest
+r the envelope reaches, so ψ = ψ∞ is the worst case. :func:`layer_loop_gain`
+computes the left-hand side; the experiment warns with
+:class:`DiscreteTimeWarning` (naming the φ needed) when it is 2 or more.
 """
 
 from __future__ import annotations
@@ -41,8 +50,17 @@ import numpy as np
 import numpy.typing as npt
 
 from .controller import Acceleration
+from .description import ControllerInfo
 from .gains import layer_width, positive, switching_law
 from .ppsmc import PPSMC, PPSMCGains
+from .sampled_layer import DiscreteTimeWarning, LayerCondition
+
+__all__ = [
+    "DiscreteTimeWarning",
+    "RobustPPSMC",
+    "RobustPPSMCGains",
+    "layer_loop_gain",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,8 +71,8 @@ class RobustPPSMCGains(PPSMCGains):
         eta: [rad/s^2], above the largest |M⁻¹ d| expected. Default 20: the
             paper disturbance on the paper arm has sup|M⁻¹d| = 3.6 and 4.9
             rad/s² on the two joints. The default switching is sat(s/φ),
-            φ = 10: its sampled loop gain at Ts = 1 ms is 1.33 (below 2, see
-            :func:`layer_loop_gain`); below φ ≈ 6.6 the sampled layer
+            φ = 10: its sampled loop gain at Ts = 1 ms is 1.36 (below 2, see
+            :func:`layer_loop_gain`); below φ = 6.624 the sampled layer
             chatters like sign(s).
     """
 
@@ -68,6 +86,22 @@ class RobustPPSMC(PPSMC):
 
     name = "rppsmc"
     gains_type = RobustPPSMCGains
+    info = ControllerInfo(
+        label="RPPSMC",
+        color="#ff7f0e",  # matplotlib's tab:orange
+        surface="s = ż + cz of the transformed error",
+        surface_unit="1/s",
+        prescribed=True,
+    )
+
+    @classmethod
+    def layer_condition(cls, gains):
+        """λ = c, k = k₅, g = k₆ + η r∞ with r∞ = 1/(δψ∞) (module docstring)."""
+        c, k5, k6, eta, delta, psi_inf = (
+            np.asarray(getattr(gains, n), dtype=float)
+            for n in ("c", "k5", "k6", "eta", "delta", "psi_inf")
+        )
+        return LayerCondition(c, k5, k6 + eta / (delta * psi_inf))
 
     def _bind(self, nv: int) -> None:
         super()._bind(nv)
@@ -79,29 +113,19 @@ class RobustPPSMC(PPSMC):
         return Acceleration(a - self._eta * self.switching(s), s, bound)
 
 
-class DiscreteTimeWarning(UserWarning):
-    """A gain the loop sampled at Ts cannot follow: s will chatter."""
-
-
 def layer_loop_gain(gains: RobustPPSMCGains, dt: float) -> float:
     """Loop gain of s inside the boundary layer once the envelope has closed.
 
-    Ts (1 + c Ts/2)(k₅ + (k₆ + η r∞)/φ) with r∞ = 1/(δψ∞), the largest over
-    the joints: the sampled layer is stable only below 2 (docs/robustness.md).
+    Ts (c + k₅ + (k₆ + η r∞)/φ) with r∞ = 1/(δψ∞), the largest over the
+    joints: the sampled layer is stable only below 2 (module docstring).
     Infinite for ``switching="sign"`` (no layer).
 
     Args:
         gains: The gains.
         dt: Control period Ts in [s].
     """
-    if gains.switching == "sign":
+    layer = RobustPPSMC.boundary_layer(gains)
+    if layer is None:
         return float("inf")
-    g = {
-        name: np.asarray(getattr(gains, name), dtype=float)
-        for name in ("delta", "psi_inf", "eta", "phi", "c", "k5", "k6")
-    }
-    r_inf = 1.0 / (g["delta"] * g["psi_inf"])
-    gain = (
-        dt * (1 + g["c"] * dt / 2) * (g["k5"] + (g["k6"] + g["eta"] * r_inf) / g["phi"])
-    )
-    return float(np.max(gain))
+    condition = RobustPPSMC.layer_condition(gains)
+    return float(np.max(condition.loop_gain(dt, layer.phi)))

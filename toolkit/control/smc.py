@@ -14,10 +14,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import numpy.typing as npt
 
 from .controller import Acceleration, Controller
+from .description import ControllerInfo
 from .gains import Gains, layer_width, positive, switching_law
+from .sampled_layer import LayerCondition
 from .sliding_surfaces import linear_surface
 
 
@@ -47,6 +50,26 @@ class SMC(Controller[SMCGains]):
 
     name = "smc"
     gains_type = SMCGains
+    info = ControllerInfo(
+        label="SMC", color="#1f77b4", surface="s = ė + λe", surface_unit="rad/s"
+    )  # matplotlib's tab:blue
+
+    @classmethod
+    def sliding_curve(cls, gains, joint, nv, e):
+        """ė = -λe."""
+        return -gains.per_joint("lam", nv)[joint] * e
+
+    @classmethod
+    def layer_condition(cls, gains):
+        r"""Inside the layer ṡ = -(k₁ + k₂/φ)s: λ = λ, k = k₁, g = k₂.
+
+        Derived: ë = -λė - (k₁ + k₂/φ)(ė + λe) (exact, the law is linear in
+        the layer), so the zero-order-hold loop needs Ts (λ + k₁ + k₂/φ) < 2,
+        φ > 0.00252 for Table 2's gains at Ts = 1 ms.
+        """
+        return LayerCondition(
+            *(np.asarray(getattr(gains, n), dtype=float) for n in ("lam", "k1", "k2"))
+        )
 
     def _bind(self, nv: int) -> None:
         self._lam = self._joint("lam")

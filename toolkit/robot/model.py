@@ -359,6 +359,27 @@ class PinocchioModel:
                 "folder that package:// paths start from as a package dir)"
             ) from err
 
+    def visual_placements(
+        self, visual: pin.GeometryModel, qs: npt.ArrayLike
+    ) -> list[list[np.ndarray]]:
+        """Transform (4, 4) of every object of ``visual`` at each configuration.
+
+        Args:
+            visual: Geometry of this model (from :meth:`visual_model`).
+            qs: Configurations, shape (K, nq).
+
+        Returns:
+            Per configuration, one (4, 4) world transform per geometry object
+            (``oMg``; the meshes carry their own scale).
+        """
+        data, visual_data = self.model.createData(), visual.createData()
+        placements = []
+        for q in np.atleast_2d(np.asarray(qs, dtype=float)):
+            pin.forwardKinematics(self.model, data, q)
+            pin.updateGeometryPlacements(self.model, data, visual, visual_data)
+            placements.append([m.homogeneous.copy() for m in visual_data.oMg])
+        return placements
+
     @property
     def bounded_coordinates(self) -> np.ndarray:
         """Mask (nq,) of the configuration entries with finite URDF limits.

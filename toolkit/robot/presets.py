@@ -2,7 +2,7 @@
 
 A preset never changes code paths; it only fills in what a user would
 otherwise pass (``--ee-frame``, ``--lock``, a posture). Per-robot gain
-defaults live with the scenarios (:data:`toolkit.study.scenario.GAIN_PRESETS`).
+defaults are control data (:data:`toolkit.control.presets.GAIN_PRESETS`).
 """
 
 from __future__ import annotations

@@ -15,11 +15,7 @@ import numpy as np
 
 from ..control.controller import Controller
 from ..control.registry import controller_class
-from ..control.robust_ppsmc import (
-    DiscreteTimeWarning,
-    RobustPPSMCGains,
-    layer_loop_gain,
-)
+from ..control.sampled_layer import DiscreteTimeWarning
 from ..exceptions import InvalidParameter, UnreachableTarget
 from ..robot.model import PinocchioModel, RobotModel
 from ..robot.source import PLANAR_2DOF, load_robot
@@ -203,21 +199,15 @@ def make_controller(experiment: Experiment, name: str) -> Controller:
         InitialConditionError: the law is undefined at the initial state.
 
     Warns:
-        DiscreteTimeWarning: RobustPPSMC's boundary layer too thin for Ts.
+        DiscreteTimeWarning: a boundary layer too thin for Ts (the law's
+            :meth:`~toolkit.control.Controller.sampled_layer_warning`).
     """
     gains = experiment.scenario.gains_for(name)
-    controller = controller_class(name)(experiment.model, gains)
-    dt = experiment.scenario.timing.dt
-    if isinstance(gains, RobustPPSMCGains) and gains.switching != "sign":
-        loop_gain = layer_loop_gain(gains, dt)
-        if loop_gain >= 2.0:
-            warnings.warn(
-                f"{name}: the boundary layer's sampled loop gain is {loop_gain:.2f} "
-                f">= 2 at Ts = {dt:g} s, so s will chatter like sign(s); use a "
-                "larger phi (docs/robustness.md)",
-                DiscreteTimeWarning,
-                stacklevel=2,
-            )
+    cls = controller_class(name)
+    controller = cls(experiment.model, gains)
+    chatter = cls.sampled_layer_warning(gains, experiment.scenario.timing.dt)
+    if chatter is not None:
+        warnings.warn(f"{name}: {chatter}", DiscreteTimeWarning, stacklevel=2)
     reference = experiment.reference
     controller.check_initial_state(
         controller.error(experiment.q0, reference.q[0]),

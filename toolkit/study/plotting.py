@@ -11,25 +11,21 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
 from ..control.gains import Gains
+from ..control.registry import colors, controller_class, describe
 from ..exceptions import BoundViolation
 from ..outputs import atomic_open
 from .experiment import Run
 from .metrics import SETTLING_TOLERANCE
 from .scenario import Scenario
 
-COLORS = {
-    "smc": "tab:blue",
-    "ftsmc": "tab:green",
-    "ppsmc": "tab:red",
-    "ntsmc": "tab:purple",
-    "nftsmc": "tab:purple",
-    "rppsmc": "tab:orange",
-    "ct": "tab:gray",
-}
+#: Colour of each built-in law (and alias), from its description: a
+#: snapshot for users of the table; the figures call :func:`color_of`.
+COLORS: Mapping[str, str] = MappingProxyType(colors())
 
 #: Gid of the artists that mark where a run stopped (for tests and tools).
 DIVERGENCE_GID = "divergence"
@@ -60,10 +56,15 @@ def save_figure(fig, path: Path) -> Path:
     return path
 
 
+def color_of(name: str) -> str:
+    """The colour of the law a run's name or label starts with (its description)."""
+    return describe(name).color
+
+
 def display_name(label: str) -> str:
-    """Controller names upper-case, as in the tables: "smc sat" -> "SMC sat"."""
-    head, _, tail = label.partition(" ")
-    return head.upper() + (" " + tail if tail else "")
+    """A law's display name, then the rest: "smc sat" -> "SMC sat"."""
+    _, _, tail = label.partition(" ")
+    return describe(label).label + (" " + tail if tail else "")
 
 
 def stop_note(run: Run) -> str | None:
@@ -153,7 +154,7 @@ def path_figure(runs: Mapping[str, Run], scenario: Scenario):
     for name, r in runs.items():
         if r.result.ee_position is None:
             continue
-        c = COLORS.get(name)
+        c = color_of(name)
         p = in_plane(r.result.ee_position, scenario)
         off = (r.result.ee_position - circle.center) @ circle.normal
         off_plane = max(off_plane, float(np.abs(off).max()))
@@ -189,7 +190,7 @@ def cartesian_figure(runs: Mapping[str, Run], scenario: Scenario):
             if res.ee_position is None or res.ee_desired is None:
                 continue
             p, d = res.ee_position @ proj.T, res.ee_desired @ proj.T
-            c = COLORS.get(name)
+            c = color_of(name)
             axes[i, 0].plot(res.t, p[:, i], color=c, lw=1, label=run_label(name, r))
             axes[i, 1].plot(res.t, p[:, i] - d[:, i], color=c, lw=1)
             mark_stop(axes[i, 0], r, c, p[-1, i])
@@ -219,7 +220,7 @@ def cartesian_log_figure(runs: Mapping[str, Run], scenario: Scenario):
         res = r.result
         if res.ee_position is None or res.ee_desired is None:
             continue
-        c = COLORS.get(name)
+        c = color_of(name)
         err = res.ee_position - res.ee_desired
         on_axes = err @ proj.T
         for i in range(len(labels)):
@@ -249,7 +250,7 @@ def joint_figure(runs: Mapping[str, Run], scenario: Scenario):
     for j in range(nv):
         axes[j, 0].plot(first.t, first.q_d[:, j], "k--", lw=1, label="desired")
         for name, r in runs.items():
-            res, c = r.result, COLORS.get(name)
+            res, c = r.result, color_of(name)
             e = r.error[:, j]
             axes[j, 0].plot(res.t, res.q[:, j], color=c, lw=1, label=run_label(name, r))
             mark_stop(axes[j, 0], r, c, res.q[-1, j])
@@ -315,7 +316,7 @@ def torque_figure(runs: Mapping[str, Run], scenario: Scenario):
     axes = fig.subplots(nv, len(names), squeeze=False, sharex=True)
     for col, name in enumerate(names):
         r = runs[name]
-        res, c = r.result, COLORS.get(name)
+        res, c = r.result, color_of(name)
         axes[0, col].set_title(run_label(name, r), fontsize=9)
         for j in range(nv):
             ax, tau = axes[j, col], res.tau[:, j]
@@ -342,11 +343,10 @@ def torque_figure(runs: Mapping[str, Run], scenario: Scenario):
     return fig
 
 
-def _switching_width(gains: Gains) -> float | None:
-    """The boundary-layer width φ of a sat/tanh law (first joint), or None."""
-    if getattr(gains, "switching", "sign") == "sign":
-        return None
-    return float(np.atleast_1d(gains.phi)[0])  # type: ignore[attr-defined]
+def _switching_width(name: str, gains: Gains) -> float | None:
+    """The boundary-layer width φ of law ``name``'s sat/tanh (first joint), or None."""
+    layer = controller_class(name).boundary_layer(gains)
+    return None if layer is None else float(layer.phi[0])
 
 
 def sliding_figure(runs: Mapping[str, Run], scenario: Scenario):
@@ -357,10 +357,10 @@ def sliding_figure(runs: Mapping[str, Run], scenario: Scenario):
     axes = fig.subplots(nv, len(names), squeeze=False, sharex=True)
     for col, name in enumerate(names):
         r = runs[name]
-        res, c = r.result, COLORS.get(name)
-        phi = _switching_width(scenario.gains_for(name))
+        res, c = r.result, color_of(name)
+        phi = _switching_width(name, scenario.gains_for(name))
         axes[0, col].set_title(
-            f"{run_label(name, r)}\n[{SLIDING_UNITS.get(name, '')}]", fontsize=9
+            f"{run_label(name, r)}\n[{describe(name).surface_text}]", fontsize=9
         )
         for j in range(nv):
             ax = axes[j, col]
@@ -378,18 +378,6 @@ def sliding_figure(runs: Mapping[str, Run], scenario: Scenario):
     return fig
 
 
-#: What a controller's sliding variable measures.
-SLIDING_UNITS = {
-    "smc": "s = ė + λe, rad/s",
-    "ftsmc": "s = ė + αe + β sig(e)^(a/b), rad/s",
-    "ntsmc": "s = e + sig(ė)^γ / β, rad",
-    "nftsmc": "s = e + sig(ė)^γ / β, rad",
-    "ppsmc": "s = ż + cz of the transformed error, 1/s",
-    "rppsmc": "s = ż + cz of the transformed error, 1/s",
-    "ct": "s = ė + (kp/kd)e, reported only, rad/s",
-}
-
-
 def _prescribed(runs: Mapping[str, Run]) -> dict[str, Run]:
     return {n: r for n, r in runs.items() if r.result.bound is not None}
 
@@ -401,9 +389,9 @@ def normalised_error_figure(runs: Mapping[str, Run], scenario: Scenario):
     fig = _figure((11, 2.0 * nv + 1.0))
     axes = fig.subplots(nv, 2, squeeze=False, sharex=True)
     for name, r in prescribed.items():
-        res, c = r.result, COLORS.get(name)
-        delta = scenario.gains_for(name).per_joint("delta", nv)
-        assert res.bound is not None  # filtered above
+        res, c = r.result, color_of(name)
+        delta = controller_class(name).bound_fraction(scenario.gains_for(name), nv)
+        assert res.bound is not None and delta is not None  # filtered above
         nu = delta * r.error / res.bound  # ψ = bound / δ
         for j in range(nv):
             label = run_label(name, r) if j == 0 else None
@@ -431,27 +419,11 @@ def normalised_error_figure(runs: Mapping[str, Run], scenario: Scenario):
 
 
 def sliding_curve(name: str, gains: Gains, joint: int, nv: int, e: np.ndarray):
-    """ė on the surface s = 0 as a function of e, or None if time-varying.
+    """ė on the surface s = 0 as a function of e, or None (the law's own curve).
 
-    SMC: ė = -λe; FTSMC: ė = -αe - β sig(e)^(a/b); NTSMC: ė = -sig(βe)^(q/p);
-    computed torque (which reports s = ė + (kp/kd)e): ė = -(kp/kd)e.
-    PPSMC's surface lives in the transformed error and moves with ψ(t).
+    See :meth:`~toolkit.control.Controller.sliding_curve`.
     """
-    if name == "smc":
-        return -gains.per_joint("lam", nv)[joint] * e
-    if name == "ct":
-        ratio = gains.per_joint("kp", nv) / gains.per_joint("kd", nv)
-        return -ratio[joint] * e
-    if name == "ftsmc":
-        alpha = gains.per_joint("alpha", nv)[joint]
-        beta = gains.per_joint("beta", nv)[joint]
-        p = gains.a / gains.b  # type: ignore[attr-defined]
-        return -alpha * e - beta * np.sign(e) * np.abs(e) ** p
-    if name in ("ntsmc", "nftsmc"):
-        beta = gains.per_joint("beta", nv)[joint]
-        gamma = gains.p / gains.q  # type: ignore[attr-defined]
-        return -np.sign(e) * np.abs(beta * e) ** (1.0 / gamma)
-    return None
+    return controller_class(name).sliding_curve(gains, joint, nv, e)
 
 
 def phase_figure(runs: Mapping[str, Run], scenario: Scenario):
@@ -462,13 +434,13 @@ def phase_figure(runs: Mapping[str, Run], scenario: Scenario):
     axes = fig.subplots(nv, len(names), squeeze=False)
     for col, name in enumerate(names):
         r = runs[name]
-        res, c = r.result, COLORS.get(name)
+        res, c = r.result, color_of(name)
         gains = scenario.gains_for(name)
         title = run_label(name, r)
         if sliding_curve(name, gains, 0, nv, np.zeros(1)) is None:
             title += (
                 "\ns = 0 moves with ψ(t): not drawn"
-                if res.bound is not None
+                if describe(name).prescribed
                 else "\nno sliding surface"
             )
         axes[0, col].set_title(title, fontsize=9)

@@ -7,16 +7,17 @@ from pathlib import Path
 
 import numpy as np
 
+from ..control.registry import describe
 from ..exceptions import BoundViolation
 from ..sim.disturbances import PaperDisturbance
 from .experiment import Run
 from .plotting import (
-    COLORS,
     DIVERGENCE_GID,
     LOG_FLOOR,
     _figure,
     _legend,
     _switching_width,
+    color_of,
     display_name,
     in_plane,
     mark_stop,
@@ -25,12 +26,14 @@ from .plotting import (
 )
 from .robustness import SWITCHING_VARIANTS, StudyResult, late_error
 
-#: Drawn last, so the paper's PPSMC is not hidden under RobustPPSMC.
-_ON_TOP = ("ppsmc",)
+
+def _on_top(name: str) -> bool:
+    """Drawn last (the paper's PPSMC, not hidden under RobustPPSMC)."""
+    return describe(name).drawn_last
 
 
 def _order(names) -> list[str]:
-    return sorted(names, key=lambda n: n in _ON_TOP)
+    return sorted(names, key=_on_top)
 
 
 def disturbance_figure(result: StudyResult):
@@ -62,7 +65,7 @@ def disturbed_path_figure(result: StudyResult, disturbed: dict[str, Run]):
         r = disturbed[name]
         if r.result.ee_position is None:
             continue
-        c = COLORS.get(name)
+        c = color_of(name)
         p = in_plane(r.result.ee_position, scenario)
         ax.plot(p[:, 0], p[:, 1], color=c, lw=1, label=run_label(name, r))
         if r.result.diverged:
@@ -82,8 +85,8 @@ def disturbed_errors_figure(disturbed: dict[str, Run]):
     axes = fig.subplots(nv, 1, sharex=True, squeeze=False)[:, 0]
     for name in _order(disturbed):
         r = disturbed[name]
-        res, c = r.result, COLORS.get(name)
-        top = 3 if name in _ON_TOP else 2
+        res, c = r.result, color_of(name)
+        top = 3 if _on_top(name) else 2
         for j, ax in enumerate(axes):
             e = np.abs(r.error[:, j])
             label = run_label(name, r) if j == 0 else None
@@ -111,18 +114,30 @@ def disturbed_errors_figure(disturbed: dict[str, Run]):
     return fig
 
 
+def _law_of(label: str) -> str:
+    """The law of a switching variant's label ("smc sat φ=0.05" -> "smc")."""
+    if label in SWITCHING_VARIANTS:
+        return SWITCHING_VARIANTS[label][0]
+    return label.partition(" ")[0]
+
+
 def chattering_figure(result: StudyResult):
-    """τ1 over t = 1.0-1.2 s: sign against boundary layers, SMC and RPPSMC."""
+    """τ1 over t = 1.0-1.2 s: sign against boundary layers, SMC and RPPSMC.
+
+    The first law's variants go on the upper panel, the others' below.
+    """
     fig = _figure((10, 5.4))
     axes = fig.subplots(2, 1, sharex=True)
     notes = []
+    laws = {label: _law_of(label) for label in result.switching}
+    first_law = next(iter(laws.values()), None)
     for label, r in result.switching.items():
         res = r.result
         window = (res.t >= 1.0) & (res.t <= 1.2)
-        ax = axes[0] if label.startswith("smc") else axes[1]
+        ax = axes[0] if laws[label] == first_law else axes[1]
         ax.plot(res.t[window], res.tau[window, 0], lw=0.8, label=display_name(label))
         gains = SWITCHING_VARIANTS[label][1] if label in SWITCHING_VARIANTS else None
-        phi = None if gains is None else _switching_width(gains)
+        phi = None if gains is None else _switching_width(laws[label], gains)
         if phi is not None and window.any():
             ratio = float(np.abs(res.s[window]).max()) / phi
             notes.append((ax, display_name(label), ratio))

@@ -16,7 +16,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..control.gains import Gains
-from ..control.ppsmc import PPSMCGains
+from ..control.presets import GAIN_PRESETS, gain_presets  # noqa: F401
 from ..control.registry import controller_class
 from ..exceptions import InvalidParameter
 from ..robot.model import PinocchioModel
@@ -36,16 +36,6 @@ PLANAR_AXES: Mapping[str, tuple[float, float, float]] = MappingProxyType(
 #: Reported axes of a 3-D arm.
 SPATIAL_AXES: Mapping[str, tuple[float, float, float]] = MappingProxyType(
     {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
-)
-
-
-#: Per-robot gain defaults by robot and controller name: a wider PPSMC envelope
-#: where the paper-like start is outside the default one.
-GAIN_PRESETS: Mapping[str, Mapping[str, Gains]] = MappingProxyType(
-    {
-        "xarm7": {"ppsmc": PPSMCGains(psi0=0.4)},
-        "asr_twodof": {"ppsmc": PPSMCGains(psi0=1.2)},
-    }
 )
 
 
@@ -209,5 +199,5 @@ def robot_scenario(
             start_offset=(0.5 * circle.radius, -0.4 * circle.radius),
         ),
         axes=SPATIAL_AXES,
-        gains=dict(GAIN_PRESETS.get(source.name, {})),
+        gains=gain_presets(source.name),
     )

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from ..study.plotting import COLORS, save_figure
+from ..study.plotting import color_of, save_figure
 from .results import numeric_keys
 from .spec import SweepSpec
 
@@ -74,7 +74,7 @@ def save_sweep_figures(
                 ys = [r[metric] for r in mine if r[key] == x and r[metric] is not None]
                 stats.append((np.median(ys), min(ys), max(ys)) if ys else (np.nan,) * 3)
             mid, low, high = (np.array(s, dtype=float) for s in zip(*stats))
-            color = COLORS.get(name)
+            color = color_of(name)
             ax.plot(xs, mid, "o-", color=color, label=name.upper())
             if len(spec.axes_for(name)) > 1:
                 ax.fill_between(xs, low, high, color=color, alpha=0.2)
@@ -177,7 +177,7 @@ def save_monte_carlo_figures(
         if present:
             parts = ax.violinplot(present, positions, showextrema=False)
             for body, i in zip(parts["bodies"], positions):
-                body.set_facecolor(COLORS.get(names[i - 1], "grey"))
+                body.set_facecolor(color_of(names[i - 1]))
                 body.set_alpha(0.3)
             ax.boxplot(present, positions=positions, widths=0.25)
         ax.set_xticks(

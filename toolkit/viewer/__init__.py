@@ -13,7 +13,7 @@ try:
 except ImportError as err:  # pragma: no cover - meshcat is a dependency
     raise ImportError("the viewer needs meshcat: pip install meshcat") from err
 
-from .errors import ViewerError
+from ..exceptions import ViewerError
 from .layout import viewing_axes
 from .output import LiveViewer, check_visuals, open_live, write_html
 from .scene import COLORS, Scene, build_scene

@@ -10,7 +10,7 @@ cylinders, spheres) use Pinocchio's own meshcat conversion.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Protocol
 
 import meshcat.geometry as mg
 import numpy as np
@@ -23,7 +23,7 @@ try:
 except ImportError:  # pragma: no cover - pin >= 3 ships coal
     coal = None
 
-from .errors import ViewerError
+from ..exceptions import ViewerError
 
 #: msgpack extension codes of the typed arrays meshcat's viewer unpacks.
 _EXT_CODES = {
@@ -148,30 +148,16 @@ def node_name(geometry_object: pin.GeometryObject) -> str:
     return "visuals/" + geometry_object.name.replace("/", "_")
 
 
-def geometry_placements(
-    model: pin.Model,
-    data: pin.Data,
-    visual_model: pin.GeometryModel,
-    visual_data: pin.GeometryData,
-    q: np.ndarray,
-) -> list[np.ndarray]:
-    """Homogeneous transform of each geometry object in its arm's frame.
+class VisualRobot(Protocol):
+    """What the viewer needs of a robot model: its visuals and their placements."""
 
-    The meshes already carry their scale, so this is ``oMg`` itself.
+    def visual_model(self) -> pin.GeometryModel:
+        """Visual geometry of the robot."""
 
-    Args:
-        model: The arm's kinematic model.
-        data: A data of ``model`` (overwritten).
-        visual_model: Its visual geometry.
-        visual_data: A data of ``visual_model`` (overwritten).
-        q: Configuration, shape (nq,).
-
-    Returns:
-        One (4, 4) matrix per geometry object.
-    """
-    pin.forwardKinematics(model, data, q)
-    pin.updateGeometryPlacements(model, data, visual_model, visual_data)
-    return [placement.homogeneous.copy() for placement in visual_data.oMg]
+    def visual_placements(
+        self, visual: pin.GeometryModel, qs: np.ndarray
+    ) -> list[list[np.ndarray]]:
+        """Per configuration of ``qs`` (K, nq), one (4, 4) transform per object."""
 
 
 def shade(rgb: Sequence[float], factor: float) -> int:

@@ -11,10 +11,9 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-from ..exceptions import ToolkitError
+from ..exceptions import ToolkitError, ViewerError
 from ..outputs import atomic_open
 from ..robot.model import PinocchioModel
-from .errors import ViewerError
 from .geometry import meshcat_geometry
 from .scene import Arms, Scene, build_scene
 from .server import LOOPBACK, check_host, start_server, stop_server

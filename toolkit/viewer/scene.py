@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import meshcat
@@ -21,33 +22,30 @@ import meshcat.transformations as mtf
 import numpy as np
 from meshcat.animation import Animation
 
+from ..control.registry import CONTROLLERS, describe
 from ..exceptions import InvalidParameter
-from ..robot.model import PinocchioModel
 from ..sim.simulation import SimulationResult
 from . import layout, text
-from .geometry import arm_geometries, geometry_placements, node_name, shade
+from .geometry import VisualRobot, arm_geometries, node_name, shade
 from .recorder import SceneRecorder
 
-#: Colour of each controller (RGB in [0, 1]), as in the plots.
-COLORS = {
-    "smc": (0.12, 0.47, 0.71),
-    "ftsmc": (0.17, 0.63, 0.17),
-    "ppsmc": (0.84, 0.15, 0.16),
-}
-_OTHER_COLORS = [(0.58, 0.40, 0.74), (0.55, 0.34, 0.29), (0.89, 0.47, 0.76)]
+#: Colour of each built-in law (RGB in [0, 1]): its description's colour, the
+#: one the plots use (a snapshot; the scene calls :func:`arm_color`).
+COLORS: Mapping[str, tuple[float, float, float]] = MappingProxyType(
+    {name: cls.description().rgb for name, cls in CONTROLLERS.items()}
+)
 FPS = 30.0  # animation frames per second of playback [1/s]
 _READOUT_EVERY = 3  # frames between readout updates (10 Hz)
 _TRAIL_SEGMENTS = 150  # most segments of an actual path
 _MESH_MARGIN = 0.08  # [m] how far meshes reach beyond their origins
 _DARK = 0x333333
 
-Arms = Mapping[str, tuple[PinocchioModel, SimulationResult]]
+Arms = Mapping[str, tuple[VisualRobot, SimulationResult]]
 
 
-def arm_color(name: str, index: int) -> tuple[float, float, float]:
-    """RGB of a controller's arm: :data:`COLORS`, else a spare colour."""
-    rgb = COLORS.get(name.lower(), _OTHER_COLORS[index % len(_OTHER_COLORS)])
-    return (float(rgb[0]), float(rgb[1]), float(rgb[2]))
+def arm_color(name: str) -> tuple[float, float, float]:
+    """RGB of a controller's arm: its law's colour (a spare one if unknown)."""
+    return describe(name.lower()).rgb
 
 
 @dataclass
@@ -87,17 +85,13 @@ def _check_speed(playback_speed: float) -> None:
 
 def _prepare(arms: Arms, playback_speed: float) -> list[_Arm]:
     prepared = []
-    for index, (name, (model, result)) in enumerate(arms.items()):
+    for name, (model, result) in arms.items():
         t = np.asarray(result.t, dtype=float)
         frames = layout.frame_indices(t, playback_speed, FPS)
         visual = model.visual_model()
-        data, visual_data = model.model.createData(), visual.createData()
-        placements = [
-            geometry_placements(model.model, data, visual, visual_data, result.q[k])
-            for k in frames
-        ]
+        placements = model.visual_placements(visual, np.asarray(result.q)[frames])
         names = [node_name(g) for g in visual.geometryObjects]
-        rgb = arm_color(name, index)
+        rgb = arm_color(name)
         prepared.append(_Arm(name, visual, result, rgb, frames, placements, names))
     return prepared
 
@@ -117,7 +111,8 @@ def build_scene(arms: Arms, playback_speed: float = 1.0) -> Scene:
 
     Args:
         arms: Controller name -> (model, result) of its run. The model gives
-            ``.model`` and ``.visual_model()``; the result ``.t``, ``.q``,
+            ``visual_model()`` and ``visual_placements()`` (a
+            :class:`~toolkit.viewer.geometry.VisualRobot`); the result ``.t``, ``.q``,
             ``.ee_position``, ``.ee_desired`` and ``.divergence``.
         playback_speed: Simulated seconds per second of playback (0.1 plays
             ten times slower than real time).

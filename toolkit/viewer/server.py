@@ -26,7 +26,7 @@ import sys
 import threading
 import time
 
-from .errors import ViewerError
+from ..exceptions import ViewerError
 
 LOOPBACK = "127.0.0.1"
 #: Hosts that expose the viewer to this machine only.

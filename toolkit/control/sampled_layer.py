@@ -1,0 +1,102 @@
+r"""The boundary layer of a sampled loop: when sat(s/φ) is stable at period Ts.
+
+Inside the layer |s| < φ the laws here reduce, linearised at e = 0 on the
+exact model, to one joint's loop
+
+.. math:: \ddot e = -\lambda\dot e - K\,(\dot e + \lambda e),
+    \qquad K = k + g/\phi,
+
+with s proportional to ė + λe (SMC: λ, k₁, k₂; PPSMC: c, k₅, k₆; RobustPPSMC:
+c, k₅, k₆ + η r∞; FTSMC: α plus the capped terminal slope, k₃, k₄). A law
+that commands ë* at the samples and holds it (zero-order hold) over Ts gives
+the exact discrete loop of x = (e, ė)
+
+.. math:: x_{k+1} = \begin{pmatrix} 1 - T^2 K\lambda/2 & T - T^2(\lambda + K)/2
+    \\ -T K\lambda & 1 - T(\lambda + K)\end{pmatrix} x_k
+
+(:func:`layer_matrix`), whose characteristic polynomial is
+:math:`z^2 - (2 - T(\lambda + K) - T^2K\lambda/2) z + 1 - T(\lambda + K) +
+T^2K\lambda/2`. Jury's conditions: P(1) = T²Kλ > 0 always; P(-1) = 4 -
+2T(λ + K) > 0, and then |P(0)| < 1 follows. So the layer is stable iff
+
+.. math:: T_s\,(\lambda + k + g/\phi) < 2
+    \iff \phi > \phi^* = \frac{g}{2/T_s - \lambda - k},
+
+and for φ < φ* a pole leaves the unit circle through -1: s alternates in
+sign every period and grows until it leaves the layer, where the law acts
+like sign(s) (chattering). The same holds locally for tanh(s/φ), whose slope
+at 0 is 1/φ. The tests check the poles against this closed form and a
+sampled one-joint loop at φ* ± 0.002.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+
+def layer_matrix(dt: float, slope: float, gain: float) -> np.ndarray:
+    """Discrete loop matrix of (e, ė) inside the layer, shape (2, 2).
+
+    Args:
+        dt: Control period Ts in [s].
+        slope: Surface slope λ in [1/s].
+        gain: Loop gain K = k + g/φ in [1/s].
+    """
+    t, lam, k = dt, slope, gain
+    return np.array(
+        [
+            [1 - t * t * k * lam / 2, t - t * t * (lam + k) / 2],
+            [-t * k * lam, 1 - t * (lam + k)],
+        ]
+    )
+
+
+@dataclass(frozen=True)
+class LayerCondition:
+    """Linearised loop of s inside the layer: ë = -λė - (k + g/φ)(ė + λe).
+
+    Each field is a scalar or one value per joint.
+
+    Attributes:
+        slope: λ, the surface slope in [1/s].
+        reach: k, the proportional reaching gain in [1/s].
+        switch: g, the switching gain over the layer (s = φ gives g) in the
+            units of ė + λe per second, over the units of s per φ.
+    """
+
+    slope: npt.ArrayLike
+    reach: npt.ArrayLike
+    switch: npt.ArrayLike
+
+    def loop_gain(self, dt: float, phi: npt.ArrayLike) -> np.ndarray:
+        """Ts (λ + k + g/φ) per joint: the layer is stable below 2."""
+        return dt * (
+            np.asarray(self.slope, dtype=float)
+            + np.asarray(self.reach, dtype=float)
+            + np.asarray(self.switch, dtype=float) / np.asarray(phi, dtype=float)
+        )
+
+    def min_width(self, dt: float) -> np.ndarray:
+        """φ* = g / (2/Ts - λ - k) per joint (inf where no φ is enough)."""
+        room = (
+            2.0 / dt
+            - np.asarray(self.slope, dtype=float)
+            - np.asarray(self.reach, dtype=float)
+        )
+        switch = np.asarray(self.switch, dtype=float)
+        with np.errstate(divide="ignore"):
+            return np.where(room > 0, switch / np.where(room > 0, room, 1.0), np.inf)
+
+
+def round_up(value: float, digits: int = 2) -> float:
+    """``value`` rounded up to ``digits`` decimals (6.6243 -> 6.63)."""
+    scale = 10.0**digits
+    return math.ceil(value * scale - 1e-9) / scale
+
+
+class DiscreteTimeWarning(UserWarning):
+    """A gain the loop sampled at Ts cannot follow: s will chatter."""
