@@ -92,10 +92,11 @@ class LayerCondition:
             return np.where(room > 0, switch / np.where(room > 0, room, 1.0), np.inf)
 
 
-def round_up(value: float, digits: int = 2) -> float:
-    """``value`` rounded up to ``digits`` decimals (6.6243 -> 6.63)."""
-    scale = 10.0**digits
-    return math.ceil(value * scale - 1e-9) / scale
+def round_up(value: float, digits: int = 3) -> float:
+    """``value`` > 0 rounded up to ``digits`` significant digits (6.6243 -> 6.63)."""
+    decimals = digits - 1 - math.floor(math.log10(value))
+    scale = 10.0**decimals
+    return round(math.ceil(value * scale * (1 - 1e-12)) / scale, max(decimals, 0))
 
 
 class DiscreteTimeWarning(UserWarning):

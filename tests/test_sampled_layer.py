@@ -1,0 +1,239 @@
+"""The sampled boundary layer (issue #19 item 5): the zero-order-hold loop
+inside |s| < φ is stable iff Ts (λ + k + g/φ) < 2, checked against the loop
+matrix's poles, a sampled one-joint loop through the real control law at
+φ* ± 0.002, and the experiment's warning."""
+
+import dataclasses
+import warnings
+
+import numpy as np
+import pytest
+
+from toolkit.control import (
+    CONTROLLERS,
+    FTSMC,
+    NTSMC,
+    PPSMC,
+    SMC,
+    ComputedTorque,
+    DiscreteTimeWarning,
+    FTSMCGains,
+    PPSMCGains,
+    RobustPPSMC,
+    RobustPPSMCGains,
+    SMCGains,
+)
+from toolkit.control.robust_ppsmc import layer_loop_gain
+from toolkit.control.sampled_layer import LayerCondition, layer_matrix, round_up
+
+from pendulum import Pendulum
+
+TS = 1e-3  # the paper's control period [s]
+#: φ* of RobustPPSMC's defaults: (k6 + η/(δψ∞)) / (2/Ts - c - k5).
+PHI_STAR = (20.0 + 20.0 / (0.8 * 0.002)) / (2.0 / TS - 100.0 - 10.0)
+
+
+def spectral_radius(dt, slope, gain):
+    return float(np.abs(np.linalg.eigvals(layer_matrix(dt, slope, gain))).max())
+
+
+def test_matrix_is_the_exact_zero_order_hold():
+    """layer_matrix is expm of the double integrator with ë held at
+    -Kλe - (λ + K)ė over one period (its exact discretisation)."""
+    from scipy.linalg import expm
+
+    dt, lam, k = 2e-3, 30.0, 400.0
+    block = np.zeros((3, 3))
+    block[0, 1] = 1.0
+    block[1, 2] = 1.0
+    phi = expm(block * dt)
+    a, b = phi[:2, :2], phi[:2, 2]
+    feedback = np.array([[-k * lam, -(lam + k)]])
+    np.testing.assert_allclose(
+        layer_matrix(dt, lam, k), a + b[:, None] @ feedback, rtol=1e-12
+    )
+
+
+@pytest.mark.parametrize("lam", [10.0, 100.0, 121.0, 500.0])
+def test_jury_boundary(lam):
+    """The poles reach the unit circle exactly where Ts (λ + K) = 2, at -1."""
+    k_star = 2.0 / TS - lam
+    assert spectral_radius(TS, lam, k_star * 0.999) < 1.0
+    assert spectral_radius(TS, lam, k_star * 1.001) > 1.0
+    poles = np.linalg.eigvals(layer_matrix(TS, lam, k_star))
+    assert np.min(np.abs(poles + 1.0)) < 1e-9
+
+
+def test_default_widths():
+    """φ* for the defaults at 1 ms: SMC 0.00252, FTSMC 0.00267 (capped
+    slope 121 1/s), PPSMC 0.0106, RobustPPSMC 6.624 (not the first-order
+    6.608); none derived for NTSMC and computed torque."""
+    need = {
+        name: cls.layer_condition(cls.gains_type()) for name, cls in CONTROLLERS.items()
+    }
+    assert need["ntsmc"] is None and need["ct"] is None
+    widths = {n: float(np.max(c.min_width(TS))) for n, c in need.items() if c}
+    assert widths["smc"] == pytest.approx(5.0 / 1985.0, rel=1e-12)
+    slope = 10.0 + 3.0 * (5 / 7) * 1e-6 ** (5 / 7 - 1)
+    assert need["ftsmc"].slope == pytest.approx(slope) and slope == pytest.approx(
+        121.0, abs=0.05
+    )
+    assert widths["ftsmc"] == pytest.approx(5.0 / (2000.0 - slope - 5.0))
+    assert widths["ppsmc"] == pytest.approx(20.0 / 1890.0, rel=1e-12)
+    assert widths["rppsmc"] == pytest.approx(PHI_STAR, rel=1e-12)
+    assert PHI_STAR == pytest.approx(6.6243, abs=1e-4)
+    first_order = 12520.0 / (2.0 / (TS * (1 + 100 * TS / 2)) - 10.0)
+    assert first_order == pytest.approx(6.6077, abs=1e-4)
+    assert round_up(PHI_STAR) == 6.63
+
+
+def test_layer_loop_gain_values():
+    """Ts (c + k5 + (k6 + η r∞)/φ): 1.362 at φ = 10, 2 at φ*, inf for sign."""
+    g = RobustPPSMCGains()
+    assert layer_loop_gain(g, TS) == pytest.approx(1.362, rel=1e-12)
+    assert layer_loop_gain(dataclasses.replace(g, phi=PHI_STAR), TS) == pytest.approx(
+        2.0, rel=1e-12
+    )
+    assert layer_loop_gain(dataclasses.replace(g, switching="sign"), TS) == np.inf
+
+
+def one_joint_loop(cls, gains, phi, seconds, e0=1e-7):
+    """|s| per sample of one joint under ``cls``'s own law, ë = a* held over
+    each period (the plant a double integrator, i.e. an exact unit-inertia
+    model), late enough that PPSMC's envelope has closed (ψ = ψ∞)."""
+    gains = dataclasses.replace(gains, switching="sat", phi=phi)
+    controller = cls(Pendulum(), gains)
+    e, de, zero, t = np.array([e0]), np.zeros(1), np.zeros(1), 100.0
+    s = np.empty(round(seconds / TS))
+    for k in range(len(s)):
+        a, s_k, _ = controller.acceleration(t, e, de, zero)
+        e, de = e + TS * de + TS * TS / 2 * a, de + TS * a
+        s[k] = abs(s_k[0])
+    return s
+
+
+@pytest.mark.parametrize(
+    ("cls", "gains", "e0"),
+    [
+        (RobustPPSMC, RobustPPSMCGains(), 1e-7),
+        (PPSMC, PPSMCGains(), 1e-10),  # s(0) = c e0/(δψ∞) ≈ 1e-3 φ*
+        (SMC, SMCGains(), 1e-7),
+        (FTSMC, FTSMCGains(), 1e-8),  # inside the guard |e| < ε = 1e-6
+    ],
+)
+def test_sampled_loop_at_the_threshold(cls, gains, e0):
+    """Over 20 s, 0.03 % below φ* (φ* - 0.002 for RobustPPSMC) the sampled
+    loop through the real law grows from |s| ≈ 1e-3 φ* until |s| sits at the
+    layer's edge (sign-like chattering); 0.03 % above, it decays (FTSMC: to
+    a residual band under 5 % of φ from the terminal term inside the guard,
+    which the frozen-slope condition leaves out; below, that term makes it
+    reach the edge within the first second)."""
+    phi_star = float(np.max(cls.layer_condition(gains).min_width(TS)))
+    margin = 0.002 if cls is RobustPPSMC else 0.002 * phi_star / PHI_STAR
+    below = one_joint_loop(cls, gains, phi_star - margin, 20.0, e0)
+    above = one_joint_loop(cls, gains, phi_star + margin, 20.0, e0)
+    first, last = slice(0, 1000), slice(-1000, None)
+    assert below[last].max() > 0.99 * (phi_star - margin)
+    assert above[last].max() < 0.05 * phi_star
+    if cls is not FTSMC:  # linear in the layer: slow growth, slow decay
+        assert below[first].max() < 0.02 * phi_star
+        assert above[last].max() < 0.1 * above[first].max()
+
+
+@pytest.mark.parametrize(
+    ("cls", "gains", "need"),
+    [
+        (RobustPPSMC, RobustPPSMCGains(), "6.63"),
+        (SMC, SMCGains(switching="sat"), "0.00252"),
+        (PPSMC, PPSMCGains(switching="tanh"), "0.0106"),
+        (FTSMC, FTSMCGains(switching="sat"), "0.00267"),
+    ],
+)
+def test_warning_each_side(cls, gains, need):
+    """sampled_layer_warning fires just below φ* naming the φ needed (rounded
+    up) and is silent just above it and for sign."""
+    phi_star = float(np.max(cls.layer_condition(gains).min_width(TS)))
+    thin = cls.sampled_layer_warning(
+        dataclasses.replace(gains, phi=phi_star * 0.999), TS
+    )
+    assert thin is not None and f"use phi > {need} " in thin
+    assert float(need) > phi_star
+    thick = dataclasses.replace(gains, phi=phi_star * 1.001)
+    assert cls.sampled_layer_warning(thick, TS) is None
+    sign = dataclasses.replace(gains, switching="sign")
+    assert cls.sampled_layer_warning(sign, TS) is None
+
+
+def test_no_condition_no_warning():
+    """NTSMC and computed torque derive no condition: never warned."""
+    from toolkit.control import ComputedTorqueGains, NTSMCGains
+
+    assert (
+        NTSMC.sampled_layer_warning(NTSMCGains(switching="sat", phi=1e-9), TS) is None
+    )
+    assert ComputedTorque.sampled_layer_warning(ComputedTorqueGains(), TS) is None
+
+
+def test_per_joint_condition():
+    """Per-joint gains: the worst joint decides, and φ per joint is compared
+    joint by joint."""
+    g = RobustPPSMCGains(eta=[20.0, 30.0], phi=[10.0, 8.0], k5=[10.0, 5.0])
+    dt, r_inf = 2e-3, 1 / (0.8 * 0.002)
+    joint2 = dt * (100 + 5.0 + (20.0 + 30.0 * r_inf) / 8.0)
+    assert layer_loop_gain(g, dt) == pytest.approx(joint2, rel=1e-12)
+    need = RobustPPSMC.layer_condition(g).min_width(dt)
+    np.testing.assert_allclose(
+        need, [(20 + 20 * r_inf) / (1000 - 110), (20 + 30 * r_inf) / (1000 - 105)]
+    )
+    assert "use phi > 21.0 " in RobustPPSMC.sampled_layer_warning(g, dt)
+
+
+def test_no_phi_is_enough():
+    """A period so long that Ts (λ + k) >= 2 needs a shorter Ts, not a φ."""
+    condition = LayerCondition(slope=1000.0, reach=1500.0, switch=1.0)
+    assert condition.min_width(1e-3) == np.inf
+    text = SMC.sampled_layer_warning(SMCGains(lam=1000, k1=1500, switching="sat"), 1e-3)
+    assert text is not None and "shorten Ts" in text
+
+
+def test_experiment_warns(scenario):
+    """make_controller warns (DiscreteTimeWarning, naming 'use phi > 6.63')
+    for φ = 6.62 and not for 6.63."""
+    from toolkit.study import make_controller, prepare
+    from toolkit.task import Timing
+
+    for phi, warns in ((6.62, True), (6.63, False)):
+        experiment = prepare(
+            dataclasses.replace(
+                scenario,
+                gains={"rppsmc": RobustPPSMCGains(phi=phi)},
+                timing=Timing(0.1),
+            )
+        )
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            make_controller(experiment, "rppsmc")
+        chatter = [w for w in caught if issubclass(w.category, DiscreteTimeWarning)]
+        assert bool(chatter) is warns
+        if warns:
+            assert "rppsmc: " in str(chatter[0].message)
+            assert "use phi > 6.63" in str(chatter[0].message)
+
+
+def test_paper_arm_at_the_threshold(model, scenario):
+    """On the paper arm over 10 s, RobustPPSMC at φ = 6.615 (below φ* = 6.624)
+    is smooth at 2-4 s but chatters by 8-10 s (τ1 varies by > 1e4 N m, |s|
+    at the layer's edge), which a 3 s run misses; at 6.635 it stays smooth."""
+    from toolkit.study import prepare, run
+
+    experiment = prepare(scenario)
+
+    def variation(result, start, stop):
+        window = (result.t >= start) & (result.t < stop)
+        return np.abs(np.diff(result.tau[window, 0])).sum()
+
+    thin = run(experiment, RobustPPSMC(model, RobustPPSMCGains(phi=6.615))).result
+    thick = run(experiment, RobustPPSMC(model, RobustPPSMCGains(phi=6.635))).result
+    assert variation(thin, 2.0, 4.0) < 20.0 < 1e4 < variation(thin, 8.0, 10.0)
+    assert np.abs(thin.s[thin.t >= 9.0]).max() > 6.6
+    assert variation(thick, 8.0, 10.0) < 20.0
