@@ -173,40 +173,39 @@ def test_exit_margin(model, reference, scenario, start):
 
 
 def layer_gains(phi: float, g: RobustPPSMCGains) -> tuple[float, float]:
-    """(Ts η r∞/φ, Ts (1 + c Ts/2)(k5 + (k6 + η r∞)/φ)) with r∞ = 1/(δψ∞): the
-    first-order and the sampled (zero-order hold) loop gain inside |s| ≤ φ."""
+    """(Ts η r∞/φ, Ts (c + k5 + (k6 + η r∞)/φ)) with r∞ = 1/(δψ∞): the
+    first-order and the exact sampled (zero-order hold, Jury) loop gain
+    inside |s| ≤ φ (tests/test_sampled_layer.py derives the second)."""
     r_inf = 1.0 / (g.delta[0] * g.psi_inf[0])
     first = TS * g.eta[0] * r_inf / phi
-    sampled = (
-        TS * (1 + g.c[0] * TS / 2) * (g.k5[0] + (g.k6[0] + g.eta[0] * r_inf) / phi)
-    )
+    sampled = TS * (g.c[0] + g.k5[0] + (g.k6[0] + g.eta[0] * r_inf) / phi)
     return first, sampled
 
 
 def test_layer_loop_gain():
-    """layer_loop_gain is the sampled loop gain of the worst joint: 1.33 for
-    the defaults at Ts = 1 ms, 2 at φ = 6.61, infinite without a layer."""
+    """layer_loop_gain is the sampled loop gain of the worst joint: 1.362 for
+    the defaults at Ts = 1 ms, 2 at φ = 6.624, infinite without a layer."""
     g = RobustPPSMCGains()
-    assert layer_loop_gain(g, TS) == pytest.approx(1.3251, rel=1e-12)
+    assert layer_loop_gain(g, TS) == pytest.approx(1.362, rel=1e-12)
     assert layer_loop_gain(g, TS) == pytest.approx(layer_gains(10.0, g)[1])
-    assert layer_loop_gain(dataclasses.replace(g, phi=6.61), TS) == pytest.approx(
-        2.0, abs=2e-3
+    assert layer_loop_gain(dataclasses.replace(g, phi=6.624), TS) == pytest.approx(
+        2.0, abs=2e-4
     )
     assert layer_loop_gain(dataclasses.replace(g, switching="sign"), TS) == np.inf
     # per joint: the larger of the two joints' gains, at another period
     mixed = dataclasses.replace(g, eta=[20.0, 30.0], phi=[10.0, 8.0], k5=[10.0, 5.0])
     dt, r_inf = 2e-3, 1 / (0.8 * 0.002)
-    joint2 = dt * (1 + 100 * dt / 2) * (5.0 + (20.0 + 30.0 * r_inf) / 8.0)
+    joint2 = dt * (100 + 5.0 + (20.0 + 30.0 * r_inf) / 8.0)
     assert layer_loop_gain(mixed, dt) == pytest.approx(joint2, rel=1e-12)
 
 
 def test_layer_gain_bound(model, reference, short, start):
     """Inside the layer the loop gain is about r η/φ: Ts r η/φ = 2 at φ = 6.25,
-    the sampled loop gain reaches 2 at φ = 6.61, and a 3 s run chatters at
+    the sampled loop gain reaches 2 at φ = 6.624, and a 3 s run chatters at
     φ = 6 and 6.5 but not at 7 (nor at the default 10)."""
     g = RobustPPSMCGains()
     assert layer_gains(6.25, g)[0] == pytest.approx(2.0)
-    assert layer_gains(6.61, g)[1] == pytest.approx(2.0, abs=2e-3)
+    assert layer_gains(6.624, g)[1] == pytest.approx(2.0, abs=2e-4)
     assert layer_gains(6.5, g)[0] < 2.0 < layer_gains(6.5, g)[1]
     variation = {
         phi: late_variation(
@@ -423,19 +422,19 @@ def test_guard_choice(model, reference, short, start):
 
 
 def test_layer_loop_gain_warns():
-    """RobustPPSMC's sampled loop gain Ts (1 + c Ts/2)(k5 + (k6 + η r∞)/φ) is
-    1.33 at the default φ = 10 and crosses 2 at φ = 6.61: a thinner layer
-    warns (DiscreteTimeWarning) when the controller is made, a thicker one
-    does not."""
+    """RobustPPSMC's sampled loop gain Ts (c + k5 + (k6 + η r∞)/φ) is 1.362
+    at the default φ = 10 and crosses 2 at φ = 6.624: a thinner layer warns
+    (DiscreteTimeWarning, naming phi > 6.63) when the controller is made, a
+    thicker one does not."""
     import warnings
 
     from toolkit.control.robust_ppsmc import DiscreteTimeWarning, layer_loop_gain
     from toolkit.study import make_controller, paper_scenario, prepare
     from toolkit.task import Timing
 
-    assert layer_loop_gain(RobustPPSMCGains(), 1e-3) == pytest.approx(1.3251)
-    assert layer_loop_gain(RobustPPSMCGains(phi=6.62), 1e-3) < 2.0
-    assert layer_loop_gain(RobustPPSMCGains(phi=6.60), 1e-3) > 2.0
+    assert layer_loop_gain(RobustPPSMCGains(), 1e-3) == pytest.approx(1.362)
+    assert layer_loop_gain(RobustPPSMCGains(phi=6.625), 1e-3) < 2.0
+    assert layer_loop_gain(RobustPPSMCGains(phi=6.62), 1e-3) > 2.0
     assert layer_loop_gain(RobustPPSMCGains(switching="sign"), 1e-3) == np.inf
     for phi, warns in ((6.0, True), (10.0, False)):
         scenario = dataclasses.replace(
@@ -447,3 +446,5 @@ def test_layer_loop_gain_warns():
             make_controller(experiment, "rppsmc")
         found = [w for w in caught if issubclass(w.category, DiscreteTimeWarning)]
         assert bool(found) == warns, phi
+        if warns:
+            assert "use phi > 6.63 " in str(found[0].message)
