@@ -350,3 +350,77 @@ class TestStart:
         """A non-finite start time is refused."""
         with pytest.raises(InvalidParameter, match="start time"):
             SMC(model).start(float("nan"))
+
+
+class TestDescription:
+    """Every law describes itself; figures and viewer read only that."""
+
+    def test_colours_are_the_plots_of_before(self):
+        """The built-in laws keep matplotlib's tab colours, and the viewer's
+        RGB is the same colour (within 0.005 of its former table)."""
+        from matplotlib.colors import to_hex
+
+        from toolkit.study.plotting import COLORS
+        from toolkit.viewer import COLORS as RGB
+
+        before = {
+            "smc": "tab:blue",
+            "ftsmc": "tab:green",
+            "ppsmc": "tab:red",
+            "ntsmc": "tab:purple",
+            "nftsmc": "tab:purple",
+            "rppsmc": "tab:orange",
+            "ct": "tab:gray",
+        }
+        assert dict(COLORS) == {n: to_hex(c) for n, c in before.items()}
+        viewer_before = {
+            "smc": (0.12, 0.47, 0.71),
+            "ftsmc": (0.17, 0.63, 0.17),
+            "ppsmc": (0.84, 0.15, 0.16),
+        }
+        for name, rgb in viewer_before.items():
+            np.testing.assert_allclose(RGB[name], rgb, atol=0.005)
+
+    def test_labels_and_surfaces(self):
+        """Display names and surface texts are those the figures showed."""
+        from toolkit.study.plotting import display_name
+
+        labels = {n: cls.description().label for n, cls in REGISTRY.items()}
+        assert labels == {n: n.upper() for n in REGISTRY}
+        assert display_name("nftsmc sat") == "NTSMC sat"
+        assert REGISTRY["ppsmc"].description().surface_text == (
+            "s = ż + cz of the transformed error, 1/s"
+        )
+        assert REGISTRY["ppsmc"].info.drawn_last
+        assert not REGISTRY["rppsmc"].info.drawn_last
+
+    @pytest.mark.parametrize("name", ["smc", "ftsmc", "ntsmc", "ct"])
+    def test_sliding_curve_is_where_s_vanishes(self, name):
+        """Along the law's sliding_curve, the s its own law computes is 0."""
+        cls = REGISTRY[name]
+        controller = cls(Pendulum())
+        e = np.linspace(-0.3, 0.3, 13)
+        curve = cls.sliding_curve(controller.gains, 0, 1, e)
+        for ei, dei in zip(e, curve):
+            s = controller.acceleration(
+                0.0, np.array([ei]), np.array([dei]), np.zeros(1)
+            ).s
+            assert abs(s[0]) < 1e-12
+
+    def test_prescribed_laws(self):
+        """PPSMC and RobustPPSMC have bounds δψ(t) and give δ; no fixed curve."""
+        for name in ("ppsmc", "rppsmc"):
+            cls = REGISTRY[name]
+            assert cls.description().prescribed
+            np.testing.assert_array_equal(
+                cls.bound_fraction(cls.gains_type(), 2), [0.8, 0.8]
+            )
+            assert cls.sliding_curve(cls.gains_type(), 0, 2, np.zeros(3)) is None
+        assert REGISTRY["smc"].bound_fraction(SMCGains(), 2) is None
+
+    def test_boundary_layer(self):
+        """boundary_layer names the law and φ, None for sign."""
+        layer = SMC.boundary_layer(SMCGains(switching="tanh", phi=[0.1, 0.2]))
+        assert layer.switching == "tanh"
+        np.testing.assert_array_equal(layer.phi, [0.1, 0.2])
+        assert SMC.boundary_layer(SMCGains()) is None
