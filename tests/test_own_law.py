@@ -161,3 +161,13 @@ def test_sweep(own_law, tmp_path):
     figures = sorted((out / "figures").glob("*.png"))
     assert figures
     assert colour_pixels(figures[0], RGB) > 50
+
+
+def test_docs_show_this_module():
+    """docs/own_law.md shows tests/own_law.py's law verbatim."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    law = (root / "tests" / "own_law.py").read_text()
+    body = law.split("from __future__ import annotations\n\n", 1)[1]
+    assert f"```python\n{body}```" in (root / "docs" / "own_law.md").read_text()
