@@ -424,3 +424,15 @@ class TestDescription:
         assert layer.switching == "tanh"
         np.testing.assert_array_equal(layer.phi, [0.1, 0.2])
         assert SMC.boundary_layer(SMCGains()) is None
+
+
+def test_gain_presets():
+    """Per-robot gain defaults are control data; each call gives a copy."""
+    from toolkit.control.presets import GAIN_PRESETS, gain_presets
+
+    presets = gain_presets("xarm7")
+    np.testing.assert_array_equal(presets["ppsmc"].psi0, [0.4])
+    presets.clear()
+    assert "ppsmc" in gain_presets("xarm7") and gain_presets("ur5") == {}
+    with pytest.raises(TypeError):
+        GAIN_PRESETS["xarm7"]["smc"] = SMCGains()  # type: ignore[index]

@@ -491,3 +491,16 @@ class TestLifecycle:
 def test_no_server_leak_at_module_end():
     """No test of this module left a server of its own running."""
     assert not meshcat_servers(os.getpid()), meshcat_servers(os.getpid())
+
+
+def test_arm_colours_come_from_the_descriptions():
+    """Each arm is tinted in its law's description colour (the plots' colour),
+    aliases included, and an unknown name gets a spare colour, not an error."""
+    from toolkit.control import CONTROLLERS, describe
+    from toolkit.viewer.scene import arm_color
+
+    for name, cls in CONTROLLERS.items():
+        assert arm_color(name) == cls.description().rgb
+    assert arm_color("NFTSMC") == CONTROLLERS["ntsmc"].description().rgb
+    spare = arm_color("my_law")
+    assert spare == describe("my_law").rgb and all(0 <= c <= 1 for c in spare)
