@@ -62,6 +62,9 @@ def test_description_and_defaults(own_law):
     bare = type("Bare", (PDSat,), {"name": "bare", "info": PDSat.info.__class__()})
     assert bare.description().label == "BARE"
     assert bare.description().color.startswith("#")
+    variant = type("Variant", (PDSat,), {"name": "variant"}).description()
+    assert (variant.label, variant.surface) == ("VARIANT", PDSat.info.surface)
+    assert variant.color != PDSat.info.color
     need = PDSat.layer_condition(PDSatGains()).min_width(1e-3)
     assert float(need[0]) == pytest.approx(2.0 / (2000.0 - 20.0))
 

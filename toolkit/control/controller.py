@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
 
 import numpy as np
@@ -113,8 +114,16 @@ class Controller(abc.ABC, Generic[G]):
 
     @classmethod
     def description(cls) -> ControllerInfo:
-        """:attr:`info` with its defaults filled in from :attr:`name`."""
-        return resolved(cls.info, cls.name)
+        """:attr:`info` with its defaults filled in from :attr:`name`.
+
+        A subclass that sets no ``info`` of its own keeps its parent's
+        surface, unit and bounds but not its label, colour or ``drawn_last``
+        (it is another law on the same figures).
+        """
+        info = cls.info
+        if "info" not in cls.__dict__:
+            info = replace(info, label="", color="", drawn_last=False)
+        return resolved(info, cls.name)
 
     @classmethod
     def sliding_curve(
