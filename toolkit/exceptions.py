@@ -134,3 +134,7 @@ class SchedulerUnreachable(SweepError):
 
 class MissingDependency(SweepError):
     """An optional package the sweep needs (Dask, pyarrow) is not installed."""
+
+
+class ViewerError(ToolkitError):
+    """The viewer cannot be shown: bad host, missing meshes, server failure."""

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from ..control.controller import Controller
 from ..control.registry import ALIASES, CONTROLLERS
 from ..exceptions import InvalidParameter, ToolkitError
 from ..sim.conditions import Conditions
@@ -271,13 +272,24 @@ def _part_parameters(group: str, part: str, cls: type) -> list[Parameter]:
     ]
 
 
-@functools.lru_cache(maxsize=1)
 def parameters() -> Mapping[str, Parameter]:
-    """Every key, in ``--list-keys`` order: gains, circle, scenario."""
+    """Every key, in ``--list-keys`` order: gains, circle, scenario.
+
+    The gains' keys are those of the laws registered now (a law added with
+    :func:`~toolkit.control.register` brings its keys).
+    """
+    return _schema(tuple(CONTROLLERS.items()))
+
+
+@functools.lru_cache(maxsize=4)
+def _schema(
+    controllers: tuple[tuple[str, type[Controller]], ...],
+) -> Mapping[str, Parameter]:
     table: dict[str, Parameter] = {}
-    names = {**{n: n for n in CONTROLLERS}, **ALIASES}
+    classes = dict(controllers)
+    names = {**{n: n for n in classes}, **ALIASES}
     for name, target in names.items():
-        for f in dataclasses.fields(CONTROLLERS[target].gains_type):
+        for f in dataclasses.fields(classes[target].gains_type):
             key = f"{name}.{f.name}"
             kind = _GAIN_KINDS[f.metadata["kind"]]
             unit = f.metadata.get("unit", "")
