@@ -5,12 +5,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import InvalidParameter
 from ..values import ArrayValue
+from .path import dataclass_spec, register_path
 
 
 def _frozen_vector(value: npt.ArrayLike, name: str, size: int) -> np.ndarray:
@@ -23,6 +25,7 @@ def _frozen_vector(value: npt.ArrayLike, name: str, size: int) -> np.ndarray:
     return array
 
 
+@register_path
 @dataclass(frozen=True, eq=False)
 class Circle(ArrayValue):
     r"""Circle p(t) = c + R (cos(ω t + φ) u + sin(ω t + φ) w), ω = 2π f.
@@ -46,6 +49,9 @@ class Circle(ArrayValue):
     axis_u: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
     axis_w: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     phase: float = 0.0
+
+    #: Name of this path in a spec and on the command line.
+    kind: ClassVar[str] = "circle"
 
     def __post_init__(self):
         """Validate and freeze the parameters."""
@@ -118,3 +124,25 @@ class Circle(ArrayValue):
         """Acceleration in [m/s^2], same shapes as :meth:`position`."""
         cos, sin = self._basis(t)
         return -self.radius * self.omega**2 * (cos * self.axis_u + sin * self.axis_w)
+
+    # The path contract (toolkit.task.path.CartesianPath) ---------------------
+    @property
+    def duration(self) -> float | None:
+        """None: the circle is periodic, it never rests."""
+        return None
+
+    def orientation(self, t: npt.ArrayLike) -> np.ndarray | None:
+        """None: the circle prescribes a position only."""
+        return None
+
+    def angular_velocity(self, t: npt.ArrayLike) -> np.ndarray | None:
+        """None: the circle prescribes a position only."""
+        return None
+
+    def angular_acceleration(self, t: npt.ArrayLike) -> np.ndarray | None:
+        """None: the circle prescribes a position only."""
+        return None
+
+    def spec(self) -> dict[str, Any]:
+        """``{"kind": "circle", "center": [...], "radius": ..., ...}``."""
+        return dataclass_spec(self)
