@@ -483,6 +483,78 @@ class PinocchioModel:
             self._model, self._data, fid, pin.LOCAL_WORLD_ALIGNED
         ).linear.copy()
 
+    # Orientation and reach (the path IK's needs) -----------------------------
+    def frame_placement(
+        self, q: np.ndarray, frame: str
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """World rotation (3, 3) and position [m] (3,) of a frame."""
+        fid = self.frame_id(frame)
+        pin.forwardKinematics(self._model, self._data, q)
+        placement = pin.updateFramePlacement(self._model, self._data, fid)
+        return placement.rotation.copy(), placement.translation.copy()
+
+    def frame_jacobian6(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """Jacobian (6, nv) of the frame: rows [linear; angular], world axes.
+
+        LOCAL_WORLD_ALIGNED: the linear rows are the velocity of the frame's
+        origin [m/s per rad/s], the angular rows its world angular velocity.
+        """
+        fid = self.frame_id(frame)
+        return pin.computeFrameJacobian(
+            self._model, self._data, q, fid, pin.LOCAL_WORLD_ALIGNED
+        ).copy()
+
+    def frame_jdot_v6(self, q: np.ndarray, v: np.ndarray, frame: str) -> np.ndarray:
+        """J̇(q, v) v of :meth:`frame_jacobian6`, (6,): [m/s^2; rad/s^2].
+
+        The classical acceleration of the origin and the angular acceleration
+        at a = 0, world axes.
+        """
+        fid = self.frame_id(frame)
+        pin.forwardKinematics(self._model, self._data, q, v, self._zero_v)
+        motion = pin.getFrameClassicalAcceleration(
+            self._model, self._data, fid, pin.LOCAL_WORLD_ALIGNED
+        )
+        return np.concatenate([motion.linear, motion.angular])
+
+    def frame_reach(self, frame: str) -> tuple[np.ndarray, float]:
+        """(center [m] (3,), radius [m]): a ball the frame's origin never leaves.
+
+        The center is the first moving joint of the frame's chain; the radius
+        adds the constant distance between consecutive joint origins (a
+        revolute joint's child origin turns about an axis through its own),
+        the offset of the frame from its joint, and each prismatic joint's
+        largest travel (inf when unbounded). An upper bound of the reach.
+        """
+        model, data = self._model, self._data
+        fid = self.frame_id(frame)
+        q = pin.neutral(model)
+        pin.forwardKinematics(model, data, q)
+        tip = pin.updateFramePlacement(model, data, fid).translation
+        chain = []
+        joint = model.frames[fid].parentJoint
+        while joint > 0:
+            chain.append(joint)
+            joint = model.parents[joint]
+        if not chain:
+            return tip.copy(), 0.0
+        chain.reverse()
+        radius = float(np.linalg.norm(tip - data.oMi[chain[-1]].translation))
+        for parent, child in zip(chain[:-1], chain[1:]):
+            radius += float(
+                np.linalg.norm(
+                    data.oMi[child].translation - data.oMi[parent].translation
+                )
+            )
+        for j in chain:
+            kind = model.joints[j].shortname()
+            if kind.startswith("JointModelP") and "Planar" not in kind:
+                i = model.joints[j].idx_q
+                lower = model.lowerPositionLimit[i]
+                upper = model.upperPositionLimit[i]
+                radius += float(max(abs(lower), abs(upper)))
+        return data.oMi[chain[0]].translation.copy(), radius
+
 
 def check_urdf_file(path: Path) -> None:
     """Raise URDFLoadError unless ``path`` is a readable regular file.
@@ -504,3 +576,26 @@ def check_urdf_file(path: Path) -> None:
             handle.read(1)
     except OSError as err:
         raise URDFLoadError(f"cannot read URDF {path}: {err.strerror}") from None
+
+
+@runtime_checkable
+class PoseModel(RobotModel, Protocol):
+    """A :class:`RobotModel` that also gives frame orientations and its reach.
+
+    What 6-D (position and orientation) IK and the reach check need;
+    :class:`PinocchioModel` is one.
+    """
+
+    def frame_placement(
+        self, q: np.ndarray, frame: str
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """World rotation (3, 3) and position [m] (3,) of a frame."""
+
+    def frame_jacobian6(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """Jacobian (6, nv), rows [linear; angular], world axes."""
+
+    def frame_jdot_v6(self, q: np.ndarray, v: np.ndarray, frame: str) -> np.ndarray:
+        """J̇(q, v) v of :meth:`frame_jacobian6`, (6,)."""
+
+    def frame_reach(self, frame: str) -> tuple[np.ndarray, float]:
+        """(center [m] (3,), radius [m]) of a ball the frame never leaves."""
