@@ -4,20 +4,29 @@ Positions come from closed-loop IK (damped least squares on the frame's
 linear Jacobian, steps applied with ``pin.integrate``), warm-started from the
 previous sample so the solution stays on the branch of the initial
 configuration. Velocities and accelerations come from differential
-kinematics, q̇ = J⁺ ṗ and q̈ = J⁺ (p̈ - J̇ q̇).
+kinematics, q̇ = J⁺ ṗ and q̈ = J⁺ (p̈ - J̇ q̇). :func:`track_path` does this
+for any :class:`~toolkit.task.path.CartesianPath` (the circle is one), and
+with an orientation (held, fixed, or the path's own) through the 6-D IK of
+:mod:`toolkit.task.pose_ik`; :func:`check_reach` refuses a path that leaves
+the arm's workspace before any IK.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import UnreachableTarget
-from ..robot.model import RobotModel
+from ..exceptions import InvalidParameter, UnreachableTarget
+from ..robot.model import PoseModel, RobotModel
 from .circle import Circle
+from .ik_settings import PathIKSettings
+from .path import CartesianPath
+from .pose_ik import PoseSamples, track_pose
 from .reference import JointTrajectory
+from .so3 import rpy_matrix
+from .waypoints import Waypoints
 
 
 def _fmt(point: np.ndarray) -> str:
@@ -134,42 +143,89 @@ def track_circle(
 ) -> JointTrajectory:
     """Desired joint trajectory whose frame follows a circle.
 
-    Non-redundant arms (rank of the linear Jacobian equal to nv, e.g. the
-    planar 2-DoF arm): exact IK at every sample, warm-started from the
-    previous one, and q̇ = J⁺ṗ, q̈ = J⁺(p̈ - J̇q̇).
-
-    Redundant arms (rank < nv, e.g. UR5 or Panda for position only):
-    closed-loop IK, the ODE q̇ = J⁺(ṗ_d + K (p_d - p(q))) + (I - J⁺J) K_n
-    (q_posture - q) integrated with RK4 from the IK solution nearest q_init,
-    with q_posture = q_init; q̇_d is that field at each sample and q̈_d its
-    time derivative along the solution (central difference of the field).
+    :func:`track_path` with the circle, position only (the paper's
+    reference; its numbers do not depend on the generalisation).
 
     Args:
         model: Robot model.
         frame: Name of the tracked frame.
         circle: Cartesian reference.
         times: Sample times in [s], increasing, fixed step, shape (N,).
-        q_init: Configuration near which the first sample is sought; the
-            rank of the Jacobian there is the rank expected all along.
+        q_init: Configuration near which the first sample is sought.
         singular_tol: Smallest singular value of the linear Jacobian that
             counts as regular, in [m/rad].
         task_gain: K of the closed-loop IK, in [1/s] (redundant arms).
         posture_gain: K_n of the null-space posture term, in [1/s].
 
     Raises:
-        UnreachableTarget: naming the time and the reason, when a sample is
-            out of reach, at a kinematic singularity, or outside the joint
-            limits.
+        UnreachableTarget: see :func:`track_path`.
     """
+    settings = PathIKSettings(singular_tol, task_gain, posture_gain)
+    return track_path(model, frame, circle, times, q_init, settings)
+
+
+#: What ``orientation`` of :func:`track_path` accepts besides roll-pitch-yaw.
+ORIENTATION_MODES = ("free", "hold", "path")
+
+
+def track_path(
+    model: RobotModel,
+    frame: str,
+    path: CartesianPath,
+    times: npt.ArrayLike,
+    q_init: npt.ArrayLike,
+    settings: PathIKSettings | None = None,
+    orientation: str | npt.ArrayLike = "free",
+) -> JointTrajectory:
+    """Desired joint trajectory whose frame follows a Cartesian path.
+
+    ``orientation="free"`` (position only): on non-redundant arms (rank of
+    the linear Jacobian equal to nv, e.g. the planar 2-DoF arm) exact IK at
+    every sample, warm-started from the previous one, and q̇ = J⁺ṗ,
+    q̈ = J⁺(p̈ - J̇q̇). On redundant arms (rank < nv, e.g. UR5 or Panda for
+    position only) closed-loop IK, the ODE q̇ = J⁺(ṗ_d + K (p_d - p(q))) +
+    (I - J⁺J) K_n (q_posture - q) integrated with RK4 from the IK solution
+    nearest q_init, with q_posture = q_init; q̇_d is that field at each sample
+    and q̈_d its time derivative along the solution (central difference of
+    the field).
+
+    Otherwise the frame's orientation is tracked too (6-D IK, arms with at
+    least 6 joints and a :class:`~toolkit.robot.model.PoseModel`):
+    ``"hold"`` keeps the frame's orientation at ``q_init``, ``"path"``
+    follows the path's own orientation, and roll-pitch-yaw angles (3,) in
+    [rad] hold that fixed orientation. See :mod:`toolkit.task.pose_ik`.
+
+    A :class:`~toolkit.robot.model.PoseModel` first gets :func:`check_reach`.
+
+    Args:
+        model: Robot model.
+        frame: Name of the tracked frame.
+        path: Cartesian reference.
+        times: Sample times in [s], increasing, fixed step, shape (N,).
+        q_init: Configuration near which the first sample is sought; the
+            rank of the Jacobian there is the rank expected all along.
+        settings: Singularity threshold and closed-loop gains (defaults:
+            :class:`~toolkit.task.ik_settings.PathIKSettings`).
+        orientation: ``"free"``, ``"hold"``, ``"path"`` or roll-pitch-yaw.
+
+    Raises:
+        InvalidParameter: an orientation the arm or the path cannot give
+            (fewer than 6 joints, no orientation on the path, a bad value).
+        UnreachableTarget: naming the time (or the waypoint) and the reason,
+            when a sample is out of reach, at a kinematic singularity, or
+            outside the joint limits.
+    """
+    settings = PathIKSettings() if settings is None else settings
     times = np.asarray(times, dtype=float)
     q_init = np.array(q_init, dtype=float)
-    sigma = np.linalg.svd(model.frame_jacobian(q_init, frame), compute_uv=False)
-    rank = max(1, int(np.sum(sigma > singular_tol)))
-    if rank >= model.nv:
-        traj = _track_exact(model, frame, circle, times, q_init, rank, singular_tol)
+    if isinstance(model, PoseModel):
+        check_reach(model, frame, path, times)
+    if isinstance(orientation, str) and orientation == "free":
+        traj = _track_position(model, frame, path, times, q_init, settings)
     else:
-        gains = _ClosedLoopGains(singular_tol, task_gain, posture_gain)
-        traj = _track_redundant(model, frame, circle, times, q_init, rank, gains)
+        pose_model = _pose_model(model, orientation)
+        reference = _pose_reference(pose_model, frame, path, q_init, orientation)
+        traj = track_pose(pose_model, frame, reference, times, q_init, settings)
     violation = _limit_violation(model, traj.q)
     if violation is not None:
         k, name, value, lower, upper = violation
@@ -178,6 +234,118 @@ def track_circle(
             f"outside its limits [{lower:+.3f}, {upper:+.3f}]"
         )
     return traj
+
+
+def _track_position(model, frame, path, times, q_init, settings) -> JointTrajectory:
+    singular_tol = settings.singular_tol
+    sigma = np.linalg.svd(model.frame_jacobian(q_init, frame), compute_uv=False)
+    rank = max(1, int(np.sum(sigma > singular_tol)))
+    if rank >= model.nv:
+        return _track_exact(model, frame, path, times, q_init, rank, singular_tol)
+    return _track_redundant(model, frame, path, times, q_init, rank, settings)
+
+
+def _pose_model(model: RobotModel, orientation: object) -> PoseModel:
+    """The model as a PoseModel with nv >= 6, or a one-line refusal."""
+    label = orientation if isinstance(orientation, str) else "fixed"
+    if not isinstance(model, PoseModel):
+        raise InvalidParameter(
+            f"orientation '{label}' needs a model with frame orientations (a "
+            "PinocchioModel); use orientation 'free'",
+            fix=("orientation", "free"),
+        )
+    if model.nv < 6:
+        raise InvalidParameter(
+            f"orientation '{label}' needs an arm with at least 6 joints, this one "
+            f"has {model.nv}; use orientation 'free'",
+            fix=("orientation", "free"),
+        )
+    return model
+
+
+def _pose_reference(
+    model: PoseModel, frame: str, path: CartesianPath, q_init, orientation
+) -> Callable[[np.ndarray], PoseSamples]:
+    """Times (M,) -> the path's positions with the orientation asked for."""
+    if isinstance(orientation, str):
+        if orientation not in ORIENTATION_MODES:
+            raise InvalidParameter(
+                f"orientation must be one of {', '.join(ORIENTATION_MODES)} or "
+                f"roll,pitch,yaw in rad, got {orientation!r}"
+            )
+        if orientation == "path":
+            if path.orientation(0.0) is None:
+                raise InvalidParameter(
+                    f"orientation 'path': the {path.kind} path has no orientation "
+                    "(give roll,pitch,yaw per waypoint, or use 'hold')",
+                    fix=("orientation", "hold"),
+                )
+            return lambda t: PoseSamples(
+                path.position(t),
+                path.velocity(t),
+                path.acceleration(t),
+                path.orientation(t),  # type: ignore[arg-type]
+                path.angular_velocity(t),  # type: ignore[arg-type]
+                path.angular_acceleration(t),  # type: ignore[arg-type]
+            )
+        fixed = model.frame_placement(q_init, frame)[0]
+    else:
+        rpy = np.asarray(orientation, dtype=float).reshape(-1)
+        if rpy.shape != (3,) or not np.all(np.isfinite(rpy)):
+            raise InvalidParameter(
+                "orientation as roll, pitch, yaw needs 3 finite angles in rad, "
+                f"got {np.asarray(orientation).tolist()}"
+            )
+        fixed = rpy_matrix(*rpy)
+
+    def held(t: np.ndarray) -> PoseSamples:
+        zeros = np.zeros((len(t), 3))
+        rotation = np.broadcast_to(fixed, (len(t), 3, 3))
+        return PoseSamples(
+            path.position(t),
+            path.velocity(t),
+            path.acceleration(t),
+            rotation,
+            zeros,
+            zeros,
+        )
+
+    return held
+
+
+def check_reach(
+    model: PoseModel, frame: str, path: CartesianPath, times: npt.ArrayLike
+) -> None:
+    """Refuse a path that leaves the ball the frame can reach, before any IK.
+
+    The ball is :meth:`~toolkit.robot.model.PoseModel.frame_reach` (centred
+    on the chain's first joint, an upper bound of the reach): waypoints are
+    checked first (naming the first one out of reach), then the path's
+    samples at ``times``.
+
+    Raises:
+        UnreachableTarget: naming the first point outside, and by how much.
+    """
+    center, radius = model.frame_reach(frame)
+    if isinstance(path, Waypoints):
+        labels = [f"waypoint {k + 1}" for k in range(len(path.points))]
+        _check_ball(path.points, labels, center, radius, frame)
+    positions = np.atleast_2d(path.position(np.asarray(times, dtype=float)))
+    labels = [f"path point at t = {t:.3f} s" for t in np.atleast_1d(times)]
+    _check_ball(positions, labels, center, radius, frame)
+
+
+def _check_ball(points, labels, center, radius, frame) -> None:
+    distance = np.linalg.norm(np.asarray(points) - center, axis=1)
+    outside = np.flatnonzero(distance > radius)
+    if outside.size:
+        k = int(outside[0])
+        raise UnreachableTarget(
+            f"{labels[k]} at {_fmt(points[k])} m is {distance[k] - radius:.3f} m "
+            f"outside the workspace of frame '{frame}': {distance[k]:.3f} m from "
+            f"the arm's first joint at {_fmt(center)} m, which reaches at most "
+            f"{radius:.3f} m (kinematic chain); move it closer"
+        )
 
 
 #: Position residual [m] of each reference sample (below the 1e-12 m the
@@ -201,16 +369,16 @@ def _solve_sample(model, frame, point, q_init, t) -> np.ndarray:
         raise UnreachableTarget(f"reference at t = {t:.3f} s: {err}") from None
 
 
-def _track_exact(model, frame, circle, times, q_init, rank, singular_tol):
+def _track_exact(model, frame, path, times, q_init, rank, singular_tol):
     """Exact IK sample by sample, then q̇ and q̈ for all samples at once.
 
     Each sample starts from the quadratic extrapolation of the three before
     it (error O(Ts³ q⃛), so one Newton step reaches the tolerance), and the
     differential kinematics of all samples run as batched linear algebra.
     """
-    positions = circle.position(times)
-    velocities = circle.velocity(times)
-    accelerations = circle.acceleration(times)
+    positions = path.position(times)
+    velocities = path.velocity(times)
+    accelerations = path.acceleration(times)
     count = len(times)
     q_out = np.empty((count, model.nq))
     q = q_init
@@ -250,16 +418,7 @@ def _solve_small(g: np.ndarray, b: np.ndarray) -> np.ndarray:
     return b / g[0, 0]
 
 
-@dataclass(frozen=True)
-class _ClosedLoopGains:
-    """Settings of the closed-loop IK: [m/rad], [1/s], [1/s] (see track_circle)."""
-
-    singular_tol: float
-    task_gain: float
-    posture_gain: float
-
-
-def _track_redundant(model, frame, circle, times, q_init, rank, gains):
+def _track_redundant(model, frame, path, times, q_init, rank, gains):
     """Closed-loop IK with a null-space posture term, integrated with RK4.
 
     The field is q̇ = p + J⁺(ṗ_d + K (p_d - p(q)) - J p) with the posture term
@@ -277,7 +436,7 @@ def _track_redundant(model, frame, circle, times, q_init, rank, gains):
     u_jac = np.linalg.svd(model.frame_jacobian(q_init, frame))[0]
     basis = None if rank == 3 else u_jac[:, :rank].T.copy()  # (r, 3)
     stage_times = np.stack([times, times + h / 2, times + eps, times - eps])
-    stage_p, stage_v = circle.position(stage_times), circle.velocity(stage_times)
+    stage_p, stage_v = path.position(stage_times), path.velocity(stage_times)
     positions = stage_p[0]
     frame_position, frame_jacobian = model.frame_position, model.frame_jacobian
     difference, integrate = model.difference, model.integrate

@@ -158,70 +158,70 @@ class Waypoints(ArrayValue):
         return float(self._geometry.knots[-1]) if law is None else law.duration
 
     def _parameter(self, t: npt.ArrayLike):
-        """(u, u̇, ü) at t, each (N,), and whether t was a scalar."""
+        """(u, u̇, ü) at t, each flattened to (M,), and the shape of t."""
         times = np.asarray(t, dtype=float)
         flat = np.atleast_1d(times).reshape(-1)
         geometry = self._geometry
         if geometry.law is not None:
-            return (*geometry.law.evaluate(flat), times.ndim == 0)
+            return (*geometry.law.evaluate(flat), times.shape)
         knots = geometry.knots
         inside = (flat >= knots[0]) & (flat <= knots[-1])
         u = np.clip(flat, knots[0], knots[-1])
-        return u, inside.astype(float), np.zeros_like(u), times.ndim == 0
+        return u, inside.astype(float), np.zeros_like(u), times.shape
 
     @staticmethod
-    def _shape(out: np.ndarray, scalar: bool) -> np.ndarray:
-        return out[0] if scalar else out
+    def _shape(out: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+        return out.reshape(shape + out.shape[1:])
 
     def position(self, t: npt.ArrayLike) -> np.ndarray:
-        """Position in [m]; shape (3,) for scalar t, (len(t), 3) otherwise."""
-        u, _, _, scalar = self._parameter(t)
-        return self._shape(self._geometry.spline(u), scalar)
+        """Position in [m]; shape (3,) for scalar t, t.shape + (3,) otherwise."""
+        u, _, _, shape = self._parameter(t)
+        return self._shape(self._geometry.spline(u), shape)
 
     def velocity(self, t: npt.ArrayLike) -> np.ndarray:
         """Velocity c'(u) u̇ in [m/s], same shapes as :meth:`position`."""
-        u, du, _, scalar = self._parameter(t)
-        return self._shape(self._geometry.d1(u) * du[:, None], scalar)
+        u, du, _, shape = self._parameter(t)
+        return self._shape(self._geometry.d1(u) * du[:, None], shape)
 
     def acceleration(self, t: npt.ArrayLike) -> np.ndarray:
         """Acceleration c''(u) u̇² + c'(u) ü in [m/s^2], shapes as :meth:`position`."""
-        u, du, ddu, scalar = self._parameter(t)
+        u, du, ddu, shape = self._parameter(t)
         geometry = self._geometry
         out = geometry.d2(u) * (du * du)[:, None] + geometry.d1(u) * ddu[:, None]
-        return self._shape(out, scalar)
+        return self._shape(out, shape)
 
     def _segments(self, t: npt.ArrayLike):
-        u, du, ddu, scalar = self._parameter(t)
+        u, du, ddu, shape = self._parameter(t)
         knots = self._geometry.knots
         i = np.clip(np.searchsorted(knots, u, side="right") - 1, 0, len(knots) - 2)
         width = knots[i + 1] - knots[i]
         s, ds, dds = min_jerk((u - knots[i]) / width)
         rate = ds * du / width
         accel = dds * (du / width) ** 2 + ds * ddu / width
-        return i, s, rate, accel, scalar
+        return i, s, rate, accel, shape
 
     def orientation(self, t: npt.ArrayLike) -> np.ndarray | None:
         """Rotation matrices (3, 3) or (N, 3, 3); None without ``rpy``."""
         if self.rpy is None:
             return None
-        i, s, _, _, scalar = self._segments(t)
+        i, s, _, _, shape = self._segments(t)
         rotations, steps = self._geometry.rotations, self._geometry.steps
         out = np.array([rotations[j] @ exp3(x * steps[j]) for j, x in zip(i, s)])
-        return self._shape(out, scalar)
+        return self._shape(out, shape)
 
     def angular_velocity(self, t: npt.ArrayLike) -> np.ndarray | None:
         """World angular velocity [rad/s], (3,) or (N, 3); None without ``rpy``."""
         if self.rpy is None:
             return None
-        i, _, rate, _, scalar = self._segments(t)
-        return self._shape(self._geometry.axes[i] * rate[:, None], scalar)
+        i, _, rate, _, shape = self._segments(t)
+        return self._shape(self._geometry.axes[i] * rate[:, None], shape)
 
     def angular_acceleration(self, t: npt.ArrayLike) -> np.ndarray | None:
         """World angular acceleration [rad/s^2]; None without ``rpy``."""
         if self.rpy is None:
             return None
-        i, _, _, accel, scalar = self._segments(t)
-        return self._shape(self._geometry.axes[i] * accel[:, None], scalar)
+        i, _, _, accel, shape = self._segments(t)
+        return self._shape(self._geometry.axes[i] * accel[:, None], shape)
 
     def spec(self) -> dict[str, Any]:
         """``{"kind": "waypoints", "points": [[x, y, z], ...], ...}``."""
