@@ -36,7 +36,7 @@ class Line(ArrayValue):
 
     start: np.ndarray = field(default_factory=lambda: np.array([0.3, 0.0, 0.3]))
     goal: np.ndarray = field(default_factory=lambda: np.array([0.4, 0.0, 0.2]))
-    duration: float = 5.0  # type: ignore[assignment]
+    duration: float = 5.0
 
     #: Name of this path in a spec and on the command line.
     kind: ClassVar[str] = "line"
