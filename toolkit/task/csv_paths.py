@@ -295,7 +295,8 @@ def _joint_columns(table: _Table, names: list[str], hint: str) -> list[str]:
         )
     given = header[1:]
     ordered = [f"q{i + 1}" for i in range(len(names))]
-    columns = ordered if given and all(g in ordered for g in given) else names
+    in_order = given[0] == "q1" and not any(g in names for g in given)
+    columns = ordered if in_order else names
     for name in given:
         if name not in columns:
             raise table.fail(
