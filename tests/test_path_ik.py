@@ -16,6 +16,7 @@ from toolkit.task import (
     Line,
     PathIKSettings,
     Waypoints,
+    check_reach,
     read_waypoints,
     track_circle,
     track_path,
@@ -250,18 +251,30 @@ class TestRefusals:
         )
 
     def test_path_point_out_of_reach(self, arms):
-        """A line leaving the UR5's reach names the first sample outside."""
+        """check_reach names a line's first sample beyond the UR5's reach."""
         model, frame, q0 = arms["ur5"]
         c = model.frame_position(q0, frame)
         line = Line(c, [2.0, 0.0, 0.3], 1.0)
         with pytest.raises(UnreachableTarget) as info:
-            track_path(model, frame, line, np.arange(0, 1.001, 0.1), q0)
+            check_reach(model, frame, line, np.arange(0, 1.001, 0.1))
         message = str(info.value)
         assert message == (
             "path point at t = 0.500 s at (1.2848, 0.0546, 0.2818) m is 0.061 m "
             "outside the workspace of frame 'tool0': 1.300 m from the arm's first "
             "joint at (0.0000, 0.0000, 0.0892) m, which reaches at most 1.240 m "
             "(kinematic chain); move it closer"
+        )
+
+    def test_path_point_out_of_reach_in_the_ik(self, arms):
+        """track_path refuses a line out of reach at its first unreachable sample."""
+        model, frame, q0 = arms["planar2"]
+        line = Line(model.frame_position(q0, frame), [0.7, 0.0, 0.3], 1.0)
+        with pytest.raises(UnreachableTarget) as info:
+            track_path(model, frame, line, np.arange(0, 1.001, 0.1), q0)
+        assert str(info.value) == (
+            "reference at t = 0.500 s: target (0.5500, 0.0000, 0.3000) m is out of "
+            "reach of frame 'end_effector' (closest residual 2.66e-02 m after 200 "
+            "iterations)"
         )
 
     def test_singular_line(self, arms):

@@ -195,7 +195,9 @@ def track_path(
     follows the path's own orientation, and roll-pitch-yaw angles (3,) in
     [rad] hold that fixed orientation. See :mod:`toolkit.task.pose_ik`.
 
-    A :class:`~toolkit.robot.model.PoseModel` first gets :func:`check_reach`.
+    Waypoints are first checked against the reach of a
+    :class:`~toolkit.robot.model.PoseModel` (:func:`check_reach`); a sample
+    out of reach is refused by the IK itself, naming its time.
 
     Args:
         model: Robot model.
@@ -219,7 +221,7 @@ def track_path(
     times = np.asarray(times, dtype=float)
     q_init = np.array(q_init, dtype=float)
     if isinstance(model, PoseModel):
-        check_reach(model, frame, path, times)
+        check_reach(model, frame, path)  # waypoints; samples fail in the IK
     if isinstance(orientation, str) and orientation == "free":
         traj = _track_position(model, frame, path, times, q_init, settings)
     else:
@@ -314,14 +316,17 @@ def _pose_reference(
 
 
 def check_reach(
-    model: PoseModel, frame: str, path: CartesianPath, times: npt.ArrayLike
+    model: PoseModel,
+    frame: str,
+    path: CartesianPath,
+    times: npt.ArrayLike | None = None,
 ) -> None:
     """Refuse a path that leaves the ball the frame can reach, before any IK.
 
     The ball is :meth:`~toolkit.robot.model.PoseModel.frame_reach` (centred
-    on the chain's first joint, an upper bound of the reach): waypoints are
-    checked first (naming the first one out of reach), then the path's
-    samples at ``times``.
+    on the chain's first joint, an upper bound of the reach). Waypoints are
+    checked first (naming the first one out of reach), then, if ``times``
+    is given, the path's samples at those times.
 
     Raises:
         UnreachableTarget: naming the first point outside, and by how much.
@@ -330,6 +335,8 @@ def check_reach(
     if isinstance(path, Waypoints):
         labels = [f"waypoint {k + 1}" for k in range(len(path.points))]
         _check_ball(path.points, labels, center, radius, frame)
+    if times is None:
+        return
     positions = np.atleast_2d(path.position(np.asarray(times, dtype=float)))
     labels = [f"path point at t = {t:.3f} s" for t in np.atleast_1d(times)]
     _check_ball(positions, labels, center, radius, frame)
