@@ -286,3 +286,26 @@ class TestRefusals:
         message = str(info.value)
         assert message.startswith("reference at t = ")
         assert "singularity" in message or "ill-conditioned" in message
+
+    def test_singular_pose(self, arms):
+        """A held pose that needs the UR5's wrist aligned (q5 = 0) is refused."""
+        model, frame, q0 = arms["ur5"]
+        aligned, bent = q0.copy(), q0.copy()
+        aligned[4], bent[4] = 0.0, -0.5
+        r, goal = model.frame_placement(aligned, frame)
+        rpy = (
+            np.arctan2(r[2, 1], r[2, 2]),
+            -np.arcsin(r[2, 0]),
+            np.arctan2(r[1, 0], r[0, 0]),
+        )
+        np.testing.assert_allclose(rpy_matrix(*rpy), r, atol=1e-12)
+        line = Line(model.frame_position(bent, frame), goal, 1.0)
+        with pytest.raises(UnreachableTarget) as info:
+            track_path(
+                model, frame, line, np.arange(0, 1.001, 0.01), bent, orientation=rpy
+            )
+        assert str(info.value) == (
+            "reference at t = 0.770 s: pose at (0.5696, 0.1906, 0.3425) m is at a "
+            "kinematic singularity of frame 'tool0' (6-D Jacobian singular value "
+            "9.5e-04 < 0.001)"
+        )
