@@ -217,6 +217,14 @@ class TestJointFiles:
         )
         assert path.q.shape == (4, 7) and path.duration == 6.0
 
+    def test_sample_file_in_order(self):
+        """examples/data/ur5_joints.csv (q1..q6) reads against the UR5's joints."""
+        names = ["shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "w3"]
+        path = read_joint_trajectory(
+            DATA / "ur5_joints.csv", names, [-6.3] * 6, [6.3] * 6
+        )
+        np.testing.assert_array_equal(path.q[0], [0.0, -1.3, 1.7, -1.97, -1.57, 0.0])
+
     @pytest.mark.parametrize(
         ("text", "message"),
         [

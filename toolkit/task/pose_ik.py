@@ -12,6 +12,7 @@ time derivative along the solution (central difference of the field).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -110,7 +111,7 @@ def solve_pose_ik(
 def track_pose(
     model: PoseModel,
     frame: str,
-    reference,
+    reference: Callable[[np.ndarray], PoseSamples],
     times: np.ndarray,
     q_init: np.ndarray,
     gains: PathIKSettings,
