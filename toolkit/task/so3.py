@@ -36,22 +36,27 @@ def log3(rotation: npt.ArrayLike) -> np.ndarray:
     """Rotation vector w [rad] with exp3(w) = R, |w| <= π, shape (3,).
 
     Accurate near the identity (series) and near a half turn (the axis from
-    the symmetric part of R).
+    the symmetric part of R). Plain floats: the path IK calls it per step.
     """
-    r = np.asarray(rotation, dtype=float)
-    cos = min(1.0, max(-1.0, (np.trace(r) - 1.0) / 2.0))
-    vee = 0.5 * np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    sin = float(np.linalg.norm(vee))
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = np.asarray(
+        rotation, dtype=float
+    ).tolist()
+    cos = min(1.0, max(-1.0, (r00 + r11 + r22 - 1.0) / 2.0))
+    vx, vy, vz = (r21 - r12) / 2.0, (r02 - r20) / 2.0, (r10 - r01) / 2.0
+    sin = math.sqrt(vx * vx + vy * vy + vz * vz)
     angle = math.atan2(sin, cos)
     if angle < 1e-6:
-        return vee * (1.0 + angle * angle / 6.0)
+        scale = 1.0 + angle * angle / 6.0
+        return np.array([vx * scale, vy * scale, vz * scale])
     if angle < math.pi - 1e-3:
-        return vee * (angle / sin)
+        scale = angle / sin
+        return np.array([vx * scale, vy * scale, vz * scale])
     # Near π: R ≈ 2 a aᵀ - I, so the axis is the largest column of R + I.
+    r = np.array([[r00, r01, r02], [r10, r11, r12], [r20, r21, r22]])
     sym = 0.5 * (r + r.T) + np.eye(3) * (1.0 - cos)
     axis = sym[:, int(np.argmax(np.diag(sym)))]
     axis = axis / np.linalg.norm(axis)
-    if axis @ vee < 0.0:
+    if axis @ np.array([vx, vy, vz]) < 0.0:
         axis = -axis
     return axis * angle
 
