@@ -5,6 +5,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from toolkit.exceptions import InvalidParameter
 from toolkit.task import (
@@ -221,6 +223,22 @@ class TestWaypointTiming:
         t = np.linspace(0.0, path.duration, 20001)
         assert np.linalg.norm(path.velocity(t), axis=1).max() <= speed
         assert np.linalg.norm(path.acceleration(t), axis=1).max() <= accel
+
+    @settings(max_examples=40, deadline=None, database=None)
+    @given(
+        points=st.lists(
+            st.tuples(*[st.floats(-0.3, 0.3)] * 3), min_size=2, max_size=6
+        ).filter(lambda p: np.min(np.linalg.norm(np.diff(p, axis=0), axis=1)) > 1e-3),
+        speed=st.floats(0.01, 2.0),
+        accel=st.floats(0.01, 5.0),
+    )
+    def test_within_limits_any_points(self, points, speed, accel):
+        """For any points and limits, the sampled speed and acceleration obey them."""
+        path = Waypoints(points, speed=speed, accel=accel)
+        t = np.linspace(0.0, path.duration, 4001)
+        assert np.linalg.norm(path.velocity(t), axis=1).max() <= speed
+        assert np.linalg.norm(path.acceleration(t), axis=1).max() <= accel
+        np.testing.assert_allclose(path.position(path.duration), points[-1], atol=1e-12)
 
     def test_straight_path_reaches_its_speed(self):
         """On a long straight path the cruise is within 2 % of the speed limit."""
