@@ -17,6 +17,8 @@ from toolkit.task import (
     PathIKSettings,
     Waypoints,
     check_reach,
+    place_lemniscate,
+    place_line,
     read_waypoints,
     track_circle,
     track_path,
@@ -116,6 +118,26 @@ def test_reaches_every_sample(arms, arm, path_name):
     assert np.abs(reached - path.position(times)).max() < 1e-6
     np.testing.assert_array_equal(ref.position, path.position(times))
     _assert_consistent(ref)
+
+
+@pytest.mark.parametrize("arm", ARMS)
+@pytest.mark.parametrize("place", [place_lemniscate, place_line])
+def test_placed_paths(arms, arm, place):
+    """A placed path starts at the frame, lies in the arm's plane, and is reached."""
+    model, frame, q0 = arms[arm]
+    path = place(model, frame, q0)
+    start = model.frame_position(q0, frame)
+    np.testing.assert_allclose(path.position(0.0), start, atol=1e-15)
+    times = np.arange(0.0, 2.0, 0.01)
+    positions = path.position(times)
+    if arm.startswith("planar"):  # the arms move in the world's x-z plane
+        np.testing.assert_allclose(positions[:, 1], start[1], atol=1e-12)
+    else:  # the vertical plane through the start, facing the base
+        normal = np.cross(path.velocity(0.5), [0.0, 0.0, 1.0])
+        assert abs((positions - start) @ normal).max() < 1e-11
+    ref = track_path(model, frame, path, times, q0)
+    reached = model.frame_positions(ref.q, frame)
+    assert np.abs(reached - positions).max() < 1e-5
 
 
 @pytest.mark.parametrize("arm", ["planar2", "ur5"])

@@ -9,6 +9,7 @@ from .lemniscate import Lemniscate
 from .line import Line
 from .online import OnlineCircleIK
 from .path import PATH_KINDS, CartesianPath, path_from_spec, register_path
+from .path_placement import path_plane, place_lemniscate, place_line
 from .placement import place_circle
 from .pose_ik import solve_pose_ik
 from .reference import JointTrajectory
@@ -29,7 +30,10 @@ __all__ = [
     "Waypoints",
     "check_reach",
     "path_from_spec",
+    "path_plane",
     "place_circle",
+    "place_lemniscate",
+    "place_line",
     "read_joint_trajectory",
     "read_waypoints",
     "register_path",
