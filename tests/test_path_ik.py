@@ -189,10 +189,11 @@ class TestOrientation:
         """'path' follows the roll-pitch-yaw of a waypoint file on the UR5."""
         model, frame, q0 = arms["ur5"]
         path = read_waypoints(DATA / "ur5_tool_turn.csv")
-        times = np.arange(0.0, 6.0 + DT / 2, 4 * DT)
+        times = np.arange(0.0, 6.0 + DT / 2, DT)
         ref = track_path(model, frame, path, times, q0, orientation="path")
         errors = _rotation_errors(model, frame, ref, path.orientation(times))
         assert errors.max() < 1e-6
+        _assert_consistent(ref, knots=path.times)
 
     def test_path_orientation_panda(self, arms):
         """'path' follows waypoint orientations on the redundant Panda too."""
