@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
@@ -205,18 +205,5 @@ def min_jerk(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return s, ds, dds
 
 
-#: max σ'(x) of :func:`min_jerk` (at x = 1/2) and its integral σ-bar(1).
+#: The largest σ'(x) of :func:`min_jerk`, at x = 1/2.
 MIN_JERK_PEAK_RATE = 1.875
-
-
-def vectorised(
-    func: Callable[[np.ndarray], np.ndarray],
-) -> Callable[[npt.ArrayLike], np.ndarray]:
-    """Evaluate ``func`` on t as a (N,) array; scalar t gives one row."""
-
-    def call(t: npt.ArrayLike) -> np.ndarray:
-        times = np.asarray(t, dtype=float)
-        out = func(np.atleast_1d(times).reshape(-1))
-        return out[0] if times.ndim == 0 else out.reshape(times.shape + out.shape[1:])
-
-    return call
