@@ -51,5 +51,8 @@ class Pendulum:
     def frame_jacobian(self, q, frame):
         return LENGTH * np.array([[-np.sin(q[0])], [0.0], [np.cos(q[0])]])
 
+    def frame_position_jacobian(self, q, frame):
+        return self.frame_position(q, frame), self.frame_jacobian(q, frame)
+
     def frame_jdot_v(self, q, v, frame):
         return -LENGTH * v[0] ** 2 * np.array([np.cos(q[0]), 0.0, np.sin(q[0])])

@@ -62,6 +62,9 @@ class TwoLink:
         jz = [cf.R1 * c1 + cf.R2 * c12, cf.R2 * c12]
         return np.array([jx, [0.0, 0.0], jz])
 
+    def frame_position_jacobian(self, q, frame):
+        return self.frame_position(q, frame), self.frame_jacobian(q, frame)
+
     def frame_jdot_v(self, q, v, frame):
         w1, w12 = v[0], v[0] + v[1]
         c1, c12 = np.cos(q[0]), np.cos(q[0] + q[1])

@@ -21,6 +21,7 @@ import pinocchio as pin
 from ..exceptions import FrameNotFound, URDFLoadError
 
 _WORLD = pin.Convention.WORLD
+_LWA = pin.LOCAL_WORLD_ALIGNED
 
 
 @runtime_checkable
@@ -106,6 +107,12 @@ class RobotModel(Protocol):
 
     def frame_jdot_v(self, q: np.ndarray, v: np.ndarray, frame: str) -> np.ndarray:
         """Classical acceleration of a frame's origin at a = 0: J̇(q, v) v."""
+
+    # Streaming and real-time members (issue #22) ------------------------------
+    def frame_position_jacobian(
+        self, q: np.ndarray, frame: str
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """World position (3,) [m] and linear Jacobian (3, nv) in one call."""
 
 
 class PinocchioModel:
@@ -482,6 +489,20 @@ class PinocchioModel:
         return pin.getFrameClassicalAcceleration(
             self._model, self._data, fid, pin.LOCAL_WORLD_ALIGNED
         ).linear.copy()
+
+    # Streaming and real-time members (issue #22) ------------------------------
+    def frame_position_jacobian(
+        self, q: np.ndarray, frame: str
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """World position (3,) [m] and linear Jacobian (3, nv), world axes.
+
+        One ``computeFrameJacobian`` (forward kinematics included), about a
+        third of the cost of :meth:`frame_position` then
+        :meth:`frame_jacobian`: the inner call of a streaming reference.
+        """
+        fid = self.frame_id(frame)
+        jac = pin.computeFrameJacobian(self._model, self._data, q, fid, _LWA)
+        return self._data.oMf[fid].translation.copy(), jac[:3]
 
 
 def check_urdf_file(path: Path) -> None:

@@ -1,0 +1,94 @@
+"""Cost of the streaming reference per call against the precomputed reference.
+
+Run: python benchmarks/streaming_reference.py [--duration 5] [--knot-step 0.002]
+
+For each arm, the wall time of ``StreamingReference.at(t)`` at every instant
+of a 1 kHz loop (median, p99 and max [µs]; budget on the Panda: 50 µs
+median, 200 µs p99), beside, in the same run, the precomputed reference:
+``track_circle`` on the same grid (µs per sample, its whole cost divided by
+the samples) and ``JointTrajectory.at(t)`` (µs per call), and the old
+``OnlineCircleIK.sample`` on the first second. Then the largest difference
+of the streamed (q, q̇, q̈) from ``track_circle``'s samples.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import time
+
+import numpy as np
+
+from toolkit.robot import load_robot
+from toolkit.study import paper_scenario, robot_scenario
+from toolkit.task import OnlineCircleIK, track_circle
+from toolkit.task.streaming import StreamingReference
+
+
+def per_call(function, times: np.ndarray) -> np.ndarray:
+    """Wall time [µs] of ``function(t)`` for each t, garbage collector off."""
+    out = np.empty(len(times))
+    clock = time.perf_counter
+    gc.disable()
+    try:
+        for k, t in enumerate(times):
+            start = clock()
+            function(float(t))
+            out[k] = clock() - start
+    finally:
+        gc.enable()
+    return out * 1e6
+
+
+def stats(us: np.ndarray) -> str:
+    """Median, p99 and max of call times [µs]."""
+    p50, p99 = np.percentile(us, [50, 99])
+    return f"{p50:7.1f}{p99:8.1f}{us.max():8.0f}"
+
+
+def main() -> None:
+    """Print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=5.0, help="[s] streamed")
+    parser.add_argument("--knot-step", type=float, default=0.002, help="H [s]")
+    parser.add_argument(
+        "--robots", nargs="+", default=["planar_2dof", "ur5", "panda"], help="arms"
+    )
+    args = parser.parse_args()
+    print(
+        f"{'arm':<12}{'stream p50':>10}{'p99':>8}{'max':>8}  |{'track us':>9}"
+        f"{'at() p50':>9}{'online p50':>11}  |{'dq':>9}{'dv':>9}{'da':>9}"
+    )
+    for robot in args.robots:
+        scenario = paper_scenario() if robot == "planar_2dof" else robot_scenario(robot)
+        model = load_robot(scenario.robot)
+        frame, circle = scenario.robot.frame, scenario.circle
+        q_init = np.array(scenario.start.posture or scenario.start.q0, dtype=float)
+        times = np.arange(round(args.duration * 1000) + 1) * 1e-3
+        start = time.perf_counter()
+        reference = track_circle(model, frame, circle, times, q_init)
+        track_us = (time.perf_counter() - start) / len(times) * 1e6
+        lookup = per_call(reference.at, times[:-1] + 0.5e-3)
+        online = OnlineCircleIK(model, frame, circle, q_init)
+        online_us = per_call(online.sample, times[: min(len(times), 1000)])
+        stream = StreamingReference(
+            model, frame, circle, q_init, knot_step=args.knot_step
+        )
+        streamed = per_call(stream.at, times)
+        check = StreamingReference(
+            model, frame, circle, q_init, knot_step=args.knot_step
+        )
+        values = [check.at(float(t)) for t in times]
+        errors = [
+            np.abs(np.array([v[i] for v in values]) - exact).max()
+            for i, exact in enumerate((reference.q, reference.v, reference.a))
+        ]
+        print(
+            f"{robot:<12}{stats(streamed)}  |{track_us:9.1f}"
+            f"{np.median(lookup):9.1f}{np.median(online_us):11.1f}  |"
+            + "".join(f"{e:9.1e}" for e in errors)
+        )
+
+
+if __name__ == "__main__":
+    main()

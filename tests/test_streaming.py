@@ -1,0 +1,168 @@
+"""The streaming reference against the precomputed one (track_circle)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toolkit.exceptions import InvalidParameter, UnreachableTarget
+from toolkit.robot import load_robot
+from toolkit.study import paper_scenario, robot_scenario
+from toolkit.task import Circle, track_circle
+from toolkit.task.streaming import StreamingReference
+
+#: Stated tolerances on the reference's 1 ms grid, knots every 2 ms.
+REDUNDANT_TOL = {"q": 1e-9, "v": 1e-7, "a": 1e-6}  # rad, rad/s, rad/s^2
+EXACT_TOL = {"q": 1e-12, "v": 1e-10, "a": 1e-7}
+GRID = np.arange(1001) * 1e-3  # 1 s at 1 kHz
+
+
+def arm(name):
+    scenario = paper_scenario() if name == "planar_2dof" else robot_scenario(name)
+    model = load_robot(scenario.robot)
+    q_init = np.array(scenario.start.posture or scenario.start.q0, dtype=float)
+    return model, scenario.robot.frame, scenario.circle, q_init
+
+
+def streamed(stream, times):
+    values = [stream.at(float(t)) for t in times]
+    return tuple(np.array([v[i] for v in values]) for i in range(3))
+
+
+class Lissajous:
+    """A path that is not a circle: the three methods, arrays of times."""
+
+    def __init__(self, center):
+        self.center = np.asarray(center, dtype=float)
+        self.amplitude = np.array([0.05, 0.04, 0.03])
+        self.omega = np.array([0.6, 1.1, 0.8])
+
+    def _angle(self, t):
+        return np.asarray(t, dtype=float)[..., None] * self.omega
+
+    def position(self, t):
+        return self.center + self.amplitude * np.sin(self._angle(t))
+
+    def velocity(self, t):
+        return self.amplitude * self.omega * np.cos(self._angle(t))
+
+    def acceleration(self, t):
+        return -self.amplitude * self.omega**2 * np.sin(self._angle(t))
+
+
+class TestAccuracy:
+    @pytest.mark.parametrize("name", ["panda", "ur5"])
+    def test_redundant_arm_matches_track_circle(self, name):
+        """On the 1 ms grid, q, q̇, q̈ agree with track_circle within REDUNDANT_TOL."""
+        model, frame, circle, q_init = arm(name)
+        reference = track_circle(model, frame, circle, GRID, q_init)
+        q, v, a = streamed(StreamingReference(model, frame, circle, q_init), GRID)
+        assert np.abs(q - reference.q).max() < REDUNDANT_TOL["q"]
+        assert np.abs(v - reference.v).max() < REDUNDANT_TOL["v"]
+        assert np.abs(a - reference.a).max() < REDUNDANT_TOL["a"]
+
+    def test_planar_arm_matches_track_circle(self):
+        """The exact-IK mode agrees with track_circle within EXACT_TOL."""
+        model, frame, circle, q_init = arm("planar_2dof")
+        reference = track_circle(model, frame, circle, GRID, q_init)
+        stream = StreamingReference(model, frame, circle, q_init)
+        assert not stream.redundant
+        q, v, a = streamed(stream, GRID)
+        assert np.abs(q - reference.q).max() < EXACT_TOL["q"]
+        assert np.abs(v - reference.v).max() < EXACT_TOL["v"]
+        assert np.abs(a - reference.a).max() < EXACT_TOL["a"]
+
+    def test_any_path_with_the_three_methods(self):
+        """A Lissajous path streams as track_circle computes it."""
+        model, frame, circle, q_init = arm("panda")
+        path = Lissajous(circle.center)
+        times = GRID[:400]
+        reference = track_circle(model, frame, path, times, q_init)
+        q, v, a = streamed(StreamingReference(model, frame, path, q_init), times)
+        assert np.abs(q - reference.q).max() < REDUNDANT_TOL["q"]
+        assert np.abs(v - reference.v).max() < REDUNDANT_TOL["v"]
+        assert np.abs(a - reference.a).max() < REDUNDANT_TOL["a"]
+
+    def test_derivatives_between_knots(self):
+        """Off the grid, q̇ and q̈ are the derivatives of the streamed q."""
+        model, frame, circle, q_init = arm("panda")
+        stream = StreamingReference(model, frame, circle, q_init)
+        times = 0.1003 + np.array([-1e-5, 0.0, 1e-5])
+        q, v, a = streamed(stream, times)
+        np.testing.assert_allclose(v[1], (q[2] - q[0]) / 2e-5, atol=1e-8)
+        np.testing.assert_allclose(a[1], (v[2] - v[0]) / 2e-5, atol=1e-6)
+
+    def test_frame_follows_the_path(self):
+        """FK of the streamed q at irregular times is on the circle to 1e-9 m."""
+        model, frame, circle, q_init = arm("ur5")
+        stream = StreamingReference(model, frame, circle, q_init)
+        for t in (0.0, 0.0137, 0.2501, 0.9999):
+            q = stream.at(t)[0]
+            np.testing.assert_allclose(
+                model.frame_position(q, frame), circle.position(t), atol=1e-9
+            )
+
+    def test_a_stalled_loop_catches_up(self):
+        """A jump of 0.3 s forward gives the same sample as a call at every ms."""
+        model, frame, circle, q_init = arm("panda")
+        jumped = StreamingReference(model, frame, circle, q_init)
+        jumped.at(0.0)
+        steady = StreamingReference(model, frame, circle, q_init)
+        streamed(steady, GRID[:301])
+        for x, y in zip(jumped.at(0.3), steady.at(0.3)):
+            np.testing.assert_array_equal(x, y)
+
+
+class TestRefusals:
+    @pytest.mark.parametrize(
+        "field,value",
+        [
+            ("knot_step", 0.0),
+            ("knot_step", float("nan")),
+            ("singular_tol", -1.0),
+            ("task_gain", -1.0),
+            ("posture_gain", float("inf")),
+        ],
+    )
+    def test_bad_setting(self, field, value):
+        """A setting out of range is refused naming the field."""
+        model, frame, circle, q_init = arm("planar_2dof")
+        with pytest.raises(InvalidParameter, match=f"StreamingReference.{field} "):
+            StreamingReference(model, frame, circle, q_init, **{field: value})
+
+    @pytest.mark.parametrize("field,value", [("lead", 1), ("chunk", 0), ("lead", 2.5)])
+    def test_bad_count(self, field, value):
+        """lead and chunk are integers of the stated least value."""
+        model, frame, circle, q_init = arm("planar_2dof")
+        with pytest.raises(InvalidParameter, match=f"StreamingReference.{field} "):
+            StreamingReference(model, frame, circle, q_init, **{field: value})
+
+    def test_wrong_shape(self):
+        """q_init of the wrong size is a DimensionMismatch."""
+        model, frame, circle, _ = arm("planar_2dof")
+        with pytest.raises(InvalidParameter, match=r"q_init must have shape \(2,\)"):
+            StreamingReference(model, frame, circle, [0.1, 0.2, 0.3])
+
+    def test_going_back_too_far(self):
+        """A time before the kept knots is refused; one inside them is served."""
+        model, frame, circle, q_init = arm("planar_2dof")
+        stream = StreamingReference(model, frame, circle, q_init)
+        stream.at(0.5)
+        stream.at(0.4985)
+        with pytest.raises(InvalidParameter, match="ask for times in order"):
+            stream.at(0.1)
+
+    @pytest.mark.parametrize("t", [-1e-3, float("nan"), float("inf")])
+    def test_bad_time(self, t):
+        """Negative or non-finite times are refused."""
+        model, frame, circle, q_init = arm("planar_2dof")
+        stream = StreamingReference(model, frame, circle, q_init)
+        with pytest.raises(InvalidParameter, match="finite time >= 0"):
+            stream.at(t)
+
+    def test_out_of_reach(self):
+        """A path out of reach fails at once, naming the time."""
+        model, frame, _, q_init = arm("planar_2dof")
+        far = Circle(center=(0.45, 0.0, 0.0), radius=0.2)
+        with pytest.raises(UnreachableTarget, match=r"reference at t = 0.000 s"):
+            StreamingReference(model, frame, far, q_init)

@@ -1,0 +1,451 @@
+r"""A joint reference streamed one instant at a time, inside a 1 kHz budget.
+
+:class:`StreamingReference` gives at any time t what
+:func:`~toolkit.task.track_circle` gives on a grid, for any path with
+``position(t)``, ``velocity(t)`` and ``acceleration(t)`` (a
+:class:`~toolkit.task.Circle`, or a path of the paths module). It is a
+*spline of the reference extended online*:
+
+- **Knots** every ``knot_step`` H [s], t_j = j H, computed ahead of the loop
+  with the formulas of ``track_circle``. A redundant arm (UR5, Panda)
+  integrates the closed-loop IK field (warm-started differential IK with
+  the correction K (p_d - p(q))) with one RK4 step from knot to knot;
+  q̈_j is the central difference (q̇_j+1 - q̇_j-1) / 2H of the field's
+  values at the knots (q̈_0 the field's derivative, as ``track_circle``). A
+  non-redundant arm (the planar arm) solves the exact IK at each knot,
+  warm-started from the quadratic extrapolation of the three before, with
+  q̇ = J⁺ṗ and q̈ = J⁺(p̈ - J̇q̇).
+- **Between knots**, the quintic Hermite polynomial through q, q̇ and q̈ at
+  both ends (as :meth:`~toolkit.task.JointTrajectory.at`): q̇ and q̈ are the
+  derivatives of q, continuous across knots.
+- **Work in proportion to time**: each call does the field evaluations that
+  keep the knots ``lead`` knots ahead of t (about 4 H⁻¹ dt a call, 2 at
+  H = 2 ms and 1 kHz), so no call pays for a whole knot; the path is
+  evaluated for ``chunk`` knots at once, and the knots live in a ring of
+  preallocated arrays. Times must not go back more than the ring holds.
+
+Measured by ``benchmarks/streaming_reference.py`` (and the accuracy by
+``tests/test_streaming.py``): on the 1 ms grid of ``track_circle`` its q,
+q̇, q̈ agree within 1e-9 rad, 1e-7 rad/s and 1e-5 rad/s² for the Panda and
+the UR5 at H = 2 ms, and within 1e-10 rad, 1e-8 rad/s, 1e-7 rad/s² for
+the planar arm.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from typing import Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import DimensionMismatch, InvalidParameter, UnreachableTarget
+from ..robot.model import RobotModel
+from .inverse_kinematics import solve_position_ik
+
+#: Position residual [m] of each exact-IK knot (track_circle's).
+_SAMPLE_TOL = 1e-13
+#: Time step [s] of the central difference of the field for q̈ at t = 0.
+_EPS = 1e-5
+#: Field evaluations per knot of the redundant mode (k2, k3, k4, v_j+1).
+_UNITS_REDUNDANT = 4
+
+
+class CartesianPath(Protocol):
+    """A Cartesian path: the three methods, for a time or an array of times."""
+
+    def position(self, t: npt.ArrayLike) -> np.ndarray:
+        """Position [m]; (3,) for a scalar t, (K, 3) for times (K,)."""
+
+    def velocity(self, t: npt.ArrayLike) -> np.ndarray:
+        """Velocity [m/s], same shapes."""
+
+    def acceleration(self, t: npt.ArrayLike) -> np.ndarray:
+        """Acceleration [m/s^2], same shapes."""
+
+
+def _hermite_matrix() -> np.ndarray:
+    """Monomial coefficients (6, 6) of the quintic from [q0, V0, A0, q1, V1, A1].
+
+    V = q̇ H and A = q̈ H² (derivatives in s = (t - t_j) / H); the rows are
+    the coefficients of s^0 .. s^5.
+    """
+    eye = np.eye(6)
+    q0, v0, a0, q1, v1, a1 = eye
+    d = q1 - q0 - v0 - a0 / 2
+    e = v1 - v0 - a0
+    f = a1 - a0
+    return np.array(
+        [
+            q0,
+            v0,
+            a0 / 2,
+            10 * d - 4 * e + f / 2,
+            -15 * d + 7 * e - f,
+            6 * d - 3 * e + f / 2,
+        ]
+    )
+
+
+_HERMITE = _hermite_matrix()
+
+
+def _solve_spd3(g: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """Solve g x = b for a symmetric 3x3 g (Cramer); also det(g), trace(g).
+
+    Plain floats: ``np.linalg.solve`` costs 5-10 µs on 3x3, more than the
+    Jacobian itself.
+    """
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = g.tolist()
+    b0, b1, b2 = b.tolist()
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    x = np.array(
+        [
+            (c00 * b0 + c01 * b1 + c02 * b2) / det,
+            (c01 * b0 + c11 * b1 + c12 * b2) / det,
+            (c02 * b0 + c12 * b1 + c22 * b2) / det,
+        ]
+    )
+    return x, det, a00 + a11 + a22
+
+
+def _positive(value: float, name: str, allow_zero: bool = False) -> float:
+    value = float(value)
+    ok = math.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)
+    if not ok:
+        rule = ">= 0" if allow_zero else "> 0"
+        raise InvalidParameter(
+            f"StreamingReference.{name} must be finite and {rule}, got {value!r}"
+        )
+    return value
+
+
+def _count(value: int, name: str, least: int) -> int:
+    if isinstance(value, bool) or int(value) != value or value < least:
+        raise InvalidParameter(
+            f"StreamingReference.{name} must be an integer >= {least}, got {value!r}"
+        )
+    return int(value)
+
+
+class StreamingReference:
+    """Desired (q, q̇, q̈) of a frame following a path, one instant per call.
+
+    Args:
+        model: Robot model with q in R^nv (no continuous joints).
+        frame: Name of the tracked frame.
+        path: The Cartesian path (:class:`CartesianPath`: a Circle or a paths-module
+            path); its methods are called with arrays of times.
+        q_init: Configuration near which the first knot is sought, shape
+            (nq,); the Jacobian's rank there chooses the mode, and it is the
+            posture of the redundant mode's null-space term (as in
+            ``track_circle``).
+        knot_step: H, time between knots [s]; 2 ms keeps a 7-DoF arm inside
+            50 µs a call at 1 kHz (see the module docstring for accuracy).
+        singular_tol: Smallest singular value counted as regular [m/rad].
+        task_gain: K of the closed-loop IK [1/s] (redundant arms).
+        posture_gain: K_n of the null-space posture term [1/s].
+        lead: Knots kept ready ahead of the latest t, >= 2.
+        chunk: Knots whose path samples are computed in one call, >= 1.
+
+    Raises:
+        InvalidParameter: a setting out of range.
+        DimensionMismatch: q_init of the wrong shape, or a model with
+            continuous joints (nq != nv).
+        FrameNotFound: unknown frame.
+        UnreachableTarget: the first knots are out of reach, singular or
+            outside the joint limits.
+    """
+
+    def __init__(
+        self,
+        model: RobotModel,
+        frame: str,
+        path: CartesianPath,
+        q_init: npt.ArrayLike,
+        knot_step: float = 0.002,
+        singular_tol: float = 1e-3,
+        task_gain: float = 50.0,
+        posture_gain: float = 1.0,
+        lead: int = 3,
+        chunk: int = 256,
+    ):
+        """Validate, find the mode and compute the first ``lead`` knots."""
+        self.model, self.frame, self.path = model, frame, path
+        self.knot_step = _positive(knot_step, "knot_step")
+        self.singular_tol = _positive(singular_tol, "singular_tol")
+        self.task_gain = _positive(task_gain, "task_gain", allow_zero=True)
+        self.posture_gain = _positive(posture_gain, "posture_gain", allow_zero=True)
+        self.lead = _count(lead, "lead", 2)
+        self.chunk = _count(chunk, "chunk", 1)
+        q_init = np.array(q_init, dtype=float)
+        if q_init.shape != (model.nq,):
+            raise DimensionMismatch(
+                f"StreamingReference.q_init must have shape ({model.nq},), got "
+                f"{q_init.shape}"
+            )
+        if model.nq != model.nv or not model.is_vector_space:
+            raise DimensionMismatch(
+                f"StreamingReference interpolates q per coordinate: the model has "
+                f"nq = {model.nq}, nv = {model.nv} (continuous joints); use "
+                "track_circle and JointTrajectory.at at its samples"
+            )
+        self.q_init = q_init
+        jac = model.frame_jacobian(q_init, frame)
+        u_jac, sigma, _ = np.linalg.svd(jac)
+        self.rank = max(1, int(np.sum(sigma > singular_tol)))
+        self._basis = None if self.rank == 3 else u_jac[:, : self.rank].T.copy()
+        self._units = _UNITS_REDUNDANT if self.redundant else 1
+        limits = model.bounded_coordinates
+        self._lower = np.where(limits, model.lower_limits, -np.inf)
+        self._upper = np.where(limits, model.upper_limits, np.inf)
+        ring = self.lead + 8
+        self._ring = ring
+        # Knot j at row j % ring: [q, q̇ H, q̈ H²] (vectors of nv).
+        self._knots = np.zeros((ring, 3, model.nv))
+        self._ready = 0  # knots 0 .. ready-1 complete
+        self._done = 0  # units of work done
+        self._interval = -1  # knot j of the cached coefficients
+        self._coefficients = np.zeros((6, model.nv))
+        self._oldest = 0  # first knot a call may still ask for
+        self._producer: Iterator[None] = (
+            self._produce_redundant() if self.redundant else self._produce_exact()
+        )
+        self._advance_to(self.lead + 1, 0.0)
+
+    @property
+    def redundant(self) -> bool:
+        """True when the arm has more joints than the task's rank (CLIK mode)."""
+        return self.rank < self.model.nv
+
+    # Path samples, a chunk of knots at a time --------------------------------
+    def _path_chunk(self, first: int, stages: bool) -> tuple[np.ndarray, ...]:
+        """Path terms at knots first .. first + chunk (and the midpoints)."""
+        h, path = self.knot_step, self.path
+        times = (first + np.arange(self.chunk + 1)) * h
+        if stages:  # c = ṗ + K p at the knots, then at the midpoints
+            both = np.concatenate([times, times + h / 2])
+            c = path.velocity(both) + self.task_gain * path.position(both)
+            return c[: self.chunk + 1], c[self.chunk + 1 :]
+        return path.position(times), path.velocity(times), path.acceleration(times)
+
+    # Checks -----------------------------------------------------------------
+    def _fail(self, t: float, reason: str) -> UnreachableTarget:
+        point = ", ".join(f"{x:.4f}" for x in self.path.position(t))
+        return UnreachableTarget(
+            f"reference at t = {t:.3f} s: point ({point}) m {reason}"
+        )
+
+    def _check_knot(self, q: np.ndarray, t: float) -> None:
+        if (q < self._lower).any() or (q > self._upper).any():
+            i = int(np.flatnonzero((q < self._lower) | (q > self._upper))[0])
+            model = self.model
+            raise UnreachableTarget(
+                f"reference at t = {t:.3f} s: joint {model.coordinate_joints[i]} "
+                f"reaches {q[i]:+.3f}, outside its limits "
+                f"[{model.lower_limits[i]:+.3f}, {model.upper_limits[i]:+.3f}]"
+            )
+
+    def _check_regular(self, jac: np.ndarray, t: float) -> None:
+        sigma = np.linalg.svd(jac, compute_uv=False)
+        if sigma[self.rank - 1] < self.singular_tol:
+            raise self._fail(
+                t,
+                f"is at a kinematic singularity of frame '{self.frame}' (singular "
+                f"value {sigma[self.rank - 1]:.1e} < {self.singular_tol:g})",
+            )
+
+    # The redundant arm: closed-loop IK, RK4 from knot to knot -----------------
+    def _field_function(self):
+        """The CLIK field q̇ = P + J⁺(c - K p(q) - J P), P = K_n (q* - q).
+
+        Returns ``field(c, q, t)`` with c = ṗ_d + K p_d [m/s]; t [s] is not
+        None at a knot, where the Jacobian's regularity is checked.
+        """
+        kinematics, frame = self.model.frame_position_jacobian, self.frame
+        gain, posture_gain = self.task_gain, self.posture_gain
+        posture_target = posture_gain * self.q_init
+        basis, tol_sq = self._basis, self.singular_tol**2
+        check = self._check_regular
+
+        def field(c: np.ndarray, q: np.ndarray, t: float | None) -> np.ndarray:
+            p, jac = kinematics(q, frame)
+            posture = posture_target - posture_gain * q
+            r = c - gain * p
+            r -= jac @ posture
+            if basis is not None:
+                jac, r = basis @ jac, basis @ r
+                if t is not None:
+                    check(jac, t)
+                return posture + jac.T @ np.linalg.solve(jac @ jac.T, r)
+            x, det, trace = _solve_spd3(jac @ jac.T, r)
+            # λ_min(J Jᵀ) >= 4 det / trace²: the exact check only when in doubt.
+            if t is not None and 4.0 * det < tol_sq * trace * trace:
+                check(jac, t)
+            out = jac.T @ x
+            out += posture
+            return out
+
+        return field
+
+    def _produce_redundant(self) -> Iterator[None]:
+        """Knots of the CLIK solution; yields after each field evaluation."""
+        h, chunk, knots, ring = self.knot_step, self.chunk, self._knots, self._ring
+        field = self._field_function()
+        path, gain = self.path, self.task_gain
+        try:
+            q = solve_position_ik(
+                self.model,
+                self.frame,
+                path.position(0.0),
+                self.q_init,
+                tol=_SAMPLE_TOL,
+            )
+        except UnreachableTarget as err:
+            raise UnreachableTarget(f"reference at t = 0.000 s: {err}") from None
+        self._check_knot(q, 0.0)
+        c_knot, c_mid = self._path_chunk(0, stages=True)
+        v = field(c_knot[0], q, 0.0)
+        ends = np.array([_EPS, -_EPS])
+        c_eps = path.velocity(ends) + gain * path.position(ends)
+        a = field(c_eps[0], q + _EPS * v, None) - field(c_eps[1], q - _EPS * v, None)
+        knots[0, 0], knots[0, 1], knots[0, 2] = q, v * h, a * (h * h / (2 * _EPS))
+        v_prev, j, base = v, 0, 0
+        while True:
+            i = j - base
+            if i == chunk:
+                base = j
+                c_knot, c_mid = self._path_chunk(j, stages=True)
+                i = 0
+            k2 = field(c_mid[i], q + (h / 2) * v, None)
+            yield
+            k3 = field(c_mid[i], q + (h / 2) * k2, None)
+            yield
+            k4 = field(c_knot[i + 1], q + h * k3, None)
+            yield
+            q = q + (h / 6) * (v + 2.0 * (k2 + k3) + k4)
+            t_next = (j + 1) * h
+            self._check_knot(q, t_next)
+            v_next = field(c_knot[i + 1], q, t_next)
+            if j > 0:  # knot j is complete: q̈_j from q̇_j-1 and q̇_j+1
+                knots[j % ring, 2] = (v_next - v_prev) * (h / 2)
+                self._ready = j + 1
+            row = knots[(j + 1) % ring]
+            row[0], row[1] = q, v_next * h
+            v_prev, v, j = v, v_next, j + 1
+            if j == 1:
+                self._ready = 1
+            yield
+
+    # The non-redundant arm: exact IK at each knot ----------------------------
+    def _produce_exact(self) -> Iterator[None]:
+        """Knots of the exact IK; yields after each knot."""
+        model, frame, h = self.model, self.frame, self.knot_step
+        knots, ring, chunk, tol = self._knots, self._ring, self.chunk, self.singular_tol
+        q, j, base = self.q_init, 0, 0
+        positions, velocities, accelerations = self._path_chunk(0, stages=False)
+        while True:
+            i = j - base
+            if i == chunk:
+                base, i = j, 0
+                positions, velocities, accelerations = self._path_chunk(j, False)
+            t = j * h
+            if j >= 3:
+                q = 3.0 * (knots[(j - 1) % ring, 0] - knots[(j - 2) % ring, 0])
+                q += knots[(j - 3) % ring, 0]
+            try:
+                q = solve_position_ik(model, frame, positions[i], q, tol=_SAMPLE_TOL)
+            except UnreachableTarget as err:
+                raise UnreachableTarget(f"reference at t = {t:.3f} s: {err}") from None
+            self._check_knot(q, t)
+            jac = model.frame_jacobian(q, frame)
+            sigma = np.linalg.svd(jac, compute_uv=False)
+            if sigma[self.rank - 1] < tol:
+                self._check_regular(jac, t)
+            pinv = np.linalg.pinv(jac, rcond=tol / sigma[0])
+            v = pinv @ velocities[i]
+            a = pinv @ (accelerations[i] - model.frame_jdot_v(q, v, frame))
+            row = knots[j % ring]
+            row[0], row[1], row[2] = q, v * h, a * (h * h)
+            j += 1
+            self._ready = j
+            yield
+
+    # Sampling ---------------------------------------------------------------
+    def _advance_to(self, needed: int, t: float) -> None:
+        """Complete knots 0 .. needed-1, then the work due by time t."""
+        producer = self._producer
+        while self._ready < needed:
+            next(producer)
+            self._done += 1
+        due = self._units * (t / self.knot_step + self.lead)
+        while self._done < due and self._ready < needed + self._ring - 6:
+            next(producer)
+            self._done += 1
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Desired (q, q̇, q̈) at time t [s] since the start of the path.
+
+        Args:
+            t: Time [s], >= 0 and not before the knot before the latest t
+                asked minus a few knots (the ring), e.g. non-decreasing.
+
+        Returns:
+            q_d of shape (nq,), v_d [rad/s] and a_d [rad/s^2] of shape (nv,)
+            (views of one new array).
+
+        Raises:
+            InvalidParameter: t negative, not finite, or too far back.
+            UnreachableTarget: a knot out of reach, at a singularity or
+                outside the joint limits.
+        """
+        h = self.knot_step
+        position = t / h
+        if not position >= 0.0 or position == math.inf:
+            raise InvalidParameter(f"t must be a finite time >= 0 s, got {t!r}")
+        j = int(position)
+        s = position - j
+        if j < self._oldest:
+            raise InvalidParameter(
+                f"t = {t!r} s is before the knots the streaming reference keeps "
+                f"(from {self._oldest * h:g} s): ask for times in order"
+            )
+        self._advance_to(j + 2, t)
+        if j != self._interval:
+            ring = self._ring
+            ends = self._knots[[j % ring, (j + 1) % ring]].reshape(6, -1)
+            np.matmul(_HERMITE, ends, out=self._coefficients)
+            self._interval = j
+            self._oldest = max(self._oldest, j - 2)
+        s2 = s * s
+        s3 = s2 * s
+        basis = np.array(
+            [
+                [1.0, s, s2, s3, s2 * s2, s3 * s2],
+                [
+                    0.0,
+                    1.0 / h,
+                    2.0 * s / h,
+                    3.0 * s2 / h,
+                    4.0 * s3 / h,
+                    5.0 * s2 * s2 / h,
+                ],
+                [
+                    0.0,
+                    0.0,
+                    2.0 / (h * h),
+                    6.0 * s / (h * h),
+                    12.0 * s2 / (h * h),
+                    20.0 * s3 / (h * h),
+                ],
+            ]
+        )
+        out = basis @ self._coefficients
+        return out[0], out[1], out[2]
