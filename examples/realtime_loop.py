@@ -1,0 +1,97 @@
+"""Run a controller in the toolkit's real-time loop against a MuJoCo arm.
+
+``--io standin`` puts the arm in another process that steps MuJoCo on its
+own clock and talks over shared memory (with a watchdog), as a real arm's
+driver does; ``--io inprocess`` steps it inside the loop. Prints the loop's
+report and the metrics of its logs (the JSON entry of circle_tracking.py).
+
+    python examples/realtime_loop.py --io standin --duration 10
+    python examples/realtime_loop.py --robot panda --reference streaming --priority 50
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+import toolkit
+from toolkit.exceptions import ToolkitError
+from toolkit.mujoco import MuJoCoPlant
+from toolkit.realtime import (
+    InProcessArm,
+    LoopOptions,
+    RealtimeSettings,
+    StandInArm,
+    run_loop,
+)
+from toolkit.task.streaming import StreamingReference
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the loop, print the report and the metrics."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="planar_2dof", help="arm (default: paper)")
+    parser.add_argument("--ctrl", default="ppsmc", help="controller (default: ppsmc)")
+    parser.add_argument("--duration", type=float, default=2.0, help="[s], <= 10")
+    parser.add_argument("--rate", type=float, default=1000.0, help="loop rate [Hz]")
+    parser.add_argument("--io", choices=("inprocess", "standin"), default="standin")
+    parser.add_argument(
+        "--reference", choices=("precomputed", "streaming"), default="precomputed"
+    )
+    parser.add_argument("--priority", type=int, help="SCHED_FIFO priority 1..99")
+    args = parser.parse_args(argv)
+    try:
+        if args.robot == "planar_2dof":
+            scenario = toolkit.paper_scenario()
+        else:
+            scenario = toolkit.robot_scenario(args.robot)
+        settings = RealtimeSettings(priority=args.priority)
+        options = LoopOptions(args.rate, args.duration, settings=settings)
+        experiment = toolkit.prepare(scenario)
+        controller = toolkit.make_controller(experiment, args.ctrl)
+    except ToolkitError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    if args.duration > experiment.reference.t[-1]:
+        print(
+            f"error: --duration must be <= {experiment.reference.t[-1]:g} s",
+            file=sys.stderr,
+        )
+        return 2
+    model, dt = experiment.model, 1.0 / args.rate
+    reference = experiment.reference
+    if args.reference == "streaming":
+        start = scenario.start.posture or scenario.start.q0
+        q_init = np.array(start, dtype=float)
+        reference = StreamingReference(
+            model, scenario.robot.frame, scenario.circle, q_init
+        )
+    if args.io == "inprocess":
+        arm = InProcessArm(MuJoCoPlant(model), experiment.q0, experiment.v0, dt)
+        result = run_loop(arm, controller, reference, options)
+        notes: list[str] = []
+    else:
+        priority = None if args.priority is None else min(args.priority + 10, 99)
+        with StandInArm(
+            model, experiment.q0, experiment.v0, dt, priority=priority
+        ) as arm:
+            result = run_loop(arm, controller, reference, options)
+        notes = [f"stand-in: {arm.diagnostics}", *arm.notes]
+    for line in [*result.report.lines(), *notes]:
+        print(line, file=sys.stderr)
+    entry = toolkit.entry_from_logs(
+        model,
+        experiment.reference,
+        **result.logs(),
+        axes=scenario.axes,
+        divergence=result.error,
+    )
+    print(json.dumps(entry, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
