@@ -1,14 +1,18 @@
 """Cost of the streaming reference per call against the precomputed reference.
 
-Run: python benchmarks/streaming_reference.py [--duration 5] [--knot-step 0.002]
+Run: python benchmarks/streaming_reference.py [--duration 5] [--knot-step 0.004]
+     [--priority 50] [--paced]
 
-For each arm, the wall time of ``StreamingReference.at(t)`` at every instant
-of a 1 kHz loop (median, p99 and max [µs]; budget on the Panda: 50 µs
-median, 200 µs p99), beside, in the same run, the precomputed reference:
-``track_circle`` on the same grid (µs per sample, its whole cost divided by
-the samples) and ``JointTrajectory.at(t)`` (µs per call), and the old
-``OnlineCircleIK.sample`` on the first second. Then the largest difference
-of the streamed (q, q̇, q̈) from ``track_circle``'s samples.
+(``--priority``: time the calls under SCHED_FIFO, as a deployed loop runs,
+so that other processes of a shared machine do not preempt them.)
+
+For each arm: the wall time of ``StreamingReference.at(t)`` at every instant
+of a 1 kHz loop, called once a period as a loop calls it (median, p99, max
+[µs]; the budget on the Panda is 50 µs median and 200 µs p99); beside it, in
+the same run, the precomputed reference (``track_circle`` on the same grid,
+its cost per sample, and ``JointTrajectory.at(t)`` per call) and the old
+``OnlineCircleIK.sample`` (first second); then the largest difference of the
+streamed (q, q̇, q̈) from ``track_circle``'s samples.
 """
 
 from __future__ import annotations
@@ -19,19 +23,31 @@ import time
 
 import numpy as np
 
+from toolkit.realtime import RealtimeSettings, realtime_settings
 from toolkit.robot import load_robot
 from toolkit.study import paper_scenario, robot_scenario
 from toolkit.task import OnlineCircleIK, track_circle
 from toolkit.task.streaming import StreamingReference
 
 
-def per_call(function, times: np.ndarray) -> np.ndarray:
-    """Wall time [µs] of ``function(t)`` for each t, garbage collector off."""
+def per_call(function, times: np.ndarray, period: float = 0.0) -> np.ndarray:
+    """Wall time [µs] of ``function(t)`` for each t, garbage collector off.
+
+    Back to back for ``period`` 0; else one call per period, paced like a
+    loop (sleep, then spin to each deadline): on this shared virtual machine
+    a call after a sleep is slower (cold caches), for every reference alike.
+    """
     out = np.empty(len(times))
-    clock = time.perf_counter
+    clock, sleep = time.perf_counter, time.sleep
     gc.disable()
     try:
+        origin = clock() + period
         for k, t in enumerate(times):
+            deadline = origin + k * period
+            if period and deadline - clock() > 2e-4:
+                sleep(deadline - clock() - 2e-4)
+            while clock() < deadline:
+                pass
             start = clock()
             function(float(t))
             out[k] = clock() - start
@@ -50,11 +66,23 @@ def main() -> None:
     """Print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=5.0, help="[s] streamed")
-    parser.add_argument("--knot-step", type=float, default=0.002, help="H [s]")
+    parser.add_argument("--knot-step", type=float, default=0.004, help="H [s]")
     parser.add_argument(
         "--robots", nargs="+", default=["planar_2dof", "ur5", "panda"], help="arms"
     )
+    parser.add_argument("--priority", type=int, help="SCHED_FIFO priority 1..99")
+    parser.add_argument(
+        "--paced", action="store_true", help="one call per ms, as in a 1 kHz loop"
+    )
     args = parser.parse_args()
+    with realtime_settings(RealtimeSettings(args.priority, freeze_gc=False)) as notes:
+        for note in notes:
+            print(note)
+        table(args)
+
+
+def table(args: argparse.Namespace) -> None:
+    """Time and check each arm."""
     print(
         f"{'arm':<12}{'stream p50':>10}{'p99':>8}{'max':>8}  |{'track us':>9}"
         f"{'at() p50':>9}{'online p50':>11}  |{'dq':>9}{'dv':>9}{'da':>9}"
@@ -68,13 +96,14 @@ def main() -> None:
         start = time.perf_counter()
         reference = track_circle(model, frame, circle, times, q_init)
         track_us = (time.perf_counter() - start) / len(times) * 1e6
-        lookup = per_call(reference.at, times[:-1] + 0.5e-3)
+        period = 1e-3 if args.paced else 0.0
+        lookup = per_call(reference.at, times[:-1] + 0.5e-3, period)
         online = OnlineCircleIK(model, frame, circle, q_init)
-        online_us = per_call(online.sample, times[: min(len(times), 1000)])
+        online_us = per_call(online.sample, times[: min(len(times), 1000)], period)
         stream = StreamingReference(
             model, frame, circle, q_init, knot_step=args.knot_step
         )
-        streamed = per_call(stream.at, times)
+        streamed = per_call(stream.at, times, period)
         check = StreamingReference(
             model, frame, circle, q_init, knot_step=args.knot_step
         )

@@ -8,27 +8,32 @@ r"""A joint reference streamed one instant at a time, inside a 1 kHz budget.
 
 - **Knots** every ``knot_step`` H [s], t_j = j H, computed ahead of the loop
   with the formulas of ``track_circle``. A redundant arm (UR5, Panda)
-  integrates the closed-loop IK field (warm-started differential IK with
-  the correction K (p_d - p(q))) with one RK4 step from knot to knot;
-  q̈_j is the central difference (q̇_j+1 - q̇_j-1) / 2H of the field's
-  values at the knots (q̈_0 the field's derivative, as ``track_circle``). A
-  non-redundant arm (the planar arm) solves the exact IK at each knot,
-  warm-started from the quadratic extrapolation of the three before, with
-  q̇ = J⁺ṗ and q̈ = J⁺(p̈ - J̇q̇).
+  integrates the closed-loop IK field q̇ = J⁺(ṗ_d + K (p_d - p(q))) +
+  (I - J⁺J) K_n (q* - q) (warm-started differential IK) with one RK4 step
+  from knot to knot, then a *correction step* q += J⁺(p_d - p(q)) puts the
+  knot back on the path: the RK4 step leaves a residual of order (K H)^5
+  that the field's K term would turn into a q̇ inconsistent with the knots'
+  q (without it, H = 4 ms gives q̈ errors of 3e-5 rad/s²). q̈_j is the
+  central difference (q̇_j+1 - q̇_j-1) / 2H (q̈_0 the field's derivative, as
+  in ``track_circle``). A non-redundant arm (the planar arm) solves the
+  exact IK at each knot, warm-started from the quadratic extrapolation of
+  the three before, with q̇ = J⁺ṗ and q̈ = J⁺(p̈ - J̇q̇).
 - **Between knots**, the quintic Hermite polynomial through q, q̇ and q̈ at
   both ends (as :meth:`~toolkit.task.JointTrajectory.at`): q̇ and q̈ are the
   derivatives of q, continuous across knots.
-- **Work in proportion to time**: each call does the field evaluations that
-  keep the knots ``lead`` knots ahead of t (about 4 H⁻¹ dt a call, 2 at
-  H = 2 ms and 1 kHz), so no call pays for a whole knot; the path is
-  evaluated for ``chunk`` knots at once, and the knots live in a ring of
-  preallocated arrays. Times must not go back more than the ring holds.
+- **Work in proportion to time**: each call does the units of work (a
+  field evaluation or the correction, 5 a knot) that keep the knots
+  ``lead`` knots ahead of t, about 5 dt / H a call (1.25 at H = 4 ms and
+  1 kHz), so no call pays for a whole knot; the path is evaluated for
+  ``chunk`` knots at once, and the knots live in a ring of preallocated
+  arrays. Times must not go back more than the ring holds.
 
-Measured by ``benchmarks/streaming_reference.py`` (and the accuracy by
-``tests/test_streaming.py``): on the 1 ms grid of ``track_circle`` its q,
-q̇, q̈ agree within 1e-9 rad, 1e-7 rad/s and 1e-5 rad/s² for the Panda and
-the UR5 at H = 2 ms, and within 1e-10 rad, 1e-8 rad/s, 1e-7 rad/s² for
-the planar arm.
+Measured by ``benchmarks/streaming_reference.py`` (accuracy checked by
+``tests/test_streaming.py``): on the 1 ms grid of ``track_circle``, at
+H = 4 ms, q, q̇, q̈ agree within 4e-11 rad, 2e-10 rad/s and 7e-8 rad/s² for
+the Panda and the UR5 (tested: 1e-9, 1e-8, 1e-6), and within 1e-14 rad,
+1e-11 rad/s and 1e-8 rad/s² for the planar arm (tested: 1e-12, 1e-10,
+1e-7).
 """
 
 from __future__ import annotations
@@ -48,8 +53,8 @@ from .inverse_kinematics import solve_position_ik
 _SAMPLE_TOL = 1e-13
 #: Time step [s] of the central difference of the field for q̈ at t = 0.
 _EPS = 1e-5
-#: Field evaluations per knot of the redundant mode (k2, k3, k4, v_j+1).
-_UNITS_REDUNDANT = 4
+#: Units of work per knot of the redundant mode (k2, k3, k4, correction, v_j+1).
+_UNITS_REDUNDANT = 5
 
 
 class CartesianPath(Protocol):
@@ -147,8 +152,8 @@ class StreamingReference:
             (nq,); the Jacobian's rank there chooses the mode, and it is the
             posture of the redundant mode's null-space term (as in
             ``track_circle``).
-        knot_step: H, time between knots [s]; 2 ms keeps a 7-DoF arm inside
-            50 µs a call at 1 kHz (see the module docstring for accuracy).
+        knot_step: H, time between knots [s]; 4 ms keeps a 7-DoF arm near
+            25 µs a call at 1 kHz (see the module docstring for accuracy).
         singular_tol: Smallest singular value counted as regular [m/rad].
         task_gain: K of the closed-loop IK [1/s] (redundant arms).
         posture_gain: K_n of the null-space posture term [1/s].
@@ -170,7 +175,7 @@ class StreamingReference:
         frame: str,
         path: CartesianPath,
         q_init: npt.ArrayLike,
-        knot_step: float = 0.002,
+        knot_step: float = 0.004,
         singular_tol: float = 1e-3,
         task_gain: float = 50.0,
         posture_gain: float = 1.0,
@@ -206,6 +211,7 @@ class StreamingReference:
         limits = model.bounded_coordinates
         self._lower = np.where(limits, model.lower_limits, -np.inf)
         self._upper = np.where(limits, model.upper_limits, np.inf)
+        self._lower_list, self._upper_list = self._lower.tolist(), self._upper.tolist()
         ring = self.lead + 8
         self._ring = ring
         # Knot j at row j % ring: [q, q̇ H, q̈ H²] (vectors of nv).
@@ -214,6 +220,11 @@ class StreamingReference:
         self._done = 0  # units of work done
         self._interval = -1  # knot j of the cached coefficients
         self._coefficients = np.zeros((6, model.nv))
+        # Rows d^i/dt^i [1, s, .., s^5], s = (t - t_j) / H; constants set here.
+        self._basis_row = np.zeros((3, 6))
+        self._basis_row[0, 0] = 1.0
+        self._basis_row[1, 1] = 1.0 / self.knot_step
+        self._basis_row[2, 2] = 2.0 / self.knot_step**2
         self._oldest = 0  # first knot a call may still ask for
         self._producer: Iterator[None] = (
             self._produce_redundant() if self.redundant else self._produce_exact()
@@ -232,8 +243,9 @@ class StreamingReference:
         times = (first + np.arange(self.chunk + 1)) * h
         if stages:  # c = ṗ + K p at the knots, then at the midpoints
             both = np.concatenate([times, times + h / 2])
-            c = path.velocity(both) + self.task_gain * path.position(both)
-            return c[: self.chunk + 1], c[self.chunk + 1 :]
+            p = path.position(both)
+            c = path.velocity(both) + self.task_gain * p
+            return c[: self.chunk + 1], c[self.chunk + 1 :], p[: self.chunk + 1]
         return path.position(times), path.velocity(times), path.acceleration(times)
 
     # Checks -----------------------------------------------------------------
@@ -244,7 +256,9 @@ class StreamingReference:
         )
 
     def _check_knot(self, q: np.ndarray, t: float) -> None:
-        if (q < self._lower).any() or (q > self._upper).any():
+        # Plain floats: three numpy reductions cost more than the 7 compares.
+        limits = zip(q.tolist(), self._lower_list, self._upper_list)
+        if any(x < low or x > high for x, low, high in limits):
             i = int(np.flatnonzero((q < self._lower) | (q > self._upper))[0])
             model = self.model
             raise UnreachableTarget(
@@ -295,10 +309,34 @@ class StreamingReference:
 
         return field
 
+    def _correction_function(self):
+        """One Gauss-Newton step onto the path: q + J⁺(p_d - p(q)).
+
+        The exact CLIK solution started on the path stays on it (e = 0); the
+        RK4 step leaves a residual e of order (K H)^5 that the field would
+        turn into a q̇ inconsistent with the knots' q. Projecting each knot
+        back makes q̇ = field(q) the derivative of the interpolated q again.
+        """
+        kinematics, frame, basis = (
+            self.model.frame_position_jacobian,
+            self.frame,
+            self._basis,
+        )
+
+        def correct(p_d: np.ndarray, q: np.ndarray) -> np.ndarray:
+            p, jac = kinematics(q, frame)
+            e = p_d - p
+            if basis is not None:
+                jac, e = basis @ jac, basis @ e
+                return q + jac.T @ np.linalg.solve(jac @ jac.T, e)
+            return q + jac.T @ _solve_spd3(jac @ jac.T, e)[0]
+
+        return correct
+
     def _produce_redundant(self) -> Iterator[None]:
         """Knots of the CLIK solution; yields after each field evaluation."""
         h, chunk, knots, ring = self.knot_step, self.chunk, self._knots, self._ring
-        field = self._field_function()
+        field, correct = self._field_function(), self._correction_function()
         path, gain = self.path, self.task_gain
         try:
             q = solve_position_ik(
@@ -311,26 +349,33 @@ class StreamingReference:
         except UnreachableTarget as err:
             raise UnreachableTarget(f"reference at t = 0.000 s: {err}") from None
         self._check_knot(q, 0.0)
-        c_knot, c_mid = self._path_chunk(0, stages=True)
+        c_knot, c_mid, p_knot = self._path_chunk(0, stages=True)
         v = field(c_knot[0], q, 0.0)
         ends = np.array([_EPS, -_EPS])
         c_eps = path.velocity(ends) + gain * path.position(ends)
         a = field(c_eps[0], q + _EPS * v, None) - field(c_eps[1], q - _EPS * v, None)
         knots[0, 0], knots[0, 1], knots[0, 2] = q, v * h, a * (h * h / (2 * _EPS))
         v_prev, j, base = v, 0, 0
+        half, sixth = h / 2, h / 6
         while True:
             i = j - base
             if i == chunk:
                 base = j
-                c_knot, c_mid = self._path_chunk(j, stages=True)
+                c_knot, c_mid, p_knot = self._path_chunk(j, stages=True)
                 i = 0
-            k2 = field(c_mid[i], q + (h / 2) * v, None)
+            k2 = field(c_mid[i], q + half * v, None)
             yield
-            k3 = field(c_mid[i], q + (h / 2) * k2, None)
+            k3 = field(c_mid[i], q + half * k2, None)
             yield
             k4 = field(c_knot[i + 1], q + h * k3, None)
             yield
-            q = q + (h / 6) * (v + 2.0 * (k2 + k3) + k4)
+            k2 += k3  # q += h/6 (k1 + 2 k2 + 2 k3 + k4), in place
+            k2 *= 2.0
+            k2 += v
+            k2 += k4
+            k2 *= sixth
+            q = correct(p_knot[i + 1], k2 + q)
+            yield
             t_next = (j + 1) * h
             self._check_knot(q, t_next)
             v_next = field(c_knot[i + 1], q, t_next)
@@ -385,8 +430,10 @@ class StreamingReference:
         while self._ready < needed:
             next(producer)
             self._done += 1
-        due = self._units * (t / self.knot_step + self.lead)
-        while self._done < due and self._ready < needed + self._ring - 6:
+        due = math.ceil(self._units * (t / self.knot_step + self.lead)) - self._done
+        for _ in range(due):
+            if self._ready >= needed + self._ring - 6:
+                break
             next(producer)
             self._done += 1
 
@@ -419,33 +466,26 @@ class StreamingReference:
             )
         self._advance_to(j + 2, t)
         if j != self._interval:
-            ring = self._ring
-            ends = self._knots[[j % ring, (j + 1) % ring]].reshape(6, -1)
-            np.matmul(_HERMITE, ends, out=self._coefficients)
-            self._interval = j
-            self._oldest = max(self._oldest, j - 2)
+            self._switch(j)
         s2 = s * s
         s3 = s2 * s
-        basis = np.array(
-            [
-                [1.0, s, s2, s3, s2 * s2, s3 * s2],
-                [
-                    0.0,
-                    1.0 / h,
-                    2.0 * s / h,
-                    3.0 * s2 / h,
-                    4.0 * s3 / h,
-                    5.0 * s2 * s2 / h,
-                ],
-                [
-                    0.0,
-                    0.0,
-                    2.0 / (h * h),
-                    6.0 * s / (h * h),
-                    12.0 * s2 / (h * h),
-                    20.0 * s3 / (h * h),
-                ],
-            ]
-        )
-        out = basis @ self._coefficients
+        u = s / h  # the rows of q̇ and q̈ in powers of s over h and h²
+        u2 = u / h
+        b = self._basis_row
+        b[0, 1], b[0, 2], b[0, 3], b[0, 4], b[0, 5] = s, s2, s3, s2 * s2, s3 * s2
+        b[1, 2], b[1, 3], b[1, 4], b[1, 5] = 2 * u, 3 * u * s, 4 * u * s2, 5 * u * s3
+        b[2, 3], b[2, 4], b[2, 5] = 6 * u2, 12 * u2 * s, 20 * u2 * s2
+        out = b @ self._coefficients
         return out[0], out[1], out[2]
+
+    def _switch(self, j: int) -> None:
+        """Monomial coefficients of interval j (from knots j and j + 1)."""
+        ring, knots = self._ring, self._knots
+        r = j % ring
+        if r + 1 < ring:
+            ends = knots[r : r + 2].reshape(6, -1)
+        else:
+            ends = np.concatenate((knots[r], knots[0]))
+        np.matmul(_HERMITE, ends, out=self._coefficients)
+        self._interval = j
+        self._oldest = max(self._oldest, j - 2)
