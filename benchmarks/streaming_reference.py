@@ -7,8 +7,8 @@ Run: python benchmarks/streaming_reference.py [--duration 5] [--knot-step 0.004]
 so that other processes of a shared machine do not preempt them.)
 
 For each arm: the wall time of ``StreamingReference.at(t)`` at every instant
-of a 1 kHz loop, called once a period as a loop calls it (median, p99, max
-[µs]; the budget on the Panda is 50 µs median and 200 µs p99); beside it, in
+of a 1 kHz loop, back to back or (``--paced``) once a period (median, p99,
+max [µs]; the budget on the Panda is 50 µs median and 200 µs p99); beside it, in
 the same run, the precomputed reference (``track_circle`` on the same grid,
 its cost per sample, and ``JointTrajectory.at(t)`` per call) and the old
 ``OnlineCircleIK.sample`` (first second); then the largest difference of the
