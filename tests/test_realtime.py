@@ -20,9 +20,11 @@ from toolkit.realtime import (
     LoopOptions,
     RealtimeSettings,
     StandInArm,
+    VelocityFromPosition,
     realtime_settings,
     run_loop,
 )
+from toolkit.sim.differentiators import FilteredDifference
 from toolkit.study import entry_from_logs, make_controller, paper_scenario, prepare
 
 #: Stated agreement of the stand-in's metrics with the in-process run's
@@ -299,3 +301,20 @@ class TestStandIn:
         """A watchdog of 0 s is refused before any process starts."""
         with pytest.raises(InvalidParameter, match="StandInArm.watchdog "):
             StandInArm(experiment.model, experiment.q0, experiment.v0, watchdog=0.0)
+
+
+class TestVelocityFromPosition:
+    def test_estimate_replaces_the_arm_velocity(self, experiment):
+        """v is the estimator's, updated once per new state time."""
+        arm = in_process(experiment)
+        estimator = FilteredDifference(1e-3, 50.0)
+        measured = VelocityFromPosition(arm, estimator)
+        t0, q0, v0 = measured.read()
+        np.testing.assert_array_equal(v0, np.zeros(2))  # reset(q0), then update(q0)
+        tau = experiment.model.gravity(q0) + 1.0
+        measured.write(tau)
+        t1, q1, v1 = measured.read()
+        again = measured.read()[2]
+        np.testing.assert_array_equal(again, v1)  # same state: same estimate
+        np.testing.assert_allclose(v1, estimator.alpha * (q1 - q0) / 1e-3)
+        assert t1 > t0

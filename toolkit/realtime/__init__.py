@@ -8,7 +8,7 @@ process, e.g. ``toolkit.mujoco.MuJoCoPlant``) and :class:`StandInArm`
 watchdog), the shape of a real arm's driver. See docs/deploy.md.
 """
 
-from .arm import ArmIO, InProcessArm
+from .arm import ArmIO, InProcessArm, VelocityEstimator, VelocityFromPosition
 from .loop import LoopOptions, LoopReport, LoopResult, run_loop
 from .scheduling import RealtimeSettings, realtime_settings
 from .standin import StandInArm
@@ -21,6 +21,8 @@ __all__ = [
     "LoopResult",
     "RealtimeSettings",
     "StandInArm",
+    "VelocityEstimator",
+    "VelocityFromPosition",
     "realtime_settings",
     "run_loop",
 ]

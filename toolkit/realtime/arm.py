@@ -73,3 +73,56 @@ class InProcessArm:
 
     def hold(self) -> None:
         """Nothing to hold: the plant only moves when written to."""
+
+
+class VelocityEstimator(Protocol):
+    """An estimator of q̇ from samples of q (``toolkit.sim.differentiators``)."""
+
+    def reset(self, q0: np.ndarray, v0: np.ndarray | None = None) -> None:
+        """Start from the sample q0."""
+
+    def update(self, q: np.ndarray) -> np.ndarray:
+        """Take the next sample; return the velocity estimate."""
+
+
+class VelocityFromPosition:
+    """An arm whose v is estimated from its q: for arms that measure only q.
+
+    :meth:`read` passes each new sample of q (a state time after the
+    previous one) to the estimator once and returns its estimate as v; a
+    repeated state returns the last estimate again.
+
+    Args:
+        arm: The arm (its own v is ignored).
+        estimator: e.g. ``LevantDifferentiator(dt, L)`` or
+            ``FilteredDifference(dt, f_c)``, with dt the arm's period.
+    """
+
+    def __init__(self, arm: ArmIO, estimator: VelocityEstimator):
+        """Wrap ``arm``; the estimator starts at the first read."""
+        self.arm, self.estimator = arm, estimator
+        self._t: float | None = None
+        self._v = np.zeros(arm.nv)
+
+    @property
+    def nv(self) -> int:
+        """Number of actuated joints."""
+        return self.arm.nv
+
+    def read(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """(t, q, v̂) with v̂ from the estimator."""
+        t, q, _ = self.arm.read()
+        if self._t is None:
+            self.estimator.reset(q)
+        if self._t is None or t > self._t:
+            self._v = self.estimator.update(q)
+            self._t = t
+        return t, q, self._v
+
+    def write(self, tau: np.ndarray) -> None:
+        """Command tau [N m]."""
+        self.arm.write(tau)
+
+    def hold(self) -> None:
+        """Zero torque."""
+        self.arm.hold()
