@@ -27,7 +27,7 @@ from toolkit.realtime import RealtimeSettings, realtime_settings
 from toolkit.robot import load_robot
 from toolkit.study import paper_scenario, robot_scenario
 from toolkit.task import OnlineCircleIK, track_circle
-from toolkit.task.streaming import StreamingReference
+from toolkit.task.streaming import StreamingReference, StreamingSettings
 
 
 def per_call(function, times: np.ndarray, period: float = 0.0) -> np.ndarray:
@@ -100,13 +100,10 @@ def table(args: argparse.Namespace) -> None:
         lookup = per_call(reference.at, times[:-1] + 0.5e-3, period)
         online = OnlineCircleIK(model, frame, circle, q_init)
         online_us = per_call(online.sample, times[: min(len(times), 1000)], period)
-        stream = StreamingReference(
-            model, frame, circle, q_init, knot_step=args.knot_step
-        )
+        settings = StreamingSettings(knot_step=args.knot_step)
+        stream = StreamingReference(model, frame, circle, q_init, settings)
         streamed = per_call(stream.at, times, period)
-        check = StreamingReference(
-            model, frame, circle, q_init, knot_step=args.knot_step
-        )
+        check = StreamingReference(model, frame, circle, q_init, settings)
         values = [check.at(float(t)) for t in times]
         errors = [
             np.abs(np.array([v[i] for v in values]) - exact).max()

@@ -6,7 +6,8 @@ Run: python benchmarks/velocity_estimators.py [--robots planar_2dof panda]
 The own loop of docs/own_loop.md against MuJoCo (``InProcessArm``, not paced:
 simulated time), with q measured with Gaussian noise of the given standard
 deviation [rad] and v either the plant's (exact) or estimated from the noisy
-q by ``VelocityFromPosition``; prints the Cartesian RMSE [m] and the
+q by ``VelocityFromPosition`` (Levant, the filtered difference, or the
+plain difference a loop would write by hand); prints the Cartesian RMSE [m] and the
 chattering index [N m/s] (largest joint) of each run, or where the law's
 bound was left.
 """
@@ -93,6 +94,7 @@ def main() -> None:
                 "exact": None,
                 "levant": LevantDifferentiator(dt, args.lipschitz, order=args.order),
                 "fd": FilteredDifference(dt, args.cutoff),
+                "difference": FilteredDifference(dt, 1e9),  # α = 1: (q_k - q_k-1)/dt
             }
             for name, estimator in estimators.items():
                 plant = MuJoCoPlant(experiment.model)

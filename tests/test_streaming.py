@@ -9,7 +9,7 @@ from toolkit.exceptions import InvalidParameter, UnreachableTarget
 from toolkit.robot import load_robot
 from toolkit.study import paper_scenario, robot_scenario
 from toolkit.task import Circle, track_circle
-from toolkit.task.streaming import StreamingReference
+from toolkit.task.streaming import StreamingReference, StreamingSettings
 
 #: Stated tolerances on the reference's 1 ms grid, knots every 4 ms (default).
 REDUNDANT_TOL = {"q": 1e-9, "v": 1e-8, "a": 1e-6}  # rad, rad/s, rad/s^2
@@ -126,16 +126,14 @@ class TestRefusals:
     )
     def test_bad_setting(self, field, value):
         """A setting out of range is refused naming the field."""
-        model, frame, circle, q_init = arm("planar_2dof")
-        with pytest.raises(InvalidParameter, match=f"StreamingReference.{field} "):
-            StreamingReference(model, frame, circle, q_init, **{field: value})
+        with pytest.raises(InvalidParameter, match=f"StreamingSettings.{field} "):
+            StreamingSettings(**{field: value})
 
     @pytest.mark.parametrize("field,value", [("lead", 1), ("chunk", 0), ("lead", 2.5)])
     def test_bad_count(self, field, value):
         """lead and chunk are integers of the stated least value."""
-        model, frame, circle, q_init = arm("planar_2dof")
-        with pytest.raises(InvalidParameter, match=f"StreamingReference.{field} "):
-            StreamingReference(model, frame, circle, q_init, **{field: value})
+        with pytest.raises(InvalidParameter, match=f"StreamingSettings.{field} "):
+            StreamingSettings(**{field: value})
 
     def test_wrong_shape(self):
         """q_init of the wrong size is a DimensionMismatch."""

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -127,7 +128,7 @@ def _positive(value: float, name: str, allow_zero: bool = False) -> float:
     if not ok:
         rule = ">= 0" if allow_zero else "> 0"
         raise InvalidParameter(
-            f"StreamingReference.{name} must be finite and {rule}, got {value!r}"
+            f"StreamingSettings.{name} must be finite and {rule}, got {value!r}"
         )
     return value
 
@@ -135,9 +136,44 @@ def _positive(value: float, name: str, allow_zero: bool = False) -> float:
 def _count(value: int, name: str, least: int) -> int:
     if isinstance(value, bool) or int(value) != value or value < least:
         raise InvalidParameter(
-            f"StreamingReference.{name} must be an integer >= {least}, got {value!r}"
+            f"StreamingSettings.{name} must be an integer >= {least}, got {value!r}"
         )
     return int(value)
+
+
+@dataclass(frozen=True)
+class StreamingSettings:
+    """How the streaming reference is computed.
+
+    Attributes:
+        knot_step: H, time between knots [s]; 4 ms keeps a 7-DoF arm near
+            30 µs a call at 1 kHz (see the module docstring for accuracy).
+        singular_tol: Smallest singular value counted as regular [m/rad].
+        task_gain: K of the closed-loop IK [1/s] (redundant arms).
+        posture_gain: K_n of the null-space posture term [1/s].
+        lead: Knots kept ready ahead of the latest t, >= 2.
+        chunk: Knots whose path samples are computed in one call, >= 1.
+
+    Raises:
+        InvalidParameter: a setting out of range, naming it.
+    """
+
+    knot_step: float = 0.004
+    singular_tol: float = 1e-3
+    task_gain: float = 50.0
+    posture_gain: float = 1.0
+    lead: int = 3
+    chunk: int = 256
+
+    def __post_init__(self):
+        """Validate and normalise the types."""
+        for name in ("knot_step", "singular_tol"):
+            object.__setattr__(self, name, _positive(getattr(self, name), name))
+        for name in ("task_gain", "posture_gain"):
+            value = _positive(getattr(self, name), name, allow_zero=True)
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "lead", _count(self.lead, "lead", 2))
+        object.__setattr__(self, "chunk", _count(self.chunk, "chunk", 1))
 
 
 class StreamingReference:
@@ -146,22 +182,16 @@ class StreamingReference:
     Args:
         model: Robot model with q in R^nv (no continuous joints).
         frame: Name of the tracked frame.
-        path: The Cartesian path (:class:`CartesianPath`: a Circle or a paths-module
-            path); its methods are called with arrays of times.
+        path: The Cartesian path (:class:`CartesianPath`: a Circle or a
+            paths-module path); its methods are called with arrays of times.
         q_init: Configuration near which the first knot is sought, shape
             (nq,); the Jacobian's rank there chooses the mode, and it is the
             posture of the redundant mode's null-space term (as in
             ``track_circle``).
-        knot_step: H, time between knots [s]; 4 ms keeps a 7-DoF arm near
-            25 µs a call at 1 kHz (see the module docstring for accuracy).
-        singular_tol: Smallest singular value counted as regular [m/rad].
-        task_gain: K of the closed-loop IK [1/s] (redundant arms).
-        posture_gain: K_n of the null-space posture term [1/s].
-        lead: Knots kept ready ahead of the latest t, >= 2.
-        chunk: Knots whose path samples are computed in one call, >= 1.
+        settings: :class:`StreamingSettings` (default: ``track_circle``'s
+            gains, knots every 4 ms).
 
     Raises:
-        InvalidParameter: a setting out of range.
         DimensionMismatch: q_init of the wrong shape, or a model with
             continuous joints (nq != nv).
         FrameNotFound: unknown frame.
@@ -175,21 +205,15 @@ class StreamingReference:
         frame: str,
         path: CartesianPath,
         q_init: npt.ArrayLike,
-        knot_step: float = 0.004,
-        singular_tol: float = 1e-3,
-        task_gain: float = 50.0,
-        posture_gain: float = 1.0,
-        lead: int = 3,
-        chunk: int = 256,
+        settings: StreamingSettings | None = None,
     ):
         """Validate, find the mode and compute the first ``lead`` knots."""
         self.model, self.frame, self.path = model, frame, path
-        self.knot_step = _positive(knot_step, "knot_step")
-        self.singular_tol = _positive(singular_tol, "singular_tol")
-        self.task_gain = _positive(task_gain, "task_gain", allow_zero=True)
-        self.posture_gain = _positive(posture_gain, "posture_gain", allow_zero=True)
-        self.lead = _count(lead, "lead", 2)
-        self.chunk = _count(chunk, "chunk", 1)
+        self.settings = settings = settings or StreamingSettings()
+        self.knot_step, self.singular_tol = settings.knot_step, settings.singular_tol
+        self.task_gain, self.posture_gain = settings.task_gain, settings.posture_gain
+        self.lead, self.chunk = settings.lead, settings.chunk
+        singular_tol = self.singular_tol
         q_init = np.array(q_init, dtype=float)
         if q_init.shape != (model.nq,):
             raise DimensionMismatch(
