@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from toolkit.exceptions import InvalidParameter, UnreachableTarget
-from toolkit.robot import load_robot
+from toolkit.robot import PinocchioModel, load_robot
+from toolkit.robot.planar_arm import planar_arm_urdf_string
 from toolkit.study import paper_scenario, robot_scenario
 from toolkit.task import Circle, track_circle
 from toolkit.task.streaming import StreamingReference, StreamingSettings
@@ -79,6 +80,26 @@ class TestAccuracy:
         times = GRID[:400]
         reference = track_circle(model, frame, path, times, q_init)
         q, v, a = streamed(StreamingReference(model, frame, path, q_init), times)
+        assert np.abs(q - reference.q).max() < REDUNDANT_TOL["q"]
+        assert np.abs(v - reference.v).max() < REDUNDANT_TOL["v"]
+        assert np.abs(a - reference.a).max() < REDUNDANT_TOL["a"]
+
+    def test_redundant_planar_arm(self, tmp_path):
+        """A 3-link planar arm (task rank 2 < nv = 3) matches track_circle too."""
+        urdf = tmp_path / "arm3.urdf"
+        urdf.write_text(
+            planar_arm_urdf_string(
+                lengths=[0.2, 0.3, 0.1], masses=[1, 2, 3], name="arm3"
+            )
+        )
+        model = PinocchioModel.from_urdf(urdf)
+        q_init = np.array([0.6, -0.8, -0.5])
+        start = model.frame_position(q_init, "end_effector")
+        circle = Circle(center=start - [0.05, 0.0, 0.0], radius=0.05)
+        reference = track_circle(model, "end_effector", circle, GRID, q_init)
+        stream = StreamingReference(model, "end_effector", circle, q_init)
+        assert stream.rank == 2 and stream.redundant
+        q, v, a = streamed(stream, GRID)
         assert np.abs(q - reference.q).max() < REDUNDANT_TOL["q"]
         assert np.abs(v - reference.v).max() < REDUNDANT_TOL["v"]
         assert np.abs(a - reference.a).max() < REDUNDANT_TOL["a"]
