@@ -12,9 +12,9 @@ from toolkit.study import paper_scenario, robot_scenario
 from toolkit.task import Circle, track_circle
 from toolkit.task.streaming import StreamingReference, StreamingSettings
 
-#: Stated tolerances on the reference's 1 ms grid, knots every 4 ms (default).
+#: Stated tolerances on the reference's 1 ms grid, knots every 5 ms (default).
 REDUNDANT_TOL = {"q": 1e-9, "v": 1e-8, "a": 1e-6}  # rad, rad/s, rad/s^2
-EXACT_TOL = {"q": 1e-12, "v": 1e-10, "a": 1e-7}
+EXACT_TOL = {"q": 1e-12, "v": 1e-9, "a": 1e-7}
 GRID = np.arange(1001) * 1e-3  # 1 s at 1 kHz
 
 

@@ -11,7 +11,8 @@ under way). The clock starts at the first command, half a period later,
 so a state is published between two of the loop's cycles.
 
 Watchdog: a command older than ``watchdog`` seconds of the arm's time (the
-loop stopped, or is late) is replaced by zero torque, and counted.
+loop stopped, or is late) is replaced by zero torque, and counted as a trip
+unless it was zero already (the loop's final ``hold``).
 """
 
 from __future__ import annotations
@@ -125,8 +126,9 @@ def _tick(shm, robot: tuple, nq: int, nv: int, start: tuple, timing: tuple):
         received = _snapshot(command)
         tau = received[1:]
         if t - received[0] > watchdog:
+            if tau.any():  # a stale zero command (after hold) is no trip
+                control[_TRIPS] += 1.0
             tau = zero
-            control[_TRIPS] += 1.0
         q, v = plant.step(t, tau, dt)
         k += 1
         t = k * dt

@@ -23,16 +23,16 @@ r"""A joint reference streamed one instant at a time, inside a 1 kHz budget.
   derivatives of q, continuous across knots.
 - **Work in proportion to time**: each call does the units of work (a
   field evaluation or the correction, 5 a knot) that keep the knots
-  ``lead`` knots ahead of t, about 5 dt / H a call (1.25 at H = 4 ms and
+  ``lead`` knots ahead of t, about 5 dt / H a call (one at H = 5 ms and
   1 kHz), so no call pays for a whole knot; the path is evaluated for
   ``chunk`` knots at once, and the knots live in a ring of preallocated
   arrays. Times must not go back more than the ring holds.
 
 Measured by ``benchmarks/streaming_reference.py`` (accuracy checked by
 ``tests/test_streaming.py``): on the 1 ms grid of ``track_circle``, at
-H = 4 ms, q, q̇, q̈ agree within 4e-11 rad, 2e-10 rad/s and 7e-8 rad/s² for
-the Panda and the UR5 (tested: 1e-9, 1e-8, 1e-6), and within 1e-14 rad,
-1e-11 rad/s and 1e-8 rad/s² for the planar arm (tested: 1e-12, 1e-10,
+H = 5 ms, q, q̇, q̈ agree within 9e-11 rad, 2e-10 rad/s and 1.2e-7 rad/s² for
+the Panda and the UR5 (tested: 1e-9, 1e-8, 1e-6), and within 4e-13 rad,
+1.2e-10 rad/s and 8e-8 rad/s² for the planar arm (tested: 1e-12, 1e-9,
 1e-7).
 """
 
@@ -146,8 +146,8 @@ class StreamingSettings:
     """How the streaming reference is computed.
 
     Attributes:
-        knot_step: H, time between knots [s]; 4 ms keeps a 7-DoF arm near
-            30 µs a call at 1 kHz (see the module docstring for accuracy).
+        knot_step: H, time between knots [s]; 5 ms (one unit of work a
+            call at 1 kHz) keeps a 7-DoF arm near 25 µs a call (see the module docstring for accuracy).
         singular_tol: Smallest singular value counted as regular [m/rad].
         task_gain: K of the closed-loop IK [1/s] (redundant arms).
         posture_gain: K_n of the null-space posture term [1/s].
@@ -158,7 +158,7 @@ class StreamingSettings:
         InvalidParameter: a setting out of range, naming it.
     """
 
-    knot_step: float = 0.004
+    knot_step: float = 0.005
     singular_tol: float = 1e-3
     task_gain: float = 50.0
     posture_gain: float = 1.0
@@ -189,7 +189,7 @@ class StreamingReference:
             posture of the redundant mode's null-space term (as in
             ``track_circle``).
         settings: :class:`StreamingSettings` (default: ``track_circle``'s
-            gains, knots every 4 ms).
+            gains, knots every 5 ms).
 
     Raises:
         DimensionMismatch: q_init of the wrong shape, or a model with
