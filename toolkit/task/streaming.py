@@ -147,7 +147,8 @@ class StreamingSettings:
 
     Attributes:
         knot_step: H, time between knots [s]; 5 ms (one unit of work a
-            call at 1 kHz) keeps a 7-DoF arm near 25 µs a call (see the module docstring for accuracy).
+            call at 1 kHz) keeps a 7-DoF arm near 25 µs a call (the module
+            docstring gives the accuracy).
         singular_tol: Smallest singular value counted as regular [m/rad].
         task_gain: K of the closed-loop IK [1/s] (redundant arms).
         posture_gain: K_n of the null-space posture term [1/s].
