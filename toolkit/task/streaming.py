@@ -1,0 +1,516 @@
+r"""A joint reference streamed one instant at a time, inside a 1 kHz budget.
+
+:class:`StreamingReference` gives at any time t what
+:func:`~toolkit.task.track_circle` gives on a grid, for any path with
+``position(t)``, ``velocity(t)`` and ``acceleration(t)`` (a
+:class:`~toolkit.task.Circle`, or a path of the paths module). It is a
+*spline of the reference extended online*:
+
+- **Knots** every ``knot_step`` H [s], t_j = j H, computed ahead of the loop
+  with the formulas of ``track_circle``. A redundant arm (UR5, Panda)
+  integrates the closed-loop IK field q̇ = J⁺(ṗ_d + K (p_d - p(q))) +
+  (I - J⁺J) K_n (q* - q) (warm-started differential IK) with one RK4 step
+  from knot to knot, then a *correction step* q += J⁺(p_d - p(q)) puts the
+  knot back on the path: the RK4 step leaves a residual of order (K H)^5
+  that the field's K term would turn into a q̇ inconsistent with the knots'
+  q (without it, H = 4 ms gives q̈ errors of 3e-5 rad/s²). q̈_j is the
+  central difference (q̇_j+1 - q̇_j-1) / 2H (q̈_0 the field's derivative, as
+  in ``track_circle``). A non-redundant arm (the planar arm) solves the
+  exact IK at each knot, warm-started from the quadratic extrapolation of
+  the three before, with q̇ = J⁺ṗ and q̈ = J⁺(p̈ - J̇q̇).
+- **Between knots**, the quintic Hermite polynomial through q, q̇ and q̈ at
+  both ends (as :meth:`~toolkit.task.JointTrajectory.at`): q̇ and q̈ are the
+  derivatives of q, continuous across knots.
+- **Work in proportion to time**: each call does the units of work (a
+  field evaluation or the correction, 5 a knot) that keep the knots
+  ``lead`` knots ahead of t, about 5 dt / H a call (one at H = 5 ms and
+  1 kHz), so no call pays for a whole knot; the path is evaluated for
+  ``chunk`` knots at once, and the knots live in a ring of preallocated
+  arrays. Times must not go back more than the ring holds.
+
+Measured by ``benchmarks/streaming_reference.py`` (accuracy checked by
+``tests/test_streaming.py``): on the 1 ms grid of ``track_circle``, at
+H = 5 ms, q, q̇, q̈ agree within 9e-11 rad, 2e-10 rad/s and 1.2e-7 rad/s² for
+the Panda and the UR5 (tested: 1e-9, 1e-8, 1e-6), and within 4e-13 rad,
+1.2e-10 rad/s and 8e-8 rad/s² for the planar arm (tested: 1e-12, 1e-9,
+1e-7).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import DimensionMismatch, InvalidParameter, UnreachableTarget
+from ..robot.model import RobotModel
+from .inverse_kinematics import solve_position_ik
+
+#: Position residual [m] of each exact-IK knot (track_circle's).
+_SAMPLE_TOL = 1e-13
+#: Time step [s] of the central difference of the field for q̈ at t = 0.
+_EPS = 1e-5
+#: Units of work per knot of the redundant mode (k2, k3, k4, correction, v_j+1).
+_UNITS_REDUNDANT = 5
+
+
+class CartesianPath(Protocol):
+    """A Cartesian path: the three methods, for a time or an array of times."""
+
+    def position(self, t: npt.ArrayLike) -> np.ndarray:
+        """Position [m]; (3,) for a scalar t, (K, 3) for times (K,)."""
+
+    def velocity(self, t: npt.ArrayLike) -> np.ndarray:
+        """Velocity [m/s], same shapes."""
+
+    def acceleration(self, t: npt.ArrayLike) -> np.ndarray:
+        """Acceleration [m/s^2], same shapes."""
+
+
+def _hermite_matrix() -> np.ndarray:
+    """Monomial coefficients (6, 6) of the quintic from [q0, V0, A0, q1, V1, A1].
+
+    V = q̇ H and A = q̈ H² (derivatives in s = (t - t_j) / H); the rows are
+    the coefficients of s^0 .. s^5.
+    """
+    eye = np.eye(6)
+    q0, v0, a0, q1, v1, a1 = eye
+    d = q1 - q0 - v0 - a0 / 2
+    e = v1 - v0 - a0
+    f = a1 - a0
+    return np.array(
+        [
+            q0,
+            v0,
+            a0 / 2,
+            10 * d - 4 * e + f / 2,
+            -15 * d + 7 * e - f,
+            6 * d - 3 * e + f / 2,
+        ]
+    )
+
+
+_HERMITE = _hermite_matrix()
+
+
+def _solve_spd3(g: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """Solve g x = b for a symmetric 3x3 g (Cramer); also det(g), trace(g).
+
+    Plain floats: ``np.linalg.solve`` costs 5-10 µs on 3x3, more than the
+    Jacobian itself.
+    """
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = g.tolist()
+    b0, b1, b2 = b.tolist()
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    x = np.array(
+        [
+            (c00 * b0 + c01 * b1 + c02 * b2) / det,
+            (c01 * b0 + c11 * b1 + c12 * b2) / det,
+            (c02 * b0 + c12 * b1 + c22 * b2) / det,
+        ]
+    )
+    return x, det, a00 + a11 + a22
+
+
+def _positive(value: float, name: str, allow_zero: bool = False) -> float:
+    value = float(value)
+    ok = math.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)
+    if not ok:
+        rule = ">= 0" if allow_zero else "> 0"
+        raise InvalidParameter(
+            f"StreamingSettings.{name} must be finite and {rule}, got {value!r}"
+        )
+    return value
+
+
+def _count(value: int, name: str, least: int) -> int:
+    if isinstance(value, bool) or int(value) != value or value < least:
+        raise InvalidParameter(
+            f"StreamingSettings.{name} must be an integer >= {least}, got {value!r}"
+        )
+    return int(value)
+
+
+@dataclass(frozen=True)
+class StreamingSettings:
+    """How the streaming reference is computed.
+
+    Attributes:
+        knot_step: H, time between knots [s]; 5 ms (one unit of work a
+            call at 1 kHz) keeps a 7-DoF arm near 25 µs a call (the module
+            docstring gives the accuracy).
+        singular_tol: Smallest singular value counted as regular [m/rad].
+        task_gain: K of the closed-loop IK [1/s] (redundant arms).
+        posture_gain: K_n of the null-space posture term [1/s].
+        lead: Knots kept ready ahead of the latest t, >= 2.
+        chunk: Knots whose path samples are computed in one call, >= 1.
+
+    Raises:
+        InvalidParameter: a setting out of range, naming it.
+    """
+
+    knot_step: float = 0.005
+    singular_tol: float = 1e-3
+    task_gain: float = 50.0
+    posture_gain: float = 1.0
+    lead: int = 3
+    chunk: int = 256
+
+    def __post_init__(self):
+        """Validate and normalise the types."""
+        for name in ("knot_step", "singular_tol"):
+            object.__setattr__(self, name, _positive(getattr(self, name), name))
+        for name in ("task_gain", "posture_gain"):
+            value = _positive(getattr(self, name), name, allow_zero=True)
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "lead", _count(self.lead, "lead", 2))
+        object.__setattr__(self, "chunk", _count(self.chunk, "chunk", 1))
+
+
+class StreamingReference:
+    """Desired (q, q̇, q̈) of a frame following a path, one instant per call.
+
+    Args:
+        model: Robot model with q in R^nv (no continuous joints).
+        frame: Name of the tracked frame.
+        path: The Cartesian path (:class:`CartesianPath`: a Circle or a
+            paths-module path); its methods are called with arrays of times.
+        q_init: Configuration near which the first knot is sought, shape
+            (nq,); the Jacobian's rank there chooses the mode, and it is the
+            posture of the redundant mode's null-space term (as in
+            ``track_circle``).
+        settings: :class:`StreamingSettings` (default: ``track_circle``'s
+            gains, knots every 5 ms).
+
+    Raises:
+        DimensionMismatch: q_init of the wrong shape, or a model with
+            continuous joints (nq != nv).
+        FrameNotFound: unknown frame.
+        UnreachableTarget: the first knots are out of reach, singular or
+            outside the joint limits.
+    """
+
+    def __init__(
+        self,
+        model: RobotModel,
+        frame: str,
+        path: CartesianPath,
+        q_init: npt.ArrayLike,
+        settings: StreamingSettings | None = None,
+    ):
+        """Validate, find the mode and compute the first ``lead`` knots."""
+        self.model, self.frame, self.path = model, frame, path
+        self.settings = settings = settings or StreamingSettings()
+        self.knot_step, self.singular_tol = settings.knot_step, settings.singular_tol
+        self.task_gain, self.posture_gain = settings.task_gain, settings.posture_gain
+        self.lead, self.chunk = settings.lead, settings.chunk
+        singular_tol = self.singular_tol
+        q_init = np.array(q_init, dtype=float)
+        if q_init.shape != (model.nq,):
+            raise DimensionMismatch(
+                f"StreamingReference.q_init must have shape ({model.nq},), got "
+                f"{q_init.shape}"
+            )
+        if model.nq != model.nv or not model.is_vector_space:
+            raise DimensionMismatch(
+                f"StreamingReference interpolates q per coordinate: the model has "
+                f"nq = {model.nq}, nv = {model.nv} (continuous joints); use "
+                "track_circle and JointTrajectory.at at its samples"
+            )
+        self.q_init = q_init
+        jac = model.frame_jacobian(q_init, frame)
+        u_jac, sigma, _ = np.linalg.svd(jac)
+        self.rank = max(1, int(np.sum(sigma > singular_tol)))
+        self._basis = None if self.rank == 3 else u_jac[:, : self.rank].T.copy()
+        self._units = _UNITS_REDUNDANT if self.redundant else 1
+        limits = model.bounded_coordinates
+        self._lower = np.where(limits, model.lower_limits, -np.inf)
+        self._upper = np.where(limits, model.upper_limits, np.inf)
+        self._lower_list, self._upper_list = self._lower.tolist(), self._upper.tolist()
+        ring = self.lead + 8
+        self._ring = ring
+        # Knot j at row j % ring: [q, q̇ H, q̈ H²] (vectors of nv).
+        self._knots = np.zeros((ring, 3, model.nv))
+        self._ready = 0  # knots 0 .. ready-1 complete
+        self._done = 0  # units of work done
+        self._interval = -1  # knot j of the cached coefficients
+        self._coefficients = np.zeros((6, model.nv))
+        # Rows d^i/dt^i [1, s, .., s^5], s = (t - t_j) / H; constants set here.
+        self._basis_row = np.zeros((3, 6))
+        self._basis_row[0, 0] = 1.0
+        self._basis_row[1, 1] = 1.0 / self.knot_step
+        self._basis_row[2, 2] = 2.0 / self.knot_step**2
+        self._oldest = 0  # first knot a call may still ask for
+        self._producer: Iterator[None] = (
+            self._produce_redundant() if self.redundant else self._produce_exact()
+        )
+        self._advance_to(self.lead + 1, 0.0)
+
+    @property
+    def redundant(self) -> bool:
+        """True when the arm has more joints than the task's rank (CLIK mode)."""
+        return self.rank < self.model.nv
+
+    # Path samples, a chunk of knots at a time --------------------------------
+    def _path_chunk(self, first: int, stages: bool) -> tuple[np.ndarray, ...]:
+        """Path terms at knots first .. first + chunk (and the midpoints)."""
+        h, path = self.knot_step, self.path
+        times = (first + np.arange(self.chunk + 1)) * h
+        if stages:  # c = ṗ + K p at the knots, then at the midpoints
+            both = np.concatenate([times, times + h / 2])
+            p = path.position(both)
+            c = path.velocity(both) + self.task_gain * p
+            return c[: self.chunk + 1], c[self.chunk + 1 :], p[: self.chunk + 1]
+        return path.position(times), path.velocity(times), path.acceleration(times)
+
+    # Checks -----------------------------------------------------------------
+    def _fail(self, t: float, reason: str) -> UnreachableTarget:
+        point = ", ".join(f"{x:.4f}" for x in self.path.position(t))
+        return UnreachableTarget(
+            f"reference at t = {t:.3f} s: point ({point}) m {reason}"
+        )
+
+    def _check_knot(self, q: np.ndarray, t: float) -> None:
+        # Plain floats: three numpy reductions cost more than the 7 compares.
+        limits = zip(q.tolist(), self._lower_list, self._upper_list)
+        if any(x < low or x > high for x, low, high in limits):
+            i = int(np.flatnonzero((q < self._lower) | (q > self._upper))[0])
+            model = self.model
+            raise UnreachableTarget(
+                f"reference at t = {t:.3f} s: joint {model.coordinate_joints[i]} "
+                f"reaches {q[i]:+.3f}, outside its limits "
+                f"[{model.lower_limits[i]:+.3f}, {model.upper_limits[i]:+.3f}]"
+            )
+
+    def _check_regular(self, jac: np.ndarray, t: float) -> None:
+        sigma = np.linalg.svd(jac, compute_uv=False)
+        if sigma[self.rank - 1] < self.singular_tol:
+            raise self._fail(
+                t,
+                f"is at a kinematic singularity of frame '{self.frame}' (singular "
+                f"value {sigma[self.rank - 1]:.1e} < {self.singular_tol:g})",
+            )
+
+    # The redundant arm: closed-loop IK, RK4 from knot to knot -----------------
+    def _field_function(self):
+        """The CLIK field q̇ = P + J⁺(c - K p(q) - J P), P = K_n (q* - q).
+
+        Returns ``field(c, q, t)`` with c = ṗ_d + K p_d [m/s]; t [s] is not
+        None at a knot, where the Jacobian's regularity is checked.
+        """
+        kinematics, frame = self.model.frame_position_jacobian, self.frame
+        gain, posture_gain = self.task_gain, self.posture_gain
+        posture_target = posture_gain * self.q_init
+        basis, tol_sq = self._basis, self.singular_tol**2
+        check = self._check_regular
+
+        def field(c: np.ndarray, q: np.ndarray, t: float | None) -> np.ndarray:
+            p, jac = kinematics(q, frame)
+            posture = posture_target - posture_gain * q
+            r = c - gain * p
+            r -= jac @ posture
+            if basis is not None:
+                jac, r = basis @ jac, basis @ r
+                if t is not None:
+                    check(jac, t)
+                return posture + jac.T @ np.linalg.solve(jac @ jac.T, r)
+            x, det, trace = _solve_spd3(jac @ jac.T, r)
+            # λ_min(J Jᵀ) >= 4 det / trace²: the exact check only when in doubt.
+            if t is not None and 4.0 * det < tol_sq * trace * trace:
+                check(jac, t)
+            out = jac.T @ x
+            out += posture
+            return out
+
+        return field
+
+    def _correction_function(self):
+        """One Gauss-Newton step onto the path: q + J⁺(p_d - p(q)).
+
+        The exact CLIK solution started on the path stays on it (e = 0); the
+        RK4 step leaves a residual e of order (K H)^5 that the field would
+        turn into a q̇ inconsistent with the knots' q. Projecting each knot
+        back makes q̇ = field(q) the derivative of the interpolated q again.
+        """
+        kinematics, frame, basis = (
+            self.model.frame_position_jacobian,
+            self.frame,
+            self._basis,
+        )
+
+        def correct(p_d: np.ndarray, q: np.ndarray) -> np.ndarray:
+            p, jac = kinematics(q, frame)
+            e = p_d - p
+            if basis is not None:
+                jac, e = basis @ jac, basis @ e
+                return q + jac.T @ np.linalg.solve(jac @ jac.T, e)
+            return q + jac.T @ _solve_spd3(jac @ jac.T, e)[0]
+
+        return correct
+
+    def _produce_redundant(self) -> Iterator[None]:
+        """Knots of the CLIK solution; yields after each field evaluation."""
+        h, chunk, knots, ring = self.knot_step, self.chunk, self._knots, self._ring
+        field, correct = self._field_function(), self._correction_function()
+        path, gain = self.path, self.task_gain
+        try:
+            q = solve_position_ik(
+                self.model,
+                self.frame,
+                path.position(0.0),
+                self.q_init,
+                tol=_SAMPLE_TOL,
+            )
+        except UnreachableTarget as err:
+            raise UnreachableTarget(f"reference at t = 0.000 s: {err}") from None
+        self._check_knot(q, 0.0)
+        c_knot, c_mid, p_knot = self._path_chunk(0, stages=True)
+        v = field(c_knot[0], q, 0.0)
+        ends = np.array([_EPS, -_EPS])
+        c_eps = path.velocity(ends) + gain * path.position(ends)
+        a = field(c_eps[0], q + _EPS * v, None) - field(c_eps[1], q - _EPS * v, None)
+        knots[0, 0], knots[0, 1], knots[0, 2] = q, v * h, a * (h * h / (2 * _EPS))
+        v_prev, j, base = v, 0, 0
+        half, sixth = h / 2, h / 6
+        while True:
+            i = j - base
+            if i == chunk:
+                base = j
+                c_knot, c_mid, p_knot = self._path_chunk(j, stages=True)
+                i = 0
+            k2 = field(c_mid[i], q + half * v, None)
+            yield
+            k3 = field(c_mid[i], q + half * k2, None)
+            yield
+            k4 = field(c_knot[i + 1], q + h * k3, None)
+            yield
+            k2 += k3  # q += h/6 (k1 + 2 k2 + 2 k3 + k4), in place
+            k2 *= 2.0
+            k2 += v
+            k2 += k4
+            k2 *= sixth
+            q = correct(p_knot[i + 1], k2 + q)
+            yield
+            t_next = (j + 1) * h
+            self._check_knot(q, t_next)
+            v_next = field(c_knot[i + 1], q, t_next)
+            if j > 0:  # knot j is complete: q̈_j from q̇_j-1 and q̇_j+1
+                knots[j % ring, 2] = (v_next - v_prev) * (h / 2)
+                self._ready = j + 1
+            row = knots[(j + 1) % ring]
+            row[0], row[1] = q, v_next * h
+            v_prev, v, j = v, v_next, j + 1
+            if j == 1:
+                self._ready = 1
+            yield
+
+    # The non-redundant arm: exact IK at each knot ----------------------------
+    def _produce_exact(self) -> Iterator[None]:
+        """Knots of the exact IK; yields after each knot."""
+        model, frame, h = self.model, self.frame, self.knot_step
+        knots, ring, chunk, tol = self._knots, self._ring, self.chunk, self.singular_tol
+        q, j, base = self.q_init, 0, 0
+        positions, velocities, accelerations = self._path_chunk(0, stages=False)
+        while True:
+            i = j - base
+            if i == chunk:
+                base, i = j, 0
+                positions, velocities, accelerations = self._path_chunk(j, False)
+            t = j * h
+            if j >= 3:
+                q = 3.0 * (knots[(j - 1) % ring, 0] - knots[(j - 2) % ring, 0])
+                q += knots[(j - 3) % ring, 0]
+            try:
+                q = solve_position_ik(model, frame, positions[i], q, tol=_SAMPLE_TOL)
+            except UnreachableTarget as err:
+                raise UnreachableTarget(f"reference at t = {t:.3f} s: {err}") from None
+            self._check_knot(q, t)
+            jac = model.frame_jacobian(q, frame)
+            sigma = np.linalg.svd(jac, compute_uv=False)
+            if sigma[self.rank - 1] < tol:
+                self._check_regular(jac, t)
+            pinv = np.linalg.pinv(jac, rcond=tol / sigma[0])
+            v = pinv @ velocities[i]
+            a = pinv @ (accelerations[i] - model.frame_jdot_v(q, v, frame))
+            row = knots[j % ring]
+            row[0], row[1], row[2] = q, v * h, a * (h * h)
+            j += 1
+            self._ready = j
+            yield
+
+    # Sampling ---------------------------------------------------------------
+    def _advance_to(self, needed: int, t: float) -> None:
+        """Complete knots 0 .. needed-1, then the work due by time t."""
+        producer = self._producer
+        while self._ready < needed:
+            next(producer)
+            self._done += 1
+        due = math.ceil(self._units * (t / self.knot_step + self.lead)) - self._done
+        for _ in range(due):
+            if self._ready >= needed + self._ring - 6:
+                break
+            next(producer)
+            self._done += 1
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Desired (q, q̇, q̈) at time t [s] since the start of the path.
+
+        Args:
+            t: Time [s], >= 0 and not before the knot before the latest t
+                asked minus a few knots (the ring), e.g. non-decreasing.
+
+        Returns:
+            q_d of shape (nq,), v_d [rad/s] and a_d [rad/s^2] of shape (nv,)
+            (views of one new array).
+
+        Raises:
+            InvalidParameter: t negative, not finite, or too far back.
+            UnreachableTarget: a knot out of reach, at a singularity or
+                outside the joint limits.
+        """
+        h = self.knot_step
+        position = t / h
+        if not position >= 0.0 or position == math.inf:
+            raise InvalidParameter(f"t must be a finite time >= 0 s, got {t!r}")
+        j = int(position)
+        s = position - j
+        if j < self._oldest:
+            raise InvalidParameter(
+                f"t = {t!r} s is before the knots the streaming reference keeps "
+                f"(from {self._oldest * h:g} s): ask for times in order"
+            )
+        self._advance_to(j + 2, t)
+        if j != self._interval:
+            self._switch(j)
+        s2 = s * s
+        s3 = s2 * s
+        u = s / h  # the rows of q̇ and q̈ in powers of s over h and h²
+        u2 = u / h
+        b = self._basis_row
+        b[0, 1], b[0, 2], b[0, 3], b[0, 4], b[0, 5] = s, s2, s3, s2 * s2, s3 * s2
+        b[1, 2], b[1, 3], b[1, 4], b[1, 5] = 2 * u, 3 * u * s, 4 * u * s2, 5 * u * s3
+        b[2, 3], b[2, 4], b[2, 5] = 6 * u2, 12 * u2 * s, 20 * u2 * s2
+        out = b @ self._coefficients
+        return out[0], out[1], out[2]
+
+    def _switch(self, j: int) -> None:
+        """Monomial coefficients of interval j (from knots j and j + 1)."""
+        ring, knots = self._ring, self._knots
+        r = j % ring
+        if r + 1 < ring:
+            ends = knots[r : r + 2].reshape(6, -1)
+        else:
+            ends = np.concatenate((knots[r], knots[0]))
+        np.matmul(_HERMITE, ends, out=self._coefficients)
+        self._interval = j
+        self._oldest = max(self._oldest, j - 2)
