@@ -22,7 +22,8 @@ from ..control.registry import ALIASES, CONTROLLERS, PAPER_CONTROLLERS
 from ..control.robust_ppsmc import DiscreteTimeWarning
 from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_dir, check_output_file, write_text
-from ..study.experiment import Experiment, Run, make_controller, prepare, run
+from ..robot.model import PinocchioModel
+from ..study.experiment import PLANTS, Experiment, Run, make_controller, prepare, run
 from ..study.report import format_table, study_document
 from ..study.scenario import Scenario, robot_scenario
 from ..task.timing import Timing
@@ -106,6 +107,14 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--substeps", type=int, default=1, help="RK4 steps per period (default: 1)"
+    )
+    parser.add_argument(
+        "--plant",
+        default="pinocchio",
+        choices=PLANTS,
+        help="what integrates the arm: the toolkit's RK4 on Pinocchio, or MuJoCo "
+        '(pip install -e ".[mujoco]"; no --mismatch or friction) '
+        "(default: %(default)s)",
     )
     parser.add_argument(
         "--set",
@@ -254,14 +263,14 @@ def _prepare(
 
         check_host(args.viewer_host)
     scenario = build_scenario(args)
-    experiment = prepare(scenario, len(names))
+    experiment = prepare(scenario, len(names), args.plant)
     controllers: dict[str, Controller] = {}
     for name in names:
         controllers[name] = make_controller(experiment, name)  # checks the start
     if live or args.html:
         from ..viewer import check_visuals
 
-        check_visuals(experiment.model)
+        check_visuals(_viewer_model(experiment))
     return experiment, controllers
 
 
@@ -271,9 +280,10 @@ def _report(
     """Print the table, write the outputs, show the viewer."""
     scenario = experiment.scenario
     timing = scenario.timing
+    engine = "MuJoCo RK4" if experiment.engine == "mujoco" else "RK4"
     print(
         f"Circle tracking: {scenario.robot.name}, T = {timing.duration:g} s, "
-        f"Ts = {timing.dt:g} s, RK4 x{timing.substeps}\n"
+        f"Ts = {timing.dt:g} s, {engine} x{timing.substeps}\n"
     )
     print(
         format_table(
@@ -282,6 +292,8 @@ def _report(
     )
     if args.json is not None:
         document = study_document(scenario, runs, experiment.q0, experiment.v0)
+        if experiment.engine != "pinocchio":  # the paper's keys stay as they were
+            document["scenario"]["plant"] = experiment.engine
         write_text(args.json, json.dumps(document, indent=2, allow_nan=False) + "\n")
         print(f"\nwrote {args.json}")
     if args.plots is not None:
@@ -294,11 +306,20 @@ def _report(
     return 0
 
 
+def _viewer_model(experiment: Experiment) -> PinocchioModel:
+    """The experiment's model, which the viewer draws with Pinocchio."""
+    model = experiment.model
+    if not isinstance(model, PinocchioModel):
+        raise InvalidParameter("the viewer needs a PinocchioModel; use --no-viewer")
+    return model
+
+
 def _show(experiment: Experiment, runs: dict[str, Run], args) -> int:
     from ..viewer import ViewerError, open_live, write_html
     from ..viewer.server import LOCAL_HOSTS
 
-    arms = {name: (experiment.model, r.result) for name, r in runs.items()}
+    model = _viewer_model(experiment)
+    arms = {name: (model, r.result) for name, r in runs.items()}
     try:
         if args.html:
             write_html(arms, args.html, playback_speed=args.playback_speed)

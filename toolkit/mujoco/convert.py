@@ -29,7 +29,7 @@ import numpy as np
 from ..exceptions import InvalidParameter, URDFLoadError
 
 if TYPE_CHECKING:
-    from ..robot.model import PinocchioModel
+    from ..robot.model import URDFRobot
 
 #: Diagonal inertia [kg m^2] given to bodies with none (MuJoCo needs > 1e-15).
 BOUND_INERTIA = 1e-14
@@ -99,7 +99,7 @@ def _zero(value: Any) -> Any:
     return np.zeros_like(value) if isinstance(value, np.ndarray) else 0.0
 
 
-def mujoco_spec(model: PinocchioModel, integrator: str = "rk4") -> Any:
+def mujoco_spec(model: URDFRobot, integrator: str = "rk4") -> Any:
     """The editable ``mujoco.MjSpec`` of :func:`mujoco_model` (not compiled).
 
     Args:
@@ -133,7 +133,7 @@ def mujoco_spec(model: PinocchioModel, integrator: str = "rk4") -> Any:
         joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
     option = spec.option
     option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
-    option.gravity = np.array(model.model.gravity.linear, dtype=float)
+    option.gravity = model.gravity_vector
     disable = mujoco.mjtDisableBit
     option.disableflags |= (
         disable.mjDSBL_CONSTRAINT | disable.mjDSBL_SPRING | disable.mjDSBL_DAMPER
@@ -141,7 +141,7 @@ def mujoco_spec(model: PinocchioModel, integrator: str = "rk4") -> Any:
     return spec
 
 
-def mujoco_model(model: PinocchioModel, integrator: str = "rk4") -> Any:
+def mujoco_model(model: URDFRobot, integrator: str = "rk4") -> Any:
     """Compile the MuJoCo model of a Pinocchio model's URDF (same dynamics).
 
     Args:

@@ -14,7 +14,7 @@ import numpy as np
 from ..exceptions import URDFLoadError
 
 if TYPE_CHECKING:
-    from ..robot.model import PinocchioModel
+    from ..robot.model import URDFRobot
 
 
 class JointMap:
@@ -28,9 +28,8 @@ class JointMap:
         URDFLoadError: a moving joint missing in MuJoCo, or of another size.
     """
 
-    def __init__(self, model: PinocchioModel, mj_model: Any):
+    def __init__(self, model: URDFRobot, mj_model: Any):
         """Match every moving joint by name."""
-        pin_model = model.model
         qpos: list[int] = []  # one MuJoCo qpos index per Pinocchio joint
         pin_q: list[int] = []  # its first Pinocchio q index
         angle: list[bool] = []  # continuous: (cos, sin) <-> θ
@@ -39,20 +38,18 @@ class JointMap:
             raise URDFLoadError(
                 f"the MuJoCo model has nv = {mj_model.nv}, Pinocchio's nv = {model.nv}"
             )
-        for j in range(1, pin_model.njoints):
-            joint = pin_model.joints[j]
+        for joint in model.joint_slices():
             if joint.nv == 0:
                 continue
-            name = pin_model.names[j]
             try:
-                mj_joint = mj_model.joint(name)
+                mj_joint = mj_model.joint(joint.name)
             except KeyError:
                 raise URDFLoadError(
-                    f"joint '{name}' is not in the MuJoCo model"
+                    f"joint '{joint.name}' is not in the MuJoCo model"
                 ) from None
             if joint.nv != 1 or joint.nq not in (1, 2):
                 raise URDFLoadError(
-                    f"joint '{name}' ({joint.shortname()}) is not a 1-DoF joint"
+                    f"joint '{joint.name}' ({joint.kind}) is not a 1-DoF joint"
                 )
             qpos.append(int(mj_joint.qposadr[0]))
             pin_q.append(joint.idx_q)

@@ -1,4 +1,8 @@
-"""MuJoCo as the plant of the toolkit's closed loop (the Plant protocol)."""
+"""MuJoCo as the plant of the toolkit's closed loop (the Plant protocol).
+
+One MuJoCo data holds one run: the plant takes states of shape (nq,) and
+(nv,), or a batch of one, (1, nq) and (1, nv), and refuses larger batches.
+"""
 
 from __future__ import annotations
 
@@ -7,12 +11,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InvalidParameter
+from ..exceptions import DimensionMismatch, InvalidParameter
 from .convert import import_mujoco, mujoco_model
 from .coordinates import JointMap
 
 if TYPE_CHECKING:
-    from ..robot.model import PinocchioModel
+    from ..robot.model import URDFRobot
     from ..sim.disturbances import Disturbance
 
 
@@ -45,9 +49,12 @@ class MuJoCoPlant:
         URDFLoadError: a URDF MuJoCo cannot compile.
     """
 
+    #: Runs one plant holds (a batch of 1 is accepted, see :meth:`reset`).
+    runs = 1
+
     def __init__(
         self,
-        model: PinocchioModel,
+        model: URDFRobot,
         substeps: int = 1,
         integrator: str = "rk4",
         disturbance: Disturbance | None = None,
@@ -65,6 +72,7 @@ class MuJoCoPlant:
         self.joints = JointMap(model, self.mj_model)
         self._dof = self.joints.dof
         self._force = np.zeros(self.mj_model.nv)
+        self._row = False  # states given as a batch of one, (1, n)
         self.reset(model.neutral(), np.zeros(model.nv))
 
     @property
@@ -84,9 +92,22 @@ class MuJoCoPlant:
         data.qvel[self._dof] = v
 
     def reset(self, q: npt.ArrayLike, v: npt.ArrayLike) -> None:
-        """Set the state to (q, v) [rad, rad/s], shapes (nq,) and (nv,)."""
+        """Set the state to (q, v) [rad, rad/s]: (nq,), (nv,) or (1, nq), (1, nv).
+
+        Raises:
+            DimensionMismatch: a batch of more than one run (one line).
+        """
+        qs, vs = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        self._row = qs.ndim == 2
+        if self._row:
+            if qs.shape[0] != 1 or vs.shape[:1] != (1,):
+                raise DimensionMismatch(
+                    f"MuJoCoPlant simulates one run, got a batch of {qs.shape[0]}; "
+                    "use the Pinocchio plant for batches"
+                )
+            qs, vs = qs[0], vs[0]
         self._mujoco.mj_resetData(self.mj_model, self.mj_data)
-        self._set_state(np.asarray(q, dtype=float), np.asarray(v, dtype=float))
+        self._set_state(qs, vs)
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """The current (q, v), shapes (nq,) and (nv,)."""
@@ -96,20 +117,29 @@ class MuJoCoPlant:
     def step(
         self, t: float, tau: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance over [t, t + dt] [s] with ``tau`` [N m] held; return (q, v)."""
+        """Advance over [t, t + dt] [s] with ``tau`` [N m] held; return (q, v).
+
+        ``tau`` has shape (nv,), or (1, nv) after a batch-of-one :meth:`reset`
+        (then q, v are (1, nq), (1, nv)).
+        """
         h = dt / self.substeps
         option = self.mj_model.opt
         if option.timestep != h:
             option.timestep = h
         force, data = self._force, self.mj_data
         mj_step = self._mujoco.mj_step
+        if self._row:
+            tau = tau[0]
         for j in range(self.substeps):
             force[self._dof] = tau
             if self.disturbance is not None:
                 force[self._dof] += self.disturbance(t + j * h)
             data.qfrc_applied[:] = force
             mj_step(self.mj_model, data)
-        return self.state()
+        q, v = self.state()
+        if self._row:
+            return q[None], v[None]
+        return q, v
 
     # Dynamics at a given state, for cross-checks against Pinocchio ---------
     def _forward(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> None:

@@ -8,11 +8,16 @@ processes (sweeps), not of OpenMP threads inside a step.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pinocchio as pin
 
 from ..exceptions import DimensionMismatch
-from .model import PinocchioModel
+from .model import PinocchioModel, RobotModel
+
+#: Joint accelerations (B, nv) of states and torques (q, v, tau), each (B, ·).
+BatchForwardDynamics = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
 class BatchDynamics:
@@ -61,3 +66,20 @@ class BatchDynamics:
         a = np.empty_like(tau)
         pin.abaInParallel(self.threads, self._pool, q.T, v.T, tau.T, a.T)
         return a
+
+
+def batch_forward_dynamics(model: RobotModel) -> BatchForwardDynamics:
+    """Forward dynamics of B states at once, for any :class:`RobotModel`.
+
+    A :class:`PinocchioModel` gets :class:`BatchDynamics` (one
+    ``abaInParallel`` call, the serial ``aba`` numbers bit for bit); another
+    model is evaluated row by row with its own ``forward_dynamics``.
+    """
+    if isinstance(model, PinocchioModel):
+        return BatchDynamics(model).forward_dynamics
+    forward = model.forward_dynamics
+
+    def rows(q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        return np.array([forward(*row) for row in zip(q, v, tau)]).reshape(tau.shape)
+
+    return rows

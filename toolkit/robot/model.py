@@ -12,7 +12,7 @@ import math
 import stat
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -106,6 +106,50 @@ class RobotModel(Protocol):
 
     def frame_jdot_v(self, q: np.ndarray, v: np.ndarray, frame: str) -> np.ndarray:
         """Classical acceleration of a frame's origin at a = 0: J̇(q, v) v."""
+
+
+class JointSlice(NamedTuple):
+    """Where one joint's coordinates sit in q and v.
+
+    Attributes:
+        name: Joint name (the URDF's).
+        kind: Joint type, e.g. ``JointModelRZ`` (for messages).
+        idx_q: First index in q; ``nq`` entries.
+        nq: Number of configuration entries (2 for a continuous joint).
+        idx_v: First index in v; ``nv`` entries.
+        nv: Number of velocity entries.
+    """
+
+    name: str
+    kind: str
+    idx_q: int
+    nq: int
+    idx_v: int
+    nv: int
+
+
+@runtime_checkable
+class URDFRobot(RobotModel, Protocol):
+    """A :class:`RobotModel` built from a URDF file.
+
+    Another engine (MuJoCo) rebuilds it from the same file with the same
+    dynamics.
+    """
+
+    @property
+    def urdf_path(self) -> Path | None:
+        """The URDF file, or None for a model built in code."""
+
+    @property
+    def locked_joints(self) -> tuple[str, ...]:
+        """Joints of the URDF locked out of the model (held at neutral)."""
+
+    @property
+    def gravity_vector(self) -> np.ndarray:
+        """Gravity acceleration in world axes [m/s^2], shape (3,)."""
+
+    def joint_slices(self) -> list[JointSlice]:
+        """Every joint of the model (the universe excluded), in model order."""
 
 
 class PinocchioModel:
@@ -276,6 +320,26 @@ class PinocchioModel:
         """World position of the first moving joint [m], shape (3,)."""
         pin.forwardKinematics(self._model, self._data, q)
         return self._data.oMi[1].translation.copy()
+
+    @property
+    def gravity_vector(self) -> np.ndarray:
+        """Gravity acceleration in world axes [m/s^2], shape (3,)."""
+        return np.array(self.model.gravity.linear, dtype=float)
+
+    def joint_slices(self) -> list[JointSlice]:
+        """Every joint of the model (the universe excluded), in model order."""
+        model = self.model
+        return [
+            JointSlice(
+                model.names[j],
+                model.joints[j].shortname(),
+                model.joints[j].idx_q,
+                model.joints[j].nq,
+                model.joints[j].idx_v,
+                model.joints[j].nv,
+            )
+            for j in range(1, model.njoints)
+        ]
 
     # Dimensions and names -------------------------------------------------
     @property

@@ -1,10 +1,16 @@
-"""The closed loop: plant, conditions, integrator, simulate."""
+"""The closed loop: plants, conditions, integrators, simulate."""
 
 from .batch import BatchRun, simulate_batch
-from .conditions import Conditions, PlantConditions, plant_conditions
+from .conditions import (
+    Conditions,
+    LoopConditions,
+    PlantConditions,
+    loop_conditions,
+    plant_conditions,
+)
 from .disturbances import PaperDisturbance, Sinusoid, Step, Sum
+from .friction import Friction
 from .noise import MeasurementNoise
-from .plant import Friction, mismatched_model
 from .plants import PinocchioPlant, Plant
 from .simulation import SimulationResult, simulate
 
@@ -12,6 +18,7 @@ __all__ = [
     "BatchRun",
     "Conditions",
     "Friction",
+    "LoopConditions",
     "MeasurementNoise",
     "PaperDisturbance",
     "PinocchioPlant",
@@ -21,7 +28,7 @@ __all__ = [
     "Sinusoid",
     "Step",
     "Sum",
-    "mismatched_model",
+    "loop_conditions",
     "plant_conditions",
     "simulate",
     "simulate_batch",

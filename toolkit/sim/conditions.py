@@ -1,8 +1,10 @@
-"""What the plant does differently from the nominal model: the run conditions.
+"""The run conditions, split by where they act.
 
-:class:`Conditions` is the value a scenario holds (all off by default);
-:func:`plant_conditions` turns it, for one robot, into the arguments
-:func:`~toolkit.sim.simulate` takes (:class:`PlantConditions`).
+:class:`Conditions` is the value a scenario holds (all off by default). For
+one robot it becomes two values: :class:`PlantConditions`, what acts on the
+plant (model mismatch, friction, disturbance; :func:`plant_conditions`), and
+:class:`LoopConditions`, what acts between plant and controller (sensing:
+measurement noise; actuation: torque limit; :func:`loop_conditions`).
 """
 
 from __future__ import annotations
@@ -13,12 +15,12 @@ from dataclasses import dataclass, fields
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InvalidParameter
-from ..robot.model import PinocchioModel
+from ..exceptions import DimensionMismatch, InvalidParameter
+from ..robot.mismatch import mismatched_model
+from ..robot.model import RobotModel
 from .disturbances import Disturbance, DisturbanceSpec, resolve_disturbance
+from .friction import Friction
 from .noise import MeasurementNoise
-from .plant import Friction, mismatched_model
-from .simulation import torque_limits
 
 
 def _finite(value: float, name: str, minimum: float, strict: bool = False) -> float:
@@ -103,32 +105,65 @@ class Conditions:
         return tuple(f.name for f in fields(cls))
 
 
+def torque_limits(limit: npt.ArrayLike | None, nv: int) -> np.ndarray | None:
+    """Actuator limits as shape (nv,), from 1 or nv positive values (or None).
+
+    Raises:
+        DimensionMismatch: neither 1 nor nv values.
+        InvalidParameter: a limit that is not positive (NaN included).
+    """
+    if limit is None:
+        return None
+    array = np.array(limit, dtype=float).reshape(-1)
+    if array.size not in (1, nv):
+        raise DimensionMismatch(
+            f"torque_limit has {array.size} values for a {nv}-joint arm; give 1 or {nv}"
+        )
+    if not np.all(array > 0):
+        raise InvalidParameter(f"torque_limit must be positive, got {array.tolist()}")
+    return np.broadcast_to(array, (nv,)).copy()
+
+
 @dataclass(frozen=True)
 class PlantConditions:
-    """The plant and what acts on it, as :func:`~toolkit.sim.simulate` takes them.
+    """What acts on the plant: the model it integrates, d(t) and friction.
 
     Attributes:
-        plant: Model integrated as the robot (the nominal one unless mismatched).
+        model: Model integrated as the robot (the nominal one unless
+            ``mismatched``).
         disturbance: d(t) in [N m], or None.
-        torque_limit: Saturation per joint [N m], shape (nv,), or None.
-        noise: Measurement noise, or None.
         friction: Plant friction, or None.
+        mismatched: True when ``model`` is a copy with other masses (or a
+            payload), which only a Pinocchio plant can integrate.
     """
 
-    plant: PinocchioModel
+    model: RobotModel
     disturbance: Disturbance | None = None
-    torque_limit: np.ndarray | None = None
-    noise: MeasurementNoise | None = None
     friction: Friction | None = None
+    mismatched: bool = False
+
+
+@dataclass(frozen=True)
+class LoopConditions:
+    """What acts between the plant and the controller: sensing and actuation.
+
+    Attributes:
+        noise: Measurement noise seen by the controller (sensing), or None.
+        torque_limit: Saturation |tau_i| <= limit_i [N m] of the controller's
+            output (actuation), 1 or nv values, or None.
+    """
+
+    noise: MeasurementNoise | None = None
+    torque_limit: npt.ArrayLike | None = None
 
 
 def plant_conditions(
-    model: PinocchioModel,
+    model: RobotModel,
     conditions: Conditions,
     frame: str,
     paper_scale: npt.ArrayLike | None = None,
 ) -> PlantConditions:
-    """Plant, disturbance, saturation, noise and friction for one robot.
+    """Plant model, disturbance and friction of one robot.
 
     Args:
         model: The controller's (nominal) model.
@@ -138,16 +173,27 @@ def plant_conditions(
             (None: unscaled, the paper arm).
 
     Raises:
-        InvalidParameter: a disturbance or limit that does not fit the robot.
+        InvalidParameter: a disturbance or mismatch that does not fit the robot.
     """
     plant = model
-    if conditions.mass_scale != 1.0 or conditions.payload != 0.0:
+    mismatched = conditions.mass_scale != 1.0 or conditions.payload != 0.0
+    if mismatched:
         plant = mismatched_model(
             model, conditions.mass_scale, conditions.payload, frame
         )
     friction = None
     if conditions.friction_viscous or conditions.friction_coulomb:
         friction = Friction(conditions.friction_viscous, conditions.friction_coulomb)
+    disturbance = resolve_disturbance(conditions.disturbance, model.nv, paper_scale)
+    return PlantConditions(plant, disturbance, friction, mismatched)
+
+
+def loop_conditions(model: RobotModel, conditions: Conditions) -> LoopConditions:
+    """Measurement noise and torque limit of one robot.
+
+    Raises:
+        InvalidParameter, DimensionMismatch: a limit that does not fit the robot.
+    """
     limit = None
     if conditions.torque_limit:
         limit = torque_limits(conditions.torque_limit, model.nv)
@@ -158,5 +204,4 @@ def plant_conditions(
         noise = MeasurementNoise(
             conditions.noise_q, conditions.noise_v, conditions.seed
         )
-    disturbance = resolve_disturbance(conditions.disturbance, model.nv, paper_scale)
-    return PlantConditions(plant, disturbance, limit, noise, friction)
+    return LoopConditions(noise, limit)

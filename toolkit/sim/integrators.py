@@ -17,7 +17,9 @@ Dynamics = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 #: Configuration reached from q by a displacement dq.
 Integrate = Callable[[np.ndarray, np.ndarray], np.ndarray]
 #: One integration step (q, v, tau) -> (q⁺, v⁺).
-Step = Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+StepFunction = Callable[
+    [np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]
+]
 
 
 def rk4_step(
@@ -44,7 +46,7 @@ def rk4_step(
     )
 
 
-def vector_space_rk4(dynamics: Dynamics, nv: int, h: float) -> Step:
+def vector_space_rk4(dynamics: Dynamics, nv: int, h: float) -> StepFunction:
     """:func:`rk4_step` for q in R^nv, with its stage points simplified.
 
     With integrate(q, dq) = q + dq the stage points of RK4 on this

@@ -1,33 +1,45 @@
-"""What the simulator integrates: the plant protocol and the Pinocchio RK4 plant.
+"""What the simulator integrates: the batched plant protocol and the Pinocchio plant.
 
-A :class:`Plant` holds the robot's true state and advances it over one
-control period with the torque held (zero-order hold). :class:`PinocchioPlant`
-integrates M q̈ + C q̇ + G = τ + d(t) - τ_f(q̇) with classical RK4 on
-Pinocchio's ``aba``; another engine (MuJoCo, hardware-in-the-loop) can be the
-plant of the same :func:`~toolkit.sim.simulate` by implementing the protocol.
+A :class:`Plant` holds the true state of B runs and advances them over one
+control period with the torque held (zero-order hold): states are (B, nq) and
+(B, nv) arrays. A plant of one run also takes plain (nq,), (nv,) vectors,
+which is what a loop of your own passes (docs/own_loop.md).
+
+:class:`PinocchioPlant` integrates M q̈ + C q̇ + G = τ + d(t) - τ_f(q̇) with
+classical RK4: one run on Pinocchio's serial ``aba``, B runs on one
+``abaInParallel`` call per RK4 stage (one per distinct plant model when the
+runs' models differ, e.g. a mass mismatch), both giving the same numbers.
+Another engine (MuJoCo, hardware-in-the-loop) is the plant of the same
+closed loop by implementing the protocol.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import DimensionMismatch
+from ..exceptions import DimensionMismatch, InvalidParameter
+from ..robot.batch import batch_forward_dynamics
 from ..robot.model import RobotModel
 from ..task.timing import check_substeps
-from .disturbances import Disturbance
-from .integrators import Step, rk4_step, vector_space_rk4
-from .plant import Friction
+from .conditions import PlantConditions
+from .disturbances import Disturbance, Sinusoid
+from .friction import Friction
+from .integrators import Dynamics, StepFunction, rk4_step, vector_space_rk4
 
 
 @runtime_checkable
 class Plant(Protocol):
-    """A simulated (or real) robot driven by joint torques.
+    """A simulated (or real) robot, B runs of it, driven by joint torques.
 
-    Configurations have shape (nq,), velocities and torques (nv,), in the
-    same joint order as the controller's :class:`~toolkit.robot.RobotModel`.
+    Configurations have shape (B, nq), velocities and torques (B, nv), in
+    the same joint order as the controller's :class:`~toolkit.robot.RobotModel`;
+    a plant of one run also takes (nq,), (nv,) and then returns that shape.
     """
 
     @property
@@ -38,17 +50,55 @@ class Plant(Protocol):
     def nv(self) -> int:
         """Dimension of the velocity (and torque) vector."""
 
+    @property
+    def runs(self) -> int:
+        """B, the number of runs the plant holds."""
+
     def reset(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Set the state to (q, v) [rad, rad/s]."""
+        """Set the state to (q, v) [rad, rad/s], (B, nq) and (B, nv)."""
 
     def step(
         self, t: float, tau: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance from t to t + dt [s] with ``tau`` [N m] held; return (q, v)."""
+        """Advance from t to t + dt [s] with ``tau`` (B, nv) [N m] held.
+
+        Returns:
+            (q, v) at t + dt, shapes (B, nq) and (B, nv).
+        """
+
+
+def _check_disturbance(disturbance: Disturbance | None, nv: int) -> None:
+    if disturbance is not None and np.shape(disturbance(0.0)) not in ((nv,), (1,)):
+        raise DimensionMismatch(
+            f"the disturbance gives shape {np.shape(disturbance(0.0))} at t = 0; "
+            f"the plant needs ({nv},)"
+        )
+
+
+def _check_friction(friction: Friction | None, nv: int) -> None:
+    if friction is None:
+        return
+    for name in ("viscous", "coulomb"):
+        size = np.size(getattr(friction, name))
+        if size not in (1, nv):
+            raise DimensionMismatch(
+                f"Friction.{name} has {size} values for a {nv}-joint arm; "
+                f"give 1 or {nv}"
+            )
+
+
+def _with_friction(fd: Dynamics, friction: Friction | None) -> Dynamics:
+    """Forward dynamics under the torque minus the friction torque."""
+    if friction is None:
+        return fd
+    torque = friction.torque
+    return lambda q, v, tau: fd(q, v, tau - torque(v))
 
 
 class PinocchioPlant:
-    """RK4 on a :class:`~toolkit.robot.RobotModel`'s forward dynamics.
+    """RK4 on a :class:`~toolkit.robot.RobotModel`'s forward dynamics, one run.
+
+    :meth:`batch` builds the plant of B runs.
 
     Args:
         model: Model integrated as the robot (e.g. a mismatched copy).
@@ -56,6 +106,10 @@ class PinocchioPlant:
         disturbance: d(t) [N m] added to the held torque at the start of
             each RK4 step (held over that step); None for none.
         friction: Joint friction felt by the plant; None for none.
+
+    Raises:
+        InvalidParameter: bad ``substeps``.
+        DimensionMismatch: a disturbance or friction of the wrong size.
     """
 
     def __init__(
@@ -68,36 +122,65 @@ class PinocchioPlant:
         """Prepare the integrator (the state is set by :meth:`reset`)."""
         self.model = model
         self.substeps = check_substeps(substeps)
-        nv = model.nv
-        if disturbance is not None and np.shape(disturbance(0.0)) not in ((nv,), (1,)):
-            raise DimensionMismatch(
-                f"the disturbance gives shape {np.shape(disturbance(0.0))} at t = 0; "
-                f"the plant needs ({nv},)"
-            )
-        if friction is not None:
-            for name in ("viscous", "coulomb"):
-                size = np.size(getattr(friction, name))
-                if size not in (1, nv):
-                    raise DimensionMismatch(
-                        f"Friction.{name} has {size} values for a {nv}-joint arm; "
-                        f"give 1 or {nv}"
-                    )
-        self.disturbance = disturbance
+        _check_disturbance(disturbance, model.nv)
+        _check_friction(friction, model.nv)
+        self.disturbance: Callable[[float], np.ndarray] | None = disturbance
         self.friction = friction
+        self._runs = 1
+        self._row = False  # one run given as a batch of one, (1, n)
         self._q = model.neutral()
         self._v = np.zeros(model.nv)
-        self._step: Step | None = None
+        self._step: StepFunction | None = None
         self._h = 0.0
-        fd = model.forward_dynamics
-        if friction is None:
-            self._dynamics = fd
-        else:
-            torque = friction.torque
+        self._dynamics = _with_friction(model.forward_dynamics, friction)
 
-            def dynamics(q, v, tau):
-                return fd(q, v, tau - torque(v))
+    @classmethod
+    def batch(
+        cls, conditions: Sequence[PlantConditions], substeps: int = 1
+    ) -> PinocchioPlant:
+        """The plant of B runs, one :class:`PlantConditions` each.
 
-            self._dynamics = dynamics
+        One run is the serial plant (``aba``); more share one
+        ``abaInParallel`` call per RK4 stage and plant model. The models must
+        have the same joints and be vector spaces.
+
+        Raises:
+            InvalidParameter: no runs, bad substeps, or a model that is not a
+                vector space (batches need q in R^nv).
+            DimensionMismatch: models, disturbances or friction that differ
+                in size.
+        """
+        if not conditions:
+            raise InvalidParameter("a batched plant needs at least one run")
+        first = conditions[0]
+        if len(conditions) == 1:
+            return cls(first.model, substeps, first.disturbance, first.friction)
+        plant = cls(first.model, substeps)
+        nv = first.model.nv
+        for i, c in enumerate(conditions):
+            if c.model.nv != nv or c.model.nq != first.model.nq:
+                raise DimensionMismatch(
+                    f"run {i}: its plant model has other dimensions than run 0's"
+                )
+            if not c.model.is_vector_space:
+                raise InvalidParameter(
+                    f"run {i}: a batch needs a model whose q is a vector "
+                    "(no continuous or spherical joints); simulate it alone"
+                )
+            _check_disturbance(c.disturbance, nv)
+            _check_friction(c.friction, nv)
+        friction = _stacked_friction([c.friction for c in conditions], nv)
+        plant.friction = friction
+        plant.disturbance = _stacked_disturbance(
+            [c.disturbance for c in conditions], nv
+        )
+        plant._runs = len(conditions)
+        plant._dynamics = _with_friction(
+            _grouped_dynamics([c.model for c in conditions]), friction
+        )
+        plant._q = np.tile(first.model.neutral(), (plant._runs, 1))
+        plant._v = np.zeros((plant._runs, nv))
+        return plant
 
     @property
     def nq(self) -> int:
@@ -109,12 +192,31 @@ class PinocchioPlant:
         """Dimension of the velocity vector."""
         return self.model.nv
 
-    def reset(self, q: npt.ArrayLike, v: npt.ArrayLike) -> None:
-        """Set the state to (q, v)."""
-        self._q = np.array(q, dtype=float)
-        self._v = np.array(v, dtype=float)
+    @property
+    def runs(self) -> int:
+        """B, the number of runs."""
+        return self._runs
 
-    def _stepper(self, dt: float) -> Step:
+    def reset(self, q: npt.ArrayLike, v: npt.ArrayLike) -> None:
+        """Set the state to (q, v): (B, nq), (B, nv); one run also (nq,), (nv,).
+
+        Raises:
+            DimensionMismatch: states of another shape.
+        """
+        qs, vs = np.array(q, dtype=float), np.array(v, dtype=float)
+        b, nq, nv = self._runs, self.nq, self.nv
+        one = b == 1 and qs.shape == (nq,) and vs.shape == (nv,)
+        if not one and (qs.shape != (b, nq) or vs.shape != (b, nv)):
+            raise DimensionMismatch(
+                f"this plant of {b} run{'s' if b > 1 else ''} needs q ({b}, {nq}) "
+                f"and v ({b}, {nv}); got {qs.shape} and {vs.shape}"
+            )
+        self._row = b == 1 and not one
+        if self._row:
+            qs, vs = qs[0], vs[0]
+        self._q, self._v = qs, vs
+
+    def _stepper(self, dt: float) -> StepFunction:
         h = dt / self.substeps
         if self._step is None or h != self._h:
             self._h = h
@@ -135,6 +237,8 @@ class PinocchioPlant:
         """Advance over [t, t + dt] with ``tau`` held: ``substeps`` RK4 steps."""
         step = self._stepper(dt)
         q, v = self._q, self._v
+        if self._row:
+            tau = tau[0]
         if self.disturbance is None:
             for _ in range(self.substeps):
                 q, v = step(q, v, tau)
@@ -143,4 +247,86 @@ class PinocchioPlant:
             for j in range(self.substeps):
                 q, v = step(q, v, tau + d(t + j * h))
         self._q, self._v = q, v
+        if self._row:
+            return q[None], v[None]
         return q, v
+
+
+@dataclass(frozen=True, eq=False)
+class _StackedSinusoid:
+    """B sinusoids evaluated at once; fields (B, nv), the Sinusoid formula."""
+
+    amplitude: np.ndarray
+    frequency: np.ndarray
+    offset: np.ndarray
+    phase: np.ndarray
+
+    def __call__(self, t: float) -> np.ndarray:
+        """Disturbance torques of every run at time t [s], shape (B, nv)."""
+        angle = 2.0 * math.pi * self.frequency * t + self.phase
+        return self.offset + self.amplitude * np.sin(angle)
+
+
+def _stacked_disturbance(
+    parts: Sequence[Disturbance | None], nv: int
+) -> Callable[[float], np.ndarray] | None:
+    """d(t) of every run as one (B, nv) array (sinusoids in one evaluation)."""
+    if all(d is None for d in parts):
+        return None
+    if all(d is None or isinstance(d, Sinusoid) for d in parts):
+        zero = np.zeros(nv)
+
+        def field_of(name: str) -> np.ndarray:
+            return np.stack(
+                [
+                    zero
+                    if d is None
+                    else np.broadcast_to(np.asarray(getattr(d, name)), (nv,))
+                    for d in parts
+                ]
+            )
+
+        names = ("amplitude", "frequency", "offset", "phase")
+        return _StackedSinusoid(*(field_of(name) for name in names))
+    zeros = np.zeros(nv)
+    return lambda t: np.stack([zeros if d is None else d(t) for d in parts])
+
+
+def _stacked_friction(parts: Sequence[Friction | None], nv: int) -> Friction | None:
+    """The runs' friction as one Friction with (B, nv) coefficients."""
+    if all(f is None for f in parts):
+        return None
+
+    def stack(name: str) -> np.ndarray:
+        zero = np.zeros(nv)
+        return np.stack(
+            [
+                zero if f is None else np.broadcast_to(getattr(f, name), (nv,))
+                for f in parts
+            ]
+        )
+
+    return Friction(stack("viscous"), stack("coulomb"))
+
+
+def _grouped_dynamics(models: Sequence[RobotModel]) -> Dynamics:
+    """Batched forward dynamics, one batched call per distinct plant model."""
+    groups: dict[int, list[int]] = {}
+    first: dict[int, RobotModel] = {}
+    for r, model in enumerate(models):
+        groups.setdefault(id(model), []).append(r)
+        first.setdefault(id(model), model)
+    calls = [
+        (np.array(rows), batch_forward_dynamics(first[key]))
+        for key, rows in groups.items()
+    ]
+    if len(calls) == 1:
+        return calls[0][1]
+
+    def fd(q, v, tau):
+        out = np.empty_like(tau)
+        for rows, group_fd in calls:
+            out[rows] = group_fd(q[rows], v[rows], tau[rows])
+        return out
+
+    return fd

@@ -1,11 +1,13 @@
 """Experiments on top of the closed loop: scenarios, metrics, reports, figures."""
 
 from .experiment import (
+    PLANTS,
     Experiment,
     Run,
     desired_trajectory,
     initial_state,
     make_controller,
+    make_plant,
     prepare,
     run,
 )
@@ -14,6 +16,7 @@ from .metrics import TrackingMetrics, evaluate, tracking_metrics
 from .scenario import Scenario, Start, paper_scenario, robot_scenario
 
 __all__ = [
+    "PLANTS",
     "Experiment",
     "Run",
     "Scenario",
@@ -24,6 +27,7 @@ __all__ = [
     "evaluate",
     "initial_state",
     "make_controller",
+    "make_plant",
     "paper_scenario",
     "prepare",
     "robot_scenario",

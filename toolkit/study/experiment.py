@@ -1,13 +1,16 @@
-"""An experiment: a scenario prepared once (model, reference, start), then run.
+"""An experiment: a scenario prepared once (model, reference, start, plant), then run.
 
 :func:`prepare` does everything a run needs before the first simulation
 step, and checks it: the robot loads, the start fits it, the reference is
-reachable, the logs fit in memory, the conditions fit the robot. :func:`run`
-then simulates one controller and evaluates it.
+reachable, the logs fit in memory, the conditions fit the robot and the
+plant (``pinocchio``, the toolkit's RK4, or ``mujoco``) can hold them.
+:func:`run` then simulates one controller on the experiment's plant and
+evaluates it.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import warnings
 from dataclasses import dataclass
 
@@ -21,10 +24,17 @@ from ..control.robust_ppsmc import (
     layer_loop_gain,
 )
 from ..exceptions import InvalidParameter, UnreachableTarget
-from ..robot.model import PinocchioModel, RobotModel
+from ..robot.model import RobotModel, URDFRobot
 from ..robot.source import PLANAR_2DOF, load_robot
-from ..sim.conditions import Conditions, PlantConditions, plant_conditions
+from ..sim.conditions import (
+    Conditions,
+    LoopConditions,
+    PlantConditions,
+    loop_conditions,
+    plant_conditions,
+)
 from ..sim.disturbances import PaperDisturbance, Sum, paper_scale
+from ..sim.plants import PinocchioPlant, Plant
 from ..sim.simulation import (
     Progress,
     SimulationResult,
@@ -37,6 +47,10 @@ from ..task.reference import JointTrajectory
 from .metrics import TrackingMetrics, evaluate, joint_error
 from .scenario import Scenario, paper_scenario
 
+#: The plants :func:`prepare` and :func:`run` know: the toolkit's RK4 on
+#: Pinocchio's dynamics, and MuJoCo (the optional extra) on the same URDF.
+PLANTS = ("pinocchio", "mujoco")
+
 
 @dataclass(frozen=True)
 class Experiment:
@@ -48,15 +62,21 @@ class Experiment:
         reference: Desired joint trajectory on the scenario's time grid.
         q0: Initial configuration, shape (nq,).
         v0: Initial velocity [rad/s], shape (nv,).
-        plant: Plant model and conditions for :func:`~toolkit.sim.simulate`.
+        plant: What acts on the plant: the model it integrates (mismatched
+            or nominal), the disturbance, friction.
+        loop: What acts between plant and controller: measurement noise,
+            torque limit.
+        engine: The plant that integrates it, one of :data:`PLANTS`.
     """
 
     scenario: Scenario
-    model: PinocchioModel
+    model: RobotModel
     reference: JointTrajectory
     q0: np.ndarray
     v0: np.ndarray
     plant: PlantConditions
+    loop: LoopConditions
+    engine: str = "pinocchio"
 
 
 @dataclass
@@ -144,16 +164,29 @@ def _paper_scale(model: RobotModel, q0: np.ndarray) -> np.ndarray:
     return paper_scale(np.diag(model.mass_matrix(q0)), paper_diag)
 
 
-def prepare(scenario: Scenario, runs: int = 1) -> Experiment:
+def prepare(scenario: Scenario, runs: int = 1, plant: str = "pinocchio") -> Experiment:
     """Load, check and precompute everything ``runs`` runs of a scenario need.
+
+    Args:
+        scenario: What is run.
+        runs: How many runs will be logged at once (the memory check).
+        plant: The plant the runs use, one of :data:`PLANTS`.
 
     Raises:
         URDFLoadError, FrameNotFound: the robot does not load.
         InvalidParameter: start vectors of the wrong size, fewer than two
             moving joints, logs too large for memory, conditions that do not
-            fit the robot.
+            fit the robot, an unknown plant, or conditions the plant cannot
+            hold (MuJoCo: no mass mismatch, no friction; MuJoCo missing).
         UnreachableTarget: the circle or the start is out of reach.
     """
+    conditions = scenario.conditions
+    check_plant_name(plant)
+    if plant == "mujoco":  # before the IK: what the scenario asks is known
+        _check_mujoco(
+            conditions.mass_scale != 1.0 or conditions.payload != 0.0,
+            bool(conditions.friction_viscous or conditions.friction_coulomb),
+        )
     model = load_robot(scenario.robot)
     if model.nv < 2:
         raise InvalidParameter(
@@ -170,17 +203,18 @@ def prepare(scenario: Scenario, runs: int = 1) -> Experiment:
     )
     reference = desired_trajectory(model, scenario)
     q0, v0 = initial_state(model, scenario, reference)
-    plant = plant_for(model, scenario, q0)
-    return Experiment(scenario, model, reference, q0, v0, plant)
+    on_plant, loop = plant_for(model, scenario, q0)
+    check_plant(plant, on_plant)
+    return Experiment(scenario, model, reference, q0, v0, on_plant, loop, plant)
 
 
 def plant_for(
-    model: PinocchioModel,
+    model: RobotModel,
     scenario: Scenario,
     q0: np.ndarray,
     conditions: Conditions | None = None,
-) -> PlantConditions:
-    """The plant of a run: the scenario's conditions (or ``conditions``) on ``model``.
+) -> tuple[PlantConditions, LoopConditions]:
+    """The plant and loop conditions of a run: the scenario's (or ``conditions``).
 
     The ``paper`` disturbance is scaled per joint for an arm other than the
     paper's (by diag M(q0), see :class:`~toolkit.sim.PaperDisturbance`).
@@ -191,7 +225,79 @@ def plant_for(
         conditions.disturbance
     ):
         scale = _paper_scale(model, q0)
-    return plant_conditions(model, conditions, scenario.robot.frame, scale)
+    return (
+        plant_conditions(model, conditions, scenario.robot.frame, scale),
+        loop_conditions(model, conditions),
+    )
+
+
+def check_plant_name(plant: str) -> None:
+    """Refuse a plant that is not one of :data:`PLANTS`.
+
+    Raises:
+        InvalidParameter: naming the plants there are.
+    """
+    if plant not in PLANTS:
+        raise InvalidParameter(
+            f"plant must be one of {', '.join(PLANTS)}, got {plant!r}"
+        )
+
+
+def check_plant(plant: str, conditions: PlantConditions) -> None:
+    """Refuse, before any simulation, what ``plant`` cannot simulate.
+
+    Raises:
+        InvalidParameter: an unknown plant; for ``mujoco``: MuJoCo not
+            installed, a model mismatch or friction (MuJoCo's model is built
+            from the URDF and has neither), or a model without URDF file.
+    """
+    check_plant_name(plant)
+    if plant != "mujoco":
+        return
+    _check_mujoco(conditions.mismatched, conditions.friction is not None)
+    model = conditions.model
+    if not isinstance(model, URDFRobot) or model.urdf_path is None:
+        raise InvalidParameter(
+            "the mujoco plant is built from the URDF file: load the robot from one"
+        )
+
+
+def _check_mujoco(mismatched: bool, friction: bool) -> None:
+    if importlib.util.find_spec("mujoco") is None:
+        raise InvalidParameter(
+            'the mujoco plant needs MuJoCo: pip install -e ".[mujoco]" (or use '
+            "the pinocchio plant)"
+        )
+    if mismatched or friction:
+        raise InvalidParameter(
+            "the mujoco plant is built from the URDF and cannot hold a mass "
+            "mismatch or friction; drop them or use the pinocchio plant"
+        )
+
+
+def make_plant(experiment: Experiment, plant: str | None = None) -> Plant:
+    """The plant of one run of the experiment (a fresh state).
+
+    Args:
+        experiment: Its plant conditions and substeps.
+        plant: One of :data:`PLANTS`; None for the experiment's own.
+
+    Raises:
+        InvalidParameter: what :func:`check_plant` refuses.
+    """
+    engine = experiment.engine if plant is None else plant
+    conditions = experiment.plant
+    check_plant(engine, conditions)
+    substeps = experiment.scenario.timing.substeps
+    if engine == "mujoco":
+        from ..mujoco.plant import MuJoCoPlant
+
+        model = conditions.model
+        assert isinstance(model, URDFRobot)  # checked by check_plant
+        return MuJoCoPlant(model, substeps, disturbance=conditions.disturbance)
+    return PinocchioPlant(
+        conditions.model, substeps, conditions.disturbance, conditions.friction
+    )
 
 
 def make_controller(experiment: Experiment, name: str) -> Controller:
@@ -227,25 +333,31 @@ def make_controller(experiment: Experiment, name: str) -> Controller:
 
 
 def run(
-    experiment: Experiment, controller: Controller, progress: Progress | None = None
+    experiment: Experiment,
+    controller: Controller,
+    progress: Progress | None = None,
+    plant: str | None = None,
 ) -> Run:
-    """Simulate one controller on the experiment and evaluate it.
+    """Simulate one controller on the experiment's plant and evaluate it.
 
-    ``progress`` is passed to :func:`~toolkit.sim.simulate`.
+    Args:
+        experiment: What is run (its plant, conditions, reference, start).
+        controller: The controller (e.g. :func:`make_controller`).
+        progress: Passed to :func:`~toolkit.sim.simulate`.
+        plant: ``"pinocchio"`` or ``"mujoco"``; None for the experiment's
+            own (``prepare``'s ``plant``, default pinocchio).
+
+    Raises:
+        InvalidParameter: a plant that cannot hold the experiment's conditions.
     """
-    plant = experiment.plant
     result = simulate(
-        plant.plant,
+        make_plant(experiment, plant),
         controller,
         experiment.reference,
         experiment.q0,
         experiment.v0,
-        substeps=experiment.scenario.timing.substeps,
-        disturbance=plant.disturbance,
-        torque_limit=plant.torque_limit,
-        noise=plant.noise,
-        friction=plant.friction,
-        progress=progress,
+        experiment.loop,
+        progress,
     )
     metrics = None
     if not result.diverged:

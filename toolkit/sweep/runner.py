@@ -28,7 +28,7 @@ import numpy as np
 from ..control.controller import Controller
 from ..control.registry import controller_class
 from ..sim.batch import BatchRun, simulate_batch
-from ..sim.conditions import Conditions, PlantConditions
+from ..sim.conditions import Conditions, LoopConditions, PlantConditions
 from ..sim.simulation import SimulationResult
 from ..study.experiment import Experiment, Run, make_controller, plant_for, prepare, run
 from ..study.metrics import evaluate
@@ -65,10 +65,12 @@ def _robot_identity(spec) -> tuple:
     return (spec.robot, spec.ee_frame, spec.lock, spec.package_dirs)
 
 
-def _plant(experiment: Experiment, conditions: Conditions) -> PlantConditions:
-    """The run's plant conditions on the shared model (as :func:`prepare` does)."""
+def _plant(
+    experiment: Experiment, conditions: Conditions
+) -> tuple[PlantConditions, LoopConditions]:
+    """The run's plant and loop conditions on the shared model (as :func:`prepare`)."""
     if values_equal(conditions, experiment.scenario.conditions):
-        return experiment.plant
+        return experiment.plant, experiment.loop
     return plant_for(experiment.model, experiment.scenario, experiment.q0, conditions)
 
 
@@ -112,10 +114,9 @@ def _prepare_runs(chunk: Chunk) -> tuple[list[_Ready], dict[str, dict]]:
             cached = experiments[key]
             if isinstance(cached, BaseException):
                 raise cached
+            plant, loop = _plant(cached, scenario.conditions)
             experiment = dataclasses.replace(
-                cached,
-                scenario=scenario,
-                plant=_plant(cached, scenario.conditions),
+                cached, scenario=scenario, plant=plant, loop=loop
             )
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
@@ -140,6 +141,7 @@ def _simulate_group(group: list[_Ready]) -> list[tuple[SimulationResult, int]]:
                 g.experiment.v0,
                 g.experiment.reference,
                 g.experiment.plant,
+                g.experiment.loop,
             )
             for g in group
         ]

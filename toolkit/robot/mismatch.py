@@ -1,26 +1,22 @@
-"""Plant-side variations: model mismatch (masses, payload) and joint friction.
+"""Plant-side model mismatch: the same arm with other masses (and a payload).
 
-The controller keeps its nominal :class:`~toolkit.robot.PinocchioModel`; the
-simulator integrates a different one, so the controller's model is wrong the
-way a real robot's is.
+The controller keeps its nominal model; the simulator integrates the copy
+made here, so the controller's model is wrong the way a real robot's is.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 import pinocchio as pin
 
 from ..exceptions import InvalidParameter
-from ..robot.model import PinocchioModel
-from ..values import ArrayValue
+from .model import PinocchioModel, RobotModel
 
 
 def mismatched_model(
-    model: PinocchioModel,
+    model: RobotModel,
     mass_scale: float = 1.0,
     payload: float = 0.0,
     frame: str | None = None,
@@ -35,8 +31,14 @@ def mismatched_model(
         frame: Frame carrying the payload (the tracked frame).
 
     Raises:
-        InvalidParameter: for a bad scale or payload, or a payload without frame.
+        InvalidParameter: for a bad scale or payload, a payload without
+            frame, or a model that is not a :class:`PinocchioModel`.
     """
+    if not isinstance(model, PinocchioModel):
+        raise InvalidParameter(
+            f"a model mismatch needs a PinocchioModel (its inertias), got "
+            f"{type(model).__name__}; load the robot with PinocchioModel.from_urdf"
+        )
     if not (math.isfinite(mass_scale) and mass_scale > 0):
         raise InvalidParameter(
             f"mass_scale must be positive and finite, got {mass_scale}"
@@ -58,31 +60,3 @@ def mismatched_model(
             f.placement.act(point)
         )
     return model.with_model(changed)
-
-
-@dataclass(frozen=True, eq=False)
-class Friction(ArrayValue):
-    """Joint friction τ_f = b q̇ + f_c sign(q̇), opposing motion (plant only).
-
-    Attributes:
-        viscous: b in [N m s/rad], scalar or shape (nv,), finite, >= 0.
-        coulomb: f_c in [N m], scalar or shape (nv,), finite, >= 0.
-    """
-
-    viscous: npt.ArrayLike = 0.0
-    coulomb: npt.ArrayLike = 0.0
-
-    def __post_init__(self):
-        """Validate: finite, non-negative coefficients."""
-        for name in ("viscous", "coulomb"):
-            value = np.atleast_1d(np.asarray(getattr(self, name), dtype=float))
-            if np.any(value < 0) or not np.all(np.isfinite(value)):
-                raise InvalidParameter(
-                    f"Friction.{name} must be finite and >= 0, got {value.tolist()}"
-                )
-            value.setflags(write=False)
-            object.__setattr__(self, name, value)
-
-    def torque(self, v: np.ndarray) -> np.ndarray:
-        """Friction torque b v + f_c sign(v) [N m] at joint velocity v (nv,)."""
-        return self.viscous * v + self.coulomb * np.sign(v)

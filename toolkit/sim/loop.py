@@ -1,0 +1,294 @@
+"""The closed loop, written once: B runs in lockstep, or one.
+
+At every control instant t_k = k Ts the controller sees the (noisy) state,
+its torque is checked, saturated, logged and held over [t_k, t_k + Ts)
+while the plant advances (zero-order hold; the plant does its substeps).
+States are (B, nq), (B, nv) arrays for a batched controller and plant, or
+plain (nq,), (nv,) vectors for one run of a serial controller: the same code
+runs both, so one run costs no batch bookkeeping per step.
+
+A run diverges when its torque is not finite (named a
+:class:`~toolkit.exceptions.BoundViolation` when a prescribed-performance
+error has left its bound, which is what the serial law raises) or when a
+joint gets faster than :data:`MAX_SPEED`; it is then frozen (no torque, last
+finite state) and reported while the others go on.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control.controller import Controller
+from ..exceptions import BoundViolation, SimulationDiverged
+from .plants import Plant
+
+#: Joint speed [rad/s] beyond which a run counts as diverged.
+MAX_SPEED = 1e4
+
+#: Control steps between two calls of the ``progress`` callback.
+PROGRESS_STRIDE = 2000
+
+#: progress(steps done since the last call, current step index k).
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class Desired:
+    """The reference as the loop reads it, sampled at t_k = k Ts.
+
+    Attributes:
+        t: Control instants [s], shape (K,), a fixed step.
+        q: Desired configurations, (K, nq) or (K, B, nq).
+        v: Desired velocities, (K, nv) or (K, B, nv).
+        a: Desired accelerations, (K, nv) or (K, B, nv).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+
+
+@dataclass(frozen=True)
+class LoopArrays:
+    """Sensing and actuation of the loop, as arrays.
+
+    Attributes:
+        noise_q: Noise added to the measured q (or integrated into it) per
+            instant, (K, nv) or (K, B, nv); None for perfect sensors.
+        noise_v: Noise added to the measured v, same shape; None with noise_q.
+        torque_limit: |tau| <= limit [N m], (nv,) or (B, nv) (inf: none);
+            None for ideal actuators.
+    """
+
+    noise_q: np.ndarray | None = None
+    noise_v: np.ndarray | None = None
+    torque_limit: np.ndarray | None = None
+
+
+@dataclass
+class Logs:
+    """What :func:`closed_loop` logged, per instant and run.
+
+    Attributes:
+        q, v, tau, s, bound: Logs of shape (K, B, ·); rows of run r after
+            ``reached[r]`` are not meaningful.
+        reached: Instants logged per run, shape (B,) (K unless it diverged).
+        divergence: What stopped each run, or None.
+        has_bound: The law returned a bound (PPSMC's δψ).
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    s: np.ndarray
+    bound: np.ndarray
+    reached: np.ndarray
+    divergence: list[SimulationDiverged | None]
+    has_bound: bool = False
+
+
+def nonfinite_torque(t: float, tau: np.ndarray) -> SimulationDiverged:
+    """The divergence of a run whose control torque at t [s] is not finite."""
+    joint = int(np.argmin(np.isfinite(tau)))
+    return SimulationDiverged(t, joint, "the control torque is not finite")
+
+
+def too_fast(t: float, v: np.ndarray) -> SimulationDiverged:
+    """The divergence of a run whose joint speed at t [s] is too high or NaN."""
+    joint = int(np.argmax(np.where(np.isfinite(v), np.abs(v), np.inf)))
+    return SimulationDiverged(
+        t,
+        joint,
+        f"joint speed {v[joint]:.3g} rad/s is not finite or above {MAX_SPEED:g} rad/s",
+    )
+
+
+def undefined_law(
+    t: float, e: np.ndarray, tau: np.ndarray, bound: np.ndarray | None
+) -> SimulationDiverged:
+    """Why a run's torque (nv,) is not finite, as the serial law would say.
+
+    Its bound left (what the serial PPSMC raises), else a non-finite torque.
+    ``e`` is the run's error (nv,) and ``bound`` its δψ (nv,), or None.
+    """
+    if bound is not None:
+        ratio = np.abs(e) / bound
+        i = int(np.argmax(np.where(np.isnan(ratio), np.inf, ratio)))
+        if not ratio[i] < 1.0:
+            return BoundViolation(t, i, float(e[i]), float(bound[i]))
+    return nonfinite_torque(t, tau)
+
+
+class _Runs:
+    """Which runs are alive, where each stopped and why."""
+
+    def __init__(self, size: int, count: int, batched: bool, error: Callable):
+        self.size = size
+        self._error = error
+        self.alive = np.ones(size, dtype=bool)
+        self.reached = np.full(size, count)
+        self.divergence: list[SimulationDiverged | None] = [None] * size
+        self._batched = batched
+
+    def _rows(self, x: np.ndarray) -> np.ndarray:
+        return x if self._batched else x[None]
+
+    def _mask(self) -> np.ndarray:
+        return self.alive[:, None] if self._batched else self.alive
+
+    def zero_frozen(self, tau: np.ndarray) -> np.ndarray:
+        """The torque with the stopped runs' rows set to 0."""
+        return np.where(self._mask(), tau, 0.0)
+
+    def checked(
+        self, k: int, t: float, qm: np.ndarray, qd: np.ndarray, tau: np.ndarray, bound
+    ) -> np.ndarray:
+        """The torque at sample k with stopped runs at 0 and undefined runs stopped.
+
+        Args:
+            k: Sample index; t its time [s].
+            t: Time of sample k [s].
+            qm: Measured configurations; ``qd`` the desired ones.
+            qd: Desired configurations at sample k.
+            tau: The law's torques.
+            bound: The law's bound δψ, or None.
+        """
+        tau = self.zero_frozen(tau)
+        if math.isfinite(tau.sum()):
+            return tau
+        return self.undefined(k, t, self._error(qm, qd), tau, bound)
+
+    def undefined(
+        self, k: int, t: float, e: np.ndarray, tau: np.ndarray, bound
+    ) -> np.ndarray:
+        """Stop the runs whose torque at sample k is not finite; tau masked."""
+        rows, errors = self._rows(tau), self._rows(e)
+        bounds = None if bound is None else np.broadcast_to(bound, rows.shape)
+        bad = self.alive & ~np.isfinite(rows).all(axis=1)
+        for r in np.flatnonzero(bad).tolist():
+            row_bound = None if bounds is None else bounds[r]
+            self.stop(r, k, undefined_law(t, errors[r], rows[r], row_bound))
+        return self.zero_frozen(tau)
+
+    def speed(self, k: int, t: float, v: np.ndarray, limit_sq: float) -> None:
+        """Stop the runs whose speed at sample k is too high or NaN."""
+        rows = self._rows(v)
+        fast = self.alive & ~(np.einsum("ij,ij->i", rows, rows) < limit_sq)
+        for r in np.flatnonzero(fast).tolist():
+            self.stop(r, k, too_fast(t, rows[r]))
+
+    def stop(self, r: int, k: int, why: SimulationDiverged) -> None:
+        """Run r stops: k instants logged, for the reason ``why``."""
+        self.alive[r] = False
+        self.reached[r] = k
+        self.divergence[r] = why
+
+    def stop_all(self, k: int, why: SimulationDiverged) -> None:
+        """Every live run stops at sample k (a law that raised)."""
+        for r in np.flatnonzero(self.alive).tolist():
+            self.stop(r, k, why)
+
+    def freeze(self, x: np.ndarray, last: np.ndarray) -> np.ndarray:
+        """``x`` with the stopped runs' rows back at their last finite value."""
+        return np.where(self._mask(), x, last)
+
+
+def _measurement(controller: Controller) -> Callable:
+    """How noise moves q: q + dq on a vector space, else the model's integrate."""
+    model = controller.model
+    if model.is_vector_space:
+        return np.add
+    return model.integrate
+
+
+def _error(controller: Controller) -> Callable:
+    """Error q - q_d of the measured state (``controller.error`` off vector spaces)."""
+    return np.subtract if controller.model.is_vector_space else controller.error
+
+
+def closed_loop(
+    plant: Plant,
+    controller: Controller,
+    desired: Desired,
+    q: np.ndarray,
+    v: np.ndarray,
+    loop: LoopArrays,
+    progress: Progress | None = None,
+) -> Logs:
+    """Run the loop from (q, v) over the desired samples; the logs of every run.
+
+    Args:
+        plant: The plant of the runs (reset here to (q, v)).
+        controller: A serial controller for (nq,) states, a batched one
+            (:meth:`~toolkit.control.Controller.batched`) for (B, nq).
+        desired: The reference samples, (K, ·) or (K, B, ·).
+        q: Initial configurations, (nq,) or (B, nq), checked by the caller.
+        v: Initial velocities [rad/s], (nv,) or (B, nv).
+        loop: Measurement noise and torque limit arrays.
+        progress: Called as progress(steps, k) every :data:`PROGRESS_STRIDE`
+            control steps and at the end.
+    """
+    t = desired.t
+    count, batched = len(t), q.ndim == 2
+    size = len(q) if batched else 1
+    runs = _Runs(size, count, batched, _error(controller))
+    logs = [np.empty((count, *x.shape)) for x in (q, v, v, v, v)]
+    q_log, v_log, tau_log, s_log, bound_log = logs
+    times, dt = t.tolist(), float(t[1] - t[0])
+    qd, vd, ad = desired.q, desired.v, desired.a
+    noise_q, noise_v, limit = loop.noise_q, loop.noise_v, loop.torque_limit
+    lower = None if limit is None else -limit
+    shift = _measurement(controller)
+    compute, step = controller.compute, plant.step
+    terms = controller.precompute(t) or [None] * count
+    limit_sq, last = MAX_SPEED**2, count - 1
+    report = PROGRESS_STRIDE if progress is not None else count + 1
+    all_alive, has_bound, k = True, False, 0
+    plant.reset(q, v)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        try:
+            for k in range(count):
+                tk = times[k]
+                qm, vm = q, v
+                if noise_q is not None:
+                    qm, vm = shift(q, noise_q[k]), v + noise_v[k]  # type: ignore[index]
+                tau, s, bound = compute(tk, qm, vm, qd[k], vd[k], ad[k], terms[k])
+                # One check for all runs; stopped runs get no torque (their law
+                # may be NaN).
+                if not (all_alive and math.isfinite(tau.sum())):
+                    tau = runs.checked(k, tk, qm, qd[k], tau, bound)
+                    all_alive = False
+                if limit is not None:
+                    tau = np.clip(tau, lower, limit)
+                q_log[k] = q
+                v_log[k] = v
+                tau_log[k] = tau
+                s_log[k] = s
+                if bound is not None:
+                    bound_log[k] = bound
+                    has_bound = True
+                if k == last or not (all_alive or runs.alive.any()):
+                    break
+                if k == report:
+                    progress(PROGRESS_STRIDE, k)  # type: ignore[misc]
+                    report += PROGRESS_STRIDE
+                q, v = step(tk, tau, dt)
+                if not np.vdot(v, v) < limit_sq:  # NaN too; then run by run
+                    runs.speed(k + 1, times[k + 1], v, limit_sq)
+                    all_alive = False
+                if not all_alive:  # stopped runs keep a finite state
+                    q, v = runs.freeze(q, q_log[k]), runs.freeze(v, v_log[k])
+        except SimulationDiverged as err:  # a serial law that raised (its bound)
+            runs.stop_all(k, err)
+    if progress is not None:
+        progress(last - (report - PROGRESS_STRIDE), last)
+    q_log, v_log, tau_log, s_log, bound_log = (
+        x.reshape(count, size, -1) for x in logs
+    )
+    reached, divergence = runs.reached, runs.divergence
+    return Logs(q_log, v_log, tau_log, s_log, bound_log, reached, divergence, has_bound)
