@@ -1,100 +1,47 @@
-"""Run circle_tracking.py's scenario with MuJoCo as the plant; same table and JSON.
+"""The paper's circle on MuJoCo instead of the toolkit's RK4: the same metrics.
 
-Needs the extra: ``pip install -e ".[mujoco]"``. Every option of
-``circle_tracking.py`` is accepted (``--robot ur5``, ``--json``, ...), plus
-``--integrator``; the plant-side conditions MuJoCo's model cannot hold
-(``--mismatch``, friction) are refused.
+Needs the extra: ``pip install -e ".[mujoco]"``. From the command line the
+same is ``python examples/circle_tracking.py --ctrl all --plant mujoco``
+(every option, table, JSON, plots). ``--integrator`` picks another of
+MuJoCo's integrators, which only this script (a MuJoCoPlant of your own) can.
 
-    python examples/mujoco_plant.py --ctrl all --no-viewer --json out/mj.json
+    python examples/mujoco_plant.py --ctrl ppsmc
+    python examples/mujoco_plant.py --ctrl smc --integrator implicitfast
 """
 
 from __future__ import annotations
 
-import json
+import argparse
 import sys
 
-import numpy as np
-
-from toolkit.cli.circle_tracking import build_parser, build_scenario
-from toolkit.control.registry import PAPER_CONTROLLERS
-from toolkit.exceptions import InvalidParameter, ToolkitError
+import toolkit
 from toolkit.mujoco import INTEGRATORS, MuJoCoPlant
-from toolkit.outputs import check_output_file, write_text
-from toolkit.sim import simulate
-from toolkit.study import Experiment, Run, evaluate, make_controller, prepare
-from toolkit.study.report import format_table, study_document
-
-
-def run_on_mujoco(experiment: Experiment, name: str, integrator: str) -> Run:
-    """One controller against the MuJoCo plant, evaluated like toolkit.run."""
-    conditions = experiment.plant
-    if conditions.plant is not experiment.model or conditions.friction is not None:
-        raise InvalidParameter(
-            "the MuJoCo plant is built from the URDF: --mismatch and friction "
-            "are not available (use circle_tracking.py)"
-        )
-    plant = MuJoCoPlant(
-        experiment.model,
-        experiment.scenario.timing.substeps,
-        integrator,
-        conditions.disturbance,
-    )
-    result = simulate(
-        plant,
-        make_controller(experiment, name),
-        experiment.reference,
-        experiment.q0,
-        experiment.v0,
-        torque_limit=conditions.torque_limit,
-        noise=conditions.noise,
-    )
-    metrics = None
-    if not result.diverged:
-        metrics = evaluate(result, experiment.model, experiment.scenario.axes)
-    return Run(result, metrics)
+from toolkit.study import evaluate
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Simulate, print the table, write the JSON; 2 on bad input."""
-    parser = build_parser("mujoco_plant.py")
-    parser.add_argument(
-        "--integrator",
-        default="rk4",
-        choices=INTEGRATORS,
-        help="MuJoCo integrator (default: %(default)s, the toolkit's RK4)",
-    )
+    """Run one controller on both plants and print their X RMSE; 2 on bad input."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--ctrl", default="ppsmc", help="controller (default: ppsmc)")
+    parser.add_argument("--integrator", default="rk4", choices=INTEGRATORS)
     args = parser.parse_args(argv)
-    names = list(PAPER_CONTROLLERS) if args.ctrl == "all" else [args.ctrl]
     try:
-        if args.json is not None:
-            args.json = check_output_file(args.json, "--json")
-        experiment = prepare(build_scenario(args), len(names))
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            runs = {
-                name: run_on_mujoco(experiment, name, args.integrator) for name in names
-            }
-    except ToolkitError as err:
+        experiment = toolkit.prepare(toolkit.paper_scenario(), plant="mujoco")
+        controller = toolkit.make_controller(experiment, args.ctrl)
+    except toolkit.ToolkitError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    scenario, timing = experiment.scenario, experiment.scenario.timing
-    print(
-        f"Circle tracking on MuJoCo ({args.integrator}): {scenario.robot.name}, "
-        f"T = {timing.duration:g} s, Ts = {timing.dt:g} s, x{timing.substeps}\n"
-    )
-    print(
-        format_table(runs, list(scenario.axes), experiment.model.nv, scenario.is_paper)
-    )
-    if args.json is not None:
-        document = study_document(scenario, runs, experiment.q0, experiment.v0)
-        document["scenario"]["plant"] = f"mujoco {args.integrator}"
-        write_text(args.json, json.dumps(document, indent=2) + "\n")
-        print(f"\nwrote {args.json}")
-    if not args.no_viewer or args.html:
-        from toolkit.viewer import write_html
-
-        path = args.html or "out/mujoco_plant.html"
-        arms = {name: (experiment.model, r.result) for name, r in runs.items()}
-        print(f"wrote {write_html(arms, path)} (a replay; no live viewer here)")
+    runs = {"pinocchio rk4": toolkit.run(experiment, controller, plant="pinocchio")}
+    if args.integrator == "rk4":  # the experiment's own plant: MuJoCo, RK4
+        runs["mujoco rk4"] = toolkit.run(experiment, controller)
+    else:  # another integrator: your own MuJoCoPlant in the same loop
+        plant = MuJoCoPlant(experiment.model, integrator=args.integrator)
+        ex = experiment
+        result = toolkit.simulate(plant, controller, ex.reference, ex.q0, ex.v0, ex.loop)
+        metrics = evaluate(result, ex.model, ex.scenario.axes)
+        runs[f"mujoco {args.integrator}"] = toolkit.Run(result, metrics)
+    for name, done in runs.items():
+        print(f"{args.ctrl} on {name}: X RMSE {done.metrics.rmse['x']:.9e} m")
     return 0
 
 

@@ -10,8 +10,14 @@ from toolkit.exceptions import BoundViolation, DimensionMismatch, InvalidParamet
 from toolkit.robot.batch import BatchDynamics
 from toolkit.sim import simulate
 from toolkit.sim.batch import BatchRun, simulate_batch
-from toolkit.sim.conditions import Conditions, plant_conditions
+from toolkit.sim.conditions import (
+    Conditions,
+    PlantConditions,
+    loop_conditions,
+    plant_conditions,
+)
 from toolkit.sim.disturbances import PaperDisturbance, Sinusoid, Step
+from toolkit.sim.plants import PinocchioPlant
 from toolkit.study import evaluate, paper_scenario, prepare
 from toolkit.task import Timing
 
@@ -25,18 +31,17 @@ def experiment():
     return prepare(dataclasses.replace(paper_scenario(), timing=Timing(1.0)))
 
 
-def serial(experiment, cls, run):
-    c = run.conditions or plant_conditions(experiment.model, Conditions(), "x")
+def serial(experiment, cls, run, substeps=1, progress=None):
+    """The run alone: its plant conditions on a serial PinocchioPlant."""
+    c = run.plant or PlantConditions(experiment.model)
     return simulate(
-        c.plant,
+        PinocchioPlant(c.model, substeps, c.disturbance, c.friction),
         cls(experiment.model, run.gains),
         run.reference,
         run.q0,
         run.v0,
-        disturbance=c.disturbance,
-        torque_limit=c.torque_limit,
-        noise=c.noise,
-        friction=c.friction,
+        run.loop,
+        progress,
     )
 
 
@@ -46,7 +51,7 @@ def assert_same(batch, alone, model, axes):
         if a is None:
             assert b is None, name
             continue
-        np.testing.assert_allclose(b, a, rtol=1e-12, atol=0)
+        np.testing.assert_array_equal(b, a)  # bit for bit
     assert (batch.bound is None) == (alone.bound is None)
     assert (batch.controller, batch.dt, batch.duration) == (
         alone.controller,
@@ -63,7 +68,12 @@ def assert_same(batch, alone, model, axes):
 
 
 def conditions(model, **kwargs):
-    return plant_conditions(model, Conditions(**kwargs), "end_effector")
+    """BatchRun's plant and loop keywords for these Conditions."""
+    c = Conditions(**kwargs)
+    return {
+        "plant": plant_conditions(model, c, "end_effector"),
+        "loop": loop_conditions(model, c),
+    }
 
 
 @pytest.mark.parametrize("name", list(CONTROLLERS))
@@ -88,14 +98,14 @@ def test_every_controller_matches_serial(experiment, name):
             ex.q0,
             ex.v0,
             ex.reference,
-            conditions(model, disturbance=PaperDisturbance(), noise_q=1e-4, seed=3),
+            **conditions(model, disturbance=PaperDisturbance(), noise_q=1e-4, seed=3),
         ),
         BatchRun(
             scaled,
             ex.q0,
             ex.v0 + 0.1,
             ex.reference,
-            conditions(model, mass_scale=1.2, payload=0.5, friction_coulomb=0.2),
+            **conditions(model, mass_scale=1.2, payload=0.5, friction_coulomb=0.2),
         ),
     ]
     results = simulate_batch(cls, model, runs)
@@ -113,7 +123,7 @@ def test_diverging_and_converging_runs(experiment):
             ex.q0,
             ex.v0,
             ex.reference,
-            conditions(model, torque_limit=(50.0,)),
+            **conditions(model, torque_limit=(50.0,)),
         ),
         BatchRun(PPSMCGains(k5=12.0), ex.q0, ex.v0, ex.reference),
         BatchRun(
@@ -121,7 +131,7 @@ def test_diverging_and_converging_runs(experiment):
             ex.q0,
             ex.v0,
             ex.reference,
-            conditions(model, disturbance=Step(0.3, [400.0, 0.0])),
+            **conditions(model, disturbance=Step(0.3, [400.0, 0.0])),
         ),
     ]
     results = simulate_batch(PPSMC, model, runs)
@@ -228,7 +238,7 @@ def test_every_run_conditioned_matches_serial(experiment, disturbances):
             ex.q0,
             ex.v0,
             short(ex.reference),
-            conditions(
+            **conditions(
                 model,
                 disturbance=d,
                 torque_limit=(limit,),
@@ -253,7 +263,7 @@ def test_run_too_fast_is_frozen_with_the_serial_reason(experiment):
             ex.q0,
             ex.v0,
             short(ex.reference),
-            conditions(model, disturbance=Step(0.02, [0.0, 3e5])),
+            **conditions(model, disturbance=Step(0.02, [0.0, 3e5])),
         ),
     ]
     results = simulate_batch(SMC, model, runs)
@@ -311,7 +321,7 @@ def test_substeps_noise_and_progress_match_serial(experiment):
             ex.q0,
             ex.v0,
             reference,
-            conditions(
+            **conditions(
                 model,
                 disturbance=Sinusoid([3.0, 1.0], 40.0),
                 noise_q=1e-4,
@@ -329,18 +339,7 @@ def test_substeps_noise_and_progress_match_serial(experiment):
     batch = simulate_batch(SMC, model, runs, substeps=2, progress=recorder(calls))
     for run, result in zip(runs, batch):
         alone_calls = []
-        c = run.conditions
-        alone = simulate(
-            c.plant,
-            SMC(model, run.gains),
-            run.reference,
-            run.q0,
-            run.v0,
-            disturbance=c.disturbance,
-            noise=c.noise,
-            substeps=2,
-            progress=recorder(alone_calls),
-        )
+        alone = serial(ex, SMC, run, substeps=2, progress=recorder(alone_calls))
         assert_same(result, alone, model, ex.scenario.axes)
         assert calls == alone_calls == [(2000, 2000), (2000, 4000), (500, 4500)]
 
@@ -355,7 +354,7 @@ def test_tight_torque_limit_and_no_frame_positions(experiment):
             ex.q0,
             ex.v0 + dv,
             short(ex.reference),
-            conditions(model, torque_limit=(2.0,)),
+            **conditions(model, torque_limit=(2.0,)),
         )
         for dv in (8.0, -8.0)
     ]

@@ -21,7 +21,8 @@ from toolkit import (
 )
 from toolkit.control import NTSMC, NTSMCGains, RobustPPSMC, RobustPPSMCGains
 from toolkit.control.robust_ppsmc import layer_loop_gain
-from toolkit.sim.conditions import Conditions, plant_conditions
+from toolkit.sim.conditions import Conditions, loop_conditions, plant_conditions
+from toolkit.sim.plants import PinocchioPlant
 from toolkit.sim.disturbances import PaperDisturbance
 from toolkit.study.experiment import Experiment, initial_state, run
 
@@ -77,6 +78,7 @@ def go(model, controller, scenario, reference, start, duration=None, **condition
         q0,
         v0,
         plant_conditions(model, scenario.conditions, scenario.robot.frame),
+        loop_conditions(model, scenario.conditions),
     )
     return run(experiment, controller)
 
@@ -115,12 +117,11 @@ def test_constant_disturbance_threshold(model, scenario, joint):
     for a in (0.72, 0.76):
         d = model.mass_matrix(q) @ np.where(np.arange(2) == joint, a, 0.0)
         res = simulate(
-            model,
+            PinocchioPlant(model, disturbance=lambda t, d=d: d),
             PPSMC(model, PPSMCGains()),
             hold(q, 3.0),
             q,
             np.zeros(2),
-            disturbance=lambda t, d=d: d,
         )
         outcome[a] = res.diverged
     assert outcome == {0.72: False, 0.76: True}
@@ -328,7 +329,7 @@ def test_model_error_against_k2(model, reference, scenario):
     """Under the study's mismatch the model's feed-forward misses by up to 5.3
     and 3.2 N m, i.e. 1.6 and 10.1 rad/s² of plant acceleration along the
     reference: k2 = k4 = 5 rad/s² is below the second, not the first."""
-    plant = plant_under(model, scenario, mass_scale=1.2, payload=0.5).plant
+    plant = plant_under(model, scenario, mass_scale=1.2, payload=0.5).model
     torque, accel = [], []
     for q, v, a in zip(reference.q, reference.v, reference.a):
         tau = model.inverse_dynamics(q, v, a)

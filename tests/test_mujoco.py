@@ -16,7 +16,7 @@ if not os.environ.get("SMC_REQUIRE_MUJOCO"):
     pytest.importorskip("mujoco")
 import mujoco
 
-from toolkit.exceptions import InvalidParameter
+from toolkit.exceptions import DimensionMismatch, InvalidParameter
 from toolkit.mujoco import BOUND_INERTIA, MuJoCoPlant, dynamics_urdf, mujoco_model
 from toolkit.robot.source import load_robot, resolve_robot
 from toolkit.sim.disturbances import Sinusoid
@@ -87,7 +87,7 @@ class TestModel:
         assert not mj.jnt_limited.any()
         assert mj.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
         assert mj.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
-        np.testing.assert_array_equal(mj.opt.gravity, model.model.gravity.linear)
+        np.testing.assert_array_equal(mj.opt.gravity, model.gravity_vector)
 
     def test_tool_frame_is_kept_as_a_body(self):
         """fusestatic is off: the tool frame of the fixed joint is a body."""
@@ -120,6 +120,25 @@ class TestModel:
         with pytest.raises(InvalidParameter, match="integrator must be one of"):
             MuJoCoPlant(model, integrator="leapfrog")
 
+    def test_one_run_only(self, model):
+        """A batch of one steps like plain vectors; a batch of two is refused
+        in one line."""
+        plant = MuJoCoPlant(model)
+        q0, v0, tau = np.array([0.3, -0.4]), np.array([0.5, 1.0]), np.array([1.0, 2.0])
+        plant.reset(q0, v0)
+        q1, v1 = plant.step(0.0, tau, 1e-3)
+        plant.reset(q0[None], v0[None])
+        q2, v2 = plant.step(0.0, tau[None], 1e-3)
+        assert q2.shape == v2.shape == (1, 2)
+        np.testing.assert_array_equal(q2[0], q1)
+        np.testing.assert_array_equal(v2[0], v1)
+        with pytest.raises(DimensionMismatch) as info:
+            plant.reset(np.stack([q0, q0]), np.stack([v0, v0]))
+        assert str(info.value) == (
+            "MuJoCoPlant simulates one run, got a batch of 2; use the Pinocchio "
+            "plant for batches"
+        )
+
 
 class TestClosedLoop:
     @pytest.fixture(scope="class")
@@ -139,6 +158,8 @@ class TestClosedLoop:
             experiment.v0,
         )
         np.testing.assert_allclose(result.q, expected.result.q, rtol=0, atol=1e-11)
+        on_mujoco = run(experiment, controller, plant="mujoco").result
+        np.testing.assert_array_equal(on_mujoco.q, result.q)  # the same plant
         metrics = evaluate(result, experiment.model, experiment.scenario.axes)
         assert_same_metrics(
             result_entry(type(expected)(result, metrics)),
@@ -179,14 +200,66 @@ class TestClosedLoop:
             )
 
 
-@pytest.mark.slow
-def test_example_matches_circle_tracking(tmp_path):
-    """mujoco_plant.py --ctrl all gives circle_tracking.py's JSON to 1e-8."""
-    ours, theirs = tmp_path / "mj.json", tmp_path / "pin.json"
-    for script, path in (("mujoco_plant.py", ours), ("circle_tracking.py", theirs)):
-        done = run_example(script, "--ctrl", "all", "--no-viewer", "--json", path)
+class TestPlantOption:
+    @pytest.mark.slow
+    def test_plant_option_matches_the_default_plant(self, tmp_path):
+        """circle_tracking.py --ctrl all --plant mujoco gives the default
+        plant's JSON to 1e-9 relative, and says which plant it ran."""
+        mj, pin = tmp_path / "mj.json", tmp_path / "pin.json"
+        for path, extra in ((mj, ("--plant", "mujoco")), (pin, ())):
+            done = run_example(
+                "circle_tracking.py", "--ctrl", "all", "--no-viewer", "--json", path,
+                *extra,
+            )
+            assert done.returncode == 0, done.stderr
+        a, b = json.loads(mj.read_text()), json.loads(pin.read_text())
+        assert a["scenario"].pop("plant") == "mujoco" and "plant" not in b["scenario"]
+        assert a["scenario"] == b["scenario"]
+        assert a["results"].keys() == b["results"].keys() == {"smc", "ftsmc", "ppsmc"}
+        for name in b["results"]:
+            assert_same_metrics(a["results"][name], b["results"][name], 1e-9)
+
+    @pytest.mark.parametrize(
+        "option", [("--mismatch", "1.2"), ("--set", "scenario.friction_viscous=0.1")]
+    )
+    def test_what_mujoco_cannot_hold_is_refused_first(self, option, tmp_path):
+        """A mismatch or friction on the MuJoCo plant: one line, exit 2, no
+        output written (refused before simulating)."""
+        out = tmp_path / "out.json"
+        done = run_example(
+            "circle_tracking.py", "--plant", "mujoco", "--no-viewer", "--json", out,
+            *option,
+        )
+        assert done.returncode == 2 and done.stdout == ""
+        assert done.stderr == (
+            "error: the mujoco plant is built from the URDF and cannot hold a mass "
+            "mismatch or friction; drop them or use the pinocchio plant\n"
+        )
+        assert not out.exists()
+
+    def test_missing_mujoco_is_refused(self, monkeypatch):
+        """Without MuJoCo, prepare(..., plant="mujoco") says how to install it."""
+        import importlib.util
+
+        from toolkit.study import experiment as module
+
+        find = importlib.util.find_spec
+        monkeypatch.setattr(
+            module.importlib.util,
+            "find_spec",
+            lambda name, *a: None if name == "mujoco" else find(name, *a),
+        )
+        with pytest.raises(InvalidParameter, match=r'pip install -e "\.\[mujoco\]"'):
+            prepare(paper_scenario(), plant="mujoco")
+
+    def test_unknown_plant_is_refused(self):
+        with pytest.raises(InvalidParameter) as info:
+            prepare(paper_scenario(), plant="bullet")
+        assert str(info.value) == "plant must be one of pinocchio, mujoco, got 'bullet'"
+
+    def test_mujoco_example_runs(self):
+        """examples/mujoco_plant.py prints the same X RMSE on both plants."""
+        done = run_example("mujoco_plant.py", "--ctrl", "smc")
         assert done.returncode == 0, done.stderr
-    a, b = json.loads(ours.read_text()), json.loads(theirs.read_text())
-    assert a["results"].keys() == b["results"].keys() == {"smc", "ftsmc", "ppsmc"}
-    for name in b["results"]:
-        assert_same_metrics(a["results"][name], b["results"][name], 1e-8)
+        rmse = [line.split("X RMSE ")[1] for line in done.stdout.splitlines()]
+        assert len(rmse) == 2 and rmse[0] == rmse[1]

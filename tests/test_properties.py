@@ -17,7 +17,10 @@ from toolkit.exceptions import InitialConditionError, InvalidGains, InvalidParam
 from toolkit.robot.model import PinocchioModel, RobotModel
 from toolkit.sim import MeasurementNoise, simulate
 from toolkit.sim.conditions import Conditions
-from toolkit.sim.plant import Friction, mismatched_model
+from toolkit.robot.mismatch import mismatched_model
+from toolkit.sim.conditions import LoopConditions
+from toolkit.sim.friction import Friction
+from toolkit.sim.plants import PinocchioPlant
 from toolkit.study import make_controller, paper_scenario, prepare, run
 from toolkit.task import Circle, Timing, track_circle
 
@@ -114,7 +117,7 @@ def test_mismatched_plant_is_the_heavier_arm():
     held = dataclasses.replace(experiment, reference=still, q0=q, v0=np.zeros(2))
     result = run(held, make_controller(held, "ct")).result
     tau_end, q_end = result.tau[-1], result.q[-1]
-    heavier = experiment.plant.plant.gravity(q_end)
+    heavier = experiment.plant.model.gravity(q_end)
     np.testing.assert_allclose(tau_end, heavier, rtol=1e-4)
     np.testing.assert_allclose(heavier, 1.5 * experiment.model.gravity(q_end))
     assert not np.allclose(tau_end, experiment.model.gravity(q_end), rtol=0.1)
@@ -132,7 +135,7 @@ def test_noise_changes_only_what_the_controller_sees(model):
         ref,
         q0,
         np.zeros(2),
-        noise=MeasurementNoise(1e-2, 1e-1, seed=4),
+        LoopConditions(noise=MeasurementNoise(1e-2, 1e-1, seed=4)),
     )
     assert np.array_equal(quiet.q, noisy.q) and np.array_equal(quiet.v, noisy.v)
 
@@ -142,13 +145,11 @@ def test_coulomb_friction_dissipates(model):
     (τ_f · q̇ ≤ 0), and it does lose energy."""
     q0 = np.array([0.3, -0.4])
     res = simulate(
-        model,
+        PinocchioPlant(model, 4, friction=Friction(0.0, 0.8)),
         ConstantTorque(model, [0.0, 0.0]),
         hold(q0, 1.0),
         q0,
         np.zeros(2),
-        friction=Friction(0.0, 0.8),
-        substeps=4,
     )
     energy = [
         0.5 * v @ model.mass_matrix(q) @ v
@@ -170,7 +171,7 @@ def test_saturation_is_symmetric(model):
         ref,
         q0,
         np.zeros(2),
-        torque_limit=50,
+        LoopConditions(torque_limit=50),
     )
     assert np.all(res.tau == [-50.0, 50.0])
     free = simulate(model, ConstantTorque(model, [-50.0, 50.0]), ref, q0, np.zeros(2))
@@ -210,12 +211,11 @@ def test_manifold_integrator_conserves_energy():
     assert not model.is_vector_space
     q0 = experiment.q0
     res = simulate(
-        model,
+        PinocchioPlant(model, 4),
         ConstantTorque(model, np.zeros(model.nv)),
         dataclasses.replace(experiment.reference),
         q0,
         np.full(model.nv, 0.3),
-        substeps=4,
     )
     energy = [
         0.5 * v @ model.mass_matrix(q) @ v

@@ -17,10 +17,17 @@ from toolkit.control import (
     SMCGains,
 )
 from toolkit.exceptions import InvalidGains, InvalidParameter
-from toolkit.sim.conditions import Conditions, plant_conditions
+from toolkit.sim.conditions import (
+    Conditions,
+    LoopConditions,
+    loop_conditions,
+    plant_conditions,
+)
 from toolkit.sim.disturbances import PaperDisturbance, resolve_disturbance
 from toolkit.sim.noise import MeasurementNoise
-from toolkit.sim.plant import Friction, mismatched_model
+from toolkit.robot.mismatch import mismatched_model
+from toolkit.sim.friction import Friction
+from toolkit.sim.plants import PinocchioPlant
 from toolkit.sim.simulation import simulate
 
 from conftest import ConstantTorque, hold, run_example
@@ -37,7 +44,11 @@ class TestIngredients:
         ctrl = SMC(model, SMCGains(switching="sat", phi=0.05))
         plain = simulate(model, ctrl, hold(q, 2.0), q, np.zeros(2))
         pushed = simulate(
-            model, ctrl, hold(q, 2.0), q, np.zeros(2), disturbance=lambda t: d
+            PinocchioPlant(model, disturbance=lambda t: d),
+            ctrl,
+            hold(q, 2.0),
+            q,
+            np.zeros(2),
         )
         late = plain.t >= 1.5
         for res, extra in ((plain, 0.0), (pushed, d)):
@@ -88,7 +99,8 @@ class TestIngredients:
 
         def go(seed):
             noise = MeasurementNoise(1e-3, 1e-2, seed)
-            return simulate(model, ctrl, hold(q, 0.3), q, np.zeros(2), noise=noise).tau
+            loop = LoopConditions(noise=noise)
+            return simulate(model, ctrl, hold(q, 0.3), q, np.zeros(2), loop).tau
 
         np.testing.assert_array_equal(go(3), go(3))
         assert np.abs(go(3) - go(4)).max() > 1e-3
@@ -101,7 +113,7 @@ class TestIngredients:
             reference.head(501),
             q0,
             np.zeros(2),
-            torque_limit=50.0,
+            LoopConditions(torque_limit=50.0),
         )
         assert np.abs(res.tau).max() <= 50.0
         assert np.isclose(np.abs(res.tau).max(), 50.0)
@@ -111,12 +123,11 @@ class TestIngredients:
         friction = Friction(0.5, 0.0)
         q0 = np.array([0.3, -0.4])
         res = simulate(
-            model,
+            PinocchioPlant(model, friction=friction),
             ConstantTorque(model, [0, 0]),
             hold(q0),
             q0,
             np.zeros(2),
-            friction=friction,
         )
         energy = [
             0.5 * v @ model.mass_matrix(q) @ v
@@ -145,12 +156,12 @@ class TestIngredients:
         assert model.model.inertias[1].mass == 5.0  # the nominal model is untouched
 
     def test_plant_conditions(self, model):
-        """Conditions become the plant, disturbance, limits, noise and friction
-        simulate() takes; the nominal conditions change nothing."""
+        """Conditions become the plant's (model, disturbance, friction) and
+        the loop's (noise, limits); the nominal conditions change nothing."""
         nominal = plant_conditions(model, Conditions(), "end_effector")
-        assert nominal.plant is model
-        assert nominal.disturbance is None and nominal.torque_limit is None
-        assert nominal.noise is None and nominal.friction is None
+        assert nominal.model is model and not nominal.mismatched
+        assert nominal.disturbance is None and nominal.friction is None
+        assert loop_conditions(model, Conditions()) == LoopConditions()
         cond = Conditions(
             disturbance=PaperDisturbance(),
             mass_scale=1.2,
@@ -160,11 +171,12 @@ class TestIngredients:
             friction_viscous=0.5,
         )
         pc = plant_conditions(model, cond, "end_effector")
-        assert pc.plant is not model
-        assert pc.plant.model.inertias[1].mass == pytest.approx(6.0)
+        assert pc.model is not model and pc.mismatched
+        assert pc.model.model.inertias[1].mass == pytest.approx(6.0)
         np.testing.assert_allclose(pc.disturbance(0.5), [3.0, 1.0])
-        assert pc.torque_limit.tolist() == [50.0, 40.0]
-        assert pc.noise == MeasurementNoise(1e-4, 0.0, 3)
+        lc = loop_conditions(model, cond)
+        assert lc.torque_limit.tolist() == [50.0, 40.0]
+        assert lc.noise == MeasurementNoise(1e-4, 0.0, 3)
         np.testing.assert_allclose(pc.friction.torque(np.array([2.0, -1.0])), [1, -0.5])
 
     def test_friction_torque(self):
@@ -226,16 +238,14 @@ class TestVariants:
         robust variant stays inside it over the same 2 s."""
         ref = reference.head(2001)
         d = PaperDisturbance().for_joints(2)
-        paper = simulate(
-            model, PPSMC(model, PPSMCGains()), ref, q0, np.zeros(2), disturbance=d
-        )
+        plant = PinocchioPlant(model, disturbance=d)
+        paper = simulate(plant, PPSMC(model, PPSMCGains()), ref, q0, np.zeros(2))
         robust = simulate(
-            model,
+            PinocchioPlant(model, disturbance=d),
             RobustPPSMC(model, RobustPPSMCGains()),
             ref,
             q0,
             np.zeros(2),
-            disturbance=d,
         )
         assert paper.diverged and "left its bound" in str(paper.divergence)
         assert not robust.diverged

@@ -5,6 +5,7 @@ import pytest
 from toolkit.control import PPSMC, SMC, PPSMCGains, SMCGains
 from toolkit.exceptions import BoundViolation, DimensionMismatch, InvalidParameter
 from toolkit.sim.integrators import rk4_step, vector_space_rk4
+from toolkit.sim.plants import PinocchioPlant
 from toolkit.sim.simulation import simulate
 
 from conftest import ConstantTorque, hold
@@ -28,8 +29,8 @@ class TestSimulate:
         """Splitting the hold period into RK4 substeps changes little."""
         ref = reference.head(1001)
         v0 = np.zeros(2)
-        one = simulate(model, SMC(model, SMCGains()), ref, q0, v0, substeps=1)
-        four = simulate(model, SMC(model, SMCGains()), ref, q0, v0, substeps=4)
+        one = simulate(PinocchioPlant(model, 1), SMC(model, SMCGains()), ref, q0, v0)
+        four = simulate(PinocchioPlant(model, 4), SMC(model, SMCGains()), ref, q0, v0)
         assert np.abs(one.q - four.q).max() < 1e-6
 
     def test_disturbance_adds_to_torque(self, model):
@@ -37,12 +38,11 @@ class TestSimulate:
         q0, v0 = np.array([0.3, -0.4]), np.zeros(2)
         d = np.array([1.5, -0.5])
         disturbed = simulate(
-            model,
+            PinocchioPlant(model, disturbance=lambda t: d),
             ConstantTorque(model, [0, 0]),
             hold(q0),
             q0,
             v0,
-            disturbance=lambda t: d,
         )
         pushed = simulate(model, ConstantTorque(model, d), hold(q0), q0, v0)
         np.testing.assert_allclose(disturbed.q, pushed.q, atol=1e-14)
@@ -71,12 +71,11 @@ class TestSimulate:
         """A disturbance too strong for PPSMC ends the run when e leaves ±δψ."""
         ref = reference.head(1001)
         res = simulate(
-            model,
+            PinocchioPlant(model, disturbance=lambda t: np.array([0.0, -300.0])),
             PPSMC(model, PPSMCGains()),
             ref,
             q0,
             np.zeros(2),
-            disturbance=lambda t: np.array([0.0, -300.0]),
         )
         assert res.diverged
         assert isinstance(res.divergence, BoundViolation)
@@ -90,9 +89,7 @@ class TestSimulate:
         q0 = np.zeros(2)
         for bad in (0, 2.5, 10**20):
             with pytest.raises(InvalidParameter) as info:
-                simulate(
-                    model, ConstantTorque(model, [0, 0]), hold(q0), q0, q0, substeps=bad
-                )
+                PinocchioPlant(model, substeps=bad)
             assert str(info.value) == (
                 f"substeps must be an integer from 1 to 10000, got {bad}"
             )
@@ -149,3 +146,48 @@ def test_result_holds_cartesian_traces(model, reference, scenario, q0):
         res.ee_desired, scenario.circle.position(res.t), atol=1e-15
     )
     assert res.ee_position.shape == res.ee_desired.shape == (101, 3)
+
+
+class TestPlant:
+    def test_one_run_takes_vectors_or_a_batch_of_one(self, model):
+        """A plant of one run steps (nv,) vectors and (1, nv) rows alike, to
+        the same numbers; it refuses a batch of two."""
+        q0, v0, tau = np.array([0.3, -0.4]), np.array([0.5, 1.0]), np.array([1.0, 2.0])
+        plant = PinocchioPlant(model)
+        plant.reset(q0, v0)
+        q1, v1 = plant.step(0.0, tau, 1e-3)
+        plant.reset(q0[None], v0[None])
+        q2, v2 = plant.step(0.0, tau[None], 1e-3)
+        assert q1.shape == (2,) and q2.shape == (1, 2)
+        np.testing.assert_array_equal(q2[0], q1)
+        np.testing.assert_array_equal(v2[0], v1)
+        with pytest.raises(DimensionMismatch) as info:
+            plant.reset(np.stack([q0, q0]), np.stack([v0, v0]))
+        assert str(info.value) == (
+            "this plant of 1 run needs q (1, 2) and v (1, 2); got (2, 2) and (2, 2)"
+        )
+
+    def test_batch_rows_equal_serial_steps(self, model, rng):
+        """PinocchioPlant.batch of two runs (one with friction, one with a
+        heavier model and a disturbance) steps each row as its serial plant."""
+        from toolkit.robot import mismatched_model
+        from toolkit.sim import Friction, PlantConditions
+
+        heavy = mismatched_model(model, 1.3)
+        sides = [
+            PlantConditions(model, friction=Friction(0.2, 0.1)),
+            PlantConditions(heavy, lambda t: np.array([1.0, -2.0]), mismatched=True),
+        ]
+        batch = PinocchioPlant.batch(sides, substeps=3)
+        assert batch.runs == 2
+        q, v, tau = (rng.uniform(-1, 1, (2, 2)) for _ in range(3))
+        batch.reset(q, v)
+        qb, vb = batch.step(0.1, tau, 1e-3)
+        for r, side in enumerate(sides):
+            alone = PinocchioPlant(side.model, 3, side.disturbance, side.friction)
+            alone.reset(q[r], v[r])
+            qa, va = alone.step(0.1, tau[r], 1e-3)
+            np.testing.assert_array_equal(qb[r], qa)
+            np.testing.assert_array_equal(vb[r], va)
+        with pytest.raises(DimensionMismatch):
+            batch.reset(q[0], v[0])

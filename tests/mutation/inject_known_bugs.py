@@ -18,8 +18,8 @@ BUGS = [
     (
         "nominal plant",
         "toolkit/study/experiment.py",
-        "        plant.plant,\n        controller,",
-        "        experiment.model,\n        controller,",
+        "        conditions.model, substeps, conditions.disturbance",
+        "        experiment.model, substeps, conditions.disturbance",
         "tests/test_properties.py::test_mismatched_plant_is_the_heavier_arm",
     ),
     (
@@ -38,24 +38,22 @@ BUGS = [
     ),
     (
         "noise on true state",
-        "toolkit/sim/simulation.py",
-        "tau, s, bound = compute(\n                    tk,\n"
-        "                    shift(q, noise_q[k]),",
-        "q = shift(q, noise_q[k])\n                tau, s, bound = compute(\n"
-        "                    tk,\n                    q,",
+        "toolkit/sim/loop.py",
+        "qm, vm = shift(q, noise_q[k]), v + noise_v[k]",
+        "q = qm = shift(q, noise_q[k])\n                    vm = v + noise_v[k]",
         "tests/test_properties.py::test_noise_changes_only_what_the_controller_sees",
     ),
     (
         "coulomb sign",
-        "toolkit/sim/plant.py",
+        "toolkit/sim/friction.py",
         "return self.viscous * v + self.coulomb * np.sign(v)",
         "return self.viscous * v - self.coulomb * np.sign(v)",
         "tests/test_properties.py::test_coulomb_friction_dissipates",
     ),
     (
         "saturation upper only",
-        "toolkit/sim/simulation.py",
-        "tau = np.clip(tau, -limit, limit)",
+        "toolkit/sim/loop.py",
+        "tau = np.clip(tau, lower, limit)",
         "tau = np.minimum(tau, limit)",
         "tests/test_properties.py::test_saturation_is_symmetric",
     ),
