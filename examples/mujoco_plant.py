@@ -37,7 +37,8 @@ def main(argv: list[str] | None = None) -> int:
     else:  # another integrator: your own MuJoCoPlant in the same loop
         plant = MuJoCoPlant(experiment.model, integrator=args.integrator)
         ex = experiment
-        result = toolkit.simulate(plant, controller, ex.reference, ex.q0, ex.v0, ex.loop)
+        start = (ex.reference, ex.q0, ex.v0)
+        result = toolkit.simulate(plant, controller, *start, ex.loop)
         metrics = evaluate(result, ex.model, ex.scenario.axes)
         runs[f"mujoco {args.integrator}"] = toolkit.Run(result, metrics)
     for name, done in runs.items():

@@ -22,8 +22,8 @@ from toolkit import (
 from toolkit.control import NTSMC, NTSMCGains, RobustPPSMC, RobustPPSMCGains
 from toolkit.control.robust_ppsmc import layer_loop_gain
 from toolkit.sim.conditions import Conditions, loop_conditions, plant_conditions
-from toolkit.sim.plants import PinocchioPlant
 from toolkit.sim.disturbances import PaperDisturbance
+from toolkit.sim.plants import PinocchioPlant
 from toolkit.study.experiment import Experiment, initial_state, run
 
 from conftest import hold, per_module

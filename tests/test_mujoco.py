@@ -208,7 +208,12 @@ class TestPlantOption:
         mj, pin = tmp_path / "mj.json", tmp_path / "pin.json"
         for path, extra in ((mj, ("--plant", "mujoco")), (pin, ())):
             done = run_example(
-                "circle_tracking.py", "--ctrl", "all", "--no-viewer", "--json", path,
+                "circle_tracking.py",
+                "--ctrl",
+                "all",
+                "--no-viewer",
+                "--json",
+                path,
                 *extra,
             )
             assert done.returncode == 0, done.stderr
@@ -227,7 +232,12 @@ class TestPlantOption:
         output written (refused before simulating)."""
         out = tmp_path / "out.json"
         done = run_example(
-            "circle_tracking.py", "--plant", "mujoco", "--no-viewer", "--json", out,
+            "circle_tracking.py",
+            "--plant",
+            "mujoco",
+            "--no-viewer",
+            "--json",
+            out,
             *option,
         )
         assert done.returncode == 2 and done.stdout == ""

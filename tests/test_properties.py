@@ -14,11 +14,10 @@ from two_link import TwoLink
 from toolkit.control import CONTROLLERS, NTSMC, ComputedTorque, NTSMCGains
 from toolkit.control.sliding_surfaces import odd_power, switching_function
 from toolkit.exceptions import InitialConditionError, InvalidGains, InvalidParameter
+from toolkit.robot.mismatch import mismatched_model
 from toolkit.robot.model import PinocchioModel, RobotModel
 from toolkit.sim import MeasurementNoise, simulate
-from toolkit.sim.conditions import Conditions
-from toolkit.robot.mismatch import mismatched_model
-from toolkit.sim.conditions import LoopConditions
+from toolkit.sim.conditions import Conditions, LoopConditions
 from toolkit.sim.friction import Friction
 from toolkit.sim.plants import PinocchioPlant
 from toolkit.study import make_controller, paper_scenario, prepare, run

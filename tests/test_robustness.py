@@ -17,6 +17,7 @@ from toolkit.control import (
     SMCGains,
 )
 from toolkit.exceptions import InvalidGains, InvalidParameter
+from toolkit.robot.mismatch import mismatched_model
 from toolkit.sim.conditions import (
     Conditions,
     LoopConditions,
@@ -24,9 +25,8 @@ from toolkit.sim.conditions import (
     plant_conditions,
 )
 from toolkit.sim.disturbances import PaperDisturbance, resolve_disturbance
-from toolkit.sim.noise import MeasurementNoise
-from toolkit.robot.mismatch import mismatched_model
 from toolkit.sim.friction import Friction
+from toolkit.sim.noise import MeasurementNoise
 from toolkit.sim.plants import PinocchioPlant
 from toolkit.sim.simulation import simulate
 

@@ -86,7 +86,6 @@ class TestSimulate:
 
     def test_bad_substeps(self, model):
         """Substeps must be an integer from 1 to 10000."""
-        q0 = np.zeros(2)
         for bad in (0, 2.5, 10**20):
             with pytest.raises(InvalidParameter) as info:
                 PinocchioPlant(model, substeps=bad)

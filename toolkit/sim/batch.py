@@ -100,8 +100,7 @@ def _stacked_loop(loops: Sequence[LoopConditions], count: int, nv: int) -> LoopA
         return LoopArrays(None, None, limit)
     zeros = np.zeros((count, nv))
     samples = [
-        (zeros, zeros) if c.noise is None else c.noise.samples(count, nv)
-        for c in loops
+        (zeros, zeros) if c.noise is None else c.noise.samples(count, nv) for c in loops
     ]
     noise_q = np.stack([a for a, _ in samples], axis=1)
     noise_v = np.stack([b for _, b in samples], axis=1)

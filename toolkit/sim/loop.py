@@ -287,8 +287,6 @@ def closed_loop(
             runs.stop_all(k, err)
     if progress is not None:
         progress(last - (report - PROGRESS_STRIDE), last)
-    q_log, v_log, tau_log, s_log, bound_log = (
-        x.reshape(count, size, -1) for x in logs
-    )
+    q_log, v_log, tau_log, s_log, bound_log = (x.reshape(count, size, -1) for x in logs)
     reached, divergence = runs.reached, runs.divergence
     return Logs(q_log, v_log, tau_log, s_log, bound_log, reached, divergence, has_bound)
