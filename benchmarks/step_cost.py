@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from toolkit.control import PAPER_CONTROLLERS
-from toolkit.sim import simulate
+from toolkit.sim import PinocchioPlant, simulate
 from toolkit.study import make_controller, paper_scenario, prepare
 from toolkit.task import Timing
 
@@ -76,12 +76,11 @@ def main() -> None:
         for _ in range(args.repeats):
             start = time.perf_counter()
             simulate(
-                model,
+                PinocchioPlant(model, args.substeps),
                 controller,
                 reference,
                 experiment.q0,
                 experiment.v0,
-                substeps=args.substeps,
             )
             best = min(best, time.perf_counter() - start)
         per_step = best / steps

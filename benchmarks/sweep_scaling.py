@@ -57,7 +57,7 @@ def serial(spec: SweepSpec, count: int) -> float:
     """Seconds for ``count`` runs, one ``simulate`` + metrics each."""
     import dataclasses
 
-    from toolkit.sim import simulate
+    from toolkit.sim import PinocchioPlant, simulate
 
     scenario = paper_scenario()
     runs = spec.runs()[:: max(len(spec.runs()) // count, 1)][:count]
@@ -72,16 +72,14 @@ def serial(spec: SweepSpec, count: int) -> float:
         plant = ex.plant
         with np.errstate(all="ignore"):
             result = simulate(
-                plant.plant,
+                PinocchioPlant(
+                    plant.model, sc.timing.substeps, plant.disturbance, plant.friction
+                ),
                 controller,
                 ex.reference,
                 ex.q0,
                 ex.v0,
-                substeps=sc.timing.substeps,
-                disturbance=plant.disturbance,
-                torque_limit=plant.torque_limit,
-                noise=plant.noise,
-                friction=plant.friction,
+                ex.loop,
             )
         if not result.diverged:
             evaluate(result, ex.model, sc.axes)

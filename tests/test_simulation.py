@@ -178,7 +178,7 @@ class TestPlant:
             PlantConditions(heavy, lambda t: np.array([1.0, -2.0]), mismatched=True),
         ]
         batch = PinocchioPlant.batch(sides, substeps=3)
-        assert batch.runs == 2
+        assert batch.run_count == 2
         q, v, tau = (rng.uniform(-1, 1, (2, 2)) for _ in range(3))
         batch.reset(q, v)
         qb, vb = batch.step(0.1, tau, 1e-3)

@@ -49,8 +49,8 @@ class MuJoCoPlant:
         URDFLoadError: a URDF MuJoCo cannot compile.
     """
 
-    #: Runs one plant holds (a batch of 1 is accepted, see :meth:`reset`).
-    runs = 1
+    #: B, the runs one plant holds (a batch of one is accepted, see :meth:`reset`).
+    run_count = 1
 
     def __init__(
         self,

@@ -75,8 +75,12 @@ class Logs:
     """What :func:`closed_loop` logged, per instant and run.
 
     Attributes:
-        q, v, tau, s, bound: Logs of shape (K, B, ·); rows of run r after
-            ``reached[r]`` are not meaningful.
+        q: Configurations, shape (K, B, nq); the rows of run r from
+            ``reached[r]`` on are not meaningful (as in the other logs).
+        v: Velocities [rad/s], (K, B, nv).
+        tau: Applied torques [N m], (K, B, nv).
+        s: Sliding variables, (K, B, nv).
+        bound: Bounds δψ, (K, B, nv), meaningful if ``has_bound``.
         reached: Instants logged per run, shape (B,) (K unless it diverged).
         divergence: What stopped each run, or None.
         has_bound: The law returned a bound (PPSMC's δψ).
@@ -278,7 +282,8 @@ def closed_loop(
                     progress(PROGRESS_STRIDE, k)  # type: ignore[misc]
                     report += PROGRESS_STRIDE
                 q, v = step(tk, tau, dt)
-                if not np.vdot(v, v) < limit_sq:  # NaN too; then run by run
+                # |v|² of all runs at once (NaN too; then run by run).
+                if not (np.vdot(v, v) if batched else v.dot(v)) < limit_sq:
                     runs.speed(k + 1, times[k + 1], v, limit_sq)
                     all_alive = False
                 if not all_alive:  # stopped runs keep a finite state

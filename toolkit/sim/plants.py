@@ -50,10 +50,6 @@ class Plant(Protocol):
     def nv(self) -> int:
         """Dimension of the velocity (and torque) vector."""
 
-    @property
-    def runs(self) -> int:
-        """B, the number of runs the plant holds."""
-
     def reset(self, q: np.ndarray, v: np.ndarray) -> None:
         """Set the state to (q, v) [rad, rad/s], (B, nq) and (B, nv)."""
 
@@ -193,8 +189,8 @@ class PinocchioPlant:
         return self.model.nv
 
     @property
-    def runs(self) -> int:
-        """B, the number of runs."""
+    def run_count(self) -> int:
+        """B, the number of runs the plant holds."""
         return self._runs
 
     def reset(self, q: npt.ArrayLike, v: npt.ArrayLike) -> None:

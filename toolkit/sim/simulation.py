@@ -23,36 +23,12 @@ from ..control.controller import Controller
 from ..exceptions import DimensionMismatch, InvalidParameter, SimulationDiverged
 from ..robot.model import RobotModel
 from ..task.reference import JointTrajectory
-from .conditions import LoopConditions, torque_limits
-from .loop import (
-    MAX_SPEED,
-    PROGRESS_STRIDE,
-    Desired,
-    Logs,
-    LoopArrays,
-    Progress,
-    closed_loop,
-    nonfinite_torque,
-    too_fast,
-)
+from .conditions import LoopConditions
+from .conditions import torque_limits as torque_limits  # re-exported
+from .loop import MAX_SPEED as MAX_SPEED  # re-exported
+from .loop import PROGRESS_STRIDE as PROGRESS_STRIDE  # re-exported
+from .loop import Desired, Logs, LoopArrays, Progress, closed_loop
 from .plants import PinocchioPlant, Plant
-
-__all__ = [
-    "MAX_SPEED",
-    "PROGRESS_STRIDE",
-    "Progress",
-    "SimulationResult",
-    "check_log_size",
-    "log_bytes",
-    "memory_limit",
-    "nonfinite_torque",
-    "result_of",
-    "simulate",
-    "state_vector",
-    "time_grid",
-    "too_fast",
-    "torque_limits",
-]
 
 
 def memory_limit() -> int:
@@ -228,8 +204,9 @@ def simulate(
             (the plant and the metrics use the true state) and the torque
             limit applied to its output (the logged torque is the applied
             one); None for perfect sensors and ideal actuators.
-        progress: Called as progress(steps, k) every :data:`PROGRESS_STRIDE`
-            control steps and at the end (for progress bars).
+        progress: Called as progress(steps, k) every
+            :data:`~toolkit.sim.loop.PROGRESS_STRIDE` control steps and at the
+            end (for progress bars).
 
     Returns:
         The time series; a diverged run is returned (not raised) with its
