@@ -1,11 +1,9 @@
 """The paper's circle on MuJoCo instead of the toolkit's RK4: the same metrics.
 
-Needs the extra: ``pip install -e ".[mujoco]"``. From the command line the
-same is ``python examples/circle_tracking.py --ctrl all --plant mujoco``
-(every option, table, JSON, plots). ``--integrator`` picks another of
-MuJoCo's integrators, which only this script (a MuJoCoPlant of your own) can.
+Needs ``pip install -e ".[mujoco]"``. The command line does the same with
+``circle_tracking.py --plant mujoco``; ``--integrator`` (another MuJoCo
+integrator, a MuJoCoPlant of your own) is only here.
 
-    python examples/mujoco_plant.py --ctrl ppsmc
     python examples/mujoco_plant.py --ctrl smc --integrator implicitfast
 """
 

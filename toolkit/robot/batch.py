@@ -13,7 +13,7 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import DimensionMismatch
+from ..exceptions import DimensionMismatch, InvalidParameter
 from .model import PinocchioModel, RobotModel
 
 #: Joint accelerations (B, nv) of states and torques (q, v, tau), each (B, ·).
@@ -83,3 +83,17 @@ def batch_forward_dynamics(model: RobotModel) -> BatchForwardDynamics:
         return np.array([forward(*row) for row in zip(q, v, tau)]).reshape(tau.shape)
 
     return rows
+
+
+def batchable(model: RobotModel, what: str = "simulate_batch") -> PinocchioModel:
+    """``model`` as the :class:`PinocchioModel` batched control needs.
+
+    Raises:
+        InvalidParameter: another model (batched ``rnea`` is Pinocchio's).
+    """
+    if not isinstance(model, PinocchioModel):
+        raise InvalidParameter(
+            f"{what} needs a PinocchioModel (the controllers' batched rnea), got "
+            f"{type(model).__name__}; simulate its runs one by one"
+        )
+    return model

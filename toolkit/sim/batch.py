@@ -24,7 +24,8 @@ import numpy.typing as npt
 from ..control.controller import Controller
 from ..control.gains import Gains
 from ..exceptions import DimensionMismatch, InvalidParameter
-from ..robot.model import PinocchioModel, RobotModel
+from ..robot.batch import batchable
+from ..robot.model import RobotModel
 from ..task.reference import JointTrajectory
 from .conditions import LoopConditions, PlantConditions, torque_limits
 from .loop import Desired, LoopArrays, Progress, closed_loop
@@ -141,18 +142,13 @@ def simulate_batch(
     """
     if not runs:
         raise InvalidParameter("simulate_batch needs at least one run")
-    if not isinstance(model, PinocchioModel):
-        raise InvalidParameter(
-            "simulate_batch needs a PinocchioModel (the controllers' batched "
-            f"rnea), got {type(model).__name__}; simulate its runs one by one"
-        )
     plant = PinocchioPlant.batch(
         [x.plant or PlantConditions(model) for x in runs], substeps
     )
     t = _shared_grid(runs)
     nq, nv, count, size = model.nq, model.nv, len(t), len(runs)
     check_log_size(size * log_bytes(count, nq, nv), f"a batch of {size} runs")
-    controller = controller_type.batched(model, [x.gains for x in runs])
+    controller = controller_type.batched(batchable(model), [x.gains for x in runs])
     desired = _stacked_reference(runs, nq, nv)
     q = np.array([state_vector(x.q0, nq, f"run {i}: q0") for i, x in enumerate(runs)])
     v = np.array([state_vector(x.v0, nv, f"run {i}: v0") for i, x in enumerate(runs)])
