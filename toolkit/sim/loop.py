@@ -155,9 +155,9 @@ class _Runs:
         """The torque at sample k with stopped runs at 0 and undefined runs stopped.
 
         Args:
-            k: Sample index; t its time [s].
+            k: Sample index.
             t: Time of sample k [s].
-            qm: Measured configurations; ``qd`` the desired ones.
+            qm: Measured configurations at sample k.
             qd: Desired configurations at sample k.
             tau: The law's torques.
             bound: The law's bound δψ, or None.
@@ -286,8 +286,9 @@ def closed_loop(
                 if not (np.vdot(v, v) if batched else v.dot(v)) < limit_sq:
                     runs.speed(k + 1, times[k + 1], v, limit_sq)
                     all_alive = False
-                if not all_alive:  # stopped runs keep a finite state
+                if not all_alive:  # stopped runs keep a finite state, plant too
                     q, v = runs.freeze(q, q_log[k]), runs.freeze(v, v_log[k])
+                    plant.reset(q, v)
         except SimulationDiverged as err:  # a serial law that raised (its bound)
             runs.stop_all(k, err)
     if progress is not None:
