@@ -190,3 +190,22 @@ class TestPlant:
             np.testing.assert_array_equal(vb[r], va)
         with pytest.raises(DimensionMismatch):
             batch.reset(q[0], v[0])
+
+    def test_batch_of_a_model_without_pinocchio(self, rng):
+        """Any RobotModel batches: a pure-numpy model's rows are stepped with
+        its own forward dynamics, equal to its serial plant."""
+        from two_link import TwoLink
+
+        from toolkit.sim import PlantConditions
+
+        model = TwoLink()
+        batch = PinocchioPlant.batch([PlantConditions(model)] * 3, substeps=2)
+        q, v, tau = (rng.uniform(-1, 1, (3, 2)) for _ in range(3))
+        batch.reset(q, v)
+        qb, vb = batch.step(0.0, tau, 1e-3)
+        for r in range(3):
+            alone = PinocchioPlant(model, 2)
+            alone.reset(q[r], v[r])
+            qa, va = alone.step(0.0, tau[r], 1e-3)
+            np.testing.assert_array_equal(qb[r], qa)
+            np.testing.assert_array_equal(vb[r], va)
