@@ -209,3 +209,21 @@ class TestPlant:
             qa, va = alone.step(0.0, tau[r], 1e-3)
             np.testing.assert_array_equal(qb[r], qa)
             np.testing.assert_array_equal(vb[r], va)
+
+
+def test_loop_conditions_are_validated(model):
+    """A torque limit is positive numbers, stored read-only, and must fit the
+    arm when simulated (1 or nv values)."""
+    from toolkit.sim import LoopConditions
+
+    for bad in ([-1.0], [np.nan], [], "x"):
+        with pytest.raises(InvalidParameter, match="torque_limit must be"):
+            LoopConditions(torque_limit=bad)
+    loop = LoopConditions(torque_limit=(50, 40))
+    assert loop.torque_limit.tolist() == [50.0, 40.0]
+    assert not loop.torque_limit.flags.writeable
+    assert loop == LoopConditions(torque_limit=[50.0, 40.0])
+    q0 = np.array([0.3, -0.4])
+    with pytest.raises(DimensionMismatch, match="torque_limit has 3 values"):
+        three = LoopConditions(torque_limit=(1, 2, 3))
+        simulate(model, ConstantTorque(model, [0, 0]), hold(q0), q0, q0 * 0, three)

@@ -18,6 +18,7 @@ import numpy.typing as npt
 from ..exceptions import DimensionMismatch, InvalidParameter
 from ..robot.mismatch import mismatched_model
 from ..robot.model import RobotModel
+from ..values import ArrayValue
 from .disturbances import Disturbance, DisturbanceSpec, resolve_disturbance
 from .friction import Friction
 from .noise import MeasurementNoise
@@ -143,18 +144,40 @@ class PlantConditions:
     mismatched: bool = False
 
 
-@dataclass(frozen=True)
-class LoopConditions:
+@dataclass(frozen=True, eq=False)
+class LoopConditions(ArrayValue):
     """What acts between the plant and the controller: sensing and actuation.
 
     Attributes:
         noise: Measurement noise seen by the controller (sensing), or None.
         torque_limit: Saturation |tau_i| <= limit_i [N m] of the controller's
-            output (actuation), 1 or nv values, or None.
+            output (actuation): 1 or nv positive values (a read-only float
+            array, shape (1,) or (nv,), checked against the arm when it is
+            simulated), or None for ideal actuators.
+
+    Raises:
+        InvalidParameter: a limit that is not a positive number (NaN included).
     """
 
     noise: MeasurementNoise | None = None
     torque_limit: npt.ArrayLike | None = None
+
+    def __post_init__(self):
+        """Validate the limit: positive numbers, stored read-only."""
+        if self.torque_limit is None:
+            return
+        try:
+            limit = np.array(self.torque_limit, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InvalidParameter(
+                f"torque_limit must be numbers, got {self.torque_limit!r}"
+            ) from None
+        if limit.size == 0 or not np.all(limit > 0):
+            raise InvalidParameter(
+                f"torque_limit must be positive, got {limit.tolist()}"
+            )
+        limit.setflags(write=False)
+        object.__setattr__(self, "torque_limit", limit)
 
 
 def plant_conditions(
