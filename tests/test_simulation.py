@@ -227,3 +227,11 @@ def test_loop_conditions_are_validated(model):
     with pytest.raises(DimensionMismatch, match="torque_limit has 3 values"):
         three = LoopConditions(torque_limit=(1, 2, 3))
         simulate(model, ConstantTorque(model, [0, 0]), hold(q0), q0, q0 * 0, three)
+
+
+def test_plant_options_are_not_loop_options(model):
+    """The old positional substeps (now the plant's) is refused in one line
+    that names where it belongs."""
+    q0 = np.array([0.3, -0.4])
+    with pytest.raises(InvalidParameter, match=r"PinocchioPlant\(model, substeps"):
+        simulate(model, ConstantTorque(model, [0, 0]), hold(q0), q0, q0 * 0, 4)

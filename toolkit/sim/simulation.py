@@ -214,7 +214,8 @@ def simulate(
 
     Raises:
         InvalidParameter: for an unusable time grid, a non-finite initial
-            state, or logs too large for memory.
+            state, logs too large for memory, or a ``loop`` that is not a
+            :class:`~toolkit.sim.LoopConditions`.
         DimensionMismatch: for states, reference or limits of the wrong shape.
         InitialConditionError: if the controller is undefined at t = 0.
     """
@@ -222,6 +223,12 @@ def simulate(
     if isinstance(plant, RobotModel):
         plant = PinocchioPlant(plant)
     loop = LoopConditions() if loop is None else loop
+    if not isinstance(loop, LoopConditions):
+        raise InvalidParameter(
+            f"loop must be a LoopConditions (noise, torque limit), got {loop!r}; "
+            "substeps, disturbance and friction belong to the plant: "
+            "PinocchioPlant(model, substeps, disturbance, friction)"
+        )
     nq, nv, count = plant.nq, plant.nv, len(t)
     if controller.model.nv != nv:
         raise DimensionMismatch(
