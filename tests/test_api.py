@@ -27,6 +27,7 @@ PUBLIC_API = [
     "InvalidGains",
     "InvalidParameter",
     "JointTrajectory",
+    "LoopConditions",
     "MeasurementNoise",
     "NTSMCGains",
     "OnlineCircleIK",

@@ -33,6 +33,7 @@ from .robot import PinocchioModel, RobotModel, RobotSource, load_robot, resolve_
 from .sim import (
     BatchRun,
     Conditions,
+    LoopConditions,
     MeasurementNoise,
     PinocchioPlant,
     Plant,
@@ -89,6 +90,7 @@ __all__ = [
     "InvalidGains",
     "InvalidParameter",
     "JointTrajectory",
+    "LoopConditions",
     "MeasurementNoise",
     "NTSMCGains",
     "OnlineCircleIK",
