@@ -33,9 +33,9 @@ def test_reference_prepared_once(short, monkeypatch):
     calls = []
     real = engine.prepare
 
-    def counting(scenario, runs=1):
+    def counting(scenario, *args):
         calls.append(scenario)
-        return real(scenario, runs)
+        return real(scenario, *args)
 
     monkeypatch.setattr(engine, "prepare", counting)
     trials = [

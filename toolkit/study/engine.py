@@ -34,7 +34,15 @@ from ..exceptions import ToolkitError
 from ..sim.batch import BatchRun, simulate_batch
 from ..sim.simulation import Progress, SimulationResult
 from ..values import canonical, values_equal
-from .experiment import Experiment, Run, make_controller, plant_for, prepare, run
+from .experiment import (
+    Experiment,
+    Run,
+    check_plant,
+    make_controller,
+    plant_for,
+    prepare,
+    run,
+)
 from .metrics import evaluate, joint_error
 from .scenario import Scenario
 
@@ -52,10 +60,12 @@ class Trial:
     Attributes:
         scenario: What is run (its gains for the controller included).
         controller: Registry name of the controller (``smc``, ``ppsmc``, ...).
+        plant: What integrates the arm, one of :data:`~toolkit.study.PLANTS`.
     """
 
     scenario: Scenario
     controller: str
+    plant: str = "pinocchio"
 
 
 @dataclass
@@ -77,9 +87,10 @@ class Outcome:
     warning: str | None = None
 
 
-def reference_identity(scenario: Scenario) -> Hashable:
-    """What shapes a scenario's reference and start: equal identities share them."""
-    return canonical((scenario.robot, scenario.circle, scenario.timing, scenario.start))
+def reference_identity(scenario: Scenario, plant: str = "pinocchio") -> Hashable:
+    """What shapes a scenario's reference, start and plant: equal ones share them."""
+    parts = (scenario.robot, scenario.circle, scenario.timing, scenario.start, plant)
+    return canonical(parts)
 
 
 class ExperimentCache:
@@ -94,7 +105,9 @@ class ExperimentCache:
         self.size = size
         self._kept: OrderedDict[Hashable, Experiment] = OrderedDict()
 
-    def get(self, scenario: Scenario, runs: int = 1) -> Experiment:
+    def get(
+        self, scenario: Scenario, runs: int = 1, plant: str = "pinocchio"
+    ) -> Experiment:
         """The prepared experiment of the scenario's reference (prepared once).
 
         The returned experiment holds the scenario it was first prepared for;
@@ -103,11 +116,11 @@ class ExperimentCache:
         Raises:
             ToolkitError: as :func:`~toolkit.study.prepare` (not kept).
         """
-        key = reference_identity(scenario)
+        key = reference_identity(scenario, plant)
         if key in self._kept:
             self._kept.move_to_end(key)
             return self._kept[key]
-        experiment = prepare(scenario, runs)
+        experiment = prepare(scenario, runs, plant)
         self._kept[key] = experiment
         while len(self._kept) > self.size:
             self._kept.popitem(last=False)
@@ -117,15 +130,19 @@ class ExperimentCache:
 def experiment_for(prepared: Experiment, scenario: Scenario) -> Experiment:
     """The prepared experiment with another scenario of the same reference.
 
-    Its plant conditions are the scenario's (the reference, start and model
-    are shared).
+    Its plant and loop conditions are the scenario's (the reference, start,
+    model and plant engine are shared).
+
+    Raises:
+        InvalidParameter: conditions the experiment's plant cannot hold.
     """
     if scenario is prepared.scenario:
         return prepared
-    plant = prepared.plant
+    plant, loop = prepared.plant, prepared.loop
     if not values_equal(scenario.conditions, prepared.scenario.conditions):
-        plant = plant_for(prepared.model, scenario, prepared.q0)
-    return dataclasses.replace(prepared, scenario=scenario, plant=plant)
+        plant, loop = plant_for(prepared.model, scenario, prepared.q0)
+        check_plant(prepared.engine, plant)
+    return dataclasses.replace(prepared, scenario=scenario, plant=plant, loop=loop)
 
 
 @dataclass
@@ -176,7 +193,8 @@ def _shared_fields(gains: Gains) -> tuple[tuple[str, Hashable], ...]:
 def _ready(
     index: int, trial: Trial, cache: ExperimentCache, runs: int
 ) -> PreparedTrial:
-    experiment = experiment_for(cache.get(trial.scenario, runs), trial.scenario)
+    prepared = cache.get(trial.scenario, runs, trial.plant)
+    experiment = experiment_for(prepared, trial.scenario)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         controller = make_controller(experiment, trial.controller)
@@ -214,6 +232,7 @@ def _groups(ready: Sequence[PreparedTrial]) -> list[list[PreparedTrial]]:
         key = (
             id(r.experiment.model),
             id(r.experiment.reference),
+            r.experiment.engine,
             type(r.controller),
             canonical(_shared_fields(r.controller.gains)),
         )
@@ -233,14 +252,15 @@ def _evaluated(ready: PreparedTrial, result: SimulationResult) -> Run:
 def _simulate_group(group: list[PreparedTrial], progress: Progress | None) -> list[Run]:
     """Simulate a group: alone (serial) for one, else one batch."""
     first = group[0].experiment
-    if len(group) > 1 and first.model.is_vector_space:
+    if len(group) > 1 and first.engine == "pinocchio" and first.model.is_vector_space:
         batch = [
             BatchRun(
                 g.controller.gains,
                 g.experiment.q0,
                 g.experiment.v0,
                 g.experiment.reference,
-                g.experiment.plant,
+                plant=g.experiment.plant,
+                loop=g.experiment.loop,
             )
             for g in group
         ]
