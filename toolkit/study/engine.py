@@ -21,15 +21,19 @@ in-process.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import hashlib
 import warnings
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, fields
+from pathlib import Path
 
 import numpy as np
 
 from ..control.controller import Controller
 from ..control.gains import Gains
+from ..control.registry import controller_class
 from ..exceptions import ToolkitError
 from ..sim.batch import BatchRun, simulate_batch
 from ..sim.simulation import Progress, SimulationResult
@@ -88,9 +92,42 @@ class Outcome:
 
 
 def reference_identity(scenario: Scenario, plant: str = "pinocchio") -> Hashable:
-    """What shapes a scenario's reference, start and plant: equal ones share them."""
-    parts = (scenario.robot, scenario.circle, scenario.timing, scenario.start, plant)
+    """What shapes a scenario's reference, start and plant: equal ones share them.
+
+    The robot counts by its URDF's contents too, so an edited file at the same
+    path is a new robot for a long-lived process.
+    """
+    robot = scenario.robot
+    parts = (
+        robot,
+        _digest(robot.urdf),
+        scenario.circle,
+        scenario.timing,
+        scenario.start,
+        plant,
+    )
     return canonical(parts)
+
+
+def batch_key(trial: Trial) -> Hashable:
+    """Trials with equal keys can share a batch: reference, class, shared gains."""
+    gains = trial.scenario.gains_for(trial.controller)
+    return (
+        reference_identity(trial.scenario, trial.plant),
+        controller_class(trial.controller).name,
+        canonical(_shared_fields(gains)),
+    )
+
+
+def _digest(path: Path) -> str:
+    """SHA-256 of a file's bytes (read again only when its size or time changes)."""
+    stat = path.stat()
+    return _file_digest(str(path), stat.st_size, stat.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=64)
+def _file_digest(path: str, size: int, mtime_ns: int) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 class ExperimentCache:

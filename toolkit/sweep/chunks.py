@@ -11,43 +11,12 @@ from __future__ import annotations
 import hashlib
 import math
 from collections.abc import Hashable, Sequence
-from dataclasses import dataclass, fields
-from typing import Any
+from dataclasses import dataclass
 
-from ..control.gains import Gains
-from ..control.registry import controller_class
 from ..exceptions import InvalidParameter
-from ..study.parameters import canonical_text, parameter
+from ..study.engine import Trial, batch_key
 from ..study.scenario import Scenario
 from .spec import RunSpec, SweepSpec, scenario_of
-
-
-def is_reference_key(key: str) -> bool:
-    """Whether a key changes the IK reference, the start or the time grid."""
-    return parameter(key).shapes_reference
-
-
-def reference_key(
-    assignments: Sequence[tuple[str, Any]],
-) -> tuple[tuple[str, str], ...]:
-    """The values that shape the reference (key, canonical JSON text), in order.
-
-    Runs equal in them share the reference.
-    """
-    return tuple(
-        (key, canonical_text(value))
-        for key, value in assignments
-        if is_reference_key(key)
-    )
-
-
-def shared_fields(gains: Gains) -> tuple[tuple[str, Hashable], ...]:
-    """The gain fields a batch must share (see ``Gains.first_shared_difference``)."""
-    return tuple(
-        (f.name, getattr(gains, f.name))
-        for f in fields(gains)
-        if f.metadata.get("kind") not in ("positive", "fraction")
-    )
 
 
 @dataclass(frozen=True)
@@ -67,16 +36,6 @@ class Chunk:
         """Stable id (12 hex digits) of the chunk's run ids."""
         text = ",".join(r.run_id for r in self.runs)
         return hashlib.sha256(text.encode()).hexdigest()[:12]
-
-
-def batch_key(spec: SweepSpec, run: RunSpec, scenario: Scenario) -> Hashable:
-    """Runs with equal keys can be simulated in one batch."""
-    gains = scenario.gains_for(run.controller)
-    return (
-        reference_key(spec.assignments(run)),
-        controller_class(run.controller).name,
-        shared_fields(gains),
-    )
 
 
 def make_chunks(
@@ -101,7 +60,7 @@ def make_chunks(
         raise InvalidParameter(f"chunk size must be an integer >= 1, got {size}")
     groups: dict[Hashable, list[RunSpec]] = {}
     for run in runs:
-        key = batch_key(spec, run, scenario_of(spec, base, run))
+        key = batch_key(Trial(scenario_of(spec, base, run), run.controller))
         groups.setdefault(key, []).append(run)
     chunks = []
     for group in groups.values():
