@@ -11,18 +11,17 @@ import argparse
 import contextlib
 import json
 import sys
-import warnings
 from collections.abc import Sequence
 
 import numpy as np
 
-from ..control.controller import Controller
 from ..control.registry import ALIASES, CONTROLLERS, PAPER_CONTROLLERS
-from ..control.robust_ppsmc import DiscreteTimeWarning
 from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_dir, check_output_file, write_text
 from ..robot.model import PinocchioModel
-from ..study.experiment import PLANTS, Experiment, Run, make_controller, prepare, run
+from ..sim.simulation import Progress
+from ..study.engine import Plan, Trial, execute, plan_trials
+from ..study.experiment import PLANTS, Experiment, Run
 from ..study.report import format_table, study_document
 from .parsing import valid_keys
 from .scenario_options import CONDITIONS, ROBOT, TIMING, add_options, build_scenario
@@ -124,21 +123,28 @@ def _check_outputs(args: argparse.Namespace) -> None:
         )
 
 
-def _simulate_all(
-    experiment: Experiment, controllers: dict[str, Controller]
-) -> dict[str, Run]:
-    names = list(controllers)
-    steps = experiment.scenario.timing.steps
+def _simulate_all(plan: Plan) -> dict[str, Run]:
+    """Run the plan's trials with one progress bar; runs by controller name."""
+    timing = plan.trials[0].scenario.timing
+    current = [plan.trials[0].controller]
+    with ProgressBar(timing.steps * len(plan.trials), "simulating") as bar:
+
+        def progress(group: Sequence[Trial]) -> Progress:
+            current[0] = ", ".join(t.controller for t in group)
+            bar.describe(current[0], timing.dt)
+            return bar.advance
+
+        try:
+            outcomes = execute(plan, strict=True, progress=progress)
+        except KeyboardInterrupt:
+            raise Interrupted(current[0], bar.simulated_time) from None
     runs: dict[str, Run] = {}
-    with ProgressBar(steps * len(names), "simulating") as bar:
-        for name, controller in controllers.items():
-            bar.describe(name, experiment.scenario.timing.dt)
-            try:
-                runs[name] = run(experiment, controller, progress=bar.advance)
-            except KeyboardInterrupt:
-                raise Interrupted(name, bar.simulated_time) from None
-            if runs[name].result.diverged:
-                print(f"{name}: {runs[name].result.divergence}", file=sys.stderr)
+    for outcome in outcomes:
+        name, done = outcome.trial.controller, outcome.run
+        assert done is not None  # strict: every trial ran or raised
+        runs[name] = done
+        if done.result.diverged:
+            print(f"{name}: {done.result.divergence}", file=sys.stderr)
     return runs
 
 
@@ -152,17 +158,17 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     names = list(PAPER_CONTROLLERS) if args.ctrl == "all" else [args.ctrl]
     live = not args.no_viewer
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", DiscreteTimeWarning)
-            experiment, controllers = _prepare(args, names, live)
-        for warning in caught:
-            print(f"warning: {warning.message}", file=sys.stderr)
+        plan = _prepare(args, names, live)
+        for ready in plan.ready:
+            if ready.warning is not None:
+                print(f"warning: {ready.warning}", file=sys.stderr)
     except ToolkitError as err:
         return fail(err)
+    experiment = plan.ready[0].experiment
     try:
         # Huge gains overflow to inf/NaN: reported as a divergence, not a warning.
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            runs = _simulate_all(experiment, controllers)
+            runs = _simulate_all(plan)
     except Interrupted as stop:
         print(f"interrupted: {stop}", file=sys.stderr)
         return stop.exit_code
@@ -172,9 +178,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
         return fail(InvalidParameter(f"writing the outputs failed: {err}"))
 
 
-def _prepare(
-    args: argparse.Namespace, names: list[str], live: bool
-) -> tuple[Experiment, dict[str, Controller]]:
+def _prepare(args: argparse.Namespace, names: list[str], live: bool) -> Plan:
     """Everything checked and precomputed before the first simulation step."""
     _check_outputs(args)
     if live:
@@ -182,15 +186,13 @@ def _prepare(
 
         check_host(args.viewer_host)
     scenario = build_scenario(args)
-    experiment = prepare(scenario, len(names), args.plant)
-    controllers: dict[str, Controller] = {}
-    for name in names:
-        controllers[name] = make_controller(experiment, name)  # checks the start
+    trials = [Trial(scenario, name, args.plant) for name in names]
+    plan = plan_trials(trials, strict=True)  # one reference, every start checked
     if live or args.html:
         from ..viewer import check_visuals
 
-        check_visuals(_viewer_model(experiment))
-    return experiment, controllers
+        check_visuals(_viewer_model(plan.ready[0].experiment))
+    return plan
 
 
 def _report(
