@@ -119,3 +119,23 @@ def test_canonical_form(a, b, equal):
     """Canonical forms are equal exactly when the values are (bit for bit)."""
     assert (canonical(a) == canonical(b)) is equal
     hash(canonical(a))
+
+
+def test_closed_form_model_runs_end_to_end():
+    """A pure-numpy RobotModel (tests/two_link.py) goes through prepare and run,
+    and gives the Pinocchio model's metrics (closed forms against crba/rnea/aba)."""
+    from two_link import TwoLink
+
+    paper = paper_scenario()
+    scenario = dataclasses.replace(
+        paper, timing=dataclasses.replace(paper.timing, duration=1.0)
+    )
+    ours = prepare(scenario, model=TwoLink())
+    theirs = prepare(scenario)
+    np.testing.assert_allclose(ours.reference.q, theirs.reference.q, atol=1e-12)
+    for name in ("smc", "ftsmc", "ppsmc"):
+        a = run(ours, make_controller(ours, name))
+        b = run(theirs, make_controller(theirs, name))
+        assert a.metrics is not None and b.metrics is not None
+        for label, value in b.metrics.rmse.items():
+            assert a.metrics.rmse[label] == pytest.approx(value, rel=1e-12), name

@@ -160,13 +160,21 @@ def _paper_scale(model: RobotModel, q0: np.ndarray) -> np.ndarray:
     return paper_scale(np.diag(model.mass_matrix(q0)), paper_diag)
 
 
-def prepare(scenario: Scenario, runs: int = 1, plant: str = "pinocchio") -> Experiment:
+def prepare(
+    scenario: Scenario,
+    runs: int = 1,
+    plant: str = "pinocchio",
+    model: RobotModel | None = None,
+) -> Experiment:
     """Load, check and precompute everything ``runs`` runs of a scenario need.
 
     Args:
         scenario: What is run.
         runs: How many runs will be logged at once (the memory check).
         plant: The plant the runs use, one of :data:`PLANTS`.
+        model: The robot's model, instead of loading ``scenario.robot`` (any
+            :class:`~toolkit.robot.RobotModel`, e.g. a closed-form one; its
+            frames must include the scenario's tracked frame).
 
     Raises:
         URDFLoadError, FrameNotFound: the robot does not load.
@@ -183,7 +191,8 @@ def prepare(scenario: Scenario, runs: int = 1, plant: str = "pinocchio") -> Expe
             conditions.mass_scale != 1.0 or conditions.payload != 0.0,
             bool(conditions.friction_viscous or conditions.friction_coulomb),
         )
-    model = load_robot(scenario.robot)
+    if model is None:
+        model = load_robot(scenario.robot)
     if model.nv < 2:
         raise InvalidParameter(
             f"{scenario.robot.name} has {model.nv} moving joint after locking; a "

@@ -37,7 +37,7 @@ def _array(value: npt.ArrayLike, shape: tuple[int, ...], name: str) -> np.ndarra
     return array
 
 
-def run_from_logs(
+def run_from_logs(  # noqa: PLR0913 - one argument per array a loop logs
     model: RobotModel,
     reference: JointTrajectory,
     t: npt.ArrayLike,
@@ -126,7 +126,7 @@ def run_from_logs(
     return Run(result, metrics)
 
 
-def entry_from_logs(
+def entry_from_logs(  # noqa: PLR0913 - run_from_logs's arguments
     model: RobotModel,
     reference: JointTrajectory,
     t: npt.ArrayLike,
