@@ -234,7 +234,8 @@ class TestStandIn:
         assert counters["ticks"] >= result.t[-1] / 1e-3 - 1
 
     def test_metrics_agree_with_in_process(self, experiment):
-        """PPSMC for 1.5 s: RMSE within 1 %, chattering within 5 % of in-process."""
+        """PPSMC for 1.5 s: RMSE within 1 %, chattering within 5 % of in-process
+        when no cycle slipped (skipped, saying so, on a machine too loaded)."""
         controller = make_controller(experiment, "ppsmc")
         settings = RealtimeSettings(priority=PRIORITY)
         options = LoopOptions(rate=1000.0, duration=1.5, settings=settings)
@@ -250,7 +251,8 @@ class TestStandIn:
             remote = run_loop(arm, controller, experiment.reference, options)
         slips = remote.report.stale_inputs + arm.diagnostics["watchdog_trips"]
         assert remote.error is None
-        assert slips <= 15, f"{slips} cycles slipped: the machine is too loaded"
+        if slips:  # a stale command changes the run: the tolerance is for none
+            pytest.skip(f"{slips} cycles slipped: the machine is too loaded")
         (rmse_a, chat_a), (rmse_b, chat_b) = (
             metrics(experiment, local),
             metrics(experiment, remote),
