@@ -286,7 +286,10 @@ class TestRegistry:
             controller_class,
         )
 
-        assert list(CONTROLLERS) == ["smc", "ftsmc", "ppsmc", "ntsmc", "rppsmc", "ct"]
+        assert list(CONTROLLERS) == [
+            *("smc", "ftsmc", "ppsmc", "ntsmc", "rppsmc", "ct"),
+            *("sta", "asmc", "ismc"),
+        ]
         assert PAPER_CONTROLLERS == ("smc", "ftsmc", "ppsmc")
         for name, cls in CONTROLLERS.items():
             assert cls.name == name
@@ -302,7 +305,8 @@ class TestRegistry:
         with pytest.raises(InvalidParameter) as info:
             controller_class("pid")
         assert str(info.value) == (
-            "unknown controller 'pid'; known: smc, ftsmc, ppsmc, ntsmc, rppsmc, ct"
+            "unknown controller 'pid'; known: smc, ftsmc, ppsmc, ntsmc, rppsmc, ct, "
+            "sta, asmc, ismc"
         )
 
     def test_wrong_gains_type(self, model):
@@ -371,6 +375,9 @@ class TestDescription:
             "nftsmc": "tab:purple",
             "rppsmc": "tab:orange",
             "ct": "tab:gray",
+            "sta": "tab:cyan",
+            "asmc": "tab:brown",
+            "ismc": "tab:pink",
         }
         assert dict(COLORS) == {n: to_hex(c) for n, c in before.items()}
         viewer_before = {

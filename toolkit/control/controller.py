@@ -36,6 +36,26 @@ law works with none of them):
   (:class:`~toolkit.control.sampled_layer.LayerCondition`, derived per law;
   default None, no check) and :meth:`Controller.sampled_layer_warning`, the
   check of that loop under zero-order hold at the control period.
+
+State (laws with memory: super-twisting's w, an adaptive gain, ∫e, d̂):
+
+- A law's state is a small :class:`~typing.NamedTuple` of arrays, shape
+  (nv,) per field, or (B, nv) in a batch (one row per run). It is created
+  by :meth:`Controller.initial_state` from the error at the first
+  :meth:`compute` after :meth:`start` (ISMC needs e(t0) for s(t0) = 0);
+  :meth:`start` (and :meth:`reset_state`) drop it. Stateless laws have
+  none (:attr:`Controller.state` stays None).
+- :meth:`compute` evaluates the law from :attr:`Controller.state` at t_k and
+  does not change it, so it stays a function of its inputs plus that
+  explicit state (calling it twice at one instant gives one torque).
+- :meth:`advance` moves the state to t_k + Ts, once per control period,
+  with :meth:`Controller.next_state` from the inputs of the last
+  :meth:`compute` (:class:`Held`), held over the period as the torque is
+  (zero-order hold). The closed loop (:func:`~toolkit.sim.simulate`) calls
+  it after every step and logs :attr:`Controller.state` next to s.
+  Keeping the update out of :meth:`compute` is what makes a loop that
+  computes, checks and saturates before holding the torque advance the law
+  exactly once, and a batch equal to its serial runs bit for bit.
 """
 
 from __future__ import annotations
@@ -76,6 +96,23 @@ class ControlOutput(NamedTuple):
     """Sliding variable, shape (nv,)."""
     bound: np.ndarray | None
     """Error bound δψ(t) per joint for prescribed performance, else None."""
+
+
+class Held(NamedTuple):
+    """The inputs of the last :meth:`Controller.compute`, held over the period."""
+
+    e: np.ndarray
+    """Position error q - q_d [rad], shape (nv,) or (B, nv)."""
+    de: np.ndarray
+    """Velocity error v - v_d [rad/s], same shape."""
+    s: np.ndarray
+    """Sliding variable, same shape."""
+    a: np.ndarray
+    """Commanded acceleration a* [rad/s^2], same shape."""
+    v: np.ndarray
+    """Measured velocity v [rad/s], same shape."""
+    a_d: np.ndarray
+    """Desired acceleration [rad/s^2], same shape."""
 
 
 class BoundaryLayer(NamedTuple):
@@ -271,6 +308,7 @@ class Controller(abc.ABC, Generic[G]):
         self._vector_space = model.is_vector_space
         #: Time [s] the law's clock starts at (see :meth:`start`).
         self.t0 = 0.0
+        self.reset_state()
         self._bind(nv)
 
     def _joint(self, name: str) -> np.ndarray:
@@ -315,6 +353,7 @@ class Controller(abc.ABC, Generic[G]):
         if not np.isfinite(t0):
             raise InvalidParameter(f"start time must be finite, got {t0}")
         self.t0 = float(t0)
+        self.reset_state()
 
     def precompute(self, times: npt.ArrayLike) -> Sequence[Any] | None:
         """Time-only terms of the law at the given instants, one per instant.
@@ -363,10 +402,63 @@ class Controller(abc.ABC, Generic[G]):
         """
         # self.error(q, q_d) without the conversions: this runs every step.
         e = q - q_d if self._vector_space else self._difference(q_d, q)
+        de = v - v_d
+        if self.stateful and self.state is None:
+            self.state = self.initial_state(e, de)
         try:
-            a, s, bound = self.acceleration(t - self.t0, e, v - v_d, a_d, terms)
+            a, s, bound = self.acceleration(t - self.t0, e, de, a_d, terms)
         except BoundViolation as err:  # report the loop's time, not the law's
             if not self.t0:
                 raise
             raise BoundViolation(t, err.joint, err.value, err.bound) from None
+        if self.stateful:
+            self._held = Held(e, de, s, a, v, a_d)
         return ControlOutput(self._inverse_dynamics(q, v, a), s, bound)
+
+    # --- State (laws with memory; see the module docstring) -------------------
+
+    #: The law keeps state between control periods (it overrides
+    #: :meth:`initial_state` and :meth:`next_state`).
+    stateful: ClassVar[bool] = False
+    #: The NamedTuple class of the law's state (None when stateless).
+    state_type: ClassVar[Any] = None
+    #: The law's state at the current instant (a NamedTuple of arrays), or
+    #: None (stateless, or not yet created); set by :meth:`reset_state`.
+    state: Any
+    _held: Held | None
+
+    def initial_state(self, e: np.ndarray, de: np.ndarray) -> Any:
+        """The law's state at its start, from the error there (default None).
+
+        Args:
+            e: Position error [rad], shape (nv,) or (B, nv).
+            de: Velocity error [rad/s], same shape.
+        """
+        return None
+
+    def next_state(self, state: Any, held: Held, dt: float) -> Any:
+        """The state at t_k + ``dt`` from ``state`` at t_k and the held inputs.
+
+        Default: unchanged. A law integrates its state's ODE exactly or
+        consistently over the hold (its inputs are constant over it).
+        """
+        return state
+
+    def reset_state(self) -> None:
+        """Drop the state: the next :meth:`compute` creates it afresh."""
+        self.state = None
+        self._held = None
+
+    def advance(self, dt: float) -> None:
+        """Move the state over one control period of ``dt`` [s] (once per period).
+
+        Uses the inputs of the last :meth:`compute`; a no-op for stateless
+        laws or before the first compute.
+        """
+        if self._held is not None:
+            self.state = self.next_state(self.state, self._held, dt)
+            self._held = None
+
+    def state_fields(self) -> tuple[str, ...]:
+        """Names of the state's fields (empty for a stateless law)."""
+        return () if self.state_type is None else tuple(self.state_type._fields)

@@ -14,14 +14,17 @@ from types import MappingProxyType
 from typing import TypeVar
 
 from ..exceptions import InvalidParameter
+from .asmc import ASMC
 from .computed_torque import ComputedTorque
 from .controller import Controller
 from .description import ControllerInfo, resolved
 from .ftsmc import FTSMC
+from .ismc import ISMC
 from .ntsmc import NTSMC
 from .ppsmc import PPSMC
 from .robust_ppsmc import RobustPPSMC
 from .smc import SMC
+from .sta import STA
 
 _BUILT_IN: tuple[type[Controller], ...] = (
     SMC,
@@ -30,6 +33,9 @@ _BUILT_IN: tuple[type[Controller], ...] = (
     NTSMC,
     RobustPPSMC,
     ComputedTorque,
+    STA,
+    ASMC,
+    ISMC,
 )
 _REGISTRY: dict[str, type[Controller]] = {cls.name: cls for cls in _BUILT_IN}
 

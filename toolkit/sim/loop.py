@@ -84,6 +84,8 @@ class Logs:
         reached: Instants logged per run, shape (B,) (K unless it diverged).
         divergence: What stopped each run, or None.
         has_bound: The law returned a bound (PPSMC's δψ).
+        state: The law's state at t_k by field, each (K, B, nv), or None for
+            a stateless law (see :class:`~toolkit.control.Controller`).
     """
 
     q: np.ndarray
@@ -94,6 +96,7 @@ class Logs:
     reached: np.ndarray
     divergence: list[SimulationDiverged | None]
     has_bound: bool = False
+    state: dict[str, np.ndarray] | None = None
 
 
 def nonfinite_torque(t: float, tau: np.ndarray) -> SimulationDiverged:
@@ -253,6 +256,8 @@ def closed_loop(
     limit_sq, last = MAX_SPEED**2, count - 1
     report = PROGRESS_STRIDE if progress is not None else count + 1
     all_alive, has_bound, k = True, False, 0
+    controller.reset_state()
+    advance, state_log = controller.advance, _StateLog(controller, count)
     plant.reset(q, v)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         try:
@@ -276,11 +281,13 @@ def closed_loop(
                 if bound is not None:
                     bound_log[k] = bound
                     has_bound = True
+                state_log.record(k)
                 if k == last or not (all_alive or runs.alive.any()):
                     break
                 if k == report:
                     progress(PROGRESS_STRIDE, k)  # type: ignore[misc]
                     report += PROGRESS_STRIDE
+                advance(dt)  # the law's state over the same hold as tau
                 q, v = step(tk, tau, dt)
                 # |v|² of all runs at once (NaN too; then run by run).
                 if not (np.vdot(v, v) if batched else v.dot(v)) < limit_sq:
@@ -295,4 +302,37 @@ def closed_loop(
         progress(last - (report - PROGRESS_STRIDE), last)
     q_log, v_log, tau_log, s_log, bound_log = (x.reshape(count, size, -1) for x in logs)
     reached, divergence = runs.reached, runs.divergence
-    return Logs(q_log, v_log, tau_log, s_log, bound_log, reached, divergence, has_bound)
+    state = state_log.arrays(size)
+    return Logs(
+        q_log, v_log, tau_log, s_log, bound_log, reached, divergence, has_bound, state
+    )
+
+
+class _StateLog:
+    """The law's state at every sample, by field (nothing for a stateless law)."""
+
+    def __init__(self, controller: Controller, count: int):
+        self._controller, self._count = controller, count
+        self._log: dict[str, np.ndarray] | None = None
+        if not controller.stateful:
+            self.record = self._skip  # type: ignore[method-assign]
+
+    def _skip(self, k: int) -> None:
+        """Nothing to log."""
+
+    def record(self, k: int) -> None:
+        """Write the law's current state (its state at t_k) at sample k."""
+        fields = self._controller.state._asdict()
+        if self._log is None:
+            self._log = {
+                n: np.full((self._count, *np.shape(x)), np.nan)
+                for n, x in fields.items()
+            }
+        for n, x in fields.items():
+            self._log[n][k] = x
+
+    def arrays(self, size: int) -> dict[str, np.ndarray] | None:
+        """The logs as (K, B, nv) arrays by field, or None (stateless)."""
+        if self._log is None:
+            return None
+        return {n: x.reshape(self._count, size, -1) for n, x in self._log.items()}

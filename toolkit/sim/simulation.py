@@ -81,6 +81,8 @@ class SimulationResult:
         ee_position: World position of the reference's frame at t_k [m],
             shape (K, 3), when the reference names a frame, else None.
         ee_desired: Desired position of that frame [m], (K, 3), or None.
+        state: The law's state at t_k by field name, each (K, nv), for a law
+            with state (super-twisting's w, an adaptive gain), else None.
     """
 
     controller: str
@@ -97,6 +99,7 @@ class SimulationResult:
     divergence: SimulationDiverged | None = None
     ee_position: np.ndarray | None = None
     ee_desired: np.ndarray | None = None
+    state: dict[str, np.ndarray] | None = None
 
     @property
     def diverged(self) -> bool:
@@ -177,6 +180,9 @@ def result_of(
         divergence=logs.divergence[run],
         ee_position=ee_position,
         ee_desired=ee_desired,
+        state=None
+        if logs.state is None
+        else {n: cut(x) for n, x in logs.state.items()},
     )
 
 
