@@ -15,6 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..control.observer import SUFFIX as OBSERVED
 from ..control.registry import ALIASES, CONTROLLERS, PAPER_CONTROLLERS
 from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_dir, check_output_file, write_text
@@ -79,6 +80,13 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         choices=[*CONTROLLERS, *ALIASES, "all"],
         help="controller to run; all = the paper's smc, ftsmc, ppsmc "
         "(default: %(default)s)",
+    )
+    parser.add_argument(  # the disturbance observer (issue 21)
+        "--observer",
+        default="none",
+        choices=("none", "dob"),
+        help="dob: feed forward a disturbance observer's estimate with any law "
+        "(runs <law>+dob; gain: --set observer.gain=L [1/s]) (default: %(default)s)",
     )
     add_options(parser, "circle_tracking", *ROBOT, *TIMING)
     parser.add_argument(
@@ -156,6 +164,8 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
         print("\n".join(valid_keys()))
         return 0
     names = list(PAPER_CONTROLLERS) if args.ctrl == "all" else [args.ctrl]
+    if args.observer == "dob":
+        names = [f"{name}{OBSERVED}" for name in names]
     live = not args.no_viewer
     try:
         plan = _prepare(args, names, live)

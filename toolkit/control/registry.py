@@ -21,6 +21,7 @@ from .description import ControllerInfo, resolved
 from .ftsmc import FTSMC
 from .ismc import ISMC
 from .ntsmc import NTSMC
+from .observer import SUFFIX, with_observer
 from .ppsmc import PPSMC
 from .robust_ppsmc import RobustPPSMC
 from .smc import SMC
@@ -85,11 +86,13 @@ def unregister(name: str) -> None:
 
 
 def controller_class(name: str) -> type[Controller]:
-    """The controller class of a name or alias.
+    """The controller class of a name or alias (``smc+dob``: SMC observed).
 
     Raises:
         InvalidParameter: for an unknown name, listing the known ones.
     """
+    if name.endswith(SUFFIX):  # a law with the disturbance observer
+        return with_observer(controller_class(name.removesuffix(SUFFIX)))
     cls = CONTROLLERS.get(ALIASES.get(name, name))
     if cls is None:
         raise InvalidParameter(
@@ -105,10 +108,10 @@ def describe(name: str) -> ControllerInfo:
     upper case and a spare colour, so figures never fail on a label.
     """
     head = name.partition(" ")[0]
-    cls = CONTROLLERS.get(ALIASES.get(head, head))
-    if cls is None:
+    try:
+        return controller_class(head).description()
+    except InvalidParameter:
         return resolved(ControllerInfo(), head)
-    return cls.description()
 
 
 def colors() -> dict[str, str]:

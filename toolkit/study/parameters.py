@@ -36,7 +36,7 @@ from ..sim.conditions import Conditions
 from ..sim.disturbances import DisturbanceSpec, PaperDisturbance, Sinusoid, Step, Sum
 from ..task.circle import Circle
 from ..task.timing import Timing
-from .scenario import Scenario, Start
+from .scenario import Observer, Scenario, Start
 
 #: Kinds of value a parameter takes.
 KINDS = ("vector", "number", "integer", "boolean", "string", "disturbance")
@@ -71,6 +71,7 @@ UNITS: Mapping[str, str] = MappingProxyType(
         "scenario.saturate": "",
         "scenario.friction_viscous": "N m s/rad",
         "scenario.friction_coulomb": "N m",
+        "observer.gain": "1/s",
     }
 )
 
@@ -92,8 +93,8 @@ class Parameter:
         key: ``group.name`` (``smc.k2``, ``circle.radius``, ``scenario.dt``).
         kind: One of :data:`KINDS`.
         unit: Unit of its values (``""``: dimensionless or not known).
-        part: Where it lives: ``gains``, ``circle``, ``start``, ``timing`` or
-            ``conditions``.
+        part: Where it lives: ``gains``, ``circle``, ``start``, ``timing``,
+            ``conditions`` or ``observer``.
         name: The field (``k2``), or ``normal`` for the circle's plane.
         controller: The controller whose gains it sets (canonical name), or
             None.
@@ -300,6 +301,7 @@ def _schema(
         *_part_parameters("scenario", "start", Start),
         *_part_parameters("scenario", "timing", Timing),
         *_part_parameters("scenario", "conditions", Conditions),
+        *_part_parameters("observer", "observer", Observer),
     ]
     table.update({p.key: p for p in found})
     return MappingProxyType(table)
@@ -358,6 +360,7 @@ _APPLY = {
     "start": _apply_part,
     "timing": _apply_part,
     "conditions": _apply_part,
+    "observer": _apply_part,
 }
 
 #: Typed values by key: a mapping, or (key, value) pairs applied in order.

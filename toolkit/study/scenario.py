@@ -16,6 +16,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..control.gains import Gains
+from ..control.observer import SUFFIX, observed_gains
 from ..control.presets import GAIN_PRESETS, gain_presets  # noqa: F401
 from ..control.registry import controller_class
 from ..exceptions import InvalidParameter
@@ -85,6 +86,24 @@ class Start:
 
 
 @dataclass(frozen=True)
+class Observer:
+    """The disturbance observer of laws run as ``<law>+dob``.
+
+    Attributes:
+        gain: Observer gain L [1/s]: a constant disturbance's estimate
+            converges with time constant 1/L (:mod:`toolkit.control.observer`);
+            L Ts < 1 is required.
+    """
+
+    gain: float = 20.0
+
+    def __post_init__(self):
+        """Require a positive finite gain."""
+        if not (math.isfinite(self.gain) and self.gain > 0):
+            raise InvalidParameter(f"observer gain must be positive, got {self.gain}")
+
+
+@dataclass(frozen=True)
 class Scenario:
     """Everything a run needs besides the controller.
 
@@ -98,6 +117,7 @@ class Scenario:
         conditions: Disturbance, mismatch, noise, saturation, friction.
         gains: Gains by controller name, used instead of a controller's own
             defaults (per-robot defaults, then the user's changes).
+        observer: The observer of laws named ``<law>+dob`` (its gain).
     """
 
     robot: RobotSource
@@ -109,6 +129,7 @@ class Scenario:
     )
     conditions: Conditions = field(default_factory=Conditions)
     gains: Mapping[str, Gains] = field(default_factory=dict)
+    observer: Observer = field(default_factory=Observer)
 
     def __post_init__(self):
         """Freeze the mappings."""
@@ -123,6 +144,16 @@ class Scenario:
     def gains_for(self, name: str) -> Gains:
         """The gains a controller runs with: the scenario's, else its defaults."""
         cls = controller_class(name)
+        if cls.name.endswith(SUFFIX):  # the law's gains plus the observer's
+            gain = self.observer.gain
+            if not gain * self.timing.dt < 1.0:
+                raise InvalidParameter(
+                    f"observer.gain = {gain:g} 1/s is too high for Ts = "
+                    f"{self.timing.dt:g} s (L Ts must be < 1); use observer.gain < "
+                    f"{1.0 / self.timing.dt:g}"
+                )
+            law = cls.name.removesuffix(SUFFIX)
+            return observed_gains(controller_class(law), self.gains_for(law), gain)
         gains = self.gains.get(name) or self.gains.get(cls.name)
         return gains if gains is not None else cls.gains_type()
 
