@@ -135,7 +135,7 @@ def test_observer_estimate_converges_with_its_time_constant(experiment):
     ctrl = cls(ex.model, observed_gains(SMC, SMCGains(k2=0.01), gain))
     res = run(ex, ctrl, hold(q_d, 0.5), Step(0.0, d), q0=q_d)
     delta = np.array([np.linalg.solve(ex.model.mass_matrix(q), d) for q in res.q])
-    d_hat = res.state["z"] + gain * (res.v - res.v_d)
+    d_hat = res.state["dob_z"] + gain * (res.v - res.v_d)
     gap = np.linalg.norm(d_hat - delta, axis=1) / np.linalg.norm(delta, axis=1)
     tau = round(1.0 / gain / res.dt)
     assert gap[tau] == pytest.approx(np.exp(-1.0), abs=0.05)

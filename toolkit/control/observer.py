@@ -55,8 +55,8 @@ def with_observer(cls: type[Controller]) -> type[Controller]:
 
     The class is named ``cls.name + "+dob"``; its gains class adds
     ``observer_gain`` (L [1/s], keyword, default :data:`DEFAULT_GAIN`) to the
-    law's; its state is the law's fields plus ``z`` (δ̂ = z + L ė). The same
-    class is returned for the same law.
+    law's; its state is the law's fields plus ``dob_z`` (δ̂ = dob_z + L ė).
+    The same class is returned for the same law.
 
     Raises:
         InvalidParameter: not a Controller subclass, or already observed.
@@ -84,7 +84,7 @@ def with_observer(cls: type[Controller]) -> type[Controller]:
     )
     inner_fields = () if cls.state_type is None else tuple(cls.state_type._fields)
     state_type = namedtuple(  # type: ignore[misc]  # noqa: PYI024
-        f"{cls.__name__}DOBState", (*inner_fields, "z")
+        f"{cls.__name__}DOBState", (*inner_fields, "dob_z")
     )
     info = cls.description()
     return type(
@@ -140,8 +140,8 @@ class _Observed(Controller):
 
     def next_state(self, state: Any, held: Held, dt: float) -> Any:
         """Return the law's next state and z - Ts L (a* - q̈_d + δ̂)."""
-        d_hat = estimate(state.z, held.de, self._observer_gain)
-        z = state.z - dt * self._observer_gain * (held.a - held.a_d + d_hat)
+        d_hat = estimate(state.dob_z, held.de, self._observer_gain)
+        z = state.dob_z - dt * self._observer_gain * (held.a - held.a_d + d_hat)
         inner = self.law.next_state(self, state, held, dt)
         fields = () if self.law.state_type is None else tuple(inner)
         return self.state_type(*fields, z)
@@ -150,7 +150,7 @@ class _Observed(Controller):
         """The law's acceleration minus δ̂."""
         a, s, bound = self.law.acceleration(self, t, e, de, a_d, terms)
         return Acceleration(
-            a - estimate(self.state.z, de, self._observer_gain), s, bound
+            a - estimate(self.state.dob_z, de, self._observer_gain), s, bound
         )
 
 

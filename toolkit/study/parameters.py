@@ -274,7 +274,7 @@ def _part_parameters(group: str, part: str, cls: type) -> list[Parameter]:
 
 
 def parameters() -> Mapping[str, Parameter]:
-    """Every key, in ``--list-keys`` order: gains, circle, scenario.
+    """Every key, in ``--list-keys`` order: gains, observer, circle, scenario.
 
     The gains' keys are those of the laws registered now (a law added with
     :func:`~toolkit.control.register` brings its keys).
@@ -296,12 +296,12 @@ def _schema(
             unit = f.metadata.get("unit", "")
             table[key] = Parameter(key, kind, unit, "gains", f.name, target)
     found = [
+        *_part_parameters("observer", "observer", Observer),
         *_part_parameters("circle", "circle", Circle),
         Parameter("circle.normal", "vector", "", "circle", "normal"),
         *_part_parameters("scenario", "start", Start),
         *_part_parameters("scenario", "timing", Timing),
         *_part_parameters("scenario", "conditions", Conditions),
-        *_part_parameters("observer", "observer", Observer),
     ]
     table.update({p.key: p for p in found})
     return MappingProxyType(table)

@@ -473,6 +473,51 @@ def phase_figure(runs: Mapping[str, Run], scenario: Scenario):
 
 
 #: Figure builders by file name; the PPSMC-only ones are skipped without PPSMC.
+def _stateful(runs: Mapping[str, Run]) -> dict[str, Run]:
+    return {n: r for n, r in runs.items() if r.result.state is not None}
+
+
+def state_figure(runs: Mapping[str, Run], scenario: Scenario):
+    """Each stateful law's state next to its s(t): one row per law.
+
+    Left: s_i(t) of every joint; right: every field of the law's state
+    (super-twisting's w, the adaptive gain, ISMC's z, the observer's dob_z).
+    """
+    stateful = _stateful(runs)
+    fig = _figure((9.0, 2.4 * len(stateful) + 0.9))
+    axes = fig.subplots(len(stateful), 2, squeeze=False, sharex=True)
+    for row, (name, r) in enumerate(stateful.items()):
+        res, c = r.result, color_of(name)
+        left, right = axes[row]
+        nv = res.s.shape[1]
+        for j in range(nv):
+            shade = 0.35 + 0.65 * (j + 1) / nv
+            left.plot(
+                res.t, res.s[:, j], color=c, alpha=shade, lw=0.7, label=f"s{j + 1}"
+            )
+        left.set_ylabel(f"{run_label(name, r)}\ns [{describe(name).surface_unit}]")
+        styles = ("-", "--", ":", "-.")
+        for k, (field_name, values) in enumerate(res.state.items()):
+            for j in range(nv):
+                right.plot(
+                    res.t,
+                    values[:, j],
+                    color=c,
+                    ls=styles[k % len(styles)],
+                    alpha=0.35 + 0.65 * (j + 1) / nv,
+                    lw=0.8,
+                    label=f"{field_name}{j + 1}",
+                )
+        right.set_ylabel("state")
+        for ax in (left, right):
+            ax.tick_params(labelsize=7)
+            ax.legend(fontsize=6, ncol=min(nv, 4), loc="upper right")
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle("The laws' state next to s(t)", fontsize=10)
+    return fig
+
+
 FIGURES: Mapping[str, Callable] = {
     "ee_path.png": path_figure,
     "cartesian_tracking.png": cartesian_figure,
@@ -482,14 +527,21 @@ FIGURES: Mapping[str, Callable] = {
     "sliding_variable.png": sliding_figure,
     "normalised_error.png": normalised_error_figure,
     "phase_portrait.png": phase_figure,
+    "law_state.png": state_figure,
 }
 
 
 def make_figures(runs: Mapping[str, Run], scenario: Scenario) -> dict:
-    """Every figure by file name (``normalised_error.png`` needs a PPSMC run)."""
+    """Every figure by file name.
+
+    ``normalised_error.png`` needs a PPSMC run, ``law_state.png`` a law with
+    state (STA, ASMC, ISMC, an observer).
+    """
     figures = {}
     for file_name, build in FIGURES.items():
         if build is normalised_error_figure and not _prescribed(runs):
+            continue
+        if build is state_figure and not _stateful(runs):
             continue
         figures[file_name] = build(runs, scenario)
     return figures

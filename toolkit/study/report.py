@@ -65,6 +65,30 @@ def result_entry(run: Run) -> dict:
     return entry
 
 
+def state_entry(run: Run) -> dict:
+    """``{"state": summary}`` for a law with state, else ``{}`` (no key).
+
+    The summary gives, per state field and joint, its value at the start and
+    at the end and its min and max over the run.
+    """
+    state = run.result.state
+    if state is None:
+        return {}
+    joints = [f"q{j + 1}" for j in range(run.result.s.shape[1])]
+    summary = {}
+    for field_name, values in state.items():
+        summary[field_name] = {
+            stat: dict(zip(joints, pick(values).tolist()))
+            for stat, pick in (
+                ("initial", lambda x: x[0]),
+                ("final", lambda x: x[-1]),
+                ("min", lambda x: x.min(axis=0)),
+                ("max", lambda x: x.max(axis=0)),
+            )
+        }
+    return {"state": summary}
+
+
 def conditions_document(conditions: Conditions) -> dict:
     """The conditions as JSON values: the disturbance as its spec, saturate 0/1."""
     document: dict = {}
@@ -116,7 +140,10 @@ def study_document(
             "gains": {
                 name: dataclasses.asdict(scenario.gains_for(name)) for name in runs
             },
-            "results": {name: result_entry(run) for name, run in runs.items()},
+            "results": {
+                name: {**result_entry(run), **state_entry(run)}
+                for name, run in runs.items()
+            },
             "paper_table3": PAPER_TABLE3,
         }
     )
