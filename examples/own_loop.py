@@ -61,6 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         deadline = min(k * period, end)
         if deadline <= t:
             break
+        controller.advance(deadline - t)  # a stateful law's state, held as tau
         q, v = plant.step(t, tau, deadline - t)  # the robot moves until then
         if args.realtime:
             wait = start + deadline - time.perf_counter()

@@ -250,3 +250,25 @@ def test_each_law_converges_on_each_arm(robot, cls):
     assert not res.diverged
     err = np.abs(res.q - res.q_d).max(axis=1)
     assert err[-100:].max() < 0.1 * max(err[0], 1e-2)
+
+
+def test_a_users_loop_with_advance_equals_simulate(experiment):
+    """docs/own_loop.md's stateful loop: compute, advance, step = simulate."""
+    ex = experiment
+    controller = STA(ex.model)
+    expected = run(ex, controller)
+    plant = PinocchioPlant(ex.model)
+    ref, dt = ex.reference, expected.dt
+    q, v = ex.q0, np.zeros(ex.model.nv)
+    plant.reset(q, v)
+    controller.start(0.0)
+    taus, ws = [], []
+    for k in range(len(ref.t)):
+        t = ref.t[k]
+        tau, _, _ = controller.compute(t, q, v, ref.q[k], ref.v[k], ref.a[k])
+        taus.append(tau)
+        ws.append(controller.state.w)
+        controller.advance(dt)
+        q, v = plant.step(t, tau, dt)
+    np.testing.assert_array_equal(np.array(taus), expected.tau)
+    np.testing.assert_array_equal(np.array(ws), expected.state["w"])
