@@ -70,7 +70,8 @@ def test_every_figure_is_a_sensible_png(case, request, tmp_path):
     scenario, runs = request.getfixturevalue(case)
     backend = matplotlib.get_backend()
     paths = save_figures(runs, scenario, tmp_path)
-    assert sorted(p.name for p in paths) == sorted(FIGURES)
+    stateless = set(FIGURES) - {"law_state.png"}  # no law with state here
+    assert sorted(p.name for p in paths) == sorted(stateless)
     for path in paths:
         width, height = png_size(path)
         assert 400 <= width <= 3000 and 300 <= height <= 3000, path.name

@@ -61,8 +61,8 @@ class ASMCGains(Gains):
     k1: npt.ArrayLike = positive(5.0, unit="1/s")
     rate: npt.ArrayLike = positive(200.0, unit="1/s^2")
     k_min: npt.ArrayLike = positive(0.5, unit="rad/s^2")
-    k_max: npt.ArrayLike = positive(20.0, unit="rad/s^2")
-    eps: npt.ArrayLike = positive(0.01, unit="rad/s")
+    k_max: npt.ArrayLike = positive(10.0, unit="rad/s^2")
+    eps: npt.ArrayLike = positive(0.05, unit="rad/s")
     switching: str = switching_law()
     phi: npt.ArrayLike = layer_width()
 

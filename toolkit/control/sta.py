@@ -75,7 +75,7 @@ class STAGains(Gains):
     """
 
     lam: npt.ArrayLike = positive(10.0, unit="1/s")
-    k1: npt.ArrayLike = positive(15.0, unit="rad^0.5/s^1.5")
+    k1: npt.ArrayLike = positive(10.0, unit="rad^0.5/s^1.5")
     k2: npt.ArrayLike = positive(30.0, unit="rad/s^3")
     lipschitz: npt.ArrayLike = positive(10.0, unit="rad/s^3")
 
