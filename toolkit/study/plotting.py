@@ -497,7 +497,8 @@ def state_figure(runs: Mapping[str, Run], scenario: Scenario):
             )
         left.set_ylabel(f"{run_label(name, r)}\ns [{describe(name).surface_unit}]")
         styles = ("-", "--", ":", "-.")
-        for k, (field_name, values) in enumerate(res.state.items()):
+        state = res.state or {}
+        for k, (field_name, values) in enumerate(state.items()):
             for j in range(nv):
                 right.plot(
                     res.t,
