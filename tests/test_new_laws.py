@@ -293,3 +293,20 @@ def test_state_in_json_and_figure(tmp_path):
     assert doc["gains"]["ismc+dob"]["observer_gain"] == [20.0]
     paths = save_figures(runs, scenario, tmp_path)
     assert "law_state.png" in {p.name for p in paths}
+
+
+def test_cli_observer_option(tmp_path, capsys):
+    """--observer dob runs <law>+dob; a too-high observer.gain exits 2 first."""
+    import json
+
+    from toolkit.cli.circle_tracking import main
+
+    out = tmp_path / "r.json"
+    args = ["--ctrl", "sta", "--no-viewer", "--duration", "0.2", "--json", str(out)]
+    assert main([*args, "--observer", "dob", "--set", "observer.gain=30"]) == 0
+    doc = json.loads(out.read_text())
+    assert list(doc["results"]) == ["sta+dob"]
+    assert doc["gains"]["sta+dob"]["observer_gain"] == [30.0]
+    assert set(doc["results"]["sta+dob"]["state"]) == {"w", "dob_z"}
+    assert main([*args, "--observer", "dob", "--set", "observer.gain=2000"]) == 2
+    assert "use observer.gain < 1000" in capsys.readouterr().err

@@ -152,7 +152,8 @@ def _controllers(text: str) -> tuple[str, ...]:
         return tuple(PAPER_CONTROLLERS)
     names = tuple(n.strip() for n in text.split(",") if n.strip())
     for name in names:
-        if name not in CONTROLLERS and name not in ALIASES:
+        law = name.removesuffix("+dob")  # a law with the disturbance observer
+        if law not in CONTROLLERS and law not in ALIASES:
             raise InvalidParameter(
                 f"--ctrl: unknown controller '{name}'; known: {', '.join(CONTROLLERS)}"
             )
