@@ -12,7 +12,9 @@ Contract of :meth:`Controller.compute`:
   time-varying part (PPSMC's envelope ψ(t)) read it as absolute: ψ(0) = ψ0.
 - Arrays: ``q``, ``q_d`` shape (nq,); ``v``, ``v_d``, ``a_d`` shape (nv,).
 - It returns :class:`ControlOutput` (torque, sliding variable, bound) and
-  keeps no state between calls: the same inputs give the same torque.
+  changes no state (a stateful law's first call after :meth:`start` only
+  creates it): the same inputs and :attr:`Controller.state` give the same
+  torque.
 - It raises :class:`~toolkit.exceptions.BoundViolation` when the law is
   undefined at the given error (PPSMC's error outside ±δψ(t)).
 
@@ -52,7 +54,8 @@ State (laws with memory: super-twisting's w, an adaptive gain, ∫e, d̂):
   with :meth:`Controller.next_state` from the inputs of the last
   :meth:`compute` (:class:`Held`), held over the period as the torque is
   (zero-order hold). The closed loop (:func:`~toolkit.sim.simulate`) calls
-  it after every step and logs :attr:`Controller.state` next to s.
+  it after every compute, before the plant step, and logs
+  :attr:`Controller.state` next to s.
   Keeping the update out of :meth:`compute` is what makes a loop that
   computes, checks and saturates before holding the torque advance the law
   exactly once, and a batch equal to its serial runs bit for bit.
