@@ -36,7 +36,7 @@ from ..sim.conditions import Conditions
 from ..sim.disturbances import DisturbanceSpec, PaperDisturbance, Sinusoid, Step, Sum
 from ..task.circle import Circle
 from ..task.timing import Timing
-from .scenario import Scenario, Start
+from .scenario import Observer, Scenario, Start
 
 #: Kinds of value a parameter takes.
 KINDS = ("vector", "number", "integer", "boolean", "string", "disturbance")
@@ -71,6 +71,7 @@ UNITS: Mapping[str, str] = MappingProxyType(
         "scenario.saturate": "",
         "scenario.friction_viscous": "N m s/rad",
         "scenario.friction_coulomb": "N m",
+        "observer.gain": "1/s",
     }
 )
 
@@ -92,8 +93,8 @@ class Parameter:
         key: ``group.name`` (``smc.k2``, ``circle.radius``, ``scenario.dt``).
         kind: One of :data:`KINDS`.
         unit: Unit of its values (``""``: dimensionless or not known).
-        part: Where it lives: ``gains``, ``circle``, ``start``, ``timing`` or
-            ``conditions``.
+        part: Where it lives: ``gains``, ``circle``, ``start``, ``timing``,
+            ``conditions`` or ``observer``.
         name: The field (``k2``), or ``normal`` for the circle's plane.
         controller: The controller whose gains it sets (canonical name), or
             None.
@@ -273,7 +274,7 @@ def _part_parameters(group: str, part: str, cls: type) -> list[Parameter]:
 
 
 def parameters() -> Mapping[str, Parameter]:
-    """Every key, in ``--list-keys`` order: gains, circle, scenario.
+    """Every key, in ``--list-keys`` order: gains, observer, circle, scenario.
 
     The gains' keys are those of the laws registered now (a law added with
     :func:`~toolkit.control.register` brings its keys).
@@ -295,6 +296,7 @@ def _schema(
             unit = f.metadata.get("unit", "")
             table[key] = Parameter(key, kind, unit, "gains", f.name, target)
     found = [
+        *_part_parameters("observer", "observer", Observer),
         *_part_parameters("circle", "circle", Circle),
         Parameter("circle.normal", "vector", "", "circle", "normal"),
         *_part_parameters("scenario", "start", Start),
@@ -358,6 +360,7 @@ _APPLY = {
     "start": _apply_part,
     "timing": _apply_part,
     "conditions": _apply_part,
+    "observer": _apply_part,
 }
 
 #: Typed values by key: a mapping, or (key, value) pairs applied in order.
