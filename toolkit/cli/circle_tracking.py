@@ -24,7 +24,14 @@ from ..study.engine import Plan, Trial, execute, plan_trials
 from ..study.experiment import PLANTS, Experiment, Run
 from ..study.report import format_table, study_document
 from .parsing import valid_keys
-from .scenario_options import CONDITIONS, ROBOT, TIMING, add_options, build_scenario
+from .scenario_options import (
+    CONDITIONS,
+    PATH,
+    ROBOT,
+    TIMING,
+    add_options,
+    build_scenario,
+)
 from .terminal import (
     Interrupted,
     ProgressBar,
@@ -39,6 +46,8 @@ examples:
   %(prog)s --ctrl all --no-viewer --json out/paper.json --plots out/plots
   %(prog)s --robot ur5 --ctrl smc --set smc.k2=8 --duration 3 --no-viewer
   %(prog)s --ctrl ppsmc --disturbance paper --mismatch 1.2,0.5 --no-viewer
+  %(prog)s --robot panda --path waypoints:examples/data/pick_and_place.csv \
+      --orientation hold --no-viewer
 
 --set keys (all: --list-keys): smc.lam, smc.k1, smc.k2, ftsmc.alpha, ftsmc.beta,
   ppsmc.psi0, ppsmc.c, ppsmc.k5, ppsmc.k6, circle.center, circle.radius,
@@ -61,6 +70,7 @@ VALUE_OPTIONS = (
     "--dt",
     "--substeps",
     "--playback-speed",
+    "--orientation",
 )
 
 
@@ -80,7 +90,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         help="controller to run; all = the paper's smc, ftsmc, ppsmc "
         "(default: %(default)s)",
     )
-    add_options(parser, "circle_tracking", *ROBOT, *TIMING)
+    add_options(parser, "circle_tracking", *ROBOT, *TIMING, *PATH)
     parser.add_argument(
         "--plant",
         default="pinocchio",
@@ -202,8 +212,9 @@ def _report(
     scenario = experiment.scenario
     timing = scenario.timing
     engine = "MuJoCo RK4" if experiment.engine == "mujoco" else "RK4"
+    title = "Circle" if scenario.path is None else f"Path ({scenario.path.kind})"
     print(
-        f"Circle tracking: {scenario.robot.name}, T = {timing.duration:g} s, "
+        f"{title} tracking: {scenario.robot.name}, T = {timing.duration:g} s, "
         f"Ts = {timing.dt:g} s, {engine} x{timing.substeps}\n"
     )
     print(

@@ -2,7 +2,8 @@
 
 ``circle_tracking``, ``sweep`` and ``tune`` take the robot (``--robot``,
 ``--ee-frame``, ``--lock``, ``--package-dir``), the time grid
-(``--duration``, ``--dt``, ``--substeps``), ``--set`` and ``--list-keys``,
+(``--duration``, ``--dt``, ``--substeps``), the path (``--path``,
+``--orientation``), ``--set`` and ``--list-keys``,
 and (circle_tracking) the condition options (``--disturbance``,
 ``--mismatch``, ``--noise``, ``--saturate``, ``--torque-limit``,
 ``--seed``). Each option is declared once here, with each program's help
@@ -24,6 +25,7 @@ from ..study.scenario import Scenario, robot_scenario
 from ..sweep.spec import SweepSpec
 from ..task.timing import Timing
 from .parsing import apply_overrides, with_condition_options
+from .path_options import parse_orientation, parse_path, with_path_options
 
 #: Programs that share the options.
 PROGRAMS = ("circle_tracking", "sweep", "tune")
@@ -90,6 +92,23 @@ OPTIONS: Mapping[str, Mapping[str, dict[str, Any]]] = {
         },
         "sweep": {"type": int, "help": "RK4 steps per period"},
     },
+    "--path": {
+        program: {
+            "help": "what the frame tracks: circle (default, the paper's), "
+            "lemniscate, line, waypoints:FILE (x,y,z [m] in the base frame, "
+            "optional t, roll,pitch,yaw) or joints:FILE (t and one column per "
+            "joint [rad], no IK); path.* keys change it (see --list-keys)"
+        }
+        for program in PROGRAMS
+    },
+    "--orientation": {
+        program: {
+            "help": "the frame's orientation: free (default, position only), hold "
+            "(its start orientation), path (the waypoints' roll,pitch,yaw) or "
+            "R,P,Y in rad; not free needs an arm with at least 6 joints"
+        }
+        for program in PROGRAMS
+    },
     "--set": {
         program: {
             "dest": "overrides",
@@ -145,6 +164,8 @@ OPTIONS: Mapping[str, Mapping[str, dict[str, Any]]] = {
 ROBOT = ("--robot", "--ee-frame", "--lock", "--package-dir")
 #: The time-grid options, in their order.
 TIMING = ("--duration", "--dt", "--substeps")
+#: The path options, in their order.
+PATH = ("--path", "--orientation")
 #: The condition options of circle_tracking, in their order.
 CONDITIONS = (
     "--disturbance",
@@ -192,7 +213,35 @@ def build_scenario(args: argparse.Namespace) -> Scenario:
         args.seed,
     )
     scenario = dataclasses.replace(scenario, timing=timing, conditions=conditions)
+    scenario = with_path_options(
+        scenario, getattr(args, "path", None), getattr(args, "orientation", None)
+    )
     return apply_overrides(scenario, args.overrides)
+
+
+def path_values(args: argparse.Namespace) -> tuple[tuple[str, Any], ...]:
+    """``--path`` (a built-in kind) and ``--orientation`` as typed key values.
+
+    For the programs whose scenario is made of keys (sweep, tune): a file
+    path and a roll-pitch-yaw have no key text, so they are refused here.
+
+    Raises:
+        InvalidParameter: a file kind (use circle_tracking for files).
+    """
+    values: list[tuple[str, Any]] = []
+    if getattr(args, "path", None) is not None:
+        kind, file = parse_path(args.path)
+        if file is not None:
+            raise InvalidParameter(
+                f"--path {args.path}: a sweep or a tuning varies keys, and a file "
+                "is not one; use --path circle|lemniscate|line"
+            )
+        values.append(("path.kind", kind))
+    if getattr(args, "orientation", None) is not None:
+        orientation = parse_orientation(args.orientation)
+        key = "path.orientation" if isinstance(orientation, str) else "path.rpy"
+        values.append((key, orientation))
+    return tuple(values)
 
 
 def timing_values(args: argparse.Namespace) -> tuple[tuple[str, Any], ...]:

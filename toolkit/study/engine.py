@@ -102,6 +102,8 @@ def reference_identity(scenario: Scenario, plant: str = "pinocchio") -> Hashable
         robot,
         _digest(robot.urdf),
         scenario.circle,
+        *(() if scenario.path is None else (scenario.path.spec(),)),
+        *(() if scenario.orientation == "free" else (scenario.orientation,)),
         scenario.timing,
         scenario.start,
         plant,

@@ -10,6 +10,7 @@ evaluates it.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import warnings
 from dataclasses import dataclass
@@ -38,9 +39,12 @@ from ..sim.simulation import (
     log_bytes,
     simulate,
 )
-from ..task.inverse_kinematics import solve_position_ik, track_circle
+from ..task.circle import Circle
+from ..task.ik_settings import PathIKSettings
+from ..task.inverse_kinematics import solve_position_ik, track_circle, track_path
+from ..task.joint_path import JointPath
 from ..task.reference import JointTrajectory
-from .metrics import TrackingMetrics, evaluate, joint_error
+from .metrics import TrackingMetrics, evaluate, joint_error, orientation_error
 from .scenario import Scenario, paper_scenario
 
 #: The plants :func:`prepare` and :func:`run` know: the toolkit's RK4 on
@@ -120,25 +124,71 @@ def check_start(model: RobotModel, scenario: Scenario) -> None:
 
 
 def desired_trajectory(model: RobotModel, scenario: Scenario) -> JointTrajectory:
-    """Joint reference from IK of the circle, started near the posture or q0."""
+    """Joint reference of the scenario's path, started near the posture or q0.
+
+    The circle, position only, goes through :func:`track_circle` (the paper's
+    reference); any other Cartesian path or an orientation through
+    :func:`~toolkit.task.track_path`; a :class:`~toolkit.task.JointPath` is
+    sampled as it is (no IK), with the frame's positions for the metrics.
+
+    Raises:
+        InvalidParameter: a joint path that does not fit the robot, an
+            orientation the arm cannot track.
+        UnreachableTarget: a sample out of reach, singular or off limits.
+    """
     start = scenario.start.posture or scenario.start.q0
     q_init = model.neutral() if start is None else np.array(start, dtype=float)
-    return track_circle(
-        model, scenario.robot.frame, scenario.circle, scenario.timing.times, q_init
+    path, frame, times = scenario.reference_path, scenario.robot.frame, scenario.timing.times
+    if isinstance(path, JointPath):
+        return _sample_joint_path(model, frame, path, times)
+    if isinstance(path, Circle) and not scenario.tracks_orientation:
+        return track_circle(model, frame, path, times, q_init)
+    return track_path(
+        model, frame, path, times, q_init, PathIKSettings(), scenario.orientation
     )
+
+
+def _sample_joint_path(
+    model: RobotModel, frame: str, path: JointPath, times: np.ndarray
+) -> JointTrajectory:
+    if path.q.shape[1] != model.nq or model.nq != model.nv:
+        raise InvalidParameter(
+            f"the joint path has {path.q.shape[1]} joints, the robot {model.nq} "
+            f"coordinates and {model.nv} velocities; give one column per joint"
+        )
+    sampled = path.sample(times)
+    position = np.array([model.frame_position(q, frame) for q in sampled.q])
+    return dataclasses.replace(sampled, frame=frame, position=position)
+
+
+def start_axes(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """The (u, w) axes the start offset is along: the path's plane, or the circle's."""
+    path = scenario.reference_path
+    if isinstance(path, Circle) or hasattr(path, "axis_u"):
+        return np.asarray(path.axis_u), np.asarray(path.axis_w)  # type: ignore[union-attr]
+    return np.asarray(scenario.circle.axis_u), np.asarray(scenario.circle.axis_w)
 
 
 def initial_state(
     model: RobotModel, scenario: Scenario, reference: JointTrajectory
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(q0, v0): the scenario's, or at rest ``start_offset`` from p_d(0)."""
+    """(q0, v0): the scenario's, or at rest ``start_offset`` from p_d(0).
+
+    p_d(0) is the path's start (the frame's position at q_d(0) for a joint
+    path); the offset is along :func:`start_axes`.
+    """
     start = scenario.start
     v0 = np.zeros(model.nv) if start.v0 is None else np.array(start.v0, dtype=float)
     if start.q0 is not None:
         return np.array(start.q0, dtype=float), v0
-    circle = scenario.circle
+    path = scenario.reference_path
+    if isinstance(path, JointPath):
+        origin = model.frame_position(reference.q[0], scenario.robot.frame)
+    else:
+        origin = path.position(0.0)
+    axis_u, axis_w = start_axes(scenario)
     du, dw = start.start_offset
-    target = circle.position(0.0) + du * circle.axis_u + dw * circle.axis_w
+    target = origin + du * axis_u + dw * axis_w
     try:
         q0 = solve_position_ik(model, scenario.robot.frame, target, reference.q[0])
     except UnreachableTarget as err:
@@ -350,7 +400,17 @@ def run(
         progress,
     )
     metrics = None
+    scenario = experiment.scenario
     if not result.diverged:
-        metrics = evaluate(result, experiment.model, experiment.scenario.axes)
+        metrics = evaluate(result, experiment.model, scenario.axes)
+        if scenario.tracks_orientation:
+            rotation = orientation_error(
+                experiment.model, scenario.robot.frame, result.q, result.q_d
+            )
+            metrics = dataclasses.replace(
+                metrics,
+                rmse={**metrics.rmse, "rot": float(np.sqrt(np.mean(rotation**2)))},
+                max_error={**metrics.max_error, "rot": float(rotation.max())},
+            )
     error = joint_error(experiment.model, result.q, result.q_d)
     return Run(result, metrics, error)

@@ -130,3 +130,45 @@ def evaluate(
         result.tau,
         result.bound,
     )
+
+
+# Orientation (when the scenario tracks it) ------------------------------------
+def rotation_angles(desired: np.ndarray, actual: np.ndarray) -> np.ndarray:
+    """Angle [rad] of the rotation R_dᵀ R taking each desired to each actual.
+
+    Args:
+        desired: Rotation matrices, shape (K, 3, 3).
+        actual: Rotation matrices, shape (K, 3, 3).
+
+    Returns:
+        Angles in [0, π], shape (K,) (atan2 form: accurate near 0 too).
+    """
+    relative = np.einsum("kji,kjl->kil", desired, actual)
+    skew = relative - np.swapaxes(relative, 1, 2)
+    sine = 0.5 * np.linalg.norm(
+        np.stack([skew[:, 2, 1], skew[:, 0, 2], skew[:, 1, 0]], axis=1), axis=1
+    )
+    cosine = 0.5 * (np.trace(relative, axis1=1, axis2=2) - 1.0)
+    return np.arctan2(sine, cosine)
+
+
+def orientation_error(
+    model: RobotModel, frame: str, q: np.ndarray, q_d: np.ndarray
+) -> np.ndarray:
+    """Orientation error [rad] of a frame at q against q_d, per sample, (K,).
+
+    Needs a model with ``frame_placement`` (a
+    :class:`~toolkit.robot.model.PoseModel`).
+
+    Raises:
+        InvalidParameter: a model without frame orientations.
+    """
+    placement = getattr(model, "frame_placement", None)
+    if placement is None:
+        raise InvalidParameter(
+            "orientation error needs a model with frame orientations (a "
+            "PinocchioModel)"
+        )
+    actual = np.array([placement(x, frame)[0] for x in q])
+    desired = np.array([placement(x, frame)[0] for x in q_d])
+    return rotation_angles(desired, actual)

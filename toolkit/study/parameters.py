@@ -35,7 +35,11 @@ from ..exceptions import InvalidParameter, ToolkitError
 from ..sim.conditions import Conditions
 from ..sim.disturbances import DisturbanceSpec, PaperDisturbance, Sinusoid, Step, Sum
 from ..task.circle import Circle
+from ..task.lemniscate import Lemniscate
+from ..task.line import Line
+from ..task.path_placement import placed_like
 from ..task.timing import Timing
+from ..task.waypoints import Waypoints
 from .scenario import Scenario, Start
 
 #: Kinds of value a parameter takes.
@@ -54,6 +58,20 @@ UNITS: Mapping[str, str] = MappingProxyType(
         "circle.axis_w": "",
         "circle.phase": "rad",
         "circle.normal": "",
+        "path.kind": "",
+        "path.orientation": "",
+        "path.rpy": "rad",
+        "path.center": "m",
+        "path.axis_u": "",
+        "path.axis_w": "",
+        "path.size": "m",
+        "path.period": "s",
+        "path.curve": "",
+        "path.start": "m",
+        "path.goal": "m",
+        "path.duration": "s",
+        "path.speed": "m/s",
+        "path.accel": "m/s^2",
         "scenario.q0": "rad",
         "scenario.v0": "rad/s",
         "scenario.posture": "rad",
@@ -92,8 +110,8 @@ class Parameter:
         key: ``group.name`` (``smc.k2``, ``circle.radius``, ``scenario.dt``).
         kind: One of :data:`KINDS`.
         unit: Unit of its values (``""``: dimensionless or not known).
-        part: Where it lives: ``gains``, ``circle``, ``start``, ``timing`` or
-            ``conditions``.
+        part: Where it lives: ``gains``, ``circle``, ``path``, ``start``,
+            ``timing`` or ``conditions``.
         name: The field (``k2``), or ``normal`` for the circle's plane.
         controller: The controller whose gains it sets (canonical name), or
             None.
@@ -114,7 +132,7 @@ class Parameter:
     @property
     def shapes_reference(self) -> bool:
         """Whether it changes the IK reference, the start or the time grid."""
-        return self.part in ("circle", "start", "timing")
+        return self.part in ("circle", "path", "start", "timing")
 
     def check(self, value: Any) -> Any:
         """``value`` in the canonical type of this key's kind.
@@ -272,8 +290,34 @@ def _part_parameters(group: str, part: str, cls: type) -> list[Parameter]:
     ]
 
 
+#: Fields of the path kinds that are keys (a file's points and times are not).
+_PATH_FIELDS = (
+    (Lemniscate, ("center", "axis_u", "axis_w", "size", "period", "curve")),
+    (Line, ("start", "goal", "duration")),
+    (Waypoints, ("speed", "accel")),
+)
+
+
+def _path_parameters() -> list[Parameter]:
+    """``path.kind``, ``path.orientation``, ``path.rpy``, then the paths' fields."""
+    found = [
+        Parameter("path.kind", "string", "", "path", "kind"),
+        Parameter("path.orientation", "string", "", "path", "orientation"),
+        Parameter("path.rpy", "vector", "rad", "path", "rpy"),
+    ]
+    seen = set()
+    for cls, names in _PATH_FIELDS:
+        types = {f.name: f.type for f in dataclasses.fields(cls)}
+        for name in names:
+            if name not in seen:
+                seen.add(name)
+                kind = _field_kind(types[name])
+                found.append(Parameter(f"path.{name}", kind, UNITS[f"path.{name}"], "path", name))
+    return found
+
+
 def parameters() -> Mapping[str, Parameter]:
-    """Every key, in ``--list-keys`` order: gains, circle, scenario.
+    """Every key, in ``--list-keys`` order: gains, circle, path, scenario.
 
     The gains' keys are those of the laws registered now (a law added with
     :func:`~toolkit.control.register` brings its keys).
@@ -297,6 +341,7 @@ def _schema(
     found = [
         *_part_parameters("circle", "circle", Circle),
         Parameter("circle.normal", "vector", "", "circle", "normal"),
+        *_path_parameters(),
         *_part_parameters("scenario", "start", Start),
         *_part_parameters("scenario", "timing", Timing),
         *_part_parameters("scenario", "conditions", Conditions),
@@ -332,6 +377,13 @@ def check_value(key: str, value: Any) -> Any:
 
 
 def _apply_circle(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
+    if scenario.path is not None:
+        raise ParameterError(
+            p.key,
+            value,
+            f"the scenario tracks a {scenario.path.kind} path, not the circle; "
+            "use path.* keys (see --list-keys)",
+        )
     circle = scenario.circle
     if p.name == "normal":
         return dataclasses.replace(scenario, circle=circle.with_normal(value))
@@ -339,6 +391,31 @@ def _apply_circle(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
         value = tuple(scenario.projection.T @ np.array(value))
     changed = dataclasses.replace(circle, **{p.name: value})
     return dataclasses.replace(scenario, circle=changed)
+
+
+def _apply_path(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
+    if p.name == "kind":
+        placed = placed_like(scenario.circle, value)
+        return dataclasses.replace(scenario, path=None if value == "circle" else placed)
+    if p.name == "orientation":
+        return dataclasses.replace(scenario, orientation=value)
+    if p.name == "rpy":
+        return dataclasses.replace(scenario, orientation=value)
+    path = scenario.reference_path
+    names = [f.name for f in dataclasses.fields(path)]  # type: ignore[arg-type]
+    if scenario.path is None or p.name not in names:
+        keys = [f"path.{n}" for n in names if f"path.{n}" in parameters()]
+        hint = (
+            "use circle.* keys, or path.kind=lemniscate|line first"
+            if scenario.path is None
+            else f"its keys: {', '.join(keys) or 'none'}"
+        )
+        raise ParameterError(
+            p.key, value, f"the {path.kind} path has no {p.name}; {hint}"
+        )
+    return dataclasses.replace(
+        scenario, path=dataclasses.replace(path, **{p.name: value})  # type: ignore[type-var]
+    )
 
 
 def _apply_part(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
@@ -354,6 +431,7 @@ def _apply_gains(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
 
 _APPLY = {
     "circle": _apply_circle,
+    "path": _apply_path,
     "gains": _apply_gains,
     "start": _apply_part,
     "timing": _apply_part,

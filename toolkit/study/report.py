@@ -87,10 +87,13 @@ def study_document(
     """The ``--json`` document: scenario, gains, results, paper values.
 
     ``q0``/``v0`` are the initial state actually used (default: the
-    scenario's).
+    scenario's). A scenario with a path other than the circle adds
+    ``scenario.path`` (its spec), one that tracks the orientation
+    ``scenario.orientation``; its results then hold ``rmse.rot`` and
+    ``max_error.rot`` [rad].
     """
     circle = scenario.circle
-    return _jsonable(
+    document = _jsonable(
         {
             "scenario": {
                 "robot": scenario.robot.name,
@@ -120,6 +123,12 @@ def study_document(
             "paper_table3": PAPER_TABLE3,
         }
     )
+    # Keys only where the scenario leaves the paper's (its document stays as it was).
+    if scenario.path is not None:
+        document["scenario"]["path"] = _jsonable(scenario.path.spec())
+    if scenario.tracks_orientation:
+        document["scenario"]["orientation"] = _jsonable(scenario.orientation)
+    return document
 
 
 def _num(value: float | None) -> str:

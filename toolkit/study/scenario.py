@@ -1,4 +1,4 @@
-"""A scenario: which robot, which circle, which time grid, start and conditions.
+"""A scenario: which robot, which path, which time grid, start and conditions.
 
 :func:`paper_scenario` is the paper's §4.1 experiment: the Table 1 arm (the
 generated ``planar_2dof.urdf``), the eq. (66) circle, q(0) = (π/3, -π/3),
@@ -25,6 +25,9 @@ from ..robot.presets import PRESETS
 from ..robot.source import PLANAR_2DOF, RobotSource, resolve_robot, srdf_posture
 from ..sim.conditions import Conditions
 from ..task.circle import Circle
+from ..task.inverse_kinematics import ORIENTATION_MODES
+from ..task.joint_path import JointPath
+from ..task.path import CartesianPath
 from ..task.placement import place_circle
 from ..task.timing import Timing
 from ..values import values_equal
@@ -62,8 +65,10 @@ class Start:
         posture: Configuration the IK starts from and its null-space posture
             term pulls toward; None: q0 (or neutral).
         start_offset: Offset [m] of the initial end-effector position from the
-            reference's start along the circle's (u, w) axes (used when q0 is
-            None); the paper's start is (+0.05, -0.04) m from it.
+            reference's start p(0) (used when q0 is None) along the path's
+            plane axes (u, w) when it has them (circle, lemniscate), else
+            along the scenario circle's, the plane the arm's preset places
+            it in; the paper's start is (+0.05, -0.04) m from it.
     """
 
     q0: tuple[float, ...] | None = None
@@ -90,7 +95,8 @@ class Scenario:
 
     Attributes:
         robot: Where the robot comes from (URDF, tracked frame, locks).
-        circle: Cartesian reference.
+        circle: The paper's Cartesian reference, placed for the arm; tracked
+            when ``path`` is None.
         timing: Duration, control period, RK4 substeps.
         start: Initial state (or how to find it) and IK posture.
         axes: Reported Cartesian axes: label -> world unit vector. The paper
@@ -98,6 +104,13 @@ class Scenario:
         conditions: Disturbance, mismatch, noise, saturation, friction.
         gains: Gains by controller name, used instead of a controller's own
             defaults (per-robot defaults, then the user's changes).
+        path: Another reference: a Cartesian path in the robot's base frame
+            or a :class:`~toolkit.task.JointPath` (no IK); None tracks
+            ``circle``.
+        orientation: ``"free"`` (position only), ``"hold"`` (the frame's
+            orientation at the start posture), ``"path"`` (the path's own)
+            or a fixed roll-pitch-yaw (3,) [rad]; not ``"free"`` needs an
+            arm with at least 6 joints.
     """
 
     robot: RobotSource
@@ -109,11 +122,36 @@ class Scenario:
     )
     conditions: Conditions = field(default_factory=Conditions)
     gains: Mapping[str, Gains] = field(default_factory=dict)
+    path: CartesianPath | JointPath | None = None
+    orientation: str | tuple[float, float, float] = "free"
 
     def __post_init__(self):
-        """Freeze the mappings."""
+        """Freeze the mappings; check the path and the orientation."""
         object.__setattr__(self, "axes", MappingProxyType(dict(self.axes)))
         object.__setattr__(self, "gains", MappingProxyType(dict(self.gains)))
+        object.__setattr__(self, "orientation", _orientation(self.orientation))
+        if self.path is not None and not isinstance(
+            self.path, (CartesianPath, JointPath)
+        ):
+            raise InvalidParameter(
+                f"path must be a Cartesian path or a JointPath, got {self.path!r}"
+            )
+        if isinstance(self.path, JointPath) and self.orientation != "free":
+            raise InvalidParameter(
+                "a joint path has no Cartesian orientation to track; use "
+                "orientation 'free'",
+                fix=("orientation", "free"),
+            )
+
+    @property
+    def reference_path(self) -> CartesianPath | JointPath:
+        """What is tracked: ``path``, or the circle when it is None."""
+        return self.circle if self.path is None else self.path
+
+    @property
+    def tracks_orientation(self) -> bool:
+        """Whether the frame's orientation is tracked (not ``"free"``)."""
+        return self.orientation != "free"
 
     @property
     def projection(self) -> np.ndarray:
@@ -133,12 +171,31 @@ class Scenario:
         return (
             self.robot.name == PLANAR_2DOF
             and self.robot.lock == ()
+            and self.path is None
+            and self.orientation == "free"
             and values_equal(self.circle, paper.circle)
             and self.timing == paper.timing
             and self.start == paper.start
             and values_equal(self.conditions, paper.conditions)
             and all(values_equal(g, type(g)()) for g in self.gains.values())
         )
+
+
+def _orientation(value: object) -> str | tuple[float, float, float]:
+    """``value`` as a mode of :data:`ORIENTATION_MODES` or 3 finite angles."""
+    if isinstance(value, str):
+        if value not in ORIENTATION_MODES:
+            raise InvalidParameter(
+                f"orientation must be one of {', '.join(ORIENTATION_MODES)} or "
+                f"roll, pitch, yaw in rad, got {value!r}"
+            )
+        return value
+    rpy = _optional_vector(value, "orientation")
+    if rpy is None or len(rpy) != 3:
+        raise InvalidParameter(
+            f"orientation as roll, pitch, yaw needs 3 finite angles in rad, got {value!r}"
+        )
+    return (rpy[0], rpy[1], rpy[2])
 
 
 def paper_scenario() -> Scenario:

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..exceptions import InvalidParameter
+from .circle import Circle
 from .lemniscate import Lemniscate
 from .line import Line
 from .placement import ArmWithBase, horizontal_axes
@@ -75,3 +77,34 @@ def place_line(
     length = min(length, 0.3 * distance)
     direction = (u - 0.5 * w) / np.linalg.norm(u - 0.5 * w)
     return Line(start, start + length * direction, duration)
+
+
+#: The kinds :func:`placed_like` builds.
+PLACED_KINDS = ("circle", "lemniscate", "line")
+
+
+def placed_like(circle: Circle, kind: str) -> Circle | Lemniscate | Line:
+    """A built-in path placed where (and as large as) a placed circle is.
+
+    For a circle from :func:`~toolkit.task.placement.place_circle` (centred
+    on the frame at the start posture, radius capped at 0.3 times the
+    distance from the base) this is :func:`place_lemniscate` (size = radius,
+    one figure eight per lap) or :func:`place_line` (length = radius, 5 s)
+    at that posture, without the model: the circle holds the plane, the
+    start and the cap.
+
+    Raises:
+        InvalidParameter: a kind not in :data:`PLACED_KINDS`.
+    """
+    if kind == "circle":
+        return circle
+    start, u, w = circle.center, circle.axis_u, circle.axis_w
+    if kind == "lemniscate":
+        return Lemniscate(start, u, w, circle.radius, 1.0 / circle.frequency)
+    if kind == "line":
+        direction = (u - 0.5 * w) / np.linalg.norm(u - 0.5 * w)
+        return Line(start, start + circle.radius * direction, 5.0)
+    raise InvalidParameter(
+        f"path kind must be one of {', '.join(PLACED_KINDS)} here (a file path "
+        f"is waypoints:FILE or joints:FILE), got {kind!r}"
+    )
