@@ -21,7 +21,7 @@ from ..control.controller import Controller
 from ..control.registry import controller_class
 from ..control.sampled_layer import DiscreteTimeWarning
 from ..exceptions import InvalidParameter, UnreachableTarget
-from ..robot.model import RobotModel, URDFRobot
+from ..robot.model import PoseModel, RobotModel, URDFRobot
 from ..robot.source import PLANAR_2DOF, load_robot
 from ..sim.conditions import (
     Conditions,
@@ -43,6 +43,7 @@ from ..task.circle import Circle
 from ..task.ik_settings import PathIKSettings
 from ..task.inverse_kinematics import solve_position_ik, track_circle, track_path
 from ..task.joint_path import JointPath
+from ..task.pose_ik import solve_pose_ik
 from ..task.reference import JointTrajectory
 from .metrics import TrackingMetrics, evaluate, joint_error, orientation_error
 from .scenario import Scenario, paper_scenario
@@ -138,7 +139,8 @@ def desired_trajectory(model: RobotModel, scenario: Scenario) -> JointTrajectory
     """
     start = scenario.start.posture or scenario.start.q0
     q_init = model.neutral() if start is None else np.array(start, dtype=float)
-    path, frame, times = scenario.reference_path, scenario.robot.frame, scenario.timing.times
+    path, frame = scenario.reference_path, scenario.robot.frame
+    times = scenario.timing.times
     if isinstance(path, JointPath):
         return _sample_joint_path(model, frame, path, times)
     if isinstance(path, Circle) and not scenario.tracks_orientation:
@@ -175,7 +177,9 @@ def initial_state(
     """(q0, v0): the scenario's, or at rest ``start_offset`` from p_d(0).
 
     p_d(0) is the path's start (the frame's position at q_d(0) for a joint
-    path); the offset is along :func:`start_axes`.
+    path); the offset is along :func:`start_axes`. When the orientation is
+    tracked the start has the reference's orientation at t = 0 (only its
+    position is offset).
     """
     start = scenario.start
     v0 = np.zeros(model.nv) if start.v0 is None else np.array(start.v0, dtype=float)
@@ -189,8 +193,13 @@ def initial_state(
     axis_u, axis_w = start_axes(scenario)
     du, dw = start.start_offset
     target = origin + du * axis_u + dw * axis_w
+    frame = scenario.robot.frame
     try:
-        q0 = solve_position_ik(model, scenario.robot.frame, target, reference.q[0])
+        if scenario.tracks_orientation and isinstance(model, PoseModel):
+            held = model.frame_placement(reference.q[0], frame)[0]
+            q0 = solve_pose_ik(model, frame, held, target, reference.q[0])
+        else:
+            q0 = solve_position_ik(model, frame, target, reference.q[0])
     except UnreachableTarget as err:
         raise UnreachableTarget(f"initial configuration: {err}") from None
     return q0, v0

@@ -166,8 +166,7 @@ def orientation_error(
     placement = getattr(model, "frame_placement", None)
     if placement is None:
         raise InvalidParameter(
-            "orientation error needs a model with frame orientations (a "
-            "PinocchioModel)"
+            "orientation error needs a model with frame orientations (a PinocchioModel)"
         )
     actual = np.array([placement(x, frame)[0] for x in q])
     desired = np.array([placement(x, frame)[0] for x in q_d])

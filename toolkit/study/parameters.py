@@ -311,8 +311,9 @@ def _path_parameters() -> list[Parameter]:
         for name in names:
             if name not in seen:
                 seen.add(name)
+                key = f"path.{name}"
                 kind = _field_kind(types[name])
-                found.append(Parameter(f"path.{name}", kind, UNITS[f"path.{name}"], "path", name))
+                found.append(Parameter(key, kind, UNITS[key], "path", name))
     return found
 
 
@@ -414,7 +415,8 @@ def _apply_path(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
             p.key, value, f"the {path.kind} path has no {p.name}; {hint}"
         )
     return dataclasses.replace(
-        scenario, path=dataclasses.replace(path, **{p.name: value})  # type: ignore[type-var]
+        scenario,
+        path=dataclasses.replace(path, **{p.name: value}),  # type: ignore[type-var]
     )
 
 

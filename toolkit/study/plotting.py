@@ -19,6 +19,9 @@ from ..control.gains import Gains
 from ..control.registry import colors, controller_class, describe
 from ..exceptions import BoundViolation
 from ..outputs import atomic_open
+from ..task.circle import Circle
+from ..task.joint_path import JointPath
+from ..task.lemniscate import Lemniscate
 from .experiment import Run
 from .metrics import SETTLING_TOLERANCE
 from .scenario import Scenario
@@ -142,11 +145,58 @@ def in_plane(points: np.ndarray, scenario: Scenario) -> np.ndarray:
     return points @ np.stack([circle.axis_u, circle.axis_w]).T
 
 
+def desired_positions(runs: Mapping[str, Run], scenario: Scenario) -> np.ndarray:
+    """The frame's desired positions [m] on the scenario's grid, (K, 3).
+
+    The path's own for a Cartesian path (the whole of it when a run stopped
+    early); a joint path's from the runs' logs.
+    """
+    path = scenario.reference_path
+    if not isinstance(path, JointPath):
+        return np.atleast_2d(path.position(scenario.timing.times))
+    logged = [r.result.ee_desired for r in runs.values()]
+    found = [d for d in logged if d is not None]
+    return max(found, key=len) if found else np.zeros((1, 3))
+
+
+#: Smallest spread [m] off its best plane that makes a path three-dimensional.
+PLANAR_TOLERANCE = 1e-6
+
+
+def path_plane_axes(
+    scenario: Scenario, desired: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """(origin, u, w, normal) of the plane the desired path lies in; None if none.
+
+    The circle's and the lemniscate's own axes; otherwise the principal axes
+    of the desired points (a line lies in many planes: its direction is u),
+    when they are within :data:`PLANAR_TOLERANCE` of that plane.
+    """
+    path = scenario.reference_path
+    if isinstance(path, (Circle, Lemniscate)):
+        u, w = np.asarray(path.axis_u), np.asarray(path.axis_w)
+        return np.asarray(path.center), u, w, np.cross(u, w)
+    origin = desired.mean(axis=0)
+    _, sigma, vt = np.linalg.svd(desired - origin, full_matrices=True)
+    off = np.abs((desired - origin) @ vt[2]).max() if len(desired) > 2 else 0.0
+    if off > PLANAR_TOLERANCE:
+        return None
+    return origin, vt[0], vt[1], vt[2]
+
+
 def path_figure(runs: Mapping[str, Run], scenario: Scenario):
-    """Fig. 4: end-effector path in the circle's own plane, equal aspect."""
-    circle = scenario.circle
-    t = scenario.timing.times
-    desired = in_plane(circle.position(t), scenario)
+    """Fig. 4: end-effector path in the path's plane, equal aspect.
+
+    A path that lies in no plane (beyond :data:`PLANAR_TOLERANCE`) is drawn
+    in three views instead: x-y, x-z and y-z.
+    """
+    desired_world = desired_positions(runs, scenario)
+    plane = path_plane_axes(scenario, desired_world)
+    if plane is None:
+        return _three_views(runs, desired_world)
+    origin, axis_u, axis_w, normal = plane
+    basis = np.stack([axis_u, axis_w]).T
+    desired = desired_world @ basis
     fig = _figure((6, 6.2))
     ax = fig.subplots()
     ax.plot(desired[:, 0], desired[:, 1], "k--", lw=1, label="desired")
@@ -155,23 +205,54 @@ def path_figure(runs: Mapping[str, Run], scenario: Scenario):
         if r.result.ee_position is None:
             continue
         c = color_of(name)
-        p = in_plane(r.result.ee_position, scenario)
-        off = (r.result.ee_position - circle.center) @ circle.normal
+        p = r.result.ee_position @ basis
+        off = (r.result.ee_position - origin) @ normal
         off_plane = max(off_plane, float(np.abs(off).max()))
         ax.plot(p[:, 0], p[:, 1], color=c, lw=1.2, label=run_label(name, r))
         ax.plot(p[0, 0], p[0, 1], "o", color=c, ms=4)
         if r.result.diverged:
             ax.plot(p[-1, 0], p[-1, 1], "x", color=c, ms=9, mew=2, gid=DIVERGENCE_GID)
-    ax.set_xlabel(f"{_axis_name(scenario, circle.axis_u, 'u')} [m]")
-    ax.set_ylabel(f"{_axis_name(scenario, circle.axis_w, 'w')} [m]")
+    ax.set_xlabel(f"{_axis_name(scenario, axis_u, 'u')} [m]")
+    ax.set_ylabel(f"{_axis_name(scenario, axis_w, 'w')} [m]")
     ax.set_aspect("equal", adjustable="datalim")
     ax.locator_params(nbins=6)
+    where = "the circle's plane" if scenario.path is None else "the path's plane"
     ax.set_title(
-        "End-effector path in the circle's plane (dot: start)\n"
+        f"End-effector path in {where} (dot: start)\n"
         f"largest distance from the plane: {off_plane:.1e} m",
         fontsize=10,
     )
     _legend(fig, ncol=2)
+    return fig
+
+
+#: The three views of a path in space: (title, world axis indices).
+VIEWS = (("x-y", (0, 1)), ("x-z", (0, 2)), ("y-z", (1, 2)))
+
+
+def _three_views(runs: Mapping[str, Run], desired: np.ndarray):
+    fig = _figure((12, 4.6))
+    axes = fig.subplots(1, 3)
+    for ax, (title, (i, j)) in zip(axes, VIEWS):
+        ax.plot(desired[:, i], desired[:, j], "k--", lw=1, label="desired")
+        for name, r in runs.items():
+            p = r.result.ee_position
+            if p is None:
+                continue
+            c = color_of(name)
+            ax.plot(p[:, i], p[:, j], color=c, lw=1.2, label=run_label(name, r))
+            ax.plot(p[0, i], p[0, j], "o", color=c, ms=4)
+            if r.result.diverged:
+                ax.plot(
+                    p[-1, i], p[-1, j], "x", color=c, ms=9, mew=2, gid=DIVERGENCE_GID
+                )
+        ax.set_xlabel(f"{'xyz'[i]} [m]")
+        ax.set_ylabel(f"{'xyz'[j]} [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.locator_params(nbins=5)
+        ax.set_title(title, fontsize=10)
+    fig.suptitle("End-effector path in space, three views (dot: start)", fontsize=10)
+    _legend(fig)
     return fig
 
 
@@ -180,7 +261,8 @@ def cartesian_figure(runs: Mapping[str, Run], scenario: Scenario):
     labels = list(scenario.axes)
     proj = scenario.projection
     t_ref = scenario.timing.times
-    desired = scenario.circle.position(t_ref) @ proj.T
+    desired = desired_positions(runs, scenario) @ proj.T
+    t_ref = t_ref[: len(desired)]
     fig = _figure((10, 2.4 * len(labels) + 0.6))
     axes = fig.subplots(len(labels), 2, squeeze=False, sharex=True)
     for i, label in enumerate(labels):

@@ -213,11 +213,13 @@ def format_table(
     Args:
         runs: Runs by controller name.
         axes: Reported Cartesian axis labels.
-        nv: Number of joints (labelled q1..qn).
+        nv: Number of joints (labelled q1..qn); a ``rot`` row [rad] follows
+            them when the runs tracked the orientation.
         paper: Show the paper's Table 3 beside ours (only for its scenario).
     """
     joints = [f"q{i + 1}" for i in range(nv)]
-    lines = _error_rows(runs, list(axes) + joints, paper)
+    tracked = any(r.metrics and "rot" in r.metrics.rmse for r in runs.values())
+    lines = _error_rows(runs, list(axes) + joints + ["rot"] * tracked, paper)
     lines += [
         "",
         "Other metrics (not in the paper)" if paper else "Other metrics",

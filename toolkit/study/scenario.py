@@ -193,7 +193,8 @@ def _orientation(value: object) -> str | tuple[float, float, float]:
     rpy = _optional_vector(value, "orientation")
     if rpy is None or len(rpy) != 3:
         raise InvalidParameter(
-            f"orientation as roll, pitch, yaw needs 3 finite angles in rad, got {value!r}"
+            "orientation as roll, pitch, yaw needs 3 finite angles in rad, got "
+            f"{value!r}"
         )
     return (rpy[0], rpy[1], rpy[2])
 
