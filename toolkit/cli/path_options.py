@@ -16,7 +16,7 @@ import dataclasses
 
 from ..exceptions import InvalidParameter, UnreachableTarget
 from ..robot.source import load_robot
-from ..study.scenario import Scenario
+from ..study.scenario import Scenario, with_path
 from ..task.csv_paths import read_joint_trajectory, read_waypoints
 from ..task.inverse_kinematics import ORIENTATION_MODES, check_reach
 from ..task.path_placement import PLACED_KINDS, placed_like
@@ -103,7 +103,7 @@ def with_path_options(
                 f"{model.nv} moving joints, holding an orientation needs at least 6; "
                 "use --orientation free"
             )
-    return dataclasses.replace(scenario, path=path, orientation=orientation)
+    return dataclasses.replace(with_path(scenario, path), orientation=orientation)
 
 
 def _file_path(scenario: Scenario, kind: str, file: str | None):

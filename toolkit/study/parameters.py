@@ -40,7 +40,7 @@ from ..task.line import Line
 from ..task.path_placement import placed_like
 from ..task.timing import Timing
 from ..task.waypoints import Waypoints
-from .scenario import Scenario, Start
+from .scenario import Scenario, Start, with_path
 
 #: Kinds of value a parameter takes.
 KINDS = ("vector", "number", "integer", "boolean", "string", "disturbance")
@@ -397,7 +397,7 @@ def _apply_circle(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
 def _apply_path(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
     if p.name == "kind":
         placed = placed_like(scenario.circle, value)
-        return dataclasses.replace(scenario, path=None if value == "circle" else placed)
+        return with_path(scenario, None if value == "circle" else placed)
     if p.name == "orientation":
         return dataclasses.replace(scenario, orientation=value)
     if p.name == "rpy":

@@ -8,6 +8,7 @@ builds the same experiment for any fixed-base arm.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -197,6 +198,21 @@ def _orientation(value: object) -> str | tuple[float, float, float]:
             f"{value!r}"
         )
     return (rpy[0], rpy[1], rpy[2])
+
+
+def with_path(scenario: Scenario, path: CartesianPath | JointPath | None) -> Scenario:
+    """The scenario tracking ``path`` (None: its circle), started for that path.
+
+    A start given as q0 belongs to the circle (the paper's q0 is 0.05, -0.04
+    m off the circle's start): with another path the arm starts at rest,
+    ``start_offset`` from the path's start, and q0 becomes the posture the
+    IK starts from. Set ``scenario.q0`` afterwards to start elsewhere.
+    """
+    start = scenario.start
+    if path is not None and start.q0 is not None:
+        posture = start.posture if start.posture is not None else start.q0
+        start = dataclasses.replace(start, q0=None, v0=None, posture=posture)
+    return dataclasses.replace(scenario, path=path, start=start)
 
 
 def paper_scenario() -> Scenario:
