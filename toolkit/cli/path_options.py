@@ -121,5 +121,5 @@ def _file_path(scenario: Scenario, kind: str, file: str | None):
     except UnreachableTarget as err:
         raise UnreachableTarget(f"--path {kind}:{file}: {err}") from None
     except InvalidParameter as err:
-        raise InvalidParameter(f"--path {kind}:{file}: {err}") from None
+        raise InvalidParameter(f"--path: {err}") from None  # it names the file
     return path

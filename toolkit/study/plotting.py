@@ -170,12 +170,17 @@ def path_plane_axes(
 
     The circle's and the lemniscate's own axes; otherwise the principal axes
     of the desired points (a line lies in many planes: its direction is u),
-    when they are within :data:`PLANAR_TOLERANCE` of that plane.
+    when they are within :data:`PLANAR_TOLERANCE` of that plane. A path with
+    a duration is judged on the whole of it (a short run sees only its start).
     """
     path = scenario.reference_path
     if isinstance(path, (Circle, Lemniscate)):
         u, w = np.asarray(path.axis_u), np.asarray(path.axis_w)
         return np.asarray(path.center), u, w, np.cross(u, w)
+    duration = getattr(path, "duration", None)
+    if not isinstance(path, JointPath) and duration is not None:
+        whole = path.position(np.linspace(0.0, duration, 400))
+        desired = np.vstack([desired, whole])
     origin = desired.mean(axis=0)
     _, sigma, vt = np.linalg.svd(desired - origin, full_matrices=True)
     off = np.abs((desired - origin) @ vt[2]).max() if len(desired) > 2 else 0.0
