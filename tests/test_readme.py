@@ -38,6 +38,22 @@ EXPECTED = {
     ),
     "python examples/circle_tracking.py --robot panda --ctrl ppsmc --duration 3 "
     "--no-viewer": "Circle tracking: panda",
+    "python examples/circle_tracking.py --path lemniscate --ctrl all --no-viewer "
+    "--html out/eight.html --plots out/eight": "wrote out/eight.html",
+    "python examples/circle_tracking.py --robot ur5 --path line --orientation hold "
+    "--ctrl all --duration 6 --no-viewer": "Path (line) tracking: ur5",
+    "python examples/circle_tracking.py --robot panda --path "
+    "waypoints:examples/data/pick_and_place.csv --orientation hold --no-viewer": (
+        "Path (waypoints) tracking: panda"
+    ),
+    "python examples/circle_tracking.py --robot ur5 --path "
+    "waypoints:examples/data/ur5_tool_turn.csv --orientation path --no-viewer": (
+        "rot (rad)"
+    ),
+    "python examples/circle_tracking.py --robot panda --path "
+    "joints:examples/data/panda_joints.csv --no-viewer": (
+        "Path (joints) tracking: panda"
+    ),
     "python -m toolkit.robot.make_urdf out/arm3.urdf --lengths 0.25 0.2 0.15 "
     "--masses 2 1.5 1": "wrote out/arm3.urdf",
     "python examples/circle_tracking.py --robot out/arm3.urdf --ctrl all --no-viewer": (
