@@ -186,7 +186,17 @@ def path_plane_axes(
     off = np.abs((desired - origin) @ vt[2]).max() if len(desired) > 2 else 0.0
     if off > PLANAR_TOLERANCE:
         return None
-    return origin, vt[0], vt[1], vt[2]
+    spread = np.abs((desired - origin) @ vt[1]).max() if len(desired) > 1 else 0.0
+    if spread > PLANAR_TOLERANCE:
+        return origin, vt[0], vt[1], vt[2]
+    # A line (or a point): the plane through it that holds the circle's w,
+    # where the start offset is (see experiment.start_axes).
+    u = vt[0]
+    circle = scenario.circle
+    other = circle.axis_w if abs(circle.axis_w @ u) < 0.99 else circle.axis_u
+    w = other - (other @ u) * u
+    w = w / np.linalg.norm(w)
+    return origin, u, w, np.cross(u, w)
 
 
 def path_figure(runs: Mapping[str, Run], scenario: Scenario):
