@@ -33,14 +33,22 @@ SCENARIO_KEYS = (
     "noise_q noise_v seed torque_limit saturate friction_viscous friction_coulomb"
 ).split()
 CIRCLE_KEYS = "center radius frequency axis_u axis_w phase normal".split()
+#: The path keys (issue 20), between the circle's and the scenario's.
+PATH_KEYS = (
+    "kind orientation rpy center axis_u axis_w size period curve start goal "
+    "duration speed accel"
+).split()
 
 
 class TestSchema:
     def test_keys_are_todays(self):
-        """Gains of every controller and alias, then circle, then scenario keys."""
+        """Gains of every controller and alias, then circle, path, scenario keys."""
         keys = valid_keys()
         assert keys[-len(SCENARIO_KEYS) :] == [f"scenario.{k}" for k in SCENARIO_KEYS]
-        circle = keys[-len(SCENARIO_KEYS) - len(CIRCLE_KEYS) : -len(SCENARIO_KEYS)]
+        end = len(keys) - len(SCENARIO_KEYS)
+        assert keys[end - len(PATH_KEYS) : end] == [f"path.{k}" for k in PATH_KEYS]
+        end -= len(PATH_KEYS)
+        circle = keys[end - len(CIRCLE_KEYS) : end]
         assert circle == [f"circle.{k}" for k in CIRCLE_KEYS]
         for key in ("smc.k2", "ftsmc.a", "ppsmc.psi0", "ppsmc.c", "smc.switching"):
             assert key in keys

@@ -383,7 +383,7 @@ def _apply_circle(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
             p.key,
             value,
             f"the scenario tracks a {scenario.path.kind} path, not the circle; "
-            "use path.* keys (see --list-keys)",
+            "use path.* keys",
         )
     circle = scenario.circle
     if p.name == "normal":
