@@ -111,10 +111,13 @@ def study_document(
     """The ``--json`` document: scenario, gains, results, paper values.
 
     ``q0``/``v0`` are the initial state actually used (default: the
-    scenario's).
+    scenario's). A scenario with a path other than the circle adds
+    ``scenario.path`` (its spec), one that tracks the orientation
+    ``scenario.orientation``; its results then hold ``rmse.rot`` and
+    ``max_error.rot`` [rad].
     """
     circle = scenario.circle
-    return _jsonable(
+    document = _jsonable(
         {
             "scenario": {
                 "robot": scenario.robot.name,
@@ -147,6 +150,12 @@ def study_document(
             "paper_table3": PAPER_TABLE3,
         }
     )
+    # Keys only where the scenario leaves the paper's (its document stays as it was).
+    if scenario.path is not None:
+        document["scenario"]["path"] = _jsonable(scenario.path.spec())
+    if scenario.tracks_orientation:
+        document["scenario"]["orientation"] = _jsonable(scenario.orientation)
+    return document
 
 
 def _num(value: float | None) -> str:
@@ -231,11 +240,13 @@ def format_table(
     Args:
         runs: Runs by controller name.
         axes: Reported Cartesian axis labels.
-        nv: Number of joints (labelled q1..qn).
+        nv: Number of joints (labelled q1..qn); a ``rot`` row [rad] follows
+            them when the runs tracked the orientation.
         paper: Show the paper's Table 3 beside ours (only for its scenario).
     """
     joints = [f"q{i + 1}" for i in range(nv)]
-    lines = _error_rows(runs, list(axes) + joints, paper)
+    tracked = any(r.metrics and "rot" in r.metrics.rmse for r in runs.values())
+    lines = _error_rows(runs, list(axes) + joints + ["rot"] * tracked, paper)
     lines += [
         "",
         "Other metrics (not in the paper)" if paper else "Other metrics",
