@@ -16,14 +16,14 @@ from typing import Any
 
 from ..control.registry import ALIASES, CONTROLLERS, PAPER_CONTROLLERS
 from ..exceptions import InvalidParameter, ToolkitError
-from ..outputs import check_output_dir
+from ..outputs import check_output_dir, write_text
 from ..robot.source import load_robot
 from ..study.parameters import ParameterError
 from ..study.scenario import Scenario
 from ..sweep.chunks import Chunk, make_chunks
-from ..sweep.execution import dask_client, execute
-from ..sweep.results import ResultStore, columns, parameter_keys
-from ..sweep.spec import FORMAT, RunSpec, SweepSpec, spec_document
+from ..sweep.execution import check_execution, dask_client, execute
+from ..sweep.results import ResultStore, columns, numeric_metrics, parameter_keys
+from ..sweep.spec import FORMAT, RunSpec, SweepSpec, check_axis_values, spec_document
 from .grammar import parse_axis, parse_sample, spec_from_document
 from .parsing import format_value, parse_assignment, valid_keys
 from .scenario_options import (
@@ -65,8 +65,13 @@ results: OUT/chunks/chunk-*.parquet as chunks finish, then OUT/results.csv
 OUT are kept (ids are stable), the others run.
 
 exit status: 0 when every run is recorded (diverged and failed runs
-  included), 2 for bad input or an unreachable scheduler, 130 on Ctrl+C,
-  143 on SIGTERM (finished chunks are kept).
+  included), 2 for bad input or an unreachable scheduler, 1 when writing
+  the results fails after the runs (full disk: finished chunks are kept),
+  130 on Ctrl+C, 143 on SIGTERM (finished chunks are kept).
+An --out folder holds one sweep: the same command resumes it, another
+sweep into it is refused (use a new --out). An unreadable chunk file
+(a corrupt or empty chunks/*.parquet) is skipped with a warning and its
+runs run again.
 """
 
 #: Options that take a value which may start with a minus sign.
@@ -208,25 +213,20 @@ def build_spec(args: argparse.Namespace) -> SweepSpec:
     return sweep_spec(kwargs)
 
 
-def _check(args: argparse.Namespace, names: Sequence[str]) -> None:
+def _check(args: argparse.Namespace, metrics: Sequence[str]) -> None:
+    """The execution options, and the metrics against this arm's numeric ones."""
     if args.chunk_size < 1:
         raise InvalidParameter(
             f"--chunk-size must be an integer >= 1, got {args.chunk_size}"
-        )
-    if args.workers < 0:
-        raise InvalidParameter(f"--workers must be >= 0, got {args.workers}")
-    if not args.connect_timeout > 0:
-        raise InvalidParameter(
-            f"--connect-timeout must be positive, got {args.connect_timeout}"
         )
     for option, metric in (
         ("--metric", args.metric),
         *(("--plot-metrics", m) for m in plot_metrics(args)),
     ):
-        if metric not in names:
+        if metric not in metrics:
             raise InvalidParameter(
-                f"{option} {metric}: not a column; columns: "
-                f"{', '.join(n for n in names if '.' in n or n.endswith('_s'))}"
+                f"{option} {metric}: not a numeric metric of this arm; "
+                f"metrics: {', '.join(metrics)}"
             )
 
 
@@ -237,12 +237,29 @@ def plot_metrics(args: argparse.Namespace) -> list[str]:
     return [m.strip() for m in args.plot_metrics.split(",") if m.strip()]
 
 
-def check_folder(out: Path) -> None:
-    """Refuse a results folder an older smc-toolkit wrote (see ``FORMAT``).
+def check_folder(out: Path, spec: SweepSpec | None = None) -> None:
+    """Refuse a results folder this sweep cannot resume, before any run.
+
+    Refused: a folder an older smc-toolkit wrote (see ``FORMAT``), one that
+    holds another sweep (its ``sweep.json`` differs from ``spec``'s), and
+    one whose own entries have the wrong type (``chunks`` or ``sweep.json``
+    a file where a folder belongs, ``results.csv`` a folder, ...).
 
     Raises:
         InvalidParameter: one line saying why and what to do.
     """
+    for name, folder in (
+        ("chunks", True),
+        ("figures", True),
+        ("results.csv", False),
+        ("sweep.json", False),
+    ):
+        entry = out / name
+        if entry.exists() and entry.is_dir() != folder:
+            want = "a folder" if folder else "a file"
+            raise InvalidParameter(
+                f"--out {out}: {entry} is not {want}; move it away or use a new --out"
+            )
     manifest = out / "sweep.json"
     chunks = out / "chunks"
     if not manifest.exists():
@@ -253,14 +270,25 @@ def check_folder(out: Path) -> None:
             )
         return
     try:
-        found = json.loads(manifest.read_text()).get("format", 1)
+        document = json.loads(manifest.read_text())
+        found = document.get("format", 1)
     except (OSError, ValueError, AttributeError):
-        found = "unknown"
+        document, found = None, "unknown"
     if found != FORMAT:
         raise InvalidParameter(
             f"{out} was written by an older smc-toolkit (format {found}); "
             "use a new --out"
         )
+    if spec is not None and document != _manifest(spec):
+        raise InvalidParameter(
+            f"{out} holds another sweep (its sweep.json differs); use a new --out "
+            "or delete it"
+        )
+
+
+def _manifest(spec: SweepSpec) -> Any:
+    """``sweep.json``'s document as it reads back (JSON round trip)."""
+    return json.loads(json.dumps(spec_document(spec), allow_nan=False))
 
 
 def option_of(spec: SweepSpec, key: str) -> str:
@@ -268,6 +296,13 @@ def option_of(spec: SweepSpec, key: str) -> str:
     if key in spec.varied_keys:
         return "--grid"
     return "--sample" if key in spec.sampled_keys else "--set"
+
+
+def _with_option(spec: SweepSpec, err: ParameterError) -> InvalidParameter:
+    return InvalidParameter(
+        f"{option_of(spec, err.key)} {err.key}={format_value(err.value)}: "
+        f"{err.reason}"
+    )
 
 
 def plan(
@@ -281,51 +316,112 @@ def plan(
     try:
         return make_chunks(spec, base, runs, size)
     except ParameterError as err:
-        raise InvalidParameter(
-            f"{option_of(spec, err.key)} {err.key}={format_value(err.value)}: "
-            f"{err.reason}"
-        ) from None
+        raise _with_option(spec, err) from None
 
 
-def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
-    """Run the sweep; 0 when every run is recorded, 2 on bad input."""
-    parser = build_parser(prog)
-    args = parser.parse_args(fix_negative_values(argv, VALUE_OPTIONS))
-    if args.list_keys:
-        print("\n".join(valid_keys()))
-        return 0
+#: Largest dry run whose chunks are planned (above it, runs are only counted).
+DRY_RUN_PLAN = 10_000
+
+
+def _prepare(args: argparse.Namespace) -> tuple[SweepSpec, Scenario, ResultStore]:
+    """The spec, its base scenario and its store, every input checked.
+
+    Raises:
+        ToolkitError: one line, before anything is simulated or written.
+    """
+    spec = build_spec(args)
+    check_execution(args.workers, args.connect_timeout)
+    out = check_output_dir(args.out, "--out")
+    check_folder(out, spec)
+    base = spec.base_scenario()
+    model = load_robot(base.robot)
+    names = columns(spec, list(base.axes), model.nv)
+    _check(args, numeric_metrics(list(base.axes), model.nv))
+    if args.plots:
+        check_output_dir(out / "figures", "--plots")
+    return spec, base, ResultStore(out, spec, names)
+
+
+def _warn_unreadable(store: ResultStore) -> None:
+    for path, reason in store.unreadable.items():
+        print(
+            f"warning: skipped unreadable {path} ({reason}); its runs run again",
+            file=sys.stderr,
+        )
+
+
+def _dry_run(args: argparse.Namespace, spec: SweepSpec, base: Scenario, store) -> int:
+    """The plan of a sweep counted, not built (quick for the largest sweep)."""
     try:
-        spec = build_spec(args)
-        out = check_output_dir(args.out, "--out")
-        check_folder(out)
-        base = spec.base_scenario()
-        model = load_robot(base.robot)
-        names = columns(spec, list(base.axes), model.nv)
-        _check(args, names)
-        store = ResultStore(out, spec, names)
-        runs = spec.runs()
-        done = {r.run_id for r in runs} & store.done_ids()
-        todo = [r for r in runs if r.run_id not in done]
-        chunks = plan(spec, base, todo, args.chunk_size)
-    except ToolkitError as err:
-        return fail(err)
+        check_axis_values(spec, base)
+        written = store.done_ids()
+    except ParameterError as err:
+        return fail(_with_option(spec, err))
+    _warn_unreadable(store)
+    done = sum(r.run_id in written for r in spec.iter_runs()) if written else 0
+    todo = spec.size - done
+    if todo <= DRY_RUN_PLAN:
+        runs = [r for r in spec.iter_runs() if r.run_id not in written]
+        try:
+            chunks = f"in {len(plan(spec, base, runs, args.chunk_size))} chunks"
+        except ToolkitError as err:
+            return fail(err)
+    else:
+        chunks = f"in chunks of at most {args.chunk_size} (not planned above "
+        chunks += f"{DRY_RUN_PLAN} runs)"
+    _print_plan(spec, store.folder, spec.size, done, todo, chunks)
+    return 0
+
+
+def _print_plan(
+    spec: SweepSpec, out: Path, size: int, done: int, todo: int, chunks: str
+) -> None:
     drawn = (
         f", {spec.samples} draws of {len(spec.distributions)} keys per point"
         if spec.monte_carlo
         else ""
     )
     print(
-        f"sweep: {len(runs)} runs ({', '.join(spec.controllers)} over "
-        f"{len(spec.axes)} axes{drawn}) on {spec.robot}; {len(done)} already in "
-        f"{out}, {len(todo)} to run in {len(chunks)} chunks"
+        f"sweep: {size} runs ({', '.join(spec.controllers)} over "
+        f"{len(spec.axes)} axes{drawn}) on {spec.robot}; {done} already in "
+        f"{out}, {todo} to run {chunks}"
     )
-    if args.dry_run:
+
+
+def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
+    """Run the sweep; 0 when every run is recorded, 2 on bad input, 1 on a late
+    failure to write the results."""
+    parser = build_parser(prog)
+    args = parser.parse_args(fix_negative_values(argv, VALUE_OPTIONS))
+    if args.list_keys:
+        print("\n".join(valid_keys()))
         return 0
+    try:
+        spec, base, store = _prepare(args)
+    except ToolkitError as err:
+        return fail(err)
+    if args.dry_run:
+        return _dry_run(args, spec, base, store)
+    out = store.folder
+    try:
+        runs = spec.runs()
+        done = {r.run_id for r in runs} & store.done_ids()
+        todo = [r for r in runs if r.run_id not in done]
+        chunks = plan(spec, base, todo, args.chunk_size)
+    except ToolkitError as err:
+        return fail(err)
+    _warn_unreadable(store)
+    _print_plan(spec, out, len(runs), len(done), len(todo), f"in {len(chunks)} chunks")
     document = json.dumps(spec_document(spec), indent=2, allow_nan=False)
-    (out / "sweep.json").write_text(document + "\n")
+    try:
+        write_text(out / "sweep.json", document + "\n")
+    except OSError as err:
+        return write_failed(out / "sweep.json", err)
     start = time.perf_counter()
     try:
         _run(args, chunks, store, len(todo))
+    except OSError as err:
+        return write_failed(store.chunk_folder, err)
     except ToolkitError as err:
         return fail(err)
     except KeyboardInterrupt as stop:
@@ -338,23 +434,39 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
         return 143 if isinstance(stop, Terminated) else 130
     elapsed = time.perf_counter() - start
     rows = store.table(runs)
-    path = store.write_csv(rows)
+    try:
+        path = store.write_csv(rows)
+    except OSError as err:
+        return write_failed(out / "results.csv", err)
     _summary(rows, parameter_keys(spec), args.metric, elapsed, len(todo))
     if spec.monte_carlo:
         _monte_carlo_summary(rows, spec, args.metric)
     print(f"wrote {path}")
     if args.plots:
-        from ..sweep.figures import save_sweep_figures
+        return _figures(args, rows, spec, out / "figures")
+    return 0
 
-        figures = save_sweep_figures(rows, spec, args.metric, out / "figures")
+
+def write_failed(path: Path, err: OSError) -> int:
+    """Print ``error: writing PATH failed: REASON`` and return exit status 1."""
+    reason = err.strerror or " ".join(str(err).split())
+    print(f"error: writing {path} failed: {reason}", file=sys.stderr)
+    return 1
+
+
+def _figures(
+    args: argparse.Namespace, rows: list[dict], spec: SweepSpec, folder: Path
+) -> int:
+    from ..sweep.figures import save_monte_carlo_figures, save_sweep_figures
+
+    try:
+        figures = save_sweep_figures(rows, spec, args.metric, folder)
         if spec.monte_carlo:
-            from ..sweep.figures import save_monte_carlo_figures
-
-            figures += save_monte_carlo_figures(
-                rows, spec, plot_metrics(args), out / "figures"
-            )
-        for figure in figures:
-            print(f"wrote {figure}")
+            figures += save_monte_carlo_figures(rows, spec, plot_metrics(args), folder)
+    except OSError as err:
+        return write_failed(folder, err)
+    for figure in figures:
+        print(f"wrote {figure}")
     return 0
 
 

@@ -13,12 +13,15 @@ a callback as it arrives, in completion order.
 from __future__ import annotations
 
 import contextlib
+import logging
+import math
 import os
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..exceptions import MissingDependency, SchedulerUnreachable
+from ..exceptions import InvalidParameter, MissingDependency, SchedulerUnreachable
 from .chunks import Chunk
 from .results import LOST, failed_row
 from .runner import run_chunk
@@ -37,6 +40,87 @@ def worker_environment() -> dict[str, str]:
     existing = os.environ.get("PYTHONPATH", "")
     parts = [toolkit_root(), *(p for p in existing.split(os.pathsep) if p)]
     return {"PYTHONPATH": os.pathsep.join(dict.fromkeys(parts))}
+
+
+def max_workers() -> int:
+    """Most local worker processes: 4 per CPU (each holds a few open files)."""
+    return 4 * (os.cpu_count() or 1)
+
+
+def check_execution(workers: int, timeout: float) -> None:
+    """Refuse a worker count or a connect timeout before anything starts.
+
+    Raises:
+        InvalidParameter: workers below 0 or above :func:`max_workers`, or a
+            timeout that is not a positive finite number of seconds.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
+        raise InvalidParameter(f"--workers must be an integer >= 0, got {workers}")
+    if workers > max_workers():
+        raise InvalidParameter(
+            f"--workers {workers}: at most {max_workers()} (4 per CPU) on this "
+            "machine; use a --scheduler for more"
+        )
+    if not (math.isfinite(timeout) and timeout > 0):
+        raise InvalidParameter(
+            f"--connect-timeout must be a positive finite number of seconds, "
+            f"got {timeout:g}"
+        )
+
+
+#: Loggers of Dask that talk on shutdown (worker deaths, closed comms).
+QUIET_LOGGERS = ("distributed", "tornado", "asyncio")
+
+
+@contextlib.contextmanager
+def quiet_dask() -> Iterator[None]:
+    """Silence Dask's loggers below CRITICAL while the client lives."""
+    saved = {}
+    for name in QUIET_LOGGERS:
+        logger = logging.getLogger(name)
+        saved[name] = logger.level
+        logger.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for name, level in saved.items():
+            logging.getLogger(name).setLevel(level)
+
+
+def _connect(distributed: Any, scheduler: str, timeout: float) -> Any:
+    """A client of ``scheduler``, or SchedulerUnreachable after ``timeout``.
+
+    The connection is made in a thread: a server that accepts the socket
+    but does not speak Dask's protocol (an HTTP server on the port) makes
+    ``Client`` wait forever, whatever its own timeout.
+    """
+    box: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            box["client"] = distributed.Client(scheduler, timeout=timeout)
+        except BaseException as err:  # handed to the caller's thread
+            box["error"] = err
+
+    thread = threading.Thread(target=connect, daemon=True, name="dask-connect")
+    thread.start()
+    thread.join(timeout + 1.0)
+    if thread.is_alive():
+        raise SchedulerUnreachable(
+            scheduler,
+            f"no Dask scheduler answered within {timeout:g} s (something listens "
+            "there, but not a Dask scheduler)",
+        )
+    err = box.get("error")
+    if isinstance(err, (OSError, TimeoutError, ValueError)):
+        raise SchedulerUnreachable(
+            scheduler,
+            f"no Dask scheduler answered within {timeout:g} s "
+            f"({type(err).__name__}: {' '.join(str(err).split())})",
+        )
+    if err is not None:
+        raise err
+    return box["client"]
 
 
 def _distributed() -> Any:
@@ -63,41 +147,40 @@ def dask_client(
         workers: Worker processes of the local cluster (one thread each).
         timeout: Seconds to wait for the scheduler [s].
 
+    Dask's loggers are quiet while it lives (a Ctrl+C or a dead worker
+    prints no tracebacks from the workers or the comms).
+
     Raises:
-        SchedulerUnreachable: no scheduler answered within ``timeout``.
+        SchedulerUnreachable: no scheduler answered within ``timeout``
+            (including a server there that does not speak Dask's protocol).
         MissingDependency: Dask is not installed.
     """
     distributed = _distributed()
-    if scheduler is not None:
+    with quiet_dask():
+        if scheduler is not None:
+            client = _connect(distributed, scheduler, timeout)
+            try:
+                yield client
+            finally:
+                client.close()
+            return
+        cluster = distributed.LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=logging.CRITICAL,
+            env=worker_environment(),
+        )
         try:
-            client = distributed.Client(scheduler, timeout=timeout)
-        except (OSError, TimeoutError, ValueError) as err:
-            raise SchedulerUnreachable(
-                scheduler,
-                f"no Dask scheduler answered within {timeout:g} s "
-                f"({type(err).__name__}: {' '.join(str(err).split())})",
-            ) from None
-        try:
-            yield client
+            client = distributed.Client(cluster)
+            try:
+                yield client
+            finally:
+                client.close()
         finally:
-            client.close()
-        return
-    cluster = distributed.LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address=None,
-        env=worker_environment(),
-    )
-    try:
-        client = distributed.Client(cluster)
-        try:
-            yield client
-        finally:
-            client.close()
-    finally:
-        cluster.close()
+            cluster.close()
 
 
 def _chunk_failed(chunk: Chunk, err: BaseException) -> list[dict]:

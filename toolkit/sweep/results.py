@@ -98,6 +98,15 @@ def metric_columns(axes: Sequence[str], nv: int) -> list[str]:
     ]
 
 
+#: Metric columns that are not numbers (a flag and a text).
+_NOT_NUMERIC = ("diverged", "divergence")
+
+
+def numeric_metrics(axes: Sequence[str], nv: int) -> list[str]:
+    """The numeric metric columns (what ``--metric`` may rank or minimise)."""
+    return [m for m in metric_columns(axes, nv) if m not in _NOT_NUMERIC]
+
+
 def _scalar(key: str, values: Iterable[Any]) -> bool:
     """Whether a key's values show as numbers in the table."""
     kind = parameter(key).kind
@@ -283,6 +292,9 @@ class ResultStore:
         self.spec = spec
         self.names = list(names)
         self.chunk_folder = self.folder / "chunks"
+        #: Chunk files that could not be read (path -> reason), skipped by
+        #: :meth:`read_rows`: their runs count as not done.
+        self.unreadable: dict[Path, str] = {}
 
     def chunk_files(self) -> list[Path]:
         """The finished chunk files, sorted by name."""
@@ -295,12 +307,21 @@ class ResultStore:
 
         A run's outcome (ok, diverged, failed on its own) wins over a row
         that records its chunk as lost (:func:`is_lost`), whatever file
-        holds which; otherwise later files win.
+        holds which; otherwise later files win. A file that does not read
+        as a chunk of this sweep (empty, truncated, another schema) is
+        skipped and noted in :attr:`unreadable`.
         """
         pa = _pyarrow()
         rows: dict[str, dict[str, Any]] = {}
         for path in self.chunk_files():
-            for row in pa.parquet.read_table(path).to_pylist():
+            try:
+                table = pa.parquet.read_table(path)
+                if "run_id" not in table.column_names:
+                    raise ValueError("no run_id column")
+            except (OSError, ValueError, pa.ArrowException) as err:
+                self.unreadable[path] = " ".join(str(err).split())[:120]
+                continue
+            for row in table.to_pylist():
                 old = rows.get(row["run_id"])
                 if old is not None and is_lost(row) and not is_lost(old):
                     continue

@@ -36,7 +36,7 @@ import itertools
 import json
 import math
 import zlib
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -106,9 +106,14 @@ def spaced(
     10.0, not 10.000000000000002.
 
     Raises:
-        InvalidParameter: bounds not finite (not positive with ``log``), or
-            count below 1.
+        InvalidParameter: bounds not finite (not positive with ``log``),
+            count below 1, or above :data:`MAX_RUNS` (refused from the
+            count, before any value is made).
     """
+    if count > MAX_RUNS:
+        raise InvalidParameter(
+            f"N = {count} values is more than a sweep may hold ({MAX_RUNS} runs)"
+        )
     ok = math.isfinite(start) and math.isfinite(stop) and count >= 1
     if log:
         ok = ok and start > 0 and stop > 0
@@ -399,7 +404,11 @@ class SweepSpec:
         Raises:
             URDFLoadError: the robot cannot be found (its contents make the ids).
         """
-        runs: list[RunSpec] = []
+        return list(self.iter_runs())
+
+    def iter_runs(self) -> Iterator[RunSpec]:
+        """The runs of :meth:`runs`, one at a time (nothing is kept)."""
+        index = 0
         for name in self.controllers:
             axes = self.axes_for(name)
             draws = self.draws(name) if self.monte_carlo else [()]
@@ -409,8 +418,8 @@ class SweepSpec:
                     values = (*grid, *drawn)
                     sample = i if self.monte_carlo else None
                     run_id = self.run_id(name, values, sample)
-                    runs.append(RunSpec(len(runs), run_id, name, values, sample))
-        return runs
+                    yield RunSpec(index, run_id, name, values, sample)
+                    index += 1
 
     @functools.cached_property
     def robot_identity(self) -> dict[str, object]:
@@ -481,3 +490,23 @@ def check_values(spec: SweepSpec, base: Scenario, runs: Iterable[RunSpec]) -> No
     """
     for run in runs:
         scenario_of(spec, base, run)
+
+
+def check_axis_values(spec: SweepSpec, base: Scenario) -> None:
+    """Apply each axis value (and the first draw) once, on the fixed values.
+
+    The quick check of a dry run: one application per value, not per run
+    (a value that is refused only beside another axis's value is found
+    when the runs are planned).
+
+    Raises:
+        ParameterError: the first bad value, naming its key.
+    """
+    with_parameters(base, spec.fixed)
+    for axis in spec.axes:
+        for value in axis.values:
+            with_parameters(base, (*spec.fixed, (axis.key, value)))
+    if spec.monte_carlo:
+        for name in spec.controllers:
+            first = [(d.key, d.draw(spec.seed, 0)) for d in spec.distributions_for(name)]
+            with_parameters(base, (*spec.fixed, *first))
