@@ -303,29 +303,42 @@ class TestTypedResults:
 
     ARGS = ("--ctrl", "smc", "--duration", "0.2", "--workers", "0")
 
-    def test_text_then_number_axis_into_the_same_out(self, tmp_path):
-        """Numbers, then vectors, of one key into one --out: both run, one schema."""
-        import pyarrow.parquet as pq
+    def test_another_sweep_into_the_same_out_is_refused(self, tmp_path):
+        """A folder holds one sweep: another is refused in one line, the same resumes.
 
+        (Before, a second sweep mixed its chunks and figures with the first's.)
+        """
         first = sweep_cli(*self.ARGS, "--grid", "smc.k2=5,8", "--out", tmp_path)
         assert first.returncode == 0, first.stderr
         assert [r["smc.k2"] for r in read_csv(tmp_path / "results.csv")] == ["5", "8"]
         second = sweep_cli(*self.ARGS, "--grid", "smc.k2=5;6,9", "--out", tmp_path)
-        assert second.returncode == 0, second.stderr
-        assert f"1 already in {tmp_path}, 1 to run" in second.stdout
+        assert second.returncode == 2
+        assert second.stderr == (
+            f"error: {tmp_path} holds another sweep (its sweep.json differs); use "
+            "a new --out or delete it\n"
+        )
+        assert second.stdout == ""
+        third = sweep_cli(*self.ARGS, "--grid", "smc.k2=5,8", "--out", tmp_path)
+        assert third.returncode == 0, third.stderr
+        assert f"2 already in {tmp_path}, 0 to run" in third.stdout
+
+    def test_text_and_number_values_of_one_axis_share_one_schema(self, tmp_path):
+        """Numbers and vectors of one key in one sweep: one list column."""
+        import pyarrow.parquet as pq
+
+        proc = sweep_cli(*self.ARGS, "--grid", "smc.k2=5;6,9;8", "--out", tmp_path)
+        assert proc.returncode == 0, proc.stderr
         rows = read_csv(tmp_path / "results.csv")
         assert [(r["smc.k2"], r["status"]) for r in rows] == [
             ("5", "ok"),
             ("6,9", "ok"),
+            ("8", "ok"),
         ]
         table = pq.read_table(tmp_path / "chunks")  # every chunk file at once
         assert str(table.schema.field("smc.k2").type) == "list<element: double>"
         assert sorted(map(tuple, table.column("smc.k2").to_pylist())) == [
             (5.0,), (6.0, 9.0), (8.0,)
         ]  # fmt: skip
-        third = sweep_cli(*self.ARGS, "--grid", "smc.k2=5,8", "--out", tmp_path)
-        assert third.returncode == 0, third.stderr
-        assert f"2 already in {tmp_path}, 0 to run" in third.stdout
 
     def test_sweep_json_reads_back_with_the_same_ids(self, tmp_path):
         """--spec OUT/sweep.json is the same sweep: every run is already done."""

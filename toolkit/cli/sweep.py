@@ -300,8 +300,7 @@ def option_of(spec: SweepSpec, key: str) -> str:
 
 def _with_option(spec: SweepSpec, err: ParameterError) -> InvalidParameter:
     return InvalidParameter(
-        f"{option_of(spec, err.key)} {err.key}={format_value(err.value)}: "
-        f"{err.reason}"
+        f"{option_of(spec, err.key)} {err.key}={format_value(err.value)}: {err.reason}"
     )
 
 
@@ -389,8 +388,7 @@ def _print_plan(
 
 
 def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
-    """Run the sweep; 0 when every run is recorded, 2 on bad input, 1 on a late
-    failure to write the results."""
+    """Run the sweep; 0 when every run is recorded, 2 on bad input, 1 late."""
     parser = build_parser(prog)
     args = parser.parse_args(fix_negative_values(argv, VALUE_OPTIONS))
     if args.list_keys:

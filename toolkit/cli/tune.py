@@ -11,14 +11,16 @@ import contextlib
 import json
 import math
 import shlex
+import sys
 import time
 from collections.abc import Iterator, Sequence
+from pathlib import Path
 from typing import Any
 
 from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_file, write_text
 from ..study.parameters import ParameterError
-from ..sweep.execution import dask_client
+from ..sweep.execution import check_execution, dask_client
 from ..sweep.results import EE_RMSE
 from ..sweep.tuning import PENALTY, Evaluator, TuningSpec, tune
 from .grammar import parse_bound, parse_sample, sample_text
@@ -51,8 +53,14 @@ is split into batches over the Dask workers (--workers, --scheduler as
 the sweep; --workers 0 runs in this process). The same --seed gives the
 same result.
 
-exit status: 0 when the search ran, 2 for bad input or an unreachable
-  scheduler, 130 on Ctrl+C, 143 on SIGTERM.
+exit status: 0 when the search found feasible gains, 1 when it found none
+  (every candidate penalised) or writing --json failed after the search,
+  2 for bad input or an unreachable scheduler, 130 on Ctrl+C, 143 on SIGTERM.
+--maxiter counts populations, the initial one included (--maxiter 3: three
+generations). A gain tuned onto its search bound is flagged (a warning line
+and the JSON's on_bound). The check: command runs the tuned gains with
+circle tracking as this program was run (python examples/circle_tracking.py
+from the example, smc-circle-tracking from the smc-tune console script).
 """
 
 #: Columns of the before/after metrics in the JSON document and the table.
@@ -121,7 +129,10 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         "--popsize", type=int, default=8, help="population per gain (default: 8)"
     )
     parser.add_argument(
-        "--maxiter", type=int, default=10, help="generations at most (default: 10)"
+        "--maxiter",
+        type=int,
+        default=10,
+        help="generations at most, the initial population included (default: 10)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed (default: 0)")
     add_execution_options(parser)
@@ -162,8 +173,7 @@ def build_spec(args: argparse.Namespace) -> TuningSpec:
     sweep = sweep_spec(kwargs)
     if args.chunk_size is not None and args.chunk_size < 1:
         raise InvalidParameter(f"--chunk-size must be >= 1, got {args.chunk_size}")
-    if args.workers < 0:
-        raise InvalidParameter(f"--workers must be >= 0, got {args.workers}")
+    check_execution(args.workers, args.connect_timeout)
     _check_settings(args)
     if not args.tune:
         raise InvalidParameter("give at least one --tune KEY=LOW:HIGH")
@@ -230,9 +240,29 @@ def set_texts(assignments: Sequence[tuple[str, Any]]) -> list[str]:
     return [format_assignment(key, value) for key, value in assignments]
 
 
-def check_command(spec: TuningSpec, assignments: Sequence[str]) -> list[str]:
-    """circle_tracking.py arguments that run the tuned gains on the scenario."""
-    words = ["python", "examples/circle_tracking.py", "--ctrl", spec.controller]
+def circle_tracking_program(argv0: str | None = None) -> list[str]:
+    """How to run circle tracking the way this program was run.
+
+    From the example (``python examples/tune_gains.py``, a
+    ``circle_tracking.py`` beside it): ``python examples/circle_tracking.py``;
+    otherwise (the ``smc-tune`` console script of a pip install):
+    ``smc-circle-tracking``.
+    """
+    script = Path(sys.argv[0] if argv0 is None else argv0)
+    beside = script.with_name("circle_tracking.py")
+    if script.name == "tune_gains.py" and beside.is_file():
+        return ["python", str(beside)]
+    return ["smc-circle-tracking"]
+
+
+def check_command(
+    spec: TuningSpec, assignments: Sequence[str], program: Sequence[str] = ()
+) -> list[str]:
+    """Circle-tracking arguments that run the tuned gains on the scenario.
+
+    ``program`` starts the command (default: :func:`circle_tracking_program`).
+    """
+    words = [*(program or circle_tracking_program()), "--ctrl", spec.controller]
     if spec.sweep.robot != "planar_2dof":
         words += ["--robot", spec.sweep.robot]
     if spec.torque_limit is not None:
@@ -326,6 +356,13 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
         print(f"{name:<8}" + "".join(f"{c:>18}" for c in cells))
     command = check_command(spec, tuned_sets)
     print(f"check: {shlex.join(command)}")
+    on_bound = result.on_bound(spec)
+    if on_bound:
+        print(
+            f"warning: tuned onto the search bound: {', '.join(on_bound)}; the "
+            "optimum may lie outside, widen --tune",
+            file=sys.stderr,
+        )
     if args.json is not None:
         document = {
             "controller": spec.controller,
@@ -349,14 +386,27 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
             "check": command,
             "before": _metrics(before),
             "after": _metrics(after),
+            "on_bound": on_bound,
         }
         if robust_costs is not None:
             document["robust_cost"] = {
                 "before": robust_costs[0],
                 "after": robust_costs[1],
             }
-        write_text(args.json, json.dumps(document, indent=2) + "\n")
+        try:
+            write_text(args.json, json.dumps(document, indent=2) + "\n")
+        except OSError as err:
+            reason = err.strerror or " ".join(str(err).split())
+            print(f"error: writing {args.json} failed: {reason}", file=sys.stderr)
+            return 1
         print(f"wrote {args.json}")
+    if not result.feasible:
+        print(
+            f"error: no feasible gains found (best cost {result.cost:.4e} is a "
+            "penalty); widen --tune, relax --torque-limit or raise --maxiter",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 

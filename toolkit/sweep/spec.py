@@ -508,5 +508,6 @@ def check_axis_values(spec: SweepSpec, base: Scenario) -> None:
             with_parameters(base, (*spec.fixed, (axis.key, value)))
     if spec.monte_carlo:
         for name in spec.controllers:
-            first = [(d.key, d.draw(spec.seed, 0)) for d in spec.distributions_for(name)]
+            mine = spec.distributions_for(name)
+            first = [(d.key, d.draw(spec.seed, 0)) for d in mine]
             with_parameters(base, (*spec.fixed, *first))

@@ -33,6 +33,7 @@ costs over the N drawn conditions (penalties included).
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, fields
@@ -47,7 +48,7 @@ from ..sim.simulation import torque_limits
 from ..study.parameters import parameter, parameters, with_parameters
 from .chunks import make_chunks
 from .execution import execute
-from .results import EE_RMSE, per_joint
+from .results import EE_RMSE, numeric_metrics, per_joint
 from .spec import RunSpec, SweepSpec
 
 #: Scale of the cost of a member that violates a constraint.
@@ -55,6 +56,9 @@ PENALTY = 1e6
 
 #: Violation (v in PENALTY × (1 + v)) of a run that cannot start.
 V_FAILED = 1000.0
+
+#: Distance to a search bound, relative to its interval, flagged "on bound".
+BOUND_TOLERANCE = 1e-6
 
 #: Relative tolerance of the torque budget (saturated torques sit on it).
 TORQUE_TOLERANCE = 1e-9
@@ -100,6 +104,31 @@ def tunable_keys(controller: str) -> set[str]:
     }
 
 
+#: The valid range of a tunable gain, by its field kind (open intervals).
+RANGES = {"positive": (0.0, math.inf), "fraction": (0.0, 1.0)}
+
+
+def valid_range(key: str) -> tuple[float, float]:
+    """The open interval a tunable gain's values must lie in."""
+    p = parameter(key)
+    kind = next(
+        f.metadata["kind"]
+        for f in fields(controller_class(p.controller).gains_type)
+        if f.name == p.name
+    )
+    return RANGES[kind]
+
+
+def _check_range(bound: Bound) -> None:
+    low, high = valid_range(bound.key)
+    if not (low < bound.low and bound.high < high):
+        shown = f"({low:g}, {high:g})"
+        raise InvalidParameter(
+            f"{bound.key}={bound.low:g}:{bound.high:g}: outside the gain's valid "
+            f"range {shown}; give bounds inside it"
+        )
+
+
 def _check_bounds(name: str, bounds: tuple[Bound, ...], sweep: SweepSpec) -> None:
     """Distinct tunable keys of the controller, neither fixed nor drawn."""
     if not bounds:
@@ -115,6 +144,8 @@ def _check_bounds(name: str, bounds: tuple[Bound, ...], sweep: SweepSpec) -> Non
             )
     if len(set(keys)) != len(keys):
         raise InvalidParameter(f"tuned key given twice in {', '.join(keys)}")
+    for bound in bounds:
+        _check_range(bound)
     fixed = {key for key, _ in sweep.fixed}
     for key in keys:
         if key in fixed or key in sweep.sampled_keys:
@@ -159,7 +190,9 @@ class TuningSpec:
         metric: Column to minimise (``rmse.ee``, ``rmse.x``,
             ``settling_time_s``, ``max_error.q1``, ...).
         popsize: Population per generation is ``popsize`` × len(bounds).
-        maxiter: Generations at most.
+        maxiter: Populations simulated at most, the initial one included
+            (scipy's ``maxiter`` is one less: it does not count the initial
+            population).
         seed: Seed of the evolution.
         chattering_weight: Weight of the mean chattering index [N m/s] added
             to the metric, in [metric unit / (N m/s)]; 0 for none.
@@ -236,6 +269,19 @@ class TuningResult:
     evaluations: int
     generations: int
     assignments: tuple[tuple[str, Any], ...]
+
+    def on_bound(self, spec: TuningSpec) -> list[str]:
+        """Tuned keys whose best value sits on its search bound.
+
+        Within :data:`BOUND_TOLERANCE` of the interval's width: the optimum
+        may lie outside the interval.
+        """
+        return [
+            b.key
+            for b in spec.bounds
+            if min(self.best[b.key] - b.low, b.high - self.best[b.key])
+            <= BOUND_TOLERANCE * (b.high - b.low)
+        ]
 
 
 def limits_of(spec: TuningSpec) -> np.ndarray | None:
@@ -349,6 +395,28 @@ class Evaluator:
             self.sweep.draws(spec.controller) if self.sweep.monte_carlo else [()]
         )
         self.runs = 0
+        self._check_metric()
+        self._check_corners()
+
+    def _check_metric(self) -> None:
+        """The metric is a numeric metric of this arm (before any run)."""
+        metrics = numeric_metrics(list(self.base.axes), self.nv)
+        if self.spec.metric not in metrics:
+            raise InvalidParameter(
+                f"--metric {self.spec.metric}: not a numeric metric of this arm; "
+                f"metrics: {', '.join(metrics)}"
+            )
+
+    def _check_corners(self) -> None:
+        """Every bound's ends apply to the gains (a cross-gain rule included).
+
+        Raises:
+            ParameterError: an end the gains refuse, naming its key.
+        """
+        for corner in itertools.product(*((b.low, b.high) for b in self.spec.bounds)):
+            with_parameters(
+                self.base, (*self.sweep.fixed, *self.spec.assignments(corner))
+            )
 
     def _chunk_size(self, count: int) -> int:
         if self.chunk_size is not None:
@@ -451,7 +519,7 @@ def tune(
         costs,
         [(b.low, b.high) for b in spec.bounds],
         popsize=spec.popsize,
-        maxiter=spec.maxiter,
+        maxiter=spec.maxiter - 1,  # scipy does not count the initial population
         seed=spec.seed,
         polish=False,
         vectorized=True,
