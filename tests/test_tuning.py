@@ -3,6 +3,8 @@
 import json
 import math
 import shlex
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -14,7 +16,7 @@ from toolkit.study.parameters import with_parameters
 from toolkit.sweep import SweepSpec
 from toolkit.sweep.tuning import PENALTY, Bound, TuningSpec, tune, violation
 
-from conftest import run_example
+from conftest import EXAMPLES, run_example
 
 SWEEP = SweepSpec(("smc",), fixed={"scenario.duration": 0.5})
 
@@ -57,8 +59,8 @@ def test_each_population_is_one_batch_and_best_is_a_real_run():
     )
     generations = []
     result = tune(spec, lambda g, c, f, n: generations.append((g, c)))
-    assert result.generations == len(generations) == 3  # initial + 2
-    assert result.evaluations == 3 * 3 * 2
+    assert result.generations == len(generations) == 2  # initial + 1: maxiter=2
+    assert result.evaluations == 2 * 3 * 2
     costs = [c for _, c in generations]
     assert costs == sorted(costs, reverse=True)
     scenario = with_parameters(
@@ -88,9 +90,10 @@ def test_cli_writes_json(tmp_path):
         "0.5", "--popsize", "3", "--maxiter", "1", "--json", out, "--workers", "0",
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    assert "check: python examples/circle_tracking.py --ctrl smc" in proc.stdout
+    check = f"check: python {EXAMPLES / 'circle_tracking.py'} --ctrl smc"
+    assert check in proc.stdout  # run from the example: the example beside it
     doc = json.loads(out.read_text())
-    assert set(doc["best"]) == {"smc.k2"} and doc["generations"] == 2
+    assert set(doc["best"]) == {"smc.k2"} and doc["generations"] == 1
     bad = run_example("tune_gains.py", "--tune", "smc.nope=1:2")
     assert bad.returncode == 2 and bad.stderr.startswith("error: --tune smc.nope")
 
@@ -151,7 +154,8 @@ class TestTorqueBudget:
         assert after["bound_violations"] == 0
         assert max(after["peak_torque.q1"], after["peak_torque.q2"]) <= 50.0
         assert after["rmse.ee"] == doc["cost"]
-        assert "generation 3: best rmse.ee = " in proc.stdout
+        assert "generation 2: best rmse.ee = " in proc.stdout  # --maxiter 2
+        assert "generation 3:" not in proc.stdout
         assert doc["set_arguments"] == [f"--set {k}={v!r}" for k, v in
                                         doc["best"].items()]  # fmt: skip
 
@@ -160,10 +164,12 @@ class TestTorqueBudget:
         proc, (doc, _) = tuned
         line = next(x for x in proc.stdout.splitlines() if x.startswith("check: "))
         words = shlex.split(line[len("check: ") :])
-        assert words[:2] == ["python", "examples/circle_tracking.py"]
+        assert words[:2] == ["python", str(EXAMPLES / "circle_tracking.py")]
         assert "--torque-limit" in words
-        ct = run_example("circle_tracking.py", *words[2:], "--json",
-                         tmp_path / "ct.json")  # fmt: skip
+        ct = subprocess.run(  # the printed command itself, as a user runs it
+            [sys.executable, *words[1:], "--json", tmp_path / "ct.json"],
+            capture_output=True, text=True, timeout=300,
+        )  # fmt: skip
         assert ct.returncode == 0, ct.stderr
         entry = json.loads((tmp_path / "ct.json").read_text())["results"]["ppsmc"]
         after = doc["after"]

@@ -57,8 +57,10 @@ PENALTY = 1e6
 #: Violation (v in PENALTY × (1 + v)) of a run that cannot start.
 V_FAILED = 1000.0
 
-#: Distance to a search bound, relative to its interval, flagged "on bound".
-BOUND_TOLERANCE = 1e-6
+#: Distance to a search bound, relative to its interval, flagged "on bound"
+#: (differential evolution redraws a member that leaves the box rather than
+#: clipping it, so a best value pressed against a bound lands near it).
+BOUND_TOLERANCE = 0.01
 
 #: Relative tolerance of the torque budget (saturated torques sit on it).
 TORQUE_TOLERANCE = 1e-9
