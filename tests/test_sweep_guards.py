@@ -92,9 +92,7 @@ class TestSizes:
         assert code == 2
         one_line_error(capsys, f"--workers 10000: at most {max_workers()}")
         check_execution(max_workers(), 5.0)  # the cap itself is allowed
-        code = run(
-            tune_cli.main, "--tune", "smc.k2=1:40", "--workers", "10000"
-        )
+        code = run(tune_cli.main, "--tune", "smc.k2=1:40", "--workers", "10000")
         assert code == 2
         one_line_error(capsys, "--workers 10000")
 
@@ -128,7 +126,8 @@ def test_a_scheduler_address_that_speaks_http_times_out(capsys, tmp_path):
     finally:
         server.shutdown()
     assert code == 2
-    one_line_error(capsys, f"--scheduler {address}: no Dask scheduler answered within 1 s")
+    answered = "no Dask scheduler answered within 1 s"
+    one_line_error(capsys, f"--scheduler {address}: {answered}")
 
 
 class TestOutputFolder:
