@@ -102,8 +102,9 @@ def spaced(
 ) -> tuple[float, ...]:
     """``count`` evenly (``log``: log-) spaced numbers from start to stop.
 
-    Each is rounded to 12 significant digits, so that 1 to 100 in 3 gives
-    10.0, not 10.000000000000002.
+    Interior points are rounded to 12 significant digits, so that 1 to 100
+    in 3 gives 10.0, not 10.000000000000002; the ends are ``start`` and
+    ``stop`` exactly (rounding them changed a bound of 13 or more digits).
 
     Raises:
         InvalidParameter: bounds not finite (not positive with ``log``),
@@ -124,7 +125,9 @@ def spaced(
     points = (
         np.geomspace(start, stop, count) if log else np.linspace(start, stop, count)
     )
-    return tuple(float(f"{x:.12g}") for x in points)
+    values = [float(f"{x:.12g}") for x in points]
+    values[0], values[-1] = float(start), float(stop)  # the ends as given
+    return tuple(values)
 
 
 #: Distributions a :class:`Sample` may name, with the meaning of (a, b).
