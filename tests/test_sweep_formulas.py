@@ -224,7 +224,8 @@ def test_bound_violations_count_every_joint_out_at_every_instant(data, count, nv
     ).reshape(count, nv)
     bound = np.full((count, nv), 0.5)
     t = np.linspace(0.0, 1.0, count)
-    m = tracking_metrics(t, np.zeros((count, 1)), ["x"], e, np.zeros((count, nv)), bound)
+    torque = np.zeros((count, nv))
+    m = tracking_metrics(t, np.zeros((count, 1)), ["x"], e, torque, bound)
     assert m.bound_violations == int(np.sum(np.abs(e) >= 0.5))
     all_out = tracking_metrics(
         t, np.zeros((count, 1)), ["x"], np.ones((count, nv)), np.zeros((count, nv)),
