@@ -402,6 +402,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
         return _dry_run(args, spec, base, store)
     out = store.folder
     try:
+        store.remove_stale()
         runs = spec.runs()
         done = {r.run_id for r in runs} & store.done_ids()
         todo = [r for r in runs if r.run_id not in done]
@@ -412,7 +413,8 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     _print_plan(spec, out, len(runs), len(done), len(todo), f"in {len(chunks)} chunks")
     document = json.dumps(spec_document(spec), indent=2, allow_nan=False)
     try:
-        write_text(out / "sweep.json", document + "\n")
+        if not (out / "sweep.json").exists():  # else: the same sweep (checked)
+            write_text(out / "sweep.json", document + "\n")
     except OSError as err:
         return write_failed(out / "sweep.json", err)
     start = time.perf_counter()

@@ -328,6 +328,25 @@ class ResultStore:
                 rows[row["run_id"]] = row
         return rows
 
+    def remove_stale(self) -> list[Path]:
+        """Remove temporary files a killed sweep left (``.NAME.*.tmp``).
+
+        :func:`~toolkit.outputs.atomic_open` removes its temporary file on
+        any error, but a SIGKILL leaves it: it is never a result (only the
+        rename makes one), so a resumed sweep drops it. Returns the files.
+        """
+        stale = [
+            *self.folder.glob(".*.tmp"),
+            *(
+                self.chunk_folder.glob(".chunk-*.tmp")
+                if self.chunk_folder.is_dir()
+                else ()
+            ),
+        ]
+        for path in stale:
+            path.unlink(missing_ok=True)
+        return stale
+
     def done_ids(self) -> set[str]:
         """Ids of the runs with an outcome: what a resumed sweep skips."""
         return {k for k, row in self.read_rows().items() if not is_lost(row)}
