@@ -46,6 +46,13 @@ def temporaries(out: Path) -> list[Path]:
     return [p for p in out.rglob("*") if p.name.endswith(".tmp")]
 
 
+def run_ids_or_none(out: Path) -> list[str]:
+    """The chunk files so far (none yet: empty)."""
+    if not (out / "chunks").is_dir():
+        return []
+    return sorted((out / "chunks").glob("chunk-*.parquet"))
+
+
 def csv_rows(out: Path) -> list[dict]:
     with open(out / "results.csv", newline="") as handle:
         return list(csv.DictReader(handle))
@@ -216,3 +223,58 @@ def test_full_disk_for_out_plots_and_tune_json(tmp_path):
         one_error(tuned.stderr, f"error: writing {target} failed: ")
         assert not target.exists() and temporaries(disk) == []
         assert json.loads((out / "sweep.json").read_text())["format"] == 2
+
+
+@contextlib.contextmanager
+def port_8787_taken():
+    """Hold port 8787 (as another Dask would), if it is free."""
+    import socket
+
+    holder = socket.socket()
+    try:
+        holder.bind(("127.0.0.1", 8787))
+        holder.listen()
+    except OSError:
+        pass  # someone else holds it: as good
+    try:
+        yield
+    finally:
+        holder.close()
+
+
+@pytest.mark.parametrize("program", ["sweep", "tune", "tune-starting"])
+def test_ctrl_c_on_two_workers_is_one_line_and_130(tmp_path, program):
+    """Ctrl+C during a 2-worker sweep or tune (or as its workers start): one line.
+
+    Before: 40-100 lines of worker tracebacks, and a warning that port 8787
+    (a dashboard the docs say is not started) was taken.
+    """
+    pytest.importorskip("distributed")
+    out = tmp_path / "sweep"
+    if program == "sweep":
+        command = [str(SWEEP), *ARGS, "--duration", "1.0", "--out", str(out)]
+    else:
+        command = [str(TUNE), "--tune", "smc.k2=1:40", "--duration", "1.0",
+                   "--popsize", "10", "--maxiter", "50"]  # fmt: skip
+    with port_8787_taken():
+        proc = subprocess.Popen(
+            [sys.executable, *command, "--workers", "2"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            stdin=subprocess.DEVNULL,
+        )  # fmt: skip
+        try:
+            if program == "sweep":
+                assert wait_for(lambda: bool(run_ids_or_none(out)), proc=proc)
+            else:
+                line = proc.stdout.readline()  # the plan: workers are starting
+                assert line.startswith("tuning smc"), line
+                # the workers run the first generation, or are still starting
+                time.sleep(8.0 if program == "tune" else 0.5)
+            proc.send_signal(signal.SIGINT)
+            _, stderr = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+    assert proc.returncode == 130, stderr
+    lines = stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("interrupted"), stderr

@@ -3,7 +3,8 @@
 :func:`dask_client` gives a ``distributed.Client``: to a scheduler already
 running at an address (``tcp://HOST:PORT``; refused within
 ``timeout`` seconds when nobody answers), or to a :class:`LocalCluster` of
-single-threaded worker processes it starts on 127.0.0.1 (no dashboard) and
+single-threaded worker processes it starts on 127.0.0.1 (no dashboard, no
+fixed port: the scheduler's HTTP routes take a free loopback port) and
 stops on exit. Its workers import the toolkit from the folder this process
 imports it from (the folder is put first on their ``PYTHONPATH``).
 :func:`execute` submits every chunk and hands each finished chunk's rows to
@@ -16,6 +17,7 @@ import contextlib
 import logging
 import math
 import os
+import signal
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
@@ -123,6 +125,49 @@ def _connect(distributed: Any, scheduler: str, timeout: float) -> Any:
     return box["client"]
 
 
+class _Pending:
+    """Signals that arrived while deferred, delivered later (see below)."""
+
+    def __init__(self) -> None:
+        self.signals: list[int] = []
+        self.handlers: dict[int, Any] = {}
+
+    def deliver(self) -> None:
+        """Call the restored handler of the first pending signal (it raises)."""
+        if self.signals:
+            signum = self.signals[0]
+            handler = self.handlers.get(signum)
+            if callable(handler):
+                handler(signum, None)
+            raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _deferred_signals() -> Iterator[_Pending]:
+    """Hold Ctrl+C and SIGTERM back while a local cluster starts.
+
+    An interruption in the middle of ``LocalCluster(...)`` leaves a cluster
+    whose workers are half started and that nobody can close (Dask's exit
+    hook then prints a traceback). Deferred, the signal is delivered with
+    :meth:`_Pending.deliver` once the cluster exists and can be closed.
+    The handlers are restored on exit; off the main thread nothing is
+    deferred.
+    """
+    pending = _Pending()
+    if threading.current_thread() is not threading.main_thread():
+        yield pending
+        return
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        pending.handlers[signum] = signal.signal(
+            signum, lambda n, _frame: pending.signals.append(n)
+        )
+    try:
+        yield pending
+    finally:
+        for signum, handler in pending.handlers.items():
+            signal.signal(signum, handler)
+
+
 def _distributed() -> Any:
     try:
         import distributed
@@ -164,16 +209,24 @@ def dask_client(
             finally:
                 client.close()
             return
-        cluster = distributed.LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            silence_logs=logging.CRITICAL,
-            env=worker_environment(),
-        )
+        with _deferred_signals() as pending:
+            cluster = distributed.LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                # no dashboard, and the scheduler's own HTTP routes on a free
+                # loopback port: the default claims 8787 (and warns when taken)
+                scheduler_kwargs={
+                    "dashboard": False,
+                    "dashboard_address": "127.0.0.1:0",
+                },
+                silence_logs=logging.CRITICAL,
+                env=worker_environment(),
+            )
         try:
+            pending.deliver()  # a Ctrl+C during the start: now, closing it
             client = distributed.Client(cluster)
             try:
                 yield client
