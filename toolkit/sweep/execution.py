@@ -157,15 +157,15 @@ def _deferred_signals() -> Iterator[_Pending]:
     if threading.current_thread() is not threading.main_thread():
         yield pending
         return
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        pending.handlers[signum] = signal.signal(
-            signum, lambda n, _frame: pending.signals.append(n)
+    for held in (signal.SIGINT, signal.SIGTERM):
+        pending.handlers[held] = signal.signal(
+            held, lambda n, _frame: pending.signals.append(n)
         )
     try:
         yield pending
     finally:
-        for signum, handler in pending.handlers.items():
-            signal.signal(signum, handler)
+        for number, handler in pending.handlers.items():
+            signal.signal(number, handler)
 
 
 def _distributed() -> Any:

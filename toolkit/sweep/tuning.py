@@ -113,6 +113,7 @@ RANGES = {"positive": (0.0, math.inf), "fraction": (0.0, 1.0)}
 def valid_range(key: str) -> tuple[float, float]:
     """The open interval a tunable gain's values must lie in."""
     p = parameter(key)
+    assert p.controller is not None  # a tunable key is a gain
     kind = next(
         f.metadata["kind"]
         for f in fields(controller_class(p.controller).gains_type)
