@@ -409,29 +409,16 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
         chunks = plan(spec, base, todo, args.chunk_size)
     except ToolkitError as err:
         return fail(err)
+    except OSError as err:
+        return write_failed(out, err)
     _warn_unreadable(store)
     _print_plan(spec, out, len(runs), len(done), len(todo), f"in {len(chunks)} chunks")
-    document = json.dumps(spec_document(spec), indent=2, allow_nan=False)
-    try:
-        if not (out / "sweep.json").exists():  # else: the same sweep (checked)
-            write_text(out / "sweep.json", document + "\n")
-    except OSError as err:
-        return write_failed(out / "sweep.json", err)
     start = time.perf_counter()
-    try:
-        _run(args, chunks, store, len(todo))
-    except OSError as err:
-        return write_failed(store.chunk_folder, err)
-    except ToolkitError as err:
-        return fail(err)
-    except KeyboardInterrupt as stop:
-        saved = len({r.run_id for r in runs} & store.done_ids())
-        print(
-            f"interrupted: {saved} of {len(runs)} runs saved in {store.chunk_folder}; "
-            "run the same command again to resume",
-            file=sys.stderr,
-        )
-        return 143 if isinstance(stop, Terminated) else 130
+    code = _write_manifest(spec, out)
+    if code is None:
+        code = _execute(args, chunks, store, runs, len(todo))
+    if code is not None:
+        return code
     elapsed = time.perf_counter() - start
     rows = store.table(runs)
     try:
@@ -445,6 +432,44 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     if args.plots:
         return _figures(args, rows, spec, out / "figures")
     return 0
+
+
+def _write_manifest(spec: SweepSpec, out: Path) -> int | None:
+    """Write ``sweep.json`` (atomically) unless it is there; a status on failure."""
+    manifest = out / "sweep.json"
+    if manifest.exists():  # the same sweep's (check_folder refused another)
+        return None
+    document = json.dumps(spec_document(spec), indent=2, allow_nan=False)
+    try:
+        write_text(manifest, document + "\n")
+    except OSError as err:
+        return write_failed(manifest, err)
+    return None
+
+
+def _execute(
+    args: argparse.Namespace,
+    chunks: list[Chunk],
+    store: ResultStore,
+    runs: list[RunSpec],
+    todo: int,
+) -> int | None:
+    """Run the chunks; None when every one finished, else the exit status."""
+    try:
+        _run(args, chunks, store, todo)
+    except OSError as err:
+        return write_failed(store.chunk_folder, err)
+    except ToolkitError as err:
+        return fail(err)
+    except KeyboardInterrupt as stop:
+        saved = len({r.run_id for r in runs} & store.done_ids())
+        print(
+            f"interrupted: {saved} of {len(runs)} runs saved in {store.chunk_folder}; "
+            "run the same command again to resume",
+            file=sys.stderr,
+        )
+        return 143 if isinstance(stop, Terminated) else 130
+    return None
 
 
 def write_failed(path: Path, err: OSError) -> int:

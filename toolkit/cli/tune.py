@@ -286,7 +286,7 @@ def _metrics(row: dict) -> dict[str, Any]:
 
 
 def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
-    """Run the search; 0 when it ran, 2 on bad input."""
+    """Run the search; 0 feasible, 1 infeasible or a failed write, 2 bad input."""
     parser = build_parser(prog)
     args = parser.parse_args(fix_negative_values(argv, ("--set", "--tune", "--sample")))
     try:
@@ -356,13 +356,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
         print(f"{name:<8}" + "".join(f"{c:>18}" for c in cells))
     command = check_command(spec, tuned_sets)
     print(f"check: {shlex.join(command)}")
-    on_bound = result.on_bound(spec)
-    if on_bound:
-        print(
-            f"warning: tuned onto the search bound: {', '.join(on_bound)}; the "
-            "optimum may lie outside, widen --tune",
-            file=sys.stderr,
-        )
+    on_bound = _warn_on_bound(result, spec)
     if args.json is not None:
         document = {
             "controller": spec.controller,
@@ -393,21 +387,45 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
                 "before": robust_costs[0],
                 "after": robust_costs[1],
             }
-        try:
-            write_text(args.json, json.dumps(document, indent=2) + "\n")
-        except OSError as err:
-            reason = err.strerror or " ".join(str(err).split())
-            print(f"error: writing {args.json} failed: {reason}", file=sys.stderr)
+        if not _write_json(args.json, document):
             return 1
-        print(f"wrote {args.json}")
-    if not result.feasible:
+    return _feasibility(result)
+
+
+def _warn_on_bound(result: Any, spec: TuningSpec) -> list[str]:
+    """The keys tuned onto their bound, with one warning line if any."""
+    on_bound = result.on_bound(spec)
+    if on_bound:
         print(
-            f"error: no feasible gains found (best cost {result.cost:.4e} is a "
-            "penalty); widen --tune, relax --torque-limit or raise --maxiter",
+            f"warning: tuned onto the search bound: {', '.join(on_bound)}; the "
+            "optimum may lie outside, widen --tune",
             file=sys.stderr,
         )
-        return 1
-    return 0
+    return on_bound
+
+
+def _write_json(path: Path, document: dict) -> bool:
+    """Write the document atomically; one error line (False) when it fails."""
+    try:
+        write_text(path, json.dumps(document, indent=2) + "\n")
+    except OSError as err:
+        reason = err.strerror or " ".join(str(err).split())
+        print(f"error: writing {path} failed: {reason}", file=sys.stderr)
+        return False
+    print(f"wrote {path}")
+    return True
+
+
+def _feasibility(result: Any) -> int:
+    """0 for feasible gains; else one error line and 1."""
+    if result.feasible:
+        return 0
+    print(
+        f"error: no feasible gains found (best cost {result.cost:.4e} is a "
+        "penalty); widen --tune, relax --torque-limit or raise --maxiter",
+        file=sys.stderr,
+    )
+    return 1
 
 
 def entry_point() -> None:
