@@ -558,8 +558,10 @@ def _monte_carlo_summary(rows: list[dict], spec: SweepSpec, metric: str) -> None
         median = f"{values[len(values) // 2]:.3e}" if values else "-"
         print(
             f"monte carlo {name}: median {metric} {median} over {len(values)} runs; "
-            f"diverged {rates['diverged']:.1%}, bound violated "
-            f"{rates['bound violated']:.1%}, failed {rates['failed']:.1%}"
+            f"bound left {rates['bound left']:.1%}, diverged otherwise "
+            f"{rates['diverged otherwise']:.1%}, failed to start "
+            f"{rates['failed to start']:.1%}; completed but touched the bound "
+            f"{rates['bound touched']:.1%}"
         )
 
 

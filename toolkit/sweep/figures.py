@@ -4,13 +4,21 @@ For each numeric axis, ``<metric>_vs_<key>.png``: the metric against the
 axis per controller, the median over the other axes with their min-max
 band. For the first two numeric axes, ``<metric>_<key1>_<key2>.png``: one
 heat map per controller of the best (lowest) metric over the other axes.
-Runs without the metric (diverged, failed) are left out.
+Runs without the metric (diverged, failed) have no point there; the
+titles say how many runs each figure leaves out.
 
 For a Monte Carlo sweep, :func:`save_monte_carlo_figures` adds
 ``mc_<metric>.png`` (per controller, the distribution of the metric over
-its completed runs: a box plot over a violin) and ``mc_failure_rate.png``
-(per controller, the share of runs that diverged, that left the PPSMC
-bound, and that could not start).
+its completed runs, a box plot over a violin, and under it a strip that
+counts every run: completed, bound left, diverged otherwise, failed to
+start, so a controller that diverged in most draws does not look best)
+and ``mc_failure_rate.png`` (per controller, the share of runs of each
+reason of :func:`failure_reason`, which partition the non-``ok``
+statuses, and the completed runs that touched the bound).
+
+Every axis carries its unit: a parameter's from its schema
+(:func:`~toolkit.study.parameters.parameter`), a metric's from
+:func:`metric_unit`.
 """
 
 from __future__ import annotations
@@ -21,9 +29,46 @@ from typing import Any
 
 import numpy as np
 
+from ..study.parameters import parameter
 from ..study.plotting import color_of, save_figure
-from .results import numeric_keys
+from .results import EE_RMSE, numeric_keys
 from .spec import SweepSpec
+
+#: Units of the metric columns, by the column's first part (a joint's
+#: rmse/max_error is in rad, a Cartesian axis's in m: see :func:`metric_unit`).
+_METRIC_UNITS = {
+    "settling_time_s": "s",
+    "peak_torque": "N m",
+    "chattering_index": "N m/s",
+    "bound_violations": "samples",
+    "diverged_at_s": "s",
+    EE_RMSE: "m",
+}
+
+
+def metric_unit(metric: str) -> str:
+    """The unit of a metric column (``rmse.x``: m, ``rmse.q1``: rad, ...)."""
+    if metric in _METRIC_UNITS:
+        return _METRIC_UNITS[metric]
+    head, _, label = metric.partition(".")
+    if head in _METRIC_UNITS:
+        return _METRIC_UNITS[head]
+    if head in ("rmse", "max_error"):
+        return "rad" if label.startswith("q") and label[1:].isdigit() else "m"
+    return ""
+
+
+def labelled(name: str, unit: str) -> str:
+    """An axis label with its unit: ``rmse.x [m]`` (no unit: the name)."""
+    return f"{name} [{unit}]" if unit else name
+
+
+def _key_label(key: str) -> str:
+    return labelled(key, parameter(key).unit)
+
+
+def _metric_label(metric: str) -> str:
+    return labelled(metric, metric_unit(metric))
 
 
 def _figure(figsize: tuple[float, float]) -> Any:
@@ -78,11 +123,12 @@ def save_sweep_figures(
             ax.plot(xs, mid, "o-", color=color, label=name.upper())
             if len(spec.axes_for(name)) > 1:
                 ax.fill_between(xs, low, high, color=color, alpha=0.2)
-        ax.set_xlabel(key)
-        ax.set_ylabel(metric)
+        ax.set_xlabel(_key_label(key))
+        ax.set_ylabel(_metric_label(metric))
         ax.set_yscale("log")
         ax.legend()
-        ax.set_title(f"{metric} against {key}")
+        missing = sum(r.get(metric) is None for r in rows)
+        ax.set_title(f"{metric} against {key}" + _left_out(missing))
         path = folder / f"{_safe(metric)}_vs_{_safe(key)}.png"
         written.append(save_figure(fig, path))
     if len(numeric) >= 2:
@@ -105,40 +151,70 @@ def save_sweep_figures(
                 image = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
                 ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
                 ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
-                ax.set_xlabel(kx)
-                ax.set_ylabel(ky)
+                ax.set_xlabel(_key_label(kx))
+                ax.set_ylabel(_key_label(ky))
                 ax.set_title(f"{name.upper()}: {metric} (blank: no value)")
-                fig.colorbar(image, ax=ax)
+                fig.colorbar(image, ax=ax, label=_metric_label(metric))
             path = folder / f"{_safe(metric)}_{_safe(kx)}_{_safe(ky)}.png"
             written.append(save_figure(fig, path))
     return written
 
 
-#: Failure kinds of :func:`failure_rates`, in plotting order.
-FAILURES = ("diverged", "bound violated", "failed")
+def _left_out(count: int) -> str:
+    return f"\n({count} runs without a value left out)" if count else ""
+
+
+#: Reasons a run has no metrics, in plotting order (see :func:`failure_reason`).
+FAILURES = ("bound left", "diverged otherwise", "failed to start")
+
+#: Text of a divergence that left the PPSMC bound
+#: (:class:`~toolkit.exceptions.BoundViolation`'s message).
+BOUND_LEFT = "left its bound"
+
+
+def failure_reason(row: dict[str, Any]) -> str | None:
+    """Why a run has no metrics: one of :data:`FAILURES`, or None (``ok``).
+
+    ``diverged`` rows split into ``bound left`` (the PPSMC error left its
+    bound: a :class:`~toolkit.exceptions.BoundViolation`) and ``diverged
+    otherwise`` (non-finite state or torque); ``failed`` rows are ``failed
+    to start`` (the run could not be prepared or started).
+    """
+    status = row["status"]
+    if status == "ok":
+        return None
+    if status == "failed":
+        return "failed to start"
+    return (
+        "bound left"
+        if BOUND_LEFT in str(row.get("divergence") or "")
+        else ("diverged otherwise")
+    )
 
 
 def failure_rates(
     rows: Sequence[dict[str, Any]], spec: SweepSpec
 ) -> dict[str, dict[str, float]]:
-    """Per controller, the share of its runs of each kind of :data:`FAILURES`.
+    """Per controller, the share of its runs of each reason of :data:`FAILURES`.
 
-    ``diverged``: the run diverged; ``bound violated``: it completed with
-    ``bound_violations`` > 0; ``failed``: it could not start or run.
+    Also ``bound touched``: completed (``ok``) runs with ``bound_violations``
+    > 0 (the error reached the bound but the run went on). The reasons
+    partition the runs that are not ``ok``: they sum with the completed
+    share to 1.
     """
     rates = {}
     for name in spec.controllers:
         mine = [r for r in rows if r["controller"] == name]
         count = max(len(mine), 1)
-        rates[name] = {
-            "diverged": sum(r["status"] == "diverged" for r in mine) / count,
-            "bound violated": sum(
+        reasons = [failure_reason(r) for r in mine]
+        rates[name] = {kind: reasons.count(kind) / count for kind in FAILURES}
+        rates[name]["bound touched"] = (
+            sum(
                 r["status"] == "ok" and (r.get("bound_violations") or 0) > 0
                 for r in mine
             )
-            / count,
-            "failed": sum(r["status"] == "failed" for r in mine) / count,
-        }
+            / count
+        )
     return rates
 
 
@@ -162,8 +238,8 @@ def save_monte_carlo_figures(
     pooled = " (pooled over the grid)" if spec.axes else ""
     written = []
     for metric in metrics:
-        fig = _figure((1.6 * len(names) + 2.5, 4))
-        ax = fig.subplots()
+        fig = _figure((1.6 * len(names) + 2.5, 5.5))
+        ax, strip = fig.subplots(2, 1, height_ratios=(3, 1), sharex=True)
         data = [
             [
                 float(r[metric])
@@ -182,12 +258,13 @@ def save_monte_carlo_figures(
             ax.boxplot(present, positions=positions, widths=0.25)
         ax.set_xticks(
             range(1, len(names) + 1),
-            [f"{n.upper()}\n{len(d)} runs" for n, d in zip(names, data)],
+            [f"{n.upper()}\n{len(d)} with a value" for n, d in zip(names, data)],
         )
-        ax.set_ylabel(metric)
+        ax.set_ylabel(_metric_label(metric))
         if present and min(min(d) for d in present) > 0:
             ax.set_yscale("log")
         ax.set_title(f"{metric}: {spec.samples} draws per point{pooled}")
+        _count_strip(strip, rows, names)
         path = folder / f"mc_{_safe(metric)}.png"
         written.append(save_figure(fig, path))
     rates = failure_rates(rows, spec)
@@ -203,7 +280,48 @@ def save_monte_carlo_figures(
     ax.set_ylabel("runs [%]")
     ax.set_ylim(0, 105)
     ax.legend()
-    ax.set_title(f"failure rate over {spec.samples} draws per point{pooled}")
+    touched = ", ".join(
+        f"{n.upper()} {100 * rates[n]['bound touched']:.0f}%" for n in names
+    )
+    ax.set_title(
+        f"runs without metrics, by reason, over {spec.samples} draws per point"
+        f"{pooled}\ncompleted but touched the bound: {touched}"
+    )
     path = folder / "mc_failure_rate.png"
     written.append(save_figure(fig, path))
     return written
+
+
+#: Colours of the count strip, by outcome (completed, then FAILURES).
+_OUTCOME_COLOURS = ("#4c9a4c", "#c44e52", "#dd8452", "#8c8c8c")
+
+
+def _count_strip(ax: Any, rows: Sequence[dict[str, Any]], names: list[str]) -> None:
+    """Stacked bars of every run per controller: completed, then each reason."""
+    outcomes = ("completed", *FAILURES)
+    bottoms = np.zeros(len(names))
+    for outcome, colour in zip(outcomes, _OUTCOME_COLOURS):
+        counts = np.array(
+            [
+                sum(
+                    r["controller"] == n
+                    and (failure_reason(r) or "completed") == outcome
+                    for r in rows
+                )
+                for n in names
+            ],
+            dtype=float,
+        )
+        bars = ax.bar(
+            range(1, len(names) + 1), counts, 0.5, bottom=bottoms, color=colour,
+            label=outcome,
+        )  # fmt: skip
+        ax.bar_label(
+            bars,
+            [f"{c:.0f}" if c else "" for c in counts],
+            label_type="center",
+            fontsize=7,
+        )
+        bottoms += counts
+    ax.set_ylabel("runs")
+    ax.legend(fontsize=7, ncols=2, loc="upper right")
