@@ -24,7 +24,16 @@ from toolkit.study.parameters import with_parameters
 from toolkit.study.scenario import paper_scenario
 from toolkit.sweep.results import EE_RMSE, _shown, numeric_keys
 from toolkit.sweep.spec import Axis, Sample, SweepSpec, spaced
-from toolkit.sweep.tuning import PENALTY, aggregate, objective
+from toolkit.sweep.tuning import (
+    PENALTY,
+    TORQUE_TOLERANCE,
+    Bound,
+    TuningSpec,
+    aggregate,
+    objective,
+    run_cost,
+    violation,
+)
 
 FAST = settings(max_examples=60, deadline=None)
 
@@ -264,3 +273,50 @@ def test_metrics_of_a_loop_logged_off_the_reference_grid(experiment):
     chat = run_from_logs(experiment.model, ref, t, q_d, v_d, ramp, axes)
     assert chat.metrics.chattering_index["q1"] == pytest.approx(1.0, rel=1e-9)
     assert chat.metrics.chattering_index["q2"] == pytest.approx(2.0, rel=1e-9)
+
+
+# --- penalties ------------------------------------------------------------------
+
+
+@FAST
+@given(at=st.floats(0, 10), duration=st.floats(0.1, 5))
+def test_a_divergence_costs_100_to_200_by_how_early(at, duration):
+    """v = 100 + 100 (1 - min(t_d / T, 1)): 200 at t = 0, 100 at or after T."""
+    v = violation({"status": "diverged", "diverged_at_s": at}, None, duration)
+    assert v == 100.0 + 100.0 * (1.0 - min(at / duration, 1.0))
+    unknown = violation({"status": "diverged", "diverged_at_s": None}, None, duration)
+    assert unknown == 200.0  # no time: the worst divergence
+
+
+@FAST
+@given(
+    peak=st.floats(0, 200),
+    limit=st.floats(1, 100),
+    weight=st.floats(0, 10),
+    count=st.integers(0, 5000),
+)
+def test_run_cost_is_the_objective_or_the_penalty_of_its_violation(
+    peak, limit, weight, count
+):
+    spec = TuningSpec(
+        SweepSpec(("smc",)), (Bound("smc.k2", 1.0, 2.0),), chattering_weight=weight
+    )
+    row = _row(status="ok", bound_violations=count,
+               **{"peak_torque.q1": peak, "peak_torque.q2": 0.0})  # fmt: skip
+    limits = np.array([limit, limit])
+    v = violation(row, limits, 2.0)
+    over = peak / limit > 1.0 + TORQUE_TOLERANCE
+    expected_v = (1.0 + count / (count + 1000.0) if count else 0.0) + (
+        peak / limit if over else 0.0
+    )
+    assert v == pytest.approx(expected_v, rel=1e-12)
+    cost = run_cost(row, spec, limits, 2.0, nv=2)
+    if v > 0:
+        assert cost == PENALTY * (1.0 + v)
+    else:
+        assert cost == objective(row, EE_RMSE, weight, 2.0, nv=2)
+        assert cost == pytest.approx(0.01 + weight * 20.0)
+    # without a budget the torque never counts
+    assert violation(row, None, 2.0) == (
+        1.0 + count / (count + 1000.0) if count else 0.0
+    )
