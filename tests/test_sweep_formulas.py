@@ -10,6 +10,7 @@ off the reference grid.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -17,6 +18,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from toolkit.exceptions import DimensionMismatch, InvalidParameter
 from toolkit.study.experiment import prepare
 from toolkit.study.logs import run_from_logs
 from toolkit.study.metrics import tracking_metrics
@@ -320,3 +322,52 @@ def test_run_cost_is_the_objective_or_the_penalty_of_its_violation(
     assert violation(row, None, 2.0) == (
         1.0 + count / (count + 1000.0) if count else 0.0
     )
+
+
+def test_logged_bounds_count_every_joint_out(experiment):
+    ref = experiment.reference
+    t = ref.t[:50]
+    q_d, v_d = ref.q[:50], ref.v[:50]
+    tau = np.zeros_like(v_d)
+    axes = experiment.scenario.axes
+    q = q_d + np.array([0.01, -0.02])
+    tight = np.full_like(v_d, 0.005)  # both joints out at every instant
+    run = run_from_logs(experiment.model, ref, t, q, v_d, tau, axes, bound=tight)
+    assert run.metrics.bound_violations == 2 * 50
+    assert run.result.bound is not None
+    half = np.full_like(v_d, 0.015)  # only q2 out
+    run = run_from_logs(experiment.model, ref, t, q, v_d, tau, axes, bound=half)
+    assert run.metrics.bound_violations == 50
+    nones = [None] * 50  # a law without a bound returns None each step
+    run = run_from_logs(experiment.model, ref, t, q, v_d, tau, axes, bound=nones)
+    assert run.metrics.bound_violations == 0 and run.result.bound is None
+
+
+def test_logs_are_refused_naming_the_argument(experiment):
+    ref = experiment.reference
+    t, q, v = ref.t[:20], ref.q[:20], ref.v[:20]
+    tau = np.zeros_like(v)
+    model, axes = experiment.model, experiment.scenario.axes
+    for name, args in (
+        ("q", (t, q[:, :1], v, tau)),
+        ("v", (t, q, v[:19], tau)),
+        ("tau", (t, q, v, tau[:, :1])),
+    ):
+        with pytest.raises(DimensionMismatch, match=f"^{name} must have shape"):
+            run_from_logs(model, ref, *args, axes)
+    bad = tau.copy()
+    bad[3, 1] = np.nan
+    with pytest.raises(InvalidParameter, match="^tau must be finite"):
+        run_from_logs(model, ref, t, q, v, bad, axes)
+    with pytest.raises(DimensionMismatch, match="^bound must have shape"):
+        run_from_logs(model, ref, t, q, v, tau, axes, bound=np.ones((20, 1)))
+    with pytest.raises(InvalidParameter, match="^t must hold at least two"):
+        run_from_logs(model, ref, t[::-1], q, v, tau, axes)
+    for field in ("frame", "position"):
+        blind = dataclasses.replace(ref, **{field: None})
+        with pytest.raises(InvalidParameter, match="names no frame"):
+            run_from_logs(model, blind, t, q, v, tau, axes)
+    run = run_from_logs(model, ref, t, q, v, tau, axes)
+    assert run.result.controller == "own loop"
+    assert run.result.dt == pytest.approx(float(t[1] - t[0]))
+    assert run.result.t.shape == (20,)
