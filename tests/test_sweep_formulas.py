@@ -371,3 +371,35 @@ def test_logs_are_refused_naming_the_argument(experiment):
     assert run.result.controller == "own loop"
     assert run.result.dt == pytest.approx(float(t[1] - t[0]))
     assert run.result.t.shape == (20,)
+
+
+def test_spaced_refuses_what_it_cannot_space():
+    assert spaced(1.0, 2.0, 1) == (1.0,)  # one value: the start
+    assert spaced(0.5, 0.9, 2, log=True) == (0.5, 0.9)
+    for args in [
+        (math.nan, 1.0, 3), (0.0, math.inf, 3), (0.0, 1.0, 0),
+        (0.0, 1.0, 3, True), (1.0, -1.0, 3, True), (-1.0, 1.0, 3, True),
+    ]:  # fmt: skip
+        with pytest.raises(InvalidParameter, match="needs finite"):
+            spaced(*args)
+
+
+def test_integer_draws_cover_both_ends_and_are_integers():
+    """uniform:0:1 on an integer key draws 0 and 1 (the end is included)."""
+    sample = Sample("scenario.seed", "uniform", 0, 1)
+    draws = [sample.draw(7, i) for i in range(64)]
+    assert set(draws) == {0, 1} and all(type(d) is int for d in draws)
+    odd = Sample("scenario.seed", "uniform", 0.5, 3.5)  # integers 1, 2, 3
+    assert {odd.draw(7, i) for i in range(200)} == {1, 2, 3}
+    normal = Sample("scenario.seed", "normal", 10.0, 0.0)
+    assert normal.draw(7, 0) == 10 and type(normal.draw(7, 0)) is int
+
+
+def test_normal_draws_have_their_mean_and_std():
+    sample = Sample("scenario.payload", "normal", 0.5, 0.1)
+    x = np.array([sample.draw(3, i) for i in range(4000)])
+    assert abs(x.mean() - 0.5) < 0.01 and abs(x.std() - 0.1) < 0.01
+    assert Sample("scenario.payload", "normal", 0.3, 0.0).draw(3, 5) == 0.3
+    log = Sample("circle.radius", "loguniform", 0.01, 1.0)
+    y = np.log10([log.draw(3, i) for i in range(4000)])
+    assert abs(y.mean() + 1.0) < 0.05  # uniform in log10 on [-2, 0]

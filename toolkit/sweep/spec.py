@@ -126,7 +126,9 @@ def spaced(
         np.geomspace(start, stop, count) if log else np.linspace(start, stop, count)
     )
     values = [float(f"{x:.12g}") for x in points]
-    values[0], values[-1] = float(start), float(stop)  # the ends as given
+    values[0] = float(start)  # the ends as given
+    if count > 1:
+        values[-1] = float(stop)
     return tuple(values)
 
 
