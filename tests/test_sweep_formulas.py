@@ -403,3 +403,25 @@ def test_normal_draws_have_their_mean_and_std():
     log = Sample("circle.radius", "loguniform", 0.01, 1.0)
     y = np.log10([log.draw(3, i) for i in range(4000)])
     assert abs(y.mean() + 1.0) < 0.05  # uniform in log10 on [-2, 0]
+
+
+def test_run_ids_are_frozen_across_versions():
+    """Resuming a folder an earlier run wrote needs the very same ids (format 2).
+
+    The ids hash the planar arm's URDF bytes: editing urdf/planar_2dof.urdf
+    changes them (and should: those are other runs).
+    """
+    grid = SweepSpec(("smc",), axes=(Axis("circle.radius", (0.05,)),))
+    assert [r.run_id for r in grid.runs()] == ["d12b56ab1a5e1c10"]
+    drawn = SweepSpec(
+        ("smc",),
+        distributions=(Sample("scenario.payload", "uniform", 0, 1),),
+        samples=2,
+        seed=1,
+    )
+    runs = drawn.runs()
+    assert [r.run_id for r in runs] == ["19e017fc66d3e0e2", "777aeb205b1fb642"]
+    assert [r.index for r in runs] == [0, 1]
+    both = SweepSpec(("smc", "ppsmc"), axes=(Axis("circle.radius", (0.05, 0.06)),))
+    assert [r.index for r in both.iter_runs()] == [0, 1, 2, 3]
+    assert [r.sample for r in both.runs()] == [None] * 4
