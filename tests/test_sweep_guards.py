@@ -18,8 +18,9 @@ import pytest
 
 from toolkit.cli import sweep as sweep_cli
 from toolkit.cli import tune as tune_cli
+from toolkit.cli.sweep import check_execution
 from toolkit.exceptions import InvalidParameter
-from toolkit.sweep.execution import check_execution, max_workers
+from toolkit.sweep.execution import max_workers
 from toolkit.sweep.spec import MAX_RUNS, SweepSpec, spaced
 from toolkit.sweep.tuning import BOUND_TOLERANCE, Bound, TuningResult, TuningSpec
 

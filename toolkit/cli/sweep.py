@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -21,7 +22,7 @@ from ..robot.source import load_robot
 from ..study.parameters import ParameterError
 from ..study.scenario import Scenario
 from ..sweep.chunks import Chunk, make_chunks
-from ..sweep.execution import check_execution, dask_client, execute
+from ..sweep.execution import dask_client, execute, max_workers
 from ..sweep.results import ResultStore, columns, numeric_metrics, parameter_keys
 from ..sweep.spec import FORMAT, RunSpec, SweepSpec, check_axis_values, spec_document
 from .grammar import parse_axis, parse_sample, spec_from_document
@@ -211,6 +212,27 @@ def build_spec(args: argparse.Namespace) -> SweepSpec:
     if args.package_dir:
         kwargs["package_dirs"] = tuple(args.package_dir)
     return sweep_spec(kwargs)
+
+
+def check_execution(workers: int, timeout: float) -> None:
+    """Refuse a worker count or a connect timeout before anything starts.
+
+    Raises:
+        InvalidParameter: workers below 0 or above :func:`max_workers`, or a
+            timeout that is not a positive finite number of seconds.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
+        raise InvalidParameter(f"--workers must be an integer >= 0, got {workers}")
+    if workers > max_workers():
+        raise InvalidParameter(
+            f"--workers {workers}: at most {max_workers()} (4 per CPU) on this "
+            "machine; use a --scheduler for more"
+        )
+    if not (math.isfinite(timeout) and timeout > 0):
+        raise InvalidParameter(
+            f"--connect-timeout must be a positive finite number of seconds, "
+            f"got {timeout:g}"
+        )
 
 
 def _check(args: argparse.Namespace, metrics: Sequence[str]) -> None:

@@ -19,13 +19,15 @@ from typing import Any
 
 from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_file, write_text
+from ..robot.source import load_robot
 from ..study.parameters import ParameterError
-from ..sweep.execution import check_execution, dask_client
-from ..sweep.results import EE_RMSE
+from ..sweep.execution import dask_client
+from ..sweep.results import EE_RMSE, numeric_metrics
 from ..sweep.tuning import PENALTY, Evaluator, TuningSpec, tune
 from .grammar import parse_bound, parse_sample, sample_text
 from .parsing import format_assignment, format_value, parse_assignment
 from .scenario_options import add_options, sweep_spec, timing_values
+from .sweep import check_execution
 from .terminal import add_execution_options, fail, fix_negative_values, run_program
 
 EPILOG = """\
@@ -235,6 +237,17 @@ def _check_settings(args: argparse.Namespace) -> None:
         raise InvalidParameter(f"--quantile must be in (0, 1], got {args.quantile:g}")
 
 
+def _check_metric(spec: TuningSpec) -> None:
+    """``--metric`` is a numeric metric of this arm (before the search)."""
+    base = spec.sweep.base_scenario()
+    metrics = numeric_metrics(list(base.axes), load_robot(base.robot).nv)
+    if spec.metric not in metrics:
+        raise InvalidParameter(
+            f"--metric {spec.metric}: not a numeric metric of this arm; "
+            f"metrics: {', '.join(metrics)}"
+        )
+
+
 def set_texts(assignments: Sequence[tuple[str, Any]]) -> list[str]:
     """Typed ``(key, value)`` pairs as ``KEY=VALUE`` text for ``--set``."""
     return [format_assignment(key, value) for key, value in assignments]
@@ -291,6 +304,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     args = parser.parse_args(fix_negative_values(argv, ("--set", "--tune", "--sample")))
     try:
         spec = build_spec(args)
+        _check_metric(spec)
         if args.json is not None:
             args.json = check_output_file(args.json, "--json")
         sweep = spec.sweep

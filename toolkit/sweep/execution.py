@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import math
 import os
 import signal
 import threading
@@ -23,7 +22,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..exceptions import InvalidParameter, MissingDependency, SchedulerUnreachable
+from ..exceptions import MissingDependency, SchedulerUnreachable
 from .chunks import Chunk
 from .results import LOST, failed_row
 from .runner import run_chunk
@@ -47,27 +46,6 @@ def worker_environment() -> dict[str, str]:
 def max_workers() -> int:
     """Most local worker processes: 4 per CPU (each holds a few open files)."""
     return 4 * (os.cpu_count() or 1)
-
-
-def check_execution(workers: int, timeout: float) -> None:
-    """Refuse a worker count or a connect timeout before anything starts.
-
-    Raises:
-        InvalidParameter: workers below 0 or above :func:`max_workers`, or a
-            timeout that is not a positive finite number of seconds.
-    """
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
-        raise InvalidParameter(f"--workers must be an integer >= 0, got {workers}")
-    if workers > max_workers():
-        raise InvalidParameter(
-            f"--workers {workers}: at most {max_workers()} (4 per CPU) on this "
-            "machine; use a --scheduler for more"
-        )
-    if not (math.isfinite(timeout) and timeout > 0):
-        raise InvalidParameter(
-            f"--connect-timeout must be a positive finite number of seconds, "
-            f"got {timeout:g}"
-        )
 
 
 #: Loggers of Dask that talk on shutdown (worker deaths, closed comms).

@@ -406,7 +406,7 @@ class Evaluator:
         metrics = numeric_metrics(list(self.base.axes), self.nv)
         if self.spec.metric not in metrics:
             raise InvalidParameter(
-                f"--metric {self.spec.metric}: not a numeric metric of this arm; "
+                f"metric {self.spec.metric}: not a numeric metric of this arm; "
                 f"metrics: {', '.join(metrics)}"
             )
 
