@@ -124,11 +124,10 @@ def test_sigkill_of_a_worker_is_survived(tmp_path):
         assert wait_for(
             lambda: chunks.is_dir() and any(chunks.glob("chunk-*.parquet")), proc=proc
         ), "no chunk finished"
-        workers = [
+        workers = [  # the spawned worker processes, not the resource tracker
             p
             for p in psutil.Process(proc.pid).children(recursive=True)
-            if "spawn" in " ".join(p.cmdline())
-            or "multiprocessing" in " ".join(p.cmdline())
+            if " ".join(p.cmdline()).startswith("dask worker")
         ]
         assert workers, "no worker process found"
         workers[-1].send_signal(signal.SIGKILL)
@@ -254,8 +253,9 @@ def test_ctrl_c_on_two_workers_is_one_line_and_130(tmp_path, program):
     if program == "sweep":
         command = [str(SWEEP), *ARGS, "--duration", "1.0", "--out", str(out)]
     else:
-        command = [str(TUNE), "--tune", "smc.k2=1:40", "--duration", "1.0",
-                   "--popsize", "10", "--maxiter", "50"]  # fmt: skip
+        command = [str(TUNE), "--tune", "smc.k2=1:40", "--tune", "smc.lam=1:30",
+                   "--duration", "1.0", "--popsize", "20",
+                   "--maxiter", "50"]  # fmt: skip
     with port_8787_taken():
         proc = subprocess.Popen(
             [sys.executable, *command, "--workers", "2"],
@@ -268,8 +268,11 @@ def test_ctrl_c_on_two_workers_is_one_line_and_130(tmp_path, program):
             else:
                 line = proc.stdout.readline()  # the plan: workers are starting
                 assert line.startswith("tuning smc"), line
-                # the workers run the first generation, or are still starting
-                time.sleep(8.0 if program == "tune" else 0.5)
+                if program == "tune":  # the workers run the next generation
+                    line = proc.stdout.readline()
+                    assert line.startswith("generation 1"), line
+                else:  # the workers are still starting
+                    time.sleep(0.5)
             proc.send_signal(signal.SIGINT)
             _, stderr = proc.communicate(timeout=60)
         finally:
