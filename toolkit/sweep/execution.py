@@ -3,7 +3,8 @@
 :func:`dask_client` gives a ``distributed.Client``: to a scheduler already
 running at an address (``tcp://HOST:PORT``; refused within
 ``timeout`` seconds when nobody answers), or to a :class:`LocalCluster` of
-single-threaded worker processes it starts on 127.0.0.1 (no dashboard) and
+single-threaded worker processes it starts on 127.0.0.1 (no dashboard, no
+fixed port: the scheduler's HTTP routes take a free loopback port) and
 stops on exit. Its workers import the toolkit from the folder this process
 imports it from (the folder is put first on their ``PYTHONPATH``).
 :func:`execute` submits every chunk and hands each finished chunk's rows to
@@ -13,7 +14,10 @@ a callback as it arrives, in completion order.
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
+import signal
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -37,6 +41,109 @@ def worker_environment() -> dict[str, str]:
     existing = os.environ.get("PYTHONPATH", "")
     parts = [toolkit_root(), *(p for p in existing.split(os.pathsep) if p)]
     return {"PYTHONPATH": os.pathsep.join(dict.fromkeys(parts))}
+
+
+def max_workers() -> int:
+    """Most local worker processes: 4 per CPU (each holds a few open files)."""
+    return 4 * (os.cpu_count() or 1)
+
+
+#: Loggers of Dask that talk on shutdown (worker deaths, closed comms).
+QUIET_LOGGERS = ("distributed", "tornado", "asyncio")
+
+
+@contextlib.contextmanager
+def quiet_dask() -> Iterator[None]:
+    """Silence Dask's loggers below CRITICAL while the client lives."""
+    saved = {}
+    for name in QUIET_LOGGERS:
+        logger = logging.getLogger(name)
+        saved[name] = logger.level
+        logger.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for name, level in saved.items():
+            logging.getLogger(name).setLevel(level)
+
+
+def _connect(distributed: Any, scheduler: str, timeout: float) -> Any:
+    """A client of ``scheduler``, or SchedulerUnreachable after ``timeout``.
+
+    The connection is made in a thread: a server that accepts the socket
+    but does not speak Dask's protocol (an HTTP server on the port) makes
+    ``Client`` wait forever, whatever its own timeout.
+    """
+    box: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            box["client"] = distributed.Client(scheduler, timeout=timeout)
+        except BaseException as err:  # handed to the caller's thread
+            box["error"] = err
+
+    thread = threading.Thread(target=connect, daemon=True, name="dask-connect")
+    thread.start()
+    thread.join(timeout + 1.0)
+    if thread.is_alive():
+        raise SchedulerUnreachable(
+            scheduler,
+            f"no Dask scheduler answered within {timeout:g} s (something listens "
+            "there, but not a Dask scheduler)",
+        )
+    err = box.get("error")
+    if isinstance(err, (OSError, TimeoutError, ValueError)):
+        raise SchedulerUnreachable(
+            scheduler,
+            f"no Dask scheduler answered within {timeout:g} s "
+            f"({type(err).__name__}: {' '.join(str(err).split())})",
+        )
+    if err is not None:
+        raise err
+    return box["client"]
+
+
+class _Pending:
+    """Signals that arrived while deferred, delivered later (see below)."""
+
+    def __init__(self) -> None:
+        self.signals: list[int] = []
+        self.handlers: dict[int, Any] = {}
+
+    def deliver(self) -> None:
+        """Call the restored handler of the first pending signal (it raises)."""
+        if self.signals:
+            signum = self.signals[0]
+            handler = self.handlers.get(signum)
+            if callable(handler):
+                handler(signum, None)
+            raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _deferred_signals() -> Iterator[_Pending]:
+    """Hold Ctrl+C and SIGTERM back while a local cluster starts.
+
+    An interruption in the middle of ``LocalCluster(...)`` leaves a cluster
+    whose workers are half started and that nobody can close (Dask's exit
+    hook then prints a traceback). Deferred, the signal is delivered with
+    :meth:`_Pending.deliver` once the cluster exists and can be closed.
+    The handlers are restored on exit; off the main thread nothing is
+    deferred.
+    """
+    pending = _Pending()
+    if threading.current_thread() is not threading.main_thread():
+        yield pending
+        return
+    for held in (signal.SIGINT, signal.SIGTERM):
+        pending.handlers[held] = signal.signal(
+            held, lambda n, _frame: pending.signals.append(n)
+        )
+    try:
+        yield pending
+    finally:
+        for number, handler in pending.handlers.items():
+            signal.signal(number, handler)
 
 
 def _distributed() -> Any:
@@ -63,41 +170,48 @@ def dask_client(
         workers: Worker processes of the local cluster (one thread each).
         timeout: Seconds to wait for the scheduler [s].
 
+    Dask's loggers are quiet while it lives (a Ctrl+C or a dead worker
+    prints no tracebacks from the workers or the comms).
+
     Raises:
-        SchedulerUnreachable: no scheduler answered within ``timeout``.
+        SchedulerUnreachable: no scheduler answered within ``timeout``
+            (including a server there that does not speak Dask's protocol).
         MissingDependency: Dask is not installed.
     """
     distributed = _distributed()
-    if scheduler is not None:
+    with quiet_dask():
+        if scheduler is not None:
+            client = _connect(distributed, scheduler, timeout)
+            try:
+                yield client
+            finally:
+                client.close()
+            return
+        with _deferred_signals() as pending:
+            cluster = distributed.LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                # no dashboard, and the scheduler's own HTTP routes on a free
+                # loopback port: the default claims 8787 (and warns when taken)
+                scheduler_kwargs={
+                    "dashboard": False,
+                    "dashboard_address": "127.0.0.1:0",
+                },
+                silence_logs=logging.CRITICAL,
+                env=worker_environment(),
+            )
         try:
-            client = distributed.Client(scheduler, timeout=timeout)
-        except (OSError, TimeoutError, ValueError) as err:
-            raise SchedulerUnreachable(
-                scheduler,
-                f"no Dask scheduler answered within {timeout:g} s "
-                f"({type(err).__name__}: {' '.join(str(err).split())})",
-            ) from None
-        try:
-            yield client
+            pending.deliver()  # a Ctrl+C during the start: now, closing it
+            client = distributed.Client(cluster)
+            try:
+                yield client
+            finally:
+                client.close()
         finally:
-            client.close()
-        return
-    cluster = distributed.LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address=None,
-        env=worker_environment(),
-    )
-    try:
-        client = distributed.Client(cluster)
-        try:
-            yield client
-        finally:
-            client.close()
-    finally:
-        cluster.close()
+            cluster.close()
 
 
 def _chunk_failed(chunk: Chunk, err: BaseException) -> list[dict]:
