@@ -8,9 +8,23 @@ to ``crba(q) @ a* + nonLinearEffects(q, v)``). The paper's laws (eqs. 35, 44,
 
 Contract of :meth:`Controller.compute`:
 
-- ``t`` is the time since the start of the reference, in [s]. Laws with a
-  time-varying part (PPSMC's envelope ψ(t)) read it as absolute: ψ(0) = ψ0.
-- Arrays: ``q``, ``q_d`` shape (nq,); ``v``, ``v_d``, ``a_d`` shape (nv,).
+- The clock: ``t`` is the loop's time in [s]. :meth:`Controller.start`
+  (``t0``, default 0) sets the law's time origin, so a law with a
+  time-varying part (PPSMC's envelope ψ) evaluates ψ(t - t0): ψ(t0) = ψ0.
+  Everything else a caller sees is on the loop's clock: ``PPSMC.bound(t)``,
+  :meth:`Controller.precompute` (its entry k is for the loop's t_k) and the
+  time of a :class:`~toolkit.exceptions.BoundViolation`. ``compute`` at a
+  time before ``t0`` raises :class:`~toolkit.exceptions.InvalidParameter`
+  (the law is not defined there). :func:`~toolkit.sim.simulate` (and so
+  ``toolkit.run``) starts the clock itself at the reference's first instant,
+  so a controller restarted elsewhere is restarted again there.
+- Arrays: ``q``, ``q_d`` shape (nq,); ``v``, ``v_d``, ``a_d`` shape (nv,);
+  lists are accepted and converted. ``compute`` checks the shapes, that t,
+  ``q`` and ``v`` are finite and that t >= t0, raising
+  :class:`~toolkit.exceptions.DimensionMismatch` or
+  :class:`~toolkit.exceptions.InvalidParameter` naming the argument. A
+  batched controller (:meth:`Controller.batched`) skips these checks: the
+  simulator that drives it has checked its states.
 - It returns :class:`ControlOutput` (torque, sliding variable, bound) and
   keeps no state between calls: the same inputs give the same torque.
 - It raises :class:`~toolkit.exceptions.BoundViolation` when the law is
@@ -41,6 +55,7 @@ law works with none of them):
 from __future__ import annotations
 
 import abc
+import math
 from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
@@ -48,7 +63,12 @@ from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import BoundViolation, InvalidGains, InvalidParameter
+from ..exceptions import (
+    BoundViolation,
+    DimensionMismatch,
+    InvalidGains,
+    InvalidParameter,
+)
 from ..robot.model import PinocchioModel, RobotModel
 from .description import ControllerInfo, resolved
 from .gains import Gains
@@ -271,6 +291,8 @@ class Controller(abc.ABC, Generic[G]):
         self._vector_space = model.is_vector_space
         #: Time [s] the law's clock starts at (see :meth:`start`).
         self.t0 = 0.0
+        #: Shapes of (q, v, q_d, v_d, a_d) compute checks; None: a batch.
+        self._shapes = None if batched else ((model.nq,), (nv,)) * 2 + ((nv,),)
         self._bind(nv)
 
     def _joint(self, name: str) -> np.ndarray:
@@ -296,7 +318,7 @@ class Controller(abc.ABC, Generic[G]):
         """Commanded acceleration, sliding variable and bound (or None).
 
         Args:
-            t: Time since the start of the reference, in [s].
+            t: Time on the law's clock, t - :attr:`t0` [s] (>= 0).
             e: Position error q - q_d, shape (nv,).
             de: Velocity error v - v_d, shape (nv,).
             a_d: Desired acceleration, shape (nv,).
@@ -312,9 +334,74 @@ class Controller(abc.ABC, Generic[G]):
         reference at t0 (or resets after a fault) gets the law as at t = 0.
         Call :meth:`check_initial_state` with the error at t0 first.
         """
-        if not np.isfinite(t0):
-            raise InvalidParameter(f"start time must be finite, got {t0}")
-        self.t0 = float(t0)
+        try:
+            t0 = float(t0)
+        except (TypeError, ValueError):
+            raise InvalidParameter(
+                f"start time must be a number of seconds, got {t0!r}"
+            ) from None
+        if not math.isfinite(t0):
+            raise InvalidParameter(
+                f"start time must be finite, got {t0}", fix=("t0", "0.0")
+            )
+        self.t0 = t0
+
+    def _before_start(self, t: float) -> InvalidParameter:
+        """The error of a time t [s] before the law's start (or not a time)."""
+        if isinstance(t, (int, float, np.floating, np.integer)) and math.isfinite(t):
+            return InvalidParameter(
+                f"t = {t:g} s is before the controller's start t0 = {self.t0:g} s "
+                "(times are the loop's; start(t0) sets the law's origin)",
+                fix=("t0", f"{t:g}"),
+            )
+        return InvalidParameter(
+            f"t must be a finite time in seconds, got {t!r}", fix=("t", "0.0")
+        )
+
+    def _validated(self, t, q, v, q_d, v_d, a_d) -> tuple[np.ndarray, ...]:
+        """(q, v, q_d, v_d, a_d) as arrays, checked (see the module's contract).
+
+        Raises:
+            DimensionMismatch: an argument of the wrong shape.
+            InvalidParameter: a non-finite t, q or v, a time before t0, or an
+                argument that is not numbers.
+        """
+        names = ("q", "v", "q_d", "v_d", "a_d")
+        arrays = (q, v, q_d, v_d, a_d)
+        try:
+            shapes = tuple(x.shape for x in arrays)
+        except AttributeError:  # lists (or junk): convert, naming the bad one
+            arrays = tuple(_as_array(name, x) for name, x in zip(names, arrays))
+            shapes = tuple(x.shape for x in arrays)
+        if shapes != self._shapes:
+            for name, shape, need in zip(names, shapes, self._shapes):  # type: ignore[arg-type]
+                if shape != need:
+                    raise DimensionMismatch(
+                        f"{name} has shape {shape}; this {self.model.nv}-joint "
+                        f"model needs {need}",
+                        fix=(name, f"an array of shape {need}"),
+                    )
+        q, v = arrays[0], arrays[1]
+        try:
+            finite = math.isfinite(q.dot(q) + v.dot(v))
+        except (TypeError, ValueError):  # not numbers
+            arrays = tuple(_as_array(name, x) for name, x in zip(names, arrays))
+            q, v = arrays[0], arrays[1]
+            finite = math.isfinite(q.dot(q) + v.dot(v))
+        if not finite:  # NaN, inf, or |q| beyond 1e154 (then it is fine)
+            for name, x in zip(names[:2], arrays[:2]):
+                if not np.isfinite(x).all():
+                    raise InvalidParameter(
+                        f"{name} is not finite: {np.asarray(x).tolist()}",
+                        fix=(name, "a finite measurement"),
+                    )
+        try:
+            on_time = t >= self.t0 and math.isfinite(t)
+        except (TypeError, ValueError):  # not a number, or an array of times
+            on_time = False
+        if not on_time:
+            raise self._before_start(t)
+        return arrays  # type: ignore[return-value]
 
     def precompute(self, times: npt.ArrayLike) -> Sequence[Any] | None:
         """Time-only terms of the law at the given instants, one per instant.
@@ -349,7 +436,7 @@ class Controller(abc.ABC, Generic[G]):
         """Joint torque for state (q, v) and reference (q_d, v_d, a_d).
 
         Args:
-            t: Time since the start of the reference, in [s].
+            t: The loop's time [s], >= :attr:`t0`.
             q: Configuration, shape (nq,).
             v: Joint velocity in [rad/s], shape (nv,).
             q_d: Desired configuration, shape (nq,).
@@ -360,7 +447,11 @@ class Controller(abc.ABC, Generic[G]):
 
         Raises:
             BoundViolation: if the law is undefined at this error.
+            DimensionMismatch: an array of the wrong shape (serial controller).
+            InvalidParameter: a non-finite t, q or v, or t before :attr:`t0`.
         """
+        if self._shapes is not None:  # a batch's states are the simulator's
+            q, v, q_d, v_d, a_d = self._validated(t, q, v, q_d, v_d, a_d)
         # self.error(q, q_d) without the conversions: this runs every step.
         e = q - q_d if self._vector_space else self._difference(q_d, q)
         try:
@@ -370,3 +461,14 @@ class Controller(abc.ABC, Generic[G]):
                 raise
             raise BoundViolation(t, err.joint, err.value, err.bound) from None
         return ControlOutput(self._inverse_dynamics(q, v, a), s, bound)
+
+
+def _as_array(name: str, x: Any) -> np.ndarray:
+    """``x`` as a float array, or the error naming argument ``name``."""
+    try:
+        return np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidParameter(
+            f"{name} must be an array of numbers, got {x!r:.60}",
+            fix=(name, "a numpy array of floats"),
+        ) from None

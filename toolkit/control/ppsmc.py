@@ -125,8 +125,27 @@ class PPSMC(Controller[PPSMCGains]):
         self._inv_delta = 1.0 / self._delta
 
     def envelope(self, t: npt.ArrayLike) -> EnvelopeTerms:
-        """Time-only terms at t [s]: shapes (nv,), or (N, nv) for N instants."""
+        """Time-only terms at the loop's t [s] (ψ at t - :attr:`t0`).
+
+        Shapes (nv,), or (N, nv) for N instants.
+
+        Raises:
+            InvalidParameter: a time before :attr:`t0` (or not finite).
+        """
+        return self._envelope(self._law_times(t))
+
+    def _law_times(self, t: npt.ArrayLike) -> np.ndarray:
+        """The loop's times as the law's, t - t0, checked to be >= 0."""
         t = np.asarray(t, dtype=float)
+        law = t - self.t0
+        if not np.all(law >= 0.0) or not np.all(np.isfinite(law)):
+            ok = (law >= 0.0) & np.isfinite(law)
+            bad = float(t.reshape(-1)[~ok.reshape(-1)][0])
+            raise self._before_start(bad)
+        return law
+
+    def _envelope(self, t: np.ndarray) -> EnvelopeTerms:
+        """Time-only terms at the law's time t - t0 [s]."""
         if t.ndim:
             t = t[:, None]
         return envelope_terms(t, self._psi0, self._psi_inf, self._mu, self._delta)
@@ -142,11 +161,11 @@ class PPSMC(Controller[PPSMCGains]):
         (a table of B runs would take N x B x nv x 7 floats); None too for
         grids longer than :data:`MAX_TABLE`.
         """
-        t = np.asarray(times, dtype=float).reshape(-1) - self.t0
+        t = self._law_times(np.asarray(times, dtype=float).reshape(-1))
         if len(t) > MAX_TABLE:
             return None
         if self.batch_size is None:
-            grid = self.envelope(t)
+            grid = self._envelope(t)
         else:
             params = (self._psi0, self._psi_inf, self._mu, self._delta)
             if not all(np.all(p == p[0]) for p in params):
@@ -156,7 +175,11 @@ class PPSMC(Controller[PPSMCGains]):
         return [EnvelopeTerms(*row) for row in zip(*grid)]
 
     def bound(self, t: float) -> np.ndarray:
-        """Error bound δψ(t) per joint [rad], shape (nv,)."""
+        """Error bound δψ per joint [rad] at the loop's t [s], shape (nv,).
+
+        Raises:
+            InvalidParameter: a time before :attr:`t0`.
+        """
         return self.envelope(t).bound
 
     def check_initial_state(self, e0: np.ndarray, de0: np.ndarray) -> None:
@@ -199,7 +222,7 @@ class PPSMC(Controller[PPSMCGains]):
             BoundViolation: if some |e_i| >= δψ(t), where z is undefined (a
                 batch gives NaN rows instead).
         """
-        env = self.envelope(t) if terms is None else terms
+        env = self._envelope(np.asarray(t, dtype=float)) if terms is None else terms
         nu = e * env.inv_psi
         gap = self._delta_sq - nu * nu  # δ² - ν², > 0 inside the bound
         if self.batch_size is None and not all(x > 0.0 for x in gap.tolist()):

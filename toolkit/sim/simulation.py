@@ -196,7 +196,9 @@ def simulate(
             (a :class:`~toolkit.sim.plants.PinocchioPlant` with its substeps,
             disturbance and friction, a MuJoCo plant, ...), or a model, which
             means ``PinocchioPlant(model)`` (RK4, one step per period).
-        controller: Controller evaluated at every reference sample.
+        controller: Controller evaluated at every reference sample; its
+            clock is started here at the reference's first instant
+            (``controller.start(reference.t[0])``), whatever it was.
         reference: Desired joint trajectory sampled at t_k = k Ts.
         q0: Initial configuration, shape (nq,).
         v0: Initial velocity in [rad/s], shape (nv,).
@@ -246,6 +248,7 @@ def simulate(
     q = state_vector(q0, nq, "q0")
     v = state_vector(v0, nv, "v0")
     limit = torque_limits(loop.torque_limit, nv)
+    controller.start(float(t[0]))  # the law's clock starts with the reference
     controller.check_initial_state(controller.error(q, qd[0]), v - vd[0])
     noise_q = noise_v = None
     if loop.noise is not None:
