@@ -12,6 +12,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import DimensionMismatch, InvalidParameter
+from ..sim.plants import checked_state, checked_step
 from .convert import import_mujoco, mujoco_model
 from .coordinates import JointMap
 
@@ -73,6 +74,7 @@ class MuJoCoPlant:
         self._dof = self.joints.dof
         self._force = np.zeros(self.mj_model.nv)
         self._row = False  # states given as a batch of one, (1, n)
+        self._tau_shape: tuple[int, ...] = (self.joints.nv,)
         self.reset(model.neutral(), np.zeros(model.nv))
 
     @property
@@ -95,16 +97,21 @@ class MuJoCoPlant:
         """Set the state to (q, v) [rad, rad/s]: (nq,), (nv,) or (1, nq), (1, nv).
 
         Raises:
-            DimensionMismatch: a batch of more than one run (one line).
+            DimensionMismatch: a batch of more than one run, or states of
+                another length (one line).
+            InvalidParameter: states that are not finite.
         """
-        qs, vs = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        if np.ndim(q) == 2 and np.shape(q)[0] != 1:
+            raise DimensionMismatch(
+                f"MuJoCoPlant simulates one run, got a batch of {np.shape(q)[0]}; "
+                "use the Pinocchio plant for batches"
+            )
+        nq, nv = self.nq, self.nv
+        need = f"MuJoCoPlant needs q ({nq},) and v ({nv},)"
+        qs, vs = checked_state(q, v, [(nq,), (nv,), (1, nq), (1, nv)], need)
         self._row = qs.ndim == 2
+        self._tau_shape = (1, nv) if self._row else (nv,)
         if self._row:
-            if qs.shape[0] != 1 or vs.shape[:1] != (1,):
-                raise DimensionMismatch(
-                    f"MuJoCoPlant simulates one run, got a batch of {qs.shape[0]}; "
-                    "use the Pinocchio plant for batches"
-                )
             qs, vs = qs[0], vs[0]
         self._mujoco.mj_resetData(self.mj_model, self.mj_data)
         self._set_state(qs, vs)
@@ -121,7 +128,14 @@ class MuJoCoPlant:
 
         ``tau`` has shape (nv,), or (1, nv) after a batch-of-one :meth:`reset`
         (then q, v are (1, nq), (1, nv)).
+
+        Raises:
+            DimensionMismatch: a torque of another shape (a scalar is refused,
+                not applied to every joint).
+            InvalidParameter: a non-finite torque (MuJoCo would reset the arm)
+                or dt not > 0.
         """
+        tau = checked_step(tau, dt, self._tau_shape)
         h = dt / self.substeps
         option = self.mj_model.opt
         if option.timestep != h:

@@ -63,6 +63,83 @@ class Plant(Protocol):
         """
 
 
+def checked_step(tau: npt.ArrayLike, dt: float, shape: tuple[int, ...]) -> np.ndarray:
+    """A plant step's torque as an array, after checking it and the period.
+
+    For every :class:`Plant`: ``tau`` must have exactly ``shape`` (a scalar
+    is refused, not broadcast) and be finite; ``dt`` [s] must be finite and
+    positive. Lists are converted.
+
+    Raises:
+        DimensionMismatch: a torque of another shape.
+        InvalidParameter: a non-finite torque, or a period that is not > 0.
+    """
+    if type(tau) is not np.ndarray:
+        try:
+            tau = np.asarray(tau, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidParameter(
+                f"tau must be an array of torques [N m], got {tau!r:.60}",
+                fix=("tau", f"an array of shape {shape}"),
+            ) from None
+    if tau.shape != shape:
+        raise DimensionMismatch(
+            f"tau has shape {tau.shape}; this plant needs {shape} (a scalar "
+            "is not applied to every joint)",
+            fix=("tau", f"an array of shape {shape}"),
+        )
+    try:
+        finite = math.isfinite(np.vdot(tau, tau))
+        period = 0.0 < dt < math.inf
+    except (TypeError, ValueError):
+        finite = period = False
+    if not finite and not np.isfinite(np.asarray(tau, dtype=float)).all():
+        raise InvalidParameter(
+            f"tau is not finite: {tau.tolist()}", fix=("tau", "finite torques")
+        )
+    if not period:
+        raise InvalidParameter(
+            f"the step's dt must be a finite time > 0 s, got {dt!r}",
+            fix=("dt", "0.001"),
+        )
+    return tau
+
+
+def checked_state(
+    q: npt.ArrayLike, v: npt.ArrayLike, shapes: Sequence[tuple[int, ...]], need: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """(q, v) of a plant's ``reset`` as float arrays, of one of ``shapes``.
+
+    Args:
+        q: Configuration(s).
+        v: Velocity(ies) [rad/s].
+        shapes: Accepted (q shape, v shape) pairs, flattened: q0, v0, q1, v1...
+        need: What the message says the plant needs (``this plant needs ...``).
+
+    Raises:
+        DimensionMismatch: states of another shape.
+        InvalidParameter: states that are not finite numbers.
+    """
+    try:
+        qs, vs = np.array(q, dtype=float), np.array(v, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidParameter(
+            "reset needs q and v as arrays of numbers", fix=("q", "an array")
+        ) from None
+    pairs = list(zip(shapes[::2], shapes[1::2]))
+    if (qs.shape, vs.shape) not in pairs:
+        raise DimensionMismatch(
+            f"{need}; got {qs.shape} and {vs.shape}",
+            fix=("q", f"an array of shape {pairs[0][0]}"),
+        )
+    for name, x in (("q", qs), ("v", vs)):
+        if not np.isfinite(x).all():
+            raise InvalidParameter(
+                f"reset: {name} is not finite", fix=(name, "finite values")
+            )
+    return qs, vs
+
+
 def _check_disturbance(disturbance: Disturbance | None, nv: int) -> None:
     if disturbance is not None and np.shape(disturbance(0.0)) not in ((nv,), (1,)):
         raise DimensionMismatch(
@@ -126,6 +203,7 @@ class PinocchioPlant:
         self._row = False  # one run given as a batch of one, (1, n)
         self._q = model.neutral()
         self._v = np.zeros(model.nv)
+        self._tau_shape: tuple[int, ...] = (model.nv,)
         self._step: StepFunction | None = None
         self._h = 0.0
         self._dynamics = _with_friction(model.forward_dynamics, friction)
@@ -174,6 +252,7 @@ class PinocchioPlant:
         plant._dynamics = _with_friction(
             _grouped_dynamics([c.model for c in conditions]), friction
         )
+        plant._tau_shape = (plant._runs, nv)
         plant._q = np.tile(first.model.neutral(), (plant._runs, 1))
         plant._v = np.zeros((plant._runs, nv))
         return plant
@@ -198,16 +277,17 @@ class PinocchioPlant:
 
         Raises:
             DimensionMismatch: states of another shape.
+            InvalidParameter: states that are not finite.
         """
-        qs, vs = np.array(q, dtype=float), np.array(v, dtype=float)
         b, nq, nv = self._runs, self.nq, self.nv
-        one = b == 1 and qs.shape == (nq,) and vs.shape == (nv,)
-        if not one and (qs.shape != (b, nq) or vs.shape != (b, nv)):
-            raise DimensionMismatch(
-                f"this plant of {b} run{'s' if b > 1 else ''} needs q ({b}, {nq}) "
-                f"and v ({b}, {nv}); got {qs.shape} and {vs.shape}"
-            )
-        self._row = b == 1 and not one
+        shapes = [(b, nq), (b, nv)] if b > 1 else [(nq,), (nv,), (1, nq), (1, nv)]
+        need = (
+            f"this plant of {b} run{'s' if b > 1 else ''} needs q ({b}, {nq}) "
+            f"and v ({b}, {nv})"
+        )
+        qs, vs = checked_state(q, v, shapes, need)
+        self._row = qs.ndim == 2 and b == 1
+        self._tau_shape = (b, nv) if b > 1 or self._row else (nv,)
         if self._row:
             qs, vs = qs[0], vs[0]
         self._q, self._v = qs, vs
@@ -230,7 +310,14 @@ class PinocchioPlant:
     def step(
         self, t: float, tau: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance over [t, t + dt] with ``tau`` held: ``substeps`` RK4 steps."""
+        """Advance over [t, t + dt] with ``tau`` held: ``substeps`` RK4 steps.
+
+        Raises:
+            DimensionMismatch: a torque of another shape than the state's
+                (a scalar is refused).
+            InvalidParameter: a non-finite torque, or dt not > 0.
+        """
+        tau = checked_step(tau, dt, self._tau_shape)
         step = self._stepper(dt)
         q, v = self._q, self._v
         if self._row:
