@@ -565,7 +565,8 @@ class PinocchioModel:
         jac = pin.computeFrameJacobian(
             self._model, self._data, q, fid, pin.LOCAL_WORLD_ALIGNED
         )
-        return jac[:3].copy()
+        # A one-joint arm's (6, 1) Jacobian comes back as a (6,) vector.
+        return jac[:3].reshape(3, self.nv).copy()
 
     def frame_jdot_v(self, q: np.ndarray, v: np.ndarray, frame: str) -> np.ndarray:
         """J̇(q, v) v of the frame origin, world axes, in [m/s^2], (3,)."""
@@ -592,9 +593,13 @@ class PinocchioModel:
         origin [m/s per rad/s], the angular rows its world angular velocity.
         """
         fid = self.frame_id(frame)
-        return pin.computeFrameJacobian(
-            self._model, self._data, q, fid, pin.LOCAL_WORLD_ALIGNED
-        ).copy()
+        return (
+            pin.computeFrameJacobian(
+                self._model, self._data, q, fid, pin.LOCAL_WORLD_ALIGNED
+            )
+            .reshape(6, self.nv)
+            .copy()
+        )
 
     def frame_jdot_v6(self, q: np.ndarray, v: np.ndarray, frame: str) -> np.ndarray:
         """J̇(q, v) v of :meth:`frame_jacobian6`, (6,): [m/s^2; rad/s^2].
@@ -659,7 +664,7 @@ class PinocchioModel:
         """
         fid = self.frame_id(frame)
         jac = pin.computeFrameJacobian(self._model, self._data, q, fid, _LWA)
-        return self._data.oMf[fid].translation.copy(), jac[:3]
+        return self._data.oMf[fid].translation.copy(), jac[:3].reshape(3, self.nv)
 
 
 def check_urdf_file(path: Path) -> None:
