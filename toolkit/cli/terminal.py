@@ -139,11 +139,12 @@ def fix_negative_values(
 class ProgressBar:
     """tqdm progress on stderr in control steps, only when stderr is a terminal.
 
-    Shown after 2 s of wall time (tqdm's ``delay``), so short runs print
-    nothing extra; piped output never sees it.
+    Shown after ``delay`` [s] of wall time (tqdm's ``delay``), so short runs
+    print nothing extra; piped output never sees it. A bar that was shown
+    ends on its final count and a newline, so the next line starts clean.
     """
 
-    def __init__(self, total: int, label: str):
+    def __init__(self, total: int, label: str, delay: float = 2.0):
         """Prepare a bar over ``total`` control steps."""
         self.total = total
         self.label = label
@@ -154,7 +155,7 @@ class ProgressBar:
             from tqdm import tqdm
 
             self._bar = tqdm(
-                total=total, desc=label, unit="step", delay=2.0, file=sys.stderr
+                total=total, desc=label, unit="step", delay=delay, file=sys.stderr
             )
 
     def describe(self, name: str, dt: float) -> None:
@@ -162,7 +163,9 @@ class ProgressBar:
         self._dt = dt
         self.simulated_time = 0.0
         if self._bar is not None:
-            self._bar.set_description(name)
+            # No refresh: that would draw the bar at 0 % before its delay,
+            # and tqdm's close() then leaves it without a newline.
+            self._bar.set_description(name, refresh=False)
 
     def advance(self, steps: int, k: int) -> None:
         """``steps`` more control steps done; the run is at step k."""
@@ -179,5 +182,10 @@ class ProgressBar:
         value: BaseException | None,
         traceback: TracebackType | None,
     ) -> None:
-        if self._bar is not None:
-            self._bar.close()
+        bar = self._bar
+        if bar is None:
+            return
+        shown = bar.last_print_t >= bar.start_t + bar.delay
+        if shown:
+            bar.refresh()  # the final count, whatever the refresh interval
+        bar.close()  # leaves a shown bar with its newline, clears nothing else
