@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 
@@ -59,12 +60,15 @@ def main(argv: list[str] | None = None) -> int:
             log[name].append(value)
         k += 1
         deadline = min(k * period, end)
-        if deadline <= t:
+        if deadline <= t and t < end:  # this cycle overran: count it, go on
+            late += 1
+            k = math.floor(t / period) + 1  # the next deadline still ahead
+            deadline = min(k * period, end)
+        if deadline <= t:  # at the end of the run
             break
         q, v = plant.step(t, tau, deadline - t)  # the robot moves until then
         if args.realtime:
             wait = start + deadline - time.perf_counter()
-            late += wait < 0
             time.sleep(max(wait, 0.0))
     bounds = log.pop("bound")  # PPSMC's δψ(t) per instant, else None
     arrays = {name: np.array(values) for name, values in log.items()}
@@ -77,8 +81,11 @@ def main(argv: list[str] | None = None) -> int:
         divergence=divergence,
     )
     steps = len(arrays["t"])
+    ended = f"stopped at t = {t:.3f} s: {divergence}" if divergence else "completed"
     print(
-        f"{args.ctrl}: {steps} steps at {args.rate:g} Hz, {late} late", file=sys.stderr
+        f"{args.ctrl}: {steps} steps at {args.rate:g} Hz, {late} late cycles "
+        f"(skipped to the next deadline), {ended}",
+        file=sys.stderr,
     )
     print(json.dumps(entry, indent=2))
     return 0

@@ -101,3 +101,45 @@ def test_realtime_loop_runs_at_its_rate():
     assert entry["diverged"] is False
     assert entry["rmse"]["x"] is not None and entry["rmse"]["x"] < 0.1
     assert re.search(r"smc: \d+ steps at 500 Hz, \d+ late", done.stderr)
+
+
+class HiccupClock:
+    """time.perf_counter/sleep of a machine that stalls 10 ms every 40 reads."""
+
+    def __init__(self):
+        self.now, self.reads = 100.0, 0
+
+    def perf_counter(self) -> float:
+        self.reads += 1
+        self.now += 1e-5 + (0.01 if self.reads % 40 == 0 else 0.0)
+        return self.now
+
+    def sleep(self, seconds: float) -> None:
+        self.now += max(seconds, 0.0)
+
+
+def test_realtime_loop_counts_late_cycles_and_goes_on(monkeypatch):
+    """A cycle that overruns its deadline is counted and the loop goes on to
+    the end (it used to end there, silently, after a random number of steps)."""
+    import importlib.util
+
+    path = PAGE.parent.parent / "examples" / "own_loop.py"
+    spec = importlib.util.spec_from_file_location("own_loop_example", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    clock = HiccupClock()
+    monkeypatch.setattr(example.time, "perf_counter", clock.perf_counter)
+    monkeypatch.setattr(example.time, "sleep", clock.sleep)
+    err, out = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        code = example.main(
+            ["--ctrl", "smc", "--rate", "500", "--realtime", "--duration", "1"]
+        )
+    assert code == 0
+    found = re.search(
+        r"smc: (\d+) steps at 500 Hz, (\d+) late cycles .*, completed", err.getvalue()
+    )
+    assert found, err.getvalue()
+    steps, late = int(found.group(1)), int(found.group(2))
+    assert late > 0 and steps > 300, err.getvalue()
+    assert json.loads(out.getvalue())["diverged"] is False
