@@ -5,14 +5,20 @@ Needs ``pip install -e ".[mujoco]"``. The command line does the same with
 integrator, a MuJoCoPlant of your own) is only here.
 
     python examples/mujoco_plant.py --ctrl smc --integrator implicitfast
+
+A library-usage example, not a program of the toolkit: it writes no file and
+shows no viewer (``circle_tracking.py --plant mujoco`` has ``--json``,
+``--plots``, ``--html`` and the viewer). It runs through the programs' one
+wrapper: bad input is one line and exit 2, Ctrl+C or SIGTERM one line and
+exit 130 or 143.
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 
 import toolkit
+from toolkit.cli.terminal import fail, run_program
 from toolkit.mujoco import INTEGRATORS, MuJoCoPlant
 from toolkit.study import evaluate
 
@@ -27,8 +33,7 @@ def main(argv: list[str] | None = None) -> int:
         experiment = toolkit.prepare(toolkit.paper_scenario(), plant="mujoco")
         controller = toolkit.make_controller(experiment, args.ctrl)
     except toolkit.ToolkitError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return fail(err)
     runs = {"pinocchio rk4": toolkit.run(experiment, controller, plant="pinocchio")}
     if args.integrator == "rk4":  # the experiment's own plant: MuJoCo, RK4
         runs["mujoco rk4"] = toolkit.run(experiment, controller)
@@ -45,4 +50,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_program(main, "during the runs")
