@@ -452,6 +452,24 @@ class Controller(abc.ABC, Generic[G]):
         """
         if self._shapes is not None:  # a batch's states are the simulator's
             q, v, q_d, v_d, a_d = self._validated(t, q, v, q_d, v_d, a_d)
+        return self.evaluate(t, q, v, q_d, v_d, a_d, terms)
+
+    def evaluate(
+        self,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        q_d: np.ndarray,
+        v_d: np.ndarray,
+        a_d: np.ndarray,
+        terms: Any = None,
+    ) -> ControlOutput:
+        """:meth:`compute` without its boundary checks, for a checked loop.
+
+        The simulator's loop calls this every step (its states come from
+        the plant and were checked at the start); arrays must already have
+        the contract's shapes, be finite, and t >= :attr:`t0`.
+        """
         # self.error(q, q_d) without the conversions: this runs every step.
         e = q - q_d if self._vector_space else self._difference(q_d, q)
         try:

@@ -202,6 +202,17 @@ class _Runs:
         return np.where(self._mask(), x, last)
 
 
+def _torque_law(controller: Controller) -> Callable:
+    """The controller's law for this loop, whose states are already checked.
+
+    ``evaluate`` (compute without its boundary checks) unless the class
+    gives a ``compute`` of its own, which is then what the loop calls.
+    """
+    if type(controller).compute is Controller.compute:
+        return controller.evaluate
+    return controller.compute
+
+
 def _measurement(controller: Controller) -> Callable:
     """How noise moves q: q + dq on a vector space, else the model's integrate."""
     model = controller.model
@@ -248,7 +259,7 @@ def closed_loop(
     noise_q, noise_v, limit = loop.noise_q, loop.noise_v, loop.torque_limit
     lower = None if limit is None else -limit
     shift = _measurement(controller)
-    compute, step = controller.compute, plant.step
+    compute, step = _torque_law(controller), plant.step
     terms = controller.precompute(t) or [None] * count
     limit_sq, last = MAX_SPEED**2, count - 1
     report = PROGRESS_STRIDE if progress is not None else count + 1
