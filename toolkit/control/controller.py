@@ -82,7 +82,9 @@ class Acceleration(NamedTuple):
     a: np.ndarray
     """Commanded joint acceleration a* in [rad/s^2], shape (nv,)."""
     s: np.ndarray
-    """Sliding variable, shape (nv,)."""
+    """Sliding variable, shape (nv,), in the law's unit
+    (``description().surface_unit``: rad/s for SMC, FTSMC and CT, rad for
+    NTSMC, 1/s for PPSMC and RobustPPSMC)."""
     bound: np.ndarray | None
     """Error bound δψ(t) per joint for prescribed performance, else None."""
 
@@ -93,9 +95,11 @@ class ControlOutput(NamedTuple):
     tau: np.ndarray
     """Joint torque in [N m], shape (nv,)."""
     s: np.ndarray
-    """Sliding variable, shape (nv,)."""
+    """Sliding variable, shape (nv,), in the law's unit
+    (``description().surface_unit``: rad/s for SMC, FTSMC and CT, rad for
+    NTSMC, 1/s for PPSMC and RobustPPSMC)."""
     bound: np.ndarray | None
-    """Error bound δψ(t) per joint for prescribed performance, else None."""
+    """Error bound δψ(t) [rad] per joint for prescribed performance, else None."""
 
 
 class BoundaryLayer(NamedTuple):
