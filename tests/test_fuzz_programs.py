@@ -184,15 +184,13 @@ def is_good(x, n: int) -> bool:
     law=st.sampled_from([SMC, PPSMC]),
     t0=st.sampled_from([0.0, 1.0, 5.0]),
     t=st.one_of(st.floats(-1.0, 8.0), st.just(float("nan"))),
-    q=vectors(),
-    v=vectors(),
-    q_d=vectors((2, 3)),
-    v_d=vectors((2,)),
-    a_d=vectors((1, 2)),
+    state=st.tuples(vectors(), vectors()),
+    desired=st.tuples(vectors((2, 3)), vectors((2,)), vectors((1, 2))),
 )
 def test_compute_returns_or_raises_the_toolkits_error(
-    model, law, t0, t, q, v, q_d, v_d, a_d
+    model, law, t0, t, state, desired
 ):
+    (q, v), (q_d, v_d, a_d) = state, desired
     ctrl = law(model)
     ctrl.start(t0)
     try:

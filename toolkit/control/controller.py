@@ -371,14 +371,14 @@ class Controller(abc.ABC, Generic[G]):
                 argument that is not numbers.
         """
         names = ("q", "v", "q_d", "v_d", "a_d")
-        arrays = (q, v, q_d, v_d, a_d)
+        arrays: tuple[Any, ...] = (q, v, q_d, v_d, a_d)
         try:
-            shapes = tuple(x.shape for x in arrays)
+            shapes = (q.shape, v.shape, q_d.shape, v_d.shape, a_d.shape)
         except AttributeError:  # lists (or junk): convert, naming the bad one
             arrays = tuple(_as_array(name, x) for name, x in zip(names, arrays))
             shapes = tuple(x.shape for x in arrays)
         if shapes != self._shapes:
-            for name, shape, need in zip(names, shapes, self._shapes):  # type: ignore[arg-type]
+            for name, shape, need in zip(names, shapes, self._shapes or ()):
                 if shape != need:
                     raise DimensionMismatch(
                         f"{name} has shape {shape}; this {self.model.nv}-joint "
@@ -405,7 +405,7 @@ class Controller(abc.ABC, Generic[G]):
             on_time = False
         if not on_time:
             raise self._before_start(t)
-        return arrays  # type: ignore[return-value]
+        return arrays
 
     def precompute(self, times: npt.ArrayLike) -> Sequence[Any] | None:
         """Time-only terms of the law at the given instants, one per instant.
