@@ -271,3 +271,45 @@ def test_a_signal_at_a_random_moment_is_one_line(tmp_path, seed):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("interrupted"), (delay, err)
     assert not out.exists()
+
+
+# --- a disk that fills up after the up-front checks ----------------------
+
+
+@pytest.fixture
+def full_disk(tmp_path):
+    """A 64 KiB tmpfs, filled to the last block (root only, else skipped)."""
+    mount = tmp_path / "disk"
+    mount.mkdir()
+    made = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)],
+        capture_output=True,
+    )
+    if made.returncode != 0:
+        pytest.skip("cannot mount a tmpfs here (needs root)")
+    try:
+        fd = os.open(mount / "filler", os.O_WRONLY | os.O_CREAT)
+        with contextlib.suppress(OSError):
+            while True:
+                os.write(fd, b"x" * 4096)
+        os.close(fd)
+        yield mount
+    finally:
+        subprocess.run(["umount", str(mount)], check=False)
+
+
+@pytest.mark.parametrize("option", ["--json", "--html", "--plots"])
+def test_late_full_disk_is_one_line_and_no_half_file(full_disk, option):
+    """The checks pass (an empty file fits), the write after the run fails:
+    one line, exit 2, and no file (not even a temporary one) is left."""
+    from toolkit.cli.circle_tracking import main
+
+    name = {"--json": "out.json", "--html": "replay.html", "--plots": "plots"}
+    target = full_disk / name[option]
+    code, _, err = in_process(
+        main, ["--no-viewer", "--duration", "0.05", option, str(target)]
+    )
+    assert_clean_refusal(code, err)
+    assert "No space left" in err or "writing the outputs failed" in err, err
+    left = sorted(str(p.relative_to(full_disk)) for p in full_disk.rglob("*"))
+    assert left in (["filler"], ["filler", "plots"]), left  # plots: the folder

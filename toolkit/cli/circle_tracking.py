@@ -241,10 +241,13 @@ def _show(experiment: Experiment, runs: dict[str, Run], args) -> int:
 
     model = _viewer_model(experiment)
     arms = {name: (model, r.result) for name, r in runs.items()}
-    try:
-        if args.html:
+    if args.html:  # a failed write is a bad output path: 2, like --json
+        try:
             write_html(arms, args.html, playback_speed=args.playback_speed)
-            print(f"wrote {args.html}")
+        except ViewerError as err:
+            return fail(err)
+        print(f"wrote {args.html}")
+    try:
         if args.no_viewer:
             return 0
         if args.viewer_host not in LOCAL_HOSTS:
