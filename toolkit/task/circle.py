@@ -5,14 +5,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import InvalidParameter
 from ..values import ArrayValue
-from .path import dataclass_spec, register_path
+from .path import PositionOnly, register_path
 
 
 def _frozen_vector(value: npt.ArrayLike, name: str, size: int) -> np.ndarray:
@@ -27,7 +27,7 @@ def _frozen_vector(value: npt.ArrayLike, name: str, size: int) -> np.ndarray:
 
 @register_path
 @dataclass(frozen=True, eq=False)
-class Circle(ArrayValue):
+class Circle(PositionOnly, ArrayValue):
     r"""Circle p(t) = c + R (cos(ω t + φ) u + sin(ω t + φ) w), ω = 2π f.
 
     The default is the paper's eq. (66) in the world's x-z plane: center
@@ -130,19 +130,3 @@ class Circle(ArrayValue):
     def duration(self) -> float | None:
         """None: the circle is periodic, it never rests."""
         return None
-
-    def orientation(self, t: npt.ArrayLike) -> np.ndarray | None:
-        """None: the circle prescribes a position only."""
-        return None
-
-    def angular_velocity(self, t: npt.ArrayLike) -> np.ndarray | None:
-        """None: the circle prescribes a position only."""
-        return None
-
-    def angular_acceleration(self, t: npt.ArrayLike) -> np.ndarray | None:
-        """None: the circle prescribes a position only."""
-        return None
-
-    def spec(self) -> dict[str, Any]:
-        """``{"kind": "circle", "center": [...], "radius": ..., ...}``."""
-        return dataclass_spec(self)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -12,7 +12,7 @@ import numpy.typing as npt
 from ..exceptions import InvalidParameter
 from ..values import ArrayValue
 from .path import (
-    dataclass_spec,
+    PositionOnly,
     frozen_array,
     plane_axes,
     positive,
@@ -26,7 +26,7 @@ CURVES = ("gerono", "bernoulli")
 
 @register_path
 @dataclass(frozen=True, eq=False)
-class Lemniscate(ArrayValue):
+class Lemniscate(PositionOnly, ArrayValue):
     r"""Figure eight p(t) = c + x(θ) u + y(θ) w, θ = 2π t / period.
 
     Gerono: x = a sin θ, y = a sin θ cos θ. Bernoulli: the same numerators
@@ -114,19 +114,3 @@ class Lemniscate(ArrayValue):
     def duration(self) -> float | None:
         """None: the figure eight is periodic."""
         return None
-
-    def orientation(self, t: npt.ArrayLike) -> np.ndarray | None:
-        """None: position only."""
-        return None
-
-    def angular_velocity(self, t: npt.ArrayLike) -> np.ndarray | None:
-        """None: position only."""
-        return None
-
-    def angular_acceleration(self, t: npt.ArrayLike) -> np.ndarray | None:
-        """None: position only."""
-        return None
-
-    def spec(self) -> dict[str, Any]:
-        """``{"kind": "lemniscate", "center": [...], "size": ..., ...}``."""
-        return dataclass_spec(self)

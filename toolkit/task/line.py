@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 import numpy.typing as npt
 
 from ..values import ArrayValue
 from .path import (
-    dataclass_spec,
+    PositionOnly,
     frozen_array,
     min_jerk,
     positive,
@@ -21,7 +21,7 @@ from .path import (
 
 @register_path
 @dataclass(frozen=True, eq=False)
-class Line(ArrayValue):
+class Line(PositionOnly, ArrayValue):
     r"""p(t) = p_0 + (p_1 - p_0) σ(t / T), σ(x) = 10x³ - 15x⁴ + 6x⁵.
 
     At rest (zero velocity and acceleration) at both ends; held at the goal
@@ -65,19 +65,3 @@ class Line(ArrayValue):
     def acceleration(self, t: npt.ArrayLike) -> np.ndarray:
         """Acceleration in [m/s^2], same shapes as :meth:`position`."""
         return (self.goal - self.start) * self._blend(t)[2] / self.duration**2
-
-    def orientation(self, t: npt.ArrayLike) -> np.ndarray | None:
-        """None: position only (hold the tool's orientation in the IK)."""
-        return None
-
-    def angular_velocity(self, t: npt.ArrayLike) -> np.ndarray | None:
-        """None: position only."""
-        return None
-
-    def angular_acceleration(self, t: npt.ArrayLike) -> np.ndarray | None:
-        """None: position only."""
-        return None
-
-    def spec(self) -> dict[str, Any]:
-        """``{"kind": "line", "start": [...], "goal": [...], "duration": T}``."""
-        return dataclass_spec(self)

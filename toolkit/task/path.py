@@ -87,6 +87,30 @@ def dataclass_spec(path: object) -> dict[str, Any]:
     return spec
 
 
+class PositionOnly:
+    """Mixin of a path dataclass that prescribes a position only.
+
+    Gives the contract's orientation members (all None) and ``spec()`` from
+    the dataclass fields.
+    """
+
+    def orientation(self, t: npt.ArrayLike) -> np.ndarray | None:
+        """None: position only (the IK may hold the tool's orientation)."""
+        return None
+
+    def angular_velocity(self, t: npt.ArrayLike) -> np.ndarray | None:
+        """None: position only."""
+        return None
+
+    def angular_acceleration(self, t: npt.ArrayLike) -> np.ndarray | None:
+        """None: position only."""
+        return None
+
+    def spec(self) -> dict[str, Any]:
+        """``{"kind": ..., field: value, ...}``, arrays as lists."""
+        return dataclass_spec(self)
+
+
 def path_from_spec(spec: Mapping[str, Any]) -> CartesianPath:
     """The path a spec describes (the inverse of ``spec()``).
 
