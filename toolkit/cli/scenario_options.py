@@ -6,11 +6,12 @@
 ``--orientation``), ``--set`` and ``--list-keys``,
 and (circle_tracking) the condition options (``--disturbance``,
 ``--mismatch``, ``--noise``, ``--saturate``, ``--torque-limit``,
-``--seed``). Each option is declared once here, with each program's help
-text and default (a contract: extend, never rename); :func:`add_options`
-adds them in the program's order. :func:`build_scenario` (circle_tracking)
-and :func:`timing_values` / :func:`sweep_spec` (sweep, tune) turn them into
-typed values.
+``--seed``, ``--velocity``; sweep and tune set the velocity sensing with
+``--set sensing.velocity=...``). Each option is declared once here, with
+each program's help text and default (a contract: extend, never rename);
+:func:`add_options` adds them in the program's order.
+:func:`build_scenario` (circle_tracking) and :func:`timing_values` /
+:func:`sweep_spec` (sweep, tune) turn them into typed values.
 """
 
 from __future__ import annotations
@@ -158,6 +159,16 @@ OPTIONS: Mapping[str, Mapping[str, dict[str, Any]]] = {
             "help": "seed of the measurement noise, >= 0 (default: 0)",
         },
     },
+    "--velocity": {
+        "circle_tracking": {
+            "metavar": "{exact,levant,fd}",
+            "help": "the velocity the controller sees: exact (the plant's, "
+            "default), levant (Levant's order-2 differentiator) or fd (filtered "
+            "difference), both fed the measured q (after --noise) every Ts; "
+            "settings: --set sensing.levant_lipschitz=L [rad/s^3], "
+            "sensing.fd_cutoff=F [Hz]",
+        },
+    },
 }
 
 #: The robot options, in their order.
@@ -174,6 +185,7 @@ CONDITIONS = (
     "--saturate",
     "--torque-limit",
     "--seed",
+    "--velocity",
 )
 
 
@@ -213,10 +225,26 @@ def build_scenario(args: argparse.Namespace) -> Scenario:
         args.seed,
     )
     scenario = dataclasses.replace(scenario, timing=timing, conditions=conditions)
+    scenario = with_velocity_option(scenario, getattr(args, "velocity", None))
     scenario = with_path_options(
         scenario, getattr(args, "path", None), getattr(args, "orientation", None)
     )
     return apply_overrides(scenario, args.overrides)
+
+
+def with_velocity_option(scenario: Scenario, velocity: str | None) -> Scenario:
+    """The scenario with ``--velocity exact|levant|fd`` (None: left as it is).
+
+    Raises:
+        InvalidParameter: an unknown source, naming the option.
+    """
+    if velocity is None:
+        return scenario
+    try:
+        sensing = dataclasses.replace(scenario.sensing, velocity=velocity)
+    except InvalidParameter as err:
+        raise InvalidParameter(f"--velocity {velocity}: {err}") from None
+    return dataclasses.replace(scenario, sensing=sensing)
 
 
 def path_values(args: argparse.Namespace) -> tuple[tuple[str, Any], ...]:

@@ -12,6 +12,7 @@ from .disturbances import PaperDisturbance, Sinusoid, Step, Sum
 from .friction import Friction
 from .noise import MeasurementNoise
 from .plants import PinocchioPlant, Plant
+from .sensing import Sensing
 from .simulation import SimulationResult, simulate
 
 __all__ = [
@@ -24,6 +25,7 @@ __all__ = [
     "PinocchioPlant",
     "Plant",
     "PlantConditions",
+    "Sensing",
     "SimulationResult",
     "Sinusoid",
     "Step",

@@ -1,9 +1,10 @@
 """Many closed-loop runs in lockstep: one batched Pinocchio call per stage.
 
 :func:`simulate_batch` runs B runs that share the robot model, the time grid,
-the controller class and the substep count, and may differ in gains, initial
-state, reference, disturbance, measurement noise, torque limit, friction and
-plant model. The controller is the serial class evaluated on (B, nv) arrays
+the controller class, the substep count and the velocity sensing's source
+(exact, levant or fd), and may differ in gains, initial state, reference,
+disturbance, measurement noise, the estimator's settings, torque limit,
+friction and plant model. The controller is the serial class evaluated on (B, nv) arrays
 (:meth:`~toolkit.control.Controller.batched`), the plant
 :meth:`PinocchioPlant.batch <toolkit.sim.plants.PinocchioPlant.batch>`, the
 loop the one :func:`~toolkit.sim.simulate` runs
@@ -30,6 +31,7 @@ from ..task.reference import JointTrajectory
 from .conditions import LoopConditions, PlantConditions, torque_limits
 from .loop import Desired, LoopArrays, Progress, closed_loop
 from .plants import PinocchioPlant
+from .sensing import velocity_estimator
 from .simulation import (
     SimulationResult,
     check_log_size,
@@ -91,21 +93,26 @@ def _stacked_reference(runs: Sequence[BatchRun], nq: int, nv: int) -> Desired:
     return Desired(t, stack("q", nq), stack("v", nv), stack("a", nv))
 
 
-def _stacked_loop(loops: Sequence[LoopConditions], count: int, nv: int) -> LoopArrays:
-    """Noise (K, B, nv) and torque limits (B, nv) of the runs (inf: none)."""
+def _stacked_loop(
+    loops: Sequence[LoopConditions], t: np.ndarray, nv: int
+) -> LoopArrays:
+    """Noise (K, B, nv), torque limits (B, nv) (inf: none), one estimator (B, nv)."""
+    count = len(t)
     limits = [torque_limits(c.torque_limit, nv) for c in loops]
     limit = None
     if any(x is not None for x in limits):
         limit = np.stack([np.full(nv, np.inf) if x is None else x for x in limits])
+    sensing = [c.sensing for c in loops]
+    estimator = velocity_estimator(sensing, float(t[1] - t[0]), nv)
     if all(c.noise is None for c in loops):
-        return LoopArrays(None, None, limit)
+        return LoopArrays(None, None, limit, estimator)
     zeros = np.zeros((count, nv))
     samples = [
         (zeros, zeros) if c.noise is None else c.noise.samples(count, nv) for c in loops
     ]
     noise_q = np.stack([a for a, _ in samples], axis=1)
     noise_v = np.stack([b for _, b in samples], axis=1)
-    return LoopArrays(noise_q, noise_v, limit)
+    return LoopArrays(noise_q, noise_v, limit, estimator)
 
 
 def simulate_batch(
@@ -135,8 +142,8 @@ def simulate_batch(
     Raises:
         InvalidParameter: no runs, different time grids, bad substeps, logs
             too large, a model that is not a Pinocchio one or not a vector
-            space, or gains that differ
-            in a field that cannot vary (exponents, switching law).
+            space, gains that differ in a field that cannot vary (exponents,
+            switching law), or runs with different velocity sources.
         DimensionMismatch: states or references of the wrong shape.
         InitialConditionError: a run whose law is undefined at t = 0.
     """
@@ -152,7 +159,7 @@ def simulate_batch(
     desired = _stacked_reference(runs, nq, nv)
     q = np.array([state_vector(x.q0, nq, f"run {i}: q0") for i, x in enumerate(runs)])
     v = np.array([state_vector(x.v0, nv, f"run {i}: v0") for i, x in enumerate(runs)])
-    loop = _stacked_loop([x.loop or LoopConditions() for x in runs], count, nv)
+    loop = _stacked_loop([x.loop or LoopConditions() for x in runs], t, nv)
     controller.check_initial_state(q - desired.q[0], v - desired.v[0])
     logs = closed_loop(plant, controller, desired, q, v, loop, progress)
     positions = model.frame_positions if frame_positions else None

@@ -4,13 +4,14 @@
 one robot it becomes two values: :class:`PlantConditions`, what acts on the
 plant (model mismatch, friction, disturbance; :func:`plant_conditions`), and
 :class:`LoopConditions`, what acts between plant and controller (sensing:
-measurement noise; actuation: torque limit; :func:`loop_conditions`).
+measurement noise and where the velocity comes from; actuation: torque limit;
+:func:`loop_conditions`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 import numpy.typing as npt
@@ -22,6 +23,7 @@ from ..values import ArrayValue
 from .disturbances import Disturbance, DisturbanceSpec, resolve_disturbance
 from .friction import Friction
 from .noise import MeasurementNoise
+from .sensing import Sensing
 
 
 def _finite(value: float, name: str, minimum: float, strict: bool = False) -> float:
@@ -154,16 +156,26 @@ class LoopConditions(ArrayValue):
             output (actuation): 1 or nv positive values (a read-only float
             array, shape (1,) or (nv,), checked against the arm when it is
             simulated), or None for ideal actuators.
+        sensing: Where the controller's velocity comes from (sensing): the
+            plant's (``exact``, the default) or an estimator fed the measured
+            q (see :mod:`toolkit.sim.sensing`).
 
     Raises:
-        InvalidParameter: a limit that is not a positive number (NaN included).
+        InvalidParameter: a limit that is not a positive number (NaN
+            included), or a ``sensing`` that is not a :class:`Sensing`.
     """
 
     noise: MeasurementNoise | None = None
     torque_limit: npt.ArrayLike | None = None
+    sensing: Sensing = field(default_factory=Sensing)
 
     def __post_init__(self):
-        """Validate the limit: positive numbers, stored read-only."""
+        """Validate the sensing and the limit: positive numbers, stored read-only."""
+        if not isinstance(self.sensing, Sensing):
+            raise InvalidParameter(
+                f"sensing must be a Sensing (velocity exact, levant or fd), got "
+                f"{self.sensing!r}"
+            )
         if self.torque_limit is None:
             return
         try:
@@ -211,12 +223,25 @@ def plant_conditions(
     return PlantConditions(plant, disturbance, friction, mismatched)
 
 
-def loop_conditions(model: RobotModel, conditions: Conditions) -> LoopConditions:
-    """Measurement noise and torque limit of one robot.
+def loop_conditions(
+    model: RobotModel, conditions: Conditions, sensing: Sensing | None = None
+) -> LoopConditions:
+    """Measurement noise, torque limit and velocity sensing of one robot.
+
+    Args:
+        model: The controller's model.
+        conditions: The scenario's conditions (noise, limits).
+        sensing: Where the controller's velocity comes from (None: exact).
 
     Raises:
-        InvalidParameter, DimensionMismatch: a limit that does not fit the robot.
+        InvalidParameter, DimensionMismatch: a limit or a per-joint Levant L
+            that does not fit the robot, velocity estimated on an arm whose
+            q is not a vector.
     """
+    sensing = Sensing() if sensing is None else sensing
+    if not sensing.exact:
+        sensing.lipschitz_for(model.nv)
+        check_estimable(model)
     limit = None
     if conditions.torque_limit:
         limit = torque_limits(conditions.torque_limit, model.nv)
@@ -227,4 +252,18 @@ def loop_conditions(model: RobotModel, conditions: Conditions) -> LoopConditions
         noise = MeasurementNoise(
             conditions.noise_q, conditions.noise_v, conditions.seed
         )
-    return LoopConditions(noise, limit)
+    return LoopConditions(noise, limit, sensing)
+
+
+def check_estimable(model: RobotModel) -> None:
+    """Refuse a velocity estimate on an arm whose q is not a vector (nq != nv).
+
+    Raises:
+        InvalidParameter: naming the fix (exact velocity).
+    """
+    if not model.is_vector_space:
+        raise InvalidParameter(
+            "velocity estimation differentiates q element by element, and this "
+            "arm's configuration is not a vector (continuous or free joints); "
+            "use velocity exact"
+        )

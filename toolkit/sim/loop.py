@@ -1,8 +1,10 @@
 """The closed loop, written once: B runs in lockstep, or one.
 
 At every control instant t_k = k Ts the controller sees the (noisy) state,
-its torque is checked, saturated, logged and held over [t_k, t_k + Ts)
-while the plant advances (zero-order hold; the plant does its substeps).
+or the measured q with a velocity estimated from it (see
+:mod:`toolkit.sim.sensing`); its torque is checked, saturated, logged and
+held over [t_k, t_k + Ts) while the plant advances (zero-order hold; the
+plant does its substeps).
 States are (B, nq), (B, nv) arrays for a batched controller and plant, or
 plain (nq,), (nv,) vectors for one run of a serial controller: the same code
 runs both, so one run costs no batch bookkeeping per step.
@@ -25,6 +27,7 @@ import numpy as np
 from ..control.controller import Controller
 from ..exceptions import BoundViolation, SimulationDiverged
 from .plants import Plant
+from .sensing import Estimator
 
 #: Joint speed [rad/s] beyond which a run counts as diverged.
 MAX_SPEED = 1e4
@@ -63,11 +66,15 @@ class LoopArrays:
         noise_v: Noise added to the measured v, same shape; None with noise_q.
         torque_limit: |tau| <= limit [N m], (nv,) or (B, nv) (inf: none);
             None for ideal actuators.
+        velocity: The estimator fed the measured q once per sample, whose
+            estimate the controller sees instead of the measured v (reset
+            here with the initial state); None: the measured v.
     """
 
     noise_q: np.ndarray | None = None
     noise_v: np.ndarray | None = None
     torque_limit: np.ndarray | None = None
+    velocity: Estimator | None = None
 
 
 @dataclass
@@ -229,6 +236,46 @@ def _error(controller: Controller) -> Callable:
     return np.subtract if controller.model.is_vector_space else controller.error
 
 
+#: measure(k, q, v) -> (q_m, v_m): what the controller sees at sample k.
+Measure = Callable[[int, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def _measure(
+    controller: Controller, loop: LoopArrays, q: np.ndarray, v: np.ndarray
+) -> Measure | None:
+    """The controller's view of (q, v) at sample k; None when it is (q, v) itself.
+
+    Chosen once per run, so a loop with perfect sensors pays nothing per step.
+    With an estimator (reset here to the run's initial (q, v)), v_m is its
+    estimate from the measured q (the noise on v is not used: v is not
+    measured).
+    """
+    noise_q, noise_v, estimator = loop.noise_q, loop.noise_v, loop.velocity
+    shift = _measurement(controller)
+    if estimator is None:
+        if noise_q is None:
+            return None
+
+        def noisy(k: int, q: np.ndarray, v: np.ndarray):
+            return shift(q, noise_q[k]), v + noise_v[k]  # type: ignore[index]
+
+        return noisy
+    estimator.reset(q, v)
+    update = estimator.update
+    if noise_q is None:
+
+        def estimated(k: int, q: np.ndarray, v: np.ndarray):
+            return q, update(q)
+
+        return estimated
+
+    def noisy_estimated(k: int, q: np.ndarray, v: np.ndarray):
+        qm = shift(q, noise_q[k])
+        return qm, update(qm)
+
+    return noisy_estimated
+
+
 def closed_loop(
     plant: Plant,
     controller: Controller,
@@ -247,7 +294,7 @@ def closed_loop(
         desired: The reference samples, (K, ·) or (K, B, ·).
         q: Initial configurations, (nq,) or (B, nq), checked by the caller.
         v: Initial velocities [rad/s], (nv,) or (B, nv).
-        loop: Measurement noise and torque limit arrays.
+        loop: Measurement noise, torque limit and velocity estimator.
         progress: Called as progress(steps, k) every :data:`PROGRESS_STRIDE`
             control steps and at the end.
     """
@@ -259,9 +306,9 @@ def closed_loop(
     q_log, v_log, tau_log, s_log, bound_log = logs
     times, dt = t.tolist(), float(t[1] - t[0])
     qd, vd, ad = desired.q, desired.v, desired.a
-    noise_q, noise_v, limit = loop.noise_q, loop.noise_v, loop.torque_limit
+    limit = loop.torque_limit
     lower = None if limit is None else -limit
-    shift = _measurement(controller)
+    measure = _measure(controller, loop, q, v)
     compute, step = _torque_law(controller), plant.step
     terms = controller.precompute(t) or [None] * count
     limit_sq, last = MAX_SPEED**2, count - 1
@@ -275,8 +322,8 @@ def closed_loop(
             for k in range(count):
                 tk = times[k]
                 qm, vm = q, v
-                if noise_q is not None:
-                    qm, vm = shift(q, noise_q[k]), v + noise_v[k]  # type: ignore[index]
+                if measure is not None:
+                    qm, vm = measure(k, q, v)
                 tau, s, bound = compute(tk, qm, vm, qd[k], vd[k], ad[k], terms[k])
                 # One check for all runs; stopped runs get no torque (their law
                 # may be NaN).

@@ -23,12 +23,13 @@ from ..control.controller import Controller
 from ..exceptions import DimensionMismatch, InvalidParameter, SimulationDiverged
 from ..robot.model import RobotModel
 from ..task.reference import JointTrajectory
-from .conditions import LoopConditions
+from .conditions import LoopConditions, check_estimable
 from .conditions import torque_limits as torque_limits  # re-exported
 from .loop import MAX_SPEED as MAX_SPEED  # re-exported
 from .loop import PROGRESS_STRIDE as PROGRESS_STRIDE  # re-exported
 from .loop import Desired, Logs, LoopArrays, Progress, closed_loop
 from .plants import PinocchioPlant, Plant
+from .sensing import velocity_estimator
 
 
 def memory_limit() -> int:
@@ -209,7 +210,9 @@ def simulate(
         q0: Initial configuration, shape (nq,).
         v0: Initial velocity in [rad/s], shape (nv,).
         loop: Sensing and actuation: measurement noise seen by the controller
-            (the plant and the metrics use the true state) and the torque
+            (the plant and the metrics use the true state), where its
+            velocity comes from (the plant's, or an estimator fed the
+            measured q at every sample, reset with (q0, v0)) and the torque
             limit applied to its output (the logged torque is the applied
             one); None for perfect sensors and ideal actuators.
         progress: Called as progress(steps, k) every
@@ -223,8 +226,10 @@ def simulate(
     Raises:
         InvalidParameter: for an unusable time grid, a non-finite initial
             state, logs too large for memory, or a ``loop`` that is not a
-            :class:`~toolkit.sim.LoopConditions`.
-        DimensionMismatch: for states, reference or limits of the wrong shape.
+            :class:`~toolkit.sim.LoopConditions`, a velocity estimate on an
+            arm whose q is not a vector.
+        DimensionMismatch: for states, reference, limits or a per-joint
+            Levant L of the wrong shape.
         InitialConditionError: if the controller is undefined at t = 0.
     """
     t = time_grid(reference)
@@ -254,6 +259,9 @@ def simulate(
     q = state_vector(q0, nq, "q0")
     v = state_vector(v0, nv, "v0")
     limit = torque_limits(loop.torque_limit, nv)
+    estimator = velocity_estimator([loop.sensing], float(t[1] - t[0]), nv)
+    if estimator is not None:
+        check_estimable(controller.model)
     controller.start(float(t[0]))  # the law's clock starts with the reference
     controller.check_initial_state(controller.error(q, qd[0]), v - vd[0])
     noise_q = noise_v = None
@@ -265,7 +273,7 @@ def simulate(
         Desired(t, qd, vd, ad),
         q,
         v,
-        LoopArrays(noise_q, noise_v, limit),
+        LoopArrays(noise_q, noise_v, limit, estimator),
         progress,
     )
     model = controller.model

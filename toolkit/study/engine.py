@@ -112,10 +112,11 @@ def reference_identity(scenario: Scenario, plant: str = "pinocchio") -> Hashable
 
 
 def batch_key(trial: Trial) -> Hashable:
-    """Trials with equal keys can share a batch: reference, class, shared gains."""
+    """Trials with equal keys can share a batch: reference, sensing, class, gains."""
     gains = trial.scenario.gains_for(trial.controller)
     return (
         reference_identity(trial.scenario, trial.plant),
+        trial.scenario.sensing.velocity,
         controller_class(trial.controller).name,
         canonical(_shared_fields(gains)),
     )
@@ -169,8 +170,8 @@ class ExperimentCache:
 def experiment_for(prepared: Experiment, scenario: Scenario) -> Experiment:
     """The prepared experiment with another scenario of the same reference.
 
-    Its plant and loop conditions are the scenario's (the reference, start,
-    model and plant engine are shared).
+    Its plant and loop conditions (velocity sensing included) are the
+    scenario's (the reference, start, model and plant engine are shared).
 
     Raises:
         InvalidParameter: conditions the experiment's plant cannot hold.
@@ -178,7 +179,10 @@ def experiment_for(prepared: Experiment, scenario: Scenario) -> Experiment:
     if scenario is prepared.scenario:
         return prepared
     plant, loop = prepared.plant, prepared.loop
-    if not values_equal(scenario.conditions, prepared.scenario.conditions):
+    if not (
+        values_equal(scenario.conditions, prepared.scenario.conditions)
+        and scenario.sensing == prepared.scenario.sensing
+    ):
         plant, loop = plant_for(prepared.model, scenario, prepared.q0)
         check_plant(prepared.engine, plant)
     return dataclasses.replace(prepared, scenario=scenario, plant=plant, loop=loop)
@@ -265,13 +269,17 @@ def plan_trials(
 
 
 def _groups(ready: Sequence[PreparedTrial]) -> list[list[PreparedTrial]]:
-    """Trials that can share a batch: model, reference, class, shared gains."""
+    """Trials that can share a batch: model, reference, class, gains, sensing.
+
+    A batch runs one kind of velocity estimator, so the source is in the key.
+    """
     groups: dict[Hashable, list[PreparedTrial]] = {}
     for r in ready:
         key = (
             id(r.experiment.model),
             id(r.experiment.reference),
             r.experiment.engine,
+            r.experiment.loop.sensing.velocity,
             type(r.controller),
             canonical(_shared_fields(r.controller.gains)),
         )

@@ -66,7 +66,7 @@ class Experiment:
         plant: What acts on the plant: the model it integrates (mismatched
             or nominal), the disturbance, friction.
         loop: What acts between plant and controller: measurement noise,
-            torque limit.
+            velocity sensing, torque limit.
         engine: The plant that integrates it, one of :data:`PLANTS`.
     """
 
@@ -280,6 +280,8 @@ def plant_for(
 ) -> tuple[PlantConditions, LoopConditions]:
     """The plant and loop conditions of a run: the scenario's (or ``conditions``).
 
+    The loop conditions carry the scenario's velocity sensing.
+
     The ``paper`` disturbance is scaled per joint for an arm other than the
     paper's (by diag M(q0), see :class:`~toolkit.sim.PaperDisturbance`).
     """
@@ -291,7 +293,7 @@ def plant_for(
         scale = _paper_scale(model, q0)
     return (
         plant_conditions(model, conditions, scenario.robot.frame, scale),
-        loop_conditions(model, conditions),
+        loop_conditions(model, conditions, scenario.sensing),
     )
 
 

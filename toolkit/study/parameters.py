@@ -3,7 +3,8 @@
 The schema is derived from the dataclass fields of the scenario's parts
 (:class:`~toolkit.task.Circle`, :class:`~toolkit.task.timing.Timing`,
 :class:`~toolkit.study.scenario.Start`,
-:class:`~toolkit.sim.conditions.Conditions`) and from the field metadata of
+:class:`~toolkit.sim.conditions.Conditions`,
+:class:`~toolkit.sim.sensing.Sensing`) and from the field metadata of
 every controller's :class:`~toolkit.control.gains.Gains`: ``smc.k2``,
 ``circle.radius``, ``scenario.payload``, ... map to a :class:`Parameter`
 (kind, unit, where it lives). :func:`with_parameters` applies typed values
@@ -34,6 +35,7 @@ from ..control.registry import ALIASES, CONTROLLERS
 from ..exceptions import InvalidParameter, ToolkitError
 from ..sim.conditions import Conditions
 from ..sim.disturbances import DisturbanceSpec, PaperDisturbance, Sinusoid, Step, Sum
+from ..sim.sensing import Sensing
 from ..task.circle import Circle
 from ..task.lemniscate import Lemniscate
 from ..task.line import Line
@@ -90,6 +92,9 @@ UNITS: Mapping[str, str] = MappingProxyType(
         "scenario.friction_viscous": "N m s/rad",
         "scenario.friction_coulomb": "N m",
         "observer.gain": "1/s",
+        "sensing.velocity": "",
+        "sensing.levant_lipschitz": "rad/s^3",
+        "sensing.fd_cutoff": "Hz",
     }
 )
 
@@ -112,7 +117,7 @@ class Parameter:
         kind: One of :data:`KINDS`.
         unit: Unit of its values (``""``: dimensionless or not known).
         part: Where it lives: ``gains``, ``observer``, ``circle``, ``path``,
-            ``start``, ``timing`` or ``conditions``.
+            ``start``, ``timing``, ``conditions`` or ``sensing``.
         name: The field (``k2``), or ``normal`` for the circle's plane.
         controller: The controller whose gains it sets (canonical name), or
             None.
@@ -319,9 +324,10 @@ def _path_parameters() -> list[Parameter]:
 
 
 def parameters() -> Mapping[str, Parameter]:
-    """Every key, in ``--list-keys`` order: gains, observer, circle, path, scenario.
+    """Every key, in ``--list-keys`` order: gains, observer, sensing, circle, ...
 
-    The gains' keys are those of the laws registered now (a law added with
+    The order is gains, observer, sensing, circle, path, scenario. The
+    gains' keys are those of the laws registered now (a law added with
     :func:`~toolkit.control.register` brings its keys).
     """
     return _schema(tuple(CONTROLLERS.items()))
@@ -342,6 +348,7 @@ def _schema(
             table[key] = Parameter(key, kind, unit, "gains", f.name, target)
     found = [
         *_part_parameters("observer", "observer", Observer),
+        *_part_parameters("sensing", "sensing", Sensing),
         *_part_parameters("circle", "circle", Circle),
         Parameter("circle.normal", "vector", "", "circle", "normal"),
         *_path_parameters(),
@@ -441,6 +448,7 @@ _APPLY = {
     "timing": _apply_part,
     "conditions": _apply_part,
     "observer": _apply_part,
+    "sensing": _apply_part,
 }
 
 #: Typed values by key: a mapping, or (key, value) pairs applied in order.

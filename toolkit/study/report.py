@@ -9,6 +9,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from ..sim.conditions import Conditions
+from ..sim.sensing import LEVANT_ORDER
 from .experiment import Run
 from .metrics import TrackingMetrics
 from .scenario import Scenario
@@ -114,7 +115,8 @@ def study_document(
     scenario's). A scenario with a path other than the circle adds
     ``scenario.path`` (its spec), one that tracks the orientation
     ``scenario.orientation``; its results then hold ``rmse.rot`` and
-    ``max_error.rot`` [rad].
+    ``max_error.rot`` [rad]. A velocity estimated from q adds
+    ``scenario.velocity`` (the source and its settings).
     """
     circle = scenario.circle
     document = _jsonable(
@@ -155,6 +157,20 @@ def study_document(
         document["scenario"]["path"] = _jsonable(scenario.path.spec())
     if scenario.tracks_orientation:
         document["scenario"]["orientation"] = _jsonable(scenario.orientation)
+    if not scenario.sensing.exact:
+        document["scenario"]["velocity"] = _jsonable(velocity_document(scenario))
+    return document
+
+
+def velocity_document(scenario: Scenario) -> dict:
+    """The scenario's velocity sensing as JSON: the source and its setting."""
+    sensing = scenario.sensing
+    document: dict = {"source": sensing.velocity}
+    if sensing.velocity == "levant":
+        document["lipschitz"] = list(sensing.levant_lipschitz)
+        document["order"] = LEVANT_ORDER
+    else:
+        document["cutoff_hz"] = sensing.fd_cutoff
     return document
 
 

@@ -26,6 +26,7 @@ from ..robot.posture import start_posture
 from ..robot.presets import PRESETS
 from ..robot.source import PLANAR_2DOF, RobotSource, resolve_robot, srdf_posture
 from ..sim.conditions import Conditions
+from ..sim.sensing import Sensing
 from ..task.circle import Circle
 from ..task.inverse_kinematics import ORIENTATION_MODES
 from ..task.joint_path import JointPath
@@ -132,6 +133,9 @@ class Scenario:
             orientation at the start posture), ``"path"`` (the path's own)
             or a fixed roll-pitch-yaw (3,) [rad]; not ``"free"`` needs an
             arm with at least 6 joints.
+        sensing: Where the controller's velocity comes from: the plant's
+            (``exact``, the default) or an estimator fed the measured q
+            (``levant``, ``fd``; see :mod:`toolkit.sim.sensing`).
     """
 
     robot: RobotSource
@@ -146,9 +150,12 @@ class Scenario:
     observer: Observer = field(default_factory=Observer)
     path: CartesianPath | JointPath | None = None
     orientation: str | tuple[float, float, float] = "free"
+    sensing: Sensing = field(default_factory=Sensing)
 
     def __post_init__(self):
-        """Freeze the mappings; check the path and the orientation."""
+        """Freeze the mappings; check the path, the orientation, the sensing."""
+        if not isinstance(self.sensing, Sensing):
+            raise InvalidParameter(f"sensing must be a Sensing, got {self.sensing!r}")
         object.__setattr__(self, "axes", MappingProxyType(dict(self.axes)))
         object.__setattr__(self, "gains", MappingProxyType(dict(self.gains)))
         object.__setattr__(self, "orientation", _orientation(self.orientation))
@@ -209,6 +216,7 @@ class Scenario:
             and self.timing == paper.timing
             and self.start == paper.start
             and values_equal(self.conditions, paper.conditions)
+            and self.sensing.exact
             and all(values_equal(g, type(g)()) for g in self.gains.values())
         )
 
