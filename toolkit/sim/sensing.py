@@ -10,13 +10,17 @@ controller the plant's velocity (plus its measurement noise, if any);
 start of every run with the initial state (q0, v0): the Levant state starts
 at z = (q0, v0, 0), the filter at (q0, v0).
 
-Defaults (stated, not tuned per arm): Levant's Lipschitz constant L =
-:data:`DEFAULT_LIPSCHITZ`, the same bound of |q⃛| for every joint (the
-reference's q⃛ of the default circles is far smaller, but the closed loop's
+Defaults (stated constants, the ones ``benchmarks/velocity_estimators.py``
+uses for a user's loop): Levant's Lipschitz constant L =
+:data:`DEFAULT_LIPSCHITZ` rad/s³, the same bound of |q⃛| for every joint.
+The reference's q⃛ of the default circles is far smaller, but the start's
 transient and the sampled switching law give q a far larger jerk, which L
-must cover for the differentiator to stay exact); the filter's cutoff f_c =
-:data:`DEFAULT_CUTOFF` (a lag of about atan(f / f_c) on a signal of
-frequency f). ``docs/deploy.md`` measures both on the paper arm and the Panda.
+must cover for the estimate to converge before PPSMC's error meets its
+envelope (on the paper arm L = 100 lets PPSMC leave its bound, 300
+converges; on the Panda 30 and 100; a larger L passes more noise). The filter's
+cutoff f_c = :data:`DEFAULT_CUTOFF` Hz (a lag of about atan(f / f_c) on a
+signal of frequency f). ``docs/deploy.md`` measures both on the paper arm
+and the Panda.
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ from .differentiators import FilteredDifference, LevantDifferentiator
 VELOCITY_SOURCES = ("exact", "levant", "fd")
 
 #: Levant's L, the bound of |q⃛| [rad/s^3] the order-2 differentiator assumes.
-DEFAULT_LIPSCHITZ = 1000.0
+DEFAULT_LIPSCHITZ = 2000.0
 
 #: The filtered difference's low-pass cutoff [Hz].
 DEFAULT_CUTOFF = 50.0
