@@ -1,6 +1,6 @@
 """Per-step cost of the closed loop against the bare Pinocchio calls it makes.
 
-Run: python benchmarks/step_cost.py [--repeats 5] [--substeps 1]
+Run: python benchmarks/step_cost.py [--repeats 5] [--substeps 1] [--velocity exact]
 
 For each controller on the paper scenario this prints the wall time per
 control step of ``simulate`` (controller + RK4 plant + logging), the time of
@@ -20,7 +20,8 @@ import numpy as np
 import pinocchio as pin
 
 from toolkit.control import PAPER_CONTROLLERS
-from toolkit.sim import PinocchioPlant, simulate
+from toolkit.sim import LoopConditions, PinocchioPlant, Sensing, simulate
+from toolkit.sim.sensing import VELOCITY_SOURCES
 from toolkit.study import make_controller, paper_scenario, prepare
 from toolkit.task import Timing
 
@@ -52,7 +53,14 @@ def main() -> None:
     parser.add_argument(
         "--substeps", type=int, default=1, help="RK4 steps per control period"
     )
+    parser.add_argument(
+        "--velocity",
+        default="exact",
+        choices=VELOCITY_SOURCES,
+        help="the controller's velocity: exact, or estimated from q (levant, fd)",
+    )
     args = parser.parse_args()
+    loop = LoopConditions(sensing=Sensing(args.velocity))
     scenario = dataclasses.replace(
         paper_scenario(), timing=Timing(10.0, 1e-3, args.substeps)
     )
@@ -63,7 +71,7 @@ def main() -> None:
     print(
         f"paper scenario: {steps} control steps, T = {scenario.timing.duration:g} s, "
         f"Ts = {scenario.timing.dt:g} s, RK4 x{args.substeps}; "
-        f"best of {args.repeats}"
+        f"velocity {args.velocity}; best of {args.repeats}"
     )
     print(
         f"bare Pinocchio calls per step (rnea + {4 * args.substeps} aba): "
@@ -81,6 +89,7 @@ def main() -> None:
                 reference,
                 experiment.q0,
                 experiment.v0,
+                loop,
             )
             best = min(best, time.perf_counter() - start)
         per_step = best / steps
