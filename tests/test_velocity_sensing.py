@@ -149,6 +149,21 @@ class TestSensing:
             "run them in separate batches"
         )
 
+    def test_arm_whose_q_is_not_a_vector_is_refused(self):
+        """Estimating v needs q to be a vector (no continuous joints); exact not."""
+
+        class Circular:
+            nv, is_vector_space = 2, False
+
+        with pytest.raises(InvalidParameter) as err:
+            loop_conditions(Circular(), Conditions(), Sensing("fd"))
+        assert str(err.value) == (
+            "velocity estimation differentiates q element by element, and this "
+            "arm's configuration is not a vector (continuous or free joints); use "
+            "velocity exact"
+        )
+        assert loop_conditions(Circular(), Conditions()).sensing.exact
+
     def test_loop_conditions_refuse_other_values(self):
         """LoopConditions.sensing must be a Sensing."""
         with pytest.raises(InvalidParameter):
@@ -333,6 +348,9 @@ class TestStudy:
         }
 
 
+ROOT = EXAMPLE.parent.parent
+
+
 def cli(*args, cwd):
     return subprocess.run(
         [sys.executable, str(EXAMPLE), "--no-viewer", *args],
@@ -390,3 +408,17 @@ class TestCommandLine:
             smc["chattering_index"]
             != docs["exact"]["results"]["smc"]["chattering_index"]
         )
+
+    def test_example_prints_the_table(self, tmp_path):
+        """examples/velocity_sensing.py prints a row per (noise, law), 3 cells each."""
+        proc = subprocess.run(
+            [sys.executable, str(ROOT / "examples" / "velocity_sensing.py"),
+             "--robot", "planar_2dof", "--duration", "0.5"],
+            capture_output=True, text=True, cwd=tmp_path, timeout=300,
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        rows = [x for x in proc.stdout.splitlines() if x.startswith("| planar_2dof")]
+        assert len(rows) == 4
+        for row in rows:
+            cells = row.strip("| ").split(" | ")[3:]
+            assert len(cells) == 3 and all(" / " in c for c in cells), row
