@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import DimensionMismatch, InvalidParameter
-from ..sim.plants import checked_state, checked_step
+from ..sim.plants import CheckedStep, checked_state
 from .convert import import_mujoco, mujoco_model
 from .coordinates import JointMap
 
@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     from ..sim.disturbances import Disturbance
 
 
-class MuJoCoPlant:
+class MuJoCoPlant(CheckedStep):
     """A :class:`~toolkit.sim.plants.Plant` integrated by MuJoCo.
 
     The torque is applied as generalized force (``qfrc_applied``) and held
@@ -121,21 +121,21 @@ class MuJoCoPlant:
         data = self.mj_data
         return self.joints.from_mujoco(data.qpos), data.qvel[self._dof].copy()
 
-    def step(
+    @property
+    def torque_shape(self) -> tuple[int, ...]:
+        """(nv,), or (1, nv) after a batch-of-one :meth:`reset`."""
+        return self._tau_shape
+
+    def advance(
         self, t: float, tau: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
         """Advance over [t, t + dt] [s] with ``tau`` [N m] held; return (q, v).
 
-        ``tau`` has shape (nv,), or (1, nv) after a batch-of-one :meth:`reset`
-        (then q, v are (1, nq), (1, nv)).
-
-        Raises:
-            DimensionMismatch: a torque of another shape (a scalar is refused,
-                not applied to every joint).
-            InvalidParameter: a non-finite torque (MuJoCo would reset the arm)
-                or dt not > 0.
+        ``tau`` has shape :attr:`torque_shape` (then q, v are (1, nq),
+        (1, nv) after a batch-of-one :meth:`reset`). Unchecked (the loop's
+        call); :meth:`step` checks first: a non-finite torque would make
+        MuJoCo reset the arm.
         """
-        tau = checked_step(tau, dt, self._tau_shape)
         h = dt / self.substeps
         option = self.mj_model.opt
         if option.timestep != h:

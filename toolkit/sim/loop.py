@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control.controller import Controller
-from ..exceptions import BoundViolation, SimulationDiverged
+from ..exceptions import BoundViolation, DimensionMismatch, SimulationDiverged
 from .plants import Plant
 
 #: Joint speed [rad/s] beyond which a run counts as diverged.
@@ -216,6 +216,18 @@ def _torque_law(controller: Controller) -> Callable:
     return controller.compute
 
 
+def _check_torque_shape(
+    controller: Controller, tau: np.ndarray, shape: tuple[int, ...]
+) -> None:
+    """Refuse a law whose torque has another shape than the velocities'."""
+    if np.shape(tau) != shape:
+        raise DimensionMismatch(
+            f"{type(controller).__name__} returned a torque of shape "
+            f"{np.shape(tau)} for velocities of shape {shape}",
+            fix=("tau", f"an array of shape {shape}"),
+        )
+
+
 def _measurement(controller: Controller) -> Callable:
     """How noise moves q: q + dq on a vector space, else the model's integrate."""
     model = controller.model
@@ -229,7 +241,7 @@ def _error(controller: Controller) -> Callable:
     return np.subtract if controller.model.is_vector_space else controller.error
 
 
-def closed_loop(
+def closed_loop(  # noqa: C901 - the per-step body inline: a helper is a call a step
     plant: Plant,
     controller: Controller,
     desired: Desired,
@@ -262,7 +274,7 @@ def closed_loop(
     noise_q, noise_v, limit = loop.noise_q, loop.noise_v, loop.torque_limit
     lower = None if limit is None else -limit
     shift = _measurement(controller)
-    compute, step = _torque_law(controller), plant.step
+    compute, step = _torque_law(controller), plant.advance  # tau checked here
     terms = controller.precompute(t) or [None] * count
     limit_sq, last = MAX_SPEED**2, count - 1
     report = PROGRESS_STRIDE if progress is not None else count + 1
@@ -278,6 +290,8 @@ def closed_loop(
                 if noise_q is not None:
                     qm, vm = shift(q, noise_q[k]), v + noise_v[k]  # type: ignore[index]
                 tau, s, bound = compute(tk, qm, vm, qd[k], vd[k], ad[k], terms[k])
+                if not k:  # the plant's advance takes the state's shape only
+                    _check_torque_shape(controller, tau, v.shape)
                 # One check for all runs; stopped runs get no torque (their law
                 # may be NaN).
                 if not (all_alive and math.isfinite(tau.sum())):

@@ -54,13 +54,59 @@ class Plant(Protocol):
         """Set the state to (q, v) [rad, rad/s], (B, nq) and (B, nv)."""
 
     def step(
+        self, t: float, tau: npt.ArrayLike, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Check ``tau`` and ``dt`` (:func:`checked_step`), then :meth:`advance`.
+
+        What a loop of your own calls; :class:`CheckedStep` implements it.
+
+        Raises:
+            DimensionMismatch: a torque of another shape (a scalar is refused).
+            InvalidParameter: a non-finite torque, or dt not > 0.
+        """
+
+    def advance(
         self, t: float, tau: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance from t to t + dt [s] with ``tau`` (B, nv) [N m] held.
+        """Advance from t to t + dt [s] with ``tau`` (B, nv) [N m] held, unchecked.
+
+        The caller has checked ``tau`` (finite, the state's shape) and dt
+        (> 0), as :func:`~toolkit.sim.loop.closed_loop` does.
 
         Returns:
             (q, v) at t + dt, shapes (B, nq) and (B, nv).
         """
+
+
+class CheckedStep:
+    """The checked public ``step`` of a plant, over its unchecked ``advance``.
+
+    A plant class inherits it and implements ``advance`` and
+    ``torque_shape`` (the shape its torques must have after ``reset``).
+    """
+
+    @property
+    def torque_shape(self) -> tuple[int, ...]:
+        """Shape of the torque :meth:`step` takes after the last reset."""
+        raise NotImplementedError
+
+    def advance(
+        self, t: float, tau: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Advance over [t, t + dt] [s] with ``tau`` held (the plant's own)."""
+        raise NotImplementedError
+
+    def step(
+        self, t: float, tau: npt.ArrayLike, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Advance over [t, t + dt] [s] with ``tau`` [N m] held, after checks.
+
+        Raises:
+            DimensionMismatch: a torque of another shape than the state's
+                (a scalar is refused, not applied to every joint).
+            InvalidParameter: a non-finite torque, or dt not > 0.
+        """
+        return self.advance(t, checked_step(tau, dt, self.torque_shape), dt)
 
 
 def checked_step(tau: npt.ArrayLike, dt: float, shape: tuple[int, ...]) -> np.ndarray:
@@ -168,7 +214,7 @@ def _with_friction(fd: Dynamics, friction: Friction | None) -> Dynamics:
     return lambda q, v, tau: fd(q, v, tau - torque(v))
 
 
-class PinocchioPlant:
+class PinocchioPlant(CheckedStep):
     """RK4 on a :class:`~toolkit.robot.RobotModel`'s forward dynamics, one run.
 
     :meth:`batch` builds the plant of B runs.
@@ -307,17 +353,18 @@ class PinocchioPlant:
                 self._step = step
         return self._step
 
-    def step(
+    @property
+    def torque_shape(self) -> tuple[int, ...]:
+        """(nv,) for one run, (B, nv) for B runs or a batch of one."""
+        return self._tau_shape
+
+    def advance(
         self, t: float, tau: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
         """Advance over [t, t + dt] with ``tau`` held: ``substeps`` RK4 steps.
 
-        Raises:
-            DimensionMismatch: a torque of another shape than the state's
-                (a scalar is refused).
-            InvalidParameter: a non-finite torque, or dt not > 0.
+        Unchecked (the loop's call); :meth:`step` checks first.
         """
-        tau = checked_step(tau, dt, self._tau_shape)
         step = self._stepper(dt)
         q, v = self._q, self._v
         if self._row:
