@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import json
 import os
 import random
 import signal
@@ -263,8 +264,11 @@ def test_a_signal_at_a_random_moment_is_one_line(tmp_path, seed):
     process.send_signal(sig)
     _, err = process.communicate(timeout=300)
     assert "Traceback" not in err, err
-    if process.returncode == 0:  # it had finished
-        assert out.stat().st_size > 0
+    # It had finished (0), or the signal came in the interpreter's teardown
+    # after the outputs, where Python has put back the default action.
+    if process.returncode in (0, -sig):
+        assert process.returncode == 0 or not err, err
+        json.loads(out.read_text())  # written whole
         return
     expected = 130 if sig == signal.SIGINT else 143
     assert process.returncode == expected, (delay, err)

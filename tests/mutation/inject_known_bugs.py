@@ -73,6 +73,8 @@ for name, path, old, new, test in BUGS:
                 "-x",
                 "-p",
                 "no:cacheprovider",
+                "-n",
+                "0",
                 test,
             ],
             capture_output=True,
