@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control.controller import Controller
-from ..exceptions import BoundViolation, SimulationDiverged
+from ..exceptions import BoundViolation, DimensionMismatch, SimulationDiverged
 from .plants import Plant
 from .sensing import Estimator
 
@@ -223,6 +223,18 @@ def _torque_law(controller: Controller) -> Callable:
     return controller.compute
 
 
+def _check_torque_shape(
+    controller: Controller, tau: np.ndarray, shape: tuple[int, ...]
+) -> None:
+    """Refuse a law whose torque has another shape than the velocities'."""
+    if np.shape(tau) != shape:
+        raise DimensionMismatch(
+            f"{type(controller).__name__} returned a torque of shape "
+            f"{np.shape(tau)} for velocities of shape {shape}",
+            fix=("tau", f"an array of shape {shape}"),
+        )
+
+
 def _measurement(controller: Controller) -> Callable:
     """How noise moves q: q + dq on a vector space, else the model's integrate."""
     model = controller.model
@@ -276,7 +288,7 @@ def _measure(
     return noisy_estimated
 
 
-def closed_loop(
+def closed_loop(  # noqa: C901 - the per-step body inline: a helper is a call a step
     plant: Plant,
     controller: Controller,
     desired: Desired,
@@ -309,7 +321,7 @@ def closed_loop(
     limit = loop.torque_limit
     lower = None if limit is None else -limit
     measure = _measure(controller, loop, q, v)
-    compute, step = _torque_law(controller), plant.step
+    compute, step = _torque_law(controller), plant.advance  # tau checked here
     terms = controller.precompute(t) or [None] * count
     limit_sq, last = MAX_SPEED**2, count - 1
     report = PROGRESS_STRIDE if progress is not None else count + 1
@@ -325,6 +337,8 @@ def closed_loop(
                 if measure is not None:
                     qm, vm = measure(k, q, v)
                 tau, s, bound = compute(tk, qm, vm, qd[k], vd[k], ad[k], terms[k])
+                if not k:  # the plant's advance takes the state's shape only
+                    _check_torque_shape(controller, tau, v.shape)
                 # One check for all runs; stopped runs get no torque (their law
                 # may be NaN).
                 if not (all_alive and math.isfinite(tau.sum())):
