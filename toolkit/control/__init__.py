@@ -21,6 +21,7 @@ from .registry import (
 )
 from .robust_ppsmc import RobustPPSMC, RobustPPSMCGains
 from .sampled_layer import DiscreteTimeWarning, LayerCondition
+from .saturation import TorqueLimit
 from .smc import SMC, SMCGains
 from .sta import STA, GainConditionWarning, STAGains, STAState, lyapunov_certified
 
@@ -62,6 +63,7 @@ __all__ = [
     "RobustPPSMC",
     "RobustPPSMCGains",
     "SMCGains",
+    "TorqueLimit",
     "controller_class",
     "describe",
     "register",

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control.controller import Controller
+from ..control.saturation import TorqueLimit
 from ..exceptions import BoundViolation, SimulationDiverged
 from .plants import Plant
 
@@ -260,7 +261,7 @@ def closed_loop(
     times, dt = t.tolist(), float(t[1] - t[0])
     qd, vd, ad = desired.q, desired.v, desired.a
     noise_q, noise_v, limit = loop.noise_q, loop.noise_v, loop.torque_limit
-    lower = None if limit is None else -limit
+    saturation = None if limit is None else TorqueLimit(limit)
     shift = _measurement(controller)
     compute, step = _torque_law(controller), plant.step
     terms = controller.precompute(t) or [None] * count
@@ -283,8 +284,8 @@ def closed_loop(
                 if not (all_alive and math.isfinite(tau.sum())):
                     tau = runs.checked(k, tk, qm, qd[k], tau, bound)
                     all_alive = False
-                if limit is not None:
-                    tau = np.clip(tau, lower, limit)
+                if saturation is not None:
+                    tau = saturation.apply(tau)
                 q_log[k] = q
                 v_log[k] = v
                 tau_log[k] = tau
