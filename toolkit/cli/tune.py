@@ -110,6 +110,12 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         help="saturate at the URDF effort limits and require peak |tau| <= them",
     )
     parser.add_argument(
+        "--no-saturation",
+        action="store_true",
+        help="with --torque-limit or --saturate: simulate without saturating and "
+        "require the commanded peak |tau| <= the budget (gains that never saturate)",
+    )
+    parser.add_argument(
         "--sample",
         action="append",
         default=[],
@@ -192,6 +198,7 @@ def build_spec(args: argparse.Namespace) -> TuningSpec:
             args.torque_limit,
             args.saturate,
             args.quantile,
+            not args.no_saturation,
         )
     except InvalidParameter as err:
         raise InvalidParameter(f"--tune {err}") from None
@@ -235,6 +242,8 @@ def _check_settings(args: argparse.Namespace) -> None:
         )
     if args.quantile is not None and not 0 < args.quantile <= 1:
         raise InvalidParameter(f"--quantile must be in (0, 1], got {args.quantile:g}")
+    if args.no_saturation and limit is None and not args.saturate:
+        raise InvalidParameter("--no-saturation needs --torque-limit or --saturate")
 
 
 def _check_metric(spec: TuningSpec) -> None:
@@ -278,9 +287,9 @@ def check_command(
     words = [*(program or circle_tracking_program()), "--ctrl", spec.controller]
     if spec.sweep.robot != "planar_2dof":
         words += ["--robot", spec.sweep.robot]
-    if spec.torque_limit is not None:
+    if spec.clip and spec.torque_limit is not None:
         words += ["--torque-limit", f"{float(spec.torque_limit)!r}"]
-    elif spec.saturate:
+    elif spec.clip and spec.saturate:
         words.append("--saturate")
     for assignment in (*set_texts(spec.sweep.fixed), *assignments):
         words += ["--set", assignment]
@@ -321,6 +330,8 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
             if spec.saturate
             else "no torque budget"
         )
+        if not spec.clip:
+            budget = f"commanded {budget} (not saturated)"
         print(
             f"tuning {spec.controller} on {sweep.robot}: {len(spec.bounds)} gains, "
             f"{members} members per generation{robust}, objective {spec.metric}"
@@ -380,6 +391,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
             "chattering_weight": spec.chattering_weight,
             "torque_limit": spec.torque_limit,
             "saturate": spec.saturate,
+            "saturated": bool(spec.budget),
             "sample": {d.key: sample_text(d) for d in sweep.distributions},
             "samples": conditions,
             "quantile": spec.quantile,

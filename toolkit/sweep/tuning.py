@@ -205,6 +205,9 @@ class TuningSpec:
             to them (when ``torque_limit`` is None).
         quantile: Robust cost over the conditions: None for the worst case,
             else this quantile (0 < Q <= 1).
+        clip: Saturate the simulation at the budget (default); False only
+            constrains the commanded peak |τ| to it (gains that never
+            saturate, e.g. presets within the URDF effort limits).
     """
 
     sweep: SweepSpec
@@ -217,6 +220,7 @@ class TuningSpec:
     torque_limit: float | None = None
     saturate: bool = False
     quantile: float | None = None
+    clip: bool = True
 
     def __post_init__(self):
         """Validate: one controller, tunable keys, positive sizes."""
@@ -235,6 +239,8 @@ class TuningSpec:
     @property
     def budget(self) -> tuple[tuple[str, Any], ...]:
         """The ``(key, value)`` pairs of the torque budget (saturation)."""
+        if not self.clip:
+            return ()
         if self.torque_limit is not None:
             return (("scenario.torque_limit", (float(self.torque_limit),)),)
         if self.saturate:
