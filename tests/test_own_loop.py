@@ -1,6 +1,7 @@
 """The loop of docs/own_loop.md, run as written, gives toolkit.run's metrics."""
 
 import contextlib
+import dataclasses
 import io
 import json
 import os
@@ -12,6 +13,7 @@ import pytest
 if not os.environ.get("SMC_REQUIRE_MUJOCO"):
     pytest.importorskip("mujoco")
 
+from toolkit.sim.conditions import Conditions
 from toolkit.study.experiment import make_controller, prepare, run
 from toolkit.study.report import result_entry
 from toolkit.study.scenario import paper_scenario
@@ -90,17 +92,42 @@ def test_example_matches_the_page(experiment):
 
 @pytest.mark.slow
 def test_realtime_loop_runs_at_its_rate():
-    """--realtime: t from the clock, the reference looked up between samples."""
+    """--realtime: paced on the wall clock by run_loop, every cycle run; the arm's
+    time is its own (k / rate), so the entry is the unpaced run's."""
+    args = ("own_loop.py", "--ctrl", "smc", "--rate", "500", "--duration", "1")
+    paced, unpaced = run_example(*args, "--realtime"), run_example(*args)
+    assert paced.returncode == unpaced.returncode == 0, paced.stderr
+    assert json.loads(paced.stdout) == json.loads(unpaced.stdout)
+    assert re.search(r"smc: 501 steps at 500 Hz, \d+ late", paced.stderr)
+    assert "smc: 501 steps at 500 Hz, 0 late" in unpaced.stderr
+
+
+def test_example_saturates_as_the_simulator(experiment):
+    """--torque-limit 30: toolkit.run's entry (MuJoCo) under the same limit, and
+    the clipped cycles counted on stderr."""
     done = run_example(
-        "own_loop.py", "--ctrl", "smc", "--rate", "500", "--realtime", "--duration", "1"
+        "own_loop.py", "--ctrl", "smc", "--torque-limit", "30", "--duration", "2"
     )
     assert done.returncode == 0, done.stderr
-    entry = json.loads(done.stdout)
-    # Wall-clock pacing: how well it tracks depends on the machine's load, so
-    # only the loop's report and a finite result are checked here.
-    assert entry["diverged"] is False
-    assert entry["rmse"]["x"] is not None and entry["rmse"]["x"] < 0.1
-    assert re.search(r"smc: \d+ steps at 500 Hz, \d+ late", done.stderr)
+    base = paper_scenario()
+    scenario = dataclasses.replace(
+        base,
+        timing=dataclasses.replace(base.timing, duration=2.0),
+        conditions=Conditions(torque_limit=(30.0,)),
+    )
+    limited = prepare(scenario)
+    expected = result_entry(
+        run(limited, make_controller(limited, "smc"), plant="mujoco")
+    )
+    assert_same(json.loads(done.stdout), expected)
+    found = re.search(r"(\d+) clipped cycles", done.stderr)
+    assert found and 0 < int(found.group(1)) < 2001, done.stderr
+
+
+def test_example_refuses_a_bad_limit():
+    done = run_example("own_loop.py", "--torque-limit", "0")
+    assert done.returncode == 2
+    assert "--torque-limit must be > 0 N m" in done.stderr
 
 
 class HiccupClock:
@@ -127,9 +154,11 @@ def test_realtime_loop_counts_late_cycles_and_goes_on(monkeypatch):
     spec = importlib.util.spec_from_file_location("own_loop_example", path)
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)
+    import toolkit.realtime.loop as runner  # the loop the example runs
+
     clock = HiccupClock()
-    monkeypatch.setattr(example.time, "perf_counter", clock.perf_counter)
-    monkeypatch.setattr(example.time, "sleep", clock.sleep)
+    monkeypatch.setattr(runner.time, "perf_counter", clock.perf_counter)
+    monkeypatch.setattr(runner.time, "sleep", clock.sleep)
     err, out = io.StringIO(), io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
         code = example.main(
@@ -141,5 +170,5 @@ def test_realtime_loop_counts_late_cycles_and_goes_on(monkeypatch):
     )
     assert found, err.getvalue()
     steps, late = int(found.group(1)), int(found.group(2))
-    assert late > 0 and steps > 300, err.getvalue()
+    assert late > 0 and steps == 501, err.getvalue()  # every cycle ran
     assert json.loads(out.getvalue())["diverged"] is False

@@ -3,7 +3,10 @@ r"""The fixed-rate loop: absolute deadlines, sleep then spin, a report at the en
 Cycle k starts at the deadline t_0 + k T (T = 1 / rate): the loop sleeps
 until ``spin`` before it, then spins on ``time.perf_counter`` to it, reads
 the arm, asks the reference for (q_d, q̇_d, q̈_d) at the arm's time, calls the
-controller and writes the torque. A cycle that ends after the next deadline
+controller, saturates the torque (an optional
+:class:`~toolkit.control.saturation.TorqueLimit`, the simulator's
+saturation; the cycles it clipped are counted), writes it and advances a
+stateful law's state over the period. A cycle that ends after the next deadline
 is *missed*: it is counted and the next cycle starts at once, so every
 planned cycle runs and the schedule never drifts. The loop ends after its
 cycles, or at the first toolkit error of the reference or the controller
@@ -22,7 +25,8 @@ from typing import Protocol
 
 import numpy as np
 
-from ..exceptions import InvalidParameter, ToolkitError
+from ..control.saturation import TorqueLimit
+from ..exceptions import DimensionMismatch, InvalidParameter, ToolkitError
 from .arm import ArmIO
 from .scheduling import RealtimeSettings, realtime_settings
 
@@ -51,12 +55,18 @@ class LoopOptions:
         spin: Time before each deadline spent spinning instead of sleeping
             [s], >= 0 (the sleep's wake-up latency; 200 µs here).
         settings: GC, priority and affinity (:class:`RealtimeSettings`).
+        paced: Wait for each deadline (default); False starts each cycle
+            as soon as the previous one ends, for a simulated arm whose
+            time is its own (``InProcessArm``): the same cycles and logs,
+            as fast as the machine goes (no deadline is then missed; the
+            jitter and compute figures describe that unpaced run).
     """
 
     rate: float = 1000.0
     duration: float = 1.0
     spin: float = 2e-4
     settings: RealtimeSettings = field(default_factory=RealtimeSettings)
+    paced: bool = True
 
     def __post_init__(self):
         """Validate."""
@@ -103,6 +113,8 @@ class LoopReport:
         compute_p50, compute_p99: read + reference + controller + write.
         wake_max: Largest lateness of a cycle's start after its deadline.
         notes: What the operating system refused (priority, affinity).
+        clipped: Cycles whose torque the limit clipped, or None without a
+            limit.
     """
 
     planned: int
@@ -116,6 +128,7 @@ class LoopReport:
     compute_p99: float
     wake_max: float
     notes: tuple[str, ...] = ()
+    clipped: int | None = None
 
     @property
     def miss_fraction(self) -> float:
@@ -127,7 +140,8 @@ class LoopReport:
         us = 1e6
         return [
             f"cycles {self.cycles}/{self.planned}, missed deadlines {self.missed} "
-            f"({100 * self.miss_fraction:.2f} %), stale inputs {self.stale_inputs}",
+            f"({100 * self.miss_fraction:.2f} %), stale inputs {self.stale_inputs}"
+            + ("" if self.clipped is None else f", clipped cycles {self.clipped}"),
             f"period jitter p50/p99/max {self.jitter_p50 * us:.1f}/"
             f"{self.jitter_p99 * us:.1f}/{self.jitter_max * us:.1f} us, start "
             f"latency max {self.wake_max * us:.1f} us",
@@ -145,9 +159,11 @@ class LoopResult:
         report: The :class:`LoopReport`.
         t: Arm time of each cycle's state [s], (K,).
         q, v: The state read, (K, nq) and (K, nv).
-        tau: The torque written [N m], (K, nv).
+        tau: The torque written [N m], (K, nv) (saturated, with a limit).
         bound: The controller's bound, (K, nv), NaN where it returned None.
         error: The toolkit error that stopped the loop, or None.
+        commanded: The law's torque before the limit [N m], (K, nv) (the
+            written one without a limit).
     """
 
     report: LoopReport
@@ -157,6 +173,7 @@ class LoopResult:
     tau: np.ndarray
     bound: np.ndarray
     error: ToolkitError | None = None
+    commanded: np.ndarray | None = None
 
     def logs(self) -> dict:
         """Keyword arguments t, q, v, tau, bound for ``entry_from_logs``.
@@ -177,10 +194,12 @@ class LoopResult:
         }
 
 
-def _report(options, count, starts, ends, times, notes) -> LoopReport:
+def _report(options, count, starts, ends, times, notes, clipped) -> LoopReport:
     period = options.period
     deadlines = np.arange(count) * period
     starts, ends = starts[:count], ends[:count]
+    if not options.paced:  # no deadline to keep, none missed
+        deadlines = np.full(count, np.inf)
     jitter = np.abs(np.diff(starts) - period) if count > 1 else np.zeros(1)
     compute = ends - starts if count else np.zeros(1)
     stale = int(np.sum(times[1:count] <= times[: max(count - 1, 0)]))
@@ -194,13 +213,18 @@ def _report(options, count, starts, ends, times, notes) -> LoopReport:
         jitter_max=float(jitter.max()),
         compute_p50=float(np.percentile(compute, 50)),
         compute_p99=float(np.percentile(compute, 99)),
-        wake_max=float((starts - deadlines).max()) if count else 0.0,
+        wake_max=float((starts - deadlines).max()) if options.paced and count else 0.0,
         notes=tuple(notes),
+        clipped=clipped,
     )
 
 
 def run_loop(
-    arm: ArmIO, controller: Law, reference: Reference, options: LoopOptions
+    arm: ArmIO,
+    controller: Law,
+    reference: Reference,
+    options: LoopOptions,
+    limit: TorqueLimit | None = None,
 ) -> LoopResult:
     """Drive ``arm`` with ``controller`` tracking ``reference`` at a fixed rate.
 
@@ -211,18 +235,33 @@ def run_loop(
         reference: Anything with ``at(t)``: ``JointTrajectory`` or
             :class:`~toolkit.task.streaming.StreamingReference`.
         options: Rate, duration, spin and process settings.
+        limit: The actuators' :class:`~toolkit.control.saturation.TorqueLimit`
+            (e.g. ``TorqueLimit.from_model(model)``): the torque is clipped
+            there before it is written, as the simulator saturates, and
+            the report counts the cycles it clipped; None writes the law's
+            torque as it is.
 
     Returns:
         The :class:`LoopResult`; ``error`` holds the toolkit error that
         stopped the loop early, if any (other exceptions propagate, after
         the arm is told to hold zero torque).
+
+    Raises:
+        DimensionMismatch: a limit for another number of joints than the arm's.
     """
     count, period, spin = options.cycles, options.period, options.spin
     q0 = arm.read()[1]
     nq, nv = len(q0), arm.nv
+    if limit is not None and limit.limit.shape != (nv,):
+        raise DimensionMismatch(
+            f"run_loop: limit has shape {limit.limit.shape} for a {nv}-joint arm; "
+            "use TorqueLimit.from_model(model)"
+        )
+    paced, advance = options.paced, getattr(controller, "advance", None)
     times, starts, ends = np.zeros(count), np.zeros(count), np.zeros(count)
     q_log, v_log = np.zeros((count, nq)), np.zeros((count, nv))
     tau_log, bound_log = np.zeros((count, nv)), np.full((count, nv), np.nan)
+    law_log = tau_log if limit is None else np.zeros((count, nv))
     clock, sleep = time.perf_counter, time.sleep
     read, write, at, compute = arm.read, arm.write, reference.at, controller.compute
     error: ToolkitError | None = None
@@ -233,18 +272,21 @@ def run_loop(
             for k in range(count):
                 deadline = origin + k * period
                 remaining = deadline - clock()
-                if remaining > spin:
+                if paced and remaining > spin:
                     sleep(remaining - spin)
-                while clock() < deadline:
+                while paced and clock() < deadline:
                     pass
                 start = clock()
                 t, q, v = read()
                 q_d, v_d, a_d = at(t)
                 out = compute(t, q, v, q_d, v_d, a_d)
-                write(out.tau)
+                tau = out.tau if limit is None else limit.apply(out.tau)
+                write(tau)
+                if advance is not None:  # a stateful law, over the held period
+                    advance(period)
                 ends[k] = clock() - origin
                 starts[k], times[k] = start - origin, t
-                q_log[k], v_log[k], tau_log[k] = q, v, out.tau
+                q_log[k], v_log[k], tau_log[k], law_log[k] = q, v, tau, out.tau
                 if out.bound is not None:
                     bound_log[k] = out.bound
             k = count
@@ -252,7 +294,17 @@ def run_loop(
             error = err
         finally:
             arm.hold()
-    report = _report(options, k, starts, ends, times, notes)
+    clipped = None
+    if limit is not None:
+        clipped = int(limit.clipped_joints(law_log[:k]).any(axis=1).sum())
+    report = _report(options, k, starts, ends, times, notes, clipped)
     return LoopResult(
-        report, times[:k], q_log[:k], v_log[:k], tau_log[:k], bound_log[:k], error
+        report,
+        times[:k],
+        q_log[:k],
+        v_log[:k],
+        tau_log[:k],
+        bound_log[:k],
+        error,
+        law_log[:k],
     )
