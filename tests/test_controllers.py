@@ -440,6 +440,7 @@ def test_gain_presets():
     presets = gain_presets("xarm7")
     np.testing.assert_array_equal(presets["ppsmc"].psi0, [0.4])
     presets.clear()
-    assert "ppsmc" in gain_presets("xarm7") and gain_presets("ur5") == {}
+    assert "ppsmc" in gain_presets("xarm7") and gain_presets("ur10") == {}
+    assert set(gain_presets("ur5")) == set(gain_presets("panda")) == {"ppsmc"}
     with pytest.raises(TypeError):
         GAIN_PRESETS["xarm7"]["smc"] = SMCGains()  # type: ignore[index]
