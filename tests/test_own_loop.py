@@ -8,6 +8,7 @@ import os
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 if not os.environ.get("SMC_REQUIRE_MUJOCO"):
@@ -80,6 +81,22 @@ def test_page_loop_matches_toolkit_run(experiment, name):
         printed = eval(out.getvalue())
         quoted = re.search(r"It prints `(\{.*?\})`", PAGE.read_text(), re.S).group(1)
         assert printed == pytest.approx(eval(quoted.replace("\n", " ")), rel=1e-12)
+
+
+def test_page_limit_loop_runs(experiment):
+    """The page's TorqueLimit block, after its first loop, with a 30 N m budget:
+    it counts the clipped cycles and never sends more."""
+    blocks = re.findall(r"```python\n(.*?)```", PAGE.read_text(), re.S)
+    block = next(b for b in blocks if "TorqueLimit" in b)
+    assert "TorqueLimit.from_model(experiment.model)" in block
+    code = page_loop().replace('"ppsmc"', '"smc"') + block.replace(
+        "from_model(experiment.model)", "from_model(experiment.model, 30.0)"
+    )
+    namespace: dict = {}
+    with contextlib.redirect_stdout(io.StringIO()):
+        exec(compile(code, str(PAGE), "exec"), namespace)
+    assert 0 < namespace["clipped"] < namespace["steps"]
+    assert np.abs(namespace["tau"]).max() <= 30.0
 
 
 def test_example_matches_the_page(experiment):
