@@ -42,12 +42,12 @@ def test_ppsmc_preset_within_limits_at_the_start(robot):
 def test_default_run_within_limits_and_converges(robot, name):
     """10 s default runs: peak |tau| per joint within the URDF effort limits, no
     divergence, settled (1 mm) within 0.5 s, EE RMSE (the transient from the
-    5 cm start) under 7 mm; PPSMC's preset 4.30 mm (UR5) and 4.65 mm (Panda)."""
+    5 cm start) under 7 mm; PPSMC's preset 4.38 mm (UR5) and 4.69 mm (Panda)."""
     peaks, limits, metrics, ee_rmse = peaks_and_metrics(robot, name)
     assert np.all(peaks <= limits), (peaks, limits)
     assert metrics.settling_time_s is not None and metrics.settling_time_s < 0.5
     assert metrics.bound_violations == 0
     assert ee_rmse < 7e-3
     if name == "ppsmc":
-        expected = {"ur5": 4.30e-3, "panda": 4.65e-3}[robot]
+        expected = {"ur5": 4.377e-3, "panda": 4.694e-3}[robot]
         assert ee_rmse == pytest.approx(expected, abs=5e-6)

@@ -10,11 +10,19 @@ import numpy as np
 import pytest
 
 from toolkit.cli.grammar import parse_bound
+from toolkit.cli.tune import check_command
 from toolkit.exceptions import InvalidParameter
 from toolkit.study import make_controller, prepare, run
 from toolkit.study.parameters import with_parameters
 from toolkit.sweep import SweepSpec
-from toolkit.sweep.tuning import PENALTY, Bound, TuningSpec, tune, violation
+from toolkit.sweep.tuning import (
+    PENALTY,
+    Bound,
+    Evaluator,
+    TuningSpec,
+    tune,
+    violation,
+)
 
 from conftest import EXAMPLES, run_example
 
@@ -37,6 +45,21 @@ class TestTuningSpec:
         spec = TuningSpec(SWEEP, (Bound("smc.k2", 1.0, 9.0),), torque_limit=50)
         assert spec.budget == (("scenario.torque_limit", (50.0,)),)
         assert spec.assignments([2.5]) == (("smc.k2", (2.5,)),)
+
+    def test_no_saturation_constrains_the_commanded_torque(self):
+        """clip=False: no saturation in the runs, the commanded peak must fit.
+
+        SMC's peak on the paper arm is 35 N m: under a 30 N m budget it is
+        feasible saturated (it survives the clipping) and penalised unsaturated.
+        """
+        bounds = (Bound("smc.k2", 1.0, 9.0),)
+        clipped = TuningSpec(SWEEP, bounds, torque_limit=30)
+        free = TuningSpec(SWEEP, bounds, torque_limit=30, clip=False)
+        assert free.budget == () and free.simulated().fixed == SWEEP.fixed
+        assert "--torque-limit" not in check_command(free, [], ["prog"])
+        assert "--torque-limit" in check_command(clipped, [], ["prog"])
+        assert Evaluator(clipped).costs([[5.0]])[0] < PENALTY
+        assert Evaluator(free).costs([[5.0]])[0] >= PENALTY
 
     def test_bad_interval(self):
         """LOW must be below HIGH; the form is KEY=LOW:HIGH."""
@@ -205,6 +228,7 @@ def test_bad_tuning_options_exit_2():
         (("--quantile", "1.5"), "error: --quantile must be in (0, 1]"),
         (("--sample", "scenario.payload=normal:0:-1"), "error: --sample scenario"),
         (("--set", "scenario.torque_limit=5"), "error: tuning: give the budget"),
+        (("--no-saturation",), "error: --no-saturation needs --torque-limit"),
     ]:
         proc = run_example("tune_gains.py", "--tune", "smc.k2=1:2", "--workers",
                            "0", *extra)  # fmt: skip
