@@ -17,11 +17,13 @@ from .ppsmc import PPSMCGains
 #: where the paper-like start is outside the default one, and PPSMC within the
 #: URDF effort limits on the default circle for the UR5 and the Panda (Table 2
 #: asks 370 N m of the UR5's 150 and 316 N m of the Panda's 87; SMC and FTSMC
-#: already fit with their defaults). Tuned with (then rounded to 3 digits):
-#:   python examples/tune_gains.py --robot ROBOT --ctrl ppsmc
-#:       --tune ppsmc.mu=0.5:40 --tune ppsmc.c=2:100 --tune ppsmc.k5=0.5:40
-#:       --saturate --no-saturation --chattering-weight 2e-6
-#:       --popsize 8 --maxiter 8 --workers 0
+#: already fit with their defaults). Tuned with (then rounded to 3 digits)::
+#:
+#:     python examples/tune_gains.py --robot ROBOT --ctrl ppsmc \
+#:         --tune ppsmc.mu=0.5:40 --tune ppsmc.c=2:100 --tune ppsmc.k5=0.5:40 \
+#:         --saturate --no-saturation --chattering-weight 2e-6 \
+#:         --popsize 8 --maxiter 8 --workers 0
+#:
 #: (ur5: mu=12.217, c=9.3022, k5=19.486; panda: mu=5.8800, c=13.240,
 #: k5=18.703); docs/deploy.md, "Torque limits", has the peaks before/after.
 GAIN_PRESETS: Mapping[str, Mapping[str, Gains]] = MappingProxyType(
