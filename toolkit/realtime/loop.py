@@ -39,7 +39,11 @@ class Reference(Protocol):
 
 
 class Law(Protocol):
-    """The controller contract of docs/own_loop.md."""
+    """The controller contract of docs/own_loop.md.
+
+    A law with state (a toolkit controller) also has ``advance(dt)``, which
+    the loop calls once a cycle after the write, with dt the period.
+    """
 
     def compute(self, t, q, v, q_d, v_d, a_d):  # noqa: D102 (the contract)
         ...
