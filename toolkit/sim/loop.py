@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control.controller import Controller
+from ..control.saturation import TorqueLimit
 from ..exceptions import BoundViolation, DimensionMismatch, SimulationDiverged
 from .plants import Plant
 from .sensing import Estimator
@@ -319,7 +320,7 @@ def closed_loop(  # noqa: C901 - the per-step body inline: a helper is a call a 
     times, dt = t.tolist(), float(t[1] - t[0])
     qd, vd, ad = desired.q, desired.v, desired.a
     limit = loop.torque_limit
-    lower = None if limit is None else -limit
+    saturation = None if limit is None else TorqueLimit(limit)
     measure = _measure(controller, loop, q, v)
     compute, step = _torque_law(controller), plant.advance  # tau checked here
     terms = controller.precompute(t) or [None] * count
@@ -344,8 +345,8 @@ def closed_loop(  # noqa: C901 - the per-step body inline: a helper is a call a 
                 if not (all_alive and math.isfinite(tau.sum())):
                     tau = runs.checked(k, tk, qm, qd[k], tau, bound)
                     all_alive = False
-                if limit is not None:
-                    tau = np.clip(tau, lower, limit)
+                if saturation is not None:
+                    tau = saturation.apply(tau)
                 q_log[k] = q
                 v_log[k] = v
                 tau_log[k] = tau
