@@ -1,6 +1,6 @@
 """Cost of the streaming reference per call against the precomputed reference.
 
-Run: python benchmarks/streaming_reference.py [--duration 5] [--knot-step 0.005]
+Run: python benchmarks/streaming_reference.py [--duration 5] [--knot-step 0.01]
      [--priority 50] [--paced]
 
 (``--priority``: time the calls under SCHED_FIFO, as a deployed loop runs,
@@ -66,7 +66,7 @@ def main() -> None:
     """Print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=5.0, help="[s] streamed")
-    parser.add_argument("--knot-step", type=float, default=0.005, help="H [s]")
+    parser.add_argument("--knot-step", type=float, default=0.01, help="H [s]")
     parser.add_argument(
         "--robots", nargs="+", default=["planar_2dof", "ur5", "panda"], help="arms"
     )

@@ -12,8 +12,8 @@ from toolkit.study import paper_scenario, robot_scenario
 from toolkit.task import Circle, track_circle
 from toolkit.task.streaming import StreamingReference, StreamingSettings
 
-#: Stated tolerances on the reference's 1 ms grid, knots every 5 ms (default).
-REDUNDANT_TOL = {"q": 1e-9, "v": 1e-8, "a": 1e-6}  # rad, rad/s, rad/s^2
+#: Stated tolerances on the reference's 1 ms grid, knots every 10 ms (default).
+REDUNDANT_TOL = {"q": 1e-8, "v": 1e-8, "a": 2e-6}  # rad, rad/s, rad/s^2
 EXACT_TOL = {"q": 1e-12, "v": 1e-9, "a": 1e-7}
 GRID = np.arange(1001) * 1e-3  # 1 s at 1 kHz
 
@@ -112,6 +112,31 @@ class TestAccuracy:
         q, v, a = streamed(stream, times)
         np.testing.assert_allclose(v[1], (q[2] - q[0]) / 2e-5, atol=1e-8)
         np.testing.assert_allclose(a[1], (v[2] - v[0]) / 2e-5, atol=1e-6)
+
+    def test_knot_accelerations_are_fourth_order(self):
+        """At the knots (every 10 ms) q̈ is within 1e-8 rad/s² of track_circle.
+
+        Between knots the quintic's interpolation error dominates (REDUNDANT_TOL);
+        the knots' own q̈ (fourth-order differences, one-sided at knot 1) are
+        two orders better, where the central second-order difference was
+        about 1e-6 rad/s².
+        """
+        model, frame, circle, q_init = arm("panda")
+        times = np.arange(101) * 0.01
+        reference = track_circle(model, frame, circle, GRID, q_init)
+        _, _, a = streamed(StreamingReference(model, frame, circle, q_init), times)
+        assert np.abs(a - reference.a[::10]).max() < 1e-8
+
+    def test_one_unit_of_work_a_call(self):
+        """At 1 kHz and H = 10 ms, every call does one unit once the first knots
+        (computed by the constructor) are behind it."""
+        model, frame, circle, q_init = arm("panda")
+        stream = StreamingReference(model, frame, circle, q_init)
+        done = []
+        for t in GRID[:500]:
+            stream.at(float(t))
+            done.append(stream.work_done)
+        assert set(np.diff(done[30:]).tolist()) == {1}  # after the first knots
 
     def test_frame_follows_the_path(self):
         """FK of the streamed q at irregular times is on the circle to 1e-9 m."""

@@ -14,26 +14,28 @@ r"""A joint reference streamed one instant at a time, inside a 1 kHz budget.
   knot back on the path: the RK4 step leaves a residual of order (K H)^5
   that the field's K term would turn into a q̇ inconsistent with the knots'
   q (without it, H = 4 ms gives q̈ errors of 3e-5 rad/s²). q̈_j is the
-  central difference (q̇_j+1 - q̇_j-1) / 2H (q̈_0 the field's derivative, as
-  in ``track_circle``). A non-redundant arm (the planar arm) solves the
-  exact IK at each knot, warm-started from the quadratic extrapolation of
-  the three before, with q̇ = J⁺ṗ and q̈ = J⁺(p̈ - J̇q̇).
+  fourth-order difference of the q̇ of the two knots before and after it
+  (q̈_0 the field's derivative, as in ``track_circle``). A non-redundant
+  arm (the planar arm) solves the exact IK at each knot, warm-started
+  from the quadratic extrapolation of the three before, with q̇ = J⁺ṗ and q̈ = J⁺(p̈ - J̇q̇).
 - **Between knots**, the quintic Hermite polynomial through q, q̇ and q̈ at
   both ends (as :meth:`~toolkit.task.JointTrajectory.at`): q̇ and q̈ are the
   derivatives of q, continuous across knots.
-- **Work in proportion to time**: each call does the units of work (a
-  field evaluation or the correction, 5 a knot) that keep the knots
-  ``lead`` knots ahead of t, about 5 dt / H a call (one at H = 5 ms and
-  1 kHz), so no call pays for a whole knot; the path is evaluated for
-  ``chunk`` knots at once, and the knots live in a ring of preallocated
-  arrays. Times must not go back more than the ring holds.
+- **Work in proportion to time**: each call does the units of work (the
+  kinematics or the algebra of a field evaluation or of the correction, 10
+  a knot) that keep the knots ``lead`` knots ahead of t, about 10 dt / H a
+  call (one at H = 10 ms and 1 kHz), so no call pays for a whole knot;
+  the path is evaluated for ``chunk`` knots at once, and the knots live in
+  a ring of preallocated arrays. Times must not go back more than the ring holds.
 
 Measured by ``benchmarks/streaming_reference.py`` (accuracy checked by
-``tests/test_streaming.py``): on the 1 ms grid of ``track_circle``, at
-H = 5 ms, q, q̇, q̈ agree within 9e-11 rad, 2e-10 rad/s and 1.2e-7 rad/s² for
-the Panda and the UR5 (tested: 1e-9, 1e-8, 1e-6), and within 4e-13 rad,
-1.2e-10 rad/s and 8e-8 rad/s² for the planar arm (tested: 1e-12, 1e-9,
-1e-7).
+``tests/test_streaming.py``): on the 1 ms grid of ``track_circle`` over the
+10 s circle, at H = 10 ms (the default), q, q̇, q̈ agree within 1.6e-9 rad,
+1.9e-9 rad/s and 9.6e-7 rad/s² for the Panda and 6.1e-11 rad, 1.2e-10 rad/s
+and 5e-8 rad/s² for the UR5 (tested: 1e-8, 1e-8, 2e-6; q̈ is the quintic's
+interpolation error between knots, 4.8e-9 at the knots), and within
+1.9e-14 rad, 2.7e-12 rad/s and 8.7e-10 rad/s² for the planar arm (tested:
+1e-12, 1e-9, 1e-7). At H = 5 ms the Panda's are 1e-10, 1.7e-10 and 1.2e-7.
 """
 
 from __future__ import annotations
@@ -54,8 +56,9 @@ from .inverse_kinematics import solve_position_ik
 _SAMPLE_TOL = 1e-13
 #: Time step [s] of the central difference of the field for q̈ at t = 0.
 _EPS = 1e-5
-#: Units of work per knot of the redundant mode (k2, k3, k4, correction, v_j+1).
-_UNITS_REDUNDANT = 5
+#: Units of work per knot of the redundant mode: the kinematics and the algebra
+#: of each of k2, k3, k4, the correction and v_j+1.
+_UNITS_REDUNDANT = 10
 
 
 class CartesianPath(Protocol):
@@ -122,6 +125,29 @@ def _solve_spd3(g: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float, float]
     return x, det, a00 + a11 + a22
 
 
+def _complete_accelerations(knots: np.ndarray, j: int, ring: int) -> int:
+    """Set q̈ H² of the knots that q̇ up to knot j completes; return the knots ready.
+
+    Fourth-order differences of V = q̇ H (rows ``knots[:, 1]``, a ring of
+    ``ring`` rows): central, (-V_i+2 + 8 V_i+1 - 8 V_i-1 + V_i-2) / 12, for
+    knot i = j - 2 and, once (j = 4), for knot 2, and the one-sided
+    (-3 V_0 - 10 V_1 + 18 V_2 - 6 V_3 + V_4) / 12 for knot 1 (knot 0 has the
+    field's derivative). Their error is O(H⁴ q⁽⁵⁾), where the central
+    second-order difference's O(H² q⁽³⁾) was 1e-6 rad/s² at H = 10 ms.
+    """
+    vel = knots[:, 1]
+    if j == 4:
+        v0, v1, v2, v3, v4 = (vel[i % ring] for i in range(5))
+        knots[1, 2] = (-3.0 * v0 - 10.0 * v1 + 18.0 * v2 - 6.0 * v3 + v4) / 12.0
+    i = j - 2
+    knots[i % ring, 2] = (
+        8.0 * (vel[(i + 1) % ring] - vel[(i - 1) % ring])
+        - vel[(i + 2) % ring]
+        + vel[(i - 2) % ring]
+    ) / 12.0
+    return i + 1
+
+
 def _positive(value: float, name: str, allow_zero: bool = False) -> float:
     value = float(value)
     ok = math.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)
@@ -146,24 +172,25 @@ class StreamingSettings:
     """How the streaming reference is computed.
 
     Attributes:
-        knot_step: H, time between knots [s]; 5 ms (one unit of work a
-            call at 1 kHz) keeps a 7-DoF arm near 25 µs a call (the module
-            docstring gives the accuracy).
+        knot_step: H, time between knots [s]; 10 ms is one unit of work
+            (half a field evaluation) a call at 1 kHz (the module docstring
+            gives the accuracy).
         singular_tol: Smallest singular value counted as regular [m/rad].
         task_gain: K of the closed-loop IK [1/s] (redundant arms).
         posture_gain: K_n of the null-space posture term [1/s].
-        lead: Knots kept ready ahead of the latest t, >= 2.
+        lead: Knots computed ahead of the latest t, >= 3 (a knot's q̈ needs
+            the q̇ of the two after it).
         chunk: Knots whose path samples are computed in one call, >= 1.
 
     Raises:
         InvalidParameter: a setting out of range, naming it.
     """
 
-    knot_step: float = 0.005
+    knot_step: float = 0.01
     singular_tol: float = 1e-3
     task_gain: float = 50.0
     posture_gain: float = 1.0
-    lead: int = 3
+    lead: int = 4
     chunk: int = 256
 
     def __post_init__(self):
@@ -173,7 +200,7 @@ class StreamingSettings:
         for name in ("task_gain", "posture_gain"):
             value = _positive(getattr(self, name), name, allow_zero=True)
             object.__setattr__(self, name, value)
-        object.__setattr__(self, "lead", _count(self.lead, "lead", 2))
+        object.__setattr__(self, "lead", _count(self.lead, "lead", 3))
         object.__setattr__(self, "chunk", _count(self.chunk, "chunk", 1))
 
 
@@ -257,6 +284,11 @@ class StreamingReference:
         self._advance_to(self.lead + 1, 0.0)
 
     @property
+    def work_done(self) -> int:
+        """Units of work done so far (see the module docstring)."""
+        return self._done
+
+    @property
     def redundant(self) -> bool:
         """True when the arm has more joints than the task's rank (CLIK mode)."""
         return self.rank < self.model.nv
@@ -305,17 +337,22 @@ class StreamingReference:
     def _field_function(self):
         """The CLIK field q̇ = P + J⁺(c - K p(q) - J P), P = K_n (q* - q).
 
-        Returns ``field(c, q, t)`` with c = ṗ_d + K p_d [m/s]; t [s] is not
-        None at a knot, where the Jacobian's regularity is checked.
+        Returns ``field(c, q, p, jac, t)`` from the kinematics (p, jac) =
+        (p(q), J(q)) and c = ṗ_d + K p_d [m/s]; t [s] is not None at a knot,
+        where the Jacobian's regularity is checked.
         """
-        kinematics, frame = self.model.frame_position_jacobian, self.frame
         gain, posture_gain = self.task_gain, self.posture_gain
         posture_target = posture_gain * self.q_init
         basis, tol_sq = self._basis, self.singular_tol**2
         check = self._check_regular
 
-        def field(c: np.ndarray, q: np.ndarray, t: float | None) -> np.ndarray:
-            p, jac = kinematics(q, frame)
+        def field(
+            c: np.ndarray,
+            q: np.ndarray,
+            p: np.ndarray,
+            jac: np.ndarray,
+            t: float | None,
+        ) -> np.ndarray:
             posture = posture_target - posture_gain * q
             r = c - gain * p
             r -= jac @ posture
@@ -337,19 +374,17 @@ class StreamingReference:
     def _correction_function(self):
         """One Gauss-Newton step onto the path: q + J⁺(p_d - p(q)).
 
-        The exact CLIK solution started on the path stays on it (e = 0); the
-        RK4 step leaves a residual e of order (K H)^5 that the field would
-        turn into a q̇ inconsistent with the knots' q. Projecting each knot
-        back makes q̇ = field(q) the derivative of the interpolated q again.
+        Returns ``correct(p_d, q, p, jac)`` from the kinematics at q. The
+        exact CLIK solution started on the path stays on it (e = 0); the RK4
+        step leaves a residual e of order (K H)^5 that the field would turn
+        into a q̇ inconsistent with the knots' q. Projecting each knot back
+        makes q̇ = field(q) the derivative of the interpolated q again.
         """
-        kinematics, frame, basis = (
-            self.model.frame_position_jacobian,
-            self.frame,
-            self._basis,
-        )
+        basis = self._basis
 
-        def correct(p_d: np.ndarray, q: np.ndarray) -> np.ndarray:
-            p, jac = kinematics(q, frame)
+        def correct(
+            p_d: np.ndarray, q: np.ndarray, p: np.ndarray, jac: np.ndarray
+        ) -> np.ndarray:
             e = p_d - p
             if basis is not None:
                 jac, e = basis @ jac, basis @ e
@@ -358,10 +393,41 @@ class StreamingReference:
 
         return correct
 
+    def _stages(self):
+        """Field and correction as two units of work each: kinematics, algebra.
+
+        ``field(c, q, t)`` and ``correct(p_d, q)`` are generators that yield
+        after the kinematics (one Pinocchio call) and after the algebra, and
+        return the result (``yield from``), so that a call of :meth:`at`
+        does one of the two halves.
+        """
+        kinematics, frame = self.model.frame_position_jacobian, self.frame
+        field_from, correct_from = self._field_function(), self._correction_function()
+
+        def field(c: np.ndarray, q: np.ndarray, t: float | None):
+            p, jac = kinematics(q, frame)
+            yield
+            out = field_from(c, q, p, jac, t)
+            yield
+            return out
+
+        def correct(p_d: np.ndarray, q: np.ndarray):
+            p, jac = kinematics(q, frame)
+            yield
+            out = correct_from(p_d, q, p, jac)
+            yield
+            return out
+
+        def now(c: np.ndarray, q: np.ndarray, t: float | None) -> np.ndarray:
+            """The field at once (the first knot's set-up)."""
+            return field_from(c, q, *kinematics(q, frame), t)
+
+        return field, correct, now
+
     def _produce_redundant(self) -> Iterator[None]:
-        """Knots of the CLIK solution; yields after each field evaluation."""
+        """Knots of the CLIK solution; yields after each half field evaluation."""
         h, chunk, knots, ring = self.knot_step, self.chunk, self._knots, self._ring
-        field, correct = self._field_function(), self._correction_function()
+        field, correct, now = self._stages()
         path, gain = self.path, self.task_gain
         try:
             q = solve_position_ik(
@@ -375,12 +441,12 @@ class StreamingReference:
             raise UnreachableTarget(f"reference at t = 0.000 s: {err}") from None
         self._check_knot(q, 0.0)
         c_knot, c_mid, p_knot = self._path_chunk(0, stages=True)
-        v = field(c_knot[0], q, 0.0)
+        v = now(c_knot[0], q, 0.0)
         ends = np.array([_EPS, -_EPS])
         c_eps = path.velocity(ends) + gain * path.position(ends)
-        a = field(c_eps[0], q + _EPS * v, None) - field(c_eps[1], q - _EPS * v, None)
+        a = now(c_eps[0], q + _EPS * v, None) - now(c_eps[1], q - _EPS * v, None)
         knots[0, 0], knots[0, 1], knots[0, 2] = q, v * h, a * (h * h / (2 * _EPS))
-        v_prev, j, base = v, 0, 0
+        j, base = 0, 0
         half, sixth = h / 2, h / 6
         while True:
             i = j - base
@@ -388,31 +454,25 @@ class StreamingReference:
                 base = j
                 c_knot, c_mid, p_knot = self._path_chunk(j, stages=True)
                 i = 0
-            k2 = field(c_mid[i], q + half * v, None)
-            yield
-            k3 = field(c_mid[i], q + half * k2, None)
-            yield
-            k4 = field(c_knot[i + 1], q + h * k3, None)
-            yield
+            k2 = yield from field(c_mid[i], q + half * v, None)
+            k3 = yield from field(c_mid[i], q + half * k2, None)
+            k4 = yield from field(c_knot[i + 1], q + h * k3, None)
             k2 += k3  # q += h/6 (k1 + 2 k2 + 2 k3 + k4), in place
             k2 *= 2.0
             k2 += v
             k2 += k4
             k2 *= sixth
-            q = correct(p_knot[i + 1], k2 + q)
-            yield
+            q = yield from correct(p_knot[i + 1], k2 + q)
             t_next = (j + 1) * h
             self._check_knot(q, t_next)
-            v_next = field(c_knot[i + 1], q, t_next)
-            if j > 0:  # knot j is complete: q̈_j from q̇_j-1 and q̇_j+1
-                knots[j % ring, 2] = (v_next - v_prev) * (h / 2)
-                self._ready = j + 1
+            v_next = yield from field(c_knot[i + 1], q, t_next)
             row = knots[(j + 1) % ring]
             row[0], row[1] = q, v_next * h
-            v_prev, v, j = v, v_next, j + 1
+            v, j = v_next, j + 1
             if j == 1:
                 self._ready = 1
-            yield
+            elif j >= 4:  # q̈ of the knots whose q̇ neighbours are known
+                self._ready = _complete_accelerations(knots, j, ring)
 
     # The non-redundant arm: exact IK at each knot ----------------------------
     def _produce_exact(self) -> Iterator[None]:
@@ -455,7 +515,9 @@ class StreamingReference:
         while self._ready < needed:
             next(producer)
             self._done += 1
-        due = math.ceil(self._units * (t / self.knot_step + self.lead)) - self._done
+        # (less a rounding margin: 0.05 / 0.01 is 5.000000000000001)
+        work = self._units * (t / self.knot_step + self.lead)
+        due = math.ceil(work - 1e-9) - self._done
         for _ in range(due):
             if self._ready >= needed + self._ring - 6:
                 break
