@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ..control.observer import SUFFIX
 from ..control.registry import ALIASES, CONTROLLERS, PAPER_CONTROLLERS
 from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_dir, write_text
@@ -93,6 +94,13 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         help="controllers, comma-separated, or all (the paper's three) "
         "(default: ppsmc, or the spec file's)",
     )
+    parser.add_argument(  # as circle_tracking's --observer (issue 21)
+        "--observer",
+        default="none",
+        choices=("none", "dob"),
+        help="dob: run every controller with the disturbance observer (as "
+        "<law>+dob; its gain: observer.gain [1/s]) (default: %(default)s)",
+    )
     parser.add_argument(
         "--grid",
         action="append",
@@ -158,12 +166,27 @@ def _controllers(text: str) -> tuple[str, ...]:
         return tuple(PAPER_CONTROLLERS)
     names = tuple(n.strip() for n in text.split(",") if n.strip())
     for name in names:
-        law = name.removesuffix("+dob")  # a law with the disturbance observer
+        law = name.removesuffix(SUFFIX)  # a law with the disturbance observer
         if law not in CONTROLLERS and law not in ALIASES:
             raise InvalidParameter(
                 f"--ctrl: unknown controller '{name}'; known: {', '.join(CONTROLLERS)}"
             )
     return names
+
+
+def observed_names(names: Sequence[str], option: str = "--observer dob") -> tuple:
+    """Each controller name with the observer (``smc`` -> ``smc+dob``).
+
+    Raises:
+        InvalidParameter: a name that already has it (``smc+dob``).
+    """
+    for name in names:
+        if name.endswith(SUFFIX):
+            raise InvalidParameter(
+                f"{option}: {name} already has the observer; give --ctrl "
+                f"{name.removesuffix(SUFFIX)} with {option}, or {name} without it"
+            )
+    return tuple(f"{name}{SUFFIX}" for name in names)
 
 
 def build_spec(args: argparse.Namespace) -> SweepSpec:
@@ -187,6 +210,10 @@ def build_spec(args: argparse.Namespace) -> SweepSpec:
         kwargs = spec_from_document(document, f"--spec {path}")
     if args.ctrl is not None:
         kwargs["controllers"] = _controllers(args.ctrl)
+    if args.observer == "dob":
+        kwargs["controllers"] = observed_names(
+            kwargs.get("controllers", SweepSpec.controllers)
+        )
     kwargs["axes"] = (
         *kwargs.get("axes", ()),
         *(parse_axis(text) for text in args.grid),

@@ -17,6 +17,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from ..control.observer import SUFFIX
 from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_file, write_text
 from ..robot.source import load_robot
@@ -27,13 +28,15 @@ from ..sweep.tuning import PENALTY, Evaluator, TuningSpec, tune
 from .grammar import parse_bound, parse_sample, sample_text
 from .parsing import format_assignment, format_value, parse_assignment
 from .scenario_options import add_options, sweep_spec, timing_values
-from .sweep import check_execution
+from .sweep import check_execution, observed_names
 from .terminal import add_execution_options, fail, fix_negative_values, run_program
 
 EPILOG = """\
 examples:
   %(prog)s --ctrl smc --tune smc.k2=1:40 --tune smc.lam=1:30 --duration 2
   %(prog)s --ctrl ppsmc --tune ppsmc.c=10:200 --torque-limit 50 --duration 2
+  %(prog)s --ctrl smc --observer dob --tune smc.k2=1:40 \\
+      --tune observer.gain=5:200 --torque-limit 50 --duration 2
   %(prog)s --ctrl smc --tune smc.k2=1:40 --torque-limit 50 \\
       --sample scenario.payload=uniform:0:1 --samples 8 --quantile 0.9
 
@@ -79,6 +82,14 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--ctrl", default="smc", help="controller (default: smc)")
+    parser.add_argument(  # as circle_tracking's --observer (issue 21)
+        "--observer",
+        default="none",
+        choices=("none", "dob"),
+        help="dob: tune the law with the disturbance observer (as --ctrl "
+        "<law>+dob); --tune observer.gain=LOW:HIGH [1/s] tunes its gain "
+        "(default: %(default)s)",
+    )
     parser.add_argument(
         "--tune",
         action="append",
@@ -158,7 +169,10 @@ def build_spec(args: argparse.Namespace) -> TuningSpec:
         *timing_values(args),
         *(parse_assignment(text) for text in args.overrides),
     )
-    kwargs: dict[str, Any] = {"controllers": (args.ctrl,), "fixed": fixed}
+    controllers = (args.ctrl,)
+    if args.observer == "dob":
+        controllers = observed_names(controllers)
+    kwargs: dict[str, Any] = {"controllers": controllers, "fixed": fixed}
     kwargs["robot"] = args.robot
     if args.sample:
         kwargs["distributions"] = tuple(parse_sample(t) for t in args.sample)
@@ -275,7 +289,10 @@ def check_command(
 
     ``program`` starts the command (default: :func:`circle_tracking_program`).
     """
-    words = [*(program or circle_tracking_program()), "--ctrl", spec.controller]
+    law = spec.controller.removesuffix(SUFFIX)
+    words = [*(program or circle_tracking_program()), "--ctrl", law]
+    if law != spec.controller:
+        words += ["--observer", "dob"]
     if spec.sweep.robot != "planar_2dof":
         words += ["--robot", spec.sweep.robot]
     if spec.torque_limit is not None:
@@ -374,6 +391,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     if args.json is not None:
         document = {
             "controller": spec.controller,
+            "observer": "dob" if spec.controller.endswith(SUFFIX) else "none",
             "robot": sweep.robot,
             "set": set_texts(sweep.fixed),
             "metric": spec.metric,

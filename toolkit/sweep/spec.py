@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from ..control.observer import SUFFIX
 from ..control.registry import controller_class
 from ..exceptions import InvalidParameter
 from ..robot.source import resolve_robot
@@ -67,6 +68,18 @@ def _gains_owner(key: str) -> str | None:
     """The controller whose gains a key sets, or None (circle, scenario)."""
     owner = parameter(key).controller
     return None if owner is None else controller_class(owner).name
+
+
+def _concerns(key: str, controller: str) -> bool:
+    """Whether a key can change a controller's runs.
+
+    Not another law's gains (an observed ``smc+dob`` takes ``smc.*``), and
+    ``observer.*`` only for a law with the disturbance observer.
+    """
+    name = controller_class(controller).name
+    if parameter(key).part == "observer":
+        return name.endswith(SUFFIX)
+    return _gains_owner(key) in (None, name.removesuffix(SUFFIX))
 
 
 @dataclass(frozen=True)
@@ -360,10 +373,7 @@ class SweepSpec:
 
     def distributions_for(self, controller: str) -> tuple[Sample, ...]:
         """The drawn keys that matter to a controller (as :meth:`axes_for`)."""
-        own = controller_class(controller).name
-        return tuple(
-            d for d in self.distributions if _gains_owner(d.key) in (None, own)
-        )
+        return tuple(d for d in self.distributions if _concerns(d.key, controller))
 
     def draws(self, controller: str) -> list[tuple[tuple[str, Any], ...]]:
         """The N draws a controller's grid points take, as ``(key, value)``."""
@@ -392,8 +402,7 @@ class SweepSpec:
         Varying ``smc.k2`` does not change a PPSMC run, so PPSMC runs only
         over the other axes (and its rows leave ``smc.k2`` empty).
         """
-        own = controller_class(controller).name
-        return tuple(a for a in self.axes if _gains_owner(a.key) in (None, own))
+        return tuple(a for a in self.axes if _concerns(a.key, controller))
 
     @property
     def size(self) -> int:

@@ -25,6 +25,12 @@ the budget binds through the saturation). A violated run costs
 :func:`run_cost`): finite and ordered, so the evolution still ranks
 infeasible members and moves towards feasibility.
 
+The disturbance observer: an observed law (``smc+dob``) is tuned on the
+law's own keys (``smc.k2``, as the sweep and ``--set`` spell them) and the
+observer's gain ``observer.gain`` [1/s] (L Ts < 1 is checked at every
+corner of the bounds before any run). ``observer.gain`` tuned, fixed or drawn
+for a law without the observer is refused (it would change nothing).
+
 Robust tuning: with Monte Carlo conditions (``SweepSpec.distributions``),
 a member's cost is the worst (``quantile=None``) or the ``quantile`` of its
 costs over the N drawn conditions (penalties included).
@@ -41,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from ..control.observer import SUFFIX
 from ..control.registry import controller_class
 from ..exceptions import InvalidParameter
 from ..robot.source import load_robot
@@ -96,14 +103,33 @@ class Bound:
         return self.key.partition(".")[2]
 
 
+#: The observer's gain key, tunable for an observed law (``smc+dob``).
+OBSERVER_GAIN = "observer.gain"
+
+
+def law_name(controller: str) -> str:
+    """The canonical name of the law itself (``smc+dob`` -> ``smc``)."""
+    return controller_class(controller).name.removesuffix(SUFFIX)
+
+
+def observed(controller: str) -> bool:
+    """Whether the controller runs with the disturbance observer."""
+    return controller_class(controller).name.endswith(SUFFIX)
+
+
 def tunable_keys(controller: str) -> set[str]:
-    """The keys a tuning of ``controller`` may vary: its per-joint gains."""
-    name = controller_class(controller).name
-    return {
+    """The keys a tuning of ``controller`` may vary.
+
+    The law's per-joint gains (``smc.k2``), and ``observer.gain`` for an
+    observed law (``smc+dob``).
+    """
+    name = law_name(controller)
+    keys = {
         f"{name}.{f.name}"
         for f in fields(controller_class(name).gains_type)
         if f.metadata.get("kind") in ("positive", "fraction")
     }
+    return keys | {OBSERVER_GAIN} if observed(controller) else keys
 
 
 #: The valid range of a tunable gain, by its field kind (open intervals).
@@ -111,8 +137,14 @@ RANGES = {"positive": (0.0, math.inf), "fraction": (0.0, 1.0)}
 
 
 def valid_range(key: str) -> tuple[float, float]:
-    """The open interval a tunable gain's values must lie in."""
+    """The open interval a tunable gain's values must lie in.
+
+    ``observer.gain`` is positive here; its upper limit 1/Ts depends on the
+    scenario (checked by the evaluator at the bounds' corners).
+    """
     p = parameter(key)
+    if p.key == OBSERVER_GAIN:
+        return RANGES["positive"]
     assert p.controller is not None  # a tunable key is a gain
     kind = next(
         f.metadata["kind"]
@@ -132,20 +164,52 @@ def _check_range(bound: Bound) -> None:
         )
 
 
+def _canonical(key: str) -> str | None:
+    """A key as :func:`tunable_keys` spells it, or None for an unknown key."""
+    p = parameters().get(key)
+    if p is None:
+        return None
+    if p.controller is None:
+        return p.key
+    return f"{controller_class(p.controller).name}.{p.name}"
+
+
+def _check_observer(name: str, bounds: tuple[Bound, ...], sweep: SweepSpec) -> None:
+    """``observer.gain`` only with a law that has the observer."""
+    if observed(name):
+        return
+    given = [
+        ("tuned", [b.key for b in bounds]),
+        ("fixed", [key for key, _ in sweep.fixed]),
+        ("drawn", list(sweep.sampled_keys)),
+    ]
+    for how, keys in given:
+        if any(_canonical(k) == OBSERVER_GAIN for k in keys):
+            raise InvalidParameter(
+                f"{OBSERVER_GAIN} is {how}, but {name} runs without the disturbance "
+                f"observer; tune {name}{SUFFIX} (the law with it) or drop the key"
+            )
+
+
 def _check_bounds(name: str, bounds: tuple[Bound, ...], sweep: SweepSpec) -> None:
     """Distinct tunable keys of the controller, neither fixed nor drawn."""
     if not bounds:
         raise InvalidParameter("give at least one gain to tune")
+    _check_observer(name, bounds, sweep)
     tunable = tunable_keys(name)
     keys = [b.key for b in bounds]
     for key in keys:
-        p = parameters().get(key)
-        if p is None or f"{p.controller}.{p.name}" not in tunable:
-            kind = "unknown key" if p is None or p.part != "gains" else "not tunable"
+        if _canonical(key) not in tunable:
+            p = parameters().get(key)
+            kind = (
+                "unknown key"
+                if p is None or p.part not in ("gains", "observer")
+                else "not tunable"
+            )
             raise InvalidParameter(
                 f"{key}: {kind} for {name}; tunable: {', '.join(sorted(tunable))}"
             )
-    if len(set(keys)) != len(keys):
+    if len({_canonical(k) for k in keys}) != len(keys):
         raise InvalidParameter(f"tuned key given twice in {', '.join(keys)}")
     for bound in bounds:
         _check_range(bound)
@@ -413,13 +477,18 @@ class Evaluator:
     def _check_corners(self) -> None:
         """Every bound's ends apply to the gains (a cross-gain rule included).
 
+        The controller's gains are built at each corner too, which checks the
+        observer's L Ts < 1 for an observed law.
+
         Raises:
             ParameterError: an end the gains refuse, naming its key.
+            InvalidParameter: an observer gain too high for the period.
         """
         for corner in itertools.product(*((b.low, b.high) for b in self.spec.bounds)):
-            with_parameters(
+            scenario = with_parameters(
                 self.base, (*self.sweep.fixed, *self.spec.assignments(corner))
             )
+            scenario.gains_for(self.spec.controller)
 
     def _chunk_size(self, count: int) -> int:
         if self.chunk_size is not None:
