@@ -1,53 +1,185 @@
-"""Every law side by side on the paper arm: the chattering-accuracy trade-off.
+"""Every law tuned under the same 50 N m budget: the chattering-accuracy trade-off.
 
-Runs each law (the paper's three, NTSMC, RPPSMC, STA, ASMC, ISMC, each with
+Tunes each law (the paper's three, NTSMC, RPPSMC, STA, ASMC, ISMC, each with
 and without the disturbance observer, and sat boundary-layer variants of the
-switching laws) with its DEFAULT gains under a 50 N m torque limit, nominal
-and disturbed (the paper disturbance plus a 20 % mass mismatch); writes a
-table (Markdown) and a Pareto figure of chattering index against Cartesian
-RMSE. Gains are not tuned here (see docs/controllers.md).
+switching laws) with the toolkit's tuner (differential evolution,
+:func:`toolkit.sweep.tuning.tune`) on the paper arm under a 50 N m torque
+limit (the tuning runs saturate there and peak |tau| <= 50 N m is a
+constraint), nominal objective: Cartesian RMSE + W x mean chattering index.
+Then runs the tuned gains nominal and disturbed (the paper disturbance plus
+a 20 % mass mismatch); writes a table (Markdown), a Pareto figure of
+chattering index against Cartesian RMSE and the tuned gains (JSON, also the
+cache: a rerun with the same settings reuses them).
 
-    python examples/compare_laws.py --out out/compare            # 10 s runs
-    python examples/compare_laws.py --out out/compare --duration 3
+    python examples/compare_laws.py --out out/compare          # tuned, 10 s runs
+    python examples/compare_laws.py --out out/compare --default-gains
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
 import sys
+import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from toolkit.control.registry import controller_class
+from toolkit.control.registry import describe
+from toolkit.exceptions import InvalidParameter, ToolkitError
+from toolkit.outputs import write_text
 from toolkit.sim.conditions import Conditions
 from toolkit.sim.disturbances import PaperDisturbance
 from toolkit.study import paper_scenario
 from toolkit.study.engine import Trial, run_trials
+from toolkit.study.parameters import parameter, with_parameters
+from toolkit.sweep import SweepSpec
+from toolkit.sweep.tuning import Bound, TuningSpec, tune
 from toolkit.task import Timing
 
 LAWS = ("smc", "ftsmc", "ppsmc", "ntsmc", "rppsmc", "sta", "asmc", "ismc")
 #: Laws with a sat boundary-layer variant (their gains have switching/phi).
 LAYERED = ("smc", "ntsmc", "asmc", "ismc")
+#: Width φ of the sat variants' boundary layer (fixed, not tuned).
+PHI = 0.05
+#: The torque budget [N m], every joint.
 LIMIT = 50.0
+#: Search interval (field, low, high) of each law's tuned gains.
+SEARCH = {
+    "smc": (("lam", 1.0, 40.0), ("k1", 0.5, 50.0), ("k2", 0.5, 60.0)),
+    "ftsmc": (("alpha", 1.0, 40.0), ("k3", 0.5, 50.0), ("k4", 0.5, 60.0)),
+    "ppsmc": (("mu", 0.5, 20.0), ("c", 5.0, 200.0), ("k6", 1.0, 100.0)),
+    "ntsmc": (("beta", 1.0, 40.0), ("k", 1.0, 200.0), ("eta", 0.5, 60.0)),
+    "rppsmc": (("mu", 0.5, 20.0), ("c", 5.0, 200.0), ("eta", 1.0, 100.0)),
+    "sta": (("lam", 1.0, 40.0), ("k1", 1.0, 40.0), ("k2", 1.0, 150.0)),
+    "asmc": (("lam", 1.0, 40.0), ("k1", 0.5, 50.0), ("k_max", 1.0, 60.0)),
+    "ismc": (("lam", 1.0, 40.0), ("k1", 0.5, 50.0), ("k2", 0.5, 60.0)),
+}
+#: Search interval of the observer gain L [1/s] of the +dob variants.
+OBSERVER_BOUND = ("observer.gain", 2.0, 300.0)
+#: Name of the tuned gains (and cache) file in --out.
+GAINS_FILE = "tuned_gains.json"
 
 
-def variants(scenario):
-    """(label, controller name, scenario) of every variant."""
+@dataclasses.dataclass(frozen=True)
+class Variant:
+    """One compared law: its label, controller name and fixed gain values."""
+
+    label: str
+    controller: str
+    fixed: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def law(self) -> str:
+        """The law without the observer (``smc+dob`` -> ``smc``)."""
+        return self.controller.removesuffix("+dob")
+
+    def bounds(self) -> tuple[Bound, ...]:
+        """The tuned gains' search intervals."""
+        own = tuple(Bound(f"{self.law}.{f}", lo, hi) for f, lo, hi in SEARCH[self.law])
+        return (*own, Bound(*OBSERVER_BOUND)) if self.law != self.controller else own
+
+
+def variants() -> list[Variant]:
+    """Every compared variant, in table order."""
     out = []
     for law in LAWS:
-        for name in (law, f"{law}+dob"):
-            out.append((name, name, scenario))
+        out += [Variant(law, law), Variant(f"{law}+dob", f"{law}+dob")]
         if law in LAYERED:
-            gains = dataclasses.replace(
-                scenario.gains_for(law), switching="sat", phi=0.05
-            )
-            layered = dataclasses.replace(scenario, gains={law: gains})
-            for name in (law, f"{law}+dob"):
-                out.append((f"{name} sat", name, layered))
+            layer = ((f"{law}.switching", "sat"), (f"{law}.phi", (PHI,)))
+            out += [Variant(f"{v} sat", v, layer) for v in (law, f"{law}+dob")]
     return out
+
+
+@dataclasses.dataclass(frozen=True)
+class Settings:
+    """The tuning's settings (a cached gain is reused only under equal ones)."""
+
+    duration: float = 3.0
+    popsize: int = 6
+    maxiter: int = 12
+    seed: int = 0
+    chattering_weight: float = 1e-6
+    #: scipy's stop test off: every variant gets all maxiter populations.
+    tol: float = 0.0
+
+    def spec(self, variant: Variant) -> TuningSpec:
+        """The tuning of one variant under the budget."""
+        fixed = (("scenario.duration", self.duration), *variant.fixed)
+        return TuningSpec(
+            SweepSpec((variant.controller,), fixed=fixed),
+            variant.bounds(),
+            popsize=self.popsize,
+            maxiter=self.maxiter,
+            seed=self.seed,
+            chattering_weight=self.chattering_weight,
+            torque_limit=LIMIT,
+            tol=self.tol,
+        )
+
+
+def _entry_key(variant: Variant) -> dict[str, Any]:
+    """What a cached entry must match besides the settings."""
+    return {
+        "controller": variant.controller,
+        "fixed": json.loads(json.dumps(variant.fixed)),
+        "bounds": {b.key: [b.low, b.high] for b in variant.bounds()},
+    }
+
+
+def _read_cache(path: Path, settings: Settings) -> dict[str, dict]:
+    """The cached entries tuned with these settings ({} if none or another)."""
+    try:
+        document = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+    if document.get("settings") != dataclasses.asdict(settings):
+        return {}
+    return dict(document.get("gains", {}))
+
+
+def tuned_gains(
+    todo: list[Variant], settings: Settings, folder: Path
+) -> dict[str, dict]:
+    """Each variant's tuned gains, from the cache in ``folder`` or tuned now.
+
+    The cache (``GAINS_FILE``) is rewritten atomically after every variant.
+    """
+    path = folder / GAINS_FILE
+    cache = _read_cache(path, settings)
+    for variant in todo:
+        entry = cache.get(variant.label)
+        if entry is not None and {k: entry.get(k) for k in _entry_key(variant)} == (
+            _entry_key(variant)
+        ):
+            continue
+        start = time.perf_counter()
+        result = tune(settings.spec(variant))
+        cache[variant.label] = {
+            **_entry_key(variant),
+            "best": result.best,
+            "cost": result.cost,
+            "feasible": result.feasible,
+            "evaluations": result.evaluations,
+        }
+        document = {"settings": dataclasses.asdict(settings), "gains": cache}
+        write_text(path, json.dumps(document, indent=2) + "\n")
+        print(
+            f"tuned {variant.label}: cost {result.cost:.4g}"
+            f"{'' if result.feasible else ' (INFEASIBLE)'}, {result.evaluations} "
+            f"runs, {time.perf_counter() - start:.1f} s",
+            file=sys.stderr,
+        )
+    return cache
+
+
+def scenario_of(base, variant: Variant, best: dict[str, float]):
+    """The base scenario with the variant's fixed values and its tuned gains."""
+    values = (*variant.fixed, *((k, parameter(k).check(v)) for k, v in best.items()))
+    return with_parameters(base, values)
 
 
 def row(label, case, outcome):
@@ -87,7 +219,7 @@ def table(rows):
 
 
 def pareto(rows):
-    """Labels of the non-dominated runs (lower RMSE and chattering), per case."""
+    """(law, case) of the non-dominated runs (lower RMSE and chattering), per case."""
     front = set()
     for r in rows:
         if r["diverged"]:
@@ -106,86 +238,156 @@ def pareto(rows):
     return front
 
 
-def figure(rows, front, path):
-    """Chattering index against RMSE, nominal and disturbed; front labelled."""
+def _panel(ax, rows, front, case):
+    """One case: every run, the front drawn as a line and labelled."""
+    on = sorted(
+        (r for r in rows if (r["law"], case) in front and r["case"] == case),
+        key=lambda r: r["chattering"],
+    )
+    ax.plot([r["chattering"] for r in on], [r["rmse_mm"] for r in on], "k-", lw=0.6)
+    for r in (r for r in rows if r["case"] == case and not r["diverged"]):
+        color = describe(r["law"].split()[0].removesuffix("+dob")).color
+        ax.scatter(
+            r["chattering"],
+            r["rmse_mm"],
+            marker="s" if "+dob" in r["law"] else "o",
+            s=60 if r in on else 30,
+            edgecolors=color,
+            facecolors="none" if " sat" in r["law"] else color,
+            linewidths=1.5 if r in on else 0.8,
+        )
+    for r in on:
+        ax.annotate(
+            r["law"],
+            (r["chattering"], r["rmse_mm"]),
+            fontsize=7,
+            xytext=(4, 3),
+            textcoords="offset points",
+        )
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_title(f"{case} (line, labels: Pareto front)", fontsize=10)
+    ax.set_xlabel("chattering index, mean over joints [N m/s]")
+
+
+def figure(rows, front, path, gains="tuned gains"):
+    """Chattering index against RMSE, nominal and disturbed; front marked."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(12, 5), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
     for ax, case in zip(axes, ("nominal", "disturbed")):
-        for r in (r for r in rows if r["case"] == case and not r["diverged"]):
-            base = r["law"].split()[0].removesuffix("+dob")
-            color = controller_class(base).description().color
-            marker = "s" if "+dob" in r["law"] else "o"
-            face = "none" if " sat" in r["law"] else color
-            on = (r["law"], case) in front
-            ax.scatter(
-                r["chattering"],
-                r["rmse_mm"],
-                marker=marker,
-                s=60 if on else 30,
-                edgecolors=color,
-                facecolors=face,
-                linewidths=1.5 if on else 0.8,
-            )
-            if on:
-                ax.annotate(
-                    r["law"],
-                    (r["chattering"], r["rmse_mm"]),
-                    fontsize=7,
-                    xytext=(4, 3),
-                    textcoords="offset points",
-                )
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_title(f"{case} (labelled: Pareto front)", fontsize=10)
-        ax.set_xlabel("chattering index, mean over joints [N m/s]")
+        _panel(ax, rows, front, case)
     axes[0].set_ylabel("Cartesian RMSE [mm]")
     fig.suptitle(
-        "Chattering vs accuracy, default gains, |τ| ≤ 50 N m "
-        "(○ law, □ +dob, hollow: sat φ = 0.05)",
+        f"Chattering vs accuracy, {gains}, |τ| ≤ {LIMIT:g} N m "
+        f"(○ law, □ +dob, hollow: sat φ = {PHI:g})",
         fontsize=10,
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
-def main(argv=None) -> int:
-    """Run every variant in both cases; write the table and the figure."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--out", required=True, help="folder for table.md and pareto.png"
-    )
-    parser.add_argument("--duration", type=float, default=10.0, help="[s] (default 10)")
-    args = parser.parse_args(argv)
-    base = dataclasses.replace(paper_scenario(), timing=Timing(args.duration))
-    cases = {
-        "nominal": Conditions(torque_limit=(LIMIT,)),
-        "disturbed": Conditions(
-            torque_limit=(LIMIT,), disturbance=PaperDisturbance(), mass_scale=1.2
-        ),
-    }
+CASES = {
+    "nominal": Conditions(torque_limit=(LIMIT,)),
+    "disturbed": Conditions(
+        torque_limit=(LIMIT,), disturbance=PaperDisturbance(), mass_scale=1.2
+    ),
+}
+
+
+def evaluate(todo, gains, duration):
+    """The rows of every variant's tuned gains (``gains``), nominal and disturbed."""
+    base = dataclasses.replace(paper_scenario(), timing=Timing(duration))
     trials, labels = [], []
-    for case, conditions in cases.items():
-        for label, name, scenario in variants(base):
+    for case, conditions in CASES.items():
+        for variant in todo:
+            best = gains.get(variant.label, {}).get("best", {})
+            scenario = scenario_of(base, variant, best)
             trials.append(
-                Trial(dataclasses.replace(scenario, conditions=conditions), name)
+                Trial(
+                    dataclasses.replace(scenario, conditions=conditions),
+                    variant.controller,
+                )
             )
-            labels.append((label, case))
+            labels.append((variant.label, case))
     outcomes = run_trials(trials)
-    rows = [row(label, case, o) for (label, case), o in zip(labels, outcomes)]
-    front = pareto(rows)
+    return [row(label, case, o) for (label, case), o in zip(labels, outcomes)]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True, help="folder for the outputs")
+    parser.add_argument(
+        "--duration", type=float, default=10.0, help="evaluation runs [s] (default 10)"
+    )
+    parser.add_argument(
+        "--default-gains", action="store_true", help="no tuning: the laws' defaults"
+    )
+    d = Settings()
+    parser.add_argument(
+        "--tune-duration", type=float, default=d.duration, help="tuning runs [s]"
+    )
+    parser.add_argument("--popsize", type=int, default=d.popsize, help="per gain")
+    parser.add_argument("--maxiter", type=int, default=d.maxiter, help="generations")
+    parser.add_argument("--seed", type=int, default=d.seed, help="of the evolution")
+    parser.add_argument(
+        "--chattering-weight",
+        type=float,
+        default=d.chattering_weight,
+        help="W [m per N m/s] in the objective RMSE + W x chattering",
+    )
+    parser.add_argument(
+        "--only", help="comma-separated labels (smc,smc+dob sat,...): a subset"
+    )
+    return parser
+
+
+def _selected(only: str | None) -> list[Variant]:
+    every = variants()
+    if only is None:
+        return every
+    labels = [x.strip() for x in only.split(",") if x.strip()]
+    known = {v.label for v in every}
+    unknown = [x for x in labels if x not in known]
+    if unknown or not labels:
+        raise InvalidParameter(
+            f"--only {only}: unknown label(s) {', '.join(unknown) or '-'}; "
+            f"known: {', '.join(v.label for v in every)}"
+        )
+    return [v for v in every if v.label in labels]
+
+
+def main(argv=None) -> int:
+    """Tune (or not), run every variant in both cases; write the outputs."""
+    args = build_parser().parse_args(argv)
+    try:
+        todo = _selected(args.only)
+        settings = Settings(
+            args.tune_duration, args.popsize, args.maxiter, args.seed,
+            args.chattering_weight,
+        )  # fmt: skip
+        for v in todo:
+            settings.spec(v)  # every tuning checked before any run
+    except ToolkitError as err:  # one line, before any run
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    gains = {} if args.default_gains else tuned_gains(todo, settings, out)
+    rows = evaluate(todo, gains, args.duration)
+    front = pareto(rows)
     text = table(rows)
     text += "\n\nPareto front (lower RMSE and chattering):\n" + "\n".join(
         f"- {law} ({case})" for law, case in sorted(front, key=lambda x: (x[1], x[0]))
     )
-    (out / "table.md").write_text(text + "\n")
-    figure(rows, front, out / "pareto.png")
+    write_text(out / "table.md", text + "\n")
+    what = "default gains" if args.default_gains else "tuned gains"
+    figure(rows, front, out / "pareto.png", what)
     print(text)
     print(f"wrote {out / 'table.md'} and {out / 'pareto.png'}", file=sys.stderr)
     return 0

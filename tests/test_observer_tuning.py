@@ -172,3 +172,13 @@ def test_bad_observer_tuning_exits_2_before_any_run(args, message, capsys):
     captured = capsys.readouterr()
     assert captured.err.startswith(message) and captured.err.count("\n") == 1
     assert "generation 1:" not in captured.out
+
+
+def test_tol_zero_simulates_every_generation():
+    """tol = 0: no early stop, maxiter populations; a negative tol is refused."""
+    sweep = SweepSpec(("smc",), fixed=SHORT)
+    bounds = (Bound("smc.k2", 1.0, 40.0),)
+    result = tune(TuningSpec(sweep, bounds, popsize=5, maxiter=3, tol=0.0))
+    assert result.generations == 3 and result.evaluations == 3 * 5
+    with pytest.raises(InvalidParameter, match="^tol must be finite and >= 0"):
+        TuningSpec(sweep, bounds, tol=-1.0)

@@ -242,6 +242,9 @@ def _check_settings(spec: TuningSpec) -> None:
             )
     if spec.quantile is not None and not 0 < spec.quantile <= 1:
         raise InvalidParameter(f"quantile must be in (0, 1], got {spec.quantile:g}")
+    tol = float(spec.tol)
+    if not (math.isfinite(tol) and tol >= 0):
+        raise InvalidParameter(f"tol must be finite and >= 0, got {tol:g}")
 
 
 @dataclass(frozen=True)
@@ -269,6 +272,10 @@ class TuningSpec:
             to them (when ``torque_limit`` is None).
         quantile: Robust cost over the conditions: None for the worst case,
             else this quantile (0 < Q <= 1).
+        tol: Relative tolerance of the evolution's stop test (scipy's
+            ``tol``: it stops once the spread of the population's costs is
+            within ``tol`` x their mean); 0 simulates all ``maxiter``
+            populations.
     """
 
     sweep: SweepSpec
@@ -281,6 +288,7 @@ class TuningSpec:
     torque_limit: float | None = None
     saturate: bool = False
     quantile: float | None = None
+    tol: float = 0.01
 
     def __post_init__(self):
         """Validate: one controller, tunable keys, positive sizes."""
@@ -593,6 +601,7 @@ def tune(
         popsize=spec.popsize,
         maxiter=spec.maxiter - 1,  # scipy does not count the initial population
         seed=spec.seed,
+        tol=spec.tol,
         polish=False,
         vectorized=True,
         updating="deferred",
