@@ -240,6 +240,8 @@ def pareto(rows):
 
 def _panel(ax, rows, front, case):
     """One case: every run, the front drawn as a line and labelled."""
+    from matplotlib.ticker import NullFormatter
+
     on = sorted(
         (r for r in rows if (r["law"], case) in front and r["case"] == case),
         key=lambda r: r["chattering"],
@@ -264,8 +266,12 @@ def _panel(ax, rows, front, case):
             xytext=(4, 3),
             textcoords="offset points",
         )
+    gone = [r["law"] for r in rows if r["case"] == case and r["diverged"]]
+    if gone:
+        ax.text(0.02, 0.02, "diverged: " + ", ".join(gone), fontsize=7,
+                transform=ax.transAxes)  # fmt: skip
     ax.set_xscale("log")
-    ax.set_yscale("log")
+    ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_title(f"{case} (line, labels: Pareto front)", fontsize=10)
     ax.set_xlabel("chattering index, mean over joints [N m/s]")
 
@@ -276,11 +282,20 @@ def figure(rows, front, path, gains="tuned gains"):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
     for ax, case in zip(axes, ("nominal", "disturbed")):
         _panel(ax, rows, front, case)
     axes[0].set_ylabel("Cartesian RMSE [mm]")
+    axes[0].legend(
+        handles=[
+            Line2D([], [], ls="", marker="o", color=describe(law).color, label=law)
+            for law in LAWS
+        ],
+        fontsize=7,
+        ncol=2,
+    )
     fig.suptitle(
         f"Chattering vs accuracy, {gains}, |τ| ≤ {LIMIT:g} N m "
         f"(○ law, □ +dob, hollow: sat φ = {PHI:g})",
