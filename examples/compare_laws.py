@@ -218,6 +218,24 @@ def table(rows):
     return "\n".join(lines)
 
 
+def gains_table(todo, gains):
+    """The tuned gains as a Markdown table (``*``: within 1 % of a search bound)."""
+    lines = ["| law | tuned gains | tuning cost | feasible |", "|---|---|---|---|"]
+    for variant in todo:
+        entry = gains[variant.label]
+        cells = []
+        for key, value in entry["best"].items():
+            low, high = entry["bounds"][key]
+            edge = min(value - low, high - value) <= 0.01 * (high - low)
+            name = "L" if key == "observer.gain" else key.partition(".")[2]
+            cells.append(f"{name} = {value:.3g}{'*' if edge else ''}")
+        lines.append(
+            f"| {variant.label} | {', '.join(cells)} | {entry['cost']:.4g} | "
+            f"{'yes' if entry['feasible'] else 'no'} |"
+        )
+    return "\n".join(lines)
+
+
 def pareto(rows):
     """(law, case) of the non-dominated runs (lower RMSE and chattering), per case."""
     front = set()
@@ -238,40 +256,56 @@ def pareto(rows):
     return front
 
 
+#: Top of a panel's RMSE axis, relative to its lowest RMSE (above: off scale).
+Y_SPAN = 1.25
+
+
 def _panel(ax, rows, front, case):
-    """One case: every run, the front drawn as a line and labelled."""
+    """One case: every run, the front drawn as a line and labelled.
+
+    Runs above ``Y_SPAN`` x the case's lowest RMSE are drawn on the top edge
+    (▲) and named with their RMSE; diverged runs are named.
+    """
     from matplotlib.ticker import NullFormatter
 
+    ran = [r for r in rows if r["case"] == case and not r["diverged"]]
     on = sorted(
-        (r for r in rows if (r["law"], case) in front and r["case"] == case),
-        key=lambda r: r["chattering"],
+        (r for r in ran if (r["law"], case) in front), key=lambda r: r["chattering"]
     )
+    top = Y_SPAN * min((r["rmse_mm"] for r in ran), default=1.0)
     ax.plot([r["chattering"] for r in on], [r["rmse_mm"] for r in on], "k-", lw=0.6)
-    for r in (r for r in rows if r["case"] == case and not r["diverged"]):
+    for r in ran:
         color = describe(r["law"].split()[0].removesuffix("+dob")).color
         ax.scatter(
             r["chattering"],
-            r["rmse_mm"],
-            marker="s" if "+dob" in r["law"] else "o",
+            min(r["rmse_mm"], top),
+            marker="^" if r["rmse_mm"] > top else "s" if "+dob" in r["law"] else "o",
             s=60 if r in on else 30,
             edgecolors=color,
             facecolors="none" if " sat" in r["law"] else color,
             linewidths=1.5 if r in on else 0.8,
+            clip_on=False,
         )
-    for r in on:
+    for i, r in enumerate(on):
         ax.annotate(
             r["law"],
             (r["chattering"], r["rmse_mm"]),
             fontsize=7,
-            xytext=(4, 3),
+            xytext=(5, (-11, 4, 12)[i % 3]),
             textcoords="offset points",
         )
+    notes = [
+        f"off scale: {r['law']} ({r['rmse_mm']:.1f} mm)"
+        for r in ran
+        if r["rmse_mm"] > top
+    ]
     gone = [r["law"] for r in rows if r["case"] == case and r["diverged"]]
     if gone:
-        ax.text(0.02, 0.02, "diverged: " + ", ".join(gone), fontsize=7,
-                transform=ax.transAxes)  # fmt: skip
+        notes.append("diverged: " + ", ".join(gone))
+    ax.text(0.02, 0.97, "\n".join(notes), fontsize=7, va="top", transform=ax.transAxes)
     ax.set_xscale("log")
     ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_ylim(top / Y_SPAN * 0.98, top * 1.01)
     ax.set_title(f"{case} (line, labels: Pareto front)", fontsize=10)
     ax.set_xlabel("chattering index, mean over joints [N m/s]")
 
@@ -284,17 +318,18 @@ def figure(rows, front, path, gains="tuned gains"):
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.4))
     for ax, case in zip(axes, ("nominal", "disturbed")):
         _panel(ax, rows, front, case)
     axes[0].set_ylabel("Cartesian RMSE [mm]")
-    axes[0].legend(
+    axes[1].legend(
         handles=[
             Line2D([], [], ls="", marker="o", color=describe(law).color, label=law)
             for law in LAWS
         ],
         fontsize=7,
         ncol=2,
+        loc="upper right",
     )
     fig.suptitle(
         f"Chattering vs accuracy, {gains}, |τ| ≤ {LIMIT:g} N m "
@@ -400,6 +435,9 @@ def main(argv=None) -> int:
     text += "\n\nPareto front (lower RMSE and chattering):\n" + "\n".join(
         f"- {law} ({case})" for law, case in sorted(front, key=lambda x: (x[1], x[0]))
     )
+    if gains:
+        text += "\n\nTuned gains (L: observer.gain [1/s]):\n\n"
+        text += gains_table(todo, gains)
     write_text(out / "table.md", text + "\n")
     what = "default gains" if args.default_gains else "tuned gains"
     figure(rows, front, out / "pareto.png", what)

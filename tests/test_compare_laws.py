@@ -96,6 +96,8 @@ def test_tiny_run_covers_every_variant_and_reuses_the_cache(
     for values in ran:
         numbers = [v.strip("| ") for v in values if v.strip("| ") != "-"]
         assert all(NUMBER.match(v) and math.isfinite(float(v)) for v in numbers)
+    for label in labels:  # both cases and the tuned gains
+        assert text.count(f"\n| {label} |") == 3
     document = json.loads((out / example.GAINS_FILE).read_text())
     assert set(document["gains"]) == set(labels)
     for entry in document["gains"].values():

@@ -174,7 +174,9 @@ def _controllers(text: str) -> tuple[str, ...]:
     return names
 
 
-def observed_names(names: Sequence[str], option: str = "--observer dob") -> tuple:
+def observed_names(
+    names: Sequence[str], option: str = "--observer dob"
+) -> tuple[str, ...]:
     """Each controller name with the observer (``smc`` -> ``smc+dob``).
 
     Raises:

@@ -169,7 +169,7 @@ def build_spec(args: argparse.Namespace) -> TuningSpec:
         *timing_values(args),
         *(parse_assignment(text) for text in args.overrides),
     )
-    controllers = (args.ctrl,)
+    controllers: tuple[str, ...] = (args.ctrl,)
     if args.observer == "dob":
         controllers = observed_names(controllers)
     kwargs: dict[str, Any] = {"controllers": controllers, "fixed": fixed}
