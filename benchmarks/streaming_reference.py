@@ -1,10 +1,13 @@
 """Cost of the streaming reference per call against the precomputed reference.
 
 Run: python benchmarks/streaming_reference.py [--duration 5] [--knot-step 0.01]
-     [--priority 50] [--paced]
+     [--priority 50] [--paced [--spin 2e-4]]
 
 (``--priority``: time the calls under SCHED_FIFO, as a deployed loop runs,
-so that other processes of a shared machine do not preempt them.)
+so that other processes of a shared machine do not preempt them. ``--spin``:
+the part of each period spent spinning before the call, as
+``LoopOptions.spin``; a whole period, 1e-3, never sleeps, so no other
+process runs on the core and evicts the loop's data between calls.)
 
 For each arm: the wall time of ``StreamingReference.at(t)`` at every instant
 of a 1 kHz loop, back to back or (``--paced``) once a period (median, p99,
@@ -30,7 +33,9 @@ from toolkit.task import OnlineCircleIK, track_circle
 from toolkit.task.streaming import StreamingReference, StreamingSettings
 
 
-def per_call(function, times: np.ndarray, period: float = 0.0) -> np.ndarray:
+def per_call(
+    function, times: np.ndarray, period: float = 0.0, spin: float = 2e-4
+) -> np.ndarray:
     """Wall time [µs] of ``function(t)`` for each t, garbage collector off.
 
     Back to back for ``period`` 0; else one call per period, paced like a
@@ -44,8 +49,9 @@ def per_call(function, times: np.ndarray, period: float = 0.0) -> np.ndarray:
         origin = clock() + period
         for k, t in enumerate(times):
             deadline = origin + k * period
-            if period and deadline - clock() > 2e-4:
-                sleep(deadline - clock() - 2e-4)
+            wait = deadline - clock() - spin
+            if period and wait > 0.0:
+                sleep(wait)
             while clock() < deadline:
                 pass
             start = clock()
@@ -74,6 +80,9 @@ def main() -> None:
     parser.add_argument(
         "--paced", action="store_true", help="one call per ms, as in a 1 kHz loop"
     )
+    parser.add_argument(
+        "--spin", type=float, default=2e-4, help="[s] spun before each paced call"
+    )
     args = parser.parse_args()
     with realtime_settings(RealtimeSettings(args.priority, freeze_gc=False)) as notes:
         for note in notes:
@@ -97,12 +106,14 @@ def table(args: argparse.Namespace) -> None:
         reference = track_circle(model, frame, circle, times, q_init)
         track_us = (time.perf_counter() - start) / len(times) * 1e6
         period = 1e-3 if args.paced else 0.0
-        lookup = per_call(reference.at, times[:-1] + 0.5e-3, period)
+        lookup = per_call(reference.at, times[:-1] + 0.5e-3, period, args.spin)
         online = OnlineCircleIK(model, frame, circle, q_init)
-        online_us = per_call(online.sample, times[: min(len(times), 1000)], period)
+        online_us = per_call(
+            online.sample, times[: min(len(times), 1000)], period, args.spin
+        )
         settings = StreamingSettings(knot_step=args.knot_step)
         stream = StreamingReference(model, frame, circle, q_init, settings)
-        streamed = per_call(stream.at, times, period)
+        streamed = per_call(stream.at, times, period, args.spin)
         check = StreamingReference(model, frame, circle, q_init, settings)
         values = [check.at(float(t)) for t in times]
         errors = [

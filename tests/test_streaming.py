@@ -138,6 +138,35 @@ class TestAccuracy:
             done.append(stream.work_done)
         assert set(np.diff(done[30:]).tolist()) == {1}  # after the first knots
 
+    def test_closed_loop_metrics_match_the_precomputed_reference(self):
+        """The Panda's 10 s PPSMC and SMC runs on the streamed samples give the
+        precomputed reference's RMSE and chattering index to 1e-7 relative
+        (measured: 2.2e-9 and 7e-9)."""
+        import dataclasses
+
+        import toolkit
+        from toolkit.study import make_controller, prepare
+
+        scenario = robot_scenario("panda")
+        experiment = prepare(scenario)
+        reference = experiment.reference
+        model, frame, circle, q_init = arm("panda")
+        q, v, a = streamed(
+            StreamingReference(experiment.model, frame, circle, q_init), reference.t
+        )
+        streamed_experiment = dataclasses.replace(
+            experiment, reference=dataclasses.replace(reference, q=q, v=v, a=a)
+        )
+        for law in ("ppsmc", "smc"):
+            runs = [
+                toolkit.run(e, make_controller(e, law)).metrics
+                for e in (experiment, streamed_experiment)
+            ]
+            for field in ("rmse", "chattering_index"):
+                ours, theirs = (getattr(m, field) for m in runs)
+                for key in theirs:
+                    assert ours[key] == pytest.approx(theirs[key], rel=1e-7)
+
     def test_frame_follows_the_path(self):
         """FK of the streamed q at irregular times is on the circle to 1e-9 m."""
         model, frame, circle, q_init = arm("ur5")
