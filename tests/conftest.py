@@ -84,6 +84,28 @@ def run_example(script, *args, timeout=300):
     )
 
 
+def circle_tracking(*args, cwd=None):
+    """Run ``examples/circle_tracking.py --no-viewer *args``; output as text."""
+    return subprocess.run(
+        [sys.executable, str(EXAMPLES / "circle_tracking.py"), "--no-viewer", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
+    )
+
+
+def flat_metrics(entry: dict) -> dict:
+    """Every number of a JSON result entry, by dotted key (``rmse.x``)."""
+    out = {}
+    for key, value in entry.items():
+        if isinstance(value, dict):
+            out.update({f"{key}.{k}": v for k, v in value.items()})
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            out[key] = value
+    return out
+
+
 def hold(q_d, duration=1.0, dt=1e-3):
     """Reference that holds the configuration q_d still for ``duration`` [s]."""
     t = np.arange(round(duration / dt) + 1) * dt

@@ -1,21 +1,11 @@
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
+from conftest import circle_tracking as cli
+
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "circle_tracking.py"
-
-
-def cli(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, str(EXAMPLE), "--no-viewer", *args],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=300,
-    )
 
 
 @pytest.fixture(scope="module")

@@ -28,7 +28,7 @@ from toolkit.study.report import result_entry
 from toolkit.study.scenario import paper_scenario, robot_scenario
 from toolkit.task.timing import Timing
 
-from conftest import run_example
+from conftest import flat_metrics, run_example
 
 ROBOTS = ("planar_2dof", "ur5", "panda")
 
@@ -41,17 +41,6 @@ def robot(request):
 
 def relative(actual, expected):
     return np.abs(actual - expected).max() / np.abs(expected).max()
-
-
-def flat_metrics(entry):
-    """Every number of a JSON result entry, by dotted key."""
-    out = {}
-    for key, value in entry.items():
-        if isinstance(value, dict):
-            out.update({f"{key}.{k}": v for k, v in value.items()})
-        elif isinstance(value, (int, float)) and not isinstance(value, bool):
-            out[key] = value
-    return out
 
 
 def assert_same_metrics(actual, expected, rtol):

@@ -19,7 +19,7 @@ from toolkit.study.experiment import make_controller, prepare, run
 from toolkit.study.report import result_entry
 from toolkit.study.scenario import paper_scenario
 
-from conftest import run_example
+from conftest import flat_metrics, run_example
 
 PAGE = Path(__file__).resolve().parent.parent / "docs" / "own_loop.md"
 
@@ -29,18 +29,8 @@ def page_loop() -> str:
     return re.search(r"```python\n(.*?)```", PAGE.read_text(), re.S).group(1)
 
 
-def numbers(entry):
-    out = {}
-    for key, value in entry.items():
-        if isinstance(value, dict):
-            out.update({f"{key}.{k}": v for k, v in value.items()})
-        elif isinstance(value, (int, float)) and not isinstance(value, bool):
-            out[key] = value
-    return out
-
-
 def assert_same(actual, expected, rtol=1e-8):
-    a, b = numbers(actual), numbers(expected)
+    a, b = flat_metrics(actual), flat_metrics(expected)
     assert a.keys() == b.keys()
     for key in b:
         assert a[key] == pytest.approx(b[key], rel=rtol, abs=1e-300), key

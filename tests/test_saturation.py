@@ -16,6 +16,8 @@ from toolkit.study import entry_from_logs, make_controller, paper_scenario, prep
 from toolkit.study.report import result_entry
 from toolkit.task import Timing
 
+from conftest import flat_metrics
+
 #: Budget [N m] under SMC's 35 N m peak on the paper arm: it clips.
 BUDGET = 30.0
 
@@ -130,16 +132,6 @@ def test_the_simulator_saturates_with_it(experiment):
     assert np.abs(result.tau).max() == BUDGET
 
 
-def numbers(entry: dict) -> dict:
-    out = {}
-    for key, value in entry.items():
-        if isinstance(value, dict):
-            out.update({f"{key}.{k}": v for k, v in value.items()})
-        elif isinstance(value, (int, float)) and not isinstance(value, bool):
-            out[key] = value
-    return out
-
-
 @pytest.mark.parametrize("name", ["smc", "sta"])
 def test_a_users_loop_with_the_limit_equals_toolkit_run(experiment, name):
     """run_loop + InProcessArm(PinocchioPlant) + TorqueLimit: toolkit.run's metrics
@@ -153,7 +145,7 @@ def test_a_users_loop_with_the_limit_equals_toolkit_run(experiment, name):
     entry = entry_from_logs(
         model, reference, **result.logs(), axes=experiment.scenario.axes
     )
-    a, b = numbers(entry), numbers(expected)
+    a, b = flat_metrics(entry), flat_metrics(expected)
     assert a.keys() == b.keys()
     for key in b:
         assert a[key] == pytest.approx(b[key], rel=1e-9, abs=1e-300), key

@@ -30,6 +30,7 @@ from toolkit.study.report import study_document
 from toolkit.sweep.spec import SweepSpec
 from toolkit.task import Timing
 
+from conftest import circle_tracking as cli
 from conftest import per_module
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "circle_tracking.py"
@@ -349,16 +350,6 @@ class TestStudy:
 
 
 ROOT = EXAMPLE.parent.parent
-
-
-def cli(*args, cwd):
-    return subprocess.run(
-        [sys.executable, str(EXAMPLE), "--no-viewer", *args],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=300,
-    )
 
 
 @pytest.mark.slow
