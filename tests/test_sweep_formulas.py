@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from toolkit.exceptions import DimensionMismatch, InvalidParameter
@@ -297,6 +297,11 @@ def test_a_divergence_costs_100_to_200_by_how_early(at, duration):
     weight=st.floats(0, 10),
     count=st.integers(0, 5000),
 )
+# The edges the mutation run found unvisited: one violating sample, a peak
+# exactly at the tolerance, a feasible run whose chattering weight counts.
+@example(peak=0.0, limit=10.0, weight=0.0, count=1)
+@example(peak=10.0 * (1.0 + TORQUE_TOLERANCE), limit=10.0, weight=0.0, count=0)
+@example(peak=5.0, limit=10.0, weight=3.0, count=0)
 def test_run_cost_is_the_objective_or_the_penalty_of_its_violation(
     peak, limit, weight, count
 ):
