@@ -23,7 +23,7 @@ class TestTunableKeys:
         assert "observer.gain" not in tunable_keys("smc")
 
     def test_observer_gain_without_the_observer_is_refused(self):
-        """Tuned, fixed or drawn observer.gain for a law without it: one message."""
+        """Tuned, fixed or drawn observer.gain for a law without it: one line."""
         for sweep, bounds, how in [
             (SweepSpec(("smc",)), (Bound("observer.gain", 1, 9),), "tuned"),
             (
@@ -31,20 +31,17 @@ class TestTunableKeys:
                 (Bound("smc.k2", 1, 9),),
                 "fixed",
             ),
-            (
-                SweepSpec(
-                    ("smc",),
-                    distributions=(Sample("observer.gain", "uniform", 1, 9),),
-                ),
-                (Bound("smc.k2", 1, 9),),
-                "drawn",
-            ),
         ]:
             with pytest.raises(InvalidParameter) as err:
                 TuningSpec(sweep, bounds)
             assert str(err.value) == (
                 f"observer.gain is {how}, but smc runs without the disturbance "
                 "observer; tune smc+dob (the law with it) or drop the key"
+            )
+        # drawn: the sweep itself refuses a key that changes none of its laws
+        with pytest.raises(InvalidParameter, match="^observer.gain changes none"):
+            SweepSpec(
+                ("smc",), distributions=(Sample("observer.gain", "uniform", 1, 9),)
             )
 
     def test_observed_name_is_not_a_key_prefix(self):

@@ -118,6 +118,7 @@ def workdir(tmp_path_factory):
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("readme")  # one worker, in order: arm3.urdf is made, then used
 @pytest.mark.parametrize("command", list(EXPECTED), ids=range(len(EXPECTED)))
 def test_command_runs_as_shown(command, workdir):
     """The command exits 0 and prints what the README says it prints."""

@@ -21,7 +21,7 @@ from toolkit.cli import tune as tune_cli
 from toolkit.cli.sweep import check_execution
 from toolkit.exceptions import InvalidParameter
 from toolkit.sweep.execution import max_workers
-from toolkit.sweep.spec import MAX_RUNS, SweepSpec, spaced
+from toolkit.sweep.spec import MAX_RUNS, Axis, Sample, SweepSpec, spaced
 from toolkit.sweep.tuning import BOUND_TOLERANCE, Bound, TuningResult, TuningSpec
 
 FAST = ("--ctrl", "smc", "--duration", "0.2", "--workers", "0")
@@ -284,3 +284,34 @@ def test_check_command_names_the_console_script_outside_the_checkout():
     assert tune_cli.circle_tracking_program("/nowhere/tune_gains.py") == [
         "smc-circle-tracking"
     ]
+
+
+class TestAxesThatChangeNothing:
+    """A varied or drawn key that concerns none of the sweep's controllers is
+    refused before planning (it used to be accepted and silently ignored)."""
+
+    def test_another_laws_gain(self):
+        with pytest.raises(InvalidParameter, match=r"^ppsmc\.psi0 changes none"):
+            SweepSpec(("smc",), axes=(Axis("ppsmc.psi0", (0.3, 0.4)),))
+
+    def test_a_drawn_gain_of_another_law(self):
+        sample = Sample("ppsmc.psi0", "uniform", 0.3, 0.4)
+        with pytest.raises(InvalidParameter, match=r"^ppsmc\.psi0 changes none"):
+            SweepSpec(("smc",), distributions=(sample,), samples=3)
+
+    def test_the_observer_gain_without_an_observed_law(self):
+        with pytest.raises(InvalidParameter, match="disturbance observer"):
+            SweepSpec(("smc", "ppsmc"), axes=(Axis("observer.gain", (50.0, 90.0)),))
+
+    def test_keys_of_a_listed_law_or_the_scenario_are_taken(self):
+        spec = SweepSpec(
+            ("smc+dob", "ppsmc"),
+            axes=(
+                Axis("observer.gain", (50.0, 90.0)),
+                Axis("ppsmc.psi0", (0.3, 0.4)),
+                Axis("circle.radius", (0.05, 0.08)),
+            ),
+        )
+        assert (
+            spec.size == 2 * 2 + 2 * 2
+        )  # smc+dob: gain x radius; ppsmc: psi0 x radius

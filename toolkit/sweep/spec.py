@@ -286,6 +286,21 @@ def _check_keys(
             raise InvalidParameter(f"{key}: both drawn and fixed")
 
 
+def _check_concerned(keys: Sequence[str], controllers: Sequence[str]) -> None:
+    """Each varied or drawn key changes the runs of at least one controller."""
+    for key in keys:
+        if not any(_concerns(key, c) for c in controllers):
+            owner = (
+                "a law with the disturbance observer (smc+dob)"
+                if parameter(key).part == "observer"
+                else _gains_owner(key)
+            )
+            raise InvalidParameter(
+                f"{key} changes none of the sweep's controllers "
+                f"({', '.join(controllers)}): add {owner} to them, or drop the key"
+            )
+
+
 def _check_counts(samples: object, seed: object, drawn: bool) -> None:
     for name, value in (("samples", samples), ("seed", seed)):
         if isinstance(value, bool) or not isinstance(value, int):
@@ -348,6 +363,7 @@ class SweepSpec:
             set_(self, "lock", tuple(self.lock))
         _check_controllers(self.controllers)
         _check_keys(self.axes, self.fixed, self.sampled_keys)
+        _check_concerned((*self.varied_keys, *self.sampled_keys), self.controllers)
         _check_counts(self.samples, self.seed, bool(self.distributions))
         if not self.robot or not str(self.robot).strip():
             raise InvalidParameter("give a robot name or URDF path")
