@@ -187,7 +187,9 @@ def main(argv: list[str] | None = None) -> None:
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
     # This is the server program, not library code: it owns its signals.
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
+    # SIGTERM (also its parent's death) ends it at once: it has nothing to
+    # flush, and a clean exit can wait on ZMQ's linger for a peer that is gone.
+    signal.signal(signal.SIGTERM, lambda *_: os._exit(0))
     with contextlib.suppress(KeyboardInterrupt):
         bridge.run()
 
