@@ -250,9 +250,10 @@ class TestStandIn:
         ) as arm:
             remote = run_loop(arm, controller, experiment.reference, options)
         slips = remote.report.stale_inputs + arm.diagnostics["watchdog_trips"]
-        assert remote.error is None
         if slips:  # a stale command changes the run: the tolerance is for none
+            # (and zero torque from the watchdog can even end it at the bound)
             pytest.skip(f"{slips} cycles slipped: the machine is too loaded")
+        assert remote.error is None
         (rmse_a, chat_a), (rmse_b, chat_b) = (
             metrics(experiment, local),
             metrics(experiment, remote),
