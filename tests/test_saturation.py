@@ -46,6 +46,7 @@ class TestTorqueLimit:
             tau = rng.normal(scale=10.0, size=3)
             expected = np.clip(tau, -limit.limit, limit.limit)
             np.testing.assert_array_equal(limit.apply(tau), expected)
+            np.testing.assert_array_equal(limit.clip(tau), expected)  # the loop's
             assert limit.clips(tau) == bool(np.any(np.abs(tau) > limit.limit))
             assert limit.clips(tau) == (not np.array_equal(limit.apply(tau), tau))
         assert limit.apply([100.0, -1e9, 0.1]).tolist() == [5.0, -1e9, 0.1]

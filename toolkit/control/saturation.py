@@ -119,6 +119,14 @@ class TorqueLimit:
         """
         tau = np.asarray(tau, dtype=float)
         self._check(tau)
+        return self.clip(tau)
+
+    def clip(self, tau: np.ndarray) -> np.ndarray:
+        """:meth:`apply` without its checks, for a loop that checked tau.
+
+        ``tau`` must already be a float array whose last axis is nv long
+        (the simulator's loop checks the law's torque on its first step).
+        """
         return np.clip(tau, self._lower, self.limit)
 
     def clips(self, tau: npt.ArrayLike) -> bool:

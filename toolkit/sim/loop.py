@@ -346,7 +346,7 @@ def closed_loop(  # noqa: C901 - the per-step body inline: a helper is a call a 
                     tau = runs.checked(k, tk, qm, qd[k], tau, bound)
                     all_alive = False
                 if saturation is not None:
-                    tau = saturation.apply(tau)
+                    tau = saturation.clip(tau)  # its shape checked at k = 0
                 q_log[k] = q
                 v_log[k] = v
                 tau_log[k] = tau
