@@ -98,6 +98,28 @@ class TestPublicAPI:
         )
         assert out.stdout.strip() == "False"
 
+    def test_import_toolkit_pulls_no_heavy_optional_module(self):
+        """``import toolkit`` stays cheap: the interpolators, the optimiser, the
+        plotting, the sweep and MuJoCo are imported where they are used."""
+        heavy = (
+            "scipy.interpolate",
+            "scipy.optimize",
+            "scipy.special",
+            "matplotlib",
+            "dask",
+            "distributed",
+            "mujoco",
+            "meshcat",
+        )
+        code = (
+            "import sys, toolkit; "
+            f"print(sorted(m for m in {heavy!r} if m in sys.modules))"
+        )
+        out = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, check=True
+        )
+        assert out.stdout.strip() == "[]"
+
 
 class TestOverrides:
     def test_center_on_reported_axes(self):

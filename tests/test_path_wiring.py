@@ -88,9 +88,15 @@ def test_placed_like_is_the_arms_placement(robot):
     frame = scenario.robot.frame
     eight = placed_like(scenario.circle, "lemniscate")
     want = place_lemniscate(model, frame, posture, size=0.1)
-    assert eight.spec() == pytest.approx(want.spec()) or np.allclose(
-        eight.position(np.linspace(0, 10, 50)), want.position(np.linspace(0, 10, 50))
-    )
+    got, expected = eight.spec(), want.spec()
+    assert got.keys() == expected.keys()
+    for key, value in expected.items():
+        if isinstance(value, str):
+            assert got[key] == value, key
+        else:  # numbers and lists of numbers, field by field
+            np.testing.assert_allclose(got[key], value, rtol=1e-9, atol=1e-12)
+    times = np.linspace(0, 10, 50)
+    np.testing.assert_allclose(eight.position(times), want.position(times), atol=1e-12)
     line = placed_like(scenario.circle, "line")
     np.testing.assert_allclose(line.goal, place_line(model, frame, posture).goal)
 

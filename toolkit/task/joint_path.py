@@ -8,7 +8,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
-from scipy.interpolate import make_interp_spline
 
 from ..exceptions import InvalidParameter
 from ..values import ArrayValue
@@ -69,6 +68,8 @@ class JointPath(ArrayValue):
 
     @functools.cached_property
     def _spline(self) -> Any:
+        from scipy.interpolate import make_interp_spline  # heavy: imported when used
+
         rest = [(1, np.zeros(self.q.shape[1])), (2, np.zeros(self.q.shape[1]))]
         return make_interp_spline(self.t, self.q, k=5, bc_type=(rest, rest))
 

@@ -38,7 +38,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
-from scipy.interpolate import CubicSpline, make_interp_spline
 
 from ..exceptions import InvalidParameter
 from ..values import ArrayValue
@@ -243,6 +242,8 @@ class _Geometry:
 
 
 def _build_geometry(path: Waypoints) -> _Geometry:
+    from scipy.interpolate import CubicSpline, make_interp_spline  # heavy: when used
+
     points = path.points
     if path.times is not None:
         knots = path.times
@@ -299,7 +300,7 @@ def _chord_knots(points: np.ndarray) -> np.ndarray:
     return knots
 
 
-def _spline_bounds(spline: CubicSpline, knots: np.ndarray) -> tuple[float, float]:
+def _spline_bounds(spline: Any, knots: np.ndarray) -> tuple[float, float]:
     """(g, k): bounds of |c'(u)| (sampled, with a margin) and |c''(u)| (exact).
 
     c'' is piecewise linear, so its largest norm is at a knot.
