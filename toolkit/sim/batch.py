@@ -149,9 +149,8 @@ def simulate_batch(
     """
     if not runs:
         raise InvalidParameter("simulate_batch needs at least one run")
-    plant = PinocchioPlant.batch(
-        [x.plant or PlantConditions(model) for x in runs], substeps
-    )
+    conditions = [x.plant or PlantConditions(model) for x in runs]
+    plant = PinocchioPlant.batch(conditions, substeps)
     t = _shared_grid(runs)
     nq, nv, count, size = model.nq, model.nv, len(t), len(runs)
     check_log_size(size * log_bytes(count, nq, nv), f"a batch of {size} runs")
@@ -161,7 +160,16 @@ def simulate_batch(
     v = np.array([state_vector(x.v0, nv, f"run {i}: v0") for i, x in enumerate(runs)])
     loop = _stacked_loop([x.loop or LoopConditions() for x in runs], t, nv)
     controller.check_initial_state(q - desired.q[0], v - desired.v[0])
-    logs = closed_loop(plant, controller, desired, q, v, loop, progress)
+    logs = closed_loop(
+        plant,
+        controller,
+        desired,
+        q,
+        v,
+        loop,
+        progress,
+        run_models=[c.model for c in conditions],
+    )
     positions = model.frame_positions if frame_positions else None
     return [
         result_of(controller.name, t, logs, r, x.reference, positions)

@@ -14,19 +14,31 @@ A run diverges when its torque is not finite (named a
 error has left its bound, which is what the serial law raises) or when a
 joint gets faster than :data:`MAX_SPEED`; it is then frozen (no torque, last
 finite state) and reported while the others go on.
+
+The same loop is compiled (:mod:`toolkit.sim.native`, ``toolkit/native/``):
+:func:`closed_loop` runs it when every part of the run has a native version
+and the extension imports (``loop="auto"``, the default), and says which ran
+in :attr:`Logs.loop`; ``loop="python"`` or ``"native"`` forces one
+(:func:`set_default_loop` sets the process's default, as ``--loop`` does).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..control.controller import Controller
 from ..control.saturation import TorqueLimit
-from ..exceptions import BoundViolation, DimensionMismatch, SimulationDiverged
+from ..exceptions import (
+    BoundViolation,
+    DimensionMismatch,
+    InvalidParameter,
+    SimulationDiverged,
+)
+from ..robot.model import RobotModel
 from .plants import Plant
 from .sensing import Estimator
 
@@ -38,6 +50,29 @@ PROGRESS_STRIDE = 2000
 
 #: progress(steps done since the last call, current step index k).
 Progress = Callable[[int, int], None]
+
+#: The loops :func:`closed_loop` can run: ``auto`` picks native when it can.
+LOOPS = ("auto", "native", "python")
+_default_loop = ["auto"]
+
+
+def set_default_loop(loop: str) -> None:
+    """Which loop :func:`closed_loop` runs when not told: auto, native or python.
+
+    Raises:
+        InvalidParameter: another name.
+    """
+    if loop not in LOOPS:
+        raise InvalidParameter(
+            f"the loop must be one of {', '.join(LOOPS)}, got {loop!r}",
+            fix=("loop", "auto"),
+        )
+    _default_loop[0] = loop
+
+
+def default_loop() -> str:
+    """The loop :func:`closed_loop` runs when not told (see :func:`set_default_loop`)."""
+    return _default_loop[0]
 
 
 @dataclass(frozen=True)
@@ -94,6 +129,7 @@ class Logs:
         has_bound: The law returned a bound (PPSMC's δψ).
         state: The law's state at t_k by field, each (K, B, nv), or None for
             a stateless law (see :class:`~toolkit.control.Controller`).
+        loop: Which loop ran: ``"native"`` (compiled) or ``"python"``.
     """
 
     q: np.ndarray
@@ -105,6 +141,7 @@ class Logs:
     divergence: list[SimulationDiverged | None]
     has_bound: bool = False
     state: dict[str, np.ndarray] | None = None
+    loop: str = "python"
 
 
 def nonfinite_torque(t: float, tau: np.ndarray) -> SimulationDiverged:
@@ -297,6 +334,9 @@ def closed_loop(  # noqa: C901 - the per-step body inline: a helper is a call a 
     v: np.ndarray,
     loop: LoopArrays,
     progress: Progress | None = None,
+    *,
+    engine: str | None = None,
+    run_models: Sequence[RobotModel] | None = None,
 ) -> Logs:
     """Run the loop from (q, v) over the desired samples; the logs of every run.
 
@@ -309,8 +349,24 @@ def closed_loop(  # noqa: C901 - the per-step body inline: a helper is a call a 
         v: Initial velocities [rad/s], (nv,) or (B, nv).
         loop: Measurement noise, torque limit and velocity estimator.
         progress: Called as progress(steps, k) every :data:`PROGRESS_STRIDE`
-            control steps and at the end.
+            control steps and at the end (the native loop: once, at the end).
+        engine: ``"auto"`` (native when every part of the run has a native
+            version and the extension imports, else Python), ``"native"``
+            or ``"python"``; None for :func:`default_loop`.
+        run_models: The plant model of each run of a batch, which the
+            native loop needs (:func:`~toolkit.sim.simulate_batch` passes them).
+
+    Raises:
+        InvalidParameter: ``engine="native"`` for a run the native loop
+            cannot take (the message says why), or an unknown engine.
     """
+    choice = default_loop() if engine is None else engine
+    if choice != "python":
+        logs = _native_loop(choice, plant, controller, desired, q, v, loop, run_models)
+        if logs is not None:
+            if progress is not None:
+                progress(len(desired.t) - 1, len(desired.t) - 1)
+            return logs
     t = desired.t
     count, batched = len(t), q.ndim == 2
     size = len(q) if batched else 1
@@ -379,6 +435,43 @@ def closed_loop(  # noqa: C901 - the per-step body inline: a helper is a call a 
     return Logs(
         q_log, v_log, tau_log, s_log, bound_log, reached, divergence, has_bound, state
     )
+
+
+def _native_loop(
+    choice: str,
+    plant: Plant,
+    controller: Controller,
+    desired: Desired,
+    q: np.ndarray,
+    v: np.ndarray,
+    loop: LoopArrays,
+    run_models: Sequence[RobotModel] | None,
+) -> Logs | None:
+    """The logs of the compiled loop, or None when auto falls back to Python."""
+    from .. import native as extension
+    from .native import native_plan, run_native
+
+    if choice not in LOOPS:
+        raise InvalidParameter(
+            f"the loop must be one of {', '.join(LOOPS)}, got {choice!r}",
+            fix=("loop", "auto"),
+        )
+    plan = native_plan(plant, controller, desired, q, v, loop, run_models)
+    if isinstance(plan, str):
+        if choice == "native":
+            raise InvalidParameter(
+                f"the native loop cannot run this: {plan}", fix=("loop", "auto")
+            )
+        extension.warn_once()  # not built or refused: said once per process
+        return None
+    logs = run_native(plan, Logs, undefined_law, too_fast)
+    rows = np.maximum(logs.reached - 1, 0)
+    last_q = logs.q[rows, np.arange(len(rows))]
+    last_v = logs.v[rows, np.arange(len(rows))]
+    if q.ndim == 1:
+        last_q, last_v = last_q[0], last_v[0]
+    plant.reset(last_q, last_v)  # where the Python loop leaves the plant
+    return logs
 
 
 class _StateLog:

@@ -84,6 +84,7 @@ class SimulationResult:
         ee_desired: Desired position of that frame [m], (K, 3), or None.
         state: The law's state at t_k by field name, each (K, nv), for a law
             with state (super-twisting's w, an adaptive gain), else None.
+        loop: Which closed loop ran it: ``"native"`` or ``"python"``.
     """
 
     controller: str
@@ -101,6 +102,7 @@ class SimulationResult:
     ee_position: np.ndarray | None = None
     ee_desired: np.ndarray | None = None
     state: dict[str, np.ndarray] | None = None
+    loop: str = "python"
 
     @property
     def diverged(self) -> bool:
@@ -184,6 +186,7 @@ def result_of(
         state=None
         if logs.state is None
         else {n: cut(x) for n, x in logs.state.items()},
+        loop=logs.loop,
     )
 
 

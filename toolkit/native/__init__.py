@@ -1,0 +1,72 @@
+"""The compiled closed loop (``loop.cpp``), if it was built and fits this pin.
+
+The extension ``toolkit.native._native`` is compiled at install time against
+the headers and ``libpinocchio_default`` of the pin wheel (CMakeLists.txt);
+it records the pin version it was built against and is refused under
+another one (its Model layout and library are that version's). Without it
+every run uses the Python loop, which is the specification the native loop
+follows (:mod:`toolkit.sim.native`).
+
+:func:`extension` is the module or None; :func:`unavailable` says why not.
+This module imports nothing else of the toolkit (it sits below every layer).
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import warnings
+from types import ModuleType
+
+#: Codes of the laws and switching laws, as loop.cpp numbers them.
+LAWS = {"smc": 0, "ftsmc": 1, "ppsmc": 2}
+SWITCHING = {"sign": 0, "sat": 1, "tanh": 2}
+#: Why a run stopped, as loop.cpp reports it.
+STOP_NONE, STOP_NONFINITE, STOP_BOUND, STOP_TOO_FAST = 0, 1, 2, 3
+
+
+class NativeLoopWarning(UserWarning):
+    """The native loop cannot be used here (not built, or another pin)."""
+
+
+def _load() -> tuple[ModuleType | None, str | None]:
+    """The extension and None, or None and why it is not usable."""
+    try:
+        from . import _native  # type: ignore[attr-defined]
+    except ImportError as err:
+        return None, (
+            "the native loop is not built (no C++ compiler at install time?"
+            f" {err}); runs use the Python loop"
+        )
+    try:
+        pin_version = importlib.metadata.version("pin")
+    except importlib.metadata.PackageNotFoundError:
+        pin_version = "unknown"
+    if _native.PIN_VERSION != pin_version:
+        return None, (
+            f"the native loop was built against pin {_native.PIN_VERSION} but "
+            f"pin {pin_version} is installed; runs use the Python loop "
+            '(pip install -e ".[dev]" rebuilds it)'
+        )
+    return _native, None
+
+
+_EXTENSION, _REASON = _load()
+_warned = False
+
+
+def extension() -> ModuleType | None:
+    """The compiled module, or None when it is absent or refused."""
+    return _EXTENSION
+
+
+def unavailable() -> str | None:
+    """Why the native loop cannot run at all (one line), or None."""
+    return _REASON
+
+
+def warn_once() -> None:
+    """Say once per process, as a :class:`NativeLoopWarning`, why it is absent."""
+    global _warned
+    if _REASON is not None and not _warned:
+        _warned = True
+        warnings.warn(_REASON, NativeLoopWarning, stacklevel=3)

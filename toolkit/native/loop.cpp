@@ -1,0 +1,527 @@
+// The closed loop of toolkit/sim/loop.py, compiled against Pinocchio's C++ API.
+//
+// The Python loop (toolkit.sim.loop.closed_loop) and the Python laws
+// (toolkit.control.smc, ftsmc, ppsmc) are the specification: every expression
+// below is theirs, written in the same order of floating-point operations
+// (no -ffast-math, no FMA contraction), so the native loop gives their numbers
+// up to the last bits of the transcendental functions (numpy's SIMD exp, pow,
+// arctanh, tanh, sin against the C library's).
+//
+// One call runs B independent runs (a serial run is a batch of one): each has
+// its own gains, initial state, reference row, plant model, friction,
+// sinusoidal disturbance, noise and torque limit. Semantics per run, as in
+// Python: at t_k the law sees the (noisy) state, its torque is checked (a
+// non-finite torque or a left prescribed bound stops the run at k), saturated,
+// logged and held over [t_k, t_k + Ts) while the plant does `substeps` RK4
+// steps on aba (vector-space RK4 of toolkit.sim.integrators); a run whose
+// |v|^2 is not below MAX_SPEED^2 after a step stops at k + 1.
+
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <Eigen/Core>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/multibody/data.hpp>
+#include <pinocchio/multibody/model.hpp>
+#include <pinocchio/serialization/model.hpp>
+
+namespace nb = nanobind;
+
+namespace {
+
+using Model = pinocchio::Model;
+using Data = pinocchio::Data;
+using Vec = Eigen::VectorXd;
+using CRef = Eigen::Ref<const Vec>;
+
+// Law and switching identifiers (toolkit/native/__init__.py uses the same).
+enum Law : int { SMC = 0, FTSMC = 1, PPSMC = 2 };
+enum Switching : int { SIGN = 0, SAT = 1, TANH = 2 };
+// Why a run stopped (0: it did not).
+enum Stop : int { NONE = 0, NONFINITE_TORQUE = 1, BOUND = 2, TOO_FAST = 3 };
+
+constexpr double kMaxSpeed = 1e4;  // toolkit.sim.loop.MAX_SPEED
+
+// Inputs may be read-only (gains, references); outputs are written.
+using In = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
+using InInt = nb::ndarray<const int64_t, nb::c_contig, nb::device::cpu>;
+using Out = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
+using OutInt = nb::ndarray<int64_t, nb::c_contig, nb::device::cpu>;
+
+// np.sign: -1, 0, 1, NaN for NaN.
+inline double sign(double x) {
+  if (x > 0.0) return 1.0;
+  if (x < 0.0) return -1.0;
+  return x;  // 0.0, -0.0 (numpy gives 0.0 for both) or NaN
+}
+
+inline double np_sign(double x) {
+  double s = sign(x);
+  return s == 0.0 ? 0.0 : s;
+}
+
+// np.maximum (NaN propagates).
+inline double np_maximum(double x, double y) {
+  if (std::isnan(x) || std::isnan(y)) return std::isnan(x) ? x : y;
+  return x >= y ? x : y;
+}
+
+// np.minimum (NaN propagates).
+inline double np_minimum(double x, double y) {
+  if (std::isnan(x) || std::isnan(y)) return std::isnan(x) ? x : y;
+  return x <= y ? x : y;
+}
+
+// np.clip(x, lo, hi) = minimum(maximum(x, lo), hi).
+inline double np_clip(double x, double lo, double hi) {
+  return np_minimum(np_maximum(x, lo), hi);
+}
+
+Model load_model(const std::string& text) {
+  Model model;
+  model.loadFromString(text);
+  return model;
+}
+
+// The switching law of the gains applied to s (sliding_surfaces.switching_function).
+struct SwitchingLaw {
+  int kind;
+  const double* inv_phi;  // (nv,) of this run
+
+  double operator()(double s, int i) const {
+    switch (kind) {
+      case SAT: return np_clip(s * inv_phi[i], -1.0, 1.0);
+      case TANH: return std::tanh(s * inv_phi[i]);
+      default: return np_sign(s);
+    }
+  }
+};
+
+// Everything one run needs, pointers into the caller's arrays.
+struct Run {
+  const double* gains;  // (P, nv): the law's per-joint gains
+  const double* inv_phi;
+  const double* q0;
+  const double* v0;
+  const double* limit;     // (nv,) or nullptr
+  const double* viscous;   // (nv,) or nullptr
+  const double* coulomb;   // (nv,) or nullptr
+  const double* dist;      // (4, nv): amplitude, frequency, offset, phase; or nullptr
+  int64_t ref;             // row of the reference arrays
+  int64_t plant;           // index of the plant model
+  int64_t index;           // the run's row in the batch
+};
+
+struct Problem {
+  int law, switching, nq, nv, count, batch, refs, substeps;
+  double t0, exponent;
+  const double* t;
+  const double* qd;  // (K, R, nq)
+  const double* vd;  // (K, R, nv)
+  const double* ad;
+  const double* noise_q;  // (K, B, nv) or nullptr
+  const double* noise_v;
+  double* q_log;  // (K, B, nq)
+  double* v_log;  // (K, B, nv)
+  double* tau_log;
+  double* s_log;
+  double* bound_log;
+  int64_t* reached;  // (B,)
+  int64_t* stop;     // (B,)
+  int64_t* stop_joint;
+  double* stop_tau;  // (B, nv)
+  double* stop_e;
+  double* stop_v;
+  double* stop_bound;
+};
+
+// One run of the loop, on its own Data (the models are shared, read-only).
+class RunLoop {
+ public:
+  RunLoop(const Problem& p, const Model& control, const Model& plant, const Run& run)
+      : p_(p), control_(control), plant_(plant), run_(run), cdata_(control),
+        pdata_(plant), nv_(p.nv) {
+    e_.resize(nv_); de_.resize(nv_); a_.resize(nv_); s_.resize(nv_);
+    bound_.resize(nv_); tau_.resize(nv_); qm_.resize(p.nq); vm_.resize(nv_);
+    gap_.resize(nv_);
+    k1_.resize(nv_); k2_.resize(nv_); k3_.resize(nv_); k4_.resize(nv_);
+    q2_.resize(p.nq); qs_.resize(p.nq); vs_.resize(nv_); qhv_.resize(p.nq);
+    tin_.resize(nv_); tf_.resize(nv_);
+    sw_ = SwitchingLaw{p.switching, run.inv_phi};
+  }
+
+  void run() {
+    const int nq = p_.nq, nv = nv_, count = p_.count, B = p_.batch;
+    const int64_t r = run_.index;
+    Vec q = Eigen::Map<const Vec>(run_.q0, nq);
+    Vec v = Eigen::Map<const Vec>(run_.v0, nv);
+    const double dt = p_.t[1] - p_.t[0];
+    const double h = dt / p_.substeps;
+    // vector_space_rk4's constants: h/2, h, h²/4, h²/2, h²/6, h/6.
+    half_ = 0.5 * h; full_ = h; quarter_sq_ = h * h / 4; half_sq_ = h * h / 2;
+    sixth_sq_ = h * h / 6; sixth_ = h / 6.0;
+    const double limit_sq = kMaxSpeed * kMaxSpeed;
+    const int last = count - 1;
+    p_.reached[r] = count;
+    p_.stop[r] = NONE;
+    for (int k = 0; k < count; ++k) {
+      const double tk = p_.t[k];
+      const double* qd = p_.qd + (static_cast<int64_t>(k) * p_.refs + run_.ref) * nq;
+      const double* vd = p_.vd + (static_cast<int64_t>(k) * p_.refs + run_.ref) * nv;
+      const double* ad = p_.ad + (static_cast<int64_t>(k) * p_.refs + run_.ref) * nv;
+      if (p_.noise_q != nullptr) {
+        const double* nqk = p_.noise_q + (static_cast<int64_t>(k) * B + r) * nv;
+        const double* nvk = p_.noise_v + (static_cast<int64_t>(k) * B + r) * nv;
+        for (int i = 0; i < nv; ++i) {
+          qm_[i] = q[i] + nqk[i];
+          vm_[i] = v[i] + nvk[i];
+        }
+      } else {
+        qm_ = q;
+        vm_ = v;
+      }
+      for (int i = 0; i < nv; ++i) {
+        e_[i] = qm_[i] - qd[i];
+        de_[i] = vm_[i] - vd[i];
+      }
+      bool has_bound = false;
+      int bad = -1;
+      switch (p_.law) {
+        case SMC: smc(ad); break;
+        case FTSMC: ftsmc(ad); break;
+        default: bad = ppsmc(tk - p_.t0, ad); has_bound = true; break;
+      }
+      if (bad >= 0) {  // the serial law raises BoundViolation (before logging)
+        stopped(k, BOUND, bad, q, v);
+        return;
+      }
+      const CRef qc(qm_), vc(vm_), ac(a_);
+      tau_ = pinocchio::rnea(control_, cdata_, qc, vc, ac);
+      bool finite = true;
+      for (int i = 0; i < nv; ++i) finite = finite && std::isfinite(tau_[i]);
+      if (!finite) {
+        stopped(k, NONFINITE_TORQUE, -1, q, v);
+        return;
+      }
+      if (run_.limit != nullptr) {
+        for (int i = 0; i < nv; ++i) tau_[i] = np_clip(tau_[i], -run_.limit[i], run_.limit[i]);
+      }
+      const int64_t row = static_cast<int64_t>(k) * B + r;
+      std::copy(q.data(), q.data() + nq, p_.q_log + row * nq);
+      std::copy(v.data(), v.data() + nv, p_.v_log + row * nv);
+      std::copy(tau_.data(), tau_.data() + nv, p_.tau_log + row * nv);
+      std::copy(s_.data(), s_.data() + nv, p_.s_log + row * nv);
+      if (has_bound) std::copy(bound_.data(), bound_.data() + nv, p_.bound_log + row * nv);
+      if (k == last) break;
+      advance(q, v, tk, h);
+      double vv = v.dot(v);
+      if (!(vv < limit_sq)) {
+        v_stop_ = v;
+        p_.reached[r] = k + 1;
+        p_.stop[r] = TOO_FAST;
+        p_.stop_joint[r] = -1;
+        std::copy(v.data(), v.data() + nv, p_.stop_v + r * nv);
+        return;
+      }
+    }
+  }
+
+ private:
+  // SMC (toolkit/control/smc.py): s = de + λe; a = a_d - λde - k1 s - k2 sw(s).
+  void smc(const double* ad) {
+    const double* lam = run_.gains;
+    const double* k1 = run_.gains + nv_;
+    const double* k2 = run_.gains + 2 * nv_;
+    for (int i = 0; i < nv_; ++i) {
+      const double s = de_[i] + lam[i] * e_[i];
+      s_[i] = s;
+      a_[i] = ad[i] - lam[i] * de_[i] - k1[i] * s - k2[i] * sw_(s, i);
+    }
+  }
+
+  // FTSMC (toolkit/control/ftsmc.py), its fused form.
+  void ftsmc(const double* ad) {
+    const double* alpha = run_.gains;
+    const double* beta = run_.gains + nv_;
+    const double* k3 = run_.gains + 2 * nv_;
+    const double* k4 = run_.gains + 3 * nv_;
+    const double* guard = run_.gains + 4 * nv_;
+    const double p = p_.exponent;
+    for (int i = 0; i < nv_; ++i) {
+      const double abs_e = std::fabs(e_[i]);
+      const double s =
+          de_[i] + alpha[i] * e_[i] + beta[i] * std::copysign(std::pow(abs_e, p), e_[i]);
+      const double beta_p = beta[i] * p;
+      const double slope = beta_p * std::pow(np_maximum(abs_e, guard[i]), p - 1.0);
+      s_[i] = s;
+      a_[i] = ad[i] - (alpha[i] + slope) * de_[i] - k3[i] * s - k4[i] * sw_(s, i);
+    }
+  }
+
+  // PPSMC (toolkit/control/ppsmc.py and prescribed_performance.envelope_terms).
+  // Returns the joint whose error left its bound (the serial law's
+  // BoundViolation), else -1.
+  int ppsmc(double t, const double* ad) {
+    const double* psi0 = run_.gains;
+    const double* psi_inf = run_.gains + nv_;
+    const double* delta = run_.gains + 2 * nv_;
+    const double* mu = run_.gains + 3 * nv_;
+    const double* c = run_.gains + 4 * nv_;
+    const double* k5 = run_.gains + 5 * nv_;
+    const double* k6 = run_.gains + 6 * nv_;
+    bool inside = true;
+    for (int i = 0; i < nv_; ++i) {
+      const double decay = (psi0[i] - psi_inf[i]) * std::exp(-mu[i] * t);
+      const double psi = decay + psi_inf[i];
+      const double dpsi = -mu[i] * decay;
+      const double ddpsi = mu[i] * mu[i] * decay;
+      const double inv_psi = 1.0 / psi;
+      const double rate = dpsi * inv_psi;
+      bound_[i] = delta[i] * psi;
+      const double psi_over_delta = psi / delta[i];
+      const double curvature = ddpsi * inv_psi - 2.0 * rate * rate;
+      const double two_rate = 2.0 * rate;
+      const double two_inv_psi = 2.0 * inv_psi;
+      const double nu = e_[i] * inv_psi;
+      const double gap = delta[i] * delta[i] - nu * nu;
+      gap_[i] = gap;
+      inside = inside && gap > 0.0;
+      const double th1 = de_[i] - e_[i] * rate;
+      const double inv_r = psi_over_delta * gap;
+      const double s = th1 / inv_r + c[i] * std::atanh(nu * (1.0 / delta[i]));
+      const double reach = k5[i] * s + k6[i] * sw_(s, i);
+      s_[i] = s;
+      a_[i] = ad[i] + e_[i] * curvature + two_rate * de_[i] -
+              th1 * (nu * th1 * two_inv_psi / gap + c[i]) - reach * inv_r;
+    }
+    if (inside) return -1;
+    // np.argmin(np.where(np.isnan(gap), -inf, gap)): the first NaN, else the least.
+    int worst = 0;
+    double least = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < nv_; ++i) {
+      const double g = std::isnan(gap_[i]) ? -std::numeric_limits<double>::infinity() : gap_[i];
+      if (g < least) { least = g; worst = i; }
+    }
+    return worst;
+  }
+
+  // Forward dynamics under tau minus friction (plants._with_friction).
+  void dynamics(const Vec& q, const Vec& v, const Vec& tau, Vec& out) {
+    if (run_.viscous != nullptr) {
+      for (int i = 0; i < nv_; ++i)
+        tf_[i] = tau[i] - (run_.viscous[i] * v[i] + run_.coulomb[i] * np_sign(v[i]));
+      const CRef qc(q), vc(v), tc(tf_);
+      out = pinocchio::aba(plant_, pdata_, qc, vc, tc, pinocchio::Convention::WORLD);
+    } else {
+      const CRef qc(q), vc(v), tc(tau);
+      out = pinocchio::aba(plant_, pdata_, qc, vc, tc, pinocchio::Convention::WORLD);
+    }
+  }
+
+  // integrators.vector_space_rk4, one step of h with tau held.
+  void rk4(Vec& q, Vec& v, const Vec& tau) {
+    const int n = nv_;
+    dynamics(q, v, tau, k1_);
+    for (int i = 0; i < n; ++i) { q2_[i] = q[i] + half_ * v[i]; vs_[i] = v[i] + half_ * k1_[i]; }
+    dynamics(q2_, vs_, tau, k2_);
+    for (int i = 0; i < n; ++i) { qs_[i] = q2_[i] + quarter_sq_ * k1_[i]; vs_[i] = v[i] + half_ * k2_[i]; }
+    dynamics(qs_, vs_, tau, k3_);
+    for (int i = 0; i < n; ++i) {
+      qhv_[i] = q2_[i] + half_ * v[i];
+      qs_[i] = qhv_[i] + half_sq_ * k2_[i];
+      vs_[i] = v[i] + full_ * k3_[i];
+    }
+    dynamics(qs_, vs_, tau, k4_);
+    for (int i = 0; i < n; ++i) {
+      const double k23 = k2_[i] + k3_[i];
+      const double k123 = k1_[i] + k23;
+      q[i] = qhv_[i] + sixth_sq_ * k123;
+      v[i] = v[i] + sixth_ * (k123 + k23 + k4_[i]);
+    }
+  }
+
+  // PinocchioPlant.advance: substeps RK4 steps, tau + d(t + j h) held over each.
+  void advance(Vec& q, Vec& v, double t, double h) {
+    const double* d = run_.dist;
+    for (int j = 0; j < p_.substeps; ++j) {
+      if (d == nullptr) {
+        rk4(q, v, tau_);
+      } else {
+        const double tj = t + j * h;
+        for (int i = 0; i < nv_; ++i) {
+          const double angle = 2.0 * M_PI * d[nv_ + i] * tj + d[3 * nv_ + i];
+          tin_[i] = tau_[i] + (d[2 * nv_ + i] + d[i] * std::sin(angle));
+        }
+        rk4(q, v, tin_);
+      }
+    }
+  }
+
+  void stopped(int k, int why, int joint, const Vec& q, const Vec& v) {
+    const int64_t r = run_.index;
+    p_.reached[r] = k;
+    p_.stop[r] = why;
+    p_.stop_joint[r] = joint;
+    std::copy(tau_.data(), tau_.data() + nv_, p_.stop_tau + r * nv_);
+    std::copy(e_.data(), e_.data() + nv_, p_.stop_e + r * nv_);
+    std::copy(bound_.data(), bound_.data() + nv_, p_.stop_bound + r * nv_);
+    std::copy(v.data(), v.data() + nv_, p_.stop_v + r * nv_);
+    (void)q;
+  }
+
+  const Problem& p_;
+  const Model& control_;
+  const Model& plant_;
+  Run run_;
+  Data cdata_, pdata_;
+  int nv_;
+  SwitchingLaw sw_;
+  double half_ = 0, full_ = 0, quarter_sq_ = 0, half_sq_ = 0, sixth_sq_ = 0, sixth_ = 0;
+  Vec e_, de_, a_, s_, bound_, tau_, qm_, vm_, gap_, k1_, k2_, k3_, k4_, q2_, qs_, vs_,
+      qhv_, tin_, tf_, v_stop_;
+};
+
+const double* optional(const In& a, int64_t offset) {
+  return a.size() == 0 ? nullptr : a.data() + offset;
+}
+
+template <class A>
+void check_size(const A& a, size_t size, const char* name) {
+  if (a.size() != 0 && a.size() != size) {
+    std::ostringstream msg;
+    msg << name << " has " << a.size() << " values, expected " << size << " (or none)";
+    throw std::invalid_argument(msg.str());
+  }
+}
+
+// The whole loop for B runs; the logs are the caller's arrays.
+void closed_loop(const std::string& control_model, const std::vector<std::string>& plant_models,
+                 InInt plant_index, int law, int switching, In gains, In inv_phi,
+                 double exponent, In t, double t0, In qd, In vd, In ad, InInt ref_index,
+                 In q0, In v0, int substeps, In limit, In viscous, In coulomb, In dist,
+                 In noise_q, In noise_v, Out q_log, Out v_log, Out tau_log, Out s_log,
+                 Out bound_log, OutInt reached, OutInt stop, OutInt stop_joint,
+                 Out stop_tau, Out stop_e, Out stop_v, Out stop_bound) {
+  if (law < SMC || law > PPSMC) throw std::invalid_argument("unknown law");
+  if (substeps < 1) throw std::invalid_argument("substeps must be >= 1");
+  const Model control = load_model(control_model);
+  std::vector<Model> plants;
+  plants.reserve(plant_models.size());
+  for (const auto& text : plant_models) plants.push_back(load_model(text));
+  Problem p{};
+  p.law = law; p.switching = switching;
+  p.nq = control.nq; p.nv = control.nv;
+  p.count = static_cast<int>(t.size());
+  p.batch = static_cast<int>(q0.size() / static_cast<size_t>(control.nq));
+  p.refs = static_cast<int>(qd.size() / (static_cast<size_t>(p.count) * control.nq));
+  p.substeps = substeps; p.t0 = t0; p.exponent = exponent;
+  const size_t nv = control.nv, B = p.batch, K = p.count;
+  if (p.count < 2) throw std::invalid_argument("the loop needs at least two instants");
+  if (control.nq != control.nv) throw std::invalid_argument("the native loop needs q in R^nv");
+  for (const auto& m : plants)
+    if (m.nq != control.nq || m.nv != control.nv)
+      throw std::invalid_argument("a plant model has other dimensions than the controller's");
+  if (plant_index.size() != B || ref_index.size() != B || v0.size() != B * nv)
+    throw std::invalid_argument("per-run arrays must have B rows");
+  if (inv_phi.size() != B * nv) throw std::invalid_argument("inv_phi must be (B, nv)");
+  const size_t params = gains.size() / (B * nv);
+  const size_t need = law == SMC ? 3 : law == FTSMC ? 5 : 7;
+  if (params != need || gains.size() != B * nv * need)
+    throw std::invalid_argument("gains must be (B, P, nv) with the law's P");
+  check_size(limit, B * nv, "limit");
+  check_size(viscous, B * nv, "viscous");
+  check_size(coulomb, B * nv, "coulomb");
+  check_size(dist, B * 4 * nv, "dist");
+  check_size(noise_q, K * B * nv, "noise_q");
+  check_size(noise_v, K * B * nv, "noise_v");
+  if ((viscous.size() == 0) != (coulomb.size() == 0) ||
+      (noise_q.size() == 0) != (noise_v.size() == 0))
+    throw std::invalid_argument("viscous/coulomb and noise_q/noise_v come in pairs");
+  if (vd.size() != K * p.refs * nv || ad.size() != K * p.refs * nv)
+    throw std::invalid_argument("vd and ad must be (K, R, nv)");
+  if (q_log.size() != K * B * nv || v_log.size() != K * B * nv || tau_log.size() != K * B * nv ||
+      s_log.size() != K * B * nv || bound_log.size() != K * B * nv)
+    throw std::invalid_argument("logs must be (K, B, nv)");
+  if (reached.size() != B || stop.size() != B || stop_joint.size() != B ||
+      stop_tau.size() != B * nv || stop_e.size() != B * nv || stop_v.size() != B * nv ||
+      stop_bound.size() != B * nv)
+    throw std::invalid_argument("stop arrays must be (B,) and (B, nv)");
+  for (size_t r = 0; r < B; ++r) {
+    if (plant_index.data()[r] < 0 || static_cast<size_t>(plant_index.data()[r]) >= plants.size())
+      throw std::invalid_argument("plant index out of range");
+    if (ref_index.data()[r] < 0 || ref_index.data()[r] >= p.refs)
+      throw std::invalid_argument("reference index out of range");
+  }
+  p.t = t.data(); p.qd = qd.data(); p.vd = vd.data(); p.ad = ad.data();
+  p.noise_q = optional(noise_q, 0); p.noise_v = optional(noise_v, 0);
+  p.q_log = q_log.data(); p.v_log = v_log.data(); p.tau_log = tau_log.data();
+  p.s_log = s_log.data(); p.bound_log = bound_log.data();
+  p.reached = reached.data(); p.stop = stop.data(); p.stop_joint = stop_joint.data();
+  p.stop_tau = stop_tau.data(); p.stop_e = stop_e.data(); p.stop_v = stop_v.data();
+  p.stop_bound = stop_bound.data();
+  nb::gil_scoped_release release;
+  for (size_t r = 0; r < B; ++r) {
+    Run run{};
+    run.gains = gains.data() + r * need * nv;
+    run.inv_phi = inv_phi.data() + r * nv;
+    run.q0 = q0.data() + r * nv;
+    run.v0 = v0.data() + r * nv;
+    run.limit = optional(limit, r * nv);
+    run.viscous = optional(viscous, r * nv);
+    run.coulomb = optional(coulomb, r * nv);
+    run.dist = optional(dist, r * 4 * nv);
+    run.ref = ref_index.data()[r];
+    run.plant = plant_index.data()[r];
+    run.index = static_cast<int64_t>(r);
+    RunLoop loop(p, control, plants[run.plant], run);
+    loop.run();
+  }
+}
+
+// The compiled floor: `steps` control steps of rnea + 4 aba (no law, no logs).
+double floor_seconds(const std::string& model_text, In q, In v, int steps) {
+  const Model model = load_model(model_text);
+  Data data(model);
+  Vec qv = Eigen::Map<const Vec>(q.data(), model.nq);
+  Vec vv = Eigen::Map<const Vec>(v.data(), model.nv);
+  Vec a = Vec::Zero(model.nv), tau(model.nv), acc(model.nv);
+  double sink = 0.0;
+  nb::gil_scoped_release release;
+  const auto start = std::chrono::steady_clock::now();
+  for (int k = 0; k < steps; ++k) {
+    const CRef qc(qv), vc(vv), ac(a);
+    tau = pinocchio::rnea(model, data, qc, vc, ac);
+    for (int j = 0; j < 4; ++j) {
+      const CRef tc(tau);
+      acc = pinocchio::aba(model, data, qc, vc, tc, pinocchio::Convention::WORLD);
+      sink += acc[0];
+    }
+    a[0] = 1e-300 * sink;  // keep the calls from being hoisted
+  }
+  const auto stop = std::chrono::steady_clock::now();
+  return std::chrono::duration<double>(stop - start).count();
+}
+
+}  // namespace
+
+NB_MODULE(_native, m) {
+  m.doc() = "The closed loop of toolkit.sim.loop, compiled against Pinocchio's C++ API.";
+  m.attr("PIN_VERSION") = SMC_PIN_VERSION;
+  m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
+  m.def("closed_loop", &closed_loop);
+  m.def("floor_seconds", &floor_seconds,
+        "Seconds for `steps` control steps of rnea + 4 aba, compiled.");
+}

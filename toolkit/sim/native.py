@@ -1,0 +1,263 @@
+"""The closed loop on the compiled extension, when every part of a run has it.
+
+:func:`native_plan` looks at a run (or batch) of :func:`~toolkit.sim.loop.closed_loop`
+and returns what the compiled loop (``toolkit/native/loop.cpp``) needs, or
+the one reason it cannot take it; :func:`run_native` runs it and returns the
+same :class:`~toolkit.sim.loop.Logs` the Python loop gives (to 1e-12
+relative: tests/test_native.py). Native parts, for now: the SMC, FTSMC and
+PPSMC laws (``sign``/``sat``/``tanh`` switching, exactly those classes) on a
+:class:`~toolkit.robot.PinocchioModel` whose q is a vector, the
+:class:`~toolkit.sim.plants.PinocchioPlant` with its own plant model (a
+mismatch), friction and sinusoidal disturbance, measurement noise arrays and
+torque limits. A velocity estimator, another law (a registered one, an
+observer, a stateful law) or another plant keeps the Python loop.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import native
+from ..control import sliding_surfaces
+from ..control.controller import Controller
+from ..control.ftsmc import FTSMC
+from ..control.ppsmc import PPSMC
+from ..control.smc import SMC
+from ..exceptions import BoundViolation, SimulationDiverged
+from ..robot.model import PinocchioModel, RobotModel
+from .disturbances import Sinusoid
+from .plants import PinocchioPlant, Plant
+
+#: The law classes with a native version, and their gain arrays in order.
+GAINS: dict[type, tuple[str, ...]] = {
+    SMC: ("_lam", "_k1", "_k2"),
+    FTSMC: ("_alpha", "_beta", "_k3", "_k4", "_guard"),
+    PPSMC: ("_psi0", "_psi_inf", "_delta", "_mu", "_c", "_k5", "_k6"),
+}
+
+
+@dataclass
+class NativePlan:
+    """The arrays of one call of the compiled loop (see loop.cpp)."""
+
+    args: dict[str, Any]
+    batched: bool
+    law: str
+
+
+def _switching(fn: Callable) -> tuple[int, np.ndarray | None] | None:
+    """(code, 1/φ) of a switching law from ``switching_function``, else None."""
+    if fn is sliding_surfaces.sign:
+        return native.SWITCHING["sign"], None
+    if (
+        getattr(fn, "__module__", None) != sliding_surfaces.__name__
+        or getattr(fn, "__qualname__", "") != "switching_function.<locals>.<lambda>"
+        or fn.__closure__ is None  # type: ignore[attr-defined]
+        or len(fn.__closure__) != 1  # type: ignore[attr-defined]
+    ):
+        return None
+    names = fn.__code__.co_names  # type: ignore[attr-defined]
+    inv_phi = np.asarray(fn.__closure__[0].cell_contents, dtype=float)  # type: ignore[attr-defined]
+    if "clip" in names:
+        return native.SWITCHING["sat"], inv_phi
+    if "tanh" in names:
+        return native.SWITCHING["tanh"], inv_phi
+    return None
+
+
+def _rows(x: Any, size: int, nv: int) -> np.ndarray:
+    """``x`` broadcast to a C-contiguous (size, nv) float array."""
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), (size, nv)))
+
+
+def _pinocchio(model: RobotModel) -> bool:
+    return isinstance(model, PinocchioModel) and model.is_vector_space
+
+
+def _plant_parts(
+    plant: Plant, size: int, nv: int, run_models: Sequence[RobotModel] | None
+) -> dict[str, Any] | str:
+    """The plant's models, friction and disturbance as arrays, or why not."""
+    if type(plant) is not PinocchioPlant:
+        return f"the plant is a {type(plant).__name__}, not a PinocchioPlant"
+    batched = plant.run_count > 1
+    models = list(run_models) if batched and run_models is not None else [plant.model]
+    if batched and len(models) != size:
+        return "the batch's plant models are not known run by run"
+    if not all(_pinocchio(m) for m in models):
+        return "a plant model is not a PinocchioModel whose q is a vector"
+    first: dict[int, int] = {}
+    texts, index = [], []
+    for m in models:
+        key = id(m)
+        if key not in first:
+            first[key] = len(texts)
+            texts.append(m.model.saveToString())  # type: ignore[attr-defined]
+        index.append(first[key])
+    if len(index) == 1 and size > 1:
+        index = index * size
+    empty = np.empty(0)
+    viscous = coulomb = dist = empty
+    friction = plant.friction
+    if friction is not None:
+        viscous, coulomb = _rows(friction.viscous, size, nv), _rows(friction.coulomb, size, nv)
+    d = plant.disturbance
+    if d is not None:
+        if type(d) is not Sinusoid and type(d).__name__ != "_StackedSinusoid":
+            return f"the disturbance is a {type(d).__name__}, not a Sinusoid"
+        fields = ("amplitude", "frequency", "offset", "phase")
+        dist = np.ascontiguousarray(
+            np.stack([_rows(getattr(d, f), size, nv) for f in fields], axis=1)
+        )
+    return {
+        "plant_models": texts,
+        "plant_index": np.asarray(index, dtype=np.int64),
+        "viscous": viscous,
+        "coulomb": coulomb,
+        "dist": dist,
+        "substeps": int(plant.substeps),
+    }
+
+
+def _reference(x: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """(K, R, n) reference rows and each run's row index (shared: R = 1)."""
+    if x.ndim == 2:
+        return np.ascontiguousarray(x[:, None, :]), np.zeros(size, dtype=np.int64)
+    if x.strides[1] == 0:
+        return np.ascontiguousarray(x[:, :1, :]), np.zeros(size, dtype=np.int64)
+    return np.ascontiguousarray(x), np.arange(size, dtype=np.int64)
+
+
+def native_plan(
+    plant: Plant,
+    controller: Controller,
+    desired: Any,
+    q: np.ndarray,
+    v: np.ndarray,
+    loop: Any,
+    run_models: Sequence[RobotModel] | None = None,
+) -> NativePlan | str:
+    """What the compiled loop needs for this run, or the reason it cannot run it.
+
+    Args:
+        plant, controller, desired, q, v, loop: As
+            :func:`~toolkit.sim.loop.closed_loop` takes them.
+        run_models: The plant model of each run of a batch (a batched
+            :class:`~toolkit.sim.plants.PinocchioPlant` keeps only their
+            dynamics).
+    """
+    if native.extension() is None:
+        return native.unavailable() or "the native loop is not available"
+    law = type(controller)
+    if law not in GAINS:
+        return f"{law.__name__} has no native version (SMC, FTSMC and PPSMC have)"
+    if controller.stateful:
+        return f"{law.__name__} keeps a state"
+    if not _pinocchio(controller.model):
+        return "the controller's model is not a PinocchioModel whose q is a vector"
+    switching = _switching(controller.switching)
+    if switching is None:
+        return "the switching law is not sign, sat or tanh"
+    if loop.velocity is not None:
+        return "the velocity is estimated (no native estimator yet)"
+    batched = q.ndim == 2
+    size = len(q) if batched else 1
+    nv = controller.model.nv
+    parts = _plant_parts(plant, size, nv, run_models)
+    if isinstance(parts, str):
+        return parts
+    code, inv_phi = switching
+    gains = np.ascontiguousarray(
+        np.stack([_rows(getattr(controller, n), size, nv) for n in GAINS[law]], axis=1)
+    )
+    qd, ref_index = _reference(desired.q, size)
+    vd, _ = _reference(desired.v, size)
+    ad, _ = _reference(desired.a, size)
+    empty = np.empty(0)
+    count = len(desired.t)
+    noise_q = noise_v = empty
+    if loop.noise_q is not None:
+        noise_q = np.ascontiguousarray(np.reshape(loop.noise_q, (count, size, nv)))
+        noise_v = np.ascontiguousarray(np.reshape(loop.noise_v, (count, size, nv)))
+    limit = empty if loop.torque_limit is None else _rows(loop.torque_limit, size, nv)
+    args = dict(
+        control_model=controller.model.model.saveToString(),  # type: ignore[attr-defined]
+        **{k: parts[k] for k in ("plant_models", "plant_index")},
+        law=native.LAWS[controller.name],
+        switching=code,
+        gains=gains,
+        inv_phi=_rows(1.0 if inv_phi is None else inv_phi, size, nv),
+        exponent=float(getattr(controller, "_p", 0.0)),
+        t=np.ascontiguousarray(desired.t, dtype=float),
+        t0=float(controller.t0),
+        qd=qd,
+        vd=vd,
+        ad=ad,
+        ref_index=ref_index,
+        q0=_rows(q, size, nv),
+        v0=_rows(v, size, nv),
+        substeps=parts["substeps"],
+        limit=limit,
+        viscous=parts["viscous"],
+        coulomb=parts["coulomb"],
+        dist=parts["dist"],
+        noise_q=noise_q,
+        noise_v=noise_v,
+    )
+    return NativePlan(args, batched, controller.name)
+
+
+def run_native(plan: NativePlan, logs_type: type, undefined_law: Callable, too_fast: Callable):
+    """Run the compiled loop; the :class:`~toolkit.sim.loop.Logs` of every run.
+
+    ``undefined_law`` and ``too_fast`` are the Python loop's reasons, so a
+    run that stops says what the Python loop says.
+    """
+    args = plan.args
+    t = args["t"]
+    count, (size, nv) = len(t), args["v0"].shape
+    logs = [np.empty((count, size, nv)) for _ in range(5)]
+    reached = np.empty(size, dtype=np.int64)
+    stop = np.empty(size, dtype=np.int64)
+    joint = np.empty(size, dtype=np.int64)
+    stop_rows = [np.zeros((size, nv)) for _ in range(4)]
+    native.extension().closed_loop(  # type: ignore[union-attr]
+        *args.values(), *logs, reached, stop, joint, *stop_rows
+    )
+    stop_tau, stop_e, stop_v, stop_bound = stop_rows
+    bounded = plan.law == "ppsmc"
+    divergence: list[SimulationDiverged | None] = []
+    for r in range(size):
+        k, why = int(reached[r]), int(stop[r])
+        if why == native.STOP_BOUND:
+            j = int(joint[r])
+            divergence.append(
+                BoundViolation(float(t[k]), j, float(stop_e[r, j]), float(stop_bound[r, j]))
+            )
+        elif why == native.STOP_NONFINITE:
+            bound = stop_bound[r] if bounded else None
+            divergence.append(undefined_law(float(t[k]), stop_e[r], stop_tau[r], bound))
+        elif why == native.STOP_TOO_FAST:
+            divergence.append(too_fast(float(t[k]), stop_v[r]))
+        else:
+            divergence.append(None)
+    has_bound = bounded and (
+        plan.batched or not (int(reached[0]) == 0 and int(stop[0]) == native.STOP_BOUND)
+    )
+    q_log, v_log, tau_log, s_log, bound_log = logs
+    return logs_type(
+        q_log,
+        v_log,
+        tau_log,
+        s_log,
+        bound_log,
+        reached.astype(int),
+        divergence,
+        has_bound,
+        None,
+        "native",
+    )
