@@ -20,6 +20,7 @@ from ..control.registry import ALIASES, CONTROLLERS, PAPER_CONTROLLERS
 from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_dir, check_output_file, write_text
 from ..robot.model import PinocchioModel
+from ..sim.loop import LOOPS, set_default_loop
 from ..sim.simulation import Progress
 from ..study.engine import Plan, Trial, execute, plan_trials
 from ..study.experiment import PLANTS, Experiment, Run
@@ -108,6 +109,16 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         "(default: %(default)s)",
     )
     add_options(parser, "circle_tracking", "--set", "--list-keys", *CONDITIONS)
+    parser.add_argument(
+        "--loop",
+        default="auto",
+        choices=LOOPS,
+        help="the closed loop: native (compiled against Pinocchio's C++ API: SMC, "
+        "FTSMC, PPSMC on the Pinocchio plant, no velocity estimator), python, or "
+        "auto (native when the run has a native version and the extension is "
+        'built, else python); the --json key "loop" says which ran '
+        "(default: %(default)s)",
+    )
     parser.add_argument("--json", help="write the results to this file")
     parser.add_argument("--plots", help="write PNG figures to this folder")
     parser.add_argument(
@@ -177,6 +188,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     if args.observer == "dob":
         names = [f"{name}{OBSERVED}" for name in names]
     live = not args.no_viewer
+    set_default_loop(args.loop)  # checked by argparse's choices
     try:
         plan = _prepare(args, names, live)
         for ready in plan.ready:
@@ -192,6 +204,8 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     except Interrupted as stop:
         print(f"interrupted: {stop}", file=sys.stderr)
         return stop.exit_code
+    except InvalidParameter as err:  # --loop native for a run it cannot take
+        return fail(err)
     try:
         return _report(args, experiment, runs, live)
     except (ToolkitError, OSError) as err:  # a failed write, after the runs
@@ -236,6 +250,8 @@ def _report(
         document = study_document(scenario, runs, experiment.q0, experiment.v0)
         if experiment.engine != "pinocchio":  # the paper's keys stay as they were
             document["scenario"]["plant"] = experiment.engine
+        loops = {run.result.loop for run in runs.values()}
+        document["loop"] = "native" if loops == {"native"} else "python"
         write_text(args.json, json.dumps(document, indent=2, allow_nan=False) + "\n")
         print(f"\nwrote {args.json}")
     if args.plots is not None:

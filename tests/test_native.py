@@ -1,0 +1,300 @@
+"""The native loop agrees with the Python loop and laws (its specification).
+
+Skipped only when the extension is absent AND SMC_REQUIRE_NATIVE is unset
+(CI sets it, so a missing build fails there).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from toolkit import native
+from toolkit.control import FTSMC, PPSMC, SMC, FTSMCGains, PPSMCGains, SMCGains
+from toolkit.exceptions import InvalidParameter
+from toolkit.robot.planar_arm import paper_urdf
+from toolkit.robot.model import PinocchioModel
+from toolkit.sim import simulate
+from toolkit.sim.batch import BatchRun, simulate_batch
+from toolkit.sim.loop import Desired, LoopArrays, closed_loop
+from toolkit.sim.plants import PinocchioPlant
+from toolkit.study import make_controller, prepare, robot_scenario
+from toolkit.study.experiment import make_plant
+from toolkit.study.metrics import evaluate
+from toolkit.task import Timing
+
+REQUIRED = bool(os.environ.get("SMC_REQUIRE_NATIVE"))
+
+pytestmark = pytest.mark.skipif(
+    native.extension() is None and not REQUIRED,
+    reason=f"{native.unavailable()} (set SMC_REQUIRE_NATIVE=1 to fail instead)",
+)
+
+RTOL = 1e-12
+
+
+def close(a, b, what):
+    """a == b within RTOL relative to the larger magnitude of the arrays."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape, what
+    scale = max(float(np.max(np.abs(a), initial=0.0)), 1e-300)
+    err = float(np.max(np.abs(a - b), initial=0.0)) / scale
+    assert err <= RTOL, f"{what}: relative difference {err:.3g}"
+
+
+def test_extension_is_built_when_required():
+    """With SMC_REQUIRE_NATIVE set the extension imports and matches this pin."""
+    assert native.extension() is not None, native.unavailable()
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return PinocchioModel.from_urdf(paper_urdf())
+
+
+def _first_step(controller, model, t, q, v, qd, vd, ad):
+    """tau, s, bound of the native loop's first sample at (t, q, v, ref)."""
+    times = np.array([t, t + 1e-3])
+    desired = Desired(times, np.array([qd, qd]), np.array([vd, vd]), np.array([ad, ad]))
+    logs = closed_loop(
+        PinocchioPlant(model), controller, desired, q, v, LoopArrays(), engine="native"
+    )
+    assert logs.loop == "native"
+    return logs.tau[0, 0], logs.s[0, 0], logs.bound[0, 0], logs.has_bound
+
+
+vectors = st.lists(st.floats(-1.0, 1.0), min_size=2, max_size=2).map(np.array)
+positive = st.floats(0.1, 50.0)
+switching = st.sampled_from(["sign", "sat", "tanh"])
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    law=st.sampled_from(["smc", "ftsmc", "ppsmc"]),
+    gains=st.lists(positive, min_size=4, max_size=4),
+    kind=switching,
+    phi=st.floats(0.005, 0.5),
+    q=vectors,
+    v=vectors,
+    qd=vectors,
+    vd=vectors,
+    ad=vectors,
+    t=st.floats(0.0, 2.0),
+    fraction=st.lists(st.floats(-0.95, 0.95), min_size=2, max_size=2),
+)
+def test_each_law_equals_its_python_law(
+    arm, law, gains, kind, phi, q, v, qd, vd, ad, t, fraction
+):
+    """Torque, s and bound of SMC, FTSMC, PPSMC: native == Python to 1e-12."""
+    g1, g2, g3, g4 = gains
+    if law == "smc":
+        controller = SMC(arm, SMCGains(g1, g2, g3, switching=kind, phi=phi))
+    elif law == "ftsmc":
+        controller = FTSMC(
+            arm, FTSMCGains(g1, g2 / 10, 5, 7, g3, g4, switching=kind, phi=phi)
+        )
+    else:
+        p = PPSMCGains(
+            psi0=0.3, psi_inf=0.002, delta=0.8, mu=g1 / 5, c=g2, k5=g3, k6=g4,
+            switching=kind, phi=phi,
+        )
+        controller = PPSMC(arm, p)
+        bound = controller.bound(t)
+        q = qd + np.asarray(fraction) * bound  # inside the bound, where it is defined
+    expected = controller.compute(t, q, v, qd, vd, ad)
+    tau, s, bound, has_bound = _first_step(controller, arm, t, q, v, qd, vd, ad)
+    close(tau, expected.tau, "tau")
+    close(s, expected.s, "s")
+    assert has_bound == (expected.bound is not None)
+    if expected.bound is not None:
+        close(bound, expected.bound, "bound")
+
+
+def _metrics_close(a, b, what):
+    for field in dataclasses.fields(a):
+        x, y = getattr(a, field.name), getattr(b, field.name)
+        if isinstance(x, (int, float, np.ndarray)):
+            close(x, y, f"{what}: {field.name}")
+        elif isinstance(x, dict):
+            for key in x:
+                close(x[key], y[key], f"{what}: {field.name}[{key}]")
+
+
+def _logs_close(a, b, what):
+    assert len(a.t) == len(b.t), what
+    assert (a.divergence is None) == (b.divergence is None), what
+    for name in ("q", "v", "tau", "s"):
+        close(getattr(a, name), getattr(b, name), f"{what}: {name}")
+    assert (a.bound is None) == (b.bound is None)
+    if a.bound is not None:
+        close(a.bound, b.bound, f"{what}: bound")
+
+
+@pytest.fixture(scope="module", params=["planar_2dof", "ur5", "panda"])
+def experiment(request):
+    scenario = robot_scenario(request.param)
+    scenario = dataclasses.replace(scenario, timing=Timing(0.5))
+    return prepare(scenario)
+
+
+@pytest.mark.parametrize("law", ["smc", "ftsmc", "ppsmc"])
+def test_whole_runs_agree_serial(experiment, law):
+    """One run per law and arm: every log and metric, native == Python to 1e-12."""
+    results = {}
+    for loop in ("python", "native"):
+        from toolkit.sim.loop import set_default_loop
+
+        set_default_loop(loop)
+        try:
+            controller = make_controller(experiment, law)
+            results[loop] = simulate(
+                make_plant(experiment),
+                controller,
+                experiment.reference,
+                experiment.q0,
+                experiment.v0,
+                experiment.loop,
+            )
+        finally:
+            set_default_loop("auto")
+    py, nat = results["python"], results["native"]
+    assert (py.loop, nat.loop) == ("python", "native")
+    _logs_close(py, nat, law)
+    axes = experiment.scenario.axes
+    if not py.diverged:
+        _metrics_close(
+            evaluate(py, experiment.model, axes), evaluate(nat, experiment.model, axes), law
+        )
+
+
+@pytest.mark.parametrize("law", ["smc", "ppsmc"])
+def test_whole_runs_agree_batched(experiment, law):
+    """A batch of 3 runs (other starts, gains): native == Python to 1e-12."""
+    controller = make_controller(experiment, law)
+    model = experiment.model
+    rng = np.random.default_rng(3)
+    runs = []
+    for i in range(3):
+        gains = controller.gains
+        if law == "smc":
+            gains = dataclasses.replace(gains, k1=float(np.asarray(gains.k1)[0]) * (1 + i))
+        runs.append(
+            BatchRun(
+                gains,
+                experiment.q0 + (0 if law == "ppsmc" else 0.01 * rng.standard_normal(model.nq)),
+                experiment.v0,
+                experiment.reference,
+            )
+        )
+    results = {}
+    for loop in ("python", "native"):
+        from toolkit.sim.loop import set_default_loop
+
+        set_default_loop(loop)
+        try:
+            results[loop] = simulate_batch(type(controller), model, runs)
+        finally:
+            set_default_loop("auto")
+    for r, (py, nat) in enumerate(zip(results["python"], results["native"])):
+        assert (py.loop, nat.loop) == ("python", "native")
+        _logs_close(py, nat, f"{law} run {r}")
+
+
+def test_forced_native_says_why_it_cannot(arm):
+    """loop="native" for a law without a native version: one clear error."""
+    from toolkit.control import ComputedTorque
+
+    controller = ComputedTorque(arm)
+    t = np.array([0.0, 1e-3])
+    zeros = np.zeros((2, 2))
+    with pytest.raises(InvalidParameter, match="ComputedTorque has no native version"):
+        closed_loop(
+            PinocchioPlant(arm),
+            controller,
+            Desired(t, zeros, zeros, zeros),
+            np.zeros(2),
+            np.zeros(2),
+            LoopArrays(),
+            engine="native",
+        )
+
+
+def test_auto_keeps_python_for_a_law_without_native(arm):
+    """loop="auto" runs a law without a native version on the Python loop."""
+    from toolkit.control import ComputedTorque
+
+    t = np.array([0.0, 1e-3])
+    zeros = np.zeros((2, 2))
+    logs = closed_loop(
+        PinocchioPlant(arm),
+        ComputedTorque(arm),
+        Desired(t, zeros, zeros, zeros),
+        np.zeros(2),
+        np.zeros(2),
+        LoopArrays(),
+        engine="auto",
+    )
+    assert logs.loop == "python"
+
+
+def _leaves(doc, path=""):
+    """Every number of a JSON document by its path."""
+    if isinstance(doc, dict):
+        for key, value in doc.items():
+            yield from _leaves(value, f"{path}/{key}")
+    elif isinstance(doc, list):
+        for i, value in enumerate(doc):
+            yield from _leaves(value, f"{path}/{i}")
+    else:
+        yield path, doc
+
+
+CONDITIONS = [
+    [],
+    ["--mismatch", "1.2,0.5", "--disturbance", "sin:2/1/0.5/0.3",
+     "--set", "scenario.friction_viscous=0.3", "--set", "scenario.friction_coulomb=0.2"],
+    ["--noise", "1e-4,1e-3", "--torque-limit", "60,20", "--substeps", "2"],
+]
+
+
+@pytest.mark.parametrize("extra", CONDITIONS, ids=["paper", "plant", "loop"])
+def test_cli_json_agrees_and_says_native(tmp_path, extra):
+    """circle_tracking --ctrl all: --loop native == --loop python in every JSON
+    number to 1e-12 (the plant's mismatch, friction and disturbance, noise,
+    torque limit and substeps included), and "loop" says which ran."""
+    import json
+
+    from toolkit.cli.circle_tracking import main
+
+    docs = {}
+    for loop in ("python", "native"):
+        out = tmp_path / f"{loop}.json"
+        argv = ["--ctrl", "all", "--no-viewer", "--duration", "2", "--loop", loop]
+        assert main([*argv, *extra, "--json", str(out)]) == 0
+        docs[loop] = json.loads(out.read_text())
+    assert docs["python"].pop("loop") == "python"
+    assert docs["native"].pop("loop") == "native"
+    py, nat = dict(_leaves(docs["python"])), dict(_leaves(docs["native"]))
+    assert py.keys() == nat.keys()
+    for key, value in py.items():
+        if isinstance(value, float) and not isinstance(value, bool):
+            close(value, nat[key], key)
+        else:
+            assert value == nat[key], key
+
+
+def test_cli_loop_native_refuses_an_estimator(tmp_path, capsys):
+    """--loop native with a velocity estimator: one error line, exit 2."""
+    from toolkit.cli.circle_tracking import main
+
+    code = main(["--ctrl", "smc", "--no-viewer", "--duration", "0.1",
+                 "--velocity", "levant", "--loop", "native"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.startswith("error: the native loop cannot run this: the velocity is")
+    assert len(err.strip().splitlines()) == 1
