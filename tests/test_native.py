@@ -17,11 +17,11 @@ from hypothesis import strategies as st
 from toolkit import native
 from toolkit.control import FTSMC, PPSMC, SMC, FTSMCGains, PPSMCGains, SMCGains
 from toolkit.exceptions import InvalidParameter
-from toolkit.robot.planar_arm import paper_urdf
 from toolkit.robot.model import PinocchioModel
+from toolkit.robot.planar_arm import paper_urdf
 from toolkit.sim import simulate
 from toolkit.sim.batch import BatchRun, simulate_batch
-from toolkit.sim.loop import Desired, LoopArrays, closed_loop
+from toolkit.sim.loop import Desired, LoopArrays, closed_loop, default_loop, using_loop
 from toolkit.sim.plants import PinocchioPlant
 from toolkit.study import make_controller, prepare, robot_scenario
 from toolkit.study.experiment import make_plant
@@ -79,18 +79,13 @@ switching = st.sampled_from(["sign", "sat", "tanh"])
     gains=st.lists(positive, min_size=4, max_size=4),
     kind=switching,
     phi=st.floats(0.005, 0.5),
-    q=vectors,
-    v=vectors,
-    qd=vectors,
-    vd=vectors,
-    ad=vectors,
+    state=st.tuples(vectors, vectors, vectors, vectors, vectors),
     t=st.floats(0.0, 2.0),
     fraction=st.lists(st.floats(-0.95, 0.95), min_size=2, max_size=2),
 )
-def test_each_law_equals_its_python_law(
-    arm, law, gains, kind, phi, q, v, qd, vd, ad, t, fraction
-):
+def test_each_law_equals_its_python_law(arm, law, gains, kind, phi, state, t, fraction):
     """Torque, s and bound of SMC, FTSMC, PPSMC: native == Python to 1e-12."""
+    q, v, qd, vd, ad = state
     g1, g2, g3, g4 = gains
     if law == "smc":
         controller = SMC(arm, SMCGains(g1, g2, g3, switching=kind, phi=phi))
@@ -100,8 +95,15 @@ def test_each_law_equals_its_python_law(
         )
     else:
         p = PPSMCGains(
-            psi0=0.3, psi_inf=0.002, delta=0.8, mu=g1 / 5, c=g2, k5=g3, k6=g4,
-            switching=kind, phi=phi,
+            psi0=0.3,
+            psi_inf=0.002,
+            delta=0.8,
+            mu=g1 / 5,
+            c=g2,
+            k5=g3,
+            k6=g4,
+            switching=kind,
+            phi=phi,
         )
         controller = PPSMC(arm, p)
         bound = controller.bound(t)
@@ -147,10 +149,7 @@ def test_whole_runs_agree_serial(experiment, law):
     """One run per law and arm: every log and metric, native == Python to 1e-12."""
     results = {}
     for loop in ("python", "native"):
-        from toolkit.sim.loop import set_default_loop
-
-        set_default_loop(loop)
-        try:
+        with using_loop(loop):
             controller = make_controller(experiment, law)
             results[loop] = simulate(
                 make_plant(experiment),
@@ -160,15 +159,15 @@ def test_whole_runs_agree_serial(experiment, law):
                 experiment.v0,
                 experiment.loop,
             )
-        finally:
-            set_default_loop("auto")
     py, nat = results["python"], results["native"]
     assert (py.loop, nat.loop) == ("python", "native")
     _logs_close(py, nat, law)
     axes = experiment.scenario.axes
     if not py.diverged:
         _metrics_close(
-            evaluate(py, experiment.model, axes), evaluate(nat, experiment.model, axes), law
+            evaluate(py, experiment.model, axes),
+            evaluate(nat, experiment.model, axes),
+            law,
         )
 
 
@@ -182,27 +181,35 @@ def test_whole_runs_agree_batched(experiment, law):
     for i in range(3):
         gains = controller.gains
         if law == "smc":
-            gains = dataclasses.replace(gains, k1=float(np.asarray(gains.k1)[0]) * (1 + i))
+            gains = dataclasses.replace(
+                gains, k1=float(np.asarray(gains.k1)[0]) * (1 + i)
+            )
         runs.append(
             BatchRun(
                 gains,
-                experiment.q0 + (0 if law == "ppsmc" else 0.01 * rng.standard_normal(model.nq)),
+                experiment.q0
+                + (0 if law == "ppsmc" else 0.01 * rng.standard_normal(model.nq)),
                 experiment.v0,
                 experiment.reference,
             )
         )
     results = {}
     for loop in ("python", "native"):
-        from toolkit.sim.loop import set_default_loop
-
-        set_default_loop(loop)
-        try:
+        with using_loop(loop):
             results[loop] = simulate_batch(type(controller), model, runs)
-        finally:
-            set_default_loop("auto")
     for r, (py, nat) in enumerate(zip(results["python"], results["native"])):
         assert (py.loop, nat.loop) == ("python", "native")
         _logs_close(py, nat, f"{law} run {r}")
+
+
+def test_cli_restores_the_default_loop(tmp_path):
+    """main(--loop native) leaves the process's default loop as it was."""
+    from toolkit.cli.circle_tracking import main
+
+    before = default_loop()
+    argv = ["--ctrl", "smc", "--no-viewer", "--duration", "0.05", "--loop", "native"]
+    assert main(argv) == 0
+    assert default_loop() == before
 
 
 def test_forced_native_says_why_it_cannot(arm):
@@ -256,8 +263,16 @@ def _leaves(doc, path=""):
 
 CONDITIONS = [
     [],
-    ["--mismatch", "1.2,0.5", "--disturbance", "sin:2/1/0.5/0.3",
-     "--set", "scenario.friction_viscous=0.3", "--set", "scenario.friction_coulomb=0.2"],
+    [
+        "--mismatch",
+        "1.2,0.5",
+        "--disturbance",
+        "sin:2/1/0.5/0.3",
+        "--set",
+        "scenario.friction_viscous=0.3",
+        "--set",
+        "scenario.friction_coulomb=0.2",
+    ],
     ["--noise", "1e-4,1e-3", "--torque-limit", "60,20", "--substeps", "2"],
 ]
 
@@ -292,8 +307,19 @@ def test_cli_loop_native_refuses_an_estimator(tmp_path, capsys):
     """--loop native with a velocity estimator: one error line, exit 2."""
     from toolkit.cli.circle_tracking import main
 
-    code = main(["--ctrl", "smc", "--no-viewer", "--duration", "0.1",
-                 "--velocity", "levant", "--loop", "native"])
+    code = main(
+        [
+            "--ctrl",
+            "smc",
+            "--no-viewer",
+            "--duration",
+            "0.1",
+            "--velocity",
+            "levant",
+            "--loop",
+            "native",
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 2
     assert err.startswith("error: the native loop cannot run this: the velocity is")

@@ -20,7 +20,7 @@ from ..control.registry import ALIASES, CONTROLLERS, PAPER_CONTROLLERS
 from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_dir, check_output_file, write_text
 from ..robot.model import PinocchioModel
-from ..sim.loop import LOOPS, set_default_loop
+from ..sim.loop import LOOPS, using_loop
 from ..sim.simulation import Progress
 from ..study.engine import Plan, Trial, execute, plan_trials
 from ..study.experiment import PLANTS, Experiment, Run
@@ -184,11 +184,16 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     if args.list_keys:
         print("\n".join(valid_keys()))
         return 0
+    with using_loop(args.loop):  # checked by argparse's choices
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
+    """The study of parsed arguments, on the chosen closed loop."""
     names = list(PAPER_CONTROLLERS) if args.ctrl == "all" else [args.ctrl]
     if args.observer == "dob":
         names = [f"{name}{OBSERVED}" for name in names]
     live = not args.no_viewer
-    set_default_loop(args.loop)  # checked by argparse's choices
     try:
         plan = _prepare(args, names, live)
         for ready in plan.ready:

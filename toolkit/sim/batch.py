@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from .. import native
 from ..control.controller import Controller
 from ..control.gains import Gains
 from ..exceptions import DimensionMismatch, InvalidParameter
@@ -29,7 +30,8 @@ from ..robot.batch import batchable
 from ..robot.model import RobotModel
 from ..task.reference import JointTrajectory
 from .conditions import LoopConditions, PlantConditions, torque_limits
-from .loop import Desired, LoopArrays, Progress, closed_loop
+from .disturbances import Sinusoid
+from .loop import Desired, LoopArrays, Progress, closed_loop, default_loop
 from .plants import PinocchioPlant
 from .sensing import velocity_estimator
 from .simulation import (
@@ -115,6 +117,28 @@ def _stacked_loop(
     return LoopArrays(noise_q, noise_v, limit, estimator)
 
 
+def _native_split(
+    conditions: Sequence[PlantConditions],
+) -> tuple[list[int], list[int]] | None:
+    """(runs with a native plant, the others) when a batch has both, else None.
+
+    A disturbance other than a sinusoid has no native version: those runs
+    take the Python loop, as they would alone, and the others the native
+    one, so every run of a batch equals its serial run bit for bit.
+    """
+    if default_loop() == "python" or native.extension() is None:
+        return None
+    plain = [
+        r
+        for r, c in enumerate(conditions)
+        if c.disturbance is None or type(c.disturbance) is Sinusoid
+    ]
+    if not plain or len(plain) == len(conditions):
+        return None
+    rest = [r for r in range(len(conditions)) if r not in set(plain)]
+    return plain, rest
+
+
 def simulate_batch(
     controller_type: type[Controller],
     model: RobotModel,
@@ -150,6 +174,21 @@ def simulate_batch(
     if not runs:
         raise InvalidParameter("simulate_batch needs at least one run")
     conditions = [x.plant or PlantConditions(model) for x in runs]
+    split = _native_split(conditions)
+    if split is not None:  # each run on the loop its serial run takes
+        results: list[SimulationResult | None] = [None] * len(runs)
+        for rows, report in ((split[0], None), (split[1], progress)):
+            group = simulate_batch(
+                controller_type,
+                model,
+                [runs[r] for r in rows],
+                substeps,
+                frame_positions,
+                report,
+            )
+            for r, result in zip(rows, group):
+                results[r] = result
+        return results  # type: ignore[return-value]
     plant = PinocchioPlant.batch(conditions, substeps)
     t = _shared_grid(runs)
     nq, nv, count, size = model.nq, model.nv, len(t), len(runs)

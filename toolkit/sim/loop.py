@@ -24,8 +24,9 @@ in :attr:`Logs.loop`; ``loop="python"`` or ``"native"`` forces one
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,8 +71,23 @@ def set_default_loop(loop: str) -> None:
     _default_loop[0] = loop
 
 
+@contextlib.contextmanager
+def using_loop(loop: str) -> Iterator[None]:
+    """:func:`set_default_loop` for a ``with`` block, restored after it.
+
+    Raises:
+        InvalidParameter: another name than auto, native or python.
+    """
+    previous = default_loop()
+    set_default_loop(loop)
+    try:
+        yield
+    finally:
+        _default_loop[0] = previous
+
+
 def default_loop() -> str:
-    """The loop :func:`closed_loop` runs when not told (see :func:`set_default_loop`)."""
+    """The loop :func:`closed_loop` runs when not told (:func:`set_default_loop`)."""
     return _default_loop[0]
 
 
@@ -326,7 +342,7 @@ def _measure(
     return noisy_estimated
 
 
-def closed_loop(  # noqa: C901 - the per-step body inline: a helper is a call a step
+def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; engine keywords
     plant: Plant,
     controller: Controller,
     desired: Desired,
@@ -362,11 +378,13 @@ def closed_loop(  # noqa: C901 - the per-step body inline: a helper is a call a 
     """
     choice = default_loop() if engine is None else engine
     if choice != "python":
-        logs = _native_loop(choice, plant, controller, desired, q, v, loop, run_models)
-        if logs is not None:
+        compiled = _native_loop(
+            choice, plant, controller, desired, q, v, loop, run_models
+        )
+        if compiled is not None:
             if progress is not None:
-                progress(len(desired.t) - 1, len(desired.t) - 1)
-            return logs
+                _progress_after(progress, compiled, len(desired.t) - 1)
+            return compiled
     t = desired.t
     count, batched = len(t), q.ndim == 2
     size = len(q) if batched else 1
@@ -435,6 +453,20 @@ def closed_loop(  # noqa: C901 - the per-step body inline: a helper is a call a 
     return Logs(
         q_log, v_log, tau_log, s_log, bound_log, reached, divergence, has_bound, state
     )
+
+
+def _progress_after(progress: Progress, logs: Logs, last: int) -> None:
+    """The progress calls the Python loop makes, after a native run.
+
+    One every :data:`PROGRESS_STRIDE` steps the loop went through (until
+    its last live run stopped), then the rest at the end.
+    """
+    end = min(last, int(np.max(logs.reached)))
+    report = PROGRESS_STRIDE
+    while report < end:
+        progress(PROGRESS_STRIDE, report)
+        report += PROGRESS_STRIDE
+    progress(last - (report - PROGRESS_STRIDE), last)
 
 
 def _native_loop(

@@ -56,12 +56,12 @@ def _switching(fn: Callable) -> tuple[int, np.ndarray | None] | None:
     if (
         getattr(fn, "__module__", None) != sliding_surfaces.__name__
         or getattr(fn, "__qualname__", "") != "switching_function.<locals>.<lambda>"
-        or fn.__closure__ is None  # type: ignore[attr-defined]
-        or len(fn.__closure__) != 1  # type: ignore[attr-defined]
+        or fn.__closure__ is None
+        or len(fn.__closure__) != 1
     ):
         return None
-    names = fn.__code__.co_names  # type: ignore[attr-defined]
-    inv_phi = np.asarray(fn.__closure__[0].cell_contents, dtype=float)  # type: ignore[attr-defined]
+    names = fn.__code__.co_names
+    inv_phi = np.asarray(fn.__closure__[0].cell_contents, dtype=float)
     if "clip" in names:
         return native.SWITCHING["sat"], inv_phi
     if "tanh" in names:
@@ -91,7 +91,8 @@ def _plant_parts(
     if not all(_pinocchio(m) for m in models):
         return "a plant model is not a PinocchioModel whose q is a vector"
     first: dict[int, int] = {}
-    texts, index = [], []
+    texts: list[str] = []
+    index: list[int] = []
     for m in models:
         key = id(m)
         if key not in first:
@@ -104,7 +105,10 @@ def _plant_parts(
     viscous = coulomb = dist = empty
     friction = plant.friction
     if friction is not None:
-        viscous, coulomb = _rows(friction.viscous, size, nv), _rows(friction.coulomb, size, nv)
+        viscous, coulomb = (
+            _rows(friction.viscous, size, nv),
+            _rows(friction.coulomb, size, nv),
+        )
     d = plant.disturbance
     if d is not None:
         if type(d) is not Sinusoid and type(d).__name__ != "_StackedSinusoid":
@@ -123,13 +127,25 @@ def _plant_parts(
     }
 
 
-def _reference(x: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
-    """(K, R, n) reference rows and each run's row index (shared: R = 1)."""
-    if x.ndim == 2:
-        return np.ascontiguousarray(x[:, None, :]), np.zeros(size, dtype=np.int64)
-    if x.strides[1] == 0:
-        return np.ascontiguousarray(x[:, :1, :]), np.zeros(size, dtype=np.int64)
-    return np.ascontiguousarray(x), np.arange(size, dtype=np.int64)
+def _references(desired: Any, size: int) -> tuple[np.ndarray, ...]:
+    """(K, R, n) rows of q_d, v_d, a_d and each run's row (one shared: R = 1)."""
+    arrays = (desired.q, desired.v, desired.a)
+    if all(x.ndim == 2 for x in arrays):
+        rows = tuple(np.ascontiguousarray(x[:, None, :]) for x in arrays)
+        return (*rows, np.zeros(size, dtype=np.int64))
+    if all(x.ndim == 3 and x.strides[1] == 0 for x in arrays):
+        rows = tuple(np.ascontiguousarray(x[:, :1, :]) for x in arrays)
+        return (*rows, np.zeros(size, dtype=np.int64))
+    count = len(desired.t)
+    rows = tuple(
+        np.ascontiguousarray(
+            np.broadcast_to(
+                x.reshape(count, -1, x.shape[-1]), (count, size, x.shape[-1])
+            )
+        )
+        for x in arrays
+    )
+    return (*rows, np.arange(size, dtype=np.int64))
 
 
 def native_plan(
@@ -144,8 +160,12 @@ def native_plan(
     """What the compiled loop needs for this run, or the reason it cannot run it.
 
     Args:
-        plant, controller, desired, q, v, loop: As
-            :func:`~toolkit.sim.loop.closed_loop` takes them.
+        plant: The plant, as :func:`~toolkit.sim.loop.closed_loop` takes it.
+        controller: The controller (serial or batched).
+        desired: The reference samples (a :class:`~toolkit.sim.loop.Desired`).
+        q: Initial configurations, (nq,) or (B, nq).
+        v: Initial velocities, (nv,) or (B, nv).
+        loop: The :class:`~toolkit.sim.loop.LoopArrays`.
         run_models: The plant model of each run of a batch (a batched
             :class:`~toolkit.sim.plants.PinocchioPlant` keeps only their
             dynamics).
@@ -174,9 +194,7 @@ def native_plan(
     gains = np.ascontiguousarray(
         np.stack([_rows(getattr(controller, n), size, nv) for n in GAINS[law]], axis=1)
     )
-    qd, ref_index = _reference(desired.q, size)
-    vd, _ = _reference(desired.v, size)
-    ad, _ = _reference(desired.a, size)
+    qd, vd, ad, ref_index = _references(desired, size)
     empty = np.empty(0)
     count = len(desired.t)
     noise_q = noise_v = empty
@@ -211,7 +229,9 @@ def native_plan(
     return NativePlan(args, batched, controller.name)
 
 
-def run_native(plan: NativePlan, logs_type: type, undefined_law: Callable, too_fast: Callable):
+def run_native(
+    plan: NativePlan, logs_type: type, undefined_law: Callable, too_fast: Callable
+):
     """Run the compiled loop; the :class:`~toolkit.sim.loop.Logs` of every run.
 
     ``undefined_law`` and ``too_fast`` are the Python loop's reasons, so a
@@ -236,7 +256,9 @@ def run_native(plan: NativePlan, logs_type: type, undefined_law: Callable, too_f
         if why == native.STOP_BOUND:
             j = int(joint[r])
             divergence.append(
-                BoundViolation(float(t[k]), j, float(stop_e[r, j]), float(stop_bound[r, j]))
+                BoundViolation(
+                    float(t[k]), j, float(stop_e[r, j]), float(stop_bound[r, j])
+                )
             )
         elif why == native.STOP_NONFINITE:
             bound = stop_bound[r] if bounded else None
