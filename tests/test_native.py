@@ -139,8 +139,10 @@ def _logs_close(a, b, what):
 
 @pytest.fixture(scope="module", params=["planar_2dof", "ur5", "panda"])
 def experiment(request):
+    """The paper arm over the paper's 10 s; UR5 and Panda over 1 s."""
     scenario = robot_scenario(request.param)
-    scenario = dataclasses.replace(scenario, timing=Timing(0.5))
+    if request.param != "planar_2dof":
+        scenario = dataclasses.replace(scenario, timing=Timing(1.0))
     return prepare(scenario)
 
 
@@ -324,3 +326,55 @@ def test_cli_loop_native_refuses_an_estimator(tmp_path, capsys):
     assert code == 2
     assert err.startswith("error: the native loop cannot run this: the velocity is")
     assert len(err.strip().splitlines()) == 1
+
+
+def test_batch_threads_give_the_same_numbers(experiment):
+    """A native batch on 2 threads equals it on 1 thread, bit for bit."""
+    from toolkit.sim.loop import set_native_threads
+
+    controller = make_controller(experiment, "smc")
+    runs = [
+        BatchRun(
+            dataclasses.replace(controller.gains, k1=5.0 + i),
+            experiment.q0,
+            experiment.v0,
+            experiment.reference,
+        )
+        for i in range(5)
+    ]
+    results = {}
+    try:
+        for threads in (1, 2):
+            set_native_threads(threads)
+            with using_loop("native"):
+                results[threads] = simulate_batch(SMC, experiment.model, runs)
+    finally:
+        set_native_threads(1)
+    for one, two in zip(results[1], results[2]):
+        assert one.loop == two.loop == "native"
+        for name in ("q", "v", "tau", "s"):
+            np.testing.assert_array_equal(getattr(one, name), getattr(two, name))
+
+
+def test_a_registered_law_keeps_the_python_loop(arm):
+    """A user's law (here a subclass of SMC) runs on the Python loop under auto."""
+    from toolkit.control import register, unregister
+
+    @register
+    class MySMC(SMC):
+        name = "my_smc_native_test"
+
+    try:
+        t = np.array([0.0, 1e-3])
+        zeros = np.zeros((2, 2))
+        logs = closed_loop(
+            PinocchioPlant(arm),
+            MySMC(arm),
+            Desired(t, zeros, zeros, zeros),
+            np.zeros(2),
+            np.zeros(2),
+            LoopArrays(),
+        )
+        assert logs.loop == "python"
+    finally:
+        unregister("my_smc_native_test")

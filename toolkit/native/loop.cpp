@@ -30,6 +30,8 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <algorithm>
 #include <vector>
 
 #include <pinocchio/algorithm/aba.hpp>
@@ -414,7 +416,7 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
                  In q0, In v0, int substeps, In limit, In viscous, In coulomb, In dist,
                  In noise_q, In noise_v, Out q_log, Out v_log, Out tau_log, Out s_log,
                  Out bound_log, OutInt reached, OutInt stop, OutInt stop_joint,
-                 Out stop_tau, Out stop_e, Out stop_v, Out stop_bound) {
+                 Out stop_tau, Out stop_e, Out stop_v, Out stop_bound, int threads) {
   if (law < SMC || law > PPSMC) throw std::invalid_argument("unknown law");
   if (substeps < 1) throw std::invalid_argument("substeps must be >= 1");
   const Model control = load_model(control_model);
@@ -473,26 +475,39 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
   p.stop_tau = stop_tau.data(); p.stop_e = stop_e.data(); p.stop_v = stop_v.data();
   p.stop_bound = stop_bound.data();
   nb::gil_scoped_release release;
-  for (size_t r = 0; r < B; ++r) {
-    Run run{};
-    run.gains = gains.data() + r * need * nv;
-    run.inv_phi = inv_phi.data() + r * nv;
-    run.q0 = q0.data() + r * nv;
-    run.v0 = v0.data() + r * nv;
-    run.limit = optional(limit, r * nv);
-    run.viscous = optional(viscous, r * nv);
-    run.coulomb = optional(coulomb, r * nv);
-    run.dist = optional(dist, r * 4 * nv);
-    run.ref = ref_index.data()[r];
-    run.plant = plant_index.data()[r];
-    run.index = static_cast<int64_t>(r);
-    RunLoop loop(p, control, plants[run.plant], run);
-    loop.run();
+  // Runs are independent (each has its own Data; the models are read-only):
+  // worker w runs r = w, w + W, ... The numbers do not depend on W.
+  auto work = [&](size_t first, size_t stride) {
+    for (size_t r = first; r < B; r += stride) {
+      Run run{};
+      run.gains = gains.data() + r * need * nv;
+      run.inv_phi = inv_phi.data() + r * nv;
+      run.q0 = q0.data() + r * nv;
+      run.v0 = v0.data() + r * nv;
+      run.limit = optional(limit, r * nv);
+      run.viscous = optional(viscous, r * nv);
+      run.coulomb = optional(coulomb, r * nv);
+      run.dist = optional(dist, r * 4 * nv);
+      run.ref = ref_index.data()[r];
+      run.plant = plant_index.data()[r];
+      run.index = static_cast<int64_t>(r);
+      RunLoop loop(p, control, plants[run.plant], run);
+      loop.run();
+    }
+  };
+  const size_t workers = std::max<size_t>(1, std::min<size_t>(threads < 1 ? 1 : threads, B));
+  if (workers == 1) {
+    work(0, 1);
+  } else {
+    std::vector<std::thread> pool;
+    for (size_t w = 1; w < workers; ++w) pool.emplace_back(work, w, workers);
+    work(0, workers);
+    for (auto& th : pool) th.join();
   }
 }
 
-// The compiled floor: `steps` control steps of rnea + 4 aba (no law, no logs).
-double floor_seconds(const std::string& model_text, In q, In v, int steps) {
+// The compiled floor: `steps` control steps of rnea + `abas` aba (no law, no logs).
+double floor_seconds(const std::string& model_text, In q, In v, int steps, int abas) {
   const Model model = load_model(model_text);
   Data data(model);
   Vec qv = Eigen::Map<const Vec>(q.data(), model.nq);
@@ -504,7 +519,7 @@ double floor_seconds(const std::string& model_text, In q, In v, int steps) {
   for (int k = 0; k < steps; ++k) {
     const CRef qc(qv), vc(vv), ac(a);
     tau = pinocchio::rnea(model, data, qc, vc, ac);
-    for (int j = 0; j < 4; ++j) {
+    for (int j = 0; j < abas; ++j) {
       const CRef tc(tau);
       acc = pinocchio::aba(model, data, qc, vc, tc, pinocchio::Convention::WORLD);
       sink += acc[0];
@@ -523,5 +538,5 @@ NB_MODULE(_native, m) {
   m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
   m.def("closed_loop", &closed_loop);
   m.def("floor_seconds", &floor_seconds,
-        "Seconds for `steps` control steps of rnea + 4 aba, compiled.");
+        "Seconds for `steps` control steps of rnea + `abas` aba, compiled.");
 }

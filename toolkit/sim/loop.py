@@ -71,6 +71,23 @@ def set_default_loop(loop: str) -> None:
     _default_loop[0] = loop
 
 
+_native_threads = [1]
+
+
+def set_native_threads(threads: int) -> None:
+    """Threads the native loop runs a batch's runs on (default 1; same numbers).
+
+    Raises:
+        InvalidParameter: not an integer >= 1.
+    """
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise InvalidParameter(
+            f"native threads must be an integer >= 1, got {threads!r}",
+            fix=("threads", "1"),
+        )
+    _native_threads[0] = threads
+
+
 @contextlib.contextmanager
 def using_loop(loop: str) -> Iterator[None]:
     """:func:`set_default_loop` for a ``with`` block, restored after it.
@@ -496,7 +513,7 @@ def _native_loop(
             )
         extension.warn_once()  # not built or refused: said once per process
         return None
-    logs = run_native(plan, Logs, undefined_law, too_fast)
+    logs = run_native(plan, Logs, undefined_law, too_fast, _native_threads[0])
     rows = np.maximum(logs.reached - 1, 0)
     last_q = logs.q[rows, np.arange(len(rows))]
     last_v = logs.v[rows, np.arange(len(rows))]

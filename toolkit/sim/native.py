@@ -230,12 +230,17 @@ def native_plan(
 
 
 def run_native(
-    plan: NativePlan, logs_type: type, undefined_law: Callable, too_fast: Callable
+    plan: NativePlan,
+    logs_type: type,
+    undefined_law: Callable,
+    too_fast: Callable,
+    threads: int = 1,
 ):
     """Run the compiled loop; the :class:`~toolkit.sim.loop.Logs` of every run.
 
     ``undefined_law`` and ``too_fast`` are the Python loop's reasons, so a
-    run that stops says what the Python loop says.
+    run that stops says what the Python loop says. A batch runs its runs on
+    ``threads`` threads (the GIL released; the same numbers on any count).
     """
     args = plan.args
     t = args["t"]
@@ -246,7 +251,7 @@ def run_native(
     joint = np.empty(size, dtype=np.int64)
     stop_rows = [np.zeros((size, nv)) for _ in range(4)]
     native.extension().closed_loop(  # type: ignore[union-attr]
-        *args.values(), *logs, reached, stop, joint, *stop_rows
+        *args.values(), *logs, reached, stop, joint, *stop_rows, threads
     )
     stop_tau, stop_e, stop_v, stop_bound = stop_rows
     bounded = plan.law == "ppsmc"
