@@ -12,8 +12,14 @@ prints the cost per run-step (one control period of one run) of:
 - ``serial``: :func:`toolkit.sim.simulate`, one run at a time (frame positions
   included, as always there);
 
-and the ratios batch/floor and serial/batch (the batch's speed-up per core).
-Targets (paper arm, B >= 64): batch/floor <= 1.3, serial/batch >= 6.
+and the ratios batch/floor and serial/batch (the batch's speed-up per core),
+all on the Python loop; then, when the native loop is built,
+
+- ``nat1``, ``nat2``: the same batch on the native loop (toolkit/native) on 1
+  and 2 threads (frame positions off), and ``nat2/nat1`` speed-up.
+
+Targets (paper arm, B >= 64): batch/floor <= 1.3, serial/batch >= 6; a batch
+of 256 on 2 threads >= 1.8x one thread.
 """
 
 from __future__ import annotations
@@ -26,19 +32,25 @@ from functools import partial
 import numpy as np
 import pinocchio as pin
 
+from toolkit import native
 from toolkit.control import CONTROLLERS
 from toolkit.sim import simulate
 from toolkit.sim.batch import BatchRun, simulate_batch
+from toolkit.sim.loop import set_native_threads, using_loop
 from toolkit.study import paper_scenario, prepare, robot_scenario
 from toolkit.task import Timing
 
 
 def best_of(repeats: int, work) -> float:
-    """Best wall time [s] of ``repeats`` calls of ``work()``."""
+    """Best wall time [s] of ``repeats`` calls of ``work()`` on the Python loop.
+
+    (``native_batch`` chooses the native loop inside.)
+    """
     best = np.inf
     for _ in range(repeats):
         start = time.perf_counter()
-        work()
+        with using_loop("python"):
+            work()
         best = min(best, time.perf_counter() - start)
     return best
 
@@ -61,6 +73,16 @@ def floor(model, reference, size: int, repeats: int) -> float:
     return best_of(repeats, work) / steps
 
 
+def native_batch(cls, model, runs, threads: int) -> None:
+    """One native batch on ``threads`` threads."""
+    set_native_threads(threads)
+    try:
+        with using_loop("native"):
+            simulate_batch(cls, model, runs, frame_positions=False)
+    finally:
+        set_native_threads(1)
+
+
 def main() -> None:
     """Print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -80,8 +102,10 @@ def main() -> None:
     args = parser.parse_args()
     print(
         f"{'arm':<12}{'ctrl':<7}{'B':>5}{'batch':>9}{'batch+fk':>10}{'floor':>8}"
-        f"{'serial':>9}{'batch/floor':>13}{'serial/batch':>14}   [us per run-step]"
+        f"{'serial':>9}{'batch/floor':>13}{'serial/batch':>14}"
+        f"{'nat1':>8}{'nat2':>8}{'nat2/nat1':>10}   [us per run-step]"
     )
+    compiled = native.extension() is not None
     for robot in args.robots:
         base = paper_scenario() if robot == "planar_2dof" else robot_scenario(robot)
         scenario = dataclasses.replace(base, timing=Timing(args.duration))
@@ -130,10 +154,20 @@ def main() -> None:
                 with_fk = best_of(1, partial(simulate_batch, cls, model, runs))
                 with_fk /= per_step
                 bare = floor(model, reference, size, args.repeats) / size
+                nat1 = nat2 = np.nan
+                if compiled:
+                    nat1, nat2 = (
+                        best_of(
+                            args.repeats, partial(native_batch, cls, model, runs, n)
+                        )
+                        / per_step
+                        for n in (1, 2)
+                    )
                 print(
                     f"{robot:<12}{name:<7}{size:>5}{batch * 1e6:>9.2f}"
                     f"{with_fk * 1e6:>10.2f}{bare * 1e6:>8.2f}{serial * 1e6:>9.2f}"
                     f"{batch / bare:>13.2f}{serial / batch:>14.1f}"
+                    f"{nat1 * 1e6:>8.2f}{nat2 * 1e6:>8.2f}{nat1 / nat2:>10.2f}"
                 )
 
 
