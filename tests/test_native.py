@@ -378,3 +378,21 @@ def test_a_registered_law_keeps_the_python_loop(arm):
         assert logs.loop == "python"
     finally:
         unregister("my_smc_native_test")
+
+
+def test_refused_under_another_pin(monkeypatch):
+    """An extension built against another pin version is refused, saying why."""
+    import importlib.metadata
+
+    real = importlib.metadata.version
+
+    def other(name):
+        return "0.0.1" if name == "pin" else real(name)
+
+    monkeypatch.setattr(importlib.metadata, "version", other)
+    module, reason = native._load()
+    assert module is None
+    assert reason.startswith(
+        f"the native loop was built against pin {native.extension().PIN_VERSION} "
+        "but pin 0.0.1 is installed"
+    )

@@ -34,8 +34,7 @@ def _load() -> tuple[ModuleType | None, str | None]:
         from . import _native  # type: ignore[attr-defined]
     except ImportError as err:
         return None, (
-            "the native loop is not built (no C++ compiler at install time?"
-            f" {err}); runs use the Python loop"
+            f"the native loop is not built (no C++ compiler at install time? {err})"
         )
     try:
         pin_version = importlib.metadata.version("pin")
@@ -44,8 +43,7 @@ def _load() -> tuple[ModuleType | None, str | None]:
     if _native.PIN_VERSION != pin_version:
         return None, (
             f"the native loop was built against pin {_native.PIN_VERSION} but "
-            f"pin {pin_version} is installed; runs use the Python loop "
-            '(pip install -e ".[dev]" rebuilds it)'
+            f'pin {pin_version} is installed (pip install -e ".[dev]" rebuilds it)'
         )
     return _native, None
 
@@ -69,4 +67,6 @@ def warn_once() -> None:
     global _warned
     if _REASON is not None and not _warned:
         _warned = True
-        warnings.warn(_REASON, NativeLoopWarning, stacklevel=3)
+        warnings.warn(
+            f"{_REASON}; runs use the Python loop", NativeLoopWarning, stacklevel=4
+        )

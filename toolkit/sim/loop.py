@@ -509,7 +509,9 @@ def _native_loop(
     if isinstance(plan, str):
         if choice == "native":
             raise InvalidParameter(
-                f"the native loop cannot run this: {plan}", fix=("loop", "auto")
+                f"the native loop cannot run this: {plan}; --loop auto "
+                '(loop="auto") runs it on the Python loop',
+                fix=("loop", "auto"),
             )
         extension.warn_once()  # not built or refused: said once per process
         return None
