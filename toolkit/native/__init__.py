@@ -31,6 +31,12 @@ class NativeLoopWarning(UserWarning):
 def _load() -> tuple[ModuleType | None, str | None]:
     """The extension and None, or None and why it is not usable."""
     try:
+        # Pinocchio first: its libpinocchio_default (and Boost's serialization)
+        # are then loaded, so the extension finds them by name even when pin
+        # lies in another site-packages than the toolkit (its RUNPATH points
+        # to the cmeel.prefix beside it).
+        import pinocchio  # noqa: F401
+
         from . import _native  # type: ignore[attr-defined]
     except ImportError as err:
         return None, (
