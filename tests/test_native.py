@@ -15,7 +15,20 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from toolkit import native
-from toolkit.control import FTSMC, PPSMC, SMC, FTSMCGains, PPSMCGains, SMCGains
+from toolkit.control import (
+    FTSMC,
+    NTSMC,
+    PPSMC,
+    SMC,
+    ComputedTorque,
+    ComputedTorqueGains,
+    FTSMCGains,
+    NTSMCGains,
+    PPSMCGains,
+    RobustPPSMC,
+    RobustPPSMCGains,
+    SMCGains,
+)
 from toolkit.exceptions import InvalidParameter
 from toolkit.robot.model import PinocchioModel
 from toolkit.robot.planar_arm import paper_urdf
@@ -75,7 +88,7 @@ switching = st.sampled_from(["sign", "sat", "tanh"])
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    law=st.sampled_from(["smc", "ftsmc", "ppsmc"]),
+    law=st.sampled_from(["smc", "ftsmc", "ppsmc", "rppsmc", "ntsmc", "ct"]),
     gains=st.lists(positive, min_size=4, max_size=4),
     kind=switching,
     phi=st.floats(0.005, 0.5),
@@ -84,7 +97,7 @@ switching = st.sampled_from(["sign", "sat", "tanh"])
     fraction=st.lists(st.floats(-0.95, 0.95), min_size=2, max_size=2),
 )
 def test_each_law_equals_its_python_law(arm, law, gains, kind, phi, state, t, fraction):
-    """Torque, s and bound of SMC, FTSMC, PPSMC: native == Python to 1e-12."""
+    """Torque, s and bound of every native law: native == Python to 1e-12."""
     q, v, qd, vd, ad = state
     g1, g2, g3, g4 = gains
     if law == "smc":
@@ -93,19 +106,18 @@ def test_each_law_equals_its_python_law(arm, law, gains, kind, phi, state, t, fr
         controller = FTSMC(
             arm, FTSMCGains(g1, g2 / 10, 5, 7, g3, g4, switching=kind, phi=phi)
         )
+    elif law == "ntsmc":
+        controller = NTSMC(arm, NTSMCGains(g1, 5, 3, g2, g3, switching=kind, phi=phi))
+    elif law == "ct":
+        controller = ComputedTorque(arm, ComputedTorqueGains(g1 * g2, g3))
     else:
-        p = PPSMCGains(
-            psi0=0.3,
-            psi_inf=0.002,
-            delta=0.8,
-            mu=g1 / 5,
-            c=g2,
-            k5=g3,
-            k6=g4,
-            switching=kind,
-            phi=phi,
-        )
-        controller = PPSMC(arm, p)
+        envelope = dict(psi0=0.3, psi_inf=0.002, delta=0.8, mu=g1 / 5, c=g2)
+        reaching = dict(k5=g3, k6=g4, switching=kind, phi=phi)
+        if law == "ppsmc":
+            controller = PPSMC(arm, PPSMCGains(**envelope, **reaching))
+        else:
+            gains = RobustPPSMCGains(**envelope, **reaching, eta=g1)
+            controller = RobustPPSMC(arm, gains)
         bound = controller.bound(t)
         q = qd + np.asarray(fraction) * bound  # inside the bound, where it is defined
     expected = controller.compute(t, q, v, qd, vd, ad)
@@ -146,7 +158,7 @@ def experiment(request):
     return prepare(scenario)
 
 
-@pytest.mark.parametrize("law", ["smc", "ftsmc", "ppsmc"])
+@pytest.mark.parametrize("law", ["smc", "ftsmc", "ppsmc", "rppsmc", "ntsmc", "ct"])
 def test_whole_runs_agree_serial(experiment, law):
     """One run per law and arm: every log and metric, native == Python to 1e-12."""
     results = {}
@@ -173,7 +185,7 @@ def test_whole_runs_agree_serial(experiment, law):
         )
 
 
-@pytest.mark.parametrize("law", ["smc", "ppsmc"])
+@pytest.mark.parametrize("law", ["smc", "ppsmc", "ntsmc"])
 def test_whole_runs_agree_batched(experiment, law):
     """A batch of 3 runs (other starts, gains): native == Python to 1e-12."""
     controller = make_controller(experiment, law)
@@ -216,12 +228,12 @@ def test_cli_restores_the_default_loop(tmp_path):
 
 def test_forced_native_says_why_it_cannot(arm):
     """loop="native" for a law without a native version: one clear error."""
-    from toolkit.control import ComputedTorque
+    from toolkit.control.sta import STA
 
-    controller = ComputedTorque(arm)
+    controller = STA(arm)
     t = np.array([0.0, 1e-3])
     zeros = np.zeros((2, 2))
-    with pytest.raises(InvalidParameter, match="ComputedTorque has no native version"):
+    with pytest.raises(InvalidParameter, match="STA has no native version"):
         closed_loop(
             PinocchioPlant(arm),
             controller,
@@ -235,13 +247,13 @@ def test_forced_native_says_why_it_cannot(arm):
 
 def test_auto_keeps_python_for_a_law_without_native(arm):
     """loop="auto" runs a law without a native version on the Python loop."""
-    from toolkit.control import ComputedTorque
+    from toolkit.control.sta import STA
 
     t = np.array([0.0, 1e-3])
     zeros = np.zeros((2, 2))
     logs = closed_loop(
         PinocchioPlant(arm),
-        ComputedTorque(arm),
+        STA(arm),
         Desired(t, zeros, zeros, zeros),
         np.zeros(2),
         np.zeros(2),

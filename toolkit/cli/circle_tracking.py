@@ -113,8 +113,9 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         "--loop",
         default="auto",
         choices=LOOPS,
-        help="the closed loop: native (compiled against Pinocchio's C++ API: SMC, "
-        "FTSMC, PPSMC on the Pinocchio plant, no velocity estimator), python, or "
+        help="the closed loop: native (compiled against Pinocchio's C++ API: smc, "
+        "ftsmc, ppsmc, rppsmc, ntsmc, ct on the Pinocchio plant, no --velocity "
+        "estimate, no --observer), python, or "
         "auto (native when the run has a native version and the extension is "
         'built, else python); the --json key "loop" says which ran '
         "(default: %(default)s)",

@@ -50,7 +50,7 @@ using Vec = Eigen::VectorXd;
 using CRef = Eigen::Ref<const Vec>;
 
 // Law and switching identifiers (toolkit/native/__init__.py uses the same).
-enum Law : int { SMC = 0, FTSMC = 1, PPSMC = 2 };
+enum Law : int { SMC = 0, FTSMC = 1, PPSMC = 2, CT = 3, NTSMC = 4, RPPSMC = 5 };
 enum Switching : int { SIGN = 0, SAT = 1, TANH = 2 };
 // Why a run stopped (0: it did not).
 enum Stop : int { NONE = 0, NONFINITE_TORQUE = 1, BOUND = 2, TOO_FAST = 3 };
@@ -204,7 +204,13 @@ class RunLoop {
       switch (p_.law) {
         case SMC: smc(ad); break;
         case FTSMC: ftsmc(ad); break;
-        default: bad = ppsmc(tk - p_.t0, ad); has_bound = true; break;
+        case CT: computed_torque(ad); break;
+        case NTSMC: ntsmc(ad); break;
+        default:  // PPSMC, RPPSMC
+          bad = ppsmc(tk - p_.t0, ad);
+          has_bound = true;
+          if (bad < 0 && p_.law == RPPSMC) robust(run_.gains + 7 * nv_);
+          break;
       }
       if (bad >= 0) {  // the serial law raises BoundViolation (before logging)
         stopped(k, BOUND, bad, q, v);
@@ -271,6 +277,38 @@ class RunLoop {
       s_[i] = s;
       a_[i] = ad[i] - (alpha[i] + slope) * de_[i] - k3[i] * s - k4[i] * sw_(s, i);
     }
+  }
+
+  // ComputedTorque (toolkit/control/computed_torque.py): a = a_d - kd de - kp e,
+  // s = de + (kp/kd) e reported.
+  void computed_torque(const double* ad) {
+    const double* kp = run_.gains;
+    const double* kd = run_.gains + nv_;
+    for (int i = 0; i < nv_; ++i) {
+      a_[i] = ad[i] - kd[i] * de_[i] - kp[i] * e_[i];
+      s_[i] = de_[i] + (kp[i] / kd[i]) * e_[i];
+    }
+  }
+
+  // NTSMC (toolkit/control/ntsmc.py): s = e + sig(de)^γ / β,
+  // a = a_d - (β/γ) sig(de)^(2-γ) - k s - η sw(s).
+  void ntsmc(const double* ad) {
+    const double* beta = run_.gains;
+    const double* k = run_.gains + nv_;
+    const double* eta = run_.gains + 2 * nv_;
+    const double gamma = p_.exponent;
+    for (int i = 0; i < nv_; ++i) {
+      const double d = de_[i];
+      const double s = e_[i] + (1.0 / beta[i]) * (np_sign(d) * std::pow(std::fabs(d), gamma));
+      const double odd = np_sign(d) * std::pow(std::fabs(d), 2.0 - gamma);
+      s_[i] = s;
+      a_[i] = ad[i] - (beta[i] / gamma) * odd - k[i] * s - eta[i] * sw_(s, i);
+    }
+  }
+
+  // RobustPPSMC (toolkit/control/robust_ppsmc.py): the PPSMC law minus η sw(s).
+  void robust(const double* eta) {
+    for (int i = 0; i < nv_; ++i) a_[i] = a_[i] - eta[i] * sw_(s_[i], i);
   }
 
   // PPSMC (toolkit/control/ppsmc.py and prescribed_performance.envelope_terms).
@@ -417,7 +455,7 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
                  In noise_q, In noise_v, Out q_log, Out v_log, Out tau_log, Out s_log,
                  Out bound_log, OutInt reached, OutInt stop, OutInt stop_joint,
                  Out stop_tau, Out stop_e, Out stop_v, Out stop_bound, int threads) {
-  if (law < SMC || law > PPSMC) throw std::invalid_argument("unknown law");
+  if (law < SMC || law > RPPSMC) throw std::invalid_argument("unknown law");
   if (substeps < 1) throw std::invalid_argument("substeps must be >= 1");
   const Model control = load_model(control_model);
   std::vector<Model> plants;
@@ -440,7 +478,8 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
     throw std::invalid_argument("per-run arrays must have B rows");
   if (inv_phi.size() != B * nv) throw std::invalid_argument("inv_phi must be (B, nv)");
   const size_t params = gains.size() / (B * nv);
-  const size_t need = law == SMC ? 3 : law == FTSMC ? 5 : 7;
+  const size_t counts[] = {3, 5, 7, 2, 3, 8};  // gains per law, in Law order
+  const size_t need = counts[law];
   if (params != need || gains.size() != B * nv * need)
     throw std::invalid_argument("gains must be (B, P, nv) with the law's P");
   check_size(limit, B * nv, "limit");

@@ -4,13 +4,15 @@
 and returns what the compiled loop (``toolkit/native/loop.cpp``) needs, or
 the one reason it cannot take it; :func:`run_native` runs it and returns the
 same :class:`~toolkit.sim.loop.Logs` the Python loop gives (to 1e-12
-relative: tests/test_native.py). Native parts, for now: the SMC, FTSMC and
-PPSMC laws (``sign``/``sat``/``tanh`` switching, exactly those classes) on a
+relative: tests/test_native.py). Native parts, for now: the SMC, FTSMC,
+PPSMC, RobustPPSMC, NTSMC and ComputedTorque laws (``sign``/``sat``/``tanh``
+switching, exactly those classes) on a
 :class:`~toolkit.robot.PinocchioModel` whose q is a vector, the
 :class:`~toolkit.sim.plants.PinocchioPlant` with its own plant model (a
 mismatch), friction and sinusoidal disturbance, measurement noise arrays and
 torque limits. A velocity estimator, another law (a registered one, an
-observer, a stateful law) or another plant keeps the Python loop.
+observer, a stateful law: STA, ASMC, ISMC) or another plant keeps the Python
+loop.
 """
 
 from __future__ import annotations
@@ -23,9 +25,12 @@ import numpy as np
 
 from .. import native
 from ..control import sliding_surfaces
+from ..control.computed_torque import ComputedTorque
 from ..control.controller import Controller
 from ..control.ftsmc import FTSMC
+from ..control.ntsmc import NTSMC
 from ..control.ppsmc import PPSMC
+from ..control.robust_ppsmc import RobustPPSMC
 from ..control.smc import SMC
 from ..exceptions import BoundViolation, SimulationDiverged
 from ..robot.model import PinocchioModel, RobotModel
@@ -37,7 +42,12 @@ GAINS: dict[type, tuple[str, ...]] = {
     SMC: ("_lam", "_k1", "_k2"),
     FTSMC: ("_alpha", "_beta", "_k3", "_k4", "_guard"),
     PPSMC: ("_psi0", "_psi_inf", "_delta", "_mu", "_c", "_k5", "_k6"),
+    ComputedTorque: ("_kp", "_kd"),
+    NTSMC: ("_beta", "_k", "_eta"),
+    RobustPPSMC: ("_psi0", "_psi_inf", "_delta", "_mu", "_c", "_k5", "_k6", "_eta"),
 }
+#: The exponent each law's loop takes (FTSMC's a/b, NTSMC's p/q), else 0.
+EXPONENT = {FTSMC: "_p", NTSMC: "_gamma"}
 
 
 @dataclass
@@ -174,7 +184,10 @@ def native_plan(
         return native.unavailable() or "the native loop is not available"
     law = type(controller)
     if law not in GAINS:
-        return f"{law.__name__} has no native version (SMC, FTSMC and PPSMC have)"
+        return (
+            f"{law.__name__} has no native version (SMC, FTSMC, PPSMC, "
+            "RobustPPSMC, NTSMC and ComputedTorque have)"
+        )
     if controller.stateful:
         return f"{law.__name__} keeps a state"
     if not _pinocchio(controller.model):
@@ -209,7 +222,7 @@ def native_plan(
         switching=code,
         gains=gains,
         inv_phi=_rows(1.0 if inv_phi is None else inv_phi, size, nv),
-        exponent=float(getattr(controller, "_p", 0.0)),
+        exponent=float(getattr(controller, EXPONENT.get(law, ""), 0.0)),
         t=np.ascontiguousarray(desired.t, dtype=float),
         t0=float(controller.t0),
         qd=qd,
@@ -254,7 +267,7 @@ def run_native(
         *args.values(), *logs, reached, stop, joint, *stop_rows, threads
     )
     stop_tau, stop_e, stop_v, stop_bound = stop_rows
-    bounded = plan.law == "ppsmc"
+    bounded = plan.law in ("ppsmc", "rppsmc")
     divergence: list[SimulationDiverged | None] = []
     for r in range(size):
         k, why = int(reached[r]), int(stop[r])
