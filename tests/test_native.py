@@ -147,6 +147,11 @@ def _logs_close(a, b, what):
     assert (a.bound is None) == (b.bound is None)
     if a.bound is not None:
         close(a.bound, b.bound, f"{what}: bound")
+    assert (a.state is None) == (b.state is None), what
+    if a.state is not None:
+        assert a.state.keys() == b.state.keys()
+        for name in a.state:
+            close(a.state[name], b.state[name], f"{what}: state {name}")
 
 
 @pytest.fixture(scope="module", params=["planar_2dof", "ur5", "panda"])
@@ -158,7 +163,10 @@ def experiment(request):
     return prepare(scenario)
 
 
-@pytest.mark.parametrize("law", ["smc", "ftsmc", "ppsmc", "rppsmc", "ntsmc", "ct"])
+LAWS = ["smc", "ftsmc", "ppsmc", "rppsmc", "ntsmc", "ct", "sta", "asmc", "ismc"]
+
+
+@pytest.mark.parametrize("law", LAWS)
 def test_whole_runs_agree_serial(experiment, law):
     """One run per law and arm: every log and metric, native == Python to 1e-12."""
     results = {}
@@ -185,7 +193,7 @@ def test_whole_runs_agree_serial(experiment, law):
         )
 
 
-@pytest.mark.parametrize("law", ["smc", "ppsmc", "ntsmc"])
+@pytest.mark.parametrize("law", ["smc", "ppsmc", "ntsmc", "ismc"])
 def test_whole_runs_agree_batched(experiment, law):
     """A batch of 3 runs (other starts, gains): native == Python to 1e-12."""
     controller = make_controller(experiment, law)
@@ -228,12 +236,14 @@ def test_cli_restores_the_default_loop(tmp_path):
 
 def test_forced_native_says_why_it_cannot(arm):
     """loop="native" for a law without a native version: one clear error."""
-    from toolkit.control.sta import STA
 
-    controller = STA(arm)
+    class MySMC(SMC):
+        name = "my_smc"
+
+    controller = MySMC(arm)
     t = np.array([0.0, 1e-3])
     zeros = np.zeros((2, 2))
-    with pytest.raises(InvalidParameter, match="STA has no native version"):
+    with pytest.raises(InvalidParameter, match="MySMC has no native version"):
         closed_loop(
             PinocchioPlant(arm),
             controller,
@@ -247,13 +257,15 @@ def test_forced_native_says_why_it_cannot(arm):
 
 def test_auto_keeps_python_for_a_law_without_native(arm):
     """loop="auto" runs a law without a native version on the Python loop."""
-    from toolkit.control.sta import STA
+
+    class MySMC(SMC):
+        name = "my_smc"
 
     t = np.array([0.0, 1e-3])
     zeros = np.zeros((2, 2))
     logs = closed_loop(
         PinocchioPlant(arm),
-        STA(arm),
+        MySMC(arm),
         Desired(t, zeros, zeros, zeros),
         np.zeros(2),
         np.zeros(2),
@@ -408,3 +420,27 @@ def test_refused_under_another_pin(monkeypatch):
         f"the native loop was built against pin {native.extension().PIN_VERSION} "
         "but pin 0.0.1 is installed"
     )
+
+
+def test_a_stateful_law_ends_in_the_python_loops_state(arm):
+    """After a native ISMC run the law's state is the Python loop's last one."""
+    from toolkit.control import ISMC
+
+    t = np.arange(50) * 1e-3
+    qd = np.column_stack([0.1 * np.sin(t), 0.05 * t])
+    vd, ad = np.gradient(qd, t, axis=0), np.zeros_like(qd)
+    states = {}
+    for loop in ("python", "native"):
+        controller = ISMC(arm)
+        logs = closed_loop(
+            PinocchioPlant(arm),
+            controller,
+            Desired(t, qd, vd, ad),
+            np.array([0.02, -0.01]),
+            np.zeros(2),
+            LoopArrays(),
+            engine=loop,
+        )
+        assert logs.loop == loop
+        states[loop] = controller.state.z
+    close(states["native"], states["python"], "z")

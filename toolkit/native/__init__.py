@@ -18,7 +18,17 @@ import warnings
 from types import ModuleType
 
 #: Codes of the laws and switching laws, as loop.cpp numbers them.
-LAWS = {"smc": 0, "ftsmc": 1, "ppsmc": 2, "ct": 3, "ntsmc": 4, "rppsmc": 5}
+LAWS = {
+    "smc": 0,
+    "ftsmc": 1,
+    "ppsmc": 2,
+    "ct": 3,
+    "ntsmc": 4,
+    "rppsmc": 5,
+    "sta": 6,
+    "asmc": 7,
+    "ismc": 8,
+}
 SWITCHING = {"sign": 0, "sat": 1, "tanh": 2}
 #: Why a run stopped, as loop.cpp reports it.
 STOP_NONE, STOP_NONFINITE, STOP_BOUND, STOP_TOO_FAST = 0, 1, 2, 3

@@ -50,7 +50,10 @@ using Vec = Eigen::VectorXd;
 using CRef = Eigen::Ref<const Vec>;
 
 // Law and switching identifiers (toolkit/native/__init__.py uses the same).
-enum Law : int { SMC = 0, FTSMC = 1, PPSMC = 2, CT = 3, NTSMC = 4, RPPSMC = 5 };
+enum Law : int {
+  SMC = 0, FTSMC = 1, PPSMC = 2, CT = 3, NTSMC = 4, RPPSMC = 5,
+  STA = 6, ASMC = 7, ISMC = 8  // the laws with a state (one field, (nv,))
+};
 enum Switching : int { SIGN = 0, SAT = 1, TANH = 2 };
 // Why a run stopped (0: it did not).
 enum Stop : int { NONE = 0, NONFINITE_TORQUE = 1, BOUND = 2, TOO_FAST = 3 };
@@ -148,6 +151,7 @@ struct Problem {
   double* stop_e;
   double* stop_v;
   double* stop_bound;
+  double* state_log;  // (K, B, nv) for a law with a state, else nullptr
 };
 
 // One run of the loop, on its own Data (the models are shared, read-only).
@@ -199,6 +203,7 @@ class RunLoop {
         e_[i] = qm_[i] - qd[i];
         de_[i] = vm_[i] - vd[i];
       }
+      if (k == 0) initial_state();
       bool has_bound = false;
       int bad = -1;
       switch (p_.law) {
@@ -206,6 +211,9 @@ class RunLoop {
         case FTSMC: ftsmc(ad); break;
         case CT: computed_torque(ad); break;
         case NTSMC: ntsmc(ad); break;
+        case STA: sta(ad); break;
+        case ASMC: asmc(ad); break;
+        case ISMC: ismc(ad); break;
         default:  // PPSMC, RPPSMC
           bad = ppsmc(tk - p_.t0, ad);
           has_bound = true;
@@ -233,7 +241,10 @@ class RunLoop {
       std::copy(tau_.data(), tau_.data() + nv, p_.tau_log + row * nv);
       std::copy(s_.data(), s_.data() + nv, p_.s_log + row * nv);
       if (has_bound) std::copy(bound_.data(), bound_.data() + nv, p_.bound_log + row * nv);
+      if (p_.state_log != nullptr)
+        std::copy(z_.data(), z_.data() + nv, p_.state_log + row * nv);
       if (k == last) break;
+      next_state(dt);  // the law's state over the same hold as tau
       advance(q, v, tk, h);
       double vv = v.dot(v);
       if (!(vv < limit_sq)) {
@@ -303,6 +314,86 @@ class RunLoop {
       const double odd = np_sign(d) * std::pow(std::fabs(d), 2.0 - gamma);
       s_[i] = s;
       a_[i] = ad[i] - (beta[i] / gamma) * odd - k[i] * s - eta[i] * sw_(s, i);
+    }
+  }
+
+  // The state at the first sample (Controller.initial_state), from e, de there.
+  void initial_state() {
+    z_.setZero(nv_);
+    if (p_.law == ASMC) {
+      for (int i = 0; i < nv_; ++i) z_[i] = run_.gains[3 * nv_ + i];  // K_min
+    } else if (p_.law == ISMC) {
+      const double* lam = run_.gains;
+      for (int i = 0; i < nv_; ++i) z_[i] = -(de_[i] + lam[i] * e_[i]);
+    }
+  }
+
+  // Controller.next_state over one hold of dt, from the last sample's s.
+  void next_state(double dt) {
+    switch (p_.law) {
+      case STA: {  // w - Ts k2 sign(s)
+        const double* k2 = run_.gains + 2 * nv_;
+        for (int i = 0; i < nv_; ++i) z_[i] = z_[i] - dt * k2[i] * np_sign(s_[i]);
+        break;
+      }
+      case ASMC: {  // clip(K + Ts k̄ |s| sign(|s| - ε), K_min, K_max)
+        const double* rate = run_.gains + 2 * nv_;
+        const double* k_min = run_.gains + 3 * nv_;
+        const double* k_max = run_.gains + 4 * nv_;
+        const double* eps = run_.gains + 5 * nv_;
+        for (int i = 0; i < nv_; ++i) {
+          const double size = std::fabs(s_[i]);
+          const double gain = z_[i] + dt * rate[i] * size * np_sign(size - eps[i]);
+          z_[i] = np_clip(gain, k_min[i], k_max[i]);
+        }
+        break;
+      }
+      case ISMC: {  // z + Ts k1 σ with σ = s - z
+        const double* k1 = run_.gains + nv_;
+        for (int i = 0; i < nv_; ++i) {
+          const double sigma = s_[i] - z_[i];
+          z_[i] = z_[i] + dt * k1[i] * sigma;
+        }
+        break;
+      }
+      default: break;
+    }
+  }
+
+  // STA (toolkit/control/sta.py): a = a_d - λde - k1 |s|^½ sign(s) + w.
+  void sta(const double* ad) {
+    const double* lam = run_.gains;
+    const double* k1 = run_.gains + nv_;
+    for (int i = 0; i < nv_; ++i) {
+      const double s = de_[i] + lam[i] * e_[i];
+      const double twist = -k1[i] * std::sqrt(std::fabs(s)) * np_sign(s) + z_[i];
+      s_[i] = s;
+      a_[i] = ad[i] - lam[i] * de_[i] + twist;
+    }
+  }
+
+  // ASMC (toolkit/control/asmc.py): a = a_d - λde - k1 s - K sw(s).
+  void asmc(const double* ad) {
+    const double* lam = run_.gains;
+    const double* k1 = run_.gains + nv_;
+    for (int i = 0; i < nv_; ++i) {
+      const double s = de_[i] + lam[i] * e_[i];
+      s_[i] = s;
+      a_[i] = ad[i] - lam[i] * de_[i] - k1[i] * s - z_[i] * sw_(s, i);
+    }
+  }
+
+  // ISMC (toolkit/control/ismc.py): σ = de + λe, s = σ + z,
+  // a = a_d - λde - k1 σ - k2 sw(s).
+  void ismc(const double* ad) {
+    const double* lam = run_.gains;
+    const double* k1 = run_.gains + nv_;
+    const double* k2 = run_.gains + 2 * nv_;
+    for (int i = 0; i < nv_; ++i) {
+      const double sigma = de_[i] + lam[i] * e_[i];
+      const double s = sigma + z_[i];
+      s_[i] = s;
+      a_[i] = ad[i] - lam[i] * de_[i] - k1[i] * sigma - k2[i] * sw_(s, i);
     }
   }
 
@@ -431,7 +522,7 @@ class RunLoop {
   SwitchingLaw sw_;
   double half_ = 0, full_ = 0, quarter_sq_ = 0, half_sq_ = 0, sixth_sq_ = 0, sixth_ = 0;
   Vec e_, de_, a_, s_, bound_, tau_, qm_, vm_, gap_, k1_, k2_, k3_, k4_, q2_, qs_, vs_,
-      qhv_, tin_, tf_, v_stop_;
+      qhv_, tin_, tf_, v_stop_, z_;
 };
 
 const double* optional(const In& a, int64_t offset) {
@@ -454,8 +545,9 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
                  In q0, In v0, int substeps, In limit, In viscous, In coulomb, In dist,
                  In noise_q, In noise_v, Out q_log, Out v_log, Out tau_log, Out s_log,
                  Out bound_log, OutInt reached, OutInt stop, OutInt stop_joint,
-                 Out stop_tau, Out stop_e, Out stop_v, Out stop_bound, int threads) {
-  if (law < SMC || law > RPPSMC) throw std::invalid_argument("unknown law");
+                 Out stop_tau, Out stop_e, Out stop_v, Out stop_bound, Out state_log,
+                 int threads) {
+  if (law < SMC || law > ISMC) throw std::invalid_argument("unknown law");
   if (substeps < 1) throw std::invalid_argument("substeps must be >= 1");
   const Model control = load_model(control_model);
   std::vector<Model> plants;
@@ -478,7 +570,7 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
     throw std::invalid_argument("per-run arrays must have B rows");
   if (inv_phi.size() != B * nv) throw std::invalid_argument("inv_phi must be (B, nv)");
   const size_t params = gains.size() / (B * nv);
-  const size_t counts[] = {3, 5, 7, 2, 3, 8};  // gains per law, in Law order
+  const size_t counts[] = {3, 5, 7, 2, 3, 8, 3, 6, 3};  // gains per law, Law order
   const size_t need = counts[law];
   if (params != need || gains.size() != B * nv * need)
     throw std::invalid_argument("gains must be (B, P, nv) with the law's P");
@@ -513,6 +605,10 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
   p.reached = reached.data(); p.stop = stop.data(); p.stop_joint = stop_joint.data();
   p.stop_tau = stop_tau.data(); p.stop_e = stop_e.data(); p.stop_v = stop_v.data();
   p.stop_bound = stop_bound.data();
+  const bool stateful = law >= STA;
+  if (stateful && state_log.size() != K * B * nv)
+    throw std::invalid_argument("a law with a state needs a (K, B, nv) state log");
+  p.state_log = stateful ? state_log.data() : nullptr;
   nb::gil_scoped_release release;
   // Runs are independent (each has its own Data; the models are read-only):
   // worker w runs r = w, w + W, ... The numbers do not depend on W.

@@ -522,6 +522,9 @@ def _native_loop(
     if q.ndim == 1:
         last_q, last_v = last_q[0], last_v[0]
     plant.reset(last_q, last_v)  # where the Python loop leaves the plant
+    if logs.state is not None and q.ndim == 1:  # and the law's state
+        fields = (x[rows[0], 0].copy() for x in logs.state.values())
+        controller.state = controller.state_type(*fields)
     return logs
 
 

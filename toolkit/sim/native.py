@@ -5,14 +5,14 @@ and returns what the compiled loop (``toolkit/native/loop.cpp``) needs, or
 the one reason it cannot take it; :func:`run_native` runs it and returns the
 same :class:`~toolkit.sim.loop.Logs` the Python loop gives (to 1e-12
 relative: tests/test_native.py). Native parts, for now: the SMC, FTSMC,
-PPSMC, RobustPPSMC, NTSMC and ComputedTorque laws (``sign``/``sat``/``tanh``
-switching, exactly those classes) on a
+PPSMC, RobustPPSMC, NTSMC, ComputedTorque, STA, ASMC and ISMC laws
+(``sign``/``sat``/``tanh`` switching, exactly those classes) on a
 :class:`~toolkit.robot.PinocchioModel` whose q is a vector, the
 :class:`~toolkit.sim.plants.PinocchioPlant` with its own plant model (a
 mismatch), friction and sinusoidal disturbance, measurement noise arrays and
 torque limits. A velocity estimator, another law (a registered one, an
-observer, a stateful law: STA, ASMC, ISMC) or another plant keeps the Python
-loop.
+observer) or another plant keeps the Python loop. The laws with a state
+(STA, ASMC, ISMC: one field each) log it as the Python loop does.
 """
 
 from __future__ import annotations
@@ -25,13 +25,16 @@ import numpy as np
 
 from .. import native
 from ..control import sliding_surfaces
+from ..control.asmc import ASMC
 from ..control.computed_torque import ComputedTorque
 from ..control.controller import Controller
 from ..control.ftsmc import FTSMC
+from ..control.ismc import ISMC
 from ..control.ntsmc import NTSMC
 from ..control.ppsmc import PPSMC
 from ..control.robust_ppsmc import RobustPPSMC
 from ..control.smc import SMC
+from ..control.sta import STA
 from ..exceptions import BoundViolation, SimulationDiverged
 from ..robot.model import PinocchioModel, RobotModel
 from .disturbances import Sinusoid
@@ -45,6 +48,9 @@ GAINS: dict[type, tuple[str, ...]] = {
     ComputedTorque: ("_kp", "_kd"),
     NTSMC: ("_beta", "_k", "_eta"),
     RobustPPSMC: ("_psi0", "_psi_inf", "_delta", "_mu", "_c", "_k5", "_k6", "_eta"),
+    STA: ("_lam", "_k1", "_k2"),
+    ASMC: ("_lam", "_k1", "_rate", "_k_min", "_k_max", "_eps"),
+    ISMC: ("_lam", "_k1", "_k2"),
 }
 #: The exponent each law's loop takes (FTSMC's a/b, NTSMC's p/q), else 0.
 EXPONENT = {FTSMC: "_p", NTSMC: "_gamma"}
@@ -57,6 +63,7 @@ class NativePlan:
     args: dict[str, Any]
     batched: bool
     law: str
+    state_fields: tuple[str, ...] = ()
 
 
 def _switching(fn: Callable) -> tuple[int, np.ndarray | None] | None:
@@ -186,10 +193,10 @@ def native_plan(
     if law not in GAINS:
         return (
             f"{law.__name__} has no native version (SMC, FTSMC, PPSMC, "
-            "RobustPPSMC, NTSMC and ComputedTorque have)"
+            "RobustPPSMC, NTSMC, ComputedTorque, STA, ASMC and ISMC have)"
         )
-    if controller.stateful:
-        return f"{law.__name__} keeps a state"
+    if controller.stateful and len(controller.state_fields()) != 1:
+        return f"{law.__name__}'s state has {len(controller.state_fields())} fields"
     if not _pinocchio(controller.model):
         return "the controller's model is not a PinocchioModel whose q is a vector"
     switching = _switching(controller.switching)
@@ -239,7 +246,8 @@ def native_plan(
         noise_q=noise_q,
         noise_v=noise_v,
     )
-    return NativePlan(args, batched, controller.name)
+    fields = controller.state_fields() if controller.stateful else ()
+    return NativePlan(args, batched, controller.name, fields)
 
 
 def run_native(
@@ -263,8 +271,9 @@ def run_native(
     stop = np.empty(size, dtype=np.int64)
     joint = np.empty(size, dtype=np.int64)
     stop_rows = [np.zeros((size, nv)) for _ in range(4)]
+    state_log = np.full((count, size, nv), np.nan) if plan.state_fields else np.empty(0)
     native.extension().closed_loop(  # type: ignore[union-attr]
-        *args.values(), *logs, reached, stop, joint, *stop_rows, threads
+        *args.values(), *logs, reached, stop, joint, *stop_rows, state_log, threads
     )
     stop_tau, stop_e, stop_v, stop_bound = stop_rows
     bounded = plan.law in ("ppsmc", "rppsmc")
@@ -298,6 +307,6 @@ def run_native(
         reached.astype(int),
         divergence,
         has_bound,
-        None,
+        {plan.state_fields[0]: state_log} if plan.state_fields else None,
         "native",
     )
