@@ -300,10 +300,14 @@ CONDITIONS = [
         "scenario.friction_coulomb=0.2",
     ],
     ["--noise", "1e-4,1e-3", "--torque-limit", "60,20", "--substeps", "2"],
+    ["--velocity", "levant"],
+    ["--velocity", "fd", "--noise", "1e-5"],
 ]
 
 
-@pytest.mark.parametrize("extra", CONDITIONS, ids=["paper", "plant", "loop"])
+@pytest.mark.parametrize(
+    "extra", CONDITIONS, ids=["paper", "plant", "loop", "levant", "fd"]
+)
 def test_cli_json_agrees_and_says_native(tmp_path, extra):
     """circle_tracking --ctrl all: --loop native == --loop python in every JSON
     number to 1e-12 (the plant's mismatch, friction and disturbance, noise,
@@ -329,26 +333,16 @@ def test_cli_json_agrees_and_says_native(tmp_path, extra):
             assert value == nat[key], key
 
 
-def test_cli_loop_native_refuses_an_estimator(tmp_path, capsys):
-    """--loop native with a velocity estimator: one error line, exit 2."""
+def test_cli_loop_native_refuses_the_observer(capsys):
+    """--loop native with the disturbance observer: one error line, exit 2."""
     from toolkit.cli.circle_tracking import main
 
-    code = main(
-        [
-            "--ctrl",
-            "smc",
-            "--no-viewer",
-            "--duration",
-            "0.1",
-            "--velocity",
-            "levant",
-            "--loop",
-            "native",
-        ]
-    )
+    argv = ["--ctrl", "smc", "--observer", "dob", "--no-viewer", "--duration", "0.1"]
+    code = main([*argv, "--loop", "native"])
     err = capsys.readouterr().err
     assert code == 2
-    assert err.startswith("error: the native loop cannot run this: the velocity is")
+    assert err.startswith("error: the native loop cannot run this: ")
+    assert "has no native version" in err
     assert len(err.strip().splitlines()) == 1
 
 
@@ -444,3 +438,32 @@ def test_a_stateful_law_ends_in_the_python_loops_state(arm):
         assert logs.loop == loop
         states[loop] = controller.state.z
     close(states["native"], states["python"], "z")
+
+
+@pytest.mark.parametrize("velocity", ["levant", "fd"])
+def test_estimated_velocity_batches_agree(velocity):
+    """A batch with an estimated velocity and noise: native == Python to 1e-12."""
+    from toolkit.sim import LoopConditions, Sensing
+    from toolkit.sim.noise import MeasurementNoise
+
+    experiment = prepare(dataclasses.replace(robot_scenario(), timing=Timing(1.0)))
+    gains = make_controller(experiment, "smc").gains
+    runs = [
+        BatchRun(
+            dataclasses.replace(gains, k2=3.0 + i),
+            experiment.q0,
+            experiment.v0,
+            experiment.reference,
+            loop=LoopConditions(
+                noise=MeasurementNoise(1e-5, 1e-4, seed=i), sensing=Sensing(velocity)
+            ),
+        )
+        for i in range(3)
+    ]
+    results = {}
+    for loop in ("python", "native"):
+        with using_loop(loop):
+            results[loop] = simulate_batch(SMC, experiment.model, runs)
+    for r, (py, nat) in enumerate(zip(results["python"], results["native"])):
+        assert (py.loop, nat.loop) == ("python", "native")
+        _logs_close(py, nat, f"{velocity} run {r}")

@@ -57,6 +57,7 @@ enum Law : int {
 enum Switching : int { SIGN = 0, SAT = 1, TANH = 2 };
 // Why a run stopped (0: it did not).
 enum Stop : int { NONE = 0, NONFINITE_TORQUE = 1, BOUND = 2, TOO_FAST = 3 };
+enum Estimator : int { MEASURED = 0, LEVANT = 1, FILTERED = 2 };
 
 constexpr double kMaxSpeed = 1e4;  // toolkit.sim.loop.MAX_SPEED
 
@@ -152,6 +153,10 @@ struct Problem {
   double* stop_v;
   double* stop_bound;
   double* state_log;  // (K, B, nv) for a law with a state, else nullptr
+  int estimator;          // 0: the measured v; 1: Levant; 2: filtered difference
+  int levant_order;       // 1 or 2
+  double levant_p0, levant_p1;  // the powers (n-i)/(n+1-i)
+  const double* est;      // (B, 3, nv): Levant's k_0..k_2, or the filter's alpha
 };
 
 // One run of the loop, on its own Data (the models are shared, read-only).
@@ -183,6 +188,10 @@ class RunLoop {
     const int last = count - 1;
     p_.reached[r] = count;
     p_.stop[r] = NONE;
+    if (p_.estimator != MEASURED) {  // reset(q0, v0)
+      ez0_ = q; ez1_ = v; ez2_.setZero(nv);
+    }
+    const double* ek = p_.est == nullptr ? nullptr : p_.est + r * 3 * nv;
     for (int k = 0; k < count; ++k) {
       const double tk = p_.t[k];
       const double* qd = p_.qd + (static_cast<int64_t>(k) * p_.refs + run_.ref) * nq;
@@ -198,6 +207,16 @@ class RunLoop {
       } else {
         qm_ = q;
         vm_ = v;
+      }
+      if (p_.estimator == LEVANT) {
+        levant(ek, dt);
+      } else if (p_.estimator == FILTERED) {
+        for (int i = 0; i < nv; ++i) {  // FilteredDifference.update
+          const double raw = (qm_[i] - ez0_[i]) / dt;
+          ez1_[i] = ez1_[i] + ek[i] * (raw - ez1_[i]);
+          ez0_[i] = qm_[i];
+          vm_[i] = ez1_[i];
+        }
       }
       for (int i = 0; i < nv; ++i) {
         e_[i] = qm_[i] - qd[i];
@@ -314,6 +333,30 @@ class RunLoop {
       const double odd = np_sign(d) * std::pow(std::fabs(d), 2.0 - gamma);
       s_[i] = s;
       a_[i] = ad[i] - (beta[i] / gamma) * odd - k[i] * s - eta[i] * sw_(s, i);
+    }
+  }
+
+  // LevantDifferentiator.update with the measured q: vm_ is its v_0.
+  void levant(const double* k, double tau) {
+    const double* k0 = k;
+    const double* k1 = k + nv_;
+    const double* k2 = k + 2 * nv_;
+    for (int i = 0; i < nv_; ++i) {
+      const double x0 = ez0_[i] - qm_[i];
+      const double v0 = ez1_[i] - k0[i] * std::copysign(std::pow(std::fabs(x0), p_.levant_p0), x0);
+      if (p_.levant_order == 1) {
+        const double v1 = -k1[i] * np_sign(ez1_[i] - v0);
+        ez0_[i] += tau * v0;
+        ez1_[i] += tau * v1;
+      } else {
+        const double x1 = ez1_[i] - v0;
+        const double v1 = ez2_[i] - k1[i] * std::copysign(std::pow(std::fabs(x1), p_.levant_p1), x1);
+        const double v2 = -k2[i] * np_sign(ez2_[i] - v1);
+        ez0_[i] += tau * v0 + (tau * tau / 2.0) * ez2_[i];
+        ez1_[i] += tau * v1;
+        ez2_[i] += tau * v2;
+      }
+      vm_[i] = v0;
     }
   }
 
@@ -522,7 +565,7 @@ class RunLoop {
   SwitchingLaw sw_;
   double half_ = 0, full_ = 0, quarter_sq_ = 0, half_sq_ = 0, sixth_sq_ = 0, sixth_ = 0;
   Vec e_, de_, a_, s_, bound_, tau_, qm_, vm_, gap_, k1_, k2_, k3_, k4_, q2_, qs_, vs_,
-      qhv_, tin_, tf_, v_stop_, z_;
+      qhv_, tin_, tf_, v_stop_, z_, ez0_, ez1_, ez2_;
 };
 
 const double* optional(const In& a, int64_t offset) {
@@ -546,7 +589,8 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
                  In noise_q, In noise_v, Out q_log, Out v_log, Out tau_log, Out s_log,
                  Out bound_log, OutInt reached, OutInt stop, OutInt stop_joint,
                  Out stop_tau, Out stop_e, Out stop_v, Out stop_bound, Out state_log,
-                 int threads) {
+                 int estimator, int levant_order, double levant_p0, double levant_p1,
+                 In est, int threads) {
   if (law < SMC || law > ISMC) throw std::invalid_argument("unknown law");
   if (substeps < 1) throw std::invalid_argument("substeps must be >= 1");
   const Model control = load_model(control_model);
@@ -609,6 +653,16 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
   if (stateful && state_log.size() != K * B * nv)
     throw std::invalid_argument("a law with a state needs a (K, B, nv) state log");
   p.state_log = stateful ? state_log.data() : nullptr;
+  if (estimator < MEASURED || estimator > FILTERED) throw std::invalid_argument("estimator");
+  if (estimator != MEASURED && est.size() != B * 3 * nv)
+    throw std::invalid_argument("an estimator needs its (B, 3, nv) parameters");
+  if (estimator == LEVANT && levant_order != 1 && levant_order != 2)
+    throw std::invalid_argument("Levant's order must be 1 or 2");
+  p.estimator = estimator;
+  p.levant_order = levant_order;
+  p.levant_p0 = levant_p0;
+  p.levant_p1 = levant_p1;
+  p.est = estimator == MEASURED ? nullptr : est.data();
   nb::gil_scoped_release release;
   // Runs are independent (each has its own Data; the models are read-only):
   // worker w runs r = w, w + W, ... The numbers do not depend on W.

@@ -9,8 +9,9 @@ PPSMC, RobustPPSMC, NTSMC, ComputedTorque, STA, ASMC and ISMC laws
 (``sign``/``sat``/``tanh`` switching, exactly those classes) on a
 :class:`~toolkit.robot.PinocchioModel` whose q is a vector, the
 :class:`~toolkit.sim.plants.PinocchioPlant` with its own plant model (a
-mismatch), friction and sinusoidal disturbance, measurement noise arrays and
-torque limits. A velocity estimator, another law (a registered one, an
+mismatch), friction and sinusoidal disturbance, measurement noise arrays,
+torque limits and the velocity estimators (Levant's, the filtered
+difference). Another law (a registered one, an
 observer) or another plant keeps the Python loop. The laws with a state
 (STA, ASMC, ISMC: one field each) log it as the Python loop does.
 """
@@ -37,6 +38,7 @@ from ..control.smc import SMC
 from ..control.sta import STA
 from ..exceptions import BoundViolation, SimulationDiverged
 from ..robot.model import PinocchioModel, RobotModel
+from .differentiators import FilteredDifference, LevantDifferentiator
 from .disturbances import Sinusoid
 from .plants import PinocchioPlant, Plant
 
@@ -64,6 +66,7 @@ class NativePlan:
     batched: bool
     law: str
     state_fields: tuple[str, ...] = ()
+    estimator: tuple[int, int, float, float, np.ndarray] = (0, 0, 0.0, 0.0, np.empty(0))
 
 
 def _switching(fn: Callable) -> tuple[int, np.ndarray | None] | None:
@@ -144,6 +147,28 @@ def _plant_parts(
     }
 
 
+def _estimator(
+    estimator: Any, size: int, nv: int
+) -> tuple[int, int, float, float, np.ndarray] | str:
+    """(kind, Levant's order, its powers p0, p1, parameters (B, 3, nv)), or why not.
+
+    Levant's parameters are its k_0..k_n, the filtered difference's its
+    alpha (row 0); the measured velocity has none.
+    """
+    if estimator is None:
+        return 0, 0, 0.0, 0.0, np.empty(0)
+    params = np.zeros((size, 3, nv))
+    if type(estimator) is LevantDifferentiator:
+        for i, k in enumerate(estimator._k):
+            params[:, i] = np.broadcast_to(np.asarray(k, dtype=float), (size, nv))
+        powers = [*estimator._p, 0.0]
+        return 1, estimator.order, float(powers[0]), float(powers[1]), params
+    if type(estimator) is FilteredDifference:
+        params[:, 0] = np.broadcast_to(np.asarray(estimator.alpha), (size, nv))
+        return 2, 0, 0.0, 0.0, params
+    return f"the velocity estimator is a {type(estimator).__name__}"
+
+
 def _references(desired: Any, size: int) -> tuple[np.ndarray, ...]:
     """(K, R, n) rows of q_d, v_d, a_d and each run's row (one shared: R = 1)."""
     arrays = (desired.q, desired.v, desired.a)
@@ -202,11 +227,12 @@ def native_plan(
     switching = _switching(controller.switching)
     if switching is None:
         return "the switching law is not sign, sat or tanh"
-    if loop.velocity is not None:
-        return "the velocity is estimated (no native estimator yet)"
     batched = q.ndim == 2
     size = len(q) if batched else 1
     nv = controller.model.nv
+    estimator = _estimator(loop.velocity, size, nv)
+    if isinstance(estimator, str):
+        return estimator
     parts = _plant_parts(plant, size, nv, run_models)
     if isinstance(parts, str):
         return parts
@@ -247,7 +273,7 @@ def native_plan(
         noise_v=noise_v,
     )
     fields = controller.state_fields() if controller.stateful else ()
-    return NativePlan(args, batched, controller.name, fields)
+    return NativePlan(args, batched, controller.name, fields, estimator)
 
 
 def run_native(
@@ -273,7 +299,15 @@ def run_native(
     stop_rows = [np.zeros((size, nv)) for _ in range(4)]
     state_log = np.full((count, size, nv), np.nan) if plan.state_fields else np.empty(0)
     native.extension().closed_loop(  # type: ignore[union-attr]
-        *args.values(), *logs, reached, stop, joint, *stop_rows, state_log, threads
+        *args.values(),
+        *logs,
+        reached,
+        stop,
+        joint,
+        *stop_rows,
+        state_log,
+        *plan.estimator,
+        threads,
     )
     stop_tau, stop_e, stop_v, stop_bound = stop_rows
     bounded = plan.law in ("ppsmc", "rppsmc")
