@@ -302,11 +302,12 @@ CONDITIONS = [
     ["--noise", "1e-4,1e-3", "--torque-limit", "60,20", "--substeps", "2"],
     ["--velocity", "levant"],
     ["--velocity", "fd", "--noise", "1e-5"],
+    ["--disturbance", "step:0.5/3+paper+sin:1/2"],
 ]
 
 
 @pytest.mark.parametrize(
-    "extra", CONDITIONS, ids=["paper", "plant", "loop", "levant", "fd"]
+    "extra", CONDITIONS, ids=["paper", "plant", "loop", "levant", "fd", "sum"]
 )
 def test_cli_json_agrees_and_says_native(tmp_path, extra):
     """circle_tracking --ctrl all: --loop native == --loop python in every JSON
@@ -467,3 +468,38 @@ def test_estimated_velocity_batches_agree(velocity):
     for r, (py, nat) in enumerate(zip(results["python"], results["native"])):
         assert (py.loop, nat.loop) == ("python", "native")
         _logs_close(py, nat, f"{velocity} run {r}")
+
+
+def test_batches_of_mixed_disturbances_agree():
+    """Runs with a step, a sum, a sinusoid and none: native == Python to 1e-12,
+    and a run whose disturbance has no native version keeps the Python loop."""
+    from toolkit.sim import PaperDisturbance, PlantConditions, Sinusoid, Step, Sum
+
+    experiment = prepare(dataclasses.replace(robot_scenario(), timing=Timing(1.0)))
+    model = experiment.model
+    step = Step(0.3, [4.0, -2.0])
+    parts = [
+        step,
+        Sum((step, PaperDisturbance().for_joints(2), Sinusoid(1.0, 3.0))),
+        Sinusoid([2.0, 1.0], 1.5, phase=0.2),
+        None,
+        lambda t: np.array([0.1, 0.0]),  # no native version: the Python loop
+    ]
+    runs = [
+        BatchRun(
+            SMCGains(),
+            experiment.q0,
+            experiment.v0,
+            experiment.reference,
+            plant=PlantConditions(model, disturbance=d),
+        )
+        for d in parts
+    ]
+    results = {}
+    for loop in ("python", "auto"):
+        with using_loop(loop):
+            results[loop] = simulate_batch(SMC, model, runs)
+    loops = [r.loop for r in results["auto"]]
+    assert loops == ["native"] * 4 + ["python"]
+    for r, (py, nat) in enumerate(zip(results["python"], results["auto"])):
+        _logs_close(py, nat, f"run {r}")

@@ -125,7 +125,8 @@ struct Run {
   const double* limit;     // (nv,) or nullptr
   const double* viscous;   // (nv,) or nullptr
   const double* coulomb;   // (nv,) or nullptr
-  const double* dist;      // (4, nv): amplitude, frequency, offset, phase; or nullptr
+  const double* dist;      // (P, 4, nv): the disturbance's parts; or nullptr
+  const int64_t* dist_kind;  // (P,): 0 none, 1 sinusoid, 2 step
   int64_t ref;             // row of the reference arrays
   int64_t plant;           // index of the plant model
   int64_t index;           // the run's row in the batch
@@ -148,6 +149,7 @@ struct Problem {
   int64_t* reached;  // (B,)
   int64_t* stop;     // (B,)
   int64_t* stop_joint;
+  int parts;  // P, the disturbance parts per run
   double* stop_tau;  // (B, nv)
   double* stop_e;
   double* stop_v;
@@ -170,7 +172,7 @@ class RunLoop {
     gap_.resize(nv_);
     k1_.resize(nv_); k2_.resize(nv_); k3_.resize(nv_); k4_.resize(nv_);
     q2_.resize(p.nq); qs_.resize(p.nq); vs_.resize(nv_); qhv_.resize(p.nq);
-    tin_.resize(nv_); tf_.resize(nv_);
+    tin_.resize(nv_); tf_.resize(nv_); dsum_.resize(nv_);
     sw_ = SwitchingLaw{p.switching, run.inv_phi};
   }
 
@@ -527,18 +529,37 @@ class RunLoop {
     }
   }
 
+  // d(t) of disturbances.Sinusoid / Step / Sum (parts added in order) into tin_.
+  // Sinusoid rows: amplitude, frequency, offset, phase; Step rows: value, time.
+  void disturbance(double t) {
+    bool first = true;
+    for (int j = 0; j < p_.parts; ++j) {
+      const double* d = run_.dist + static_cast<int64_t>(j) * 4 * nv_;
+      const int64_t kind = run_.dist_kind[j];
+      if (kind == 0) continue;
+      for (int i = 0; i < nv_; ++i) {
+        double part;
+        if (kind == 1) {
+          const double angle = 2.0 * M_PI * d[nv_ + i] * t + d[3 * nv_ + i];
+          part = d[2 * nv_ + i] + d[i] * std::sin(angle);
+        } else {
+          part = t >= d[nv_ + i] ? d[i] : 0.0;
+        }
+        dsum_[i] = first ? part : dsum_[i] + part;
+      }
+      first = false;
+    }
+    if (first) dsum_.setZero(nv_);
+  }
+
   // PinocchioPlant.advance: substeps RK4 steps, tau + d(t + j h) held over each.
   void advance(Vec& q, Vec& v, double t, double h) {
-    const double* d = run_.dist;
     for (int j = 0; j < p_.substeps; ++j) {
-      if (d == nullptr) {
+      if (run_.dist == nullptr) {
         rk4(q, v, tau_);
       } else {
-        const double tj = t + j * h;
-        for (int i = 0; i < nv_; ++i) {
-          const double angle = 2.0 * M_PI * d[nv_ + i] * tj + d[3 * nv_ + i];
-          tin_[i] = tau_[i] + (d[2 * nv_ + i] + d[i] * std::sin(angle));
-        }
+        disturbance(t + j * h);
+        for (int i = 0; i < nv_; ++i) tin_[i] = tau_[i] + dsum_[i];
         rk4(q, v, tin_);
       }
     }
@@ -565,7 +586,7 @@ class RunLoop {
   SwitchingLaw sw_;
   double half_ = 0, full_ = 0, quarter_sq_ = 0, half_sq_ = 0, sixth_sq_ = 0, sixth_ = 0;
   Vec e_, de_, a_, s_, bound_, tau_, qm_, vm_, gap_, k1_, k2_, k3_, k4_, q2_, qs_, vs_,
-      qhv_, tin_, tf_, v_stop_, z_, ez0_, ez1_, ez2_;
+      qhv_, tin_, tf_, v_stop_, z_, ez0_, ez1_, ez2_, dsum_;
 };
 
 const double* optional(const In& a, int64_t offset) {
@@ -586,7 +607,7 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
                  InInt plant_index, int law, int switching, In gains, In inv_phi,
                  double exponent, In t, double t0, In qd, In vd, In ad, InInt ref_index,
                  In q0, In v0, int substeps, In limit, In viscous, In coulomb, In dist,
-                 In noise_q, In noise_v, Out q_log, Out v_log, Out tau_log, Out s_log,
+                 InInt dist_kind, In noise_q, In noise_v, Out q_log, Out v_log, Out tau_log, Out s_log,
                  Out bound_log, OutInt reached, OutInt stop, OutInt stop_joint,
                  Out stop_tau, Out stop_e, Out stop_v, Out stop_bound, Out state_log,
                  int estimator, int levant_order, double levant_p0, double levant_p1,
@@ -621,7 +642,9 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
   check_size(limit, B * nv, "limit");
   check_size(viscous, B * nv, "viscous");
   check_size(coulomb, B * nv, "coulomb");
-  check_size(dist, B * 4 * nv, "dist");
+  const size_t parts = dist_kind.size() / (B == 0 ? 1 : B);
+  if (dist_kind.size() != parts * B || dist.size() != parts * B * 4 * nv)
+    throw std::invalid_argument("dist must be (B, P, 4, nv) and dist_kind (B, P)");
   check_size(noise_q, K * B * nv, "noise_q");
   check_size(noise_v, K * B * nv, "noise_v");
   if ((viscous.size() == 0) != (coulomb.size() == 0) ||
@@ -649,6 +672,7 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
   p.reached = reached.data(); p.stop = stop.data(); p.stop_joint = stop_joint.data();
   p.stop_tau = stop_tau.data(); p.stop_e = stop_e.data(); p.stop_v = stop_v.data();
   p.stop_bound = stop_bound.data();
+  p.parts = static_cast<int>(parts);
   const bool stateful = law >= STA;
   if (stateful && state_log.size() != K * B * nv)
     throw std::invalid_argument("a law with a state needs a (K, B, nv) state log");
@@ -676,7 +700,8 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
       run.limit = optional(limit, r * nv);
       run.viscous = optional(viscous, r * nv);
       run.coulomb = optional(coulomb, r * nv);
-      run.dist = optional(dist, r * 4 * nv);
+      run.dist = parts == 0 ? nullptr : dist.data() + r * parts * 4 * nv;
+      run.dist_kind = parts == 0 ? nullptr : dist_kind.data() + r * parts;
       run.ref = ref_index.data()[r];
       run.plant = plant_index.data()[r];
       run.index = static_cast<int64_t>(r);

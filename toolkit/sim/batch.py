@@ -30,8 +30,8 @@ from ..robot.batch import batchable
 from ..robot.model import RobotModel
 from ..task.reference import JointTrajectory
 from .conditions import LoopConditions, PlantConditions, torque_limits
-from .disturbances import Sinusoid
 from .loop import Desired, LoopArrays, Progress, closed_loop, default_loop
+from .native import disturbance_parts
 from .plants import PinocchioPlant
 from .sensing import velocity_estimator
 from .simulation import (
@@ -122,16 +122,17 @@ def _native_split(
 ) -> tuple[list[int], list[int]] | None:
     """(runs with a native plant, the others) when a batch has both, else None.
 
-    A disturbance other than a sinusoid has no native version: those runs
-    take the Python loop, as they would alone, and the others the native
-    one, so every run of a batch equals its serial run bit for bit.
+    A disturbance other than sinusoids and steps has no native version:
+    those runs take the Python loop, as they would alone, and the others the
+    native one, so every run of a batch equals its serial run bit for bit.
     """
     if default_loop() == "python" or native.extension() is None:
         return None
+    nv = conditions[0].model.nv
     plain = [
         r
         for r, c in enumerate(conditions)
-        if c.disturbance is None or type(c.disturbance) is Sinusoid
+        if disturbance_parts(c.disturbance, nv) is not None
     ]
     if not plain or len(plain) == len(conditions):
         return None
@@ -208,6 +209,7 @@ def simulate_batch(
         loop,
         progress,
         run_models=[c.model for c in conditions],
+        run_disturbances=[c.disturbance for c in conditions],
     )
     positions = model.frame_positions if frame_positions else None
     return [

@@ -28,6 +28,7 @@ import contextlib
 import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -370,6 +371,7 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; engine keywo
     *,
     engine: str | None = None,
     run_models: Sequence[RobotModel] | None = None,
+    run_disturbances: Sequence[Any] | None = None,
 ) -> Logs:
     """Run the loop from (q, v) over the desired samples; the logs of every run.
 
@@ -388,6 +390,7 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; engine keywo
             or ``"python"``; None for :func:`default_loop`.
         run_models: The plant model of each run of a batch, which the
             native loop needs (:func:`~toolkit.sim.simulate_batch` passes them).
+        run_disturbances: The disturbance of each run of a batch, likewise.
 
     Raises:
         InvalidParameter: ``engine="native"`` for a run the native loop
@@ -396,7 +399,7 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; engine keywo
     choice = default_loop() if engine is None else engine
     if choice != "python":
         compiled = _native_loop(
-            choice, plant, controller, desired, q, v, loop, run_models
+            choice, plant, controller, desired, q, v, loop, run_models, run_disturbances
         )
         if compiled is not None:
             if progress is not None:
@@ -486,7 +489,7 @@ def _progress_after(progress: Progress, logs: Logs, last: int) -> None:
     progress(last - (report - PROGRESS_STRIDE), last)
 
 
-def _native_loop(
+def _native_loop(  # noqa: PLR0913 - closed_loop's arguments, handed on
     choice: str,
     plant: Plant,
     controller: Controller,
@@ -495,6 +498,7 @@ def _native_loop(
     v: np.ndarray,
     loop: LoopArrays,
     run_models: Sequence[RobotModel] | None,
+    run_disturbances: Sequence[Any] | None = None,
 ) -> Logs | None:
     """The logs of the compiled loop, or None when auto falls back to Python."""
     from .. import native as extension
@@ -505,7 +509,9 @@ def _native_loop(
             f"the loop must be one of {', '.join(LOOPS)}, got {choice!r}",
             fix=("loop", "auto"),
         )
-    plan = native_plan(plant, controller, desired, q, v, loop, run_models)
+    plan = native_plan(
+        plant, controller, desired, q, v, loop, run_models, run_disturbances
+    )
     if isinstance(plan, str):
         if choice == "native":
             raise InvalidParameter(

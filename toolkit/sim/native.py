@@ -9,7 +9,8 @@ PPSMC, RobustPPSMC, NTSMC, ComputedTorque, STA, ASMC and ISMC laws
 (``sign``/``sat``/``tanh`` switching, exactly those classes) on a
 :class:`~toolkit.robot.PinocchioModel` whose q is a vector, the
 :class:`~toolkit.sim.plants.PinocchioPlant` with its own plant model (a
-mismatch), friction and sinusoidal disturbance, measurement noise arrays,
+mismatch), friction and disturbance (sinusoids, steps and their sums),
+measurement noise arrays,
 torque limits and the velocity estimators (Levant's, the filtered
 difference). Another law (a registered one, an
 observer) or another plant keeps the Python loop. The laws with a state
@@ -39,7 +40,7 @@ from ..control.sta import STA
 from ..exceptions import BoundViolation, SimulationDiverged
 from ..robot.model import PinocchioModel, RobotModel
 from .differentiators import FilteredDifference, LevantDifferentiator
-from .disturbances import Sinusoid
+from .disturbances import Sinusoid, Step, Sum
 from .plants import PinocchioPlant, Plant
 
 #: The law classes with a native version, and their gain arrays in order.
@@ -98,8 +99,73 @@ def _pinocchio(model: RobotModel) -> bool:
     return isinstance(model, PinocchioModel) and model.is_vector_space
 
 
+#: The fields of a Sinusoid, in the rows loop.cpp reads.
+SINUSOID = ("amplitude", "frequency", "offset", "phase")
+
+
+def disturbance_parts(d: Any, nv: int) -> list[tuple[int, np.ndarray]] | None:
+    """A disturbance as loop.cpp's parts (kind, rows (n, nv)), or None if it has none.
+
+    Sinusoid: kind 1, rows amplitude, frequency, offset, phase; Step: kind 2,
+    rows value, time; a Sum of those: its parts in order; None: no part.
+    """
+    if d is None:
+        return []
+    if type(d) is Sinusoid:
+        return [(1, np.stack([_rows(getattr(d, f), 1, nv)[0] for f in SINUSOID]))]
+    if type(d) is Step:
+        value = _rows(d.value, 1, nv)[0]
+        return [(2, np.stack([value, np.full(nv, float(d.time))]))]
+    if type(d) is Sum:
+        parts: list[tuple[int, np.ndarray]] = []
+        for part in d.parts:
+            inner = disturbance_parts(part, nv)
+            if inner is None or not inner:
+                return None
+            parts.extend(inner)
+        return parts
+    return None
+
+
+def _disturbance_arrays(
+    plant: PinocchioPlant,
+    size: int,
+    nv: int,
+    batched: bool,
+    run_disturbances: Sequence[Any] | None,
+) -> tuple[np.ndarray, np.ndarray] | str:
+    """Each run's disturbance parts, (B, P, 4, nv) and kinds (B, P), or why not."""
+    disturbances = (
+        list(run_disturbances)
+        if batched and run_disturbances is not None
+        else [plant.disturbance] * size
+    )
+    if batched and run_disturbances is None and plant.disturbance is not None:
+        if type(plant.disturbance).__name__ != "_StackedSinusoid":
+            return "the batch's disturbances are not known run by run"
+        stacked = plant.disturbance
+        disturbances = [
+            Sinusoid(*(getattr(stacked, f)[r] for f in SINUSOID)) for r in range(size)
+        ]
+    runs = [disturbance_parts(d, nv) for d in disturbances]
+    for d, parts_of_run in zip(disturbances, runs):
+        if parts_of_run is None:
+            return f"the disturbance is a {type(d).__name__}, not a Sinusoid or Step"
+    count = max(len(x) for x in runs)  # type: ignore[arg-type]
+    dist = np.zeros((size, count, 4, nv))
+    dist_kind = np.zeros((size, count), dtype=np.int64)
+    for r, parts_of_run in enumerate(runs):
+        for j, (kind, rows) in enumerate(parts_of_run):  # type: ignore[arg-type]
+            dist_kind[r, j], dist[r, j, : len(rows)] = kind, rows
+    return dist, dist_kind
+
+
 def _plant_parts(
-    plant: Plant, size: int, nv: int, run_models: Sequence[RobotModel] | None
+    plant: Plant,
+    size: int,
+    nv: int,
+    run_models: Sequence[RobotModel] | None,
+    run_disturbances: Sequence[Any] | None = None,
 ) -> dict[str, Any] | str:
     """The plant's models, friction and disturbance as arrays, or why not."""
     if type(plant) is not PinocchioPlant:
@@ -122,27 +188,24 @@ def _plant_parts(
     if len(index) == 1 and size > 1:
         index = index * size
     empty = np.empty(0)
-    viscous = coulomb = dist = empty
+    viscous = coulomb = empty
     friction = plant.friction
     if friction is not None:
         viscous, coulomb = (
             _rows(friction.viscous, size, nv),
             _rows(friction.coulomb, size, nv),
         )
-    d = plant.disturbance
-    if d is not None:
-        if type(d) is not Sinusoid and type(d).__name__ != "_StackedSinusoid":
-            return f"the disturbance is a {type(d).__name__}, not a Sinusoid"
-        fields = ("amplitude", "frequency", "offset", "phase")
-        dist = np.ascontiguousarray(
-            np.stack([_rows(getattr(d, f), size, nv) for f in fields], axis=1)
-        )
+    disturbance = _disturbance_arrays(plant, size, nv, batched, run_disturbances)
+    if isinstance(disturbance, str):
+        return disturbance
+    dist, dist_kind = disturbance
     return {
         "plant_models": texts,
         "plant_index": np.asarray(index, dtype=np.int64),
         "viscous": viscous,
         "coulomb": coulomb,
         "dist": dist,
+        "dist_kind": dist_kind,
         "substeps": int(plant.substeps),
     }
 
@@ -198,6 +261,7 @@ def native_plan(
     v: np.ndarray,
     loop: Any,
     run_models: Sequence[RobotModel] | None = None,
+    run_disturbances: Sequence[Any] | None = None,
 ) -> NativePlan | str:
     """What the compiled loop needs for this run, or the reason it cannot run it.
 
@@ -211,6 +275,7 @@ def native_plan(
         run_models: The plant model of each run of a batch (a batched
             :class:`~toolkit.sim.plants.PinocchioPlant` keeps only their
             dynamics).
+        run_disturbances: The disturbance of each run of a batch, likewise.
     """
     if native.extension() is None:
         return native.unavailable() or "the native loop is not available"
@@ -233,7 +298,7 @@ def native_plan(
     estimator = _estimator(loop.velocity, size, nv)
     if isinstance(estimator, str):
         return estimator
-    parts = _plant_parts(plant, size, nv, run_models)
+    parts = _plant_parts(plant, size, nv, run_models, run_disturbances)
     if isinstance(parts, str):
         return parts
     code, inv_phi = switching
@@ -269,6 +334,7 @@ def native_plan(
         viscous=parts["viscous"],
         coulomb=parts["coulomb"],
         dist=parts["dist"],
+        dist_kind=parts["dist_kind"],
         noise_q=noise_q,
         noise_v=noise_v,
     )
