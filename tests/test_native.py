@@ -164,6 +164,7 @@ def experiment(request):
 
 
 LAWS = ["smc", "ftsmc", "ppsmc", "rppsmc", "ntsmc", "ct", "sta", "asmc", "ismc"]
+LAWS += ["smc+dob", "ppsmc+dob", "ismc+dob"]  # the disturbance observer on a law
 
 
 @pytest.mark.parametrize("law", LAWS)
@@ -303,11 +304,14 @@ CONDITIONS = [
     ["--velocity", "levant"],
     ["--velocity", "fd", "--noise", "1e-5"],
     ["--disturbance", "step:0.5/3+paper+sin:1/2"],
+    ["--observer", "dob", "--disturbance", "paper"],
 ]
 
 
 @pytest.mark.parametrize(
-    "extra", CONDITIONS, ids=["paper", "plant", "loop", "levant", "fd", "sum"]
+    "extra",
+    CONDITIONS,
+    ids=["paper", "plant", "loop", "levant", "fd", "sum", "observer"],
 )
 def test_cli_json_agrees_and_says_native(tmp_path, extra):
     """circle_tracking --ctrl all: --loop native == --loop python in every JSON
@@ -334,16 +338,16 @@ def test_cli_json_agrees_and_says_native(tmp_path, extra):
             assert value == nat[key], key
 
 
-def test_cli_loop_native_refuses_the_observer(capsys):
-    """--loop native with the disturbance observer: one error line, exit 2."""
+def test_cli_loop_native_refuses_another_plant(capsys):
+    """--loop native on the MuJoCo plant: one error line, exit 2."""
+    pytest.importorskip("mujoco")
     from toolkit.cli.circle_tracking import main
 
-    argv = ["--ctrl", "smc", "--observer", "dob", "--no-viewer", "--duration", "0.1"]
+    argv = ["--ctrl", "smc", "--plant", "mujoco", "--no-viewer", "--duration", "0.1"]
     code = main([*argv, "--loop", "native"])
     err = capsys.readouterr().err
     assert code == 2
-    assert err.startswith("error: the native loop cannot run this: ")
-    assert "has no native version" in err
+    assert err.startswith("error: the native loop cannot run this: the plant is a ")
     assert len(err.strip().splitlines()) == 1
 
 

@@ -114,8 +114,8 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         default="auto",
         choices=LOOPS,
         help="the closed loop: native (compiled against Pinocchio's C++ API: smc, "
-        "ftsmc, ppsmc, rppsmc, ntsmc, ct, sta, asmc, ismc on the Pinocchio plant, "
-        "no --observer), python, or "
+        "ftsmc, ppsmc, rppsmc, ntsmc, ct, sta, asmc, ismc, with or without "
+        "--observer, on the Pinocchio plant), python, or "
         "auto (native when the run has a native version and the extension is "
         'built, else python); the --json key "loop" says which ran '
         "(default: %(default)s)",

@@ -154,7 +154,10 @@ struct Problem {
   double* stop_e;
   double* stop_v;
   double* stop_bound;
-  double* state_log;  // (K, B, nv) for a law with a state, else nullptr
+  double* state_log;  // (F, K, B, nv): the law's state field (if any), then
+                      // the observer's z (if any); nullptr for no state
+  bool law_state;     // the law has a state field (STA, ASMC, ISMC)
+  const double* observer;  // (B, nv): the disturbance observer's gain L, or nullptr
   int estimator;          // 0: the measured v; 1: Levant; 2: filtered difference
   int levant_order;       // 1 or 2
   double levant_p0, levant_p1;  // the powers (n-i)/(n+1-i)
@@ -194,6 +197,8 @@ class RunLoop {
       ez0_ = q; ez1_ = v; ez2_.setZero(nv);
     }
     const double* ek = p_.est == nullptr ? nullptr : p_.est + r * 3 * nv;
+    const double* ob = p_.observer == nullptr ? nullptr : p_.observer + r * nv;
+    zd_.setZero(nv);
     for (int k = 0; k < count; ++k) {
       const double tk = p_.t[k];
       const double* qd = p_.qd + (static_cast<int64_t>(k) * p_.refs + run_.ref) * nq;
@@ -224,7 +229,11 @@ class RunLoop {
         e_[i] = qm_[i] - qd[i];
         de_[i] = vm_[i] - vd[i];
       }
-      if (k == 0) initial_state();
+      if (k == 0) {
+        initial_state();
+        if (ob != nullptr)  // z = -L ė (δ̂ = 0)
+          for (int i = 0; i < nv; ++i) zd_[i] = -ob[i] * de_[i];
+      }
       bool has_bound = false;
       int bad = -1;
       switch (p_.law) {
@@ -241,6 +250,8 @@ class RunLoop {
           if (bad < 0 && p_.law == RPPSMC) robust(run_.gains + 7 * nv_);
           break;
       }
+      if (bad < 0 && ob != nullptr)  // the law's acceleration minus δ̂ = z + L ė
+        for (int i = 0; i < nv; ++i) a_[i] = a_[i] - (zd_[i] + ob[i] * de_[i]);
       if (bad >= 0) {  // the serial law raises BoundViolation (before logging)
         stopped(k, BOUND, bad, q, v);
         return;
@@ -262,9 +273,22 @@ class RunLoop {
       std::copy(tau_.data(), tau_.data() + nv, p_.tau_log + row * nv);
       std::copy(s_.data(), s_.data() + nv, p_.s_log + row * nv);
       if (has_bound) std::copy(bound_.data(), bound_.data() + nv, p_.bound_log + row * nv);
-      if (p_.state_log != nullptr)
-        std::copy(z_.data(), z_.data() + nv, p_.state_log + row * nv);
+      if (p_.state_log != nullptr) {
+        const int64_t field = static_cast<int64_t>(count) * B * nv;
+        double* log = p_.state_log + row * nv;
+        if (p_.law_state) {
+          std::copy(z_.data(), z_.data() + nv, log);
+          log += field;
+        }
+        if (ob != nullptr) std::copy(zd_.data(), zd_.data() + nv, log);
+      }
       if (k == last) break;
+      if (ob != nullptr) {  // z - Ts L (a* - q̈_d + δ̂), from the state at t_k
+        for (int i = 0; i < nv; ++i) {
+          const double d_hat = zd_[i] + ob[i] * de_[i];
+          zd_[i] = zd_[i] - dt * ob[i] * (a_[i] - ad[i] + d_hat);
+        }
+      }
       next_state(dt);  // the law's state over the same hold as tau
       advance(q, v, tk, h);
       double vv = v.dot(v);
@@ -586,7 +610,7 @@ class RunLoop {
   SwitchingLaw sw_;
   double half_ = 0, full_ = 0, quarter_sq_ = 0, half_sq_ = 0, sixth_sq_ = 0, sixth_ = 0;
   Vec e_, de_, a_, s_, bound_, tau_, qm_, vm_, gap_, k1_, k2_, k3_, k4_, q2_, qs_, vs_,
-      qhv_, tin_, tf_, v_stop_, z_, ez0_, ez1_, ez2_, dsum_;
+      qhv_, tin_, tf_, v_stop_, z_, ez0_, ez1_, ez2_, dsum_, zd_;
 };
 
 const double* optional(const In& a, int64_t offset) {
@@ -611,7 +635,7 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
                  Out bound_log, OutInt reached, OutInt stop, OutInt stop_joint,
                  Out stop_tau, Out stop_e, Out stop_v, Out stop_bound, Out state_log,
                  int estimator, int levant_order, double levant_p0, double levant_p1,
-                 In est, int threads) {
+                 In est, In observer, int threads) {
   if (law < SMC || law > ISMC) throw std::invalid_argument("unknown law");
   if (substeps < 1) throw std::invalid_argument("substeps must be >= 1");
   const Model control = load_model(control_model);
@@ -673,10 +697,16 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
   p.stop_tau = stop_tau.data(); p.stop_e = stop_e.data(); p.stop_v = stop_v.data();
   p.stop_bound = stop_bound.data();
   p.parts = static_cast<int>(parts);
-  const bool stateful = law >= STA;
-  if (stateful && state_log.size() != K * B * nv)
-    throw std::invalid_argument("a law with a state needs a (K, B, nv) state log");
-  p.state_log = stateful ? state_log.data() : nullptr;
+  const bool law_state = law >= STA;
+  const bool observed = observer.size() != 0;
+  if (observed && observer.size() != B * nv)
+    throw std::invalid_argument("the observer gain must be (B, nv)");
+  const size_t fields = (law_state ? 1 : 0) + (observed ? 1 : 0);
+  if (state_log.size() != fields * K * B * nv)
+    throw std::invalid_argument("the state log must be (F, K, B, nv), F the state's fields");
+  p.state_log = fields ? state_log.data() : nullptr;
+  p.law_state = law_state;
+  p.observer = observed ? observer.data() : nullptr;
   if (estimator < MEASURED || estimator > FILTERED) throw std::invalid_argument("estimator");
   if (estimator != MEASURED && est.size() != B * 3 * nv)
     throw std::invalid_argument("an estimator needs its (B, 3, nv) parameters");

@@ -13,12 +13,14 @@ mismatch), friction and disturbance (sinusoids, steps and their sums),
 measurement noise arrays,
 torque limits and the velocity estimators (Levant's, the filtered
 difference). Another law (a registered one, an
-observer) or another plant keeps the Python loop. The laws with a state
-(STA, ASMC, ISMC: one field each) log it as the Python loop does.
+a subclass) or another plant keeps the Python loop. The laws with a state
+(STA, ASMC, ISMC: one field each) and the disturbance observer on any of
+these laws (``<law>+dob``: its z) log their state as the Python loop does.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -33,6 +35,7 @@ from ..control.controller import Controller
 from ..control.ftsmc import FTSMC
 from ..control.ismc import ISMC
 from ..control.ntsmc import NTSMC
+from ..control.observer import _Observed, with_observer
 from ..control.ppsmc import PPSMC
 from ..control.robust_ppsmc import RobustPPSMC
 from ..control.smc import SMC
@@ -68,6 +71,7 @@ class NativePlan:
     law: str
     state_fields: tuple[str, ...] = ()
     estimator: tuple[int, int, float, float, np.ndarray] = (0, 0, 0.0, 0.0, np.empty(0))
+    observer: np.ndarray = dataclasses.field(default_factory=lambda: np.empty(0))
 
 
 def _switching(fn: Callable) -> tuple[int, np.ndarray | None] | None:
@@ -279,14 +283,17 @@ def native_plan(
     """
     if native.extension() is None:
         return native.unavailable() or "the native loop is not available"
-    law = type(controller)
+    law, observer = type(controller), np.empty(0)
+    if issubclass(law, _Observed) and law is with_observer(law.law):
+        law = law.law  # the disturbance observer on a law with a native version
+        observer = controller._observer_gain  # type: ignore[attr-defined]
     if law not in GAINS:
         return (
             f"{law.__name__} has no native version (SMC, FTSMC, PPSMC, "
             "RobustPPSMC, NTSMC, ComputedTorque, STA, ASMC and ISMC have)"
         )
-    if controller.stateful and len(controller.state_fields()) != 1:
-        return f"{law.__name__}'s state has {len(controller.state_fields())} fields"
+    if law.stateful and len(law.state_type._fields) != 1:
+        return f"{law.__name__}'s state has {len(law.state_type._fields)} fields"
     if not _pinocchio(controller.model):
         return "the controller's model is not a PinocchioModel whose q is a vector"
     switching = _switching(controller.switching)
@@ -316,7 +323,7 @@ def native_plan(
     args = dict(
         control_model=controller.model.model.saveToString(),  # type: ignore[attr-defined]
         **{k: parts[k] for k in ("plant_models", "plant_index")},
-        law=native.LAWS[controller.name],
+        law=native.LAWS[law.name],
         switching=code,
         gains=gains,
         inv_phi=_rows(1.0 if inv_phi is None else inv_phi, size, nv),
@@ -339,7 +346,9 @@ def native_plan(
         noise_v=noise_v,
     )
     fields = controller.state_fields() if controller.stateful else ()
-    return NativePlan(args, batched, controller.name, fields, estimator)
+    plan = NativePlan(args, batched, law.name, fields, estimator)
+    plan.observer = _rows(observer, size, nv) if observer.size else np.empty(0)
+    return plan
 
 
 def run_native(
@@ -363,7 +372,8 @@ def run_native(
     stop = np.empty(size, dtype=np.int64)
     joint = np.empty(size, dtype=np.int64)
     stop_rows = [np.zeros((size, nv)) for _ in range(4)]
-    state_log = np.full((count, size, nv), np.nan) if plan.state_fields else np.empty(0)
+    fields = plan.state_fields
+    state_log = np.full((len(fields), count, size, nv), np.nan)
     native.extension().closed_loop(  # type: ignore[union-attr]
         *args.values(),
         *logs,
@@ -373,6 +383,7 @@ def run_native(
         *stop_rows,
         state_log,
         *plan.estimator,
+        plan.observer,
         threads,
     )
     stop_tau, stop_e, stop_v, stop_bound = stop_rows
@@ -407,6 +418,6 @@ def run_native(
         reached.astype(int),
         divergence,
         has_bound,
-        {plan.state_fields[0]: state_log} if plan.state_fields else None,
+        {name: state_log[i] for i, name in enumerate(fields)} if fields else None,
         "native",
     )
