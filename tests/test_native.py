@@ -507,3 +507,19 @@ def test_batches_of_mixed_disturbances_agree():
     assert loops == ["native"] * 4 + ["python"]
     for r, (py, nat) in enumerate(zip(results["python"], results["auto"])):
         _logs_close(py, nat, f"run {r}")
+
+
+def test_not_built_says_so(monkeypatch):
+    """Without the compiled module the reason is one line naming the compiler."""
+    import importlib.util
+
+    real = importlib.util.find_spec
+
+    def absent(name, *args):
+        return None if name == "toolkit.native._native" else real(name, *args)
+
+    monkeypatch.setattr(importlib.util, "find_spec", absent)
+    assert native._load() == (
+        None,
+        "the native loop is not built (no C++ compiler at install time?)",
+    )

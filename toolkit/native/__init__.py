@@ -14,6 +14,7 @@ This module imports nothing else of the toolkit (it sits below every layer).
 from __future__ import annotations
 
 import importlib.metadata
+import importlib.util
 import warnings
 from types import ModuleType
 
@@ -40,6 +41,8 @@ class NativeLoopWarning(UserWarning):
 
 def _load() -> tuple[ModuleType | None, str | None]:
     """The extension and None, or None and why it is not usable."""
+    if importlib.util.find_spec(f"{__name__}._native") is None:
+        return None, "the native loop is not built (no C++ compiler at install time?)"
     try:
         # Pinocchio first: its libpinocchio_default (and Boost's serialization)
         # are then loaded, so the extension finds them by name even when pin
@@ -49,9 +52,7 @@ def _load() -> tuple[ModuleType | None, str | None]:
 
         from . import _native  # type: ignore[attr-defined]
     except ImportError as err:
-        return None, (
-            f"the native loop is not built (no C++ compiler at install time? {err})"
-        )
+        return None, f"the native loop does not import ({err})"
     try:
         pin_version = importlib.metadata.version("pin")
     except importlib.metadata.PackageNotFoundError:
