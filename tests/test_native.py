@@ -523,3 +523,20 @@ def test_not_built_says_so(monkeypatch):
         None,
         "the native loop is not built (no C++ compiler at install time?)",
     )
+
+
+def test_smc_loop_environment_sets_the_default(tmp_path):
+    """SMC_LOOP=python in the environment: runs take the Python loop."""
+    import subprocess
+    import sys
+
+    code = "from toolkit.sim.loop import default_loop; print(default_loop())"
+    env = {**os.environ, "SMC_LOOP": "python"}
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert out.stdout.strip() == "python"

@@ -19,13 +19,15 @@ The same loop is compiled (:mod:`toolkit.sim.native`, ``toolkit/native/``):
 :func:`closed_loop` runs it when every part of the run has a native version
 and the extension imports (``loop="auto"``, the default), and says which ran
 in :attr:`Logs.loop`; ``loop="python"`` or ``"native"`` forces one
-(:func:`set_default_loop` sets the process's default, as ``--loop`` does).
+(:func:`set_default_loop` sets the process's default, as ``--loop`` does;
+the environment variable ``SMC_LOOP`` gives it at start).
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
+import os
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -55,7 +57,10 @@ Progress = Callable[[int, int], None]
 
 #: The loops :func:`closed_loop` can run: ``auto`` picks native when it can.
 LOOPS = ("auto", "native", "python")
-_default_loop = ["auto"]
+#: The process's default: the environment's SMC_LOOP (checked when used), else
+#: auto. SMC_LOOP=python makes every run a run of the Python laws, e.g. for
+#: mutation testing of toolkit/control.
+_default_loop = [os.environ.get("SMC_LOOP", "auto")]
 
 
 def set_default_loop(loop: str) -> None:
