@@ -73,11 +73,17 @@ def test_library_never_imports_the_cli(graph):
     assert importers == set()
 
 
-def test_readme_layout_follows_the_layers():
-    """The README's layout table lists the package bottom layer first, in order."""
-    readme = (ROOT / "README.md").read_text()
-    table = readme.split("## Layout", 1)[1].split("\n## ", 1)[0]
+def test_architecture_page_follows_the_layers():
+    """docs/architecture.md lists the package's layers bottom first, in the
+    contract's order, and every layer of the contract is on it."""
+    page = (ROOT / "docs" / "architecture.md").read_text()
+    table = page.split("## The layers, bottom up", 1)[1].split("\n## ", 1)[0]
     rows = re.findall(r"^\| `toolkit/(\w+)[/.`]", table, flags=re.M)
+    named = [
+        re.findall(r"`toolkit/(\w+)[/.`]", line)
+        for line in table.splitlines()
+        if line.startswith("| `toolkit/")
+    ]
     level = {
         m.split(".")[1]: i
         for i, layer in enumerate(reversed(contract_layers()))
@@ -85,4 +91,19 @@ def test_readme_layout_follows_the_layers():
     }
     levels = [level[r] for r in rows if r in level]
     assert levels == sorted(levels), rows
-    assert set(rows) >= set(level)
+    assert {m for row in named for m in row} >= set(level)
+
+
+def test_readme_layout_links_the_architecture():
+    """The README's layout names every subpackage and links the architecture page."""
+    readme = (ROOT / "README.md").read_text()
+    table = readme.split("## Layout", 1)[1].split("\n## ", 1)[0]
+    assert "docs/architecture.md" in table
+    subpackages = {
+        m.split(".")[1]
+        for layer in contract_layers()
+        for m in layer
+        if (ROOT / "toolkit" / m.split(".")[1]).is_dir()
+    }
+    named = set(re.findall(r"`(\w+)/`", table))
+    assert subpackages <= named, sorted(subpackages - named)
