@@ -129,10 +129,16 @@ class TestModel:
         )
 
 
+@pytest.fixture(scope="module")
+def paper_experiment():
+    """The paper scenario, prepared once for the closed-loop comparisons."""
+    return prepare(paper_scenario())
+
+
 class TestClosedLoop:
-    @pytest.fixture(scope="class")
-    def experiment(self):
-        return prepare(paper_scenario())
+    @pytest.fixture
+    def experiment(self, paper_experiment):
+        return paper_experiment
 
     @pytest.mark.parametrize("name", ["smc", "ftsmc", "ppsmc"])
     def test_planar_metrics_match_the_pinocchio_plant(self, experiment, name):

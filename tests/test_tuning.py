@@ -147,20 +147,25 @@ class TestPenalty:
         assert all(math.isfinite(PENALTY * (1 + x)) for x in v)
 
 
+@pytest.fixture(scope="module")
+def tuned_twice(tmp_path_factory):
+    """PPSMC tuned under 50 N m on a short scenario, run twice."""
+    out = tmp_path_factory.mktemp("tune")
+    args = ("--ctrl", "ppsmc", "--tune", "ppsmc.mu=0.5:10", "--tune",
+            "ppsmc.c=5:150", *BUDGET, "--popsize", "3", "--maxiter", "2",
+            "--seed", "3", "--workers", "0")  # fmt: skip
+    procs = [run_example("tune_gains.py", *args, "--json", out / f"{i}.json")
+             for i in range(2)]  # fmt: skip
+    for proc in procs:
+        assert proc.returncode == 0, proc.stderr
+    docs = [json.loads((out / f"{i}.json").read_text()) for i in range(2)]
+    return procs[0], docs
+
+
 class TestTorqueBudget:
-    @pytest.fixture(scope="class")
-    def tuned(self, tmp_path_factory):
-        """PPSMC tuned under 50 N m on a short scenario, run twice."""
-        out = tmp_path_factory.mktemp("tune")
-        args = ("--ctrl", "ppsmc", "--tune", "ppsmc.mu=0.5:10", "--tune",
-                "ppsmc.c=5:150", *BUDGET, "--popsize", "3", "--maxiter", "2",
-                "--seed", "3", "--workers", "0")  # fmt: skip
-        procs = [run_example("tune_gains.py", *args, "--json", out / f"{i}.json")
-                 for i in range(2)]  # fmt: skip
-        for proc in procs:
-            assert proc.returncode == 0, proc.stderr
-        docs = [json.loads((out / f"{i}.json").read_text()) for i in range(2)]
-        return procs[0], docs
+    @pytest.fixture
+    def tuned(self, tuned_twice):
+        return tuned_twice
 
     def test_same_seed_same_result(self, tuned):
         """The same command gives the same gains and cost."""
