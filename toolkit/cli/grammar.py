@@ -11,7 +11,9 @@ here; the library parses no text. Errors name the option.
 from __future__ import annotations
 
 import functools
+import json
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 from ..exceptions import InvalidParameter
@@ -150,6 +152,81 @@ def parse_bound(text: str) -> Bound:
 
 
 # --- --spec documents -------------------------------------------------------
+
+#: Largest ``--spec`` file read [bytes] (a sweep.json of the largest grid is
+#: far smaller).
+MAX_SPEC_BYTES = 16 * 2**20
+
+#: Deepest nesting of arrays and objects a ``--spec`` document may have (a
+#: spec has at most 4: grid, key, a vector value, its numbers).
+MAX_SPEC_DEPTH = 32
+
+
+def _depth(text: str) -> int:
+    """Deepest nesting of ``[`` and ``{`` outside strings (no recursion)."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for char in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif char == "\\":
+                escaped = True
+            elif char == '"':
+                in_string = False
+        elif char == '"':
+            in_string = True
+        elif char in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif char in "]}":
+            depth -= 1
+    return deepest
+
+
+def read_spec(path: Path, option: str = "--spec") -> object:
+    """The JSON document of a ``--spec`` file, its size and shape bounded.
+
+    Raises:
+        InvalidParameter: one line naming the option and the file: a file
+            that cannot be read or is not a regular file, larger than
+            :data:`MAX_SPEC_BYTES`, not UTF-8, not JSON, or nested deeper
+            than :data:`MAX_SPEC_DEPTH`.
+    """
+    where = f"{option} {path}"
+    try:
+        if not path.is_file():
+            why = "is a folder" if path.is_dir() else "is not a regular file"
+            if not path.exists():
+                why = "does not exist"
+            raise InvalidParameter(f"{where}: {why} (give a JSON file)")
+        with path.open("rb") as handle:
+            data = handle.read(MAX_SPEC_BYTES + 1)
+    except OSError as err:
+        raise InvalidParameter(f"{where}: {err.strerror}") from None
+    if len(data) > MAX_SPEC_BYTES:
+        raise InvalidParameter(
+            f"{where}: larger than {MAX_SPEC_BYTES // 2**20} MiB; a spec is a "
+            "small JSON file"
+        )
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise InvalidParameter(
+            f"{where}: not UTF-8 text (byte {err.start}); save it as UTF-8 JSON"
+        ) from None
+    if _depth(text) > MAX_SPEC_DEPTH:
+        raise InvalidParameter(
+            f"{where}: nested deeper than {MAX_SPEC_DEPTH} levels; a spec is "
+            "a flat JSON object (controllers, grid, set, ...)"
+        )
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as err:
+        raise InvalidParameter(f"{where}: not JSON ({err})") from None
+    except RecursionError:  # the depth check above makes this unreachable
+        raise InvalidParameter(f"{where}: nested too deep") from None
+
 
 KNOWN_FIELDS = (
     "controllers",

@@ -191,20 +191,26 @@ def format_assignment(key: str, value: Any) -> str:
 
 
 def apply_overrides(scenario: Scenario, assignments: Iterable[str]) -> Scenario:
-    """The scenario with each ``KEY=VALUE`` of ``--set`` applied in order.
+    """The scenario with every ``KEY=VALUE`` of ``--set`` applied.
 
-    The text is parsed here; :func:`~toolkit.study.parameters.with_parameters`
-    applies the typed value (see it for the keys).
+    Every text is parsed first; :func:`~toolkit.study.parameters.with_parameters`
+    then applies the typed values together (see it for the keys and the
+    order), so ``--set asmc.k_min=15 --set asmc.k_max=20`` is checked as a
+    pair, not one key at a time.
 
     Raises:
         InvalidParameter: for a malformed assignment, an unknown key, a value
             that does not parse, or one its object rejects; one line that
             names the key and the value.
     """
+    values, texts = [], {}
     for assignment in assignments:
         key, value = parse_assignment(assignment)
-        scenario = apply_values(scenario, ((key, value),), {key: assignment})
-    return scenario
+        values.append((key, value))
+        texts[key] = assignment
+    if not values:
+        return scenario
+    return apply_values(scenario, values, texts)
 
 
 def apply_values(

@@ -83,8 +83,11 @@ def with_path_options(
         UnreachableTarget: a waypoint out of reach (the first one, and by
             how much).
     """
-    kind, file = parse_path(path_text or "circle")
-    orientation = parse_orientation(orientation_text or "free")
+    # None is the default; an empty text is refused by the parsers (not "circle").
+    kind, file = parse_path("circle" if path_text is None else path_text)
+    orientation = parse_orientation(
+        "free" if orientation_text is None else orientation_text
+    )
     if kind in PLACED_KINDS:
         placed = placed_like(scenario.circle, kind)
         path = None if kind == "circle" else placed

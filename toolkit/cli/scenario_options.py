@@ -21,6 +21,7 @@ import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
+from ..control.registry import controller_class
 from ..exceptions import InvalidParameter
 from ..study.scenario import Scenario, robot_scenario
 from ..sweep.spec import SweepSpec
@@ -282,8 +283,13 @@ def timing_values(args: argparse.Namespace) -> tuple[tuple[str, Any], ...]:
     return tuple((key, value) for key, value in given if value is not None)
 
 
-def sweep_spec(kwargs: dict[str, Any]) -> SweepSpec:
+def sweep_spec(kwargs: dict[str, Any], seed_option: str = "--seed") -> SweepSpec:
     """``SweepSpec(**kwargs)``, the counts checked first with their options.
+
+    Args:
+        kwargs: The spec's fields.
+        seed_option: The option its ``seed`` came from (smc-tune's
+            ``--sample-seed``).
 
     Raises:
         InvalidParameter: one line naming the option or the key.
@@ -292,12 +298,21 @@ def sweep_spec(kwargs: dict[str, Any]) -> SweepSpec:
     if samples < 1:
         raise InvalidParameter(f"--samples must be >= 1, got {samples}")
     if seed < 0:
-        raise InvalidParameter(f"--seed must be >= 0, got {seed}")
+        raise InvalidParameter(f"{seed_option} must be >= 0, got {seed}")
     if samples > 1 and not kwargs.get("distributions"):
         raise InvalidParameter("--samples needs at least one --sample KEY=DIST")
     controllers = tuple(kwargs.get("controllers", ()))
-    if len(set(controllers)) != len(controllers):
-        raise InvalidParameter(f"--ctrl: repeated controller in {controllers}")
+    try:
+        laws = [controller_class(name).name for name in controllers]
+    except InvalidParameter as err:
+        raise InvalidParameter(f"--ctrl: {err}") from None
+    if len(set(laws)) != len(laws):
+        repeated = sorted({law for law in laws if laws.count(law) > 1})
+        raise InvalidParameter(
+            f"--ctrl: repeated controller in {','.join(controllers)} "
+            f"({', '.join(repeated)} given twice, an alias counts as its law); "
+            "give each law once"
+        )
     if "controllers" in kwargs and not controllers:
         raise InvalidParameter("a sweep needs at least one controller (--ctrl)")
     return SweepSpec(**kwargs)

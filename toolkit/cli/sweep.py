@@ -26,7 +26,7 @@ from ..sweep.chunks import Chunk, make_chunks
 from ..sweep.execution import dask_client, execute, max_workers
 from ..sweep.results import ResultStore, columns, numeric_metrics, parameter_keys
 from ..sweep.spec import FORMAT, RunSpec, SweepSpec, check_axis_values, spec_document
-from .grammar import parse_axis, parse_sample, spec_from_document
+from .grammar import parse_axis, parse_sample, read_spec, spec_from_document
 from .parsing import format_value, parse_assignment, valid_keys
 from .scenario_options import (
     ROBOT,
@@ -203,12 +203,7 @@ def build_spec(args: argparse.Namespace) -> SweepSpec:
     kwargs: dict[str, Any] = {}
     if args.spec is not None:
         path = Path(args.spec)
-        try:
-            document = json.loads(path.read_text())
-        except OSError as err:
-            raise InvalidParameter(f"--spec {path}: {err.strerror}") from None
-        except json.JSONDecodeError as err:
-            raise InvalidParameter(f"--spec {path}: not JSON ({err})") from None
+        document = read_spec(path)  # bounded, UTF-8, not too deep
         kwargs = spec_from_document(document, f"--spec {path}")
     if args.ctrl is not None:
         kwargs["controllers"] = _controllers(args.ctrl)

@@ -192,7 +192,8 @@ def build_spec(args: argparse.Namespace) -> TuningSpec:
                 "tuning: give the budget with --torque-limit or --saturate, not "
                 "--set scenario.torque_limit/saturate (it is also a constraint)"
             )
-    sweep = sweep_spec(kwargs)
+    seed_option = "--seed" if args.sample_seed is None else "--sample-seed"
+    sweep = sweep_spec(kwargs, seed_option)
     if args.chunk_size is not None and args.chunk_size < 1:
         raise InvalidParameter(f"--chunk-size must be >= 1, got {args.chunk_size}")
     check_execution(args.workers, args.connect_timeout)

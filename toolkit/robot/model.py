@@ -8,9 +8,14 @@ Joint-space quantities follow Pinocchio's names: ``q`` (shape ``(nq,)``),
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import re
 import stat
-from collections.abc import Sequence
+import sys
+import tempfile
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import NamedTuple, Protocol, runtime_checkable
 
@@ -220,10 +225,15 @@ class PinocchioModel:
         """
         path = Path(path)
         check_urdf_file(path)
+        said: list[str] = []
         try:
-            full = pin.buildModelFromUrdf(str(path))
+            with _native_stderr(said):  # urdfdom prints its reason on fd 2
+                full = pin.buildModelFromUrdf(str(path))
         except (RuntimeError, ValueError) as err:
             reason = " ".join(str(err).split())
+            parser = _urdfdom_reason(said[0] if said else "")
+            if parser and parser not in reason:
+                reason = f"{reason} (urdfdom: {parser})"
             raise URDFLoadError(f"cannot parse URDF {path}: {reason}") from err
         lock_ids = []
         for name in lock:
@@ -665,6 +675,37 @@ class PinocchioModel:
         fid = self.frame_id(frame)
         jac = pin.computeFrameJacobian(self._model, self._data, q, fid, _LWA)
         return self._data.oMf[fid].translation.copy(), jac[:3].reshape(3, self.nv)
+
+
+@contextlib.contextmanager
+def _native_stderr(said: list[str]) -> Iterator[None]:
+    """Hold what native code writes on fd 2 in the block; append it to ``said``.
+
+    urdfdom prints its own ``Error:`` lines before Pinocchio raises: the
+    toolkit reports the problem in one line of its own, with that reason.
+    Without a usable fd 2 the block runs as it is.
+    """
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):
+        yield
+        return
+    with tempfile.TemporaryFile() as held:
+        os.dup2(held.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            held.seek(0)
+            said.append(held.read(65536).decode("utf-8", "replace"))
+
+
+def _urdfdom_reason(text: str) -> str:
+    """The message urdfdom printed, as one line without its source location."""
+    text = re.sub(r"\bat line \d+ in \S+", "", text)
+    return " ".join(text.replace("Error:", " ").split())
 
 
 def check_urdf_file(path: Path) -> None:

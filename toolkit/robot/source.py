@@ -177,6 +177,33 @@ def chain_tip(path: Path) -> str:
     return leaves[0]
 
 
+def _package_dirs(package_dirs: tuple[str, ...]) -> tuple[str, ...]:
+    """The mesh folders, each an existing folder (a typo is not ignored).
+
+    Raises:
+        URDFLoadError: a folder that is missing, a file, or not text.
+    """
+    if isinstance(package_dirs, (str, bytes)):
+        raise URDFLoadError(
+            f"package_dirs must be a sequence of folders, got the text {package_dirs!r}"
+        )
+    dirs = tuple(package_dirs)
+    for folder in dirs:
+        if not isinstance(folder, str) or not folder.strip():
+            raise URDFLoadError(
+                f"package folder {folder!r} is not a folder name",
+                fix=("package_dirs", "FOLDER"),
+            )
+        if not Path(folder).is_dir():
+            why = "is not a folder" if Path(folder).exists() else "does not exist"
+            raise URDFLoadError(
+                f"package folder {folder} {why}; give the folder that holds "
+                "the package:// meshes",
+                fix=("package_dirs", "FOLDER"),
+            )
+    return dirs
+
+
 def resolve_robot(
     robot: str,
     frame: str | None = None,
@@ -193,9 +220,10 @@ def resolve_robot(
 
     Raises:
         URDFLoadError: for an unknown name, an alias of another arm, a missing
-            or unusable file, or a branching tree without a frame.
+            or unusable file, a branching tree without a frame, or a package
+            folder that is not a folder.
     """
-    dirs = tuple(package_dirs)
+    dirs = _package_dirs(package_dirs)
     if robot == PLANAR_2DOF:
         return RobotSource(
             robot,

@@ -43,14 +43,89 @@ from ..exceptions import DimensionMismatch, InvalidParameter
 LEVANT_GAINS = (1.1, 1.5, 2.0)
 
 
+def _numbers(owner: str, name: str, value: object) -> np.ndarray:
+    """``value`` as a float array; text, None or booleans are refused."""
+    try:
+        array = np.array(value, dtype=float)
+        kind = np.asarray(value).dtype.kind
+    except (TypeError, ValueError):
+        kind = "O"
+    if kind not in "iuf":
+        raise InvalidParameter(f"{owner}.{name} must be numbers, got {value!r}")
+    return array
+
+
 def _positive(owner: str, name: str, value: npt.ArrayLike) -> np.ndarray:
-    array = np.array(value, dtype=float)
+    array = _numbers(owner, name, value)
     if array.size == 0 or not (np.isfinite(array).all() and (array > 0).all()):
         raise InvalidParameter(
             f"{owner}.{name} must be finite and > 0, got {np.asarray(value).tolist()}"
         )
     array.setflags(write=False)
     return array
+
+
+def _start(
+    owner: str,
+    parameters: tuple[tuple[str, np.ndarray], ...],
+    q0: npt.ArrayLike,
+    v0: npt.ArrayLike | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The checked start (q0, v0) of :meth:`reset`, float arrays of one shape.
+
+    Raises:
+        InvalidParameter: q0 or v0 not finite numbers.
+        DimensionMismatch: v0 of another shape than q0, or a setting (one
+            per joint) that does not broadcast to q0's shape.
+    """
+    q = _numbers(owner, "reset: q0", q0).copy()
+    v = np.zeros_like(q) if v0 is None else _numbers(owner, "reset: v0", v0).copy()
+    for name, value in (("q0", q), ("v0", v)):
+        if not np.isfinite(value).all():
+            raise InvalidParameter(
+                f"{owner}.reset: {name} must be finite, got {value.tolist()}"
+            )
+    if v.shape != q.shape:
+        raise DimensionMismatch(
+            f"{owner}.reset: v0 has shape {v.shape}, q0 {q.shape}; give them one shape"
+        )
+    for name, value in parameters:
+        try:
+            fits = np.broadcast_shapes(value.shape, q.shape) == q.shape
+        except ValueError:
+            fits = False
+        if not fits:
+            raise DimensionMismatch(
+                f"{owner}.{name} has shape {value.shape}, which does not fit "
+                f"samples of shape {q.shape} (give a scalar or one per joint)"
+            )
+    return q, v
+
+
+def _sample(owner: str, q: npt.ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
+    """The checked sample of :meth:`update`: finite numbers of the state's shape.
+
+    Raises:
+        InvalidParameter: q not numbers, or not finite (the state is kept).
+        DimensionMismatch: q not of the shape given to ``reset``.
+    """
+    try:
+        sample = np.asarray(q, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidParameter(
+            f"{owner}.update: q must be numbers, got {q!r}"
+        ) from None
+    if sample.shape != shape:
+        raise DimensionMismatch(
+            f"{owner}.update: q has shape {sample.shape}, the state {shape} "
+            "(from reset)"
+        )
+    if not math.isfinite(sample.sum()):
+        raise InvalidParameter(
+            f"{owner}.update: q must be finite, got {sample.tolist()} (the "
+            "estimate is kept; feed finite samples)"
+        )
+    return sample
 
 
 def _signed_power(x: np.ndarray, p: float) -> np.ndarray:
@@ -101,12 +176,17 @@ class LevantDifferentiator:
         self._z: np.ndarray | None = None
 
     def reset(self, q0: npt.ArrayLike, v0: npt.ArrayLike | None = None) -> None:
-        """Start from the sample q0 (any shape), with velocity v0 (default 0)."""
-        q0 = np.array(q0, dtype=float)
-        z = np.zeros((self.order + 1, *q0.shape))
-        z[0] = q0
-        if v0 is not None:
-            z[1] = v0
+        """Start from the sample q0 (any shape), with velocity v0 (default 0).
+
+        Raises:
+            InvalidParameter: q0 or v0 not finite numbers.
+            DimensionMismatch: v0 not of q0's shape, or L not broadcast to it.
+        """
+        owner = type(self).__name__
+        q, v = _start(owner, (("lipschitz", self.lipschitz),), q0, v0)
+        z = np.zeros((self.order + 1, *q.shape))
+        z[0] = q
+        z[1] = v
         self._z = z
 
     @property
@@ -120,18 +200,14 @@ class LevantDifferentiator:
         """Take the sample q (the shape of q0); return the velocity estimate v_0.
 
         Raises:
-            InvalidParameter: before :meth:`reset`.
+            InvalidParameter: before :meth:`reset`, or q not finite numbers
+                (the state is kept as it was).
             DimensionMismatch: q not of the shape given to :meth:`reset`.
         """
         z = self._z
         if z is None:
             raise InvalidParameter("call reset(q0) before update or estimates")
-        q = np.asarray(q, dtype=float)
-        if q.shape != z.shape[1:]:
-            raise DimensionMismatch(
-                f"{type(self).__name__}.update: q has shape {q.shape}, the state "
-                f"{z.shape[1:]} (from reset)"
-            )
+        q = _sample(type(self).__name__, q, z.shape[1:])
         k, p, tau = self._k, self._p, self.dt
         v0 = z[1] - k[0] * _signed_power(z[0] - q, p[0])
         if self.order == 1:
@@ -168,25 +244,26 @@ class FilteredDifference:
         self._v: np.ndarray | None = None
 
     def reset(self, q0: npt.ArrayLike, v0: npt.ArrayLike | None = None) -> None:
-        """Start from the sample q0 (any shape), with velocity v0 (default 0)."""
-        self._q = np.array(q0, dtype=float)
-        self._v = np.zeros_like(self._q) if v0 is None else np.array(v0, dtype=float)
+        """Start from the sample q0 (any shape), with velocity v0 (default 0).
+
+        Raises:
+            InvalidParameter: q0 or v0 not finite numbers.
+            DimensionMismatch: v0 not of q0's shape, or f_c not broadcast to it.
+        """
+        owner = type(self).__name__
+        self._q, self._v = _start(owner, (("cutoff", self.cutoff),), q0, v0)
 
     def update(self, q: npt.ArrayLike) -> np.ndarray:
         """Take the sample q (the shape of q0); return the velocity estimate.
 
         Raises:
-            InvalidParameter: before :meth:`reset`.
+            InvalidParameter: before :meth:`reset`, or q not finite numbers
+                (the state is kept as it was).
             DimensionMismatch: q not of the shape given to :meth:`reset`.
         """
         if self._q is None or self._v is None:
             raise InvalidParameter("call reset(q0) before update")
-        q = np.asarray(q, dtype=float)
-        if q.shape != self._q.shape:
-            raise DimensionMismatch(
-                f"{type(self).__name__}.update: q has shape {q.shape}, the state "
-                f"{self._q.shape} (from reset)"
-            )
+        q = _sample(type(self).__name__, q, self._q.shape)
         raw = (q - self._q) / self.dt
         self._v = self._v + self.alpha * (raw - self._v)
         self._q = q.copy()

@@ -386,7 +386,8 @@ def check_value(key: str, value: Any) -> Any:
     return parameter(key).check(value)
 
 
-def _apply_circle(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
+def _circle_value(scenario: Scenario, p: Parameter, value: Any) -> Any:
+    """A circle field's value; a center on the reported axes made world."""
     if scenario.path is not None:
         raise ParameterError(
             p.key,
@@ -394,55 +395,71 @@ def _apply_circle(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
             f"the scenario tracks a {scenario.path.kind} path, not the circle; "
             "use path.* keys",
         )
-    circle = scenario.circle
-    if p.name == "normal":
-        return dataclasses.replace(scenario, circle=circle.with_normal(value))
     if p.name == "center" and len(value) == len(scenario.axes) != 3:
-        value = tuple(scenario.projection.T @ np.array(value))
-    changed = dataclasses.replace(circle, **{p.name: value})
+        return tuple(scenario.projection.T @ np.array(value))
+    return value
+
+
+def _apply_circle(scenario: Scenario, batch: _Batch) -> Scenario:
+    changes = {p.name: _circle_value(scenario, p, value) for p, value in batch}
+    changed = dataclasses.replace(scenario.circle, **changes)
     return dataclasses.replace(scenario, circle=changed)
 
 
-def _apply_path(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
-    if p.name == "kind":
-        placed = placed_like(scenario.circle, value)
-        return with_path(scenario, None if value == "circle" else placed)
-    if p.name == "orientation":
-        return dataclasses.replace(scenario, orientation=value)
-    if p.name == "rpy":
-        return dataclasses.replace(scenario, orientation=value)
+def _apply_path_field(scenario: Scenario, batch: _Batch) -> Scenario:
     path = scenario.reference_path
     names = [f.name for f in dataclasses.fields(path)]  # type: ignore[arg-type]
-    if scenario.path is None or p.name not in names:
-        keys = [f"path.{n}" for n in names if f"path.{n}" in parameters()]
-        hint = (
-            "use circle.* keys, or path.kind=lemniscate|line first"
-            if scenario.path is None
-            else f"its keys: {', '.join(keys) or 'none'}"
-        )
-        raise ParameterError(
-            p.key, value, f"the {path.kind} path has no {p.name}; {hint}"
-        )
+    for p, value in batch:
+        if scenario.path is None or p.name not in names:
+            keys = [f"path.{n}" for n in names if f"path.{n}" in parameters()]
+            hint = (
+                "use circle.* keys, or path.kind=lemniscate|line first"
+                if scenario.path is None
+                else f"its keys: {', '.join(keys) or 'none'}"
+            )
+            raise ParameterError(
+                p.key, value, f"the {path.kind} path has no {p.name}; {hint}"
+            )
+    changes = {p.name: value for p, value in batch}
     return dataclasses.replace(
         scenario,
-        path=dataclasses.replace(path, **{p.name: value}),  # type: ignore[type-var]
+        path=dataclasses.replace(path, **changes),  # type: ignore[type-var]
     )
 
 
-def _apply_part(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
-    changed = dataclasses.replace(getattr(scenario, p.part), **{p.name: value})
-    return dataclasses.replace(scenario, **{p.part: changed})
+def _apply_alone(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
+    """A value that replaces an object (a path kind, a circle's plane)."""
+    if p.name == "kind":
+        placed = placed_like(scenario.circle, value)
+        return with_path(scenario, None if value == "circle" else placed)
+    if p.name in ("orientation", "rpy"):
+        return dataclasses.replace(scenario, orientation=value)
+    assert p.key == "circle.normal"  # _ALONE lists no other key
+    _circle_value(scenario, p, value)  # the scenario tracks the circle
+    return dataclasses.replace(scenario, circle=scenario.circle.with_normal(value))
 
 
-def _apply_gains(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
-    assert p.controller is not None  # a gains key has its controller
-    gains = dataclasses.replace(scenario.gains_for(p.controller), **{p.name: value})
-    return dataclasses.replace(scenario, gains={**scenario.gains, p.controller: gains})
+def _apply_part(scenario: Scenario, batch: _Batch) -> Scenario:
+    part = batch[0][0].part
+    changes = {p.name: value for p, value in batch}
+    changed = dataclasses.replace(getattr(scenario, part), **changes)
+    return dataclasses.replace(scenario, **{part: changed})
 
+
+def _apply_gains(scenario: Scenario, batch: _Batch) -> Scenario:
+    controller = batch[0][0].controller
+    assert controller is not None  # a gains key has its controller
+    changes = {p.name: value for p, value in batch}
+    gains = dataclasses.replace(scenario.gains_for(controller), **changes)
+    return dataclasses.replace(scenario, gains={**scenario.gains, controller: gains})
+
+
+#: Typed values of one object, applied together: (parameter, value) pairs.
+_Batch = list[tuple[Parameter, Any]]
 
 _APPLY = {
     "circle": _apply_circle,
-    "path": _apply_path,
+    "path": _apply_path_field,
     "gains": _apply_gains,
     "start": _apply_part,
     "timing": _apply_part,
@@ -450,6 +467,10 @@ _APPLY = {
     "observer": _apply_part,
     "sensing": _apply_part,
 }
+
+#: Keys that replace a whole object: applied in their place in the order,
+#: after the values before them (``path.kind`` places a path like the circle).
+_ALONE = ("path.kind", "path.orientation", "path.rpy", "circle.normal")
 
 #: Typed values by key: a mapping, or (key, value) pairs applied in order.
 Values = Mapping[str, Any] | Iterable[tuple[str, Any]]
@@ -462,8 +483,39 @@ def pairs(values: Values) -> tuple[tuple[str, Any], ...]:
     return tuple(values)
 
 
+def _blamed(batch: _Batch, reason: str) -> tuple[Parameter, Any]:
+    """The value an object's refusal is reported with: the last it names."""
+    named = [(p, v) for p, v in batch if p.name in reason]
+    return (named or batch)[-1]
+
+
+def _apply_batch(scenario: Scenario, batch: _Batch) -> Scenario:
+    try:
+        return _APPLY[batch[0][0].part](scenario, batch)
+    except ParameterError:
+        raise
+    except ToolkitError as err:
+        p, value = _blamed(batch, str(err))
+        raise ParameterError(p.key, value, str(err)) from None
+
+
+def _object_of(p: Parameter) -> tuple[str, str | None]:
+    return (p.part, p.controller)
+
+
 def with_parameters(scenario: Scenario, values: Values) -> Scenario:
-    """The scenario with typed values applied in order.
+    """The scenario with typed values applied, every object checked once.
+
+    The values of one object (a law's gains, the circle, the path, the
+    timing, the conditions, ...) are set together and the object is then
+    validated once, so a rule between two of its fields holds whatever the
+    order they are given in (``asmc.k_min=15`` then ``asmc.k_max=20``,
+    where the defaults have k_max = 10). A later value of a key (or of an
+    alias) replaces an earlier one. ``path.kind``, ``path.orientation``,
+    ``path.rpy`` and ``circle.normal`` replace a whole object: they take
+    effect in their place in the order (a path kind is placed like the
+    circle as set before it, and ``path.*`` fields after it set the new
+    path's).
 
     Gains keys (``ppsmc.psi0``) change the gains of that controller (starting
     from the scenario's, else its defaults). A circle center may be given on
@@ -477,18 +529,36 @@ def with_parameters(scenario: Scenario, values: Values) -> Scenario:
     Raises:
         UnknownParameter: a key the schema does not have.
         ParameterError: a value of the wrong type, or one its object
-            rejects; the message names the key and the value.
+            rejects; the message names the key and the value (of several
+            values an object rejects together, the last one its reason
+            names).
     """
+    checked = []
     for key, value in pairs(values):
         p = parameter(key)
-        typed = p.check(value)
+        checked.append((p, p.check(value)))
+    pending: dict[tuple[str, str | None], _Batch] = {}
+
+    def flushed(scenario: Scenario) -> Scenario:
+        for batch in pending.values():
+            scenario = _apply_batch(scenario, batch)
+        pending.clear()
+        return scenario
+
+    for p, typed in checked:
+        if p.key not in _ALONE:
+            batch = pending.setdefault(_object_of(p), [])
+            batch[:] = [(q, v) for q, v in batch if q.name != p.name]
+            batch.append((p, typed))
+            continue
+        scenario = flushed(scenario)
         try:
-            scenario = _APPLY[p.part](scenario, p, typed)
+            scenario = _apply_alone(scenario, p, typed)
         except ParameterError:
             raise
         except ToolkitError as err:
-            raise ParameterError(key, typed, str(err)) from None
-    return scenario
+            raise ParameterError(p.key, typed, str(err)) from None
+    return flushed(scenario)
 
 
 _DISTURBANCES = {cls.__name__: cls for cls in (Sinusoid, Step, PaperDisturbance, Sum)}

@@ -255,12 +255,16 @@ class RunSpec:
 
 
 def _check_controllers(controllers: tuple[str, ...]) -> None:
+    """Known names, each law once (an alias is its law: ``ntsmc,nftsmc`` repeats)."""
     if not controllers:
         raise InvalidParameter("a sweep needs at least one controller")
-    for name in controllers:
-        controller_class(name)
-    if len(set(controllers)) != len(controllers):
-        raise InvalidParameter(f"repeated controller in {', '.join(controllers)}")
+    laws = [controller_class(name).name for name in controllers]
+    if len(set(laws)) != len(laws):
+        repeated = sorted({law for law in laws if laws.count(law) > 1})
+        raise InvalidParameter(
+            f"repeated controller in {', '.join(controllers)} ({', '.join(repeated)} "
+            "given twice, an alias counts as its law); give each law once"
+        )
 
 
 def _distinct(keys: Sequence[str], what: str) -> None:
@@ -525,17 +529,27 @@ def check_values(spec: SweepSpec, base: Scenario, runs: Iterable[RunSpec]) -> No
 def check_axis_values(spec: SweepSpec, base: Scenario) -> None:
     """Apply each axis value (and the first draw) once, on the fixed values.
 
-    The quick check of a dry run: one application per value, not per run
-    (a value that is refused only beside another axis's value is found
-    when the runs are planned).
+    The quick check of a dry run: one application per value, not per run:
+    each value beside the first value of every other axis (the grid's first
+    point, so ``path.size`` is checked on the ``path.kind`` the grid sets).
+    A value that is refused only beside another value of another axis is
+    found when the runs are planned.
 
     Raises:
         ParameterError: the first bad value, naming its key.
     """
     with_parameters(base, spec.fixed)
-    for axis in spec.axes:
-        for value in axis.values:
-            with_parameters(base, (*spec.fixed, (axis.key, value)))
+    checked: set[str] = set()
+    for name in spec.controllers:
+        axes = spec.axes_for(name)
+        first = [(a.key, a.values[0]) for a in axes]
+        for i, axis in enumerate(axes):
+            for value in axis.values:
+                point = (*first[:i], (axis.key, value), *first[i + 1 :])
+                text = canonical_text([[k, canonical(v)] for k, v in point])
+                if text not in checked:
+                    checked.add(text)
+                    with_parameters(base, (*spec.fixed, *point))
     if spec.monte_carlo:
         for name in spec.controllers:
             mine = spec.distributions_for(name)
