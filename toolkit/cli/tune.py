@@ -18,10 +18,11 @@ from pathlib import Path
 from typing import Any
 
 from ..control.observer import SUFFIX
-from ..exceptions import InvalidParameter, ToolkitError
+from ..exceptions import InvalidParameter, ToolkitError, UnreachableTarget
 from ..outputs import check_output_file, write_text
 from ..robot.source import load_robot
-from ..study.parameters import ParameterError
+from ..study.experiment import prepare
+from ..study.parameters import ParameterError, with_parameters
 from ..sweep.execution import dask_client
 from ..sweep.results import EE_RMSE, numeric_metrics
 from ..sweep.tuning import PENALTY, Evaluator, TuningSpec, tune
@@ -186,6 +187,8 @@ def build_spec(args: argparse.Namespace) -> TuningSpec:
         kwargs["seed"] = args.seed if args.sample_seed is None else args.sample_seed
     elif args.samples is not None and args.samples != 1:
         raise InvalidParameter("--samples needs at least one --sample KEY=DIST")
+    elif args.sample_seed is not None:
+        raise InvalidParameter("--sample-seed needs at least one --sample KEY=DIST")
     for key, _ in fixed:
         if key in ("scenario.torque_limit", "scenario.saturate"):
             raise InvalidParameter(
@@ -272,6 +275,27 @@ def _check_metric(spec: TuningSpec) -> None:
         )
 
 
+def _check_nominal(spec: TuningSpec) -> None:
+    """The scenario to tune on prepares, before the search (not after it).
+
+    The base scenario with the fixed values (``--set``, ``--duration``, ...)
+    is prepared once as every member's runs would be: a path out of reach,
+    an orientation the arm cannot hold or a start that does not fit is
+    refused here, in one line, instead of every member failing and the
+    search ending on "no feasible gains".
+
+    Raises:
+        ParameterError: a fixed value its object rejects.
+        UnreachableTarget, InvalidParameter: the scenario does not prepare.
+    """
+    sweep = spec.sweep
+    scenario = with_parameters(sweep.base_scenario(), sweep.fixed)
+    try:
+        prepare(scenario)
+    except (UnreachableTarget, InvalidParameter) as err:
+        raise type(err)(f"the scenario to tune does not run: {err}") from None
+
+
 def set_texts(assignments: Sequence[tuple[str, Any]]) -> list[str]:
     """Typed ``(key, value)`` pairs as ``KEY=VALUE`` text for ``--set``."""
     return [format_assignment(key, value) for key, value in assignments]
@@ -332,6 +356,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     try:
         spec = build_spec(args)
         _check_metric(spec)
+        _check_nominal(spec)
         if args.json is not None:
             args.json = check_output_file(args.json, "--json")
         sweep = spec.sweep

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from os.path import join
-from pathlib import Path
+from pathlib import Path, PurePath
 from xml.etree import ElementTree
 
 from ..exceptions import URDFLoadError
@@ -183,9 +183,9 @@ def _package_dirs(package_dirs: tuple[str, ...]) -> tuple[str, ...]:
     Raises:
         URDFLoadError: a folder that is missing, a file, or not text.
     """
-    if isinstance(package_dirs, (str, bytes)):
+    if not isinstance(package_dirs, (tuple, list)):
         raise URDFLoadError(
-            f"package_dirs must be a sequence of folders, got the text {package_dirs!r}"
+            f"package_dirs must be a sequence of folders, got {package_dirs!r}"
         )
     dirs = tuple(package_dirs)
     for folder in dirs:
@@ -224,6 +224,18 @@ def resolve_robot(
             folder that is not a folder.
     """
     dirs = _package_dirs(package_dirs)
+    if not isinstance(robot, (str, PurePath)) or not str(robot).strip():
+        raise URDFLoadError(
+            f"give a robot: planar_2dof, an example-robot-data arm or a URDF path, "
+            f"got {robot!r}"
+        )
+    robot = str(robot)
+    if frame is not None and (not isinstance(frame, str) or not frame.strip()):
+        raise URDFLoadError(f"the tracked frame must be a frame name, got {frame!r}")
+    if lock is not None and (
+        not isinstance(lock, (tuple, list)) or not all(isinstance(j, str) for j in lock)
+    ):
+        raise URDFLoadError(f"lock must be a sequence of joint names, got {lock!r}")
     if robot == PLANAR_2DOF:
         return RobotSource(
             robot,

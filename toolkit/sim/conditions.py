@@ -90,7 +90,17 @@ class Conditions:
             or seed < 0
         ):
             raise InvalidParameter(f"seed must be an integer >= 0, got {seed}")
-        limits = tuple(float(x) for x in np.atleast_1d(self.torque_limit))
+        try:
+            array = np.atleast_1d(np.asarray(self.torque_limit))
+            numbers = array.ndim == 1 and (array.size == 0 or array.dtype.kind in "iuf")
+        except (TypeError, ValueError):
+            numbers = False
+        if not numbers:
+            raise InvalidParameter(
+                "torque_limit must be numbers (one, or one per joint) [N m], got "
+                f"{self.torque_limit!r}"
+            )
+        limits = tuple(float(x) for x in array)
         if not all(math.isfinite(x) and x > 0 for x in limits):
             raise InvalidParameter(
                 f"torque_limit must be positive and finite, got {list(limits)}"

@@ -65,6 +65,14 @@ def _positive(owner: str, name: str, value: npt.ArrayLike) -> np.ndarray:
     return array
 
 
+def _period(owner: str, dt: object) -> float:
+    """The sample period: one finite number > 0 [s]."""
+    array = _positive(owner, "dt", dt)  # type: ignore[arg-type]
+    if array.ndim != 0:
+        raise InvalidParameter(f"{owner}.dt must be one period [s], got {dt!r}")
+    return float(array)
+
+
 def _start(
     owner: str,
     parameters: tuple[tuple[str, np.ndarray], ...],
@@ -156,7 +164,7 @@ class LevantDifferentiator:
     ):
         """Validate the settings; the state is set by :meth:`reset`."""
         owner = type(self).__name__
-        self.dt = float(_positive(owner, "dt", dt))
+        self.dt = _period(owner, dt)
         self.lipschitz = _positive(owner, "lipschitz", lipschitz)
         if isinstance(order, bool) or order not in (1, 2):
             raise InvalidParameter(f"{owner}.order must be 1 or 2, got {order!r}")
@@ -237,7 +245,7 @@ class FilteredDifference:
     def __init__(self, dt: float, cutoff: npt.ArrayLike):
         """Validate; the state is set by :meth:`reset`."""
         owner = type(self).__name__
-        self.dt = float(_positive(owner, "dt", dt))
+        self.dt = _period(owner, dt)
         self.cutoff = _positive(owner, "cutoff", cutoff)
         self.alpha = 1.0 - np.exp(-2.0 * math.pi * self.cutoff * self.dt)
         self._q: np.ndarray | None = None

@@ -25,8 +25,12 @@ Disturbance = Callable[[float], np.ndarray]
 
 
 def _values(value: npt.ArrayLike, owner: str, name: str, minimum=None) -> np.ndarray:
-    array = np.array(value, dtype=float).reshape(-1)
-    if array.size == 0 or not np.all(np.isfinite(array)):
+    try:
+        array = np.array(value, dtype=float).reshape(-1)
+        numbers = np.asarray(value).dtype.kind in "iuf"
+    except (TypeError, ValueError):
+        array, numbers = np.empty(0), False
+    if not numbers or array.size == 0 or not np.all(np.isfinite(array)):
         raise InvalidParameter(
             f"{owner}.{name} must be finite numbers, got {np.asarray(value).tolist()}"
         )
@@ -107,8 +111,13 @@ class Step(ArrayValue):
 
     def __post_init__(self):
         """Validate: finite time and values."""
-        if not math.isfinite(self.time):
-            raise InvalidParameter(f"Step.time must be finite, got {self.time}")
+        time = self.time
+        if (
+            isinstance(time, (bool, np.bool_))
+            or not isinstance(time, (int, float, np.integer, np.floating))
+            or not math.isfinite(time)
+        ):
+            raise InvalidParameter(f"Step.time must be a finite time [s], got {time!r}")
         object.__setattr__(self, "time", float(self.time))
         object.__setattr__(self, "value", _values(self.value, "Step", "value"))
 
@@ -161,10 +170,20 @@ class Sum(ArrayValue):
     parts: tuple[Sinusoid | Step | PaperDisturbance, ...]
 
     def __post_init__(self):
-        """Validate: at least one part."""
-        if not self.parts:
-            raise InvalidParameter("a disturbance sum needs at least one part")
-        object.__setattr__(self, "parts", tuple(self.parts))
+        """Validate: at least one part, each a disturbance."""
+        parts = self.parts
+        if not isinstance(parts, (tuple, list)) or not parts:
+            raise InvalidParameter(
+                "a disturbance sum needs a sequence of at least one part, got "
+                f"{parts!r}"
+            )
+        for part in parts:
+            if not isinstance(part, (Sinusoid, Step, PaperDisturbance)):
+                raise InvalidParameter(
+                    "a disturbance sum's parts must be Sinusoid, Step or "
+                    f"PaperDisturbance, got {part!r}"
+                )
+        object.__setattr__(self, "parts", tuple(parts))
 
     def __call__(self, t: float) -> np.ndarray:
         """Disturbance torque at time t [s]."""

@@ -26,7 +26,16 @@ class Friction(ArrayValue):
     def __post_init__(self):
         """Validate: finite, non-negative coefficients."""
         for name in ("viscous", "coulomb"):
-            value = np.atleast_1d(np.asarray(getattr(self, name), dtype=float))
+            given = getattr(self, name)
+            try:
+                value = np.atleast_1d(np.array(given, dtype=float))
+                numbers = np.asarray(given).dtype.kind in "iuf"
+            except (TypeError, ValueError):
+                value, numbers = np.atleast_1d(np.nan), False
+            if not numbers:
+                raise InvalidParameter(
+                    f"Friction.{name} must be numbers (scalar or per joint), got {given!r}"
+                )
             if np.any(value < 0) or not np.all(np.isfinite(value)):
                 raise InvalidParameter(
                     f"Friction.{name} must be finite and >= 0, got {value.tolist()}"

@@ -29,12 +29,17 @@ class MeasurementNoise:
         """Validate: finite non-negative deviations, a non-negative integer seed."""
         for name in ("std_q", "std_v"):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
+            number = isinstance(
+                value, (int, float, np.integer, np.floating)
+            ) and not isinstance(value, (bool, np.bool_))
+            if not (number and math.isfinite(value) and value >= 0):
                 raise InvalidParameter(
                     f"MeasurementNoise.{name} must be finite and >= 0, got {value}"
                 )
         if (
-            isinstance(self.seed, bool)
+            isinstance(self.seed, (bool, np.bool_))
+            or not isinstance(self.seed, (int, float, np.integer, np.floating))
+            or not math.isfinite(self.seed)
             or not float(self.seed).is_integer()
             or self.seed < 0
         ):

@@ -99,6 +99,15 @@ class Sensing:
             )
         object.__setattr__(self, "fd_cutoff", float(cutoff))
 
+    def unused_fields(self) -> dict[str, str]:
+        """The settings this source does not use: field -> the source using it.
+
+        ``exact`` uses neither ``levant_lipschitz`` nor ``fd_cutoff``;
+        ``levant`` not ``fd_cutoff``; ``fd`` not ``levant_lipschitz``.
+        """
+        users = {"levant_lipschitz": "levant", "fd_cutoff": "fd"}
+        return {f: src for f, src in users.items() if src != self.velocity}
+
     @property
     def exact(self) -> bool:
         """Whether the controller sees the plant's own velocity."""
@@ -134,9 +143,27 @@ def velocity_estimator(
         nv: Joints of the arm.
 
     Raises:
-        InvalidParameter: runs of a batch with different sources.
+        InvalidParameter: runs of a batch with different sources, no
+            settings, an nv that is not a joint count, a bad dt.
         DimensionMismatch: a per-joint L that does not fit the arm.
     """
+    if (
+        isinstance(settings, Sensing)
+        or not isinstance(settings, (list, tuple))
+        or not settings
+        or not all(isinstance(s, Sensing) for s in settings)
+    ):
+        raise InvalidParameter(
+            f"velocity_estimator needs a list of Sensing, one per run, got {settings!r}"
+        )
+    if (
+        isinstance(nv, (bool, np.bool_))
+        or not isinstance(nv, (int, np.integer))
+        or nv < 1
+    ):
+        raise InvalidParameter(
+            f"velocity_estimator: nv must be an integer >= 1, got {nv!r}"
+        )
     sources = {s.velocity for s in settings}
     if len(sources) > 1:
         raise InvalidParameter(

@@ -37,6 +37,27 @@ def _array(value: npt.ArrayLike, shape: tuple[int, ...], name: str) -> np.ndarra
     return array
 
 
+def _axes(axes: object) -> dict[str, tuple[float, ...]]:
+    """The reported axes: at least one label -> a unit vector of the world."""
+    if not isinstance(axes, Mapping) or not axes:
+        raise InvalidParameter(
+            "axes must map at least one label to a world unit vector (e.g. the "
+            f"scenario's axes, {{'x': (1, 0, 0)}}), got {axes!r}"
+        )
+    checked = {}
+    for label, vector in axes.items():
+        if not isinstance(label, str) or not label.strip():
+            raise InvalidParameter(f"axes: a label must be a name, got {label!r}")
+        unit = _array(vector, (3,), f"axes[{label!r}]")
+        if abs(float(np.linalg.norm(unit)) - 1.0) > 1e-6:
+            raise InvalidParameter(
+                f"axes[{label!r}] must be a unit vector, got {unit.tolist()} "
+                f"(norm {np.linalg.norm(unit):.6g})"
+            )
+        checked[label] = tuple(float(x) for x in unit)
+    return checked
+
+
 def run_from_logs(  # noqa: PLR0913 - one argument per array a loop logs
     model: RobotModel,
     reference: JointTrajectory,
@@ -81,9 +102,14 @@ def run_from_logs(  # noqa: PLR0913 - one argument per array a loop logs
     Raises:
         DimensionMismatch: arrays of the wrong shape.
         InvalidParameter: non-finite logs, times not increasing or outside
-            the reference, or a reference without frame positions.
+            the reference, a reference without frame positions, or axes
+            that are not at least one label with a unit vector.
     """
-    times = np.array(t, dtype=float).reshape(-1)
+    axes = _axes(axes)
+    try:
+        times = np.array(t, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidParameter("t must be numbers (times [s])") from None
     count = len(times)
     if count < 2 or not np.all(np.diff(times) > 0):
         raise InvalidParameter("t must hold at least two increasing times")

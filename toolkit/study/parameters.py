@@ -371,9 +371,9 @@ def parameter(key: str) -> Parameter:
     Raises:
         UnknownParameter: a key the schema does not have.
     """
-    found = parameters().get(key)
+    found = parameters().get(key) if isinstance(key, str) else None
     if found is None:
-        raise UnknownParameter(key)
+        raise UnknownParameter(key if isinstance(key, str) else repr(key))
     return found
 
 
@@ -559,6 +559,47 @@ def with_parameters(scenario: Scenario, values: Values) -> Scenario:
         except ToolkitError as err:
             raise ParameterError(p.key, typed, str(err)) from None
     return flushed(scenario)
+
+
+#: The keys that decide whether a key of :func:`idle_keys` changes anything.
+IDLE_DECIDED_BY: Mapping[str, tuple[str, ...]] = MappingProxyType(
+    {
+        "sensing.levant_lipschitz": ("sensing.velocity",),
+        "sensing.fd_cutoff": ("sensing.velocity",),
+        "scenario.noise_v": ("sensing.velocity",),
+        "scenario.seed": ("scenario.noise_q", "scenario.noise_v", "sensing.velocity"),
+    }
+)
+
+
+def idle_keys(scenario: Scenario) -> dict[str, str]:
+    """The keys whose value changes nothing in this scenario: key -> why.
+
+    An estimator's setting when another source gives the velocity (its
+    value is never read), the velocity noise when the velocity is estimated
+    from q (v is not measured), the noise seed without noise. The keys that
+    decide it are :data:`IDLE_DECIDED_BY`'s.
+    """
+    sensing, conditions = scenario.sensing, scenario.conditions
+    found = {
+        f"sensing.{name}": (
+            f"it sets the {source} velocity estimator, and the velocity here is "
+            f"{sensing.velocity}; set sensing.velocity={source}"
+        )
+        for name, source in sensing.unused_fields().items()
+    }
+    if not sensing.exact:
+        found["scenario.noise_v"] = (
+            f"the velocity is estimated from q ({sensing.velocity}), so no "
+            "velocity is measured; vary scenario.noise_q"
+        )
+    noise_v = conditions.noise_v if sensing.exact else 0.0
+    if conditions.noise_q == 0.0 and noise_v == 0.0:
+        found["scenario.seed"] = (
+            "it seeds the measurement noise, and there is none; set "
+            "scenario.noise_q (or noise_v)"
+        )
+    return found
 
 
 _DISTURBANCES = {cls.__name__: cls for cls in (Sinusoid, Step, PaperDisturbance, Sum)}

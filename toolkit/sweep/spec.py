@@ -36,7 +36,7 @@ import itertools
 import json
 import math
 import zlib
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -47,8 +47,11 @@ from ..control.registry import controller_class
 from ..exceptions import InvalidParameter
 from ..robot.source import resolve_robot
 from ..study.parameters import (
+    IDLE_DECIDED_BY,
+    ParameterError,
     canonical,
     canonical_text,
+    idle_keys,
     pairs,
     parameter,
     shown,
@@ -98,7 +101,7 @@ class Axis:
     def __post_init__(self):
         """Validate: a known key, non-empty distinct values of its kind."""
         p = parameter(self.key)
-        values = tuple(p.check(v) for v in self.values)
+        values = tuple(p.check(v) for v in _sequence(self.values, self.key, "values"))
         if not values:
             raise InvalidParameter(f"{self.key}: give at least one value")
         seen: set[str] = set()
@@ -124,6 +127,13 @@ def spaced(
             count below 1, or above :data:`MAX_RUNS` (refused from the
             count, before any value is made).
     """
+    for name, bound in (("start", start), ("stop", stop)):
+        if isinstance(bound, (bool, np.bool_)) or not isinstance(
+            bound, (int, float, np.integer, np.floating)
+        ):
+            raise InvalidParameter(f"{name} must be a number, got {bound!r}")
+    if isinstance(count, (bool, np.bool_)) or not isinstance(count, (int, np.integer)):
+        raise InvalidParameter(f"N must be an integer, got {count!r}")
     if count > MAX_RUNS:
         raise InvalidParameter(
             f"N = {count} values is more than a sweep may hold ({MAX_RUNS} runs)"
@@ -191,11 +201,21 @@ class Sample:
                 f"{self.key}: cannot be sampled (takes {p.kind} values); "
                 "numeric keys only"
             )
-        if self.distribution not in DISTRIBUTIONS:
+        if not isinstance(self.distribution, str) or (
+            self.distribution not in DISTRIBUTIONS
+        ):
             raise InvalidParameter(
-                f"{self.key}: unknown distribution '{self.distribution}'; use "
+                f"{self.key}: unknown distribution {self.distribution!r}; use "
                 f"{', '.join(DISTRIBUTIONS)}"
             )
+        for name, given in (("a", self.a), ("b", self.b)):
+            if isinstance(given, (bool, np.bool_)) or not isinstance(
+                given, (int, float, np.integer, np.floating)
+            ):
+                raise InvalidParameter(
+                    f"{self.key}: the distribution's {name} must be a number, "
+                    f"got {given!r}"
+                )
         a, b = float(self.a), float(self.b)
         _check_distribution(self.key, self.distribution, a, b)
         if self.integer and self.distribution != "normal":
@@ -252,6 +272,26 @@ class RunSpec:
     controller: str
     values: tuple[tuple[str, Any], ...]
     sample: int | None = None
+
+
+def _sequence(value: object, owner: str, name: str) -> tuple:
+    """A list or tuple as a tuple (text, a number or None is not a sequence)."""
+    if not isinstance(value, (tuple, list)):
+        raise InvalidParameter(
+            f"{owner}: {name} must be a list or tuple, got {value!r}"
+        )
+    return tuple(value)
+
+
+def _of_type(value: object, name: str, kind: type, what: str) -> tuple:
+    """A sequence whose items are all of ``kind``."""
+    items = _sequence(value, "SweepSpec", name)
+    for item in items:
+        if not isinstance(item, kind):
+            raise InvalidParameter(
+                f"SweepSpec: each of {name} must be {what}, got {item!r}"
+            )
+    return items
 
 
 def _check_controllers(controllers: tuple[str, ...]) -> None:
@@ -320,6 +360,13 @@ def _check_counts(samples: object, seed: object, drawn: bool) -> None:
 
 def _fixed(values: Any) -> tuple[tuple[str, Any], ...]:
     """Fixed values as checked ``(key, value)`` pairs."""
+    if not isinstance(values, Mapping):
+        items = _sequence(values, "SweepSpec", "fixed")
+        if not all(isinstance(i, (tuple, list)) and len(i) == 2 for i in items):
+            raise InvalidParameter(
+                "SweepSpec: fixed must be (key, value) pairs or a mapping, got "
+                f"{values!r}"
+            )
     return tuple((key, parameter(key).check(value)) for key, value in pairs(values))
 
 
@@ -358,13 +405,31 @@ class SweepSpec:
     def __post_init__(self):
         """Validate names, keys and size; no value is applied yet (see plan)."""
         set_ = object.__setattr__
-        set_(self, "controllers", tuple(self.controllers))
-        set_(self, "axes", tuple(self.axes))
+        set_(
+            self,
+            "controllers",
+            _of_type(self.controllers, "controllers", str, "a name"),
+        )
+        set_(self, "axes", _of_type(self.axes, "axes", Axis, "an Axis"))
         set_(self, "fixed", _fixed(self.fixed))
-        set_(self, "distributions", tuple(self.distributions))
-        set_(self, "package_dirs", tuple(self.package_dirs))
+        set_(
+            self,
+            "distributions",
+            _of_type(self.distributions, "distributions", Sample, "a Sample"),
+        )
+        set_(
+            self,
+            "package_dirs",
+            _of_type(self.package_dirs, "package_dirs", str, "a folder"),
+        )
         if self.lock is not None:
-            set_(self, "lock", tuple(self.lock))
+            set_(self, "lock", _of_type(self.lock, "lock", str, "a joint name"))
+        for name in ("robot", "ee_frame"):
+            value = getattr(self, name)
+            if not (isinstance(value, str) or (value is None and name == "ee_frame")):
+                raise InvalidParameter(
+                    f"SweepSpec: {name} must be a name, got {value!r}"
+                )
         _check_controllers(self.controllers)
         _check_keys(self.axes, self.fixed, self.sampled_keys)
         _check_concerned((*self.varied_keys, *self.sampled_keys), self.controllers)
@@ -406,11 +471,18 @@ class SweepSpec:
     def base_scenario(self) -> Scenario:
         """The robot's circle-tracking scenario, before any value is applied.
 
+        The varied and drawn keys are checked on it: one that changes
+        nothing at any point of the grid (an estimator's setting with the
+        exact velocity, the noise seed without noise) is refused.
+
         Raises:
             URDFLoadError, FrameNotFound, InvalidParameter: see
                 :func:`~toolkit.study.robot_scenario`.
+            InvalidParameter: a varied or drawn key that changes nothing.
         """
-        return robot_scenario(self.robot, self.ee_frame, self.lock, self.package_dirs)
+        base = robot_scenario(self.robot, self.ee_frame, self.lock, self.package_dirs)
+        check_keys_matter(self, base)
+        return base
 
     def assignments(self, run: RunSpec) -> tuple[tuple[str, Any], ...]:
         """Every ``(key, value)`` of a run: the fixed ones, then its varied ones."""
@@ -482,6 +554,56 @@ class SweepSpec:
             identity["sample"] = sample
         text = json.dumps(identity, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+#: Most grid points :func:`check_keys_matter` looks at for one key.
+_MATTER_POINTS = 256
+
+
+def _changes_something(spec: SweepSpec, base: Scenario, key: str) -> bool:
+    """Whether ``key`` changes a run at some point of the axes that decide it.
+
+    A key decided by a drawn key may matter (a draw is not known here); a
+    point whose values are refused is left to the planning, which names it.
+    """
+    deciders = IDLE_DECIDED_BY.get(key)
+    if deciders is None or any(k in spec.sampled_keys for k in deciders):
+        return True
+    axes = [a for a in spec.axes if a.key in deciders]
+    if math.prod(len(a.values) for a in axes) > _MATTER_POINTS:
+        return True
+    for point in itertools.product(*(a.values for a in axes)):
+        values = (*spec.fixed, *zip((a.key for a in axes), point))
+        try:
+            scenario = with_parameters(base, values)
+        except ParameterError:
+            return True
+        if key not in idle_keys(scenario):
+            return True
+    return False
+
+
+def check_keys_matter(spec: SweepSpec, base: Scenario) -> None:
+    """Refuse a varied or drawn key that changes no run of the sweep.
+
+    As a law's gain no listed law takes (checked by :class:`SweepSpec`): a
+    key that is idle (:func:`~toolkit.study.parameters.idle_keys`) at every
+    point of the axes that decide it, with the fixed values.
+
+    Raises:
+        InvalidParameter: naming the key and why it changes nothing.
+    """
+    for key in (*spec.varied_keys, *spec.sampled_keys):
+        if _changes_something(spec, base, key):
+            continue
+        try:
+            scenario = with_parameters(base, spec.fixed)
+        except ParameterError:
+            return  # a bad fixed value: the planning names it
+        why = idle_keys(scenario)[key]
+        raise InvalidParameter(
+            f"{key} changes none of the sweep's runs: {why}, or drop the key"
+        )
 
 
 def scenario_of(spec: SweepSpec, base: Scenario, run: RunSpec) -> Scenario:
