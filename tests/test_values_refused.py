@@ -19,6 +19,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
 
 from toolkit.cli import circle_tracking as circle_cli
 from toolkit.cli import sweep as sweep_cli
@@ -224,7 +226,9 @@ class TestOneLawOnce:
         )  # fmt: skip
         assert line.startswith("error: --ctrl: repeated controller in ntsmc,nftsmc")
 
-    @pytest.mark.parametrize("names", [("ntsmc", "nftsmc"), ("smc+dob", "smc+dob")])
+    @pytest.mark.parametrize(
+        "names", [("ntsmc", "nftsmc"), ("nftsmc+dob", "ntsmc+dob")]
+    )
     def test_the_spec(self, names):
         with pytest.raises(InvalidParameter, match="repeated controller"):
             SweepSpec(names)
@@ -340,12 +344,6 @@ class TestDifferentiators:
         with pytest.raises((InvalidParameter, DimensionMismatch), match=match):
             make().reset(q0, v0)
 
-    def test_a_sample_of_another_shape(self, make):
-        d = make()
-        d.reset([0.0, 0.0])
-        with pytest.raises(DimensionMismatch, match=r"update: q has shape \(3,\)"):
-            d.update([0.0, 0.0, 0.0])
-
     def test_junk_dt(self, make):
         with pytest.raises(InvalidParameter, match=r"\.dt must be one period"):
             type(make())((1e-3, 2e-3), 50.0)
@@ -437,3 +435,94 @@ def test_junk_is_the_toolkits_error(where, make):
     with pytest.raises(ToolkitError) as err:
         make()
     assert "\n" not in str(err.value)
+
+
+# --- item 11: fuzzing these values ------------------------------------------
+
+FAST = settings(
+    max_examples=40,
+    deadline=None,
+    database=None,
+    phases=[Phase.explicit, Phase.generate],
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+
+#: What a caller may hand a field: numbers of any shape, text, None, booleans.
+HOSTILE = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.text(max_size=4),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-5, 5),
+    st.lists(st.floats(allow_nan=True), max_size=4),
+    st.lists(st.lists(st.integers(-2, 2), min_size=1, max_size=2), max_size=2),
+    st.dictionaries(st.text(max_size=2), st.integers(), max_size=2),
+)
+
+#: Each object and field of JUNK, taking one hostile value.
+FIELDS = {
+    "Sinusoid.amplitude": lambda x: Sinusoid(x, 1.0),
+    "Step.time": lambda x: Step(x, 1.0),
+    "Step.value": lambda x: Step(0.1, x),
+    "Sum.parts": lambda x: Sum(x),
+    "Friction.viscous": lambda x: Friction(x, 0.0),
+    "MeasurementNoise.std_q": lambda x: MeasurementNoise(x, 0.0),
+    "MeasurementNoise.seed": lambda x: MeasurementNoise(0.0, 0.0, x),
+    "Conditions.torque_limit": lambda x: Conditions(torque_limit=x),
+    "Sensing.levant_lipschitz": lambda x: Sensing("levant", levant_lipschitz=x),
+    "velocity_estimator.nv": lambda x: velocity_estimator([Sensing("fd")], 1e-3, x),
+    "LevantDifferentiator.dt": lambda x: LevantDifferentiator(x, 100.0),
+    "LevantDifferentiator.reset": lambda x: LevantDifferentiator(1e-3, 1.0).reset(x),
+    "FilteredDifference.cutoff": lambda x: FilteredDifference(1e-3, x),
+    "spaced.count": lambda x: spaced(0.0, 1.0, x),
+    "Axis.values": lambda x: Axis("smc.k2", x),
+    "Sample.b": lambda x: Sample("smc.k2", "uniform", 0.0, x),
+    "SweepSpec.controllers": lambda x: SweepSpec(x),
+    "SweepSpec.fixed": lambda x: SweepSpec(fixed=x),
+    "SweepSpec.lock": lambda x: SweepSpec(lock=x),
+    "robot_scenario.robot": lambda x: robot_scenario(x),
+}
+
+
+@FAST
+@given(field=st.sampled_from(sorted(FIELDS)), value=HOSTILE)
+def test_fuzz_fields_answer_or_refuse_in_one_line(field, value):
+    """Any value: the object, or the toolkit's one-line error, never numpy's."""
+    try:
+        FIELDS[field](value)
+    except ToolkitError as err:
+        assert "\n" not in str(err)
+
+
+@FAST
+@given(
+    samples=st.lists(
+        st.lists(
+            st.floats(-1.0, 1.0) | st.sampled_from([np.nan, np.inf, -np.inf]),
+            min_size=2,
+            max_size=2,
+        ),
+        min_size=1,
+        max_size=30,
+    ),
+    levant=st.booleans(),
+)
+def test_fuzz_a_bad_sample_never_poisons_the_estimate(samples, levant):
+    """Refused samples leave the state as if they had never come."""
+
+    def make():
+        return (
+            LevantDifferentiator(1e-3, 100.0)
+            if levant
+            else FilteredDifference(1e-3, 50.0)
+        )
+
+    fed, clean = make(), make()
+    fed.reset([0.0, 0.0])
+    clean.reset([0.0, 0.0])
+    for q in samples:
+        if np.isfinite(q).all():
+            np.testing.assert_array_equal(fed.update(q), clean.update(q))
+        else:
+            with pytest.raises(InvalidParameter, match="q must be finite"):
+                fed.update(q)

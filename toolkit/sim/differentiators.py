@@ -128,7 +128,7 @@ def _sample(owner: str, q: npt.ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
             f"{owner}.update: q has shape {sample.shape}, the state {shape} "
             "(from reset)"
         )
-    if not math.isfinite(sample.sum()):
+    if not np.isfinite(sample).all():
         raise InvalidParameter(
             f"{owner}.update: q must be finite, got {sample.tolist()} (the "
             "estimate is kept; feed finite samples)"

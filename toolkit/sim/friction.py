@@ -34,7 +34,8 @@ class Friction(ArrayValue):
                 value, numbers = np.atleast_1d(np.nan), False
             if not numbers:
                 raise InvalidParameter(
-                    f"Friction.{name} must be numbers (scalar or per joint), got {given!r}"
+                    f"Friction.{name} must be numbers (scalar or per joint), "
+                    f"got {given!r}"
                 )
             if np.any(value < 0) or not np.all(np.isfinite(value)):
                 raise InvalidParameter(
