@@ -15,6 +15,7 @@ test here failed on the code before these checks.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -29,8 +30,9 @@ from toolkit.exceptions import DimensionMismatch, InvalidParameter, ToolkitError
 from toolkit.sim import Conditions, Friction, MeasurementNoise, Sinusoid, Step, Sum
 from toolkit.sim.differentiators import FilteredDifference, LevantDifferentiator
 from toolkit.sim.sensing import Sensing, velocity_estimator
+from toolkit.study.experiment import prepare
 from toolkit.study.parameters import ParameterError, with_parameters
-from toolkit.study.scenario import paper_scenario, robot_scenario
+from toolkit.study.scenario import Observer, paper_scenario, robot_scenario
 from toolkit.sweep.spec import Axis, Sample, SweepSpec, spaced
 
 FAST_SWEEP = ("--ctrl", "smc", "--duration", "0.2", "--workers", "0")
@@ -367,7 +369,6 @@ def test_per_joint_settings_must_fit_the_samples(make):
 
 def test_run_from_logs_needs_axes():
     """No axes gave numpy's ValueError from the projection."""
-    from toolkit.study.experiment import prepare
     from toolkit.study.logs import run_from_logs
 
     experiment = prepare(
@@ -417,6 +418,13 @@ JUNK = [
     ("SweepSpec.distributions", lambda: SweepSpec(distributions=None)),
     ("SweepSpec.lock", lambda: SweepSpec(lock=0)),
     ("SweepSpec.package_dirs", lambda: SweepSpec(package_dirs=None)),
+    ("Observer.gain", lambda: Observer("abc")),
+    ("Scenario.gains", lambda: dataclasses.replace(paper_scenario(), gains=None)),
+    ("with_parameters.values", lambda: with_parameters(paper_scenario(), 3.0)),
+    ("with_parameters.values", lambda: with_parameters(paper_scenario(), "abc")),
+    ("with_parameters.scenario", lambda: with_parameters(None, {"smc.k2": 3.0})),
+    ("prepare.scenario", lambda: prepare("planar_2dof")),
+    ("prepare.runs", lambda: prepare(paper_scenario(), None)),
     ("robot_scenario.robot", lambda: robot_scenario(None)),
     ("robot_scenario.robot", lambda: robot_scenario(3)),
     ("robot_scenario.lock", lambda: robot_scenario("planar_2dof", None, 1)),

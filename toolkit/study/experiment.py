@@ -243,6 +243,12 @@ def prepare(
             hold (MuJoCo: no mass mismatch, no friction; MuJoCo missing).
         UnreachableTarget: the circle or the start is out of reach.
     """
+    if not isinstance(scenario, Scenario):
+        raise InvalidParameter(f"prepare needs a Scenario, got {scenario!r}")
+    if isinstance(runs, (bool, np.bool_)) or not isinstance(runs, (int, np.integer)):
+        raise InvalidParameter(f"runs must be an integer >= 1, got {runs!r}")
+    if runs < 1:
+        raise InvalidParameter(f"runs must be an integer >= 1, got {runs}")
     conditions = scenario.conditions
     check_plant_name(plant)
     if plant == "mujoco":  # before the IK: what the scenario asks is known

@@ -480,7 +480,17 @@ def pairs(values: Values) -> tuple[tuple[str, Any], ...]:
     """``values`` as ``(key, value)`` pairs, in order."""
     if isinstance(values, Mapping):
         return tuple(values.items())
-    return tuple(values)
+    if not isinstance(values, Iterable) or isinstance(values, (str, bytes)):
+        raise InvalidParameter(
+            f"values must be a mapping or (key, value) pairs, got {values!r}"
+        )
+    found = tuple(values)
+    for item in found:
+        if not isinstance(item, (tuple, list)) or len(item) != 2:
+            raise InvalidParameter(
+                f"values must be (key, value) pairs, got the item {item!r}"
+            )
+    return found
 
 
 def _blamed(batch: _Batch, reason: str) -> tuple[Parameter, Any]:
@@ -533,6 +543,8 @@ def with_parameters(scenario: Scenario, values: Values) -> Scenario:
             values an object rejects together, the last one its reason
             names).
     """
+    if not isinstance(scenario, Scenario):
+        raise InvalidParameter(f"with_parameters needs a Scenario, got {scenario!r}")
     checked = []
     for key, value in pairs(values):
         p = parameter(key)

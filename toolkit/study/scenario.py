@@ -106,7 +106,11 @@ class Observer:
 
     def __post_init__(self):
         """Require a positive finite gain."""
-        if not (math.isfinite(self.gain) and self.gain > 0):
+        gain = self.gain
+        number = isinstance(
+            gain, (int, float, np.integer, np.floating)
+        ) and not isinstance(gain, (bool, np.bool_))
+        if not (number and math.isfinite(gain) and gain > 0):
             raise InvalidParameter(f"observer gain must be positive, got {self.gain}")
 
 
@@ -157,6 +161,12 @@ class Scenario:
         if not isinstance(self.sensing, Sensing):
             raise InvalidParameter(f"sensing must be a Sensing, got {self.sensing!r}")
         object.__setattr__(self, "axes", MappingProxyType(dict(self.axes)))
+        if not isinstance(self.gains, Mapping) or not all(
+            isinstance(name, str) for name in self.gains
+        ):
+            raise InvalidParameter(
+                f"gains must map controller names to gains, got {self.gains!r}"
+            )
         object.__setattr__(self, "gains", MappingProxyType(dict(self.gains)))
         object.__setattr__(self, "orientation", _orientation(self.orientation))
         if self.path is not None and not isinstance(
