@@ -534,3 +534,28 @@ def test_fuzz_a_bad_sample_never_poisons_the_estimate(samples, levant):
         else:
             with pytest.raises(InvalidParameter, match="q must be finite"):
                 fed.update(q)
+
+
+#: Valid --set assignments of distinct keys; k_min = 15 is valid only beside
+#: k_max = 20 (the default k_max is 10).
+ASSIGNMENTS = (
+    "asmc.k_min=15",
+    "asmc.k_max=20",
+    "smc.k2=3",
+    "circle.radius=0.05",
+    "scenario.duration=0.5",
+    "sensing.velocity=fd",
+    "sensing.fd_cutoff=20",
+    "scenario.noise_q=1e-4",
+)
+
+
+@FAST
+@given(order=st.permutations(ASSIGNMENTS))
+def test_fuzz_set_order_does_not_matter(order):
+    """Distinct keys: any order gives the same scenario (and none is refused)."""
+    from toolkit.cli.parsing import apply_overrides
+    from toolkit.values import values_equal
+
+    expected = apply_overrides(paper_scenario(), ASSIGNMENTS)
+    assert values_equal(apply_overrides(paper_scenario(), order), expected)
