@@ -75,6 +75,19 @@ class TestEmptyIsNotTheDefault:
         line = refused(capsys, circle_cli.main, "--orientation", "", "--no-viewer")
         assert line.startswith("error: --orientation must be free, hold, path")
 
+    def test_empty_tracked_frame(self, capsys):
+        """--ee-frame '' was the robot's default frame."""
+        line = refused(capsys, circle_cli.main, "--ee-frame", "", "--no-viewer")
+        assert line == (
+            "error: the tracked frame must be a frame name, got '' (use --ee-frame "
+            "FRAME)"
+        )
+
+    def test_empty_disturbance(self, capsys):
+        """--disturbance '' was none; none is spelled none."""
+        line = refused(capsys, circle_cli.main, "--disturbance", " ", "--no-viewer")
+        assert line.startswith("error: --disturbance is empty; give none, paper, ")
+
 
 class TestKeysCheckedTogether:
     """A rule between two fields of one object holds whatever the order."""

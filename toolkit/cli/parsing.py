@@ -333,6 +333,9 @@ def with_condition_options(
     """
     changes: dict[str, Any] = {}
     if disturbance is not None:
+        if not disturbance.strip():  # not "none" silently: say none
+            form = _DISTURBANCE_FORM.replace("use ", "give ", 1)
+            raise InvalidParameter(f"--disturbance is empty; {form}")
         try:
             changes["disturbance"] = parse_disturbance(disturbance)
         except InvalidParameter as err:

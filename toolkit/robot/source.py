@@ -231,7 +231,10 @@ def resolve_robot(
         )
     robot = str(robot)
     if frame is not None and (not isinstance(frame, str) or not frame.strip()):
-        raise URDFLoadError(f"the tracked frame must be a frame name, got {frame!r}")
+        raise URDFLoadError(
+            f"the tracked frame must be a frame name, got {frame!r}",
+            fix=("frame", "FRAME"),
+        )
     if lock is not None and (
         not isinstance(lock, (tuple, list)) or not all(isinstance(j, str) for j in lock)
     ):
