@@ -70,6 +70,12 @@ State (laws with memory: super-twisting's w, an adaptive gain, ∫e, d̂):
   (zero-order hold). The closed loop (:func:`~toolkit.sim.simulate`) calls
   it after every compute, before the plant step, and logs
   :attr:`Controller.state` next to s.
+- Saturation: a loop that limits the torque passes what the actuators gave,
+  ``advance(dt, applied)`` (the simulator and
+  :func:`~toolkit.realtime.run_loop` do), so a law that integrates can stop
+  winding up: :attr:`Held.shortfall` is the acceleration the limit took
+  away, M⁻¹(q)(τ_applied − τ), from the model's forward dynamics
+  (:meth:`Controller.shortfall`).
   Keeping the update out of :meth:`compute` is what makes a loop that
   computes, checks and saturates before holding the torque advance the law
   exactly once, and a batch equal to its serial runs bit for bit.
@@ -140,6 +146,14 @@ class Held(NamedTuple):
     """Measured velocity v [rad/s], same shape."""
     a_d: np.ndarray
     """Desired acceleration [rad/s^2], same shape."""
+    q: np.ndarray | None = None
+    """Measured configuration [rad], shape (nq,) or (B, nq)."""
+    tau: np.ndarray | None = None
+    """The law's torque rnea(q, v, a*) [N m], shape (nv,) or (B, nv)."""
+    shortfall: np.ndarray | None = None
+    """The acceleration a limit took away over the period [rad/s^2],
+    M⁻¹(q)(τ_applied − τ), shape of ``a`` (0 on an unclipped row of a
+    batch); None when nothing was clipped (see :meth:`Controller.advance`)."""
 
 
 class BoundaryLayer(NamedTuple):
@@ -294,7 +308,9 @@ class Controller(abc.ABC, Generic[G]):
             )
         controller = cls.__new__(cls)
         controller._setup(model, list(gains), None, batched=True)
-        controller._inverse_dynamics = BatchDynamics(model).inverse_dynamics
+        dynamics = BatchDynamics(model)
+        controller._inverse_dynamics = dynamics.inverse_dynamics
+        controller._forward_dynamics = dynamics.forward_dynamics
         return controller
 
     def _setup(
@@ -331,6 +347,7 @@ class Controller(abc.ABC, Generic[G]):
             )
         self.switching: SwitchingFunction = switching
         self._inverse_dynamics = model.inverse_dynamics
+        self._forward_dynamics = model.forward_dynamics
         self._difference = model.difference
         self._vector_space = model.is_vector_space
         #: Time [s] the law's clock starts at (see :meth:`start`).
@@ -527,9 +544,10 @@ class Controller(abc.ABC, Generic[G]):
             if not self.t0:
                 raise
             raise BoundViolation(t, err.joint, err.value, err.bound) from None
+        tau = self._inverse_dynamics(q, v, a)
         if self.stateful:
-            self._held = Held(e, de, s, a, v, a_d)
-        return ControlOutput(self._inverse_dynamics(q, v, a), s, bound)
+            self._held = Held(e, de, s, a, v, a_d, q, tau)
+        return ControlOutput(tau, s, bound)
 
     # --- State (laws with memory; see the module docstring) -------------------
 
@@ -565,15 +583,48 @@ class Controller(abc.ABC, Generic[G]):
         self.state = None
         self._held = None
 
-    def advance(self, dt: float) -> None:
+    def advance(self, dt: float, applied: npt.ArrayLike | None = None) -> None:
         """Move the state over one control period of ``dt`` [s] (once per period).
 
         Uses the inputs of the last :meth:`compute`; a no-op for stateless
         laws or before the first compute.
+
+        Args:
+            dt: The control period [s].
+            applied: The torque the actuators gave over the period [N m],
+                the shape of the last compute's, when a limit may have
+                clipped it (None: the law's own torque was applied).
         """
-        if self._held is not None:
-            self.state = self.next_state(self.state, self._held, dt)
+        held = self._held
+        if held is not None:
+            if applied is not None:
+                held = held._replace(shortfall=self.shortfall(held, applied))
+            self.state = self.next_state(self.state, held, dt)
             self._held = None
+
+    def shortfall(self, held: Held, applied: npt.ArrayLike) -> np.ndarray | None:
+        """The acceleration a limit took away from ``held.a`` [rad/s^2].
+
+        M⁻¹(q)(τ_applied − τ) = aba(q, v, τ_applied) − a* on the controller's
+        model, shape of ``held.a``; exactly 0 on a run (row of a batch) whose
+        torque was not clipped; None when nothing was clipped. Laws that
+        integrate what they commanded (ISMC's z, the observer's δ̂) use it
+        against wind-up (:attr:`Held.shortfall`).
+
+        Args:
+            held: The inputs of the last :meth:`compute`.
+            applied: The torque the actuators gave [N m], shape of ``held.tau``.
+        """
+        applied = np.asarray(applied, dtype=float)
+        if held.tau is None or held.q is None:
+            return None
+        clipped = np.any(applied != held.tau, axis=-1)
+        if not np.any(clipped):
+            return None
+        lost = self._forward_dynamics(held.q, held.v, applied) - held.a
+        if lost.ndim == 2:  # a batch: rows without a clip lose nothing
+            lost[~clipped] = 0.0
+        return lost
 
     def state_fields(self) -> tuple[str, ...]:
         """Names of the state's fields (empty for a stateless law)."""

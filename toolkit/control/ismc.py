@@ -19,6 +19,30 @@ uncertainty conditions", CDC 1996). ``sw`` is ``sign`` or ``sat``/``tanh``.
 Zero-order hold: z is the law's state, z_{k+1} = z_k + Ts k₁ σ_k (the held
 σ_k over the period, forward Euler); so the discrete s stays O(Ts) of zero
 rather than exactly zero between samples.
+
+Saturation (anti-windup by back-calculation). Where a limit clips the
+torque, the plant gets a* + Δ with Δ = M⁻¹(q)(τ_applied − τ), the
+acceleration the limit took away, so without a correction
+ṡ = -k₂ sw(s) + δ + Δ: s absorbs Δ while the limit binds (it winds up) and
+comes back at a rate of at most k₂ - |δ| once it releases, a reaching phase
+of |s|/(k₂ - |δ|) (seconds for a small k₂). The loop passes the applied
+torque (``advance(dt, applied)``) and z integrates what was achieved,
+
+.. math::
+    \dot z = k_1\sigma - \Delta,
+
+so ṡ = -k₂ sw(s) + δ holds on the model whether or not the limit binds.
+What ISMC then guarantees:
+
+- without saturation: s(t) = 0 from t₀ for |δ| < k₂ (O(k₂ Ts) sampled),
+  and σ follows the nominal σ̇ = -k₁σ, whatever δ;
+- with saturation: still s = 0 from t₀ for |δ| < k₂ (no reaching phase
+  after the limit releases), but σ follows σ̇ = -k₁σ + Δ (Δ includes
+  whatever share of the switching term was clipped): the saturated
+  nominal loop, not the nominal decay, while the limit binds, and the
+  nominal decay e^{-k₁(t - t_r)} from where the limit left σ once it
+  releases at t_r. Whether the saturated nominal loop converges is the
+  limit's business (large enough for the reference), not the law's.
 """
 
 from __future__ import annotations
@@ -85,9 +109,12 @@ class ISMC(Controller[ISMCGains]):
         return ISMCState(-linear_surface(e, de, self._lam))
 
     def next_state(self, state: ISMCState, held: Held, dt: float) -> ISMCState:
-        """Return z + Ts k₁ σ_k."""
+        """Return z + Ts (k₁ σ_k - Δ_k), Δ_k the limit's shortfall (0 unclipped)."""
         sigma = held.s - state.z
-        return ISMCState(state.z + dt * self._k1 * sigma)
+        rate = self._k1 * sigma
+        if held.shortfall is not None:  # back-calculation: what was achieved
+            rate = rate - held.shortfall
+        return ISMCState(state.z + dt * rate)
 
     def acceleration(self, t, e, de, a_d, terms=None) -> Acceleration:
         """Equivalent control, nominal -k₁σ and -k₂ sw(s)."""

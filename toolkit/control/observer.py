@@ -139,9 +139,15 @@ class _Observed(Controller):
         return self.state_type(*fields, -self._observer_gain * de)
 
     def next_state(self, state: Any, held: Held, dt: float) -> Any:
-        """Return the law's next state and z - Ts L (a* - q̈_d + δ̂)."""
+        """Return the law's next state and z - Ts L (a - q̈_d + δ̂).
+
+        a is the acceleration the torque gave on the model: a*, or
+        a* + Δ (:attr:`~toolkit.control.controller.Held.shortfall`) where a
+        limit clipped it, so δ̂ estimates δ, not the limit's shortfall.
+        """
         d_hat = estimate(state.dob_z, held.de, self._observer_gain)
-        z = state.dob_z - dt * self._observer_gain * (held.a - held.a_d + d_hat)
+        a = held.a if held.shortfall is None else held.a + held.shortfall
+        z = state.dob_z - dt * self._observer_gain * (a - held.a_d + d_hat)
         inner = self.law.next_state(self, state, held, dt)
         fields = () if self.law.state_type is None else tuple(inner)
         return self.state_type(*fields, z)

@@ -25,6 +25,7 @@ from typing import Protocol
 
 import numpy as np
 
+from ..control.controller import Controller
 from ..control.saturation import TorqueLimit
 from ..exceptions import DimensionMismatch, InvalidParameter, ToolkitError
 from .arm import ArmIO
@@ -262,6 +263,9 @@ def run_loop(
             "use TorqueLimit.from_model(model)"
         )
     paced, advance = options.paced, getattr(controller, "advance", None)
+    # A toolkit law is told the clipped torque (ISMC's anti-windup); a law of
+    # one's own keeps the contract's advance(dt).
+    told = limit is not None and isinstance(controller, Controller)
     times, starts, ends = np.zeros(count), np.zeros(count), np.zeros(count)
     q_log, v_log = np.zeros((count, nq)), np.zeros((count, nv))
     tau_log, bound_log = np.zeros((count, nv)), np.full((count, nv), np.nan)
@@ -286,7 +290,9 @@ def run_loop(
                 out = compute(t, q, v, q_d, v_d, a_d)
                 tau = out.tau if limit is None else limit.apply(out.tau)
                 write(tau)
-                if advance is not None:  # a stateful law, over the held period
+                if told:  # a toolkit law, over the held period, as clipped
+                    advance(period, tau)  # type: ignore[misc]
+                elif advance is not None:  # a stateful law, over the held period
                     advance(period)
                 ends[k] = clock() - origin
                 starts[k], times[k] = start - origin, t

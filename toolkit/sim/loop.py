@@ -360,7 +360,9 @@ def closed_loop(  # noqa: C901 - the per-step body inline: a helper is a call a 
                 if k == report:
                     progress(PROGRESS_STRIDE, k)  # type: ignore[misc]
                     report += PROGRESS_STRIDE
-                advance(dt)  # the law's state over the same hold as tau
+                # The law's state over the same hold as tau (given the clipped
+                # torque: a law that integrates must not wind up).
+                advance(dt, None if saturation is None else tau)
                 q, v = step(tk, tau, dt)
                 # |v|² of all runs at once (NaN too; then run by run).
                 if not (np.vdot(v, v) if batched else v.dot(v)) < limit_sq:
