@@ -79,7 +79,11 @@ def test_default_widths():
         121.0, abs=0.05
     )
     assert widths["ftsmc"] == pytest.approx(5.0 / (2000.0 - slope - 5.0))
-    assert widths["ppsmc"] == pytest.approx(20.0 / 1890.0, rel=1e-12)
+    # PPSMC's worst instant is t0: reach k5 + 2μ(1 - ψ∞/ψ0) = 10 + 19.87.
+    assert widths["ppsmc"] == pytest.approx(
+        20.0 / (1890.0 - 20.0 * (1 - 0.002 / 0.3)), rel=1e-12
+    )
+    assert widths["ppsmc"] == pytest.approx(0.010694, abs=5e-7)
     assert widths["rppsmc"] == pytest.approx(PHI_STAR, rel=1e-12)
     assert PHI_STAR == pytest.approx(6.6243, abs=1e-4)
     first_order = 12520.0 / (2.0 / (TS * (1 + 100 * TS / 2)) - 10.0)
@@ -97,41 +101,44 @@ def test_layer_loop_gain_values():
     assert layer_loop_gain(dataclasses.replace(g, switching="sign"), TS) == np.inf
 
 
-def one_joint_loop(cls, gains, phi, seconds, e0=1e-7):
+def one_joint_loop(cls, gains, phi, seconds, e0=1e-7, t=100.0):
     """|s| per sample of one joint under ``cls``'s own law, ë = a* held over
     each period (the plant a double integrator, i.e. an exact unit-inertia
-    model), late enough that PPSMC's envelope has closed (ψ = ψ∞)."""
+    model), PPSMC's envelope frozen at its value at ``t`` (default late
+    enough that it has closed, ψ = ψ∞; t = 0: its worst instant, t₀)."""
     gains = dataclasses.replace(gains, switching="sat", phi=phi)
     controller = cls(Pendulum(), gains)
-    e, de, zero, t = np.array([e0]), np.zeros(1), np.zeros(1), 100.0
+    e, de, zero = np.array([e0]), np.zeros(1), np.zeros(1)
+    terms = controller.envelope(t) if isinstance(controller, PPSMC) else None
     s = np.empty(round(seconds / TS))
     for k in range(len(s)):
-        a, s_k, _ = controller.acceleration(t, e, de, zero)
+        a, s_k, _ = controller.acceleration(t, e, de, zero, terms)
         e, de = e + TS * de + TS * TS / 2 * a, de + TS * a
         s[k] = abs(s_k[0])
     return s
 
 
 @pytest.mark.parametrize(
-    ("cls", "gains", "e0"),
+    ("cls", "gains", "e0", "t"),
     [
-        (RobustPPSMC, RobustPPSMCGains(), 1e-7),
-        (PPSMC, PPSMCGains(), 1e-10),  # s(0) = c e0/(δψ∞) ≈ 1e-3 φ*
-        (SMC, SMCGains(), 1e-7),
-        (FTSMC, FTSMCGains(), 1e-8),  # inside the guard |e| < ε = 1e-6
+        (RobustPPSMC, RobustPPSMCGains(), 1e-7, 100.0),
+        (PPSMC, PPSMCGains(), 1e-8, 0.0),  # s(0) = c e0/(δψ0) ≈ 3e-4 φ*
+        (SMC, SMCGains(), 1e-7, 100.0),
+        (FTSMC, FTSMCGains(), 1e-8, 100.0),  # inside the guard |e| < ε = 1e-6
     ],
 )
-def test_sampled_loop_at_the_threshold(cls, gains, e0):
+def test_sampled_loop_at_the_threshold(cls, gains, e0, t):
     """Over 20 s, 0.03 % below φ* (φ* - 0.002 for RobustPPSMC) the sampled
     loop through the real law grows from |s| ≈ 1e-3 φ* until |s| sits at the
     layer's edge (sign-like chattering); 0.03 % above, it decays (FTSMC: to
     a residual band under 5 % of φ from the terminal term inside the guard,
     which the frozen-slope condition leaves out; below, that term makes it
-    reach the edge within the first second)."""
+    reach the edge within the first second). PPSMC at its worst instant t₀
+    (envelope frozen there), where φ* is 0.010694."""
     phi_star = float(np.max(cls.layer_condition(gains).min_width(TS)))
     margin = 0.002 if cls is RobustPPSMC else 0.002 * phi_star / PHI_STAR
-    below = one_joint_loop(cls, gains, phi_star - margin, 20.0, e0)
-    above = one_joint_loop(cls, gains, phi_star + margin, 20.0, e0)
+    below = one_joint_loop(cls, gains, phi_star - margin, 20.0, e0, t)
+    above = one_joint_loop(cls, gains, phi_star + margin, 20.0, e0, t)
     first, last = slice(0, 1000), slice(-1000, None)
     assert below[last].max() > 0.99 * (phi_star - margin)
     assert above[last].max() < 0.05 * phi_star
@@ -145,7 +152,7 @@ def test_sampled_loop_at_the_threshold(cls, gains, e0):
     [
         (RobustPPSMC, RobustPPSMCGains(), "6.63"),
         (SMC, SMCGains(switching="sat"), "0.00252"),
-        (PPSMC, PPSMCGains(switching="tanh"), "0.0106"),
+        (PPSMC, PPSMCGains(switching="tanh"), "0.0107"),
         (FTSMC, FTSMCGains(switching="sat"), "0.00267"),
     ],
 )
@@ -237,3 +244,124 @@ def test_paper_arm_at_the_threshold(model, scenario):
     assert variation(thin, 2.0, 4.0) < 20.0 < 1e4 < variation(thin, 8.0, 10.0)
     assert np.abs(thin.s[thin.t >= 9.0]).max() > 6.6
     assert variation(thick, 8.0, 10.0) < 20.0
+
+
+def flip_pole(controller, t, e, de=None):
+    """Most negative eigenvalue of the sampled one-joint map (e, ė) ->
+    (e + Ts ė + Ts² a/2, ė + Ts a) through the real law, frozen at ``t``,
+    linearised (central differences) at (e, ė); ė: on s = 0 unless given."""
+    terms = controller.envelope(t)
+
+    def law(x):
+        out = controller.acceleration(t, x[:1], x[1:], np.zeros(1), terms)
+        return out.a[0], out.s[0]
+
+    if de is None:  # the ė on s = 0 at this e (s grows with ė)
+        lo, hi = -10.0, 10.0
+        for _ in range(200):
+            mid = (lo + hi) / 2
+            lo, hi = (lo, mid) if law(np.array([e, mid]))[1] > 0 else (mid, hi)
+        de = (lo + hi) / 2
+    x = np.array([e, de])
+
+    def step(y):
+        a = law(y)[0]
+        return np.array([y[0] + TS * y[1] + TS * TS / 2 * a, y[1] + TS * a])
+
+    h = np.array([1e-9, 1e-7]) * max(1.0, abs(e) / 1e-4)
+    jac = np.column_stack(
+        [
+            (step(x + h[i] * d) - step(x - h[i] * d)) / (2 * h[i])
+            for i, d in enumerate(np.eye(2))
+        ]
+    )
+    return float(np.min(np.linalg.eigvals(jac).real))
+
+
+def test_ppsmc_worst_instant_is_t0():
+    """The flip pole of PPSMC's real sampled law, envelope frozen at t₀,
+    crosses -1 at φ* = 0.010694 (± 1e-6 relative), not at the 0.010582 of
+    the closed envelope; at ψ∞ φ = 0.0106 is stable, at t₀ it is not and
+    it is warned about (main: silent, it checked ψ∞ only)."""
+    gains = PPSMCGains(switching="sat")
+    phi_star = float(PPSMC.layer_condition(gains).min_width(TS)[0])
+    assert phi_star == pytest.approx(0.010694, abs=5e-7)
+
+    def pole(phi, t):
+        return flip_pole(PPSMC(Pendulum(), dataclasses.replace(gains, phi=phi)), t, 0.0)
+
+    assert pole(phi_star * (1 - 1e-6), 0.0) < -1.0 < pole(phi_star * (1 + 1e-6), 0.0)
+    assert pole(0.0106, 100.0) > -1.0 > pole(0.0106, 0.0)
+    thin = PPSMC.sampled_layer_warning(dataclasses.replace(gains, phi=0.0106), TS)
+    assert thin is not None and "use phi > 0.0107 " in thin
+    assert (
+        PPSMC.sampled_layer_warning(dataclasses.replace(gains, phi=0.0107), TS) is None
+    )
+
+
+def test_rppsmc_r_inf_is_the_largest_only_at_e_zero():
+    """RobustPPSMC, default φ = 10, envelope closed: the flip pole is -0.33 at
+    e = 0 (the check's r∞) but -1.32 about a point of s = 0 at |e| = 0.7 δψ∞,
+    where r = r∞/(1 - 0.49): locally unstable there (docstring)."""
+    controller = RobustPPSMC(Pendulum(), RobustPPSMCGains())
+    edge = 0.8 * 0.002
+    assert flip_pole(controller, 100.0, 0.0) == pytest.approx(-0.33, abs=0.01)
+    assert flip_pole(controller, 100.0, 0.7 * edge) == pytest.approx(-1.32, abs=0.01)
+    assert flip_pole(controller, 100.0, -0.7 * edge) == pytest.approx(-1.32, abs=0.01)
+
+
+def test_rppsmc_checks_both_ends_of_the_envelope():
+    """With a fast envelope (μ = 900) and a small η the t₀ end decides:
+    φ* = (k6 + η/(δψ0))/(2/Ts - c - k5 - 2μ(1 - ψ∞/ψ0)), where the frozen-t₀
+    flip pole crosses -1; below it the warning fires (main: ψ∞ only)."""
+    gains = RobustPPSMCGains(mu=900.0, eta=0.1)
+    at_t0 = (20.0 + 0.1 / (0.8 * 0.3)) / (2000 - 110 - 1800 * (1 - 0.002 / 0.3))
+    at_inf = (20.0 + 0.1 / (0.8 * 0.002)) / 1890.0
+    assert at_t0 > at_inf
+    need = RobustPPSMC.layer_condition(gains).min_width(TS)
+    assert float(need[0]) == pytest.approx(at_t0, rel=1e-12)
+
+    def pole(phi, t):
+        law = RobustPPSMC(Pendulum(), dataclasses.replace(gains, phi=phi))
+        return flip_pole(law, t, 0.0, 0.0)
+
+    assert pole(at_t0 * (1 - 1e-6), 0.0) < -1.0 < pole(at_t0 * (1 + 1e-6), 0.0)
+    between = dataclasses.replace(gains, phi=(at_t0 + at_inf) / 2)
+    assert pole(between.phi, 100.0) > -1.0
+    assert RobustPPSMC.sampled_layer_warning(between, TS) is not None
+    assert layer_loop_gain(between, TS) > 2.0
+
+
+def test_ppsmc_between_the_two_bounds_chatters_on_the_paper_arm(model, scenario):
+    """φ = 0.0106 (above the closed envelope's 0.010582, below φ* = 0.010694):
+    after the reaching phase |s| sits at the layer's edge from 0.5 to 0.8 s,
+    then settles; at 0.0108 it is inside by 0.5 s (docs/robustness.md)."""
+    from toolkit.study import prepare, run
+    from toolkit.task import Timing
+
+    experiment = prepare(dataclasses.replace(scenario, timing=Timing(1.0)))
+
+    def peak(phi, start, stop):
+        gains = PPSMCGains(switching="sat", phi=phi)
+        result = run(experiment, PPSMC(model, gains)).result
+        window = (result.t >= start) & (result.t < stop)
+        return np.abs(result.s[window]).max() / phi
+
+    assert peak(0.0106, 0.5, 0.8) > 0.99
+    assert peak(0.0108, 0.5, 0.8) < 0.2
+
+
+def test_robustness_page_growth_rate():
+    """docs/robustness.md's growth rate near φ*: the exact flip pole at
+    φ = 6.615 is ρ - 1 = 2.80e-3, Ts g (1/φ - 1/φ*) to first order (no /2)."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "robustness.md").read_text()
+    assert "about Ts g (1/φ − 1/φ*) per period" in text
+    assert "ρ − 1 = 2.80e-3 at φ = 6.615" in text
+    g = 20 + 20 / (0.8 * 0.002)
+    rho = spectral_radius(TS, 100.0, 10 + g / 6.615)
+    assert rho - 1 == pytest.approx(2.80e-3, abs=5e-6)
+    first = TS * g * (1 / 6.615 - 1 / PHI_STAR)
+    k = 10 + g / 6.615
+    assert rho - 1 == pytest.approx(first / (1 - TS * TS * k * 100 / 4), rel=0.01)

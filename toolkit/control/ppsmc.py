@@ -101,17 +101,25 @@ class PPSMC(Controller[PPSMCGains]):
 
     @classmethod
     def layer_condition(cls, gains):
-        r"""λ = c, k = k₅, g = k₆, once the envelope has closed (ψ = ψ∞).
+        r"""λ = c, k = k₅ + 2μ(1 - ψ∞/ψ0), g = k₆: the worst instant, t₀.
 
         Derived: at e = 0 the transformed error is z = r e with r = 1/(δψ),
-        so s = r(ė + ce), and with ψ̇ = ψ̈ = 0 the law is ë = -cė - (k₅ +
-        k₆/φ)(ė + ce) (r cancels). Sampled with zero-order hold this needs
-        Ts (c + k₅ + k₆/φ) < 2: φ > 0.0106 for Table 2 at Ts = 1 ms.
+        so s = r(ė + (c - ρ)e) with ρ = ψ̇/ψ, and the law (frozen at one
+        instant) is ë = -(c + k₅ + k₆/φ - 2ρ)ė - b e (r cancels; b > 0
+        changes nothing below). Sampled with zero-order hold the loop flips
+        through -1 iff Ts times the ė coefficient reaches 2, so the layer
+        needs Ts (c + k₅ + k₆/φ + 2|ρ|) < 2 at every instant. |ρ| =
+        μ(ψ - ψ∞)/ψ falls from μ(1 - ψ∞/ψ0) at t₀ (19.87/2 1/s for Table 2)
+        to 0 as ψ → ψ∞, so t₀ is the worst case: φ > φ* = 0.010694 for
+        Table 2 at Ts = 1 ms (0.010582 once the envelope has closed, which
+        a φ between the two passes only after a chattering transient).
         (The sliding curve is not drawn: s = 0 moves with ψ(t).)
         """
-        return LayerCondition(
-            *(np.asarray(getattr(gains, n), dtype=float) for n in ("c", "k5", "k6"))
+        c, k5, k6, mu, psi0, psi_inf = (
+            np.asarray(getattr(gains, n), dtype=float)
+            for n in ("c", "k5", "k6", "mu", "psi0", "psi_inf")
         )
+        return LayerCondition(c, k5 + 2.0 * mu * (1.0 - psi_inf / psi0), k6)
 
     def _bind(self, nv: int) -> None:
         self._psi0 = self._joint("psi0")

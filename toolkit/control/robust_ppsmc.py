@@ -36,10 +36,21 @@ conditions, :mod:`toolkit.control.sampled_layer`)
 
 φ > 6.624 with Table 2's values, η = 20, Ts = 1 ms (the first-order estimate
 Ts(1 + cTs/2)(k₅ + (k₆ + ηr∞)/φ) < 2 used before gave 6.608). Below, a pole
-leaves the unit circle at -1 and s chatters like sign(s). r∞ is the largest
-r the envelope reaches, so ψ = ψ∞ is the worst case. :func:`layer_loop_gain`
-computes the left-hand side; the experiment warns with
-:class:`DiscreteTimeWarning` (naming the φ needed) when it is 2 or more.
+leaves the unit circle at -1 and s chatters like sign(s).
+
+Which instant is worst: while the envelope closes, the ė coefficient also
+has PPSMC's 2|ψ̇/ψ| = 2μ(1 - ψ∞/ψ) (:meth:`PPSMC.layer_condition`), and at
+e = 0, r = 1/(δψ); the sum 2μ + (η/(δφ) - 2μψ∞)/ψ is monotone in 1/ψ, so
+the worst case is one of the ends, ψ = ψ∞ (r∞) or t₀ (ψ0, 2μ(1 - ψ∞/ψ0)):
+both are checked (ψ∞ decides for Table 2: φ* = 0.055 at t₀). r∞ is the
+largest r only at e = 0: r = δ/(ψ(δ² - ν²)), ν = e/ψ, grows with |e|, and
+linearised about a point of s = 0 at |e| = 0.7 δψ∞ (ψ = ψ∞) the default
+φ = 10 is locally unstable (sampled flip pole -1.32, against -0.33 at e = 0;
+``tests/test_sampled_layer.py``): a loop pushed that far from e = 0 chatters
+until it comes back, a transient this frozen check does not cover.
+:func:`layer_loop_gain` computes the left-hand side at the worse end; the experiment
+warns with :class:`DiscreteTimeWarning` (naming the φ needed) when the
+worse end reaches 2.
 """
 
 from __future__ import annotations
@@ -96,12 +107,16 @@ class RobustPPSMC(PPSMC):
 
     @classmethod
     def layer_condition(cls, gains):
-        """λ = c, k = k₅, g = k₆ + η r∞ with r∞ = 1/(δψ∞) (module docstring)."""
-        c, k5, k6, eta, delta, psi_inf = (
+        """λ = c, k = k₅, g = k₆ + η r∞ (r∞ = 1/(δψ∞)), and the same loop at
+        t₀: k = k₅ + 2μ(1 - ψ∞/ψ0), g = k₆ + η/(δψ0) (module docstring)."""
+        c, k5, k6, eta, delta, psi_inf, psi0, mu = (
             np.asarray(getattr(gains, n), dtype=float)
-            for n in ("c", "k5", "k6", "eta", "delta", "psi_inf")
+            for n in ("c", "k5", "k6", "eta", "delta", "psi_inf", "psi0", "mu")
         )
-        return LayerCondition(c, k5, k6 + eta / (delta * psi_inf))
+        start = LayerCondition(
+            c, k5 + 2.0 * mu * (1.0 - psi_inf / psi0), k6 + eta / (delta * psi0)
+        )
+        return LayerCondition(c, k5, k6 + eta / (delta * psi_inf), also=start)
 
     def _bind(self, nv: int) -> None:
         super()._bind(nv)
@@ -114,9 +129,10 @@ class RobustPPSMC(PPSMC):
 
 
 def layer_loop_gain(gains: RobustPPSMCGains, dt: float) -> float:
-    """Loop gain of s inside the boundary layer once the envelope has closed.
+    """Loop gain of s inside the boundary layer at the envelope's worse end.
 
-    Ts (c + k₅ + (k₆ + η r∞)/φ) with r∞ = 1/(δψ∞), the largest over the
+    Ts (c + k₅ + (k₆ + η r∞)/φ) with r∞ = 1/(δψ∞) (ψ∞, the worse end for
+    Table 2; or its value at t₀, module docstring), the largest over the
     joints: the sampled layer is stable only below 2 (module docstring).
     Infinite for ``switching="sign"`` (no layer).
 

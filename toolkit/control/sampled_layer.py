@@ -61,24 +61,36 @@ class LayerCondition:
 
     Each field is a scalar or one value per joint.
 
+    Only the ė coefficient λ + k + g/φ enters the flip condition (P(-1) =
+    4 - 2Ts(λ + k + g/φ) for any e coefficient), so a law whose linearised
+    ė coefficient has another form states it as λ + k + g/φ, with the
+    extra terms in ``reach`` (PPSMC: 2|ψ̇/ψ|).
+
     Attributes:
         slope: λ, the surface slope in [1/s].
         reach: k, the proportional reaching gain in [1/s].
         switch: g, the switching gain over the layer (s = φ gives g) in the
             units of ė + λe per second, over the units of s per φ.
+        also: Another instant of the same loop that must be stable too
+            (RobustPPSMC: its envelope at t₀ beside ψ = ψ∞), or None; the
+            loop gain and φ* are the worse of the two.
     """
 
     slope: npt.ArrayLike
     reach: npt.ArrayLike
     switch: npt.ArrayLike
+    also: LayerCondition | None = None
 
     def loop_gain(self, dt: float, phi: npt.ArrayLike) -> np.ndarray:
         """Ts (λ + k + g/φ) per joint: the layer is stable below 2."""
-        return dt * (
+        gain = dt * (
             np.asarray(self.slope, dtype=float)
             + np.asarray(self.reach, dtype=float)
             + np.asarray(self.switch, dtype=float) / np.asarray(phi, dtype=float)
         )
+        if self.also is not None:
+            gain = np.maximum(gain, self.also.loop_gain(dt, phi))
+        return gain
 
     def min_width(self, dt: float) -> np.ndarray:
         """φ* = g / (2/Ts - λ - k) per joint (inf where no φ is enough)."""
@@ -89,7 +101,10 @@ class LayerCondition:
         )
         switch = np.asarray(self.switch, dtype=float)
         with np.errstate(divide="ignore"):
-            return np.where(room > 0, switch / np.where(room > 0, room, 1.0), np.inf)
+            need = np.where(room > 0, switch / np.where(room > 0, room, 1.0), np.inf)
+        if self.also is not None:
+            need = np.maximum(need, self.also.min_width(dt))
+        return need
 
 
 def round_up(value: float, digits: int = 3) -> float:
