@@ -108,7 +108,8 @@ class RobustPPSMC(PPSMC):
     @classmethod
     def layer_condition(cls, gains):
         """λ = c, k = k₅, g = k₆ + η r∞ (r∞ = 1/(δψ∞)), and the same loop at
-        t₀: k = k₅ + 2μ(1 - ψ∞/ψ0), g = k₆ + η/(δψ0) (module docstring)."""
+        t₀: k = k₅ + 2μ(1 - ψ∞/ψ0), g = k₆ + η/(δψ0) (module docstring).
+        """
         c, k5, k6, eta, delta, psi_inf, psi0, mu = (
             np.asarray(getattr(gains, n), dtype=float)
             for n in ("c", "k5", "k6", "eta", "delta", "psi_inf", "psi0", "mu")
