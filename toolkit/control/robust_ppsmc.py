@@ -107,8 +107,10 @@ class RobustPPSMC(PPSMC):
 
     @classmethod
     def layer_condition(cls, gains):
-        """λ = c, k = k₅, g = k₆ + η r∞ (r∞ = 1/(δψ∞)), and the same loop at
-        t₀: k = k₅ + 2μ(1 - ψ∞/ψ0), g = k₆ + η/(δψ0) (module docstring).
+        """The loop at ψ∞ and, as ``also``, at t₀ (module docstring).
+
+        At ψ∞: λ = c, k = k₅, g = k₆ + η r∞ (r∞ = 1/(δψ∞)); at t₀:
+        k = k₅ + 2μ(1 - ψ∞/ψ0), g = k₆ + η/(δψ0).
         """
         c, k5, k6, eta, delta, psi_inf, psi0, mu = (
             np.asarray(getattr(gains, n), dtype=float)
