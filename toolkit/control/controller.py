@@ -474,6 +474,16 @@ class Controller(abc.ABC, Generic[G]):
         """
         return None
 
+    def check_sampling(self, dt: float) -> None:  # noqa: B027
+        """Raise if the law cannot run at control period ``dt`` [s] (default: never).
+
+        Every loop calls it before its first step (the simulator, a batch,
+        :func:`~toolkit.realtime.run_loop`); the observer refuses L Ts >= 1.
+
+        Raises:
+            InvalidParameter: naming what would work.
+        """
+
     def check_initial_state(self, e0: np.ndarray, de0: np.ndarray) -> None:  # noqa: B027
         """Raise if the law is undefined at t = 0 for this error (default: never).
 

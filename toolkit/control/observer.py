@@ -13,12 +13,22 @@ manipulators", IEEE TIE 47(4), 2000), with p(ė) = L ė, is
 so :math:`\dot{\hat\delta} = L(\delta - \hat\delta)`: the estimate of a
 constant δ converges as e^{-Lt}, time constant 1/L (``observer_gain`` L in
 [1/s]), independently of the law. The observed law commands
-a* = a*_law - δ̂, so the switching gain only has to cover δ - δ̂.
+a* = a*_law - δ̂, so the switching gain only has to cover δ - δ̂. "A
+constant disturbance" means a constant δ in joint acceleration [rad/s²]; a
+constant torque d gives δ = M⁻¹(q) d, which varies with q.
 
 Zero-order hold: z is part of the law's state, advanced once per period by
 z_{k+1} = z_k - Ts L (a*_k - q̈_d,k + δ̂_k), which makes the discrete estimate
 the first-order filter δ̂_{k+1} = δ̂_k + L Ts (δ̄_k - δ̂_k) of the period's
-mean δ̄_k (pole 1 - L Ts: L Ts < 1 is required).
+mean δ̄_k, pole 1 - L Ts. What is required: 0 < L Ts < 2 (|pole| < 1; closed
+loops at L Ts = 1.5 and 1.9 converge, 2.1 diverges). What the toolkit
+enforces: L Ts < 1, a pole in [0, 1), so the estimate approaches δ without
+alternating; for 1 < L Ts < 2 the pole is negative and δ̂ - δ changes sign
+every period, a Nyquist-rate oscillation fed straight into the torque.
+:meth:`~_Observed.check_sampling` refuses L Ts >= 1, and every loop calls
+it before its first step (:func:`~toolkit.sim.simulate`,
+:func:`~toolkit.sim.simulate_batch`, hence ``toolkit.run``, and
+:func:`~toolkit.realtime.run_loop`).
 
 :func:`with_observer` turns any controller class into its observed version
 (``smc`` -> ``smc+dob``), whose gains are the law's plus ``observer_gain``.
@@ -120,16 +130,21 @@ class _Observed(Controller):
         self._observer_gain = self._joint("observer_gain")
 
     def check_sampling(self, dt: float) -> None:
-        """Raise unless L Ts < 1 (the discrete observer's pole in (0, 1)).
+        """Raise unless L Ts < 1 (the discrete observer's pole in [0, 1)).
+
+        Stability needs only L Ts < 2; below 1 the estimate also does not
+        alternate in sign every period (module docstring).
 
         Raises:
             InvalidParameter: naming the largest L that works.
         """
+        super().check_sampling(dt)
         worst = float(np.max(self._observer_gain)) * dt
         if not worst < 1.0:
             raise InvalidParameter(
                 f"observer gain L = {float(np.max(self._observer_gain)):g} 1/s is too "
-                f"high for Ts = {dt:g} s (L Ts = {worst:g} >= 1); use L < {1 / dt:g}"
+                f"high for Ts = {dt:g} s (L Ts = {worst:g} >= 1: the estimate would "
+                f"alternate each period, or diverge from 2); use L < {1 / dt:g}"
             )
 
     def initial_state(self, e, de) -> Any:

@@ -255,6 +255,8 @@ def run_loop(
         DimensionMismatch: a limit for another number of joints than the arm's.
     """
     count, period, spin = options.cycles, options.period, options.spin
+    if isinstance(controller, Controller):  # before any I/O: L Ts < 1 and such
+        controller.check_sampling(period)
     q0 = arm.read()[1]
     nq, nv = len(q0), arm.nv
     if limit is not None and limit.limit.shape != (nv,):

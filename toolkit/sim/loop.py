@@ -318,6 +318,7 @@ def closed_loop(  # noqa: C901 - the per-step body inline: a helper is a call a 
     logs = [np.empty((count, *x.shape)) for x in (q, v, v, v, v)]
     q_log, v_log, tau_log, s_log, bound_log = logs
     times, dt = t.tolist(), float(t[1] - t[0])
+    controller.check_sampling(dt)  # before any step (the observer's L Ts < 1)
     qd, vd, ad = desired.q, desired.v, desired.a
     limit = loop.torque_limit
     saturation = None if limit is None else TorqueLimit(limit)

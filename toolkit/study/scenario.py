@@ -99,7 +99,8 @@ class Observer:
     Attributes:
         gain: Observer gain L [1/s]: a constant disturbance's estimate
             converges with time constant 1/L (:mod:`toolkit.control.observer`);
-            L Ts < 1 is required.
+            L Ts < 1 is enforced (stable below 2; below 1 the estimate
+            does not alternate each period).
     """
 
     gain: float = 20.0
