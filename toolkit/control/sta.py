@@ -12,24 +12,46 @@ so that on the model, with a matched perturbation δ(t) in [rad/s²],
 continuous (sign(s) only enters through the integral w), and s, ṡ reach zero
 in finite time when :math:`|\dot\delta| \le L`.
 
-Gain conditions (Moreno & Osorio, "Strict Lyapunov functions for the
-super-twisting algorithm", IEEE TAC 57(4), 2012): with ζ = (sig(s)^½, w + δ)
-the closed loop is :math:`\dot\zeta = \frac{1}{2|\zeta_1|}(A\zeta + e_2\varrho)`,
+Gain conditions (the quadratic Lyapunov function of Moreno & Osorio, "Strict
+Lyapunov functions for the super-twisting algorithm", IEEE TAC 57(4), 2012):
+with ζ = (sig(s)^½, w + δ) the closed loop is
+:math:`\dot\zeta = \frac{1}{2|\zeta_1|}(A\zeta + e_2\varrho)`,
 :math:`A = \begin{pmatrix}-k_1 & 1\\ -2k_2 & 0\end{pmatrix}`, with
-:math:`|\varrho| \le 2L|\zeta_1|`. Their quadratic function
+:math:`\varrho = 2|\zeta_1|\dot\delta`, so :math:`|\varrho| \le 2L|\zeta_1|`
+when :math:`|\dot\delta| \le L`. Their function
 :math:`V = \zeta^\top P\zeta`, :math:`P = \tfrac12\begin{pmatrix}4k_2 +
 k_1^2 & -k_1\\ -k_1 & 2\end{pmatrix}` (V = 2k₂|s| + ½w² + ½(k₁ sig(s)^½ - w)²
 unperturbed) decreases for every such ϱ iff, for some ε > 0 (S-procedure),
 
 .. math::
     \begin{pmatrix} A^\top P + PA + 4\varepsilon L^2 e_1e_1^\top & Pe_2 \\
-    e_2^\top P & -\varepsilon\end{pmatrix} \prec 0,
+    e_2^\top P & -\varepsilon\end{pmatrix} \prec 0.
 
-and k₂ > L is necessary (w must outgrow the perturbation's rate).
-:func:`lyapunov_certified` checks both per joint; :class:`STA` warns
-(:class:`GainConditionWarning`) when its gains fail them for the stated
-``lipschitz`` L. The check is sufficient, not necessary: gains it rejects may
-still converge (Levant's k₁ = 1.5√L, k₂ = 1.1L is one), but are not proven.
+This has a closed form. AᵀP + PA = -k₁[[k₁² + 2k₂, -k₁], [-k₁, 1]] and
+Pe₂ = (-k₁/2, 1); by the Schur complement on -ε, with x = 1/(k₁ε), the
+condition is 0 < x < 1 and k₂ > k₁²x/(8(1 - x)) + 2L²/(k₁²x), whose least
+right-hand side over x (at x/(1 - x) = 4L/k₁²) is
+
+.. math:: k_2 > L + \frac{2L^2}{k_1^2}
+
+(k₂ > L follows). :func:`lyapunov_certified` is this inequality and
+:func:`certificate_multiplier` the ε that proves it; :class:`STA` warns
+(:class:`GainConditionWarning`) when its gains fail it for the stated
+``lipschitz`` L. Moreno & Osorio's own published condition with this P,
+k₂ > 3L + 2L²/k₁², is more conservative: the defaults k₁ = 10, k₂ = 30,
+L = 10 pass the S-procedure (30 > 12) but not the published bound
+(30 < 32). The check is sufficient, not necessary: Levant's classic
+setting k₁ = 1.5√L, k₂ = 1.1L fails it (1.1L < 1.89L) and is nonetheless
+proven to converge (Seeber & Horn, "Stability proof for a well-established
+super-twisting parameter setting", Automatica 84, 2017), by another
+Lyapunov function than this quadratic one.
+
+What the certificate covers: an external perturbation δ(t) with
+|δ̇| ≤ L on an exact model. A model mismatch is not such a δ: with the
+plant's M_p ≠ M, δ = (M_p⁻¹M - I) q̈* + M_p⁻¹(h - h_p), and q̈* contains
+-k₁ sig(s)^½, whose rate k₁ṡ/(2|s|^½) is unbounded each time s crosses 0
+with ṡ ≠ 0, so no L bounds it; that a mismatched run converges is shown by
+simulation only.
 
 Zero-order hold: over [t_k, t_k + Ts) the torque and sign(s_k) are held, so
 w_{k+1} = w_k - k₂ sign(s_k) Ts is the exact integral of ẇ over the period
@@ -83,15 +105,17 @@ class STAGains(Gains):
 def lyapunov_certified(
     k1: npt.ArrayLike, k2: npt.ArrayLike, lipschitz: npt.ArrayLike
 ) -> np.ndarray:
-    """Per joint: do (k₁, k₂) meet the Lyapunov condition for bound L?
+    """Per joint: is k₂ > L + 2L²/k₁² (the S-procedure condition, exactly)?
 
-    The S-procedure matrix of the module docstring is negative definite for
-    some ε on a log grid, and k₂ > L.
+    The module docstring derives it from Moreno & Osorio's quadratic
+    Lyapunov function; :func:`certificate_multiplier` gives the ε that makes
+    the S-procedure matrix negative definite when it holds.
 
     Args:
-        k1: Gain k₁ [rad^½ s^-3/2].
+        k1: Gain k₁ [rad^½ s^-3/2], > 0.
         k2: Gain k₂ [rad/s^3].
-        lipschitz: Bound L [rad/s^3]; the three broadcast to one shape.
+        lipschitz: Bound L on |dδ/dt| [rad/s^3]; the three broadcast to one
+            shape.
 
     Returns:
         Booleans, the broadcast shape.
@@ -99,29 +123,25 @@ def lyapunov_certified(
     k1, k2, big_l = np.broadcast_arrays(
         *(np.asarray(x, dtype=float) for x in (k1, k2, lipschitz))
     )
-    ok = np.zeros(k1.shape, dtype=bool)
-    for index in np.ndindex(k1.shape):
-        ok[index] = _certified(float(k1[index]), float(k2[index]), float(big_l[index]))
-    return ok
+    return np.asarray(k2 > least_k2(k1, big_l))
 
 
-def _certified(k1: float, k2: float, big_l: float) -> bool:
-    if not k2 > big_l:
-        return False
-    a = np.array([[-k1, 1.0], [-2.0 * k2, 0.0]])
-    p = 0.5 * np.array([[4.0 * k2 + k1 * k1, -k1], [-k1, 2.0]])
-    lyap = a.T @ p + p @ a
-    coupling = p[:, 1]
-    scale = float(np.max(np.abs(lyap)))
-    for eps in scale * np.logspace(-8, 2, 201) / max(big_l * big_l, 1e-12):
-        m = np.zeros((3, 3))
-        m[:2, :2] = lyap
-        m[0, 0] += 4.0 * eps * big_l * big_l
-        m[:2, 2] = m[2, :2] = coupling
-        m[2, 2] = -eps
-        if np.linalg.eigvalsh(m).max() < 0.0:
-            return True
-    return False
+def least_k2(k1: npt.ArrayLike, lipschitz: npt.ArrayLike) -> np.ndarray:
+    """L + 2L²/k₁² [rad/s^3]: k₂ must exceed it (module docstring)."""
+    k1, big_l = np.asarray(k1, dtype=float), np.asarray(lipschitz, dtype=float)
+    return big_l + 2.0 * big_l * big_l / (k1 * k1)
+
+
+def certificate_multiplier(k1: npt.ArrayLike, lipschitz: npt.ArrayLike) -> np.ndarray:
+    """The S-procedure's ε for (k₁, L): (1 + y)/(k₁y), y = 4L/k₁².
+
+    At this ε the matrix of the module docstring is negative definite for
+    every k₂ > L + 2L²/k₁² (it minimises the k₂ needed); for no ε when
+    k₂ is at or below that bound.
+    """
+    k1, big_l = np.asarray(k1, dtype=float), np.asarray(lipschitz, dtype=float)
+    y = 4.0 * big_l / (k1 * k1)
+    return (1.0 + y) / (k1 * y)
 
 
 def _shown(value: npt.ArrayLike) -> str:
@@ -151,11 +171,12 @@ class STA(Controller[STAGains]):
         ok = lyapunov_certified(gains.k1, gains.k2, gains.lipschitz)
         if np.all(ok):
             return None
+        need = least_k2(gains.k1, gains.lipschitz)
         return (
             f"super-twisting gains k1 = {_shown(gains.k1)}, k2 = {_shown(gains.k2)} "
-            "do not meet Moreno & Osorio's Lyapunov condition for lipschitz L = "
-            f"{_shown(gains.lipschitz)} rad/s^3; raise k2 above L and k1 "
-            "(docs/controllers.md)"
+            "do not meet the S-procedure condition k2 > L + 2 L^2/k1^2 on Moreno & "
+            f"Osorio's Lyapunov function for lipschitz L = {_shown(gains.lipschitz)} "
+            f"rad/s^3; use k2 > {_shown(need)} or raise k1 (docs/controllers.md)"
         )
 
     def _bind(self, nv: int) -> None:
