@@ -10,8 +10,13 @@ On :math:`s = \dot e + \lambda e`, per joint,
 (Plestan, Shtessel, Brégeault & Poznyak, "New methodologies for adaptive
 sliding mode control", Int. J. Control 83(9), 2010), with the gain clipped to
 [K_min, K_max]: outside the layer |s| > ε it grows as fast as |s| asks, inside
-it shrinks (so it stops growing near the surface and settles at about the
-least gain that keeps |s| ≤ ε), and never leaves its bounds. ``sw`` is
+it shrinks, and it never leaves its bounds. It does not settle: under a
+constant δ it oscillates about the least gain that holds |s| at ε, where
+K + k₁ε balances |δ| (K ≈ |δ| - k₁ε), shrinking while |s| < ε until s
+drifts out, growing until it is back; with the defaults and δ = 2 rad/s²
+from e = 0 (one joint, exact model) K cycles over 1.50-2.01 rad/s² about
+1.75 and |s| > ε 48 % of the time, a band about ε rather than a sliding
+mode (``tests/test_law_statements.py``). ``sw`` is
 ``sign`` (the paper) or ``sat``/``tanh`` with layer φ (boundary-layer
 variants).
 

@@ -108,8 +108,14 @@ class FTSMC(Controller[FTSMCGains]):
         ë = -σ'(e) ė - (k₃ + k₄/φ) s, the SMC loop with λ = σ'(e). The slope
         is largest, and the condition Ts (σ' + k₃ + k₄/φ) < 2 strictest, at
         the guard's cap σ' = α + βp ε^(p-1) (121 1/s for Table 2 and ε =
-        1e-6: φ > 0.00267 at Ts = 1 ms); it is a frozen-slope (local)
-        condition, exact only while |e| < ε.
+        1e-6: φ > 0.00267 at Ts = 1 ms). It is a frozen-slope (local)
+        condition, and not exact even inside the guard: there the ė
+        coefficient is the cap exactly, but s still holds β sig(e)^p, whose
+        slope βp|e|^(p-1) is not capped and exceeds the cap, so the e term
+        of the loop is not linear; above φ* the sampled loop keeps a
+        residual band (under 5 % of φ, ``tests/test_sampled_layer.py``)
+        that this condition does not describe. Outside the guard σ' is
+        below the cap and the condition is conservative.
         """
         p = gains.exponent
         alpha, beta, k3, k4 = (
