@@ -10,14 +10,18 @@ import numpy as np
 import pytest
 
 from toolkit.control import (
+    ASMC,
     CONTROLLERS,
     FTSMC,
+    ISMC,
     NTSMC,
     PPSMC,
     SMC,
+    ASMCGains,
     ComputedTorque,
     DiscreteTimeWarning,
     FTSMCGains,
+    ISMCGains,
     PPSMCGains,
     RobustPPSMC,
     RobustPPSMCGains,
@@ -365,3 +369,99 @@ def test_robustness_page_growth_rate():
     first = TS * g * (1 / 6.615 - 1 / PHI_STAR)
     k = 10 + g / 6.615
     assert rho - 1 == pytest.approx(first / (1 - TS * TS * k * 100 / 4), rel=0.01)
+
+
+def ismc_matrix(dt, lam, k1, g):
+    """The ZOH loop of (e, ė, z) inside ISMC's layer, g = k₂/φ:
+    ë = -λė - k₁σ - g(σ + z), ż = k₁σ, σ = ė + λe (z by forward Euler)."""
+    u = np.array([-(k1 + g) * lam, -(lam + k1 + g), -g])
+    m = np.zeros((3, 3))
+    m[0] = np.array([1.0, dt, 0.0]) + dt * dt / 2 * u
+    m[1] = np.array([0.0, 1.0, 0.0]) + dt * u
+    m[2] = np.array([dt * k1 * lam, dt * k1, 1.0])
+    return m
+
+
+@pytest.mark.parametrize(
+    ("lam", "k1", "k2"),
+    [(10.0, 5.0, 5.0), (33.2, 38.2, 1.03), (100.0, 500.0, 50.0), (500.0, 800.0, 10.0)],
+)
+def test_ismc_condition_is_the_third_order_loops(lam, k1, k2):
+    """ISMC's φ* = k₂(1 - Ts k₁/2)/(2/Ts - λ - k₁) is where the 3x3 loop's
+    spectral radius crosses 1, at -1 (SMC's formula, without the integral,
+    would be off by up to 40 % for large k₁)."""
+    gains = ISMCGains(lam=lam, k1=k1, k2=k2, switching="sat")
+    phi_star = float(ISMC.layer_condition(gains).min_width(TS)[0])
+    assert phi_star == pytest.approx(
+        k2 * (1 - TS * k1 / 2) / (2 / TS - lam - k1), rel=1e-12
+    )
+    for phi, stable in ((phi_star * 1.0001, True), (phi_star * 0.9999, False)):
+        poles = np.linalg.eigvals(ismc_matrix(TS, lam, k1, k2 / phi))
+        assert bool(np.abs(poles).max() < 1.0) is stable
+    poles = np.linalg.eigvals(ismc_matrix(TS, lam, k1, k2 / phi_star))
+    assert np.min(np.abs(poles + 1.0)) < 1e-6
+
+
+def stateful_one_joint_loop(cls, gains, seconds, e0):
+    """|s| per period of a stateful law on the pendulum (exact model), its
+    own state advanced, ë = a* held over each period."""
+    law = cls(Pendulum(), gains)
+    q, v, zero = np.array([e0]), np.zeros(1), np.zeros(1)
+    s = np.empty(round(seconds / TS))
+    for k in range(len(s)):
+        out = law.evaluate(k * TS, q, v, zero, zero, zero)
+        a = law._held.a
+        law.advance(TS)
+        q, v = q + TS * v + TS * TS / 2 * a, v + TS * a
+        s[k] = abs(out.s[0])
+    return s
+
+
+@pytest.mark.parametrize(
+    ("cls", "gains"),
+    [
+        (ISMC, ISMCGains(lam=100.0, k1=500.0, k2=50.0, switching="sat")),
+        (ASMC, ASMCGains(switching="sat", k_min=9.9999, k_max=10.0, rate=1e-9)),
+    ],
+    ids=["ismc", "asmc"],
+)
+def test_stateful_laws_sampled_loop_at_the_threshold(cls, gains):
+    """Through the real law (its state advanced each period): 0.1 % below φ*
+    |s| grows to the layer's edge; 0.1 % above it decays (ASMC with its gain
+    held near K_max, the worst case)."""
+    phi_star = float(cls.layer_condition(gains).min_width(TS)[0])
+    below = stateful_one_joint_loop(
+        cls, dataclasses.replace(gains, phi=phi_star * 0.999), 10.0, 1e-9
+    )
+    above = stateful_one_joint_loop(
+        cls, dataclasses.replace(gains, phi=phi_star * 1.001), 10.0, 1e-9
+    )
+    assert below[-1000:].max() > 0.9 * phi_star * 0.999
+    assert above[-1000:].max() < 1e-3 * phi_star
+
+
+@pytest.mark.parametrize(
+    ("name", "gains", "need"),
+    [
+        ("asmc", ASMCGains(switching="sat", phi=0.004), "0.00504"),
+        ("ismc", ISMCGains(switching="tanh", phi=0.002), "0.00252"),
+    ],
+)
+def test_asmc_and_ismc_thin_layers_are_warned(scenario, name, gains, need):
+    """make_controller warns for an ASMC/ISMC layer too thin for Ts, naming
+    the φ needed (main: no condition, silent), and not for a thick one."""
+    from toolkit.study import make_controller, prepare
+    from toolkit.task import Timing
+
+    for phi, warns in ((gains.phi, True), (0.06, False)):
+        layered = dataclasses.replace(gains, phi=phi)
+        experiment = prepare(
+            dataclasses.replace(scenario, gains={name: layered}, timing=Timing(0.05))
+        )
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            make_controller(experiment, name)
+        chatter = [w for w in caught if issubclass(w.category, DiscreteTimeWarning)]
+        assert bool(chatter) is warns
+        if warns:
+            assert f"use phi > {need} " in str(chatter[0].message)

@@ -37,6 +37,7 @@ from ..exceptions import InvalidGains
 from .controller import Acceleration, Controller, Held
 from .description import ControllerInfo
 from .gains import Gains, layer_width, positive, switching_law
+from .sampled_layer import LayerCondition
 from .sliding_surfaces import linear_surface
 
 
@@ -96,6 +97,20 @@ class ASMC(Controller[ASMCGains]):
     def sliding_curve(cls, gains, joint, nv, e):
         """ė = -λe."""
         return -gains.per_joint("lam", nv)[joint] * e
+
+    @classmethod
+    def layer_condition(cls, gains):
+        """λ, k = k₁, g = K_max: SMC's loop at the largest gain K can reach.
+
+        Inside the layer ë = -λė - (k₁ + K/φ)(ė + λe) with K frozen (it
+        moves by at most Ts k̄ |s| a period); K ≤ K_max, so Ts (λ + k₁ +
+        K_max/φ) < 2 holds the layer whatever K does: φ > 0.00504 for the
+        defaults at Ts = 1 ms.
+        """
+        lam, k1, k_max = (
+            np.asarray(getattr(gains, n), dtype=float) for n in ("lam", "k1", "k_max")
+        )
+        return LayerCondition(lam, k1, k_max)
 
     def _bind(self, nv: int) -> None:
         self._lam = self._joint("lam")

@@ -56,6 +56,7 @@ import numpy.typing as npt
 from .controller import Acceleration, Controller, Held
 from .description import ControllerInfo
 from .gains import Gains, layer_width, positive, switching_law
+from .sampled_layer import LayerCondition
 from .sliding_surfaces import linear_surface
 
 
@@ -98,6 +99,21 @@ class ISMC(Controller[ISMCGains]):
     )
     stateful = True
     state_type = ISMCState
+
+    @classmethod
+    def layer_condition(cls, gains):
+        """λ, k = k₁, g = k₂ and the integral k_I = k₁ of z.
+
+        Derived: inside the layer ë = -λė - k₁σ - (k₂/φ)(σ + z), ż = k₁σ,
+        σ = ė + λe; held over Ts, the loop of (e, ė, z) flips through -1
+        iff Ts (λ + k₁ + (k₂/φ)(1 - Ts k₁/2)) >= 2 (det(A + I) = 2(4 -
+        2Ts(λ + k₁ + k₂/φ) + Ts² k₁ k₂/φ); :mod:`.sampled_layer`): φ >
+        0.00252 for the defaults at Ts = 1 ms.
+        """
+        lam, k1, k2 = (
+            np.asarray(getattr(gains, n), dtype=float) for n in ("lam", "k1", "k2")
+        )
+        return LayerCondition(lam, k1, k2, integral=k1)
 
     def _bind(self, nv: int) -> None:
         self._lam = self._joint("lam")

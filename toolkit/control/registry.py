@@ -9,6 +9,7 @@ sweeps, figures, the viewer) then knows it (docs/own_law.md).
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from types import MappingProxyType
 from typing import TypeVar
@@ -51,6 +52,37 @@ ALIASES: Mapping[str, str] = MappingProxyType({"nftsmc": "ntsmc"})
 
 C = TypeVar("C", bound=type[Controller])
 
+#: What a law's name may be: it is typed in ``--ctrl a,b`` lists, ``--set
+#: name.key=value`` keys, ``name+dob`` and file names.
+NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")
+
+
+def check_name(name: object) -> str:
+    """``name`` if it can name a law, else the error saying why.
+
+    Raises:
+        InvalidParameter: not a string, empty, ending in ``+dob``, or with
+            a character other than letters, digits, ``_`` and ``-`` (inner).
+    """
+    if not isinstance(name, str):
+        raise InvalidParameter(
+            f"a controller's name must be a string, got {name!r} "
+            f"({type(name).__name__})"
+        )
+    if name.endswith(SUFFIX):
+        raise InvalidParameter(
+            f"controller name '{name}' ends in '{SUFFIX}', which names the law "
+            f"'{name.removesuffix(SUFFIX)}' with the disturbance observer; register "
+            f"'{name.removesuffix(SUFFIX)}' and run it as '{name}'"
+        )
+    if NAME.fullmatch(name) is None:
+        raise InvalidParameter(
+            f"controller name {name!r} must be letters, digits, '_' or '-' (not "
+            "empty, no spaces, commas, dots or '+'): it is typed in --ctrl lists, "
+            "--set keys and file names"
+        )
+    return name
+
 
 def register(cls: C) -> C:
     """Add a controller class to :data:`CONTROLLERS` under ``cls.name``.
@@ -60,11 +92,14 @@ def register(cls: C) -> C:
     registers the law imported there too (as the built-in laws are).
 
     Raises:
-        InvalidParameter: not a Controller subclass, or a name that is taken
-            by another class or an alias.
+        InvalidParameter: not a Controller subclass, a name that cannot name
+            a law (:func:`check_name`: not a string, empty, ``+dob`` at the
+            end, spaces, commas...) or one that is taken by another class or
+            an alias.
     """
     if not (isinstance(cls, type) and issubclass(cls, Controller)):
         raise InvalidParameter(f"register takes a Controller subclass, got {cls!r}")
+    check_name(cls.name)
     taken = _REGISTRY.get(cls.name)
     if (taken is not None and taken is not cls) or cls.name in ALIASES:
         raise InvalidParameter(

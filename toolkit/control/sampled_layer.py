@@ -71,6 +71,11 @@ class LayerCondition:
         reach: k, the proportional reaching gain in [1/s].
         switch: g, the switching gain over the layer (s = φ gives g) in the
             units of ė + λe per second, over the units of s per φ.
+        integral: k_I [1/s] of an integral state inside s, s = σ + z with
+            ż = k_I σ, σ = ė + λe (ISMC: k_I = k₁), else 0. The loop of
+            (e, ė, z) is third order; its flip condition det(A + I) > 0 is
+            4 - 2Ts(λ + k + g/φ) + Ts² k_I g/φ > 0, i.e. g/φ counts
+            (1 - Ts k_I/2) times (for Ts k_I < 2).
         also: Another instant of the same loop that must be stable too
             (RobustPPSMC: its envelope at t₀ beside ψ = ψ∞), or None; the
             loop gain and φ* are the worse of the two.
@@ -79,14 +84,23 @@ class LayerCondition:
     slope: npt.ArrayLike
     reach: npt.ArrayLike
     switch: npt.ArrayLike
+    integral: npt.ArrayLike = 0.0
     also: LayerCondition | None = None
 
+    def _switch(self, dt: float) -> np.ndarray:
+        """The switching gain as the sampled loop feels it, g (1 - Ts k_I/2)."""
+        integral = np.asarray(self.integral, dtype=float)
+        return np.asarray(self.switch, dtype=float) * (1.0 - dt * integral / 2.0)
+
     def loop_gain(self, dt: float, phi: npt.ArrayLike) -> np.ndarray:
-        """Ts (λ + k + g/φ) per joint: the layer is stable below 2."""
+        """Ts (λ + k + g/φ) per joint: the layer is stable below 2.
+
+        With an integral state, g counts g (1 - Ts k_I/2).
+        """
         gain = dt * (
             np.asarray(self.slope, dtype=float)
             + np.asarray(self.reach, dtype=float)
-            + np.asarray(self.switch, dtype=float) / np.asarray(phi, dtype=float)
+            + self._switch(dt) / np.asarray(phi, dtype=float)
         )
         if self.also is not None:
             gain = np.maximum(gain, self.also.loop_gain(dt, phi))
@@ -99,7 +113,7 @@ class LayerCondition:
             - np.asarray(self.slope, dtype=float)
             - np.asarray(self.reach, dtype=float)
         )
-        switch = np.asarray(self.switch, dtype=float)
+        switch = self._switch(dt)
         with np.errstate(divide="ignore"):
             need = np.where(room > 0, switch / np.where(room > 0, room, 1.0), np.inf)
         if self.also is not None:

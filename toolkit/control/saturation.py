@@ -28,14 +28,31 @@ from ..exceptions import DimensionMismatch, InvalidParameter
 from ..robot.model import RobotModel
 
 
+def _numbers(value: npt.ArrayLike, name: str, example: str) -> np.ndarray:
+    """``value`` as a new float array; refuse text, None, booleans, objects."""
+    raw = np.asarray(value) if not isinstance(value, np.ndarray) else value
+    if raw.dtype.kind not in "iuf":  # b: True is no torque; U/S/O: text, None
+        raise InvalidParameter(
+            f"{name} must be numbers [N m], got {value!r:.60}", fix=(name, example)
+        )
+    return np.asarray(raw, dtype=float)
+
+
 def _limits(limit: npt.ArrayLike, name: str) -> np.ndarray:
     """``limit`` as a read-only float array, each value > 0 (inf allowed)."""
     try:
-        array = np.array(limit, dtype=float)
-    except (TypeError, ValueError):
+        array = np.array(_numbers(limit, name, "50.0"))  # a copy, made read-only
+    except (TypeError, ValueError) as err:
+        if isinstance(err, InvalidParameter):
+            raise
         raise InvalidParameter(
-            f"{name} must be numbers [N m], got {limit!r}", fix=(name, "50.0")
+            f"{name} must be numbers [N m], got {limit!r:.60}", fix=(name, "50.0")
         ) from None
+    if array.ndim > 2:
+        raise DimensionMismatch(
+            f"{name} must be one limit per joint, shape (nv,) or (B, nv), got "
+            f"shape {array.shape}"
+        )
     if array.ndim == 0 or array.size == 0:
         raise DimensionMismatch(
             f"{name} must be one limit per joint, shape (nv,) or (B, nv), got "
@@ -60,9 +77,11 @@ class TorqueLimit:
             run of a batch), each > 0 or inf (no limit); read-only.
 
     Raises:
-        InvalidParameter: a limit that is not a number > 0 (NaN, 0, < 0).
+        InvalidParameter: a limit that is not a number > 0 (NaN, 0, < 0,
+            text, a boolean).
         DimensionMismatch: a scalar or empty ``limit`` (use
-            :meth:`from_model` for one budget on every joint).
+            :meth:`from_model` for one budget on every joint), or one of more
+            than two dimensions.
     """
 
     limit: np.ndarray
@@ -87,7 +106,8 @@ class TorqueLimit:
                 values, each > 0 or inf.
 
         Raises:
-            InvalidParameter: a budget value that is not > 0.
+            InvalidParameter: a budget value that is not a number > 0 (a
+                boolean such as True is refused, not read as 1 N m).
             DimensionMismatch: a budget of neither 1 nor nv values.
         """
         if budget is None:
@@ -105,21 +125,31 @@ class TorqueLimit:
         """Number of joints limited."""
         return int(self.limit.shape[-1])
 
-    def _check(self, tau: np.ndarray) -> None:
-        if tau.shape[-1:] != (self.nv,):
+    def _check(self, tau: npt.ArrayLike) -> np.ndarray:
+        """``tau`` as a float array whose last axis is nv long, or the error."""
+        try:
+            array = _numbers(tau, "tau", "an array of nv torques")
+        except InvalidParameter:
+            raise
+        except (TypeError, ValueError):  # ragged lists and the like
+            raise InvalidParameter(
+                f"tau must be numbers [N m], got {tau!r:.60}",
+                fix=("tau", "an array of nv torques"),
+            ) from None
+        if array.shape[-1:] != (self.nv,):
             raise DimensionMismatch(
-                f"tau has shape {tau.shape}; the limit is for {self.nv} joints"
+                f"tau has shape {array.shape}; the limit is for {self.nv} joints"
             )
+        return array
 
     def apply(self, tau: npt.ArrayLike) -> np.ndarray:
         """The torque tau [N m], shape (nv,) (or (B, nv)), clipped joint by joint.
 
         Raises:
+            InvalidParameter: tau is not numbers (text, None, booleans).
             DimensionMismatch: tau's last axis is not nv long.
         """
-        tau = np.asarray(tau, dtype=float)
-        self._check(tau)
-        return self.clip(tau)
+        return self.clip(self._check(tau))
 
     def clip(self, tau: np.ndarray) -> np.ndarray:
         """:meth:`apply` without its checks, for a loop that checked tau.
@@ -131,12 +161,8 @@ class TorqueLimit:
 
     def clips(self, tau: npt.ArrayLike) -> bool:
         """Whether :meth:`apply` changes tau: some |tau_i| above its limit."""
-        tau = np.asarray(tau, dtype=float)
-        self._check(tau)
-        return bool(np.any(np.abs(tau) > self.limit))
+        return bool(np.any(np.abs(self._check(tau)) > self.limit))
 
     def clipped_joints(self, tau: npt.ArrayLike) -> np.ndarray:
         """Which joints of tau, shape (nv,) (or (B, nv)), exceed their limit."""
-        tau = np.asarray(tau, dtype=float)
-        self._check(tau)
-        return np.abs(tau) > self.limit
+        return np.abs(self._check(tau)) > self.limit
