@@ -70,7 +70,7 @@ def test_jury_boundary(lam):
 
 def test_default_widths():
     """φ* for the defaults at 1 ms: SMC 0.00252, FTSMC 0.00267 (capped
-    slope 121 1/s), PPSMC 0.0106, RobustPPSMC 6.624 (not the first-order
+    slope 121 1/s), PPSMC 0.010694 (at t₀), RobustPPSMC 6.624 (not the first-order
     6.608); none derived for NTSMC and computed torque."""
     need = {
         name: cls.layer_condition(cls.gains_type()) for name, cls in CONTROLLERS.items()
