@@ -34,7 +34,8 @@ torque (``advance(dt, applied)``) and z integrates what was achieved,
 so ṡ = -k₂ sw(s) + δ holds on the model whether or not the limit binds.
 What ISMC then guarantees:
 
-- without saturation: s(t) = 0 from t₀ for |δ| < k₂ (O(k₂ Ts) sampled),
+- without saturation: s(t) = 0 from t₀ for |δ| < k₂ (up to the sampling
+  error of z, O(Ts)),
   and σ follows the nominal σ̇ = -k₁σ, whatever δ;
 - with saturation: still s = 0 from t₀ for |δ| < k₂ (no reaching phase
   after the limit releases), but σ follows σ̇ = -k₁σ + Δ (Δ includes
