@@ -9,7 +9,10 @@ saturates the torque at the URDF effort limits (or ``--torque-limit``), as
 the simulator does, and with ``--realtime`` keeps each cycle's deadline on
 the wall clock (a late cycle is counted, the loop goes on). It prints the
 JSON entry of its logs, the shape of ``circle_tracking.py --json``'s
-results, and one summary line on stderr.
+results, and one summary line on stderr. ``--duration`` is at most the
+reference's 10 s and ``--rate`` at most 10 kHz (refused up front otherwise);
+exit status as ``circle_tracking.py``'s: 2 for bad input (one line), 130 on
+Ctrl+C, 143 on SIGTERM, 141 (quietly) when stdout is closed early.
 
     python examples/own_loop.py --ctrl ppsmc
     python examples/own_loop.py --ctrl smc --rate 500 --realtime --duration 2
@@ -21,13 +24,42 @@ import argparse
 import dataclasses
 import json
 import math
+import os
+import signal
 import sys
 
+if __name__ == "__main__":  # Ctrl+C or SIGTERM while the toolkit loads: one line
+
+    def _stop(signum, frame):
+        os.write(2, b"interrupted before the run\n")
+        os._exit(128 + signum)
+
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(_sig) is not signal.SIG_IGN:
+            signal.signal(_sig, _stop)
+
+from toolkit.cli.terminal import fail, run_program
 from toolkit.control import TorqueLimit
-from toolkit.exceptions import ToolkitError
+from toolkit.exceptions import InvalidParameter, ToolkitError
 from toolkit.mujoco import MuJoCoPlant
 from toolkit.realtime import InProcessArm, LoopOptions, run_loop
 from toolkit.study import entry_from_logs, make_controller, paper_scenario, prepare
+
+#: Highest loop rate [Hz] (a real arm's bus: 1 kHz for a Panda, a few kHz at most).
+MAX_RATE = 10_000.0
+
+
+def check_timing(rate: float, duration: float, length: float) -> None:
+    """Refuse a rate outside (0, MAX_RATE] or a duration outside (0, length]."""
+    if not 0 < rate <= MAX_RATE:
+        raise InvalidParameter(
+            f"--rate must be in (0, {MAX_RATE:g}] Hz, got {rate:g} (use --rate 1000)"
+        )
+    if not 0 < duration <= length:
+        raise InvalidParameter(
+            f"--duration must be in (0, {length:g}] s, the reference's length, got "
+            f"{duration:g} (use --duration {length:g})"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,10 +77,12 @@ def main(argv: list[str] | None = None) -> int:
         help="saturate at this budget [N m] (default: the URDF effort limits)",
     )
     args = parser.parse_args(argv)
-    if args.torque_limit is not None and not args.torque_limit > 0:
+    if args.torque_limit is not None and not 0 < args.torque_limit < math.inf:
         parser.error(f"--torque-limit must be > 0 N m, got {args.torque_limit:g}")
     try:
-        experiment = prepare(paper_scenario())
+        scenario = paper_scenario()
+        check_timing(args.rate, args.duration, scenario.timing.duration)
+        experiment = prepare(scenario)
         controller = make_controller(experiment, args.ctrl)
         limit = TorqueLimit.from_model(experiment.model, args.torque_limit)
         reference = experiment.reference
@@ -58,8 +92,7 @@ def main(argv: list[str] | None = None) -> int:
         cycles = math.floor(end * args.rate + 1e-9) + 1
         options = dataclasses.replace(options, duration=cycles / args.rate)
     except ToolkitError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return fail(err)
     plant = MuJoCoPlant(experiment.model)  # on hardware: your driver's ArmIO
     arm = InProcessArm(plant, experiment.q0, experiment.v0, options.period)
     result = run_loop(arm, controller, reference, options, limit)
@@ -77,10 +110,11 @@ def main(argv: list[str] | None = None) -> int:
         f"late cycles (counted, the loop went on), {report.clipped} clipped "
         f"cycles (|tau| at the limit), {ended}",
         file=sys.stderr,
+        flush=True,
     )
     print(json.dumps(entry, indent=2))
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_program(main, "during the loop")

@@ -56,7 +56,8 @@ examples:
 
 exit status: 0 when the runs completed (a diverged run is a result),
   2 for bad input (one line on stderr, before anything runs),
-  1 when the viewer cannot start, 130 on Ctrl+C, 143 on SIGTERM.
+  1 when the viewer cannot start, 130 on Ctrl+C, 143 on SIGTERM,
+  141 (quietly) when stdout is closed early (%(prog)s | head -1).
 """
 
 #: Options that take a value which may start with a minus sign.
@@ -194,6 +195,8 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
         return stop.exit_code
     try:
         return _report(args, experiment, runs, live)
+    except BrokenPipeError:  # stdout's reader left (| head): run_program's case
+        raise
     except (ToolkitError, OSError) as err:  # a failed write, after the runs
         return fail(InvalidParameter(f"writing the outputs failed: {err}"))
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import os
 import signal
 import sys
@@ -67,23 +69,79 @@ class Interrupted(Exception):
         return 143 if isinstance(self.__context__, Terminated) else 130
 
 
+#: Exit status when stdout was closed before the program had written it all
+#: (``prog | head -1``): 128 + SIGPIPE, what a shell reports for a program the
+#: signal ended. Nothing is printed: the reader left on purpose.
+EXIT_PIPE = 141
+
+#: errno values of a write to a device or file system that is full.
+FULL = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+
+
+def _say(line: str) -> None:
+    """Print one line on stderr, unless stderr is gone too (a closed pipe)."""
+    with contextlib.suppress(OSError, ValueError):
+        print(line, file=sys.stderr, flush=True)
+
+
+def _flushed() -> bool:
+    """Flush stdout; False when it cannot take the rest (closed, full)."""
+    try:
+        sys.stdout.flush()
+    except (OSError, ValueError):
+        return False
+    return True
+
+
+def _drop_stdout() -> None:
+    """Point stdout at /dev/null, so the interpreter's last flush cannot fail."""
+    with contextlib.suppress(OSError, ValueError):
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+        os.close(null)
+
+
 def run_program(main: Callable[[], int], stage: str = "") -> None:
     """Run a command-line ``main`` and exit with its status.
 
     SIGTERM ends it like Ctrl+C (:func:`on_sigterm`); an interruption that
     ``main`` did not handle itself prints one line and exits 130 (Ctrl+C) or
-    143 (SIGTERM).
+    143 (SIGTERM). Its output goes through here too: stdout is flushed
+    before the exit, a closed pipe (``prog | head -1``) ends the program
+    quietly with :data:`EXIT_PIPE` (141), and a full device (``prog >
+    /dev/full``, a full disk) prints one line and exits 2.
 
     Args:
         main: The program; returns its exit status.
         stage: What was interrupted, for the message (e.g. "before the run").
     """
     on_sigterm()
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        # Python's own Ctrl+C (KeyboardInterrupt), in place of a script's
+        # guard for the time its imports took.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
-        sys.exit(main())
+        code = main()
+        sys.stdout.flush()
     except KeyboardInterrupt as stop:
-        print(f"interrupted {stage}".rstrip(), file=sys.stderr)
-        sys.exit(143 if isinstance(stop, Terminated) else 130)
+        _say(f"interrupted {stage}".rstrip())
+        code = 143 if isinstance(stop, Terminated) else 130
+    except BrokenPipeError:
+        code = EXIT_PIPE
+    except OSError as err:
+        if err.errno not in FULL:
+            raise
+        where = f" {err.filename}" if err.filename else ""
+        _say(
+            f"error: writing the output{where} failed: {err.strerror} "
+            "(free some space or write elsewhere)"
+        )
+        code = 2
+    for sig in (signal.SIGINT, signal.SIGTERM):  # the work is over: exiting
+        signal.signal(sig, signal.SIG_IGN)
+    if code == EXIT_PIPE or not _flushed():
+        _drop_stdout()  # what is left in its buffer has nowhere to go
+    sys.exit(code)
 
 
 def add_execution_options(parser: argparse.ArgumentParser) -> None:
