@@ -4,6 +4,9 @@
 own clock and talks over shared memory (with a watchdog), as a real arm's
 driver does; ``--io inprocess`` steps it inside the loop. Prints the loop's
 report and the metrics of its logs (the JSON entry of circle_tracking.py).
+``--duration`` is at most the scenario's length (10 s), ``--rate`` at most
+10 kHz; bad input is one line and exit 2 before the arm starts, Ctrl+C 130,
+SIGTERM 143, a closed stdout 141 (quietly).
 
     python examples/realtime_loop.py --io standin --duration 10
     python examples/realtime_loop.py --robot panda --reference streaming --priority 50
@@ -13,12 +16,25 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sys
+
+if __name__ == "__main__":  # Ctrl+C or SIGTERM while the toolkit loads: one line
+
+    def _stop(signum, frame):
+        os.write(2, b"interrupted before the run\n")
+        os._exit(128 + signum)
+
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(_sig) is not signal.SIG_IGN:
+            signal.signal(_sig, _stop)
 
 import numpy as np
 
 import toolkit
-from toolkit.exceptions import ToolkitError
+from toolkit.cli.terminal import fail, run_program
+from toolkit.exceptions import InvalidParameter, ToolkitError
 from toolkit.mujoco import MuJoCoPlant
 from toolkit.realtime import (
     InProcessArm,
@@ -29,6 +45,22 @@ from toolkit.realtime import (
 )
 from toolkit.task.streaming import StreamingReference
 
+#: Highest loop rate [Hz] (a real arm's bus: 1 kHz for a Panda, a few kHz at most).
+MAX_RATE = 10_000.0
+
+
+def check_timing(rate: float, duration: float, length: float) -> None:
+    """Refuse a rate outside (0, MAX_RATE] or a duration outside (0, length]."""
+    if not 0 < rate <= MAX_RATE:
+        raise InvalidParameter(
+            f"--rate must be in (0, {MAX_RATE:g}] Hz, got {rate:g} (use --rate 1000)"
+        )
+    if not 0 < duration <= length:
+        raise InvalidParameter(
+            f"--duration must be in (0, {length:g}] s, the reference's length, got "
+            f"{duration:g} (use --duration {length:g})"
+        )
+
 
 def main(argv: list[str] | None = None) -> int:
     """Run the loop, print the report and the metrics."""
@@ -36,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--robot", default="planar_2dof", help="arm (default: paper)")
     parser.add_argument("--ctrl", default="ppsmc", help="controller (default: ppsmc)")
     parser.add_argument("--duration", type=float, default=2.0, help="[s], <= 10")
-    parser.add_argument("--rate", type=float, default=1000.0, help="loop rate [Hz]")
+    parser.add_argument("--rate", type=float, default=1000.0, help="[Hz], <= 10000")
     parser.add_argument("--io", choices=("inprocess", "standin"), default="standin")
     parser.add_argument(
         "--reference", choices=("precomputed", "streaming"), default="precomputed"
@@ -48,19 +80,13 @@ def main(argv: list[str] | None = None) -> int:
             scenario = toolkit.paper_scenario()
         else:
             scenario = toolkit.robot_scenario(args.robot)
+        check_timing(args.rate, args.duration, scenario.timing.duration)
         settings = RealtimeSettings(priority=args.priority)
         options = LoopOptions(args.rate, args.duration, settings=settings)
         experiment = toolkit.prepare(scenario)
         controller = toolkit.make_controller(experiment, args.ctrl)
     except ToolkitError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    if args.duration > experiment.reference.t[-1]:
-        print(
-            f"error: --duration must be <= {experiment.reference.t[-1]:g} s",
-            file=sys.stderr,
-        )
-        return 2
+        return fail(err)
     model, dt = experiment.model, 1.0 / args.rate
     reference = experiment.reference
     if args.reference == "streaming":
@@ -94,4 +120,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_program(main, "during the loop")
