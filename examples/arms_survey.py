@@ -4,11 +4,24 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
+import signal
+
+if __name__ == "__main__":  # Ctrl+C or SIGTERM while the toolkit loads: one line
+
+    def _stop(signum, frame):
+        os.write(2, b"interrupted before the run\n")
+        os._exit(128 + signum)
+
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(_sig) is not signal.SIG_IGN:
+            signal.signal(_sig, _stop)
 
 import numpy as np
 
+from toolkit.cli.terminal import fail, run_program
 from toolkit.control import PAPER_CONTROLLERS
-from toolkit.exceptions import ToolkitError
+from toolkit.exceptions import InvalidParameter, ToolkitError
 from toolkit.study import make_controller, prepare, robot_scenario, run
 from toolkit.task import Timing
 
@@ -26,8 +39,8 @@ ARMS = [
 ]
 
 
-def main() -> None:
-    """One row per arm and controller: what the toolkit reports."""
+def main(argv: list[str] | None = None) -> int:
+    """One row per arm and controller: what the toolkit reports; 2 on bad input."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument(
         "--robots", nargs="+", default=ARMS, help="arms to run (default: nine arms)"
@@ -35,20 +48,28 @@ def main() -> None:
     parser.add_argument(
         "--duration", type=float, default=10.0, help="simulated time [s] (default: 10)"
     )
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
+    experiments = {}
+    try:  # every arm loaded and checked before the first run
+        try:
+            timing = Timing(args.duration)
+        except ToolkitError as err:
+            raise InvalidParameter(f"--duration: {err}") from None
+        for robot in args.robots:
+            scenario = dataclasses.replace(robot_scenario(robot), timing=timing)
+            try:
+                experiments[robot] = prepare(scenario, len(PAPER_CONTROLLERS))
+            except ToolkitError as err:
+                raise InvalidParameter(f"--robots {robot}: {err}") from None
+    except ToolkitError as err:
+        return fail(err)
     print(
         "| arm | nq/nv | frame | ctrl | EE RMSE [m] | EE max error after 2 s [m] "
         "| settling [s] | peak torque [N m] | diverged |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
-    for robot in args.robots:
-        try:
-            scenario = robot_scenario(robot)
-            scenario = dataclasses.replace(scenario, timing=Timing(args.duration))
-            experiment = prepare(scenario, len(PAPER_CONTROLLERS))
-        except ToolkitError as err:
-            print(f"| {robot} | | | | {err} | | | | |")
-            continue
+    for robot, experiment in experiments.items():
+        scenario = experiment.scenario
         model, frame = experiment.model, scenario.robot.frame
         for name in PAPER_CONTROLLERS:
             r = run(experiment, make_controller(experiment, name))
@@ -71,7 +92,8 @@ def main() -> None:
                 f"| {rmse:.2e} | {late:.1e} | {settle} "
                 f"| {max(m.peak_torque.values()):.1f} | no |"
             )
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    run_program(main, "during the runs")

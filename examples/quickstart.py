@@ -6,19 +6,34 @@ Run: python examples/quickstart.py [--duration 10]
 from __future__ import annotations
 
 import argparse
+import os
+import signal
+
+if __name__ == "__main__":  # Ctrl+C or SIGTERM while the toolkit loads: one line
+
+    def _stop(signum, frame):
+        os.write(2, b"interrupted before the run\n")
+        os._exit(128 + signum)
+
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(_sig) is not signal.SIG_IGN:
+            signal.signal(_sig, _stop)
 
 import numpy as np
 
 from toolkit import PPSMC, PPSMCGains, paper_scenario, prepare, simulate
+from toolkit.cli.terminal import run_program
 
 
-def main() -> float:
-    """Simulate PPSMC on the paper arm; return the final Cartesian error [m]."""
+def main(argv: list[str] | None = None) -> int:
+    """Simulate PPSMC on the paper arm; print the final Cartesian error [m]."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--duration", type=float, default=10.0, help="simulated time [s]"
     )
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
+    if not 0 < args.duration <= 10.0:  # one line, exit 2, before anything runs
+        parser.error(f"--duration must be in (0, 10] s, got {args.duration:g}")
 
     scenario = paper_scenario()  # Table 1 arm, eq. (66) circle, Table 2 gains
     experiment = prepare(scenario)  # URDF -> Pinocchio model, IK reference
@@ -40,8 +55,8 @@ def main() -> float:
     error = np.linalg.norm(result.ee_position[-1] - result.ee_desired[-1])
     print(f"diverged: {result.diverged}")
     print(f"final |e| = {error:.2e} m (should be < 1e-6 after 2 s)")
-    return float(error)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    run_program(main, "during the run")

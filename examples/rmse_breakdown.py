@@ -3,15 +3,29 @@
 from __future__ import annotations
 
 import argparse
+import math
+import os
+import signal
+
+if __name__ == "__main__":  # Ctrl+C or SIGTERM while the toolkit loads: one line
+
+    def _stop(signum, frame):
+        os.write(2, b"interrupted before the run\n")
+        os._exit(128 + signum)
+
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(_sig) is not signal.SIG_IGN:
+            signal.signal(_sig, _stop)
 
 import numpy as np
 
+from toolkit.cli.terminal import run_program
 from toolkit.control import PAPER_CONTROLLERS
 from toolkit.study import make_controller, paper_scenario, prepare, run
 from toolkit.study.report import PAPER_TABLE3
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     """Print RMSE over [t0, T] and the share of squared error before t0."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument(
@@ -22,8 +36,12 @@ def main() -> None:
         default=[0.0, 0.25, 0.5, 1.0],
         help="window starts [s] (default: 0 0.25 0.5 1)",
     )
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     scenario = paper_scenario()
+    duration = scenario.timing.duration
+    for t0 in args.starts:  # one line, exit 2, before anything runs
+        if not (math.isfinite(t0) and 0 <= t0 < duration):
+            parser.error(f"--from must be in [0, {duration:g}) s, got {t0:g}")
     experiment = prepare(scenario, len(PAPER_CONTROLLERS))
     labels = list(scenario.axes) + [f"q{i + 1}" for i in range(experiment.model.nv)]
     print(
@@ -31,7 +49,6 @@ def main() -> None:
         + "".join(f"{x:>11}" for x in labels)
         + "   share of sum of squares before t0"
     )
-    duration = scenario.timing.duration
     for name in PAPER_CONTROLLERS:
         r = run(experiment, make_controller(experiment, name)).result
         assert r.ee_position is not None and r.ee_desired is not None
@@ -51,7 +68,8 @@ def main() -> None:
             )
         paper = PAPER_TABLE3["rmse"][name]
         print(f"{name:<6}{'paper':>12}" + "".join(f"{paper[x]:>11.2e}" for x in labels))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    run_program(main, "during the runs")

@@ -4,10 +4,22 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sys
 from pathlib import Path
 
-from toolkit.cli.terminal import fail
+if __name__ == "__main__":  # Ctrl+C or SIGTERM while the toolkit loads: one line
+
+    def _stop(signum, frame):
+        os.write(2, b"interrupted before the run\n")
+        os._exit(128 + signum)
+
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(_sig) is not signal.SIG_IGN:
+            signal.signal(_sig, _stop)
+
+from toolkit.cli.terminal import fail, run_program
 from toolkit.exceptions import ToolkitError
 from toolkit.outputs import check_output_dir, write_text
 from toolkit.study.report import conditions_document, result_entry
@@ -21,7 +33,7 @@ from toolkit.study.robustness import (
 from toolkit.study.robustness_figures import save_robustness_figures
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     """Run the study once, print the table, write JSON, Markdown and figures."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument(
@@ -48,7 +60,7 @@ def main() -> int:
         help="conditions (default: all six)",
     )
     parser.add_argument("--no-figures", action="store_true", help="skip the PNGs")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     try:
         check_output_dir(args.out, "--out")
 
@@ -86,4 +98,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_program(main, "during the study")

@@ -3,12 +3,24 @@
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
 
-from toolkit.cli.terminal import fail
+if __name__ == "__main__":  # Ctrl+C or SIGTERM while the toolkit loads: one line
+
+    def _stop(signum, frame):
+        os.write(2, b"interrupted before the run\n")
+        os._exit(128 + signum)
+
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(_sig) is not signal.SIG_IGN:
+            signal.signal(_sig, _stop)
+
+from toolkit.cli.terminal import fail, run_program
 from toolkit.exceptions import InvalidParameter, ToolkitError
 from toolkit.sim.sensing import DEFAULT_CUTOFF, DEFAULT_LIPSCHITZ, VELOCITY_SOURCES
-from toolkit.study.engine import Trial, run_trials
+from toolkit.study.engine import Trial, execute, plan_trials
 from toolkit.study.parameters import with_parameters
 from toolkit.study.scenario import robot_scenario
 
@@ -26,7 +38,7 @@ def cell(outcome) -> str:
     return f"{rmse:.3e} / {max(m.chattering_index.values()):.0f}"
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     """Run every (robot, noise, law, source) once, in batches; print the table."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument(
@@ -38,7 +50,7 @@ def main() -> int:
     parser.add_argument(
         "--no-viewer", action="store_true", help="accepted; this example has none"
     )
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     try:
         if not args.duration > 0:
             raise InvalidParameter(f"--duration must be > 0, got {args.duration}")
@@ -58,9 +70,10 @@ def main() -> int:
                             "sensing.velocity": source,
                         }
                         trials.append(Trial(with_parameters(base, values), law))
-        outcomes = run_trials(trials)
+        plan = plan_trials(trials, strict=True)  # every trial checked, before any run
     except ToolkitError as err:
         return fail(err)
+    outcomes = execute(plan)
     print(
         f"T = {args.duration:g} s, Ts = 1 ms; noise: std {NOISE[0]:g} rad on q "
         f"({NOISE[1]:g} rad/s on v, seen by exact only); Levant order 2, L = "
@@ -80,4 +93,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_program(main, "during the runs")
