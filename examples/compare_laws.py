@@ -11,6 +11,15 @@ a 20 % mass mismatch); writes a table (Markdown), a Pareto figure of
 chattering index against Cartesian RMSE and the tuned gains (JSON, also the
 cache: a rerun with the same settings reuses them).
 
+The cache is an input like any other: it is reused only when it was made by
+the same settings, budget and toolkit code (version and a digest of the
+sources and URDFs that run the tuning), and each gain only when it lies in
+its search interval; anything else (not JSON, another shape, a gain out of
+bounds) is named on one ``warning:`` line and tuned again. Bad values and
+outputs that cannot be written (``--out`` a file, the cache a folder) are
+one line and exit 2 before any tuning; a disk that fills later is one line
+and exit 2; Ctrl+C 130, SIGTERM 143.
+
     python examples/compare_laws.py --out out/compare          # tuned, 10 s runs
     python examples/compare_laws.py --out out/compare --default-gains
 """
@@ -19,25 +28,40 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import hashlib
 import json
 import math
+import os
+import signal
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
+if __name__ == "__main__":  # Ctrl+C or SIGTERM while the toolkit loads: one line
+
+    def _stop(signum, frame):
+        os.write(2, b"interrupted before the run\n")
+        os._exit(128 + signum)
+
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(_sig) is not signal.SIG_IGN:
+            signal.signal(_sig, _stop)
+
 import numpy as np
 
+import toolkit
+from toolkit.cli.terminal import fail, run_program
 from toolkit.control.registry import describe
 from toolkit.exceptions import InvalidParameter, ToolkitError
-from toolkit.outputs import write_text
+from toolkit.outputs import check_output_dir, check_output_file, write_text
 from toolkit.sim.conditions import Conditions
 from toolkit.sim.disturbances import PaperDisturbance
-from toolkit.study import paper_scenario
+from toolkit.study import paper_scenario, prepare
 from toolkit.study.engine import Trial, run_trials
 from toolkit.study.parameters import parameter, with_parameters
 from toolkit.sweep import SweepSpec
-from toolkit.sweep.tuning import Bound, TuningSpec, tune
+from toolkit.sweep.tuning import Bound, Evaluator, TuningSpec, tune
 from toolkit.task import Timing
 
 LAWS = ("smc", "ftsmc", "ppsmc", "ntsmc", "rppsmc", "sta", "asmc", "ismc")
@@ -130,15 +154,89 @@ def _entry_key(variant: Variant) -> dict[str, Any]:
     }
 
 
+#: Largest cache file read [bytes]; 24 entries take about 10 kB.
+CACHE_BYTES = 1 << 20
+
+
+def code_version() -> dict[str, Any]:
+    """What made a tuning besides its settings: the budget and the toolkit's code.
+
+    The code is the toolkit's version and a digest of the sources and URDFs
+    a run goes through (the command lines and the viewer excluded).
+    """
+    root = Path(toolkit.__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*")):
+        rel = path.relative_to(root)
+        if path.suffix in (".py", ".urdf") and rel.parts[0] not in ("cli", "viewer"):
+            digest.update(rel.as_posix().encode() + b"\0" + path.read_bytes())
+    return {
+        "toolkit": toolkit.__version__,
+        "sources": digest.hexdigest()[:16],
+        "torque_limit": LIMIT,
+    }
+
+
+def _warn(path: Path, why: str) -> None:
+    print(f"warning: {path}: {why}; tuning again", file=sys.stderr)
+
+
 def _read_cache(path: Path, settings: Settings) -> dict[str, dict]:
-    """The cached entries tuned with these settings ({} if none or another)."""
+    """The cached entries tuned with these settings and this code ({} if none).
+
+    A cache that cannot be used (unreadable, too large, not a JSON object,
+    made with other settings or code) is named on one warning line, and
+    its entries are tuned again.
+    """
     try:
-        document = json.loads(path.read_text())
-    except (OSError, ValueError):
+        if path.stat().st_size > CACHE_BYTES:
+            _warn(path, f"larger than {CACHE_BYTES} bytes, not a cache of this program")
+            return {}
+        document = json.loads(path.read_bytes().decode("utf-8"))
+    except FileNotFoundError:
+        return {}
+    except (OSError, ValueError, RecursionError) as err:
+        _warn(path, f"not readable as JSON ({' '.join(str(err).split())})")
+        return {}
+    if not isinstance(document, dict) or not isinstance(document.get("gains"), dict):
+        _warn(path, "not a JSON object with a 'gains' object")
         return {}
     if document.get("settings") != dataclasses.asdict(settings):
+        return {}  # other settings: a cache miss, as documented
+    made_by = code_version()
+    if document.get("made_by") != made_by:
+        _warn(path, f"made by other code ({document.get('made_by')} != {made_by})")
         return {}
-    return dict(document.get("gains", {}))
+    return dict(document["gains"])
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _unusable(entry: Any, variant: Variant) -> str | None:
+    """Why a cached entry cannot give the variant's gains, or None if it can."""
+    if not isinstance(entry, dict):
+        return "not a JSON object"
+    if {k: entry.get(k) for k in _entry_key(variant)} != _entry_key(variant):
+        return "tuned for another controller, fixed values or search bounds"
+    best = entry.get("best")
+    bounds = {b.key: b for b in variant.bounds()}
+    if not isinstance(best, dict) or set(best) != set(bounds):
+        return f"its gains are not {', '.join(bounds)}"
+    for key, value in best.items():
+        low, high = bounds[key].low, bounds[key].high
+        if not (_number(value) and low <= value <= high):
+            return (
+                f"{key} = {value!r} is outside its search interval [{low:g}, {high:g}]"
+            )
+    if not (_number(entry.get("cost")) and not math.isnan(entry["cost"])):
+        return f"cost {entry.get('cost')!r} is not a number"
+    if not isinstance(entry.get("feasible"), bool):
+        return "feasible is not true or false"
+    if not (_number(entry.get("evaluations")) and entry["evaluations"] >= 0):
+        return "evaluations is not a count"
+    return None
 
 
 def tuned_gains(
@@ -146,16 +244,18 @@ def tuned_gains(
 ) -> dict[str, dict]:
     """Each variant's tuned gains, from the cache in ``folder`` or tuned now.
 
-    The cache (``GAINS_FILE``) is rewritten atomically after every variant.
+    The cache (``GAINS_FILE``) is rewritten atomically after every variant;
+    an entry that cannot be used is named on one warning line and tuned again.
     """
     path = folder / GAINS_FILE
     cache = _read_cache(path, settings)
     for variant in todo:
         entry = cache.get(variant.label)
-        if entry is not None and {k: entry.get(k) for k in _entry_key(variant)} == (
-            _entry_key(variant)
-        ):
-            continue
+        if entry is not None:
+            why = _unusable(entry, variant)
+            if why is None:
+                continue
+            _warn(path, f"entry {variant.label!r}: {why}")
         start = time.perf_counter()
         result = tune(settings.spec(variant))
         cache[variant.label] = {
@@ -165,7 +265,11 @@ def tuned_gains(
             "feasible": result.feasible,
             "evaluations": result.evaluations,
         }
-        document = {"settings": dataclasses.asdict(settings), "gains": cache}
+        document = {
+            "settings": dataclasses.asdict(settings),
+            "made_by": code_version(),
+            "gains": cache,
+        }
         write_text(path, json.dumps(document, indent=2) + "\n")
         print(
             f"tuned {variant.label}: cost {result.cost:.4g}"
@@ -412,22 +516,46 @@ def _selected(only: str | None) -> list[Variant]:
     return [v for v in every if v.label in labels]
 
 
+def _runs_of(option: str, value: float, runs: int) -> None:
+    """Runs of ``value`` [s] prepare, ``runs`` logged at once (memory checked)."""
+    try:
+        base = with_parameters(paper_scenario(), {"scenario.duration": value})
+        prepare(base, runs)
+    except ToolkitError as err:
+        raise InvalidParameter(f"{option} {value:g}: {err}") from None
+
+
+def _checked(args: argparse.Namespace) -> tuple[list[Variant], Settings, Path]:
+    """Every value, every tuning and every output checked, before any run."""
+    todo = _selected(args.only)
+    if args.seed < 0:
+        raise InvalidParameter(f"--seed must be >= 0, got {args.seed} (use --seed 0)")
+    settings = Settings(
+        args.tune_duration, args.popsize, args.maxiter, args.seed,
+        args.chattering_weight,
+    )  # fmt: skip
+    specs = [settings.spec(v) for v in todo]  # every tuning checked before any run
+    if not args.default_gains:
+        _runs_of("--tune-duration", settings.duration, max(
+            s.popsize * len(s.bounds) for s in specs
+        ))  # fmt: skip
+        for spec in specs:
+            Evaluator(spec)  # its scenario and the ends of every search interval
+    _runs_of("--duration", args.duration, len(CASES) * len(todo))
+    out = check_output_dir(args.out, "--out")
+    names = ["table.md", "pareto.png", *([] if args.default_gains else [GAINS_FILE])]
+    for name in names:
+        check_output_file(out / name, f"--out's {name}")
+    return todo, settings, out
+
+
 def main(argv=None) -> int:
     """Tune (or not), run every variant in both cases; write the outputs."""
     args = build_parser().parse_args(argv)
     try:
-        todo = _selected(args.only)
-        settings = Settings(
-            args.tune_duration, args.popsize, args.maxiter, args.seed,
-            args.chattering_weight,
-        )  # fmt: skip
-        for v in todo:
-            settings.spec(v)  # every tuning checked before any run
+        todo, settings, out = _checked(args)
     except ToolkitError as err:  # one line, before any run
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+        return fail(err)
     gains = {} if args.default_gains else tuned_gains(todo, settings, out)
     rows = evaluate(todo, gains, args.duration)
     front = pareto(rows)
@@ -446,5 +574,15 @@ def main(argv=None) -> int:
     return 0
 
 
+def program(argv=None) -> int:
+    """:func:`main`; a write that fails after the checks (a full disk): exit 2."""
+    try:
+        return main(argv)
+    except BrokenPipeError:  # stdout's reader left: run_program's case
+        raise
+    except OSError as err:
+        return fail(InvalidParameter(f"writing the outputs failed: {err}"))
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run_program(program, "during the tuning or the runs")
