@@ -121,3 +121,212 @@ def test_bad_input_exits_2_before_any_run(example, tmp_path, capsys):
     assert example.main(["--out", str(out), "--popsize", "0"]) == 2
     assert capsys.readouterr().err == "error: popsize must be an integer >= 1\n"
     assert not out.exists()
+
+
+# --- the cache is an input (issue #26, item 7) -----------------------------
+
+
+class FakeTune:
+    """tune() without simulating: the middle of each interval, counted."""
+
+    def __init__(self):
+        self.calls = []
+
+    def __call__(self, spec):
+        from types import SimpleNamespace
+
+        self.calls.append(spec.controller)
+        best = {b.key: (b.low + b.high) / 2 for b in spec.bounds}
+        return SimpleNamespace(best=best, cost=0.5, feasible=True, evaluations=7)
+
+
+@pytest.fixture
+def fake_tune(example, monkeypatch):
+    fake = FakeTune()
+    monkeypatch.setattr(example, "tune", fake)
+    return fake
+
+
+def _cached(example, tmp_path, fake_tune, labels=("smc",)):
+    """A cache written by a (fake) tuning of ``labels``; its document."""
+    todo = [v for v in example.variants() if v.label in labels]
+    example.tuned_gains(todo, example.Settings(), tmp_path)
+    fake_tune.calls.clear()
+    return todo, json.loads((tmp_path / example.GAINS_FILE).read_text())
+
+
+def test_a_valid_cache_is_reused(example, tmp_path, fake_tune, capsys):
+    """Same settings and code, gains in bounds: nothing tuned, nothing warned."""
+    todo, document = _cached(example, tmp_path, fake_tune)
+    assert document["made_by"] == example.code_version()
+    gains = example.tuned_gains(todo, example.Settings(), tmp_path)
+    assert (
+        fake_tune.calls == []
+        and gains["smc"]["best"] == document["gains"]["smc"]["best"]
+    )
+    assert "warning" not in capsys.readouterr().err
+
+
+def _spoil(path, change):
+    document = json.loads(path.read_text())
+    change(document)
+    path.write_text(json.dumps(document))
+
+
+@pytest.mark.parametrize(
+    "change, says",
+    [
+        (
+            lambda d: d["gains"]["smc"]["best"].update({"smc.lam": 1e6}),
+            "smc.lam = 1000000.0 is outside its search",
+        ),
+        (
+            lambda d: d["gains"]["smc"]["best"].update({"smc.k1": -3.0}),
+            "smc.k1 = -3.0 is outside its search",
+        ),
+        (
+            lambda d: d["gains"]["smc"]["best"].update({"smc.k2": "5"}),
+            "smc.k2 = '5' is outside its search",
+        ),
+        (
+            lambda d: d["gains"]["smc"]["best"].pop("smc.k2"),
+            "its gains are not smc.lam, smc.k1, smc.k2",
+        ),
+        (
+            lambda d: d["gains"].update({"smc": [1, 2]}),
+            "entry 'smc': not a JSON object",
+        ),
+        (
+            lambda d: d["gains"]["smc"].update({"cost": None}),
+            "cost None is not a number",
+        ),
+        (lambda d: d["gains"]["smc"].update({"feasible": "yes"}), "feasible is not"),
+        (lambda d: d["made_by"].update({"sources": "0" * 16}), "made by other code"),
+        (lambda d: d["made_by"].update({"toolkit": "0.0.1"}), "made by other code"),
+        (lambda d: d.pop("made_by"), "made by other code"),
+        (lambda d: d.update({"gains": [1, 2]}), "not a JSON object with a 'gains'"),
+    ],
+)
+def test_a_spoiled_cache_is_named_and_tuned_again(
+    example, tmp_path, fake_tune, capsys, change, says
+):
+    """A gain out of its bounds, a wrong type, another code: one warning line,
+    that variant tuned again, and the rewritten cache is valid."""
+    todo, _ = _cached(example, tmp_path, fake_tune)
+    path = tmp_path / example.GAINS_FILE
+    _spoil(path, change)
+    capsys.readouterr()
+    gains = example.tuned_gains(todo, example.Settings(), tmp_path)
+    assert fake_tune.calls == ["smc"]
+    warning = [x for x in capsys.readouterr().err.splitlines() if "warning" in x]
+    assert len(warning) == 1 and says in warning[0], warning
+    assert warning[0].startswith(f"warning: {path}: ") and warning[0].endswith(
+        "; tuning again"
+    )
+    assert all(1.0 <= v <= 60.0 for v in gains["smc"]["best"].values())
+    assert (
+        example._unusable(json.loads(path.read_text())["gains"]["smc"], todo[0]) is None
+    )
+
+
+@pytest.mark.parametrize(
+    "text", ["[1, 2]", "not json", "\udcff", "[" * 100_000, "", "null", '{"gains": 3}']
+)
+def test_a_cache_that_is_not_a_cache_is_tuned_again(
+    example, tmp_path, fake_tune, capsys, text
+):
+    """A JSON array, garbage, bytes that are not UTF-8, 100,000 nested arrays:
+    one warning line, no traceback, tuned again."""
+    path = tmp_path / example.GAINS_FILE
+    path.write_bytes(text.encode("utf-8", "surrogateescape"))
+    todo = [v for v in example.variants() if v.label == "smc"]
+    example.tuned_gains(todo, example.Settings(), tmp_path)
+    assert fake_tune.calls == ["smc"]
+    err = capsys.readouterr().err
+    assert err.count("warning:") == 1 and "tuning again" in err, err
+
+
+def test_a_huge_cache_is_not_read(example, tmp_path, fake_tune, capsys, monkeypatch):
+    """A file above CACHE_BYTES is refused by its size, before it is read."""
+    path = tmp_path / example.GAINS_FILE
+    path.write_text(" " * 2048 + "{}")
+    monkeypatch.setattr(example, "CACHE_BYTES", 1024)
+    todo = [v for v in example.variants() if v.label == "smc"]
+    example.tuned_gains(todo, example.Settings(), tmp_path)
+    assert fake_tune.calls == ["smc"]
+    assert "larger than 1024 bytes" in capsys.readouterr().err
+
+
+def test_the_code_digest_follows_the_sources(example, tmp_path, monkeypatch):
+    """An edit to a source a run goes through (or a URDF) changes the digest;
+    one to the command lines or the viewer does not."""
+    from types import SimpleNamespace
+
+    package = tmp_path / "toolkit"
+    for rel in ("__init__.py", "control/smc.py", "robot/urdf/arm.urdf", "cli/x.py",
+                "viewer/y.py"):  # fmt: skip
+        (package / rel).parent.mkdir(parents=True, exist_ok=True)
+        (package / rel).write_text("a = 1\n")
+    fake = SimpleNamespace(__file__=str(package / "__init__.py"), __version__="9")
+    monkeypatch.setattr(example, "toolkit", fake)
+    first = example.code_version()
+    assert first["toolkit"] == "9" and first["torque_limit"] == example.LIMIT
+    for rel in ("cli/x.py", "viewer/y.py"):
+        (package / rel).write_text("a = 2\n")
+        assert example.code_version() == first, rel
+    seen = {first["sources"]}
+    for rel in ("control/smc.py", "robot/urdf/arm.urdf"):
+        (package / rel).write_text("a = 3\n")
+        seen.add(example.code_version()["sources"])
+    assert len(seen) == 3
+
+
+def test_the_cache_in_the_toolkits_folder_digest_is_stable(example):
+    """Two reads of the real sources give the same digest (no time, no order)."""
+    assert example.code_version() == example.code_version()
+
+
+# --- values and outputs refused up front (issue #26, item 4) ---------------
+
+
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (["--seed", "-1"], "error: --seed must be >= 0, got -1"),
+        (["--duration", "0"], "error: --duration 0: "),
+        (["--duration", "1e9"], "error: --duration 1e+09: 48 runs of 1e+09 s"),
+        (["--duration", "nan"], "error: --duration nan: "),
+        (["--tune-duration", "0"], "error: --tune-duration 0: "),
+        (["--tune-duration", "1e9"], "error: --tune-duration 1e+09: "),
+        (["--tune-duration", "0.0015"], "error: --tune-duration 0.0015: "),
+        (["--chattering-weight", "-1"], "error: chattering_weight must be finite"),
+    ],
+)
+def test_bad_values_are_refused_before_any_tuning(
+    example, tmp_path, fake_tune, capsys, args, says
+):
+    """One line, exit 2, nothing tuned and no folder made (the refused
+    --duration 1e9 used to show every run as "diverged" and exit 0)."""
+    out = tmp_path / "out"
+    assert example.program(["--out", str(out), *args]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(says) and err.count("\n") == 1, err
+    assert fake_tune.calls == [] and not out.exists()
+
+
+def test_outputs_that_cannot_be_written_are_refused_first(
+    example, tmp_path, fake_tune, capsys
+):
+    """--out a file, the cache or the table a folder: one line, exit 2, no tuning."""
+    plain = tmp_path / "plain"
+    plain.write_text("x")
+    assert example.program(["--out", str(plain)]) == 2
+    assert "is not a folder" in capsys.readouterr().err
+    for name in ("tuned_gains.json", "table.md"):
+        out = tmp_path / name.replace(".", "_")
+        (out / name).mkdir(parents=True)
+        assert example.program(["--out", str(out), "--only", "smc"]) == 2
+        err = capsys.readouterr().err
+        expected = f"cannot write --out's {name}: {out / name} is a folder, give a file"
+        assert err == f"error: {expected}\n"
+    assert fake_tune.calls == []

@@ -317,3 +317,238 @@ def test_late_full_disk_is_one_line_and_no_half_file(full_disk, option):
     assert "No space left" in err or "writing the outputs failed" in err, err
     left = sorted(str(p.relative_to(full_disk)) for p in full_disk.rglob("*"))
     assert left in (["filler"], ["filler", "plots"]), left  # plots: the folder
+
+
+# --- every example is a program (issue #26, items 4 and 10) ---------------
+
+EXAMPLES = CHECKOUT / "examples"
+
+
+def example(name: str):
+    """examples/<name> as a module (its __main__ guard not run)."""
+    import importlib.util
+
+    if name in ("own_loop.py", "realtime_loop.py", "mujoco_plant.py"):
+        pytest.importorskip("mujoco")
+    module_name = f"fuzz_{name.removesuffix('.py')}"
+    spec = importlib.util.spec_from_file_location(module_name, EXAMPLES / name)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[module_name] = module  # its dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+#: (program, argv, the refusal says): each refused in one line before it runs.
+BAD_VALUES = [
+    ("own_loop.py", ["--rate", "1e9"], "--rate must be in (0, 10000] Hz"),
+    ("own_loop.py", ["--rate", "0"], "--rate must be in (0, 10000] Hz"),
+    ("own_loop.py", ["--rate", "nan"], "--rate must be in"),
+    ("own_loop.py", ["--duration", "inf"], "--duration must be in (0, 10] s"),
+    ("own_loop.py", ["--duration", "0"], "--duration must be in (0, 10] s"),
+    ("own_loop.py", ["--duration", "10.5"], "--duration must be in (0, 10] s"),
+    ("own_loop.py", ["--ctrl", "nope"], "unknown controller 'nope'"),
+    ("own_loop.py", ["--torque-limit", "inf"], "--torque-limit must be > 0"),
+    ("realtime_loop.py", ["--rate", "1e9"], "--rate must be in (0, 10000] Hz"),
+    ("realtime_loop.py", ["--duration", "inf"], "--duration must be in (0, 10] s"),
+    ("realtime_loop.py", ["--duration", "0"], "--duration must be in (0, 10] s"),
+    ("realtime_loop.py", ["--robot", "panda", "--duration", "11"], "(0, 10] s"),
+    ("realtime_loop.py", ["--priority", "0"], "priority must be an integer"),
+    ("realtime_loop.py", ["--robot", "nosuch_arm"], "unknown robot 'nosuch_arm'"),
+    ("velocity_sensing.py", ["--duration", "1e9"], "would log"),
+    ("velocity_sensing.py", ["--duration", "0"], "--duration must be > 0"),
+    ("velocity_sensing.py", ["--robot", "nosuch_arm"], "unknown robot"),
+    ("arms_survey.py", ["--duration", "1e9"], "--robots planar_2dof: 3 runs"),
+    ("arms_survey.py", ["--duration", "nan"], "--duration: duration must be"),
+    ("arms_survey.py", ["--robots", "planar_2dof", "nosuch_arm"], "unknown robot"),
+    ("quickstart.py", ["--duration", "nan"], "--duration must be in (0, 10] s"),
+    ("quickstart.py", ["--duration", "1e9"], "--duration must be in (0, 10] s"),
+    ("rmse_breakdown.py", ["--from", "0", "11"], "--from must be in [0, 10) s"),
+    ("rmse_breakdown.py", ["--from", "nan"], "--from must be in [0, 10) s"),
+    ("robustness_study.py", ["--duration", "1e9"], "would log"),
+    ("robustness_study.py", ["--duration", "0"], "duration must be positive"),
+    ("mujoco_plant.py", ["--ctrl", "nope"], "unknown controller 'nope'"),
+]
+
+
+@pytest.mark.parametrize(("program", "argv", "says"), BAD_VALUES)
+def test_a_bad_value_is_one_line_before_anything_runs(tmp_path, program, argv, says):
+    """Exit 2 and one line naming the value; the runs never start (some used
+    to run minutes, clip silently or show refused runs as diverged)."""
+    module = example(program)
+    if program == "arms_survey.py" and "--robots" not in argv:
+        argv = [*argv, "--robots", "planar_2dof"]
+    if program == "robustness_study.py":
+        argv = [*argv, "--out", str(tmp_path / "out"), "--no-figures"]
+    start = time.perf_counter()
+    code, out, err = in_process(module.main, argv)
+    assert_clean_refusal(code, err)
+    assert says in err, err
+    assert out == "" and time.perf_counter() - start < 60, out
+
+
+@settings(FAST, max_examples=20)
+@given(
+    rate=st.sampled_from(["500", "0", "-1", "nan", "inf", "1e9", "10000", "1e4x",
+                          "10000.5", "1e-300"]),
+    duration=st.sampled_from(["0.05", "0", "-0.0", "nan", "inf", "1e9", "10.001",
+                              "1e-300", "0.002"]),
+)  # fmt: skip
+def test_own_loop_runs_within_its_bounds_or_refuses(rate, duration):
+    """Any --rate/--duration: exit 0 with its JSON, within (0, 10 kHz] and
+    (0, 10 s], or one line and exit 2 (it used to clip inf to 10 s and to
+    allocate 3.7 GiB at 1e9 Hz)."""
+    module = example("own_loop.py")
+    code, out, err = in_process(module.main, ["--rate", rate, "--duration", duration])
+    event(f"exit {code}")
+    if code == 0:
+        assert 0 < float(rate) <= 1e4 and 0 < float(duration) <= 10, err
+        assert json.loads(out)["diverged"] is False
+    else:
+        assert_clean_refusal(code, err)
+
+
+def start_program(name: str, argv: list[str], cwd: Path, **streams):
+    """examples/<name> argv in a child process, this checkout's toolkit first."""
+    return subprocess.Popen(
+        [sys.executable, str(EXAMPLES / name), *argv],
+        cwd=cwd,
+        stdin=subprocess.DEVNULL,
+        env={**os.environ, "PYTHONPATH": str(CHECKOUT)},
+        **streams,
+    )
+
+
+#: Each program's arguments for a run that lasts longer than the signal delay.
+LONG = {
+    "own_loop.py": ["--realtime"],  # 10 s on the wall clock
+    "realtime_loop.py": ["--io", "inprocess", "--duration", "10"],  # paced, 10 s
+    "velocity_sensing.py": ["--duration", "10"],
+    "compare_laws.py": ["--out", "out", "--only", "smc,sta"],  # minutes of tuning
+    "arms_survey.py": [],
+    "robustness_study.py": ["--out", "out", "--no-figures"],
+}
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["INT", "TERM"])
+@pytest.mark.parametrize("program", list(LONG))
+def test_a_signal_to_a_program_is_one_line(tmp_path, program, sig):
+    """Ctrl+C or SIGTERM at a random moment (its imports, its checks or its
+    runs): one ``interrupted`` line and 130/143, never a traceback or a
+    silent -15 (own_loop.py died so; compare_laws.py printed 69 lines)."""
+    if program in ("own_loop.py", "realtime_loop.py"):
+        pytest.importorskip("mujoco")
+    delay = random.Random(f"{program}{sig}").uniform(0.15, 3.0)
+    process = start_program(
+        program, LONG[program], tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    time.sleep(delay)
+    process.send_signal(sig)
+    _, err = process.communicate(timeout=120)
+    text = err.decode()
+    assert "Traceback" not in text, text
+    assert process.returncode == (130 if sig == signal.SIGINT else 143), (delay, text)
+    lines = [x for x in text.splitlines() if not x.startswith(("warning:", "tuned "))]
+    assert len(lines) == 1 and lines[0].startswith("interrupted"), (delay, text)
+
+
+#: Each program's arguments for a short run that prints to stdout.
+SHORT = {
+    "circle_tracking.py": ["--no-viewer", "--duration", "0.2"],
+    "own_loop.py": ["--duration", "0.2"],
+    "realtime_loop.py": ["--io", "inprocess", "--duration", "0.2"],
+    "velocity_sensing.py": ["--robot", "planar_2dof", "--duration", "0.05"],
+    "quickstart.py": ["--duration", "0.2"],
+    "arms_survey.py": ["--robots", "planar_2dof", "--duration", "0.2"],
+    "compare_laws.py": ["--out", "out", "--default-gains", "--only", "smc",
+                        "--duration", "0.2"],
+}  # fmt: skip
+
+
+def needs(program: str) -> None:
+    if program in ("own_loop.py", "realtime_loop.py"):
+        pytest.importorskip("mujoco")
+
+
+@pytest.mark.parametrize("program", list(SHORT))
+def test_a_closed_pipe_is_a_quiet_exit(tmp_path, program):
+    """stdout's reader is gone before the first write (``| head -1`` at its
+    worst): exit 141, no error on stderr (it was "error: writing the outputs
+    failed: Broken pipe" or a traceback)."""
+    needs(program)
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        process = start_program(
+            program, SHORT[program], tmp_path, stdout=write, stderr=subprocess.PIPE
+        )
+    finally:
+        os.close(write)
+    _, err = process.communicate(timeout=300)
+    text = err.decode()
+    assert process.returncode == 141, text
+    for word in ("Traceback", "error", "Broken pipe", "Exception ignored"):
+        assert word not in text, text  # the program's own report lines may stay
+
+
+def test_a_reader_that_leaves_early_is_quiet(tmp_path):
+    """``own_loop.py | head -c 10``: exit 0 (all written before it left) or
+    141, and never a traceback."""
+    needs("own_loop.py")
+    process = start_program(
+        "own_loop.py", [], tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    assert process.stdout.read(10) == b'{\n  "rmse"'
+    process.stdout.close()
+    err = process.stderr.read().decode()
+    process.wait(timeout=300)
+    assert process.returncode in (0, 141), err
+    assert "Traceback" not in err and "error" not in err, err
+
+
+@pytest.mark.parametrize("program", list(SHORT))
+def test_a_full_stdout_is_one_line(tmp_path, program):
+    """``> /dev/full``: one ``error:`` line naming the full device, exit 2
+    (own_loop.py gave a traceback)."""
+    needs(program)
+    with open("/dev/full", "wb") as full:
+        process = start_program(
+            program, SHORT[program], tmp_path, stdout=full, stderr=subprocess.PIPE
+        )
+        _, err = process.communicate(timeout=300)
+    text = err.decode()
+    lines = text.splitlines()  # the program's report lines, then the error
+    assert process.returncode == 2, text
+    assert "Traceback" not in text and "Exception ignored" not in text, text
+    assert [x for x in lines if "error" in x] == lines[-1:], text
+    assert lines[-1].startswith("error: ") and "No space left on device" in text
+
+
+def test_compare_laws_on_a_disk_that_fills_is_one_line(full_disk):
+    """The checks pass, the table's write fails: one line, exit 2, no file."""
+    module = example("compare_laws.py")
+    out = full_disk / "compare"
+    argv = ["--out", str(out), "--default-gains", "--only", "smc", "--duration", "0.2"]
+    code, _, err = in_process(module.program, argv)
+    assert_clean_refusal(code, err)
+    assert "writing the outputs failed" in err and "No space left" in err, err
+    assert [p.name for p in out.iterdir()] == [], list(out.iterdir())
+
+
+def test_robustness_study_on_a_disk_that_fills_is_one_line(full_disk, tmp_path):
+    """The study runs, its JSON's write fails: one line, exit 2, no half file."""
+    out = full_disk / "robustness"
+    argv = ["--out", str(out), "--no-figures", "--duration", "0.1", "--ctrl", "smc",
+            "--conditions", "nominal"]  # fmt: skip
+    process = start_program(
+        "robustness_study.py",
+        argv,
+        tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    _, err = process.communicate(timeout=300)
+    text = err.decode()
+    lines = [x for x in text.splitlines() if not x.startswith("[")]  # progress
+    assert process.returncode == 2, text
+    assert len(lines) == 1 and "No space left on device" in lines[0], text
+    assert [p.name for p in out.iterdir()] == [], list(out.iterdir())
