@@ -437,7 +437,8 @@ def test_a_signal_to_a_program_is_one_line(tmp_path, program, sig):
     silent -15 (own_loop.py died so; compare_laws.py printed 69 lines)."""
     if program in ("own_loop.py", "realtime_loop.py"):
         pytest.importorskip("mujoco")
-    delay = random.Random(f"{program}{sig}").uniform(0.15, 3.0)
+    # From 0.5 s: Python itself has started (the guard for the imports is in).
+    delay = random.Random(f"{program}{sig}").uniform(0.5, 3.0)
     process = start_program(
         program, LONG[program], tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE
     )
@@ -447,7 +448,8 @@ def test_a_signal_to_a_program_is_one_line(tmp_path, program, sig):
     text = err.decode()
     assert "Traceback" not in text, text
     assert process.returncode == (130 if sig == signal.SIGINT else 143), (delay, text)
-    lines = [x for x in text.splitlines() if not x.startswith(("warning:", "tuned "))]
+    progress = ("warning:", "tuned ", "[")  # compare_laws's, robustness_study's
+    lines = [x for x in text.splitlines() if not x.startswith(progress)]
     assert len(lines) == 1 and lines[0].startswith("interrupted"), (delay, text)
 
 
