@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the loop and print its metrics as JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ctrl", default="ppsmc", help="controller (default: ppsmc)")
-    parser.add_argument("--rate", type=float, default=1000.0, help="loop rate [Hz]")
+    parser.add_argument("--rate", type=float, default=1000.0, help="[Hz], <= 10000")
     parser.add_argument("--duration", type=float, default=10.0, help="[s], <= 10")
     parser.add_argument(
         "--realtime", action="store_true", help="keep each cycle's wall-clock deadline"
