@@ -407,15 +407,25 @@ def test_own_loop_runs_within_its_bounds_or_refuses(rate, duration):
         assert_clean_refusal(code, err)
 
 
-def start_program(name: str, argv: list[str], cwd: Path, **streams):
-    """examples/<name> argv in a child process, this checkout's toolkit first."""
+def start_program(name: str, argv: list[str], cwd: Path, buffered=True, **streams):
+    """examples/<name> argv in a child process, this checkout's toolkit first;
+    stdout buffered as a user's, or not (PYTHONUNBUFFERED=1)."""
+    env = {**os.environ, "PYTHONPATH": str(CHECKOUT)}
+    env.pop("PYTHONUNBUFFERED", None)
+    if not buffered:
+        env["PYTHONUNBUFFERED"] = "1"
     return subprocess.Popen(
         [sys.executable, str(EXAMPLES / name), *argv],
         cwd=cwd,
         stdin=subprocess.DEVNULL,
-        env={**os.environ, "PYTHONPATH": str(CHECKOUT)},
+        env=env,
         **streams,
     )
+
+
+BUFFERING = pytest.mark.parametrize(
+    "buffered", [True, False], ids=["buffered", "unbuffered"]
+)
 
 
 #: Each program's arguments for a run that lasts longer than the signal delay.
@@ -471,8 +481,9 @@ def needs(program: str) -> None:
         pytest.importorskip("mujoco")
 
 
+@BUFFERING
 @pytest.mark.parametrize("program", list(SHORT))
-def test_a_closed_pipe_is_a_quiet_exit(tmp_path, program):
+def test_a_closed_pipe_is_a_quiet_exit(tmp_path, program, buffered):
     """stdout's reader is gone before the first write (``| head -1`` at its
     worst): exit 141, no error on stderr (it was "error: writing the outputs
     failed: Broken pipe" or a traceback)."""
@@ -481,7 +492,12 @@ def test_a_closed_pipe_is_a_quiet_exit(tmp_path, program):
     os.close(read)
     try:
         process = start_program(
-            program, SHORT[program], tmp_path, stdout=write, stderr=subprocess.PIPE
+            program,
+            SHORT[program],
+            tmp_path,
+            buffered,
+            stdout=write,
+            stderr=subprocess.PIPE,
         )
     finally:
         os.close(write)
@@ -507,14 +523,20 @@ def test_a_reader_that_leaves_early_is_quiet(tmp_path):
     assert "Traceback" not in err and "error" not in err, err
 
 
+@BUFFERING
 @pytest.mark.parametrize("program", list(SHORT))
-def test_a_full_stdout_is_one_line(tmp_path, program):
+def test_a_full_stdout_is_one_line(tmp_path, program, buffered):
     """``> /dev/full``: one ``error:`` line naming the full device, exit 2
     (own_loop.py gave a traceback)."""
     needs(program)
     with open("/dev/full", "wb") as full:
         process = start_program(
-            program, SHORT[program], tmp_path, stdout=full, stderr=subprocess.PIPE
+            program,
+            SHORT[program],
+            tmp_path,
+            buffered,
+            stdout=full,
+            stderr=subprocess.PIPE,
         )
         _, err = process.communicate(timeout=300)
     text = err.decode()
