@@ -136,3 +136,16 @@ def test_an_ignored_sigint_stays_ignored():
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=120)
     assert process.returncode == 0 and err == b"", err
+
+
+def test_a_broken_pipe_that_is_not_the_output_is_not_hidden():
+    """A BrokenPipeError from another pipe (a child process that died) while
+    stdout's reader is still there is no quiet 141: it stays an error."""
+    body = (
+        "import os; r, w = os.pipe(); os.close(r); "
+        "os.write(w, b'x')  # EPIPE, stdout untouched"
+    )
+    process = start(body, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode not in (0, 141), err
+    assert b"BrokenPipeError" in err

@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import errno
 import os
+import select
 import signal
 import sys
 from collections.abc import Callable, Sequence
@@ -84,6 +85,19 @@ def _say(line: str) -> None:
         print(line, file=sys.stderr, flush=True)
 
 
+def _reader_gone() -> bool:
+    """Whether stdout's or stderr's reader has closed its end (a pipe, a socket)."""
+    try:
+        poll = select.poll()
+        for stream in (sys.stdout, sys.stderr):
+            poll.register(stream.fileno(), select.POLLOUT)
+        return any(
+            event & (select.POLLERR | select.POLLHUP) for _, event in poll.poll(0)
+        )
+    except (OSError, ValueError, AttributeError):  # closed, or not a file
+        return True
+
+
 def _flushed() -> bool:
     """Flush stdout; False when it cannot take the rest (closed, full)."""
     try:
@@ -127,6 +141,8 @@ def run_program(main: Callable[[], int], stage: str = "") -> None:
         _say(f"interrupted {stage}".rstrip())
         code = 143 if isinstance(stop, Terminated) else 130
     except BrokenPipeError:
+        if not _reader_gone():
+            raise  # another pipe than the output's: not the reader leaving
         code = EXIT_PIPE
     except OSError as err:
         if err.errno not in FULL:
