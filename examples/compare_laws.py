@@ -177,6 +177,16 @@ def code_version() -> dict[str, Any]:
     }
 
 
+def _made(made_by: Any) -> str:
+    """A cache's ``made_by`` in words."""
+    if not isinstance(made_by, dict):
+        return "unknown"
+    return (
+        f"toolkit {made_by.get('toolkit')}, sources {made_by.get('sources')}, "
+        f"budget {made_by.get('torque_limit')} N m"
+    )
+
+
 def _warn(path: Path, why: str) -> None:
     print(f"warning: {path}: {why}; tuning again", file=sys.stderr)
 
@@ -205,7 +215,8 @@ def _read_cache(path: Path, settings: Settings) -> dict[str, dict]:
         return {}  # other settings: a cache miss, as documented
     made_by = code_version()
     if document.get("made_by") != made_by:
-        _warn(path, f"made by other code ({document.get('made_by')} != {made_by})")
+        was, now = _made(document.get("made_by")), _made(made_by)
+        _warn(path, f"made by other code ({was}; this is {now})")
         return {}
     return dict(document["gains"])
 
