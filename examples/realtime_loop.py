@@ -21,6 +21,7 @@ import toolkit
 from toolkit.exceptions import ToolkitError
 from toolkit.mujoco import MuJoCoPlant
 from toolkit.realtime import (
+    ArmFault,
     InProcessArm,
     LoopOptions,
     RealtimeSettings,
@@ -82,6 +83,9 @@ def main(argv: list[str] | None = None) -> int:
         notes = [f"stand-in: {arm.diagnostics}", *arm.notes]
     for line in [*result.report.lines(), *notes]:
         print(line, file=sys.stderr)
+    if isinstance(result.error, ArmFault):  # the arm failed, not the control
+        print(f"error: {' '.join(str(result.error).split())}", file=sys.stderr)
+        return 1
     entry = toolkit.entry_from_logs(
         model,
         experiment.reference,

@@ -8,12 +8,13 @@ process, e.g. ``toolkit.mujoco.MuJoCoPlant``) and :class:`StandInArm`
 watchdog), the shape of a real arm's driver. See docs/deploy.md.
 """
 
-from .arm import ArmIO, InProcessArm, VelocityEstimator, VelocityFromPosition
+from .arm import ArmFault, ArmIO, InProcessArm, VelocityEstimator, VelocityFromPosition
 from .loop import LoopOptions, LoopReport, LoopResult, run_loop
 from .scheduling import RealtimeSettings, realtime_settings
 from .standin import StandInArm
 
 __all__ = [
+    "ArmFault",
     "ArmIO",
     "InProcessArm",
     "LoopOptions",

@@ -6,8 +6,19 @@ from typing import Protocol
 
 import numpy as np
 
-from ..exceptions import InvalidParameter
+from ..exceptions import InvalidParameter, ToolkitError
 from ..sim.plants import Plant
+
+
+class ArmFault(ToolkitError):
+    """The arm stopped answering, blocked, or gave something that is no state.
+
+    No new state for too long, a call that does not return, a read that is
+    not (t, q, v), or the arm's process died. :func:`~toolkit.realtime.run_loop`
+    stops at it (the arm is told to hold zero torque) and returns it in
+    ``LoopResult.error``, like a real arm's driver that gives up after a
+    number of consecutive missed packets.
+    """
 
 
 class ArmIO(Protocol):

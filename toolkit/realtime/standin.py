@@ -13,6 +13,12 @@ so a state is published between two of the loop's cycles.
 Watchdog: a command older than ``watchdog`` seconds of the arm's time (the
 loop stopped, or is late) is replaced by zero torque, and counted as a trip
 unless it was zero already (the loop's final ``hold``).
+
+The stand-in dies with the process that started it: it checks its parent
+every tick (and while it waits for the first command), and when the parent
+is gone (SIGKILL, SIGTERM, a crash) it unlinks the shared-memory block and
+exits, so neither a process nor a ``/dev/shm`` segment is left behind. A
+read that finds the stand-in dead raises :class:`~toolkit.realtime.arm.ArmFault`.
 """
 
 from __future__ import annotations
@@ -27,10 +33,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..exceptions import InvalidParameter, ToolkitError
+from .arm import ArmFault
 from .scheduling import RealtimeSettings
 
 if TYPE_CHECKING:
     from ..robot.model import PinocchioModel
+
+#: Shortest step of the stand-in [s] (100 kHz).
+MIN_DT = 1e-5
 
 # Control words at the start of the block.
 _STOP, _READY, _STARTED, _TRIPS, _TICKS, _LATE, _REFUSED, _CONTROL = range(8)
@@ -83,17 +93,36 @@ def _wait(deadline: float, spin: float) -> None:
         pass
 
 
-def _serve(name: str, robot: tuple, nq: int, nv: int, start: tuple, timing: tuple):
+def _serve(
+    name: str,
+    robot: tuple,
+    nq: int,
+    nv: int,
+    start: tuple,
+    timing: tuple,
+    parent: int,
+):
     """The stand-in process: attach the block, run the arm, detach."""
     shm = shared_memory.SharedMemory(name=name)
+    orphaned = False
     try:
-        _tick(shm, robot, nq, nv, start, timing)
+        orphaned = _tick(shm, robot, nq, nv, start, timing, parent)
     finally:
         shm.close()
+        if orphaned or os.getppid() != parent:  # its creator cannot unlink it
+            try:
+                shm.unlink()
+            except OSError:
+                pass
 
 
-def _tick(shm, robot: tuple, nq: int, nv: int, start: tuple, timing: tuple):
-    """The stand-in's loop (the views of the block die with this frame)."""
+def _tick(
+    shm, robot: tuple, nq: int, nv: int, start: tuple, timing: tuple, parent: int
+) -> bool:
+    """The stand-in's loop; True when it ended because its parent died.
+
+    (The views of the block die with this frame.)
+    """
     from ..mujoco import MuJoCoPlant
     from ..robot.model import PinocchioModel
 
@@ -113,12 +142,17 @@ def _tick(shm, robot: tuple, nq: int, nv: int, start: tuple, timing: tuple):
     plant.reset(q0, v0)
     _publish(state, (0.0, q0, v0))
     control[_READY] = 1.0
+    getppid = os.getppid
     while command[0] == 0.0 and not control[_STOP]:
+        if getppid() != parent:
+            return True
         time.sleep(1e-4)  # the clock starts at the first command
     origin = time.perf_counter() + dt / 2
     control[_STARTED] = 1.0
     zero, t, k = np.zeros(nv), 0.0, 0
     while not control[_STOP]:
+        if getppid() != parent:  # the loop's process died: so does the arm
+            return True
         deadline = origin + k * dt
         _wait(deadline, spin)
         if time.perf_counter() > deadline + dt / 2:
@@ -134,6 +168,7 @@ def _tick(shm, robot: tuple, nq: int, nv: int, start: tuple, timing: tuple):
         t = k * dt
         _publish(state, (t, q, v))
         control[_TICKS] = k
+    return False
 
 
 class StandInArm:
@@ -171,8 +206,8 @@ class StandInArm:
         start_timeout: float = 60.0,
     ):
         """Create the block, start the process and wait until it is ready."""
-        if not dt > 0.0:
-            raise InvalidParameter(f"StandInArm.dt must be > 0 s, got {dt!r}")
+        if not dt >= MIN_DT:
+            raise InvalidParameter(f"StandInArm.dt must be >= {MIN_DT:g} s, got {dt!r}")
         watchdog = 2.5 * dt if watchdog is None else float(watchdog)
         if not watchdog > 0.0:
             raise InvalidParameter(
@@ -208,6 +243,7 @@ class StandInArm:
                 model.nv,
                 start,
                 (self.dt, watchdog, spin, RealtimeSettings(priority).priority),
+                os.getpid(),
             ),
             daemon=True,
         )
@@ -236,9 +272,21 @@ class StandInArm:
         return self._process.is_alive()
 
     def read(self) -> tuple[float, np.ndarray, np.ndarray]:
-        """The latest published state (t, q, v)."""
+        """The latest published state (t, q, v).
+
+        Raises:
+            ArmFault: the state did not change since the last read and the
+                stand-in process is dead (killed, or it failed).
+        """
         values = _snapshot(self._state)
-        self._last_t = t = float(values[0])
+        t = float(values[0])
+        if t == self._last_t and self._shm is not None:
+            if not self._process.is_alive():
+                raise ArmFault(
+                    f"the arm stand-in died (exit code {self._process.exitcode}) "
+                    f"at t = {t:.3f} s"
+                )
+        self._last_t = t
         return t, values[1 : 1 + self._nq], values[1 + self._nq :]
 
     def write(self, tau: np.ndarray) -> None:
