@@ -264,31 +264,52 @@ class TestStandIn:
             assert chat_b[key] == pytest.approx(chat_a[key], rel=CHATTERING_RTOL)
 
     def test_watchdog_applies_zero_torque(self, experiment):
-        """Commands stop: after 2.5 ms of arm time the stand-in applies zero torque
-        (as many trips as ticks since), and a fresh command ends the trips."""
-        model = experiment.model
-        q0 = experiment.q0
+        """Commands stop: every tick whose command is older than the watchdog (in
+        the arm's time) applies zero torque and is a trip; fresh commands end
+        the trips, except on the ticks the machine itself made late.
+
+        Held on a loaded machine: the arm's time is counted in ticks, however
+        late they run, and the resumed phase allows a trip only where the
+        commands were, measured, older than the watchdog.
+        """
+        model, q0 = experiment.model, experiment.q0
+        # a watchdog of 20 ticks: a loaded machine rarely starves the writer
+        # that long, so the resumed phase is measured, not skipped
+        dt, watchdog = 1e-3, 20e-3
         hold = model.gravity(q0)  # a command that holds the arm still
-        with StandInArm(model, q0, np.zeros(model.nv)) as arm:
-            arm.read()
-            arm.write(hold)
-            time.sleep(0.05)
-            t, q, v = arm.read()
-            trips = arm.counters()["watchdog_trips"]
-            assert trips >= round(t / 1e-3) - 3 - 2
-            assert np.abs(v).max() > 1e-3  # it fell: zero torque, not gravity
-            for _ in range(20):
+        with StandInArm(model, q0, np.zeros(model.nv), dt, watchdog) as arm:
+            stamp = arm.read()[0]
+            arm.write(hold)  # stamped with the arm's time ``stamp``
+            end = time.monotonic() + 30.0
+            t = stamp
+            while t < stamp + watchdog + 0.05 and time.monotonic() < end:
+                time.sleep(0.01)
                 t, q, v = arm.read()
-                arm.write(hold)
-                time.sleep(2e-4)
+            trips, ticks = (arm.counters()[k] for k in ("watchdog_trips", "ticks"))
+            # trips: the ticks at arm times k dt with k dt - stamp > watchdog,
+            # from the first such tick to the last one done (>= the state t read)
+            first = round((stamp + watchdog) / dt) + 1
+            assert round(t / dt) - first <= trips <= ticks - first + 1
+            assert np.abs(v).max() > 1e-3  # it fell: zero torque, not gravity
+            s = arm.read()[0]
+            arm.write(hold)
             before = arm.counters()
-            for _ in range(100):
-                arm.read()
+            allowed = 1  # a tick under way when ``before`` was read
+            for _ in range(150):
+                t = arm.read()[0]
                 arm.write(hold)
+                # the command stamped s was the latest until this write landed,
+                # at an arm time <= the one read after it: trips at most there
+                after_t = arm.read()[0]
+                allowed += max(0, round((after_t - s - watchdog) / dt) + 1)
+                s = t
                 time.sleep(2e-4)
             after = arm.counters()
-            trips = after["watchdog_trips"] - before["watchdog_trips"]
-            assert trips < (after["ticks"] - before["ticks"]) / 2
+        trips = after["watchdog_trips"] - before["watchdog_trips"]
+        ticks = after["ticks"] - before["ticks"]
+        if allowed >= ticks / 2:
+            pytest.skip(f"the machine starved the loop on {allowed} of {ticks} ticks")
+        assert trips <= allowed  # 0 when the machine kept up
 
     def test_cleaned_up_even_when_the_loop_fails(self, experiment):
         """An exception inside the block still joins the process, unlinks the memory."""

@@ -450,6 +450,8 @@ class _Cycles:
             self.phase = _COMPUTE
             out = compute(t, q, v, q_d, v_d, a_d)
             tau = out.tau if limit is None else limit.apply(out.tau)
+            if self.halt:  # the watcher gave up: no command after its hold
+                return
             self.phase = _WRITE
             write(tau)
             if advance is not None:  # a stateful law, over the held period
