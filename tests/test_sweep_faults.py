@@ -76,6 +76,44 @@ def wait_for(predicate, timeout=120.0, proc=None):
     return False
 
 
+def dask_workers(pid: int, count: int = 1, timeout: float = 60.0) -> list:
+    """The worker processes the program ``pid`` started (at least ``count``).
+
+    Found by what the program starts, whatever the process titles: the
+    children spawned by multiprocessing (the nannies' workers), not its
+    resource tracker; waited for, within ``timeout``.
+    """
+    psutil = pytest.importorskip("psutil")
+    found: list = []
+
+    def spawned() -> bool:
+        found.clear()
+        for child in psutil.Process(pid).children(recursive=True):
+            try:
+                line = " ".join(child.cmdline())
+            except psutil.Error:
+                continue
+            if "spawn_main" in line and "resource_tracker" not in line:
+                found.append(child)
+        return len(found) >= count
+
+    wait_for(spawned, timeout)
+    return list(found)
+
+
+def group_gone(pgid: int, timeout: float = 30.0) -> bool:
+    """True once no process of the group ``pgid`` is left (no orphan)."""
+
+    def empty() -> bool:
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return True
+        return False
+
+    return wait_for(empty, timeout)
+
+
 def assert_complete(out: Path, count: int) -> None:
     ids = run_ids(out)
     assert len(ids) == len(set(ids)) == count  # every run exactly once
@@ -110,7 +148,7 @@ def test_sigkill_of_the_main_process_then_resume(tmp_path):
 
 def test_sigkill_of_a_worker_is_survived(tmp_path):
     """A LocalCluster of 2 workers on 127.0.0.1; one worker is SIGKILLed."""
-    psutil = pytest.importorskip("psutil")
+    pytest.importorskip("psutil")
     pytest.importorskip("distributed")
     out = tmp_path / "sweep"
     args = (*ARGS[:-2], "--chunk-size", "1", "--duration", "1.0")
@@ -124,11 +162,7 @@ def test_sigkill_of_a_worker_is_survived(tmp_path):
         assert wait_for(
             lambda: chunks.is_dir() and any(chunks.glob("chunk-*.parquet")), proc=proc
         ), "no chunk finished"
-        workers = [  # the spawned worker processes, not the resource tracker
-            p
-            for p in psutil.Process(proc.pid).children(recursive=True)
-            if " ".join(p.cmdline()).startswith("dask worker")
-        ]
+        workers = dask_workers(proc.pid)
         assert workers, "no worker process found"
         workers[-1].send_signal(signal.SIGKILL)
         stdout, stderr = proc.communicate(timeout=180)
@@ -241,12 +275,19 @@ def port_8787_taken():
         holder.close()
 
 
+@pytest.mark.parametrize("target", ["group", "process"])
 @pytest.mark.parametrize("program", ["sweep", "tune", "tune-starting"])
-def test_ctrl_c_on_two_workers_is_one_line_and_130(tmp_path, program):
+def test_ctrl_c_on_two_workers_is_one_line_and_130(tmp_path, program, target):
     """Ctrl+C during a 2-worker sweep or tune (or as its workers start): one line.
 
-    Before: 40-100 lines of worker tracebacks, and a warning that port 8787
-    (a dashboard the docs say is not started) was taken.
+    ``group`` is a terminal's Ctrl+C: SIGINT to the whole foreground process
+    group, the workers included (they ignore it and the program stops
+    them); ``process`` is a kill -INT of the program alone. Either way no
+    process of the group is left, and a sweep resumes where it stopped.
+
+    Before: 40-100 lines of worker tracebacks (34 for the group's signal,
+    which the workers took), and a warning that port 8787 (a dashboard the
+    docs say is not started) was taken.
     """
     pytest.importorskip("distributed")
     out = tmp_path / "sweep"
@@ -260,7 +301,7 @@ def test_ctrl_c_on_two_workers_is_one_line_and_130(tmp_path, program):
         proc = subprocess.Popen(
             [sys.executable, *command, "--workers", "2"],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-            stdin=subprocess.DEVNULL,
+            stdin=subprocess.DEVNULL, start_new_session=True,
         )  # fmt: skip
         try:
             if program == "sweep":
@@ -273,11 +314,58 @@ def test_ctrl_c_on_two_workers_is_one_line_and_130(tmp_path, program):
                     assert line.startswith("generation 1"), line
                 else:  # the workers are still starting
                     time.sleep(0.5)
-            proc.send_signal(signal.SIGINT)
+            if target == "group":
+                os.killpg(proc.pid, signal.SIGINT)
+            else:
+                proc.send_signal(signal.SIGINT)
             _, stderr = proc.communicate(timeout=60)
+            assert group_gone(proc.pid), "processes of the program were left"
         finally:
             if proc.poll() is None:
                 proc.kill()
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 130, stderr
     lines = stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("interrupted"), stderr
+    if program == "sweep":  # the resume promise: the same command finishes
+        saved = len(run_ids(out))
+        assert f"{saved} of 12 runs saved" in lines[0]
+        resumed = sweep(*ARGS, "--duration", "1.0", "--workers", "0", "--out", out)
+        assert resumed.returncode == 0, resumed.stderr
+        assert f"{saved} already in {out}, {12 - saved} to run" in resumed.stdout
+        assert_complete(out, 12)
+
+
+def test_a_worker_killed_as_the_cluster_starts_is_one_line(tmp_path):
+    """A worker SIGKILLed as soon as it is spawned: "Nanny failed to start"
+    was a traceback; now one error line and exit 2, or (when Dask got the
+    worker back in time) a complete sweep; no process left either way."""
+    pytest.importorskip("distributed")
+    out = tmp_path / "sweep"
+    proc = subprocess.Popen(
+        [sys.executable, str(SWEEP), "--ctrl", "smc", "--duration", "0.2", "--grid",
+         "smc.k2=2:20:4", "--workers", "2", "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        stdin=subprocess.DEVNULL, start_new_session=True,
+    )  # fmt: skip
+    try:
+        workers = dask_workers(proc.pid, timeout=120)
+        assert workers, "no worker process found"
+        workers[0].kill()
+        stdout, stderr = proc.communicate(timeout=180)
+        assert group_gone(proc.pid), "processes of the program were left"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert "Traceback" not in stderr, stderr
+    if proc.returncode == 2:
+        lines = stderr.splitlines()
+        assert len(lines) == 1, stderr
+        assert lines[0].startswith("error: the local Dask cluster did not start")
+        assert lines[0].endswith("(use --workers 0)")
+    else:
+        assert proc.returncode == 0, stderr
+        assert_complete(out, 4)

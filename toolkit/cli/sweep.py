@@ -44,6 +44,7 @@ from .terminal import (
     fix_negative_values,
     run_program,
 )
+from .workers import starting_workers
 
 EPILOG = """\
 examples:
@@ -561,7 +562,9 @@ def _run(
         if args.workers == 0 and args.scheduler is None:
             execute(chunks, on_chunk)
             return
-        with dask_client(args.scheduler, args.workers, args.connect_timeout) as client:
+        with dask_client(
+            args.scheduler, args.workers, args.connect_timeout, starting_workers
+        ) as client:
             execute(chunks, on_chunk, client)
 
 

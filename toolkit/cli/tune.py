@@ -30,6 +30,7 @@ from .parsing import format_assignment, format_value, parse_assignment
 from .scenario_options import add_options, sweep_spec, timing_values
 from .sweep import check_execution, observed_names
 from .terminal import add_execution_options, fail, fix_negative_values, run_program
+from .workers import starting_workers
 
 EPILOG = """\
 examples:
@@ -223,7 +224,9 @@ def _client(args: argparse.Namespace) -> Iterator[Any]:
     if args.workers == 0 and args.scheduler is None:
         yield None
         return
-    with dask_client(args.scheduler, args.workers, args.connect_timeout) as client:
+    with dask_client(
+        args.scheduler, args.workers, args.connect_timeout, starting_workers
+    ) as client:
         yield client
 
 

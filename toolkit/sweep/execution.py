@@ -16,19 +16,21 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import signal
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..exceptions import MissingDependency, SchedulerUnreachable
+from ..exceptions import MissingDependency, SchedulerUnreachable, SweepError
 from .chunks import Chunk
 from .results import LOST, failed_row
 from .runner import run_chunk
 
 #: Called with each finished chunk and its rows.
 OnChunk = Callable[[Chunk, list[dict]], None]
+
+#: Makes the context the local cluster starts in (a program's signal guard).
+Starting = Callable[[], contextlib.AbstractContextManager[Any]]
 
 
 def toolkit_root() -> str:
@@ -103,49 +105,6 @@ def _connect(distributed: Any, scheduler: str, timeout: float) -> Any:
     return box["client"]
 
 
-class _Pending:
-    """Signals that arrived while deferred, delivered later (see below)."""
-
-    def __init__(self) -> None:
-        self.signals: list[int] = []
-        self.handlers: dict[int, Any] = {}
-
-    def deliver(self) -> None:
-        """Call the restored handler of the first pending signal (it raises)."""
-        if self.signals:
-            signum = self.signals[0]
-            handler = self.handlers.get(signum)
-            if callable(handler):
-                handler(signum, None)
-            raise KeyboardInterrupt
-
-
-@contextlib.contextmanager
-def _deferred_signals() -> Iterator[_Pending]:
-    """Hold Ctrl+C and SIGTERM back while a local cluster starts.
-
-    An interruption in the middle of ``LocalCluster(...)`` leaves a cluster
-    whose workers are half started and that nobody can close (Dask's exit
-    hook then prints a traceback). Deferred, the signal is delivered with
-    :meth:`_Pending.deliver` once the cluster exists and can be closed.
-    The handlers are restored on exit; off the main thread nothing is
-    deferred.
-    """
-    pending = _Pending()
-    if threading.current_thread() is not threading.main_thread():
-        yield pending
-        return
-    for held in (signal.SIGINT, signal.SIGTERM):
-        pending.handlers[held] = signal.signal(
-            held, lambda n, _frame: pending.signals.append(n)
-        )
-    try:
-        yield pending
-    finally:
-        for number, handler in pending.handlers.items():
-            signal.signal(number, handler)
-
-
 def _distributed() -> Any:
     try:
         import distributed
@@ -160,7 +119,10 @@ def _distributed() -> Any:
 
 @contextlib.contextmanager
 def dask_client(
-    scheduler: str | None = None, workers: int = 1, timeout: float = 5.0
+    scheduler: str | None = None,
+    workers: int = 1,
+    timeout: float = 5.0,
+    starting: Starting | None = None,
 ) -> Iterator[Any]:
     """A Dask client, closed (and its local cluster stopped) on exit.
 
@@ -169,6 +131,11 @@ def dask_client(
             or None to start a local cluster.
         workers: Worker processes of the local cluster (one thread each).
         timeout: Seconds to wait for the scheduler [s].
+        starting: Makes the context manager the local cluster is started
+            in, e.g. the programs' ``toolkit.cli.workers.starting_workers``
+            (its workers ignore a terminal's Ctrl+C, and a Ctrl+C during
+            the start is held until the cluster can be closed); an exception
+            raised as it exits still closes the cluster. None: no context.
 
     Dask's loggers are quiet while it lives (a Ctrl+C or a dead worker
     prints no tracebacks from the workers or the comms).
@@ -176,6 +143,8 @@ def dask_client(
     Raises:
         SchedulerUnreachable: no scheduler answered within ``timeout``
             (including a server there that does not speak Dask's protocol).
+        SweepError: the local cluster did not start (a worker process died
+            as it started).
         MissingDependency: Dask is not installed.
     """
     distributed = _distributed()
@@ -187,31 +156,45 @@ def dask_client(
             finally:
                 client.close()
             return
-        with _deferred_signals() as pending:
-            cluster = distributed.LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-                # no dashboard, and the scheduler's own HTTP routes on a free
-                # loopback port: the default claims 8787 (and warns when taken)
-                scheduler_kwargs={
-                    "dashboard": False,
-                    "dashboard_address": "127.0.0.1:0",
-                },
-                silence_logs=logging.CRITICAL,
-                env=worker_environment(),
-            )
+        cluster = None
         try:
-            pending.deliver()  # a Ctrl+C during the start: now, closing it
+            with contextlib.nullcontext() if starting is None else starting():
+                cluster = _local_cluster(distributed, workers)
             client = distributed.Client(cluster)
             try:
                 yield client
             finally:
                 client.close()
         finally:
-            cluster.close()
+            if cluster is not None:
+                cluster.close()
+
+
+def _local_cluster(distributed: Any, workers: int) -> Any:
+    """A LocalCluster of ``workers`` single-threaded processes on 127.0.0.1."""
+    try:
+        return distributed.LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            # no dashboard, and the scheduler's own HTTP routes on a free
+            # loopback port: the default claims 8787 (and warns when taken)
+            scheduler_kwargs={
+                "dashboard": False,
+                "dashboard_address": "127.0.0.1:0",
+            },
+            silence_logs=logging.CRITICAL,
+            env=worker_environment(),
+        )
+    except RuntimeError as err:  # "Nanny failed to start": a worker died
+        raise SweepError(
+            "the local Dask cluster did not start: a worker process died as it "
+            f"started ({' '.join(str(err).split())}); run the command again, or in "
+            "this process",
+            fix=("workers", "0"),
+        ) from None
 
 
 def _chunk_failed(chunk: Chunk, err: BaseException) -> list[dict]:
