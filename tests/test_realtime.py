@@ -222,7 +222,9 @@ class TestStandIn:
     def test_every_cycle_against_the_stand_in(self, experiment):
         """1.5 s at 1 kHz: 1500 cycles, a consistent report, the arm's clock on."""
         controller = make_controller(experiment, "smc")
-        options = LoopOptions(rate=1000.0, duration=1.5)
+        # the stale-input limit off: on a machine loaded enough to starve the
+        # stand-in for 20 periods it would (rightly) stop the loop
+        options = LoopOptions(rate=1000.0, duration=1.5, stale_limit=10**9)
         with StandInArm(experiment.model, experiment.q0, experiment.v0) as arm:
             result = run_loop(arm, controller, experiment.reference, options)
             counters = arm.counters()

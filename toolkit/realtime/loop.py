@@ -534,7 +534,9 @@ def run_loop(
         end within ``timeout`` seconds, or ``arm.read`` returned no state).
         Other exceptions propagate, after the arm is told to hold zero
         torque; so does a Ctrl+C in the calling thread, after the cycle
-        under way.
+        under way. After a timeout the cycles' (daemon) thread is left in the
+        call that blocked; if that call ever returns, the thread ends there,
+        writing no torque.
 
     Raises:
         DimensionMismatch: a limit for another number of joints than the arm's.
