@@ -500,3 +500,31 @@ class TestStandInFaults:
         assert "stand-in died" in errors[0] or "no new state" in errors[0], stderr
         assert "Traceback" not in stderr
         assert stdout == ""
+
+
+class TestSeqlock:
+    def test_a_record_left_mid_write_is_given_up_on(self):
+        """A writer killed mid-write leaves the counter odd: the reader returns
+        None after a bounded number of tries instead of spinning forever."""
+        from toolkit.realtime.standin import _publish, _snapshot
+
+        record = np.zeros(4)
+        _publish(record, (1.0, np.array([2.0, 3.0])))
+        np.testing.assert_array_equal(_snapshot(record), [1.0, 2.0, 3.0])
+        record[0] += 1.0  # the writer died between its two increments
+        begun = time.monotonic()
+        assert _snapshot(record) is None
+        assert time.monotonic() - begun < 5.0
+
+    def test_the_stand_in_ticks_on_past_a_command_left_mid_write(self, experiment):
+        """The loop died in the middle of a write: the stand-in keeps its clock
+        (and its parent check) instead of hanging on the command."""
+        with StandInArm(experiment.model, experiment.q0, experiment.v0) as arm:
+            arm.read()
+            arm.write(np.zeros(2))
+            arm._command[0] += 1.0  # odd for good
+            before = arm.counters()["ticks"]
+            end = time.monotonic() + 30.0
+            while arm.counters()["ticks"] < before + 20 and time.monotonic() < end:
+                time.sleep(0.01)
+            assert arm.counters()["ticks"] >= before + 20

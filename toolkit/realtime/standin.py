@@ -76,13 +76,24 @@ def _publish(record: np.ndarray, values: tuple) -> None:
     record[0] += 1.0
 
 
-def _snapshot(record: np.ndarray) -> np.ndarray:
-    """Seqlock read: a copy taken while no write was under way."""
-    while True:
+#: Tries of a seqlock read before it gives up (a writer killed mid-write
+#: leaves the counter odd for good): some 10 ms.
+_TRIES = 10_000
+
+
+def _snapshot(record: np.ndarray, tries: int = _TRIES) -> np.ndarray | None:
+    """Seqlock read: a copy taken while no write was under way.
+
+    None when no consistent copy came within ``tries`` (the writer stopped
+    in the middle of a write, or is that slow): the reader keeps what it
+    had, and never spins forever.
+    """
+    for _ in range(tries):
         before = record[0]
         copy = record[1:].copy()
         if before == record[0] and before % 2.0 == 0.0:
             return copy
+    return None
 
 
 def _wait(deadline: float, spin: float) -> None:
@@ -150,6 +161,7 @@ def _tick(
     origin = time.perf_counter() + dt / 2
     control[_STARTED] = 1.0
     zero, t, k = np.zeros(nv), 0.0, 0
+    last = np.zeros(1 + nv)  # the last command read: stamp, tau
     while not control[_STOP]:
         if getppid() != parent:  # the loop's process died: so does the arm
             return True
@@ -158,6 +170,9 @@ def _tick(
         if time.perf_counter() > deadline + dt / 2:
             control[_LATE] += 1.0
         received = _snapshot(command)
+        if received is None:  # the loop stopped mid-write: the last command
+            received = last
+        last = received
         tau = received[1:]
         if t - received[0] > watchdog:
             if tau.any():  # a stale zero command (after hold) is no trip
@@ -229,6 +244,7 @@ class StandInArm:
         self._nq = model.nq
         self._zero = np.zeros(model.nv)
         self._last_t = 0.0
+        self._last_state = np.zeros(1 + model.nq + model.nv)
         self.diagnostics: dict[str, int] = {}
         self._notes: list[str] = []
         robot = (str(model.urdf_path), model.package_dirs, model.locked_joints)
@@ -279,6 +295,9 @@ class StandInArm:
                 stand-in process is dead (killed, or it failed).
         """
         values = _snapshot(self._state)
+        if values is None:  # the stand-in stopped mid-write: the last state
+            values = self._last_state
+        self._last_state = values
         t = float(values[0])
         if t == self._last_t and self._shm is not None:
             if not self._process.is_alive():
