@@ -439,6 +439,11 @@ class TestStandInFaults:
         finally:
             if proc.poll() is None:
                 proc.kill()
+            proc.wait(timeout=30)
+            with contextlib.suppress(NameError, ProcessLookupError, ValueError):
+                os.kill(int(pid), signal.SIGKILL)  # a stand-in left by a failure
+            with contextlib.suppress(NameError, FileNotFoundError):
+                Path("/dev/shm", name).unlink()
 
     def test_a_killed_stand_in_stops_the_loop(self, experiment):
         """SIGKILL of the stand-in mid-run: an ArmFault at the next stale read,

@@ -27,8 +27,9 @@ from collections.abc import Iterator
 def starting_workers() -> Iterator[None]:
     """Start a local cluster inside this block: its workers ignore Ctrl+C.
 
-    SIGINT stays pending (blocked) and SIGTERM is recorded while the block
-    runs; on exit the previous mask and handler come back and a held signal
+    SIGINT is blocked in this thread (and in every thread and process started
+    meanwhile) and SIGINT and SIGTERM are recorded while the block runs; on
+    exit the previous mask and handlers come back and the first held signal
     is delivered (KeyboardInterrupt, or the SIGTERM handler's exception).
     Off the main thread, or without ``pthread_sigmask``, nothing is held.
     """
@@ -41,15 +42,22 @@ def starting_workers() -> Iterator[None]:
 
     resource_tracker.ensure_running()
     held: list[int] = []
-    previous = signal.signal(signal.SIGTERM, lambda n, _frame: held.append(n))
+    previous = {
+        number: signal.signal(number, lambda n, _frame: held.append(n))
+        for number in (signal.SIGINT, signal.SIGTERM)
+    }
+    # (a Ctrl+C that the kernel hands to another thread, one that was there
+    # before, e.g. a BLAS thread, reaches the recording handler instead)
     mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
-        signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a held Ctrl+C: now
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a pending one: now
         if held:
-            if callable(previous):
-                previous(signal.SIGTERM, None)
-            else:
-                signal.raise_signal(signal.SIGTERM)
+            handler = previous[held[0]]
+            if callable(handler):
+                handler(held[0], None)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(held[0])
