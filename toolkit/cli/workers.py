@@ -41,9 +41,9 @@ def starting_workers() -> Iterator[None]:
     from multiprocessing import resource_tracker
 
     resource_tracker.ensure_running()
-    held: list[int] = []
+    held: list[signal.Signals] = []
     previous = {
-        number: signal.signal(number, lambda n, _frame: held.append(n))
+        number: signal.signal(number, lambda n, _frame: held.append(signal.Signals(n)))
         for number in (signal.SIGINT, signal.SIGTERM)
     }
     # (a Ctrl+C that the kernel hands to another thread, one that was there

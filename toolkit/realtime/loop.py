@@ -414,6 +414,7 @@ class _Cycles:
         period, spin, paced = options.period, options.spin, options.paced
         stale_limit = options.stale_limit
         stale_span = stale_limit * period if paced else 0.0
+        assert self.logs is not None  # allocated by _run
         times, starts, ends, q_log, v_log, tau_log, bound_log, law_log = self.logs
         advance = getattr(controller, "advance", None)
         clock, sleep = time.perf_counter, time.sleep
