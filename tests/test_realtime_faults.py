@@ -445,6 +445,50 @@ class TestStandInFaults:
             with contextlib.suppress(NameError, FileNotFoundError):
                 Path("/dev/shm", name).unlink()
 
+    def test_a_ctrl_c_to_the_process_group_is_one_line(self, tmp_path):
+        """A terminal's Ctrl+C reaches the loop and the stand-in: the stand-in
+        ignores it (no traceback of its own) and the loop's process stops it;
+        no process of the group and no segment is left."""
+        program = LOOP.replace(
+            "LoopOptions(duration=30.0)",
+            "LoopOptions(duration=30.0, stale_limit=10**9)",
+        )
+        program = "try:\n" + textwrap.indent(program, "    ") + (
+            "except KeyboardInterrupt:\n"
+            "    sys.stderr.write('interrupted\\n')\n"
+            "    sys.exit(130)\n"
+        )  # fmt: skip
+        program = "import sys\n" + program
+        proc = subprocess.Popen(
+            [sys.executable, "-c", program], cwd=tmp_path, stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL,
+            env={**os.environ, "PYTHONPATH": str(ROOT)}, start_new_session=True,
+        )  # fmt: skip
+        pid = name = None
+        try:
+            pid, name = proc.stdout.readline().split()
+            time.sleep(0.5)  # the loop runs
+            os.killpg(proc.pid, signal.SIGINT)
+            _, stderr = proc.communicate(timeout=60)
+            assert gone(int(pid)), "the stand-in outlived its loop"
+            end = time.monotonic() + 30
+            while time.monotonic() < end:
+                try:
+                    os.killpg(proc.pid, 0)
+                except ProcessLookupError:
+                    break
+                time.sleep(0.05)
+            else:
+                pytest.fail("processes of the group were left")
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+        assert proc.returncode == 130, stderr
+        assert stderr == "interrupted\n", stderr
+        assert segment_gone(name, 5.0)
+
     def test_a_killed_stand_in_stops_the_loop(self, experiment):
         """SIGKILL of the stand-in mid-run: an ArmFault at the next stale read,
         not a whole run of stale inputs; the block is still unlinked on close.

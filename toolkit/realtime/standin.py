@@ -23,10 +23,13 @@ read that finds the stand-in dead raises :class:`~toolkit.realtime.arm.ArmFault`
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import multiprocessing
 import os
+import signal
 import time
+from collections.abc import Iterator
 from multiprocessing import shared_memory
 from typing import TYPE_CHECKING
 
@@ -102,6 +105,29 @@ def _wait(deadline: float, spin: float) -> None:
         time.sleep(remaining - spin)
     while time.perf_counter() < deadline:
         pass
+
+
+@contextlib.contextmanager
+def _sigint_blocked() -> Iterator[None]:
+    """SIGINT blocked in this thread while the stand-in process starts.
+
+    A terminal's Ctrl+C goes to the whole process group: the stand-in would
+    die of it with a traceback of its own. A signal mask is inherited across
+    fork and exec, so the stand-in keeps SIGINT blocked for good and is
+    stopped by :meth:`StandInArm.close`, which the loop's process runs (a
+    SIGINT that arrives in the meantime is delivered here once unblocked).
+    No handler is installed. (multiprocessing's resource tracker, which
+    unblocks SIGINT after it starts, is already running: the shared block
+    registered with it.)
+    """
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
 
 
 def _serve(
@@ -264,7 +290,8 @@ class StandInArm:
             daemon=True,
         )
         try:
-            self._process.start()
+            with _sigint_blocked():  # the stand-in never sees a Ctrl+C
+                self._process.start()
             limit = time.monotonic() + start_timeout
             while not self._control[_READY]:
                 if not self._process.is_alive() or time.monotonic() > limit:
