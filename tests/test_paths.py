@@ -4,6 +4,7 @@ import json
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -18,7 +19,7 @@ from toolkit.task import (
     Waypoints,
     path_from_spec,
 )
-from toolkit.task.so3 import exp3, log3, rpy_matrix
+from toolkit.task.so3 import exp3, hat, log3, rotation_error, rpy_matrix
 
 H = 1e-6  # [s] step of the central differences
 
@@ -347,6 +348,47 @@ class TestSO3:
         """A half turn about z gives a rotation vector of norm π along ±z."""
         w = log3(np.diag([-1.0, -1.0, 1.0]))
         np.testing.assert_allclose(np.abs(w), [0, 0, math.pi], atol=1e-12)
+
+    @staticmethod
+    def _axes_and_angles():
+        """Random unit axes, each with angles from 0 to within 1e-6 of π."""
+        rng = np.random.default_rng(27)
+        axes = rng.normal(size=(12, 3))
+        axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+        axes = np.vstack([axes, [1.0, 2.0, 0.5] / np.linalg.norm([1.0, 2.0, 0.5])])
+        angles = [0.0, 1e-9, 1e-4, 0.7, 2.0, math.pi - 1e-3, math.pi - 1e-4]
+        angles += [math.pi - 1e-6, math.pi - 3e-7, math.pi - 1e-8]
+        return [(axis, angle) for axis in axes for angle in angles]
+
+    def test_log_and_exp_match_pinocchio_on_random_axes(self):
+        """exp3 and log3 agree with Pinocchio's on random axes, up to π - 1e-8."""
+        for axis, angle in self._axes_and_angles():
+            w = axis * angle
+            rotation = pin.exp3(w)
+            np.testing.assert_allclose(exp3(w), rotation, atol=1e-14)
+            np.testing.assert_allclose(log3(rotation), pin.log3(rotation), atol=1e-9)
+            np.testing.assert_allclose(log3(rotation), w, atol=1e-6)
+
+    def test_rotation_error_matches_pinocchio(self):
+        """rotation_error(R_d, R) = log3(R_d Rᵀ) of Pinocchio, near π too."""
+        rng = np.random.default_rng(5)
+        for axis, angle in self._axes_and_angles():
+            actual = pin.exp3(rng.normal(size=3))
+            desired = pin.exp3(axis * angle) @ actual
+            np.testing.assert_allclose(
+                rotation_error(desired, actual),
+                pin.log3(desired @ actual.T),
+                atol=1e-9,
+            )
+
+    def test_hat_and_rpy_match_pinocchio(self):
+        """hat is pin.skew and rpy_matrix is pin.rpy.rpyToMatrix (random angles)."""
+        rng = np.random.default_rng(6)
+        for w in rng.normal(size=(20, 3)) * 2.0:
+            np.testing.assert_allclose(hat(w), pin.skew(w), atol=0.0)
+            np.testing.assert_allclose(
+                rpy_matrix(*w), pin.rpy.rpyToMatrix(*w), atol=1e-14
+            )
 
     def test_rpy_convention(self):
         """rpy_matrix(r, p, y) = Rz(y) Ry(p) Rx(r)."""
