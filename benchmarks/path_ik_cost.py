@@ -20,7 +20,7 @@ import numpy as np
 from toolkit.robot.presets import PRESETS
 from toolkit.robot.source import load_robot, resolve_robot
 from toolkit.task import Circle, Lemniscate, Line, Waypoints, track_path
-from toolkit.task.placement import horizontal_axes
+from toolkit.task.paths.placement import horizontal_axes
 
 
 def paths_at(model, frame, q0) -> dict:

@@ -30,7 +30,7 @@ from toolkit.realtime import RealtimeSettings, realtime_settings
 from toolkit.robot import load_robot
 from toolkit.study import paper_scenario, robot_scenario
 from toolkit.task import OnlineCircleIK, track_circle
-from toolkit.task.streaming import StreamingReference, StreamingSettings
+from toolkit.task.ik.stream import StreamingReference, StreamingSettings
 
 
 def per_call(

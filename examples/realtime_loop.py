@@ -27,7 +27,7 @@ from toolkit.realtime import (
     StandInArm,
     run_loop,
 )
-from toolkit.task.streaming import StreamingReference
+from toolkit.task.ik.stream import StreamingReference
 
 
 def main(argv: list[str] | None = None) -> int:

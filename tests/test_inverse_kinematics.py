@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 
 from toolkit.exceptions import UnreachableTarget
-from toolkit.task.circle import Circle
-from toolkit.task.inverse_kinematics import (
+from toolkit.task.ik.grid import (
     _solve_small,
     solve_position_ik,
     track_circle,
 )
+from toolkit.task.paths.circle import Circle
 
 import closed_form as cf
 from conftest import per_module

@@ -23,7 +23,7 @@ from toolkit.task import (
     track_circle,
     track_path,
 )
-from toolkit.task.placement import horizontal_axes
+from toolkit.task.paths.placement import horizontal_axes
 from toolkit.task.so3 import log3, rpy_matrix
 
 from conftest import per_module

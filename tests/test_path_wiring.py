@@ -16,7 +16,7 @@ from toolkit.study.metrics import orientation_error, rotation_angles
 from toolkit.study.parameters import ParameterError, parameter, with_parameters
 from toolkit.study.scenario import paper_scenario, robot_scenario
 from toolkit.task import Lemniscate, Line, place_lemniscate, place_line
-from toolkit.task.path_placement import placed_like
+from toolkit.task.paths.placement import placed_like
 from toolkit.task.so3 import rpy_matrix
 from toolkit.task.timing import Timing
 

@@ -8,7 +8,7 @@ from toolkit.exceptions import DimensionMismatch, InvalidParameter
 from toolkit.robot.source import load_robot
 from toolkit.study.experiment import desired_trajectory
 from toolkit.study.scenario import robot_scenario
-from toolkit.task.inverse_kinematics import track_circle
+from toolkit.task.ik.grid import track_circle
 from toolkit.task.online import OnlineCircleIK
 from toolkit.task.reference import JointTrajectory
 from toolkit.task.timing import Timing

@@ -10,7 +10,7 @@ from toolkit.robot import PinocchioModel, load_robot
 from toolkit.robot.planar_arm import planar_arm_urdf_string
 from toolkit.study import paper_scenario, robot_scenario
 from toolkit.task import Circle, track_circle
-from toolkit.task.streaming import StreamingReference, StreamingSettings
+from toolkit.task.ik.stream import StreamingReference, StreamingSettings
 
 #: Stated tolerances on the reference's 1 ms grid, knots every 10 ms (default).
 REDUNDANT_TOL = {"q": 1e-8, "v": 1e-8, "a": 2e-6}  # rad, rad/s, rad/s^2

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from toolkit.exceptions import InvalidParameter
-from toolkit.task.circle import Circle
+from toolkit.task.paths.circle import Circle
 from toolkit.task.timing import Timing
 
 

@@ -1,7 +1,7 @@
 """``--path KIND[:FILE]`` and ``--orientation``: their grammar and the path they build.
 
 ``--path`` is ``circle`` (the default, the paper's), ``lemniscate`` or
-``line`` (placed like the circle, :func:`~toolkit.task.path_placement.placed_like`),
+``line`` (placed like the circle, :func:`~toolkit.task.paths.placement.placed_like`),
 ``waypoints:FILE`` (``x,y,z`` [m] in the robot's base frame, optional ``t``
 [s] and ``roll,pitch,yaw`` [rad]) or ``joints:FILE`` (``t`` [s] and one
 column per joint [rad], no IK). ``--orientation`` is ``free`` (position
@@ -17,9 +17,9 @@ import dataclasses
 from ..exceptions import InvalidParameter, UnreachableTarget
 from ..robot.source import load_robot
 from ..study.scenario import Scenario, with_path
-from ..task.csv_paths import read_joint_trajectory, read_waypoints
-from ..task.inverse_kinematics import ORIENTATION_MODES, check_reach
-from ..task.path_placement import PLACED_KINDS, placed_like
+from ..task.ik.grid import ORIENTATION_MODES, check_reach
+from ..task.paths.files import read_joint_trajectory, read_waypoints
+from ..task.paths.placement import PLACED_KINDS, placed_like
 
 #: The kinds ``--path`` takes, those with ``:FILE`` last.
 PATH_KINDS = (*PLACED_KINDS, "waypoints", "joints")

@@ -237,7 +237,7 @@ def run_loop(
         controller: Anything with the ``compute(t, q, v, q_d, v_d, a_d)``
             contract (a toolkit controller).
         reference: Anything with ``at(t)``: ``JointTrajectory`` or
-            :class:`~toolkit.task.streaming.StreamingReference`.
+            :class:`~toolkit.task.ik.stream.StreamingReference`.
         options: Rate, duration, spin and process settings.
         limit: The actuators' :class:`~toolkit.control.saturation.TorqueLimit`
             (e.g. ``TorqueLimit.from_model(model)``): the torque is clipped

@@ -39,11 +39,11 @@ from ..sim.simulation import (
     log_bytes,
     simulate,
 )
-from ..task.circle import Circle
-from ..task.ik_settings import PathIKSettings
-from ..task.inverse_kinematics import solve_position_ik, track_circle, track_path
-from ..task.joint_path import JointPath
-from ..task.pose_ik import solve_pose_ik
+from ..task.ik.grid import solve_position_ik, track_circle, track_path
+from ..task.ik.pose_grid import solve_pose_ik
+from ..task.ik.settings import PathIKSettings
+from ..task.paths.circle import Circle
+from ..task.paths.joints import JointPath
 from ..task.reference import JointTrajectory
 from .metrics import TrackingMetrics, evaluate, joint_error, orientation_error
 from .scenario import Scenario, paper_scenario

@@ -36,12 +36,12 @@ from ..exceptions import InvalidParameter, ToolkitError
 from ..sim.conditions import Conditions
 from ..sim.disturbances import DisturbanceSpec, PaperDisturbance, Sinusoid, Step, Sum
 from ..sim.sensing import Sensing
-from ..task.circle import Circle
-from ..task.lemniscate import Lemniscate
-from ..task.line import Line
-from ..task.path_placement import placed_like
+from ..task.paths.circle import Circle
+from ..task.paths.lemniscate import Lemniscate
+from ..task.paths.line import Line
+from ..task.paths.placement import placed_like
+from ..task.paths.waypoints import Waypoints
 from ..task.timing import Timing
-from ..task.waypoints import Waypoints
 from .scenario import Observer, Scenario, Start, with_path
 
 #: Kinds of value a parameter takes.

@@ -19,9 +19,9 @@ from ..control.gains import Gains
 from ..control.registry import colors, controller_class, describe
 from ..exceptions import BoundViolation
 from ..outputs import atomic_open
-from ..task.circle import Circle
-from ..task.joint_path import JointPath
-from ..task.lemniscate import Lemniscate
+from ..task.paths.circle import Circle
+from ..task.paths.joints import JointPath
+from ..task.paths.lemniscate import Lemniscate
 from .experiment import Run
 from .metrics import SETTLING_TOLERANCE
 from .scenario import Scenario

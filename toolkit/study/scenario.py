@@ -27,11 +27,11 @@ from ..robot.presets import PRESETS
 from ..robot.source import PLANAR_2DOF, RobotSource, resolve_robot, srdf_posture
 from ..sim.conditions import Conditions
 from ..sim.sensing import Sensing
-from ..task.circle import Circle
-from ..task.inverse_kinematics import ORIENTATION_MODES
-from ..task.joint_path import JointPath
-from ..task.path import CartesianPath
-from ..task.placement import place_circle
+from ..task.ik.grid import ORIENTATION_MODES
+from ..task.paths.base import CartesianPath
+from ..task.paths.circle import Circle
+from ..task.paths.joints import JointPath
+from ..task.paths.placement import place_circle
 from ..task.timing import Timing
 from ..values import values_equal
 

@@ -16,8 +16,8 @@ import numpy.typing as npt
 
 from ..exceptions import InvalidParameter, UnreachableTarget
 from ..robot.model import RobotModel
-from .circle import Circle
-from .inverse_kinematics import solve_position_ik
+from .ik.grid import solve_position_ik
+from .paths.circle import Circle
 
 
 def _fmt(point: np.ndarray) -> str:

@@ -39,18 +39,19 @@ from typing import Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InvalidParameter
-from ..values import ArrayValue
-from .path import (
+from ...exceptions import InvalidParameter
+from ...values import ArrayValue
+from ..so3 import exp3, log3, rpy_matrix
+from .base import (
     MIN_JERK_PEAK_RATE,
     dataclass_spec,
     frozen_array,
+    increasing_times,
     min_jerk,
     positive,
     register_path,
     set_fields,
 )
-from .so3 import exp3, log3, rpy_matrix
 
 #: Points per spline segment where max |c'| is sampled, and the margin on it.
 _BOUND_SAMPLES = 256
@@ -275,15 +276,7 @@ def _build_geometry(path: Waypoints) -> _Geometry:
 
 def _check_times(value: object, count: int) -> np.ndarray:
     times = frozen_array(value, "Waypoints.times", (count,))
-    if times[0] < 0.0:
-        raise InvalidParameter(f"Waypoints.times must be >= 0, got {times[0]}")
-    steps = np.diff(times)
-    if np.any(steps <= 0.0):
-        k = int(np.argmax(steps <= 0.0)) + 1
-        raise InvalidParameter(
-            f"Waypoints.times must increase strictly, got times[{k}] = {times[k]} "
-            f"after times[{k - 1}] = {times[k - 1]}"
-        )
+    increasing_times(times, "Waypoints.times")
     return times
 
 

@@ -5,9 +5,9 @@ linear Jacobian, steps applied with ``pin.integrate``), warm-started from the
 previous sample so the solution stays on the branch of the initial
 configuration. Velocities and accelerations come from differential
 kinematics, q̇ = J⁺ ṗ and q̈ = J⁺ (p̈ - J̇ q̇). :func:`track_path` does this
-for any :class:`~toolkit.task.path.CartesianPath` (the circle is one), and
+for any :class:`~toolkit.task.paths.base.CartesianPath` (the circle is one), and
 with an orientation (held, fixed, or the path's own) through the 6-D IK of
-:mod:`toolkit.task.pose_ik`; :func:`check_reach` refuses a path that leaves
+:mod:`toolkit.task.ik.pose_grid`; :func:`check_reach` refuses a path that leaves
 the arm's workspace before any IK.
 """
 
@@ -18,15 +18,15 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InvalidParameter, UnreachableTarget
-from ..robot.model import PoseModel, RobotModel
-from .circle import Circle
-from .ik_settings import PathIKSettings
-from .path import CartesianPath
-from .pose_ik import PoseSamples, track_pose
-from .reference import JointTrajectory
-from .so3 import rpy_matrix
-from .waypoints import Waypoints
+from ...exceptions import InvalidParameter, UnreachableTarget
+from ...robot.model import PoseModel, RobotModel
+from ..paths.base import CartesianPath
+from ..paths.circle import Circle
+from ..paths.waypoints import Waypoints
+from ..reference import JointTrajectory
+from ..so3 import rpy_matrix
+from .pose_grid import PoseSamples, track_pose
+from .settings import PathIKSettings
 
 
 def _fmt(point: np.ndarray) -> str:
@@ -193,7 +193,7 @@ def track_path(
     least 6 joints and a :class:`~toolkit.robot.model.PoseModel`):
     ``"hold"`` keeps the frame's orientation at ``q_init``, ``"path"``
     follows the path's own orientation, and roll-pitch-yaw angles (3,) in
-    [rad] hold that fixed orientation. See :mod:`toolkit.task.pose_ik`.
+    [rad] hold that fixed orientation. See :mod:`toolkit.task.ik.pose_grid`.
 
     Waypoints are first checked against the reach of a
     :class:`~toolkit.robot.model.PoseModel` (:func:`check_reach`); a sample
@@ -207,7 +207,7 @@ def track_path(
         q_init: Configuration near which the first sample is sought; the
             rank of the Jacobian there is the rank expected all along.
         settings: Singularity threshold and closed-loop gains (defaults:
-            :class:`~toolkit.task.ik_settings.PathIKSettings`).
+            :class:`~toolkit.task.ik.settings.PathIKSettings`).
         orientation: ``"free"``, ``"hold"``, ``"path"`` or roll-pitch-yaw.
 
     Raises:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .path import positive
+from ..paths.base import positive
 
 
 @dataclass(frozen=True)

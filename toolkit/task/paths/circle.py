@@ -5,14 +5,17 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InvalidParameter
-from ..values import ArrayValue
-from .path import PositionOnly, register_path
+from ...exceptions import InvalidParameter
+from ...values import ArrayValue
+from .base import PositionOnly, normal_axes, register_path
+
+if TYPE_CHECKING:
+    from .placement import Placement
 
 
 def _frozen_vector(value: npt.ArrayLike, name: str, size: int) -> np.ndarray:
@@ -86,20 +89,22 @@ class Circle(PositionOnly, ArrayValue):
         """Same circle in the plane of the given normal (shape (3,)).
 
         The in-plane axes become u = z × n (horizontal; x when n is
-        vertical) and w = n × u, so a vertical plane has w = z.
+        vertical) and w = n × u, so a vertical plane has w = z
+        (:func:`~toolkit.task.paths.base.normal_axes`).
         """
-        n = np.asarray(normal, dtype=float).reshape(-1)
-        if n.shape != (3,) or not np.isfinite(n).all() or np.linalg.norm(n) < 1e-9:
-            raise InvalidParameter(
-                f"Circle normal must be 3 finite numbers, not all zero, got "
-                f"{np.asarray(normal).tolist()}"
-            )
-        n = n / np.linalg.norm(n)
-        u = np.cross([0.0, 0.0, 1.0], n)
-        if np.linalg.norm(u) < 1e-9:
-            u = np.array([1.0, 0.0, 0.0])
-        u = u / np.linalg.norm(u)
-        return dataclasses.replace(self, axis_u=u, axis_w=np.cross(n, u))
+        u, w = normal_axes(normal)
+        return dataclasses.replace(self, axis_u=u, axis_w=w)
+
+    @classmethod
+    def placed(cls, placement: Placement) -> Circle:
+        """The circle centred at the placement's start, radius its size."""
+        return cls(
+            center=placement.start,
+            radius=placement.size,
+            frequency=placement.frequency,
+            axis_u=placement.axis_u,
+            axis_w=placement.axis_w,
+        )
 
     @property
     def omega(self) -> float:
@@ -125,7 +130,7 @@ class Circle(PositionOnly, ArrayValue):
         cos, sin = self._basis(t)
         return -self.radius * self.omega**2 * (cos * self.axis_u + sin * self.axis_w)
 
-    # The path contract (toolkit.task.path.CartesianPath) ---------------------
+    # The path contract (toolkit.task.paths.base.CartesianPath) ---------------------
     @property
     def duration(self) -> float | None:
         """None: the circle is periodic, it never rests."""

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 import numpy.typing as npt
 
-from ..values import ArrayValue
-from .path import (
+from ...values import ArrayValue
+from .base import (
     PositionOnly,
     frozen_array,
     min_jerk,
@@ -17,6 +17,9 @@ from .path import (
     register_path,
     set_fields,
 )
+
+if TYPE_CHECKING:
+    from .placement import Placement
 
 
 @register_path
@@ -49,6 +52,14 @@ class Line(PositionOnly, ArrayValue):
             goal=frozen_array(self.goal, "Line.goal", (3,)),
             duration=positive(self.duration, "Line.duration"),
         )
+
+    @classmethod
+    def placed(cls, placement: Placement, duration: float = 5.0) -> Line:
+        """The line from the placement's start along u - w/2, its size long."""
+        u, w = placement.axis_u, placement.axis_w
+        direction = (u - 0.5 * w) / np.linalg.norm(u - 0.5 * w)
+        start = placement.start
+        return cls(start, start + placement.size * direction, duration)
 
     def _blend(self, t: npt.ArrayLike) -> tuple[np.ndarray, ...]:
         s, ds, dds = min_jerk(np.asarray(t, dtype=float) / self.duration)

@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InvalidParameter
-from .joint_path import JointPath
+from ...exceptions import InvalidParameter
+from .joints import JointPath
 from .waypoints import Waypoints
 
 _POSITION = ("x", "y", "z")
@@ -176,7 +176,7 @@ def read_waypoints(
     Args:
         path: The file.
         speed: Largest speed [m/s] when the file has no ``t`` column (None:
-            the :class:`~toolkit.task.waypoints.Waypoints` default).
+            the :class:`~toolkit.task.paths.waypoints.Waypoints` default).
         accel: Largest acceleration [m/s^2], likewise.
 
     Raises:

@@ -9,7 +9,9 @@ None for a position-only path; ``angular_velocity(t)`` [rad/s] and
 ``angular_acceleration(t)`` [rad/s^2] in the world frame), and ``spec()``, a
 JSON-able dict of its kind and parameters that :func:`path_from_spec` turns
 back into the same path. A new kind is one module and one
-:func:`register_path`.
+:func:`register_path`; a path drawn in a plane (:class:`PlanarPath`) that an
+arm's placement can put in front of it also has a ``placed`` classmethod
+(:mod:`toolkit.task.paths.placement`).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InvalidParameter
+from ...exceptions import InvalidParameter
 
 
 @runtime_checkable
@@ -55,6 +57,26 @@ class CartesianPath(Protocol):
 
     def spec(self) -> dict[str, Any]:
         """JSON-able kind and parameters (see :func:`path_from_spec`)."""
+
+
+@runtime_checkable
+class PlanarPath(CartesianPath, Protocol):
+    """A Cartesian path drawn in a plane: its two orthonormal in-plane axes."""
+
+    @property
+    def axis_u(self) -> np.ndarray:
+        """First in-plane unit axis, shape (3,)."""
+
+    @property
+    def axis_w(self) -> np.ndarray:
+        """Second in-plane unit axis, orthogonal to u, shape (3,)."""
+
+
+def plane_of(path: object) -> tuple[np.ndarray, np.ndarray] | None:
+    """The in-plane axes (u, w) of a :class:`PlanarPath`; None for another path."""
+    if isinstance(path, PlanarPath):
+        return np.asarray(path.axis_u), np.asarray(path.axis_w)
+    return None
 
 
 #: Path classes by kind, filled by :func:`register_path`.
@@ -207,6 +229,47 @@ def plane_axes(u: object, w: object, owner: str) -> tuple[np.ndarray, np.ndarray
             f"{axis_u @ axis_w:.3g}"
         )
     return axis_u, axis_w
+
+
+def increasing_times(times: np.ndarray, name: str) -> None:
+    """Refuse sample times that start before 0 or do not increase strictly.
+
+    Raises:
+        InvalidParameter: naming ``name`` (``Owner.field``) and the first
+            sample out of order.
+    """
+    field = name.rsplit(".", 1)[-1]
+    if times[0] < 0.0:
+        raise InvalidParameter(f"{name} must be >= 0, got {times[0]}")
+    steps = np.diff(times)
+    if np.any(steps <= 0.0):
+        k = int(np.argmax(steps <= 0.0)) + 1
+        raise InvalidParameter(
+            f"{name} must increase strictly, got {field}[{k}] = {times[k]} after "
+            f"{field}[{k - 1}] = {times[k - 1]}"
+        )
+
+
+def normal_axes(normal: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """In-plane axes (u, w) of the plane of a normal: u = z × n, w = n × u.
+
+    u is horizontal (x when n is vertical), so a vertical plane has w = z.
+
+    Raises:
+        InvalidParameter: not 3 finite numbers, or all zero.
+    """
+    n = np.asarray(normal, dtype=float).reshape(-1)
+    if n.shape != (3,) or not np.isfinite(n).all() or np.linalg.norm(n) < 1e-9:
+        raise InvalidParameter(
+            f"Circle normal must be 3 finite numbers, not all zero, got "
+            f"{np.asarray(normal).tolist()}"
+        )
+    n = n / np.linalg.norm(n)
+    u = np.cross([0.0, 0.0, 1.0], n)
+    if np.linalg.norm(u) < 1e-9:
+        u = np.array([1.0, 0.0, 0.0])
+    u = u / np.linalg.norm(u)
+    return u, np.cross(n, u)
 
 
 def set_fields(obj: object, **values: object) -> None:

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InvalidParameter
-from ..values import ArrayValue
-from .path import (
+from ...exceptions import InvalidParameter
+from ...values import ArrayValue
+from .base import (
     PositionOnly,
     frozen_array,
     plane_axes,
@@ -19,6 +19,9 @@ from .path import (
     register_path,
     set_fields,
 )
+
+if TYPE_CHECKING:
+    from .placement import Placement
 
 #: The curves a :class:`Lemniscate` draws.
 CURVES = ("gerono", "bernoulli")
@@ -67,6 +70,20 @@ class Lemniscate(PositionOnly, ArrayValue):
             axis_w=w,
             size=positive(self.size, "Lemniscate.size"),
             period=positive(self.period, "Lemniscate.period"),
+        )
+
+    @classmethod
+    def placed(cls, placement: Placement) -> Lemniscate:
+        """The figure eight at the placement's start, half-width its size.
+
+        One figure eight per lap of the placement's frequency.
+        """
+        return cls(
+            placement.start,
+            placement.axis_u,
+            placement.axis_w,
+            placement.size,
+            1.0 / placement.frequency,
         )
 
     @property

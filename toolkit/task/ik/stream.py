@@ -48,9 +48,9 @@ from typing import Protocol
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import DimensionMismatch, InvalidParameter, UnreachableTarget
-from ..robot.model import RobotModel
-from .inverse_kinematics import solve_position_ik
+from ...exceptions import DimensionMismatch, InvalidParameter, UnreachableTarget
+from ...robot.model import RobotModel
+from .grid import solve_position_ik
 
 #: Position residual [m] of each exact-IK knot (track_circle's).
 _SAMPLE_TOL = 1e-13

@@ -18,11 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import UnreachableTarget
-from ..robot.model import PoseModel
-from .ik_settings import PathIKSettings
-from .reference import JointTrajectory
-from .so3 import rotation_error
+from ...exceptions import UnreachableTarget
+from ...robot.model import PoseModel
+from ..reference import JointTrajectory
+from ..so3 import rotation_error
+from .settings import PathIKSettings
 
 
 def _fmt(point: np.ndarray) -> str:

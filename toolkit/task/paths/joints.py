@@ -9,10 +9,10 @@ from typing import Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InvalidParameter
-from ..values import ArrayValue
-from .path import frozen_array
-from .reference import JointTrajectory
+from ...exceptions import InvalidParameter
+from ...values import ArrayValue
+from ..reference import JointTrajectory
+from .base import frozen_array, increasing_times
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,15 +47,7 @@ class JointPath(ArrayValue):
             raise InvalidParameter(
                 f"JointPath.t needs at least 2 samples, got {len(t)}"
             )
-        if t[0] < 0.0:
-            raise InvalidParameter(f"JointPath.t must be >= 0, got {t[0]}")
-        steps = np.diff(t)
-        if np.any(steps <= 0.0):
-            k = int(np.argmax(steps <= 0.0)) + 1
-            raise InvalidParameter(
-                f"JointPath.t must increase strictly, got t[{k}] = {t[k]} after "
-                f"t[{k - 1}] = {t[k - 1]}"
-            )
+        increasing_times(t, "JointPath.t")
         if len(names) != q.shape[1] or len(set(names)) != len(names):
             raise InvalidParameter(
                 f"JointPath.joint_names must be {q.shape[1]} distinct names, got "
