@@ -4,11 +4,8 @@ import numpy as np
 import pytest
 
 from toolkit.exceptions import UnreachableTarget
-from toolkit.task.ik.grid import (
-    _solve_small,
-    solve_position_ik,
-    track_circle,
-)
+from toolkit.task.ik.grid import track_circle
+from toolkit.task.ik.solve import solve_position_ik, solve_spd
 from toolkit.task.paths.circle import Circle
 
 import closed_form as cf
@@ -135,8 +132,14 @@ class TestRedundantArms:
 
 @pytest.mark.parametrize("size", [1, 2, 3])
 def test_small_solve_is_a_linear_solve(size, rng):
-    """_solve_small(g, b) solves g x = b for a symmetric positive definite g."""
+    """solve_spd(g, b, d) solves (g + d I) x = b for a symmetric positive definite g,
+    with the damped matrix's determinant and trace."""
     m = rng.normal(size=(size, size))
     g = m @ m.T + 0.1 * np.eye(size)
     b = rng.normal(size=size)
-    np.testing.assert_allclose(_solve_small(g, b), np.linalg.solve(g, b), rtol=1e-10)
+    for damping_sq in (0.0, 0.3):
+        damped = g + damping_sq * np.eye(size)
+        x, det, trace = solve_spd(g, b, damping_sq)
+        np.testing.assert_allclose(x, np.linalg.solve(damped, b), rtol=1e-10)
+        np.testing.assert_allclose(det, np.linalg.det(damped), rtol=1e-10)
+        np.testing.assert_allclose(trace, np.trace(damped), rtol=1e-12)

@@ -39,9 +39,9 @@ from ..sim.simulation import (
     log_bytes,
     simulate,
 )
-from ..task.ik.grid import solve_position_ik, track_circle, track_path
-from ..task.ik.pose_grid import solve_pose_ik
+from ..task.ik.grid import track_circle, track_path
 from ..task.ik.settings import PathIKSettings
+from ..task.ik.solve import solve_pose_ik, solve_position_ik
 from ..task.paths.circle import Circle
 from ..task.paths.joints import JointPath
 from ..task.reference import JointTrajectory

@@ -16,7 +16,7 @@ import numpy.typing as npt
 
 from ..exceptions import InvalidParameter, UnreachableTarget
 from ..robot.model import RobotModel
-from .ik.grid import solve_position_ik
+from .ik.solve import solve_position_ik
 from .paths.circle import Circle
 
 

@@ -7,8 +7,8 @@ from .grid import (
     track_circle,
     track_path,
 )
-from .pose_grid import solve_pose_ik
 from .settings import PathIKSettings
+from .solve import solve_pose_ik, solve_spd
 from .stream import StreamingReference, StreamingSettings
 
 __all__ = [
@@ -19,6 +19,7 @@ __all__ = [
     "check_reach",
     "solve_pose_ik",
     "solve_position_ik",
+    "solve_spd",
     "track_circle",
     "track_path",
 ]

@@ -27,92 +27,8 @@ from ..reference import JointTrajectory
 from ..so3 import rpy_matrix
 from .pose_grid import PoseSamples, track_pose
 from .settings import PathIKSettings
-
-
-def _fmt(point: np.ndarray) -> str:
-    return "(" + ", ".join(f"{x:.4f}" for x in point) + ")"
-
-
-def solve_position_ik(
-    model: RobotModel,
-    frame: str,
-    target: npt.ArrayLike,
-    q_init: npt.ArrayLike,
-    tol: float = 1e-11,
-    max_iterations: int = 200,
-    damping: float = 1e-6,
-) -> np.ndarray:
-    """Configuration that puts a frame's origin at a target point.
-
-    Damped least squares, dq = Jᵀ (J Jᵀ + λ² I)⁻¹ (p* - p(q)), iterated
-    from ``q_init`` with ``model.integrate``; the step is capped at 0.5 rad.
-
-    Args:
-        model: Robot model.
-        frame: Name of the frame to place.
-        target: World position in [m], shape (3,).
-        q_init: Start of the iteration, shape (nq,).
-        tol: Position residual accepted, in [m].
-        max_iterations: Iterations before giving up.
-        damping: Damping λ in [m].
-
-    Returns:
-        The configuration, shape (nq,).
-
-    Raises:
-        UnreachableTarget: if the residual is still above ``tol``.
-    """
-    target = np.asarray(target, dtype=float)
-    q = np.array(q_init, dtype=float)
-    damping_sq = damping**2
-    for _ in range(max_iterations):
-        error = target - model.frame_position(q, frame)
-        if error @ error < tol * tol:
-            return q
-        jac = model.frame_jacobian(q, frame)
-        dq = jac.T @ _solve3(jac @ jac.T, damping_sq, error)
-        step = np.abs(dq).max()
-        if step > 0.5:
-            dq *= 0.5 / step
-        q = model.integrate(q, dq)
-    residual = np.linalg.norm(target - model.frame_position(q, frame))
-    if residual < 1e-6:
-        raise UnreachableTarget(
-            f"IK for target {_fmt(target)} m of frame '{frame}' stalled at a "
-            f"residual of {residual:.2e} m after {max_iterations} iterations "
-            f"(tolerance {tol:g} m): the target is in reach but the Jacobian is "
-            "ill-conditioned there; move the circle or the start posture"
-        )
-    raise UnreachableTarget(
-        f"target {_fmt(target)} m is out of reach of frame '{frame}' "
-        f"(closest residual {residual:.2e} m after {max_iterations} "
-        "iterations)"
-    )
-
-
-def _solve3(a: np.ndarray, damping_sq: float, b: np.ndarray) -> np.ndarray:
-    """Solve (a + damping_sq I) x = b for a 3x3 symmetric a (Cramer's rule).
-
-    The damping keeps the matrix positive definite. Plain floats: numpy's
-    ``linalg.solve`` costs about 15 µs a call on 3x3, more than the IK step.
-    """
-    (a00, a01, a02), (_, a11, a12), (_, _, a22) = a.tolist()
-    a00, a11, a22 = a00 + damping_sq, a11 + damping_sq, a22 + damping_sq
-    b0, b1, b2 = b.tolist()
-    c00 = a11 * a22 - a12 * a12
-    c01 = a02 * a12 - a01 * a22
-    c02 = a01 * a12 - a02 * a11
-    det = a00 * c00 + a01 * c01 + a02 * c02
-    c11 = a00 * a22 - a02 * a02
-    c12 = a01 * a02 - a00 * a12
-    c22 = a00 * a11 - a01 * a01
-    return np.array(
-        [
-            (c00 * b0 + c01 * b1 + c02 * b2) / det,
-            (c01 * b0 + c11 * b1 + c12 * b2) / det,
-            (c02 * b0 + c12 * b1 + c22 * b2) / det,
-        ]
-    )
+from .solve import fmt_point as _fmt
+from .solve import solve_position_ik, solve_spd
 
 
 def _limit_violation(
@@ -412,19 +328,6 @@ def _track_exact(model, frame, path, times, q_init, rank, singular_tol):
     )
 
 
-def _solve_small(g: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Solve g x = b for a symmetric positive definite g of size 1 to 3."""
-    size = len(b)
-    if size == 3:
-        return _solve3(g, 0.0, b)
-    if size == 2:
-        (g00, g01), (_, g11) = g.tolist()
-        b0, b1 = b.tolist()
-        det = g00 * g11 - g01 * g01
-        return np.array([(g11 * b0 - g01 * b1) / det, (g00 * b1 - g01 * b0) / det])
-    return b / g[0, 0]
-
-
 def _track_redundant(model, frame, path, times, q_init, rank, gains):
     """Closed-loop IK with a null-space posture term, integrated with RK4.
 
@@ -454,7 +357,7 @@ def _track_redundant(model, frame, path, times, q_init, rank, gains):
         if basis is not None:
             jac, task = basis @ jac, basis @ task
         posture = posture_gain * difference(q, q_init)
-        return posture + jac.T @ _solve_small(jac @ jac.T, task - jac @ posture)
+        return posture + jac.T @ solve_spd(jac @ jac.T, task - jac @ posture)[0]
 
     q_out = np.empty((count, model.nq))
     v_out = np.empty((count, nv))

@@ -16,17 +16,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
 from ...exceptions import UnreachableTarget
 from ...robot.model import PoseModel
 from ..reference import JointTrajectory
-from ..so3 import rotation_error
 from .settings import PathIKSettings
-
-
-def _fmt(point: np.ndarray) -> str:
-    return "(" + ", ".join(f"{x:.4f}" for x in point) + ")"
+from .solve import fmt_point as _fmt
+from .solve import pose_error, solve_pose_ik
 
 
 @dataclass(frozen=True)
@@ -48,64 +44,6 @@ class PoseSamples:
     rotation: np.ndarray
     omega: np.ndarray
     alpha: np.ndarray
-
-
-def pose_error(
-    model: PoseModel, frame: str, q: np.ndarray, rotation: np.ndarray, position
-) -> np.ndarray:
-    """Pose error [p_d - p(q); log(R_d R(q)ᵀ)], shape (6,), [m] and [rad]."""
-    r, p = model.frame_placement(q, frame)
-    return np.concatenate([position - p, rotation_error(rotation, r)])
-
-
-def solve_pose_ik(
-    model: PoseModel,
-    frame: str,
-    rotation: npt.ArrayLike,
-    position: npt.ArrayLike,
-    q_init: npt.ArrayLike,
-    tol: float = 1e-12,
-    max_iterations: int = 200,
-    damping: float = 1e-6,
-) -> np.ndarray:
-    """Configuration that puts a frame at a pose (position and orientation).
-
-    Damped least squares dq = Jᵀ (J Jᵀ + λ² I)⁻¹ e on the 6-D error, from
-    ``q_init``, steps capped at 0.5 rad.
-
-    Args:
-        model: Robot model with orientations.
-        frame: Frame to place.
-        rotation: World orientation, shape (3, 3).
-        position: World position [m], shape (3,).
-        q_init: Start of the iteration, shape (nq,).
-        tol: Norm of the error accepted ([m] and [rad] together).
-        max_iterations: Iterations before giving up.
-        damping: Damping λ.
-
-    Raises:
-        UnreachableTarget: if the error is still above ``tol``.
-    """
-    rotation = np.asarray(rotation, dtype=float)
-    position = np.asarray(position, dtype=float)
-    q = np.array(q_init, dtype=float)
-    eye = damping**2 * np.eye(6)
-    for _ in range(max_iterations):
-        error = pose_error(model, frame, q, rotation, position)
-        if error @ error < tol * tol:
-            return q
-        jac = model.frame_jacobian6(q, frame)
-        dq = jac.T @ np.linalg.solve(jac @ jac.T + eye, error)
-        step = np.abs(dq).max()
-        if step > 0.5:
-            dq *= 0.5 / step
-        q = model.integrate(q, dq)
-    error = pose_error(model, frame, q, rotation, position)
-    raise UnreachableTarget(
-        f"pose at {_fmt(position)} m of frame '{frame}' is out of reach "
-        f"(position residual {np.linalg.norm(error[:3]):.2e} m, orientation "
-        f"{np.linalg.norm(error[3:]):.2e} rad after {max_iterations} iterations)"
-    )
 
 
 def track_pose(

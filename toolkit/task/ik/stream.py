@@ -50,7 +50,7 @@ import numpy.typing as npt
 
 from ...exceptions import DimensionMismatch, InvalidParameter, UnreachableTarget
 from ...robot.model import RobotModel
-from .grid import solve_position_ik
+from .solve import solve_position_ik, solve_spd
 
 #: Position residual [m] of each exact-IK knot (track_circle's).
 _SAMPLE_TOL = 1e-13
@@ -98,31 +98,6 @@ def _hermite_matrix() -> np.ndarray:
 
 
 _HERMITE = _hermite_matrix()
-
-
-def _solve_spd3(g: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float, float]:
-    """Solve g x = b for a symmetric 3x3 g (Cramer); also det(g), trace(g).
-
-    Plain floats: ``np.linalg.solve`` costs 5-10 µs on 3x3, more than the
-    Jacobian itself.
-    """
-    (a00, a01, a02), (_, a11, a12), (_, _, a22) = g.tolist()
-    b0, b1, b2 = b.tolist()
-    c00 = a11 * a22 - a12 * a12
-    c01 = a02 * a12 - a01 * a22
-    c02 = a01 * a12 - a02 * a11
-    det = a00 * c00 + a01 * c01 + a02 * c02
-    c11 = a00 * a22 - a02 * a02
-    c12 = a01 * a02 - a00 * a12
-    c22 = a00 * a11 - a01 * a01
-    x = np.array(
-        [
-            (c00 * b0 + c01 * b1 + c02 * b2) / det,
-            (c01 * b0 + c11 * b1 + c12 * b2) / det,
-            (c02 * b0 + c12 * b1 + c22 * b2) / det,
-        ]
-    )
-    return x, det, a00 + a11 + a22
 
 
 def _complete_accelerations(knots: np.ndarray, j: int, ring: int) -> int:
@@ -361,7 +336,7 @@ class StreamingReference:
                 if t is not None:
                     check(jac, t)
                 return posture + jac.T @ np.linalg.solve(jac @ jac.T, r)
-            x, det, trace = _solve_spd3(jac @ jac.T, r)
+            x, det, trace = solve_spd(jac @ jac.T, r)
             # λ_min(J Jᵀ) >= 4 det / trace²: the exact check only when in doubt.
             if t is not None and 4.0 * det < tol_sq * trace * trace:
                 check(jac, t)
@@ -389,7 +364,7 @@ class StreamingReference:
             if basis is not None:
                 jac, e = basis @ jac, basis @ e
                 return q + jac.T @ np.linalg.solve(jac @ jac.T, e)
-            return q + jac.T @ _solve_spd3(jac @ jac.T, e)[0]
+            return q + jac.T @ solve_spd(jac @ jac.T, e)[0]
 
         return correct
 
