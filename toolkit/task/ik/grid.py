@@ -1,14 +1,18 @@
-"""Inverse kinematics: Cartesian reference to a desired joint trajectory.
+"""The joint reference on a time grid: a Cartesian path to q_d, q̇_d, q̈_d.
 
-Positions come from closed-loop IK (damped least squares on the frame's
-linear Jacobian, steps applied with ``pin.integrate``), warm-started from the
-previous sample so the solution stays on the branch of the initial
-configuration. Velocities and accelerations come from differential
-kinematics, q̇ = J⁺ ṗ and q̈ = J⁺ (p̈ - J̇ q̇). :func:`track_path` does this
-for any :class:`~toolkit.task.paths.base.CartesianPath` (the circle is one), and
-with an orientation (held, fixed, or the path's own) through the 6-D IK of
-:mod:`toolkit.task.ik.pose_grid`; :func:`check_reach` refuses a path that leaves
-the arm's workspace before any IK.
+Position only (``orientation="free"``): a non-redundant arm gets exact IK at
+every sample (damped least squares, :func:`~.solve.solve_position_ik`,
+warm-started from the samples before so the solution stays on the branch of
+the initial configuration) and q̇ = J⁺ ṗ, q̈ = J⁺ (p̈ - J̇ q̇); a redundant
+arm follows the closed-loop IK field of :class:`~.field.PositionField`. With
+an orientation (held, fixed, or the path's own) the same on the 6-D pose:
+exact IK for a 6-DoF arm (q̇ = J⁻¹[ṗ; ω], q̈ = J⁻¹([p̈; α] - J̇q̇)), the
+:class:`~.field.PoseField` for a redundant one. The error of a pose is
+e = [p_d - p(q); log(R_d R(q)ᵀ)] (world axes, [m] and [rad]); its Jacobian
+the frame's 6 x nv Jacobian in LOCAL_WORLD_ALIGNED axes. :func:`track_path`
+does this for any :class:`~toolkit.task.paths.base.CartesianPath` (the circle
+is one); :func:`check_reach` refuses a path that leaves the arm's workspace
+before any IK.
 """
 
 from __future__ import annotations
@@ -25,10 +29,10 @@ from ..paths.circle import Circle
 from ..paths.waypoints import Waypoints
 from ..reference import JointTrajectory
 from ..so3 import rpy_matrix
-from .pose_grid import PoseSamples, track_pose
+from .field import PoseField, PoseSamples, PositionField, follow, stage_times
 from .settings import PathIKSettings
 from .solve import fmt_point as _fmt
-from .solve import solve_position_ik, solve_spd
+from .solve import solve_pose_ik, solve_position_ik
 
 
 def _limit_violation(
@@ -109,7 +113,7 @@ def track_path(
     least 6 joints and a :class:`~toolkit.robot.model.PoseModel`):
     ``"hold"`` keeps the frame's orientation at ``q_init``, ``"path"``
     follows the path's own orientation, and roll-pitch-yaw angles (3,) in
-    [rad] hold that fixed orientation. See :mod:`toolkit.task.ik.pose_grid`.
+    [rad] hold that fixed orientation (see the module docstring).
 
     Waypoints are first checked against the reach of a
     :class:`~toolkit.robot.model.PoseModel` (:func:`check_reach`); a sample
@@ -337,46 +341,20 @@ def _track_redundant(model, frame, path, times, q_init, rank, gains):
     of R³ for a 3-D arm, the motion plane for a planar one), through one
     small r x r solve. Kinematic singularities are checked at the samples.
     """
-    singular_tol, task_gain = gains.singular_tol, gains.task_gain
-    posture_gain = gains.posture_gain
-    nv = model.nv
+    singular_tol = gains.singular_tol
     count = len(times)
     h = float(times[1] - times[0]) if count > 1 else 1e-3
-    eps = 1e-5  # [s] time step of the central difference for q̈_d
     u_jac = np.linalg.svd(model.frame_jacobian(q_init, frame))[0]
     basis = None if rank == 3 else u_jac[:, :rank].T.copy()  # (r, 3)
-    stage_times = np.stack([times, times + h / 2, times + eps, times - eps])
-    stage_p, stage_v = path.position(stage_times), path.velocity(stage_times)
+    stages = stage_times(times, h)
+    stage_p, stage_v = path.position(stages), path.velocity(stages)
     positions = stage_p[0]
-    frame_position, frame_jacobian = model.frame_position, model.frame_jacobian
-    difference, integrate = model.difference, model.integrate
-
-    def field(p_d: np.ndarray, pdot_d: np.ndarray, q: np.ndarray) -> np.ndarray:
-        jac = frame_jacobian(q, frame)
-        task = pdot_d + task_gain * (p_d - frame_position(q, frame))
-        if basis is not None:
-            jac, task = basis @ jac, basis @ task
-        posture = posture_gain * difference(q, q_init)
-        return posture + jac.T @ solve_spd(jac @ jac.T, task - jac @ posture)[0]
-
-    q_out = np.empty((count, model.nq))
-    v_out = np.empty((count, nv))
-    a_out = np.empty((count, nv))
+    field = PositionField(model, frame, q_init, gains, basis)
     q = _solve_sample(model, frame, positions[0], q_init, times[0])
-    for k in range(count):
-        v = field(stage_p[0, k], stage_v[0, k], q)
-        a = (
-            field(stage_p[2, k], stage_v[2, k], integrate(q, eps * v))
-            - field(stage_p[3, k], stage_v[3, k], integrate(q, -eps * v))
-        ) / (2 * eps)
-        q_out[k], v_out[k], a_out[k] = q, v, a
-        if k == count - 1:
-            break
-        mid_p, mid_v = stage_p[1, k], stage_v[1, k]
-        k2 = field(mid_p, mid_v, integrate(q, h / 2 * v))
-        k3 = field(mid_p, mid_v, integrate(q, h / 2 * k2))
-        k4 = field(stage_p[0, k + 1], stage_v[0, k + 1], integrate(q, h * k3))
-        q = integrate(q, h / 6 * (v + 2 * k2 + 2 * k3 + k4))
+    q_out, v_out, a_out = follow(
+        model, lambda i, k, x: field(stage_p[i, k], stage_v[i, k], x), q, count, h
+    )
+    frame_jacobian = model.frame_jacobian
     jacobians = np.array([frame_jacobian(x, frame) for x in q_out])
     sigma = np.linalg.svd(jacobians, compute_uv=False)
     bad = np.flatnonzero(sigma[:, rank - 1] < singular_tol)
@@ -393,3 +371,106 @@ def _track_redundant(model, frame, path, times, q_init, rank, gains):
     return JointTrajectory(
         t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=positions
     )
+
+
+# The pose (6-D IK) ------------------------------------------------------------
+def track_pose(
+    model: PoseModel,
+    frame: str,
+    reference: Callable[[np.ndarray], PoseSamples],
+    times: np.ndarray,
+    q_init: np.ndarray,
+    gains: PathIKSettings,
+) -> JointTrajectory:
+    """Joint trajectory whose frame follows a pose reference (6-D IK).
+
+    Args:
+        model: Robot model with orientations, nv >= 6.
+        frame: Tracked frame.
+        reference: Callable times (M,) -> :class:`PoseSamples`.
+        times: Sample times [s], increasing, fixed step, shape (N,).
+        q_init: Configuration near which the first sample is sought, and the
+            null-space posture of a redundant arm.
+        gains: Singularity threshold and closed-loop gains.
+
+    Raises:
+        UnreachableTarget: a sample out of reach or at a singularity of the
+            6-D Jacobian, naming the time.
+    """
+    if model.nv == 6:
+        traj = _track_pose_exact(model, frame, reference(times), times, q_init)
+    else:
+        traj = _track_pose_redundant(model, frame, reference, times, q_init, gains)
+    _check_singular(model, frame, traj, gains.singular_tol)
+    return traj
+
+
+def _solve_pose_sample(model, frame, rotation, position, q, t) -> np.ndarray:
+    try:
+        return solve_pose_ik(model, frame, rotation, position, q)
+    except UnreachableTarget as err:
+        raise UnreachableTarget(f"reference at t = {t:.3f} s: {err}") from None
+
+
+def _track_pose_exact(model, frame, target: PoseSamples, times, q_init):
+    count = len(times)
+    q_out = np.empty((count, model.nq))
+    q = q_init
+    extrapolate = model.is_vector_space
+    for k in range(count):
+        if k >= 3 and extrapolate:
+            q = 3.0 * (q_out[k - 1] - q_out[k - 2]) + q_out[k - 3]
+        q = _solve_pose_sample(
+            model, frame, target.rotation[k], target.p[k], q, times[k]
+        )
+        q_out[k] = q
+    jacobians = np.array([model.frame_jacobian6(x, frame) for x in q_out])
+    twist = np.concatenate([target.v, target.omega], axis=1)
+    v_out = _batched_solve(jacobians, twist)
+    jdot_v = np.array([model.frame_jdot_v6(x, v, frame) for x, v in zip(q_out, v_out)])
+    accel = np.concatenate([target.a, target.alpha], axis=1) - jdot_v
+    a_out = _batched_solve(jacobians, accel)
+    return JointTrajectory(
+        t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=target.p
+    )
+
+
+def _batched_solve(matrices: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """x_k = A_k⁻¹ b_k for (N, 6, 6) and (N, 6); the pseudo-inverse if singular."""
+    try:
+        return np.linalg.solve(matrices, rhs[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        return np.einsum("kij,kj->ki", np.linalg.pinv(matrices), rhs)
+
+
+def _track_pose_redundant(model, frame, reference, times, q_init, gains):
+    count = len(times)
+    h = float(times[1] - times[0]) if count > 1 else 1e-3
+    stages = [reference(x) for x in stage_times(times, h)]
+    field = PoseField(model, frame, q_init, gains)
+    now = stages[0]
+    q = _solve_pose_sample(model, frame, now.rotation[0], now.p[0], q_init, times[0])
+    q_out, v_out, a_out = follow(
+        model, lambda i, k, x: field(stages[i], k, x), q, count, h
+    )
+    return JointTrajectory(
+        t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=now.p
+    )
+
+
+def _check_singular(model, frame, traj: JointTrajectory, singular_tol: float) -> None:
+    sigma = np.array(
+        [
+            np.linalg.svd(model.frame_jacobian6(q, frame), compute_uv=False)
+            for q in traj.q
+        ]
+    )
+    bad = np.flatnonzero(sigma[:, 5] < singular_tol)
+    if bad.size:
+        k = int(bad[0])
+        point = traj.position[k] if traj.position is not None else traj.q[k]
+        raise UnreachableTarget(
+            f"reference at t = {traj.t[k]:.3f} s: pose at {_fmt(point)} m is at a "
+            f"kinematic singularity of frame '{frame}' (6-D Jacobian singular "
+            f"value {sigma[k, 5]:.1e} < {singular_tol:g})"
+        )
