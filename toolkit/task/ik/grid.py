@@ -32,7 +32,7 @@ from ..so3 import rpy_matrix
 from .field import PoseField, PoseSamples, PositionField, follow, stage_times
 from .settings import PathIKSettings
 from .solve import fmt_point as _fmt
-from .solve import solve_pose_ik, solve_position_ik
+from .solve import solve_pose_ik, solve_position_ik, solve_samples
 
 
 def _limit_violation(
@@ -307,14 +307,12 @@ def _track_exact(model, frame, path, times, q_init, rank, singular_tol):
     velocities = path.velocity(times)
     accelerations = path.acceleration(times)
     count = len(times)
-    q_out = np.empty((count, model.nq))
-    q = q_init
-    extrapolate = model.is_vector_space
-    for k in range(count):
-        if k >= 3 and extrapolate:
-            q = 3.0 * (q_out[k - 1] - q_out[k - 2]) + q_out[k - 3]
-        q = _solve_sample(model, frame, positions[k], q, times[k])
-        q_out[k] = q
+    q_out = solve_samples(
+        model,
+        lambda k, q: _solve_sample(model, frame, positions[k], q, times[k]),
+        count,
+        q_init,
+    )
     jacobians = np.array([model.frame_jacobian(q, frame) for q in q_out])
     sigma = np.linalg.svd(jacobians, compute_uv=False)  # (N, min(3, nv))
     bad = np.flatnonzero(sigma[:, rank - 1] < singular_tol)
@@ -413,17 +411,14 @@ def _solve_pose_sample(model, frame, rotation, position, q, t) -> np.ndarray:
 
 
 def _track_pose_exact(model, frame, target: PoseSamples, times, q_init):
-    count = len(times)
-    q_out = np.empty((count, model.nq))
-    q = q_init
-    extrapolate = model.is_vector_space
-    for k in range(count):
-        if k >= 3 and extrapolate:
-            q = 3.0 * (q_out[k - 1] - q_out[k - 2]) + q_out[k - 3]
-        q = _solve_pose_sample(
+    q_out = solve_samples(
+        model,
+        lambda k, q: _solve_pose_sample(
             model, frame, target.rotation[k], target.p[k], q, times[k]
-        )
-        q_out[k] = q
+        ),
+        len(times),
+        q_init,
+    )
     jacobians = np.array([model.frame_jacobian6(x, frame) for x in q_out])
     twist = np.concatenate([target.v, target.omega], axis=1)
     v_out = _batched_solve(jacobians, twist)

@@ -7,6 +7,8 @@ toolkit runs on the task space's 1 to 3 dimensions.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import numpy.typing as npt
 
@@ -176,3 +178,27 @@ def solve_pose_ik(
         f"(position residual {np.linalg.norm(error[:3]):.2e} m, orientation "
         f"{np.linalg.norm(error[3:]):.2e} rad after {max_iterations} iterations)"
     )
+
+
+def solve_samples(
+    model: RobotModel,
+    solve: Callable[[int, np.ndarray], np.ndarray],
+    count: int,
+    q_init: np.ndarray,
+) -> np.ndarray:
+    """IK at ``count`` samples, each warm-started from the ones before, (count, nq).
+
+    ``solve(k, q_start)`` is the IK of sample k. Sample k >= 3 starts from
+    the quadratic extrapolation of the three before it (error O(Ts³ q⃛), so
+    one Newton step reaches the tolerance) when q is a vector space, else
+    from the previous sample; sample 0 from ``q_init``.
+    """
+    q_out = np.empty((count, model.nq))
+    q = q_init
+    extrapolate = model.is_vector_space
+    for k in range(count):
+        if k >= 3 and extrapolate:
+            q = 3.0 * (q_out[k - 1] - q_out[k - 2]) + q_out[k - 3]
+        q = solve(k, q)
+        q_out[k] = q
+    return q_out
