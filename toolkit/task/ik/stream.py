@@ -43,35 +43,24 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
 
 from ...exceptions import DimensionMismatch, InvalidParameter, UnreachableTarget
 from ...robot.model import RobotModel
+from ..paths.base import CartesianPath
+from .field import DIFFERENCE_STEP, PositionField, field_rate, rk4_step, run
+from .settings import PathIKSettings
 from .solve import solve_position_ik, solve_spd
 
 #: Position residual [m] of each exact-IK knot (track_circle's).
 _SAMPLE_TOL = 1e-13
 #: Time step [s] of the central difference of the field for q̈ at t = 0.
-_EPS = 1e-5
+_EPS = DIFFERENCE_STEP
 #: Units of work per knot of the redundant mode: the kinematics and the algebra
 #: of each of k2, k3, k4, the correction and v_j+1.
 _UNITS_REDUNDANT = 10
-
-
-class CartesianPath(Protocol):
-    """A Cartesian path: the three methods, for a time or an array of times."""
-
-    def position(self, t: npt.ArrayLike) -> np.ndarray:
-        """Position [m]; (3,) for a scalar t, (K, 3) for times (K,)."""
-
-    def velocity(self, t: npt.ArrayLike) -> np.ndarray:
-        """Velocity [m/s], same shapes."""
-
-    def acceleration(self, t: npt.ArrayLike) -> np.ndarray:
-        """Acceleration [m/s^2], same shapes."""
 
 
 def _hermite_matrix() -> np.ndarray:
@@ -273,11 +262,11 @@ class StreamingReference:
         """Path terms at knots first .. first + chunk (and the midpoints)."""
         h, path = self.knot_step, self.path
         times = (first + np.arange(self.chunk + 1)) * h
-        if stages:  # c = ṗ + K p at the knots, then at the midpoints
+        if stages:  # p_d and ṗ_d at the knots, then at the midpoints
             both = np.concatenate([times, times + h / 2])
-            p = path.position(both)
-            c = path.velocity(both) + self.task_gain * p
-            return c[: self.chunk + 1], c[self.chunk + 1 :], p[: self.chunk + 1]
+            p, v = path.position(both), path.velocity(both)
+            n = self.chunk + 1
+            return p[:n], v[:n], p[n:], v[n:]
         return path.position(times), path.velocity(times), path.acceleration(times)
 
     # Checks -----------------------------------------------------------------
@@ -309,42 +298,12 @@ class StreamingReference:
             )
 
     # The redundant arm: closed-loop IK, RK4 from knot to knot -----------------
-    def _field_function(self):
-        """The CLIK field q̇ = P + J⁺(c - K p(q) - J P), P = K_n (q* - q).
-
-        Returns ``field(c, q, p, jac, t)`` from the kinematics (p, jac) =
-        (p(q), J(q)) and c = ṗ_d + K p_d [m/s]; t [s] is not None at a knot,
-        where the Jacobian's regularity is checked.
-        """
-        gain, posture_gain = self.task_gain, self.posture_gain
-        posture_target = posture_gain * self.q_init
-        basis, tol_sq = self._basis, self.singular_tol**2
-        check = self._check_regular
-
-        def field(
-            c: np.ndarray,
-            q: np.ndarray,
-            p: np.ndarray,
-            jac: np.ndarray,
-            t: float | None,
-        ) -> np.ndarray:
-            posture = posture_target - posture_gain * q
-            r = c - gain * p
-            r -= jac @ posture
-            if basis is not None:
-                jac, r = basis @ jac, basis @ r
-                if t is not None:
-                    check(jac, t)
-                return posture + jac.T @ np.linalg.solve(jac @ jac.T, r)
-            x, det, trace = solve_spd(jac @ jac.T, r)
-            # λ_min(J Jᵀ) >= 4 det / trace²: the exact check only when in doubt.
-            if t is not None and 4.0 * det < tol_sq * trace * trace:
-                check(jac, t)
-            out = jac.T @ x
-            out += posture
-            return out
-
-        return field
+    def _check_field(self, jac: np.ndarray, det: float, trace: float, t: float):
+        """At a knot: the task Jacobian's regularity (exact only when in doubt)."""
+        # λ_min(J Jᵀ) >= 4 det / trace² for 3x3: the SVD only below the bound.
+        tol_sq = self.singular_tol**2
+        if self._basis is not None or 4.0 * det < tol_sq * trace * trace:
+            self._check_regular(jac, t)
 
     def _correction_function(self):
         """One Gauss-Newton step onto the path: q + J⁺(p_d - p(q)).
@@ -363,7 +322,6 @@ class StreamingReference:
             e = p_d - p
             if basis is not None:
                 jac, e = basis @ jac, basis @ e
-                return q + jac.T @ np.linalg.solve(jac @ jac.T, e)
             return q + jac.T @ solve_spd(jac @ jac.T, e)[0]
 
         return correct
@@ -371,18 +329,26 @@ class StreamingReference:
     def _stages(self):
         """Field and correction as two units of work each: kinematics, algebra.
 
-        ``field(c, q, t)`` and ``correct(p_d, q)`` are generators that yield
-        after the kinematics (one Pinocchio call) and after the algebra, and
-        return the result (``yield from``), so that a call of :meth:`at`
-        does one of the two halves.
+        ``field((p_d, ṗ_d, t), q)`` (the :class:`~.field.PositionField`) and
+        ``correct(p_d, q)`` are generators that yield after the kinematics
+        (one Pinocchio call) and after the algebra, and return the result
+        (``yield from``), so that a call of :meth:`at` does one of the two
+        halves; t [s] is not None at a knot, where the Jacobian's regularity
+        is checked.
         """
         kinematics, frame = self.model.frame_position_jacobian, self.frame
-        field_from, correct_from = self._field_function(), self._correction_function()
+        settings = PathIKSettings(self.singular_tol, self.task_gain, self.posture_gain)
+        clik = PositionField(self.model, frame, self.q_init, settings, self._basis)
+        correct_from = self._correction_function()
+        check = self._check_field
 
-        def field(c: np.ndarray, q: np.ndarray, t: float | None):
+        def field(target: tuple, q: np.ndarray):
             p, jac = kinematics(q, frame)
             yield
-            out = field_from(c, q, p, jac, t)
+            p_d, pdot_d, t = target
+            out, jac_task, det, trace = clik.from_kinematics(p_d, pdot_d, q, p, jac)
+            if t is not None:
+                check(jac_task, det, trace, t)
             yield
             return out
 
@@ -393,17 +359,13 @@ class StreamingReference:
             yield
             return out
 
-        def now(c: np.ndarray, q: np.ndarray, t: float | None) -> np.ndarray:
-            """The field at once (the first knot's set-up)."""
-            return field_from(c, q, *kinematics(q, frame), t)
-
-        return field, correct, now
+        return field, correct
 
     def _produce_redundant(self) -> Iterator[None]:
         """Knots of the CLIK solution; yields after each half field evaluation."""
         h, chunk, knots, ring = self.knot_step, self.chunk, self._knots, self._ring
-        field, correct, now = self._stages()
-        path, gain = self.path, self.task_gain
+        field, correct = self._stages()
+        path = self.path
         try:
             q = solve_position_ik(
                 self.model,
@@ -415,32 +377,35 @@ class StreamingReference:
         except UnreachableTarget as err:
             raise UnreachableTarget(f"reference at t = 0.000 s: {err}") from None
         self._check_knot(q, 0.0)
-        c_knot, c_mid, p_knot = self._path_chunk(0, stages=True)
-        v = now(c_knot[0], q, 0.0)
+        p_knot, v_knot, p_mid, v_mid = self._path_chunk(0, stages=True)
+        v = run(field((p_knot[0], v_knot[0], 0.0), q))
         ends = np.array([_EPS, -_EPS])
-        c_eps = path.velocity(ends) + gain * path.position(ends)
-        a = now(c_eps[0], q + _EPS * v, None) - now(c_eps[1], q - _EPS * v, None)
-        knots[0, 0], knots[0, 1], knots[0, 2] = q, v * h, a * (h * h / (2 * _EPS))
+        p_eps, v_eps = path.position(ends), path.velocity(ends)
+        a = run(
+            field_rate(
+                field,
+                np.add,
+                q,
+                v,
+                (p_eps[0], v_eps[0], None),
+                (p_eps[1], v_eps[1], None),
+            )
+        )
+        knots[0, 0], knots[0, 1], knots[0, 2] = q, v * h, a * (h * h)
         j, base = 0, 0
-        half, sixth = h / 2, h / 6
         while True:
             i = j - base
             if i == chunk:
                 base = j
-                c_knot, c_mid, p_knot = self._path_chunk(j, stages=True)
+                p_knot, v_knot, p_mid, v_mid = self._path_chunk(j, stages=True)
                 i = 0
-            k2 = yield from field(c_mid[i], q + half * v, None)
-            k3 = yield from field(c_mid[i], q + half * k2, None)
-            k4 = yield from field(c_knot[i + 1], q + h * k3, None)
-            k2 += k3  # q += h/6 (k1 + 2 k2 + 2 k3 + k4), in place
-            k2 *= 2.0
-            k2 += v
-            k2 += k4
-            k2 *= sixth
-            q = yield from correct(p_knot[i + 1], k2 + q)
+            middle = (p_mid[i], v_mid[i], None)
+            end = (p_knot[i + 1], v_knot[i + 1], None)
+            q_next = yield from rk4_step(field, np.add, q, v, h, middle, end)
+            q = yield from correct(p_knot[i + 1], q_next)
             t_next = (j + 1) * h
             self._check_knot(q, t_next)
-            v_next = yield from field(c_knot[i + 1], q, t_next)
+            v_next = yield from field((p_knot[i + 1], v_knot[i + 1], t_next), q)
             row = knots[(j + 1) % ring]
             row[0], row[1] = q, v_next * h
             v, j = v_next, j + 1
