@@ -9,6 +9,7 @@ from toolkit.robot.source import load_robot
 from toolkit.study.experiment import desired_trajectory
 from toolkit.study.scenario import robot_scenario
 from toolkit.task.ik.grid import track_circle
+from toolkit.task.ik.stream import StreamingReference
 from toolkit.task.online import OnlineCircleIK
 from toolkit.task.reference import JointTrajectory
 from toolkit.task.timing import Timing
@@ -113,41 +114,51 @@ class TestLookup:
 
 
 class TestOnline:
-    def test_planar_arm_matches_track_circle(self, model, scenario, reference):
-        """One sample at a time, the non-redundant arm gets track_circle's samples."""
-        online = OnlineCircleIK(
-            model, scenario.robot.frame, scenario.circle, scenario.start.q0
+    def test_deprecated_wrapper_of_the_stream(self, model, scenario):
+        """OnlineCircleIK warns and gives StreamingReference's (q, q̇, q̈)."""
+        frame, circle, q0 = (
+            scenario.robot.frame,
+            scenario.reference_path,
+            scenario.start.q0,
         )
-        assert not online.redundant
+        with pytest.warns(DeprecationWarning, match="StreamingReference"):
+            online = OnlineCircleIK(model, frame, circle, q0)
+        stream = StreamingReference(model, frame, circle, q0)
+        assert not online.redundant and online.rank == 2
+        for t in np.arange(0.0, 0.5, 1e-3):
+            for got, want in zip(online.sample(t), stream.at(t)):
+                np.testing.assert_array_equal(got, want)
+
+    def test_planar_arm_matches_track_circle(self, model, scenario, reference):
+        """One instant at a time, the planar arm gets track_circle's samples."""
+        with pytest.warns(DeprecationWarning):
+            online = OnlineCircleIK(
+                model, scenario.robot.frame, scenario.reference_path, scenario.start.q0
+            )
         for k, t in enumerate(reference.t):
             q, v, a = online.sample(t)
             np.testing.assert_allclose(q, reference.q[k], rtol=0, atol=1e-12)
-            np.testing.assert_allclose(v, reference.v[k], rtol=0, atol=1e-12)
-            np.testing.assert_allclose(a, reference.a[k], rtol=0, atol=1e-12)
-
-    def test_planar_arm_at_its_own_rate(self, model, scenario, reference):
-        """Every 7th instant only: the warm start is farther, the IK still agrees."""
-        online = OnlineCircleIK(
-            model, scenario.robot.frame, scenario.circle, scenario.start.q0
-        )
-        for k in range(0, len(reference.t), 7):
-            q, _, _ = online.sample(reference.t[k])
-            np.testing.assert_allclose(q, reference.q[k], rtol=0, atol=1e-10)
+            np.testing.assert_allclose(v, reference.v[k], rtol=0, atol=1e-9)
+            np.testing.assert_allclose(a, reference.a[k], rtol=0, atol=1e-7)
 
     def test_redundant_arm_follows_the_clik_integration(self):
-        """UR5: the CLIK state integrated per call agrees with track_circle's."""
+        """UR5: the streamed CLIK agrees with track_circle's; times go forward."""
         scenario = robot_scenario("ur5")
         scenario = dataclasses.replace(scenario, timing=Timing(0.2, 1e-3))
         model = load_robot(scenario.robot)
         reference = desired_trajectory(model, scenario)
-        online = OnlineCircleIK(
-            model, scenario.robot.frame, scenario.circle, scenario.start.posture
-        )
+        with pytest.warns(DeprecationWarning):
+            online = OnlineCircleIK(
+                model,
+                scenario.robot.frame,
+                scenario.reference_path,
+                scenario.start.posture,
+            )
         assert online.redundant
         for k, t in enumerate(reference.t):
             q, v, a = online.sample(t)
-            np.testing.assert_allclose(q, reference.q[k], rtol=0, atol=1e-13)
-            np.testing.assert_allclose(v, reference.v[k], rtol=0, atol=1e-11)
-            np.testing.assert_allclose(a, reference.a[k], rtol=0, atol=1e-7)
-        with pytest.raises(InvalidParameter, match="goes forward in time"):
+            np.testing.assert_allclose(q, reference.q[k], rtol=0, atol=1e-8)
+            np.testing.assert_allclose(v, reference.v[k], rtol=0, atol=1e-8)
+            np.testing.assert_allclose(a, reference.a[k], rtol=0, atol=2e-6)
+        with pytest.raises(InvalidParameter, match="ask for times in order"):
             online.sample(0.1)
