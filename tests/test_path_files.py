@@ -164,6 +164,36 @@ class TestWaypointFiles:
             "not apply; drop the t column or the limits"
         )
 
+    def test_endless_file_is_refused_after_a_bounded_read(self):
+        """/dev/zero is refused after reading 16 MiB, not read to MemoryError."""
+        with pytest.raises(InvalidParameter) as info:
+            read_waypoints("/dev/zero")
+        assert str(info.value) == (
+            "/dev/zero is larger than 16 MiB, more than a waypoint CSV file needs; "
+            "give a smaller file"
+        )
+
+    def test_too_many_rows_refused_before_the_spline(self, tmp_path):
+        """5e5 rows: refused at row 10,002 (10,000 points at most), at once."""
+        rows = "\n".join(f"{0.3 + 1e-6 * k:.7f},0,0.3" for k in range(500_000))
+        path = _write(tmp_path, "x,y,z\n" + rows + "\n")
+        with pytest.raises(InvalidParameter) as info:
+            read_waypoints(path)
+        assert str(info.value) == (
+            f"{path} row 10002: more than 10000 waypoint rows, the most a file may "
+            "have; give fewer rows"
+        )
+
+    def test_huge_coordinate_refused(self, tmp_path):
+        """A finite but absurd coordinate (1e308 m) is refused naming its cell."""
+        path = _write(tmp_path, "x,y,z\n0.3,0,0.3\n1e308,0,0.3\n")
+        with pytest.raises(InvalidParameter) as info:
+            read_waypoints(path)
+        assert str(info.value) == (
+            f"{path} row 3, column x: 1e+308 m is more than 1000 m from the base; "
+            "give positions in metres in the robot's base frame"
+        )
+
     def test_missing_file(self, tmp_path):
         """A path that does not exist is refused naming it."""
         path = tmp_path / "nope.csv"

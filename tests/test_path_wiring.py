@@ -399,3 +399,48 @@ def test_sweep_over_the_size_of_a_figure_eight(tmp_path, capsys):
     column = header.index('"path.size"')
     assert [row.split(",")[column] for row in rows[1:]] == ["0.05", "0.08"]
     assert all('"ok"' in row for row in rows[1:])
+
+
+# Refusals of the last round's surfaces (issue #26) -----------------------------
+def test_off_plane_waypoint_says_it_is_off_the_plane(tmp_path, capsys):
+    """A planar arm's waypoint off its plane is refused as such, before any IK."""
+    file = tmp_path / "off.csv"
+    file.write_text("x,y,z\n0.3,0.0,0.3\n0.31,0.02,0.3\n")
+    code, printed, err = _run(["--path", f"waypoints:{file}"], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert err.startswith(
+        "error: waypoint 2 at (0.3100, 0.0200, 0.3000) m is 0.02 m off the plane "
+        "frame 'end_effector' moves in"
+    )
+    assert "stalled" not in err and "tracking" not in printed
+
+
+def test_joint_file_for_continuous_joints_names_them(tmp_path, capsys):
+    """Kinova's continuous joints: the joint file is refused naming them."""
+    file = tmp_path / "j.csv"
+    file.write_text("t,q1,q2\n0,0,0\n1,0.1,0.1\n")
+    code, _, err = _run(["--robot", "kinova", "--path", f"joints:{file}"], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "has continuous joint(s) j2s6s200_joint_1," in err
+    assert "twice" not in err and "distinct" not in err
+
+
+def test_time_column_and_speed_key_refused(tmp_path, capsys):
+    """A waypoint file with t plus --set path.speed: refused, the speed unused."""
+    file = tmp_path / "timed.csv"
+    file.write_text("t,x,y,z\n0,0.3,0,0.3\n1,0.31,0,0.3\n")
+    argv = ["--path", f"waypoints:{file}", "--set", "path.speed=0.2"]
+    code, printed, err = _run(argv, capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "Waypoints with times take no speed or accel limits (got speed = 0.2)" in err
+    assert "tracking" not in printed
+
+
+def test_endless_waypoint_file_refused(capsys):
+    """--path waypoints:/dev/zero is refused in one line, not read to MemoryError."""
+    code, _, err = _run(["--path", "waypoints:/dev/zero"], capsys)
+    assert code == 2
+    assert err == (
+        "error: --path: /dev/zero is larger than 16 MiB, more than a waypoint CSV "
+        "file needs; give a smaller file\n"
+    )

@@ -329,6 +329,28 @@ class TestJointPath:
         }
 
 
+class TestBoundaries:
+    def test_joint_names_as_one_string_refused(self):
+        """JointPath(joint_names='ab') is refused, not read as names 'a', 'b'."""
+        with pytest.raises(InvalidParameter, match="sequence of joint names"):
+            JointPath([0.0, 1.0], [[0.0, 0.0], [1.0, 1.0]], "ab")
+
+    def test_waypoints_with_times_refuse_limits(self):
+        """Times and a speed or accel limit together are refused (one applies)."""
+        points = [[0.3, 0.0, 0.3], [0.4, 0.0, 0.3]]
+        Waypoints(points, times=[0.0, 1.0])  # the defaults are not limits given
+        with pytest.raises(InvalidParameter, match=r"no speed or accel.*speed = 0.2"):
+            Waypoints(points, times=[0.0, 1.0], speed=0.2)
+
+    def test_waypoints_far_or_too_many_refused(self):
+        """A point 1e308 m away, or 10,001 points, are refused before the spline."""
+        with pytest.raises(InvalidParameter, match=r"points\[1\].*more than 1000 m"):
+            Waypoints([[0.3, 0.0, 0.3], [1e308, 0.0, 0.3]])
+        many = np.column_stack([np.arange(10_001) * 1e-3, np.zeros((10_001, 2))])
+        with pytest.raises(InvalidParameter, match="10001 points, at most 10000"):
+            Waypoints(many)
+
+
 class TestSO3:
     @pytest.mark.parametrize(
         "w",

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -215,6 +217,22 @@ class TestRefusals:
         model, frame, circle, _ = arm("planar_2dof")
         with pytest.raises(InvalidParameter, match=r"q_init must have shape \(2,\)"):
             StreamingReference(model, frame, circle, [0.1, 0.2, 0.3])
+
+    def test_nan_q_init(self):
+        """A NaN q_init is refused in one line, not a LinAlgError."""
+        model, frame, circle, _ = arm("planar_2dof")
+        with pytest.raises(InvalidParameter, match="q_init must be finite"):
+            StreamingReference(model, frame, circle, [float("nan"), 0.2])
+
+    def test_far_ahead_is_refused_at_once(self):
+        """at(1e6) is refused (it would compute 1e8 knots), within a second."""
+        model, frame, circle, q_init = arm("ur5")
+        stream = StreamingReference(model, frame, circle, q_init)
+        start = time.perf_counter()
+        with pytest.raises(InvalidParameter, match="a call computes at most 10000"):
+            stream.at(1e6)
+        assert time.perf_counter() - start < 1.0
+        stream.at(1.0)  # still usable, in order
 
     def test_going_back_too_far(self):
         """A time before the kept knots is refused; one inside them is served."""

@@ -111,6 +111,7 @@ def _file_path(scenario: Scenario, kind: str, file: str | None):
     model = load_robot(scenario.robot)
     try:
         if kind == "joints":
+            _check_one_coordinate_per_joint(scenario, model)
             lower = model.lower_limits.copy()
             upper = model.upper_limits.copy()
             lower[~model.bounded_coordinates] = -float("inf")
@@ -123,3 +124,15 @@ def _file_path(scenario: Scenario, kind: str, file: str | None):
     except InvalidParameter as err:
         raise InvalidParameter(f"--path: {err}") from None  # it names the file
     return path
+
+
+def _check_one_coordinate_per_joint(scenario: Scenario, model) -> None:
+    """Refuse a joint file for an arm with continuous joints (two coordinates)."""
+    names = model.coordinate_joints
+    continuous = sorted({n for n in names if names.count(n) > 1})
+    if continuous:
+        raise InvalidParameter(
+            f"{scenario.robot.name} has continuous joint(s) {', '.join(continuous)} "
+            "(two coordinates each, cos and sin): a joint file gives one angle per "
+            "joint; use a Cartesian path (waypoints:FILE) for this arm"
+        )

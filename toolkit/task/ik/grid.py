@@ -162,9 +162,41 @@ def _track_position(model, frame, path, times, q_init, settings) -> JointTraject
     singular_tol = settings.singular_tol
     sigma = np.linalg.svd(model.frame_jacobian(q_init, frame), compute_uv=False)
     rank = max(1, int(np.sum(sigma > singular_tol)))
+    if rank == 2:
+        _check_plane(model, frame, path, times, q_init)
     if rank >= model.nv:
         return _track_exact(model, frame, path, times, q_init, rank, singular_tol)
     return _track_redundant(model, frame, path, times, q_init, rank, settings)
+
+
+def _check_plane(model, frame, path, times, q_init) -> None:
+    """Refuse points off the plane a planar arm's frame moves in, before any IK.
+
+    The plane goes through the frame at ``q_init``, normal to the linear
+    Jacobian's range there; waypoints are checked first, then the samples.
+
+    Raises:
+        UnreachableTarget: naming the first point off the plane, and by how much.
+    """
+    normal = np.linalg.svd(model.frame_jacobian(q_init, frame))[0][:, 2]
+    origin = model.frame_position(q_init, frame)
+    candidates = []
+    if isinstance(path, Waypoints):
+        labels = [f"waypoint {k + 1}" for k in range(len(path.points))]
+        candidates.append((path.points, labels))
+    positions = np.atleast_2d(path.position(times))
+    candidates.append((positions, [f"path point at t = {t:.3f} s" for t in times]))
+    for points, labels in candidates:
+        offset = (np.asarray(points) - origin) @ normal
+        off = np.flatnonzero(np.abs(offset) > _SAMPLE_TOL)
+        if off.size:
+            k = int(off[0])
+            raise UnreachableTarget(
+                f"{labels[k]} at {_fmt(points[k])} m is {abs(offset[k]):.3g} m off "
+                f"the plane frame '{frame}' moves in (normal {_fmt(normal)} through "
+                f"{_fmt(origin)} m): this arm reaches only that plane; put the "
+                "point in it"
+            )
 
 
 def _pose_model(model: RobotModel, orientation: object) -> PoseModel:

@@ -58,6 +58,9 @@ from .solve import solve_position_ik, solve_spd
 _SAMPLE_TOL = 1e-13
 #: Time step [s] of the central difference of the field for q̈ at t = 0.
 _EPS = DIFFERENCE_STEP
+#: The most knots one call of :meth:`StreamingReference.at` computes (about
+#: 0.1 s of work on a 7-joint arm): a time farther ahead is refused.
+MAX_KNOTS_PER_CALL = 10_000
 #: Units of work per knot of the redundant mode: the kinematics and the algebra
 #: of each of k2, k3, k4, the correction and v_j+1.
 _UNITS_REDUNDANT = 10
@@ -187,6 +190,7 @@ class StreamingReference:
         DimensionMismatch: q_init of the wrong shape, or a model with
             continuous joints (nq != nv).
         FrameNotFound: unknown frame.
+        InvalidParameter: q_init not finite.
         UnreachableTarget: the first knots are out of reach, singular or
             outside the joint limits.
     """
@@ -211,6 +215,10 @@ class StreamingReference:
             raise DimensionMismatch(
                 f"StreamingReference.q_init must have shape ({model.nq},), got "
                 f"{q_init.shape}"
+            )
+        if not np.all(np.isfinite(q_init)):
+            raise InvalidParameter(
+                f"StreamingReference.q_init must be finite, got {q_init.tolist()}"
             )
         if model.nq != model.nv or not model.is_vector_space:
             raise DimensionMismatch(
@@ -476,7 +484,8 @@ class StreamingReference:
             (views of one new array).
 
         Raises:
-            InvalidParameter: t negative, not finite, or too far back.
+            InvalidParameter: t negative, not finite, too far back, or more
+                than :data:`MAX_KNOTS_PER_CALL` knots ahead.
             UnreachableTarget: a knot out of reach, at a singularity or
                 outside the joint limits.
         """
@@ -490,6 +499,13 @@ class StreamingReference:
             raise InvalidParameter(
                 f"t = {t!r} s is before the knots the streaming reference keeps "
                 f"(from {self._oldest * h:g} s): ask for times in order"
+            )
+        if j + 2 - self._ready > MAX_KNOTS_PER_CALL:
+            raise InvalidParameter(
+                f"t = {t!r} s is {(j + 2 - self._ready) * h:g} s beyond the knots "
+                f"computed (up to {self._ready * h:g} s); a call computes at most "
+                f"{MAX_KNOTS_PER_CALL} knots ({MAX_KNOTS_PER_CALL * h:g} s): ask "
+                "for times in order"
             )
         self._advance_to(j + 2, t)
         if j != self._interval:

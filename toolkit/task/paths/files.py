@@ -25,8 +25,8 @@ import numpy as np
 import numpy.typing as npt
 
 from ...exceptions import InvalidParameter
-from .joints import JointPath
-from .waypoints import Waypoints
+from .joints import MAX_SAMPLES, JointPath
+from .waypoints import MAX_DISTANCE, MAX_POINTS, Waypoints
 
 _POSITION = ("x", "y", "z")
 _ANGLES = ("roll", "pitch", "yaw")
@@ -56,9 +56,15 @@ class _Table:
         return np.array([row[index] for row in self.values])
 
 
+#: The largest CSV file read [bytes]; a larger one (or an endless one such as
+#: /dev/zero) is refused after reading this much, before any parsing.
+MAX_FILE_BYTES = 16 * 2**20
+
+
 def _read_text(path: Path, what: str) -> str:
     try:
-        data = path.read_bytes()
+        with path.open("rb") as file:
+            data = file.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise InvalidParameter(
             f"{path}: no such file; give the path of a {what} CSV file"
@@ -67,6 +73,11 @@ def _read_text(path: Path, what: str) -> str:
         raise InvalidParameter(
             f"{path}: cannot read it ({err.strerror}); give a readable {what} CSV file"
         ) from None
+    if len(data) > MAX_FILE_BYTES:
+        raise InvalidParameter(
+            f"{path} is larger than {MAX_FILE_BYTES // 2**20} MiB, more than a "
+            f"{what} CSV file needs; give a smaller file"
+        )
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
@@ -88,8 +99,13 @@ def _number(table: _Table, line: int, column: str, text: str) -> float:
     return value
 
 
-def _read_table(path: str | Path, what: str, columns_hint: str) -> _Table:
-    """Header and rows of numbers; refuses empty, ragged, non-numeric files."""
+def _read_table(
+    path: str | Path, what: str, columns_hint: str, max_rows: int
+) -> _Table:
+    """Header and rows of numbers; refuses empty, ragged, non-numeric files.
+
+    At most ``max_rows`` data rows: the next one is refused before it is read.
+    """
     path = Path(path)
     text = _read_text(path, what)
     reader = csv.reader(io.StringIO(text))
@@ -101,6 +117,12 @@ def _read_table(path: str | Path, what: str, columns_hint: str) -> _Table:
         if table is None:
             table = _header(path, cells, reader.line_num, columns_hint)
             continue
+        if len(table.values) == max_rows:
+            raise table.fail(
+                reader.line_num,
+                f"more than {max_rows} {what} rows, the most a file may have; "
+                "give fewer rows",
+            )
         if len(cells) != len(table.header):
             raise table.fail(
                 reader.line_num,
@@ -182,9 +204,18 @@ def read_waypoints(
     Raises:
         InvalidParameter: one line naming the file, the row and the column.
     """
-    table = _read_table(path, "waypoint", _WAYPOINT_COLUMNS)
+    table = _read_table(path, "waypoint", _WAYPOINT_COLUMNS, MAX_POINTS)
     _check_waypoint_columns(table)
     points = np.stack([table.column(name) for name in _POSITION], axis=1)
+    far = np.argwhere(np.abs(points) > MAX_DISTANCE)
+    if far.size:
+        k, j = (int(x) for x in far[0])
+        raise table.fail(
+            table.lines[k],
+            f"{points[k, j]:g} m is more than {MAX_DISTANCE:g} m from the base; "
+            "give positions in metres in the robot's base frame",
+            _POSITION[j],
+        )
     rpy = None
     if "roll" in table.header:
         rpy = np.stack([table.column(name) for name in _ANGLES], axis=1)
@@ -257,7 +288,7 @@ def read_joint_trajectory(
     """
     names = list(joint_names)
     hint = f"t,{','.join(names)} (or t,q1..q{len(names)} in joint order)"
-    table = _read_table(path, "joint trajectory", hint)
+    table = _read_table(path, "joint trajectory", hint, MAX_SAMPLES)
     columns = _joint_columns(table, names, hint)
     times = _check_times(table)
     q = np.stack([table.column(column) for column in columns], axis=1)

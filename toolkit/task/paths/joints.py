@@ -15,6 +15,26 @@ from ..reference import JointTrajectory
 from .base import frozen_array, increasing_times
 
 
+def _names(value: object) -> tuple[str, ...]:
+    """Joint names as a tuple of strings; a single string is refused."""
+    names: tuple[object, ...] = ()
+    if not isinstance(value, str):
+        try:
+            names = tuple(value)  # type: ignore[arg-type]
+        except TypeError:
+            names = ()
+    if not names or not all(isinstance(n, str) for n in names):
+        raise InvalidParameter(
+            "JointPath.joint_names must be a sequence of joint names (strings, one "
+            f"per column of q), got {value!r}"
+        )
+    return tuple(str(n) for n in names)
+
+
+#: The most samples a :class:`JointPath` takes (100 s at 1 kHz).
+MAX_SAMPLES = 100_000
+
+
 @dataclass(frozen=True, eq=False)
 class JointPath(ArrayValue):
     """Joint positions q(t) through samples, by a quintic spline.
@@ -42,10 +62,15 @@ class JointPath(ArrayValue):
         """Validate and freeze the samples."""
         t = frozen_array(self.t, "JointPath.t", (None,))
         q = frozen_array(self.q, "JointPath.q", (len(t), None))
-        names = tuple(str(n) for n in self.joint_names)
+        names = _names(self.joint_names)
         if len(t) < 2:
             raise InvalidParameter(
                 f"JointPath.t needs at least 2 samples, got {len(t)}"
+            )
+        if len(t) > MAX_SAMPLES:
+            raise InvalidParameter(
+                f"JointPath.t has {len(t)} samples, at most {MAX_SAMPLES} are taken; "
+                "sample the trajectory more coarsely (the spline is C4)"
             )
         increasing_times(t, "JointPath.t")
         if len(names) != q.shape[1] or len(set(names)) != len(names):

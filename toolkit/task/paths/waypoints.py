@@ -53,6 +53,12 @@ from .base import (
     set_fields,
 )
 
+#: The most points a :class:`Waypoints` takes (its spline bounds sample 257
+#: points a segment: 10,000 points are about 60 MB).
+MAX_POINTS = 10_000
+#: The farthest a point may be from the base frame's origin [m] (no arm
+#: reaches a kilometre; larger values overflow the spline's arithmetic).
+MAX_DISTANCE = 1e3
 #: Points per spline segment where max |c'| is sampled, and the margin on it.
 _BOUND_SAMPLES = 256
 _BOUND_MARGIN = 1.02
@@ -135,6 +141,19 @@ class Waypoints(ArrayValue):
             raise InvalidParameter(
                 f"Waypoints.points needs at least 2 points, got {count}"
             )
+        if count > MAX_POINTS:
+            raise InvalidParameter(
+                f"Waypoints.points has {count} points, at most {MAX_POINTS} are "
+                "taken; give fewer points (the spline joins them smoothly)"
+            )
+        far = np.flatnonzero(np.abs(points).max(axis=1) > MAX_DISTANCE)
+        if far.size:
+            k = int(far[0])
+            raise InvalidParameter(
+                f"Waypoints.points[{k}] = {points[k].tolist()} is more than "
+                f"{MAX_DISTANCE:g} m from the base frame's origin; give positions "
+                "in metres in the robot's base frame"
+            )
         set_fields(
             self,
             points=points,
@@ -145,6 +164,17 @@ class Waypoints(ArrayValue):
             set_fields(self, rpy=frozen_array(self.rpy, "Waypoints.rpy", (count, 3)))
         if self.times is not None:
             set_fields(self, times=_check_times(self.times, count))
+            limits = [
+                f"{name} = {getattr(self, name):g}"
+                for name in ("speed", "accel")
+                if getattr(self, name) != _DEFAULT_LIMITS[name]
+            ]
+            if limits:
+                raise InvalidParameter(
+                    f"Waypoints with times take no speed or accel limits (got "
+                    f"{', '.join(limits)}): the times set the timing; drop the times "
+                    "or the limits"
+                )
         self._geometry  # noqa: B018 (built now: a bad path fails at construction)
 
     @functools.cached_property
@@ -226,6 +256,10 @@ class Waypoints(ArrayValue):
     def spec(self) -> dict[str, Any]:
         """``{"kind": "waypoints", "points": [[x, y, z], ...], ...}``."""
         return dataclass_spec(self)
+
+
+#: The limits of a path timed by them; a path with times keeps these values.
+_DEFAULT_LIMITS = {"speed": 0.1, "accel": 0.5}
 
 
 @dataclass(frozen=True)
