@@ -444,3 +444,29 @@ def test_endless_waypoint_file_refused(capsys):
         "error: --path: /dev/zero is larger than 16 MiB, more than a waypoint CSV "
         "file needs; give a smaller file\n"
     )
+
+
+# One parse of the URDF per run --------------------------------------------------
+def test_a_urdf_arm_is_parsed_once_per_run(tmp_path, capsys, monkeypatch):
+    """--robot FILE.urdf with a waypoint file: scenario, --path and prepare share
+    one Pinocchio model, so the URDF is parsed once."""
+    from toolkit.robot.make_urdf import main as make_urdf
+    from toolkit.robot.model import PinocchioModel
+
+    urdf = tmp_path / "arm3.urdf"
+    args = [str(urdf), "--lengths", "0.25", "0.2", "0.15", "--masses", "2", "1.5", "1"]
+    assert make_urdf(args) == 0
+    points = tmp_path / "wp.csv"
+    points.write_text("x,y,z\n0.45,0.0,0.26\n0.47,0.0,0.24\n")
+    parsed = []
+    original = PinocchioModel.from_urdf.__func__
+
+    def counting(cls, path, *rest, **options):
+        parsed.append(str(path))
+        return original(cls, path, *rest, **options)
+
+    monkeypatch.setattr(PinocchioModel, "from_urdf", classmethod(counting))
+    argv = ["--robot", str(urdf), "--ctrl", "smc", "--duration", "0.05"]
+    code, printed, err = _run([*argv, "--path", f"waypoints:{points}"], capsys)
+    assert code == 0, err
+    assert parsed == [str(urdf)]

@@ -15,8 +15,7 @@ from __future__ import annotations
 import dataclasses
 
 from ..exceptions import InvalidParameter, UnreachableTarget
-from ..robot.source import load_robot
-from ..study.scenario import Scenario, with_path
+from ..study.scenario import Scenario, robot_model, with_path
 from ..task.ik.grid import ORIENTATION_MODES, check_reach
 from ..task.paths.files import read_joint_trajectory, read_waypoints
 from ..task.paths.placement import PLACED_KINDS, placed_like
@@ -91,7 +90,7 @@ def with_path_options(
     else:
         path = _file_path(scenario, kind, file)
     if orientation != "free":
-        model = load_robot(scenario.robot)
+        model = robot_model(scenario.robot)
         if kind == "joints":
             raise InvalidParameter(
                 "--orientation: a joint path has no Cartesian orientation to "
@@ -108,7 +107,7 @@ def with_path_options(
 
 def _file_path(scenario: Scenario, kind: str, file: str | None):
     assert file is not None  # parse_path: a file kind has its file
-    model = load_robot(scenario.robot)
+    model = robot_model(scenario.robot)
     try:
         if kind == "joints":
             _check_one_coordinate_per_joint(scenario, model)

@@ -22,7 +22,7 @@ from ..control.registry import controller_class
 from ..control.sampled_layer import DiscreteTimeWarning
 from ..exceptions import InvalidParameter, UnreachableTarget
 from ..robot.model import PoseModel, RobotModel, URDFRobot
-from ..robot.source import PLANAR_2DOF, load_robot
+from ..robot.source import PLANAR_2DOF
 from ..sim.conditions import (
     Conditions,
     LoopConditions,
@@ -46,7 +46,7 @@ from ..task.paths.circle import Circle
 from ..task.paths.joints import JointPath
 from ..task.reference import JointTrajectory
 from .metrics import TrackingMetrics, evaluate, joint_error, orientation_error
-from .scenario import Scenario, paper_scenario
+from .scenario import Scenario, paper_scenario, robot_model
 
 #: The plants :func:`prepare` and :func:`run` know: the toolkit's RK4 on
 #: Pinocchio's dynamics, and MuJoCo (the optional extra) on the same URDF.
@@ -214,7 +214,7 @@ def _uses_paper_disturbance(spec) -> bool:
 def _paper_scale(model: RobotModel, q0: np.ndarray) -> np.ndarray:
     """Scale of the paper disturbance for another arm (see PaperDisturbance)."""
     paper = paper_scenario()
-    paper_model = load_robot(paper.robot)
+    paper_model = robot_model(paper.robot)
     paper_diag = np.diag(paper_model.mass_matrix(np.array(paper.start.q0)))
     return paper_scale(np.diag(model.mass_matrix(q0)), paper_diag)
 
@@ -251,7 +251,7 @@ def prepare(
             bool(conditions.friction_viscous or conditions.friction_coulomb),
         )
     if model is None:
-        model = load_robot(scenario.robot)
+        model = robot_model(scenario.robot)
     if model.nv < 2:
         raise InvalidParameter(
             f"{scenario.robot.name} has {model.nv} moving joint after locking; a "

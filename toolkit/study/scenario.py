@@ -9,6 +9,7 @@ builds the same experiment for any fixed-base arm.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -24,7 +25,13 @@ from ..exceptions import InvalidParameter
 from ..robot.model import PinocchioModel
 from ..robot.posture import start_posture
 from ..robot.presets import PRESETS
-from ..robot.source import PLANAR_2DOF, RobotSource, resolve_robot, srdf_posture
+from ..robot.source import (
+    PLANAR_2DOF,
+    RobotSource,
+    load_robot,
+    resolve_robot,
+    srdf_posture,
+)
 from ..sim.conditions import Conditions
 from ..sim.sensing import Sensing
 from ..task.ik.grid import ORIENTATION_MODES
@@ -43,6 +50,34 @@ PLANAR_AXES: Mapping[str, tuple[float, float, float]] = MappingProxyType(
 SPATIAL_AXES: Mapping[str, tuple[float, float, float]] = MappingProxyType(
     {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 )
+
+
+#: Loaded models kept by :func:`robot_model` (LRU).
+MODEL_CACHE_SIZE = 8
+
+
+def robot_model(source: RobotSource) -> PinocchioModel:
+    """The model of a robot source, its URDF parsed once per version of the file.
+
+    The scenario's placement, the command line's path options and
+    :func:`~toolkit.study.prepare` share it: a run parses its URDF once. A
+    file changed on disk (size or modification time) is parsed again.
+
+    Raises:
+        URDFLoadError, FrameNotFound: as :func:`~toolkit.robot.load_robot`.
+    """
+    try:
+        stat = source.urdf.stat()
+    except OSError:  # load_robot says what is wrong with the file
+        return load_robot(source)
+    model = _cached_model(source, stat.st_size, stat.st_mtime_ns)
+    model.frame_id(source.frame)
+    return model
+
+
+@functools.lru_cache(maxsize=MODEL_CACHE_SIZE)
+def _cached_model(source: RobotSource, size: int, mtime_ns: int) -> PinocchioModel:
+    return PinocchioModel.from_urdf(source.urdf, source.package_dirs, source.lock)
 
 
 def _optional_vector(value, name: str) -> tuple[float, ...] | None:
@@ -291,8 +326,7 @@ def robot_scenario(
     if robot == PLANAR_2DOF:
         paper = paper_scenario()
         return Scenario(source, paper.circle, paper.timing, paper.start)
-    model = PinocchioModel.from_urdf(source.urdf, source.package_dirs, source.lock)
-    model.frame_id(source.frame)
+    model = robot_model(source)
     preset = PRESETS.get(source.name)
     posture = start_posture(
         model,
