@@ -99,7 +99,7 @@ def table(args: argparse.Namespace) -> None:
     for robot in args.robots:
         scenario = paper_scenario() if robot == "planar_2dof" else robot_scenario(robot)
         model = load_robot(scenario.robot)
-        frame, circle = scenario.robot.frame, scenario.circle
+        frame, circle = scenario.robot.frame, scenario.path
         q_init = np.array(scenario.start.posture or scenario.start.q0, dtype=float)
         times = np.arange(round(args.duration * 1000) + 1) * 1e-3
         start = time.perf_counter()

@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
         start = scenario.start.posture or scenario.start.q0
         q_init = np.array(start, dtype=float)
         reference = StreamingReference(
-            model, scenario.robot.frame, scenario.circle, q_init
+            model, scenario.robot.frame, scenario.path, q_init
         )
     if args.io == "inprocess":
         arm = InProcessArm(MuJoCoPlant(model), experiment.q0, experiment.v0, dt)

@@ -125,14 +125,14 @@ class TestOverrides:
     def test_center_on_reported_axes(self):
         """circle.center=X,Y for the planar arm means world (X, 0, Y)."""
         scenario = apply_overrides(paper_scenario(), ["circle.center=0.25,0.35"])
-        assert scenario.circle.center.tolist() == [0.25, 0.0, 0.35]
+        assert scenario.path.center.tolist() == [0.25, 0.0, 0.35]
 
     def test_later_assignment_wins(self):
         """Assignments apply in order."""
         scenario = apply_overrides(
             paper_scenario(), ["circle.radius=0.05", "circle.radius=0.07"]
         )
-        assert scenario.circle.radius == 0.07
+        assert scenario.path.radius == 0.07
 
     def test_gains_override_leaves_input_untouched(self):
         """Overrides return a new scenario; the given one keeps its gains."""

@@ -19,7 +19,7 @@ class TestTrackCircle:
         """FK of every q_d sample is on the circle to 1e-9 m."""
         p = np.array([model.frame_position(q, EE) for q in reference.q[::50]])
         np.testing.assert_allclose(
-            p, scenario.circle.position(reference.t[::50]), atol=1e-9
+            p, scenario.path.position(reference.t[::50]), atol=1e-9
         )
 
     def test_elbow_branch(self, reference):
@@ -29,7 +29,7 @@ class TestTrackCircle:
     def test_matches_analytic_ik(self, reference, scenario):
         """Cross-check against the closed-form 2-link IK (elbow down)."""
         for k in range(0, len(reference.t), 500):
-            p = scenario.circle.position(reference.t[k])[[0, 2]]
+            p = scenario.path.position(reference.t[k])[[0, 2]]
             np.testing.assert_allclose(reference.q[k], cf.analytic_ik(p), atol=1e-9)
 
     def test_initial_desired_configuration(self, reference):
@@ -90,7 +90,7 @@ def redundant(request, tmp_path_factory):
             )
     scenario = dataclasses.replace(robot_scenario(name), timing=Timing(1.0))
     model = load_robot(scenario.robot)
-    return model, scenario.circle, desired_trajectory(model, scenario)
+    return model, scenario.path, desired_trajectory(model, scenario)
 
 
 class TestRedundantArms:

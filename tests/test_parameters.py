@@ -36,7 +36,7 @@ CIRCLE_KEYS = "center radius frequency axis_u axis_w phase normal".split()
 #: The path keys (issue 20), between the circle's and the scenario's.
 PATH_KEYS = (
     "kind orientation rpy center axis_u axis_w size period curve start goal "
-    "duration speed accel"
+    "duration speed accel radius frequency phase"
 ).split()
 
 
@@ -109,12 +109,12 @@ class TestWithParameters:
             },
         )
         assert changed.gains["smc"].k2.tolist() == [5.0, 8.0]
-        assert changed.circle.radius == 0.08
+        assert changed.path.radius == 0.08
         assert changed.conditions.payload == 0.5
         assert changed.conditions.disturbance == Sinusoid(1.0, 0.5)
         assert changed.gains["ftsmc"].switching == "tanh"
         assert changed.timing.substeps == 2
-        assert SCENARIO.circle.radius == 0.1 and not SCENARIO.gains
+        assert SCENARIO.path.radius == 0.1 and not SCENARIO.gains
 
     def test_pairs_apply_in_order_and_center_on_reported_axes(self):
         """Pairs apply in order (the last wins); a 2-value center is on (X, Y)."""
@@ -123,7 +123,7 @@ class TestWithParameters:
             [("smc.k2", 3.0), ("smc.k2", 4.0), ("circle.center", (0.25, 0.35))],
         )
         assert changed.gains["smc"].k2.tolist() == [4.0]
-        assert changed.circle.center.tolist() == [0.25, 0.0, 0.35]
+        assert changed.path.center.tolist() == [0.25, 0.0, 0.35]
 
     @pytest.mark.parametrize(
         "values, message",

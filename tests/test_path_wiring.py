@@ -15,7 +15,7 @@ from toolkit.study.engine import Trial, execute, plan_trials, reference_identity
 from toolkit.study.metrics import orientation_error, rotation_angles
 from toolkit.study.parameters import ParameterError, parameter, with_parameters
 from toolkit.study.scenario import paper_scenario, robot_scenario
-from toolkit.task import Lemniscate, Line, place_lemniscate, place_line
+from toolkit.task import Circle, Lemniscate, Line, place_lemniscate, place_line
 from toolkit.task.paths.placement import placed_like
 from toolkit.task.so3 import rpy_matrix
 from toolkit.task.timing import Timing
@@ -32,12 +32,27 @@ def _run(argv, capsys):
 # Scenario and keys ------------------------------------------------------------
 def test_default_scenario_tracks_the_circle_and_is_the_paper():
     scenario = paper_scenario()
-    assert scenario.path is None and scenario.orientation == "free"
-    assert scenario.reference_path is scenario.circle
+    assert scenario.path == Circle() and scenario.orientation == "free"
+    assert scenario.reference_path is scenario.path
+    assert not hasattr(scenario, "circle")  # one path field, the circle a path
     assert scenario.is_paper
     moved = with_parameters(scenario, {"path.kind": "lemniscate"})
     assert not moved.is_paper
-    assert with_parameters(moved, {"path.kind": "circle"}).path is None
+    back = with_parameters(moved, {"path.kind": "circle"})
+    assert back.path == Circle() and back.path_placement == scenario.placement
+
+
+def test_circle_keys_are_aliases_of_path_keys():
+    """circle.radius and path.radius change the same circle path, alike."""
+    scenario = robot_scenario("ur5")
+    by_circle = with_parameters(scenario, {"circle.radius": 0.07})
+    by_path = with_parameters(scenario, {"path.radius": 0.07})
+    assert by_circle.path == by_path.path and by_path.path.radius == 0.07
+    assert by_circle.start == scenario.start  # the circle's start kept
+    eight = with_parameters(by_path, {"path.kind": "lemniscate"})
+    assert eight.path.size == 0.07  # placed where (and as large as) the circle
+    with pytest.raises(ParameterError, match="not the circle; use path"):
+        with_parameters(eight, {"circle.radius": 0.05})
 
 
 def test_reference_identity_counts_path_and_orientation():
@@ -67,7 +82,10 @@ def test_path_keys_have_units_and_apply():
 @pytest.mark.parametrize(
     ("values", "words"),
     [
-        ({"path.size": 0.05}, "the circle path has no size; use circle.* keys"),
+        (
+            {"path.size": 0.05},
+            "the circle path has no size; its keys: path.center, path.radius",
+        ),
         ({"path.kind": "line", "path.size": 0.05}, "the line path has no size"),
         ({"path.kind": "lemniscate", "circle.radius": 0.05}, "use path.* keys"),
         ({"path.kind": "spiral"}, "path kind must be one of circle, lemniscate"),
@@ -86,7 +104,7 @@ def test_placed_like_is_the_arms_placement(robot):
     model = load_robot(scenario.robot)
     posture = np.array(scenario.start.posture)
     frame = scenario.robot.frame
-    eight = placed_like(scenario.circle, "lemniscate")
+    eight = placed_like(scenario.path, "lemniscate")
     want = place_lemniscate(model, frame, posture, size=0.1)
     got, expected = eight.spec(), want.spec()
     assert got.keys() == expected.keys()
@@ -97,7 +115,7 @@ def test_placed_like_is_the_arms_placement(robot):
             np.testing.assert_allclose(got[key], value, rtol=1e-9, atol=1e-12)
     times = np.linspace(0, 10, 50)
     np.testing.assert_allclose(eight.position(times), want.position(times), atol=1e-12)
-    line = placed_like(scenario.circle, "line")
+    line = placed_like(scenario.path, "line")
     np.testing.assert_allclose(line.goal, place_line(model, frame, posture).goal)
 
 

@@ -335,6 +335,12 @@ class TestBoundaries:
         with pytest.raises(InvalidParameter, match="sequence of joint names"):
             JointPath([0.0, 1.0], [[0.0, 0.0], [1.0, 1.0]], "ab")
 
+    def test_joint_path_sample_count_bounded(self):
+        """100,001 samples are refused before the spline is built."""
+        t = np.arange(100_001) * 1e-3
+        with pytest.raises(InvalidParameter, match="100001 samples, at most 100000"):
+            JointPath(t, np.zeros((len(t), 1)), ["a"])
+
     def test_waypoints_with_times_refuse_limits(self):
         """Times and a speed or accel limit together are refused (one applies)."""
         points = [[0.3, 0.0, 0.3], [0.4, 0.0, 0.3]]

@@ -104,7 +104,7 @@ def test_path_is_in_the_circle_plane(case, request):
     scenario, runs = request.getfixturevalue(case)
     ax = make_figures(runs, scenario)["ee_path.png"].axes[0]
     lines = {line.get_label(): line for line in ax.get_lines()}
-    circle = scenario.circle
+    circle = scenario.path
     p = runs["smc"].result.ee_position
     np.testing.assert_allclose(lines["SMC"].get_xdata(), p @ circle.axis_u)
     np.testing.assert_allclose(lines["SMC"].get_ydata(), p @ circle.axis_w)
@@ -117,8 +117,8 @@ def test_path_is_in_the_circle_plane(case, request):
 def test_planar_path_axes_are_the_papers():
     """On the planar arm the circle's u, w are the reported X and Y."""
     scenario = paper_scenario()
-    np.testing.assert_allclose(scenario.circle.axis_u, scenario.axes["x"])
-    np.testing.assert_allclose(scenario.circle.axis_w, scenario.axes["y"])
+    np.testing.assert_allclose(scenario.path.axis_u, scenario.axes["x"])
+    np.testing.assert_allclose(scenario.path.axis_w, scenario.axes["y"])
 
 
 def test_divergence_is_marked(diverged):

@@ -75,7 +75,7 @@ class TestLookup:
         half = track_circle(
             model,
             scenario.robot.frame,
-            scenario.circle,
+            scenario.path,
             times[:-1] + 0.5e-3,
             reference.q[0],
         )
@@ -91,7 +91,7 @@ class TestLookup:
 
     def test_position_linear_between_samples(self, reference, scenario):
         """The frame position is exact at samples and within r ω² h²/8 between."""
-        circle = scenario.circle
+        circle = scenario.path
         assert np.array_equal(reference.position_at(0.5), reference.position[500])
         bound = circle.radius * circle.omega**2 * 1e-6 / 8
         for t in (0.0005, 3.2105, 9.9995):

@@ -45,7 +45,7 @@ class TestSpatialArms:
         _, scenario, model, ref, _, _, _ = arm
         frame = scenario.robot.frame
         p = np.array([model.frame_position(q, frame) for q in ref.q[::20]])
-        np.testing.assert_allclose(p, scenario.circle.position(ref.t[::20]), atol=1e-6)
+        np.testing.assert_allclose(p, scenario.path.position(ref.t[::20]), atol=1e-6)
 
     def test_reference_derivatives_consistent(self, arm):
         """q̇_d and q̈_d agree with finite differences of q_d and q̇_d."""
@@ -70,7 +70,7 @@ class TestSpatialArms:
         """The arm starts at rest 5 cm / 4 cm from the circle's start."""
         _, scenario, model, ref, q0, v0, _ = arm
         offset = model.frame_position(q0, scenario.robot.frame) - ref.position[0]
-        c = scenario.circle
+        c = scenario.path
         np.testing.assert_allclose(
             [offset @ c.axis_u, offset @ c.axis_w, offset @ c.normal],
             [0.05, -0.04, 0.0],

@@ -142,7 +142,7 @@ def test_result_holds_cartesian_traces(model, reference, scenario, q0):
         res.ee_position[0][[0, 2]], [0.45, 0.3 * np.sin(np.pi / 3)]
     )
     np.testing.assert_allclose(
-        res.ee_desired, scenario.circle.position(res.t), atol=1e-15
+        res.ee_desired, scenario.path.position(res.t), atol=1e-15
     )
     assert res.ee_position.shape == res.ee_desired.shape == (101, 3)
 

@@ -24,7 +24,7 @@ def arm(name):
     scenario = paper_scenario() if name == "planar_2dof" else robot_scenario(name)
     model = load_robot(scenario.robot)
     q_init = np.array(scenario.start.posture or scenario.start.q0, dtype=float)
-    return model, scenario.robot.frame, scenario.circle, q_init
+    return model, scenario.robot.frame, scenario.path, q_init
 
 
 def streamed(stream, times):

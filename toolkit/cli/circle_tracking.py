@@ -222,7 +222,8 @@ def _report(
     scenario = experiment.scenario
     timing = scenario.timing
     engine = "MuJoCo RK4" if experiment.engine == "mujoco" else "RK4"
-    title = "Circle" if scenario.path is None else f"Path ({scenario.path.kind})"
+    kind = scenario.path.kind
+    title = "Circle" if kind == "circle" else f"Path ({kind})"
     print(
         f"{title} tracking: {scenario.robot.name}, T = {timing.duration:g} s, "
         f"Ts = {timing.dt:g} s, {engine} x{timing.substeps}\n"

@@ -1,7 +1,8 @@
 """``--path KIND[:FILE]`` and ``--orientation``: their grammar and the path they build.
 
 ``--path`` is ``circle`` (the default, the paper's), ``lemniscate`` or
-``line`` (placed like the circle, :func:`~toolkit.task.paths.placement.placed_like`),
+``line`` (placed where the arm's paths go,
+:func:`~toolkit.task.paths.placement.placed_from`),
 ``waypoints:FILE`` (``x,y,z`` [m] in the robot's base frame, optional ``t``
 [s] and ``roll,pitch,yaw`` [rad]) or ``joints:FILE`` (``t`` [s] and one
 column per joint [rad], no IK). ``--orientation`` is ``free`` (position
@@ -18,7 +19,7 @@ from ..exceptions import InvalidParameter, UnreachableTarget
 from ..study.scenario import Scenario, robot_model, with_path
 from ..task.ik.grid import ORIENTATION_MODES, check_reach
 from ..task.paths.files import read_joint_trajectory, read_waypoints
-from ..task.paths.placement import PLACED_KINDS, placed_like
+from ..task.paths.placement import PLACED_KINDS, placed_from
 
 #: The kinds ``--path`` takes, those with ``:FILE`` last.
 PATH_KINDS = (*PLACED_KINDS, "waypoints", "joints")
@@ -85,8 +86,7 @@ def with_path_options(
     kind, file = parse_path(path_text or "circle")
     orientation = parse_orientation(orientation_text or "free")
     if kind in PLACED_KINDS:
-        placed = placed_like(scenario.circle, kind)
-        path = None if kind == "circle" else placed
+        path = placed_from(scenario.path, scenario.path_placement, kind)
     else:
         path = _file_path(scenario, kind, file)
     if orientation != "free":

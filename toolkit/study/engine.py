@@ -101,8 +101,8 @@ def reference_identity(scenario: Scenario, plant: str = "pinocchio") -> Hashable
     parts = (
         robot,
         _digest(robot.urdf),
-        scenario.circle,
-        *(() if scenario.path is None else (scenario.path.spec(),)),
+        scenario.path.spec(),
+        scenario.path_placement,
         *(() if scenario.orientation == "free" else (scenario.orientation,)),
         scenario.timing,
         scenario.start,

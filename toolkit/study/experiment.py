@@ -39,10 +39,10 @@ from ..sim.simulation import (
     log_bytes,
     simulate,
 )
-from ..task.ik.grid import track_circle, track_path
+from ..task.ik.grid import track_path
 from ..task.ik.settings import PathIKSettings
 from ..task.ik.solve import solve_pose_ik, solve_position_ik
-from ..task.paths.circle import Circle
+from ..task.paths.base import plane_of
 from ..task.paths.joints import JointPath
 from ..task.reference import JointTrajectory
 from .metrics import TrackingMetrics, evaluate, joint_error, orientation_error
@@ -127,10 +127,10 @@ def check_start(model: RobotModel, scenario: Scenario) -> None:
 def desired_trajectory(model: RobotModel, scenario: Scenario) -> JointTrajectory:
     """Joint reference of the scenario's path, started near the posture or q0.
 
-    The circle, position only, goes through :func:`track_circle` (the paper's
-    reference); any other Cartesian path or an orientation through
-    :func:`~toolkit.task.track_path`; a :class:`~toolkit.task.JointPath` is
-    sampled as it is (no IK), with the frame's positions for the metrics.
+    A Cartesian path (the paper's circle is one) goes through
+    :func:`~toolkit.task.track_path`, with the scenario's orientation; a
+    :class:`~toolkit.task.JointPath` is sampled as it is (no IK), with the
+    frame's positions for the metrics.
 
     Raises:
         InvalidParameter: a joint path that does not fit the robot, an
@@ -139,12 +139,10 @@ def desired_trajectory(model: RobotModel, scenario: Scenario) -> JointTrajectory
     """
     start = scenario.start.posture or scenario.start.q0
     q_init = model.neutral() if start is None else np.array(start, dtype=float)
-    path, frame = scenario.reference_path, scenario.robot.frame
+    path, frame = scenario.path, scenario.robot.frame
     times = scenario.timing.times
     if isinstance(path, JointPath):
         return _sample_joint_path(model, frame, path, times)
-    if isinstance(path, Circle) and not scenario.tracks_orientation:
-        return track_circle(model, frame, path, times, q_init)
     return track_path(
         model, frame, path, times, q_init, PathIKSettings(), scenario.orientation
     )
@@ -164,11 +162,16 @@ def _sample_joint_path(
 
 
 def start_axes(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """The (u, w) axes the start offset is along: the path's plane, or the circle's."""
-    path = scenario.reference_path
-    if isinstance(path, Circle) or hasattr(path, "axis_u"):
-        return np.asarray(path.axis_u), np.asarray(path.axis_w)  # type: ignore[union-attr]
-    return np.asarray(scenario.circle.axis_u), np.asarray(scenario.circle.axis_w)
+    """The (u, w) axes the start offset is along: the path's plane, or the placement's.
+
+    A path without a plane (line, waypoints, joints) takes the plane of the
+    scenario's placement, where the arm's paths go.
+    """
+    plane = plane_of(scenario.path)
+    if plane is not None:
+        return plane
+    where = scenario.placement
+    return np.asarray(where.axis_u), np.asarray(where.axis_w)
 
 
 def initial_state(
@@ -185,7 +188,7 @@ def initial_state(
     v0 = np.zeros(model.nv) if start.v0 is None else np.array(start.v0, dtype=float)
     if start.q0 is not None:
         return np.array(start.q0, dtype=float), v0
-    path = scenario.reference_path
+    path = scenario.path
     if isinstance(path, JointPath):
         origin = model.frame_position(reference.q[0], scenario.robot.frame)
     else:
@@ -241,7 +244,7 @@ def prepare(
             moving joints, logs too large for memory, conditions that do not
             fit the robot, an unknown plant, or conditions the plant cannot
             hold (MuJoCo: no mass mismatch, no friction; MuJoCo missing).
-        UnreachableTarget: the circle or the start is out of reach.
+        UnreachableTarget: the path or the start is out of reach.
     """
     conditions = scenario.conditions
     check_plant_name(plant)

@@ -39,7 +39,7 @@ from ..sim.sensing import Sensing
 from ..task.paths.circle import Circle
 from ..task.paths.lemniscate import Lemniscate
 from ..task.paths.line import Line
-from ..task.paths.placement import placed_like
+from ..task.paths.placement import placed_from
 from ..task.paths.waypoints import Waypoints
 from ..task.timing import Timing
 from .scenario import Observer, Scenario, Start, with_path
@@ -74,6 +74,9 @@ UNITS: Mapping[str, str] = MappingProxyType(
         "path.duration": "s",
         "path.speed": "m/s",
         "path.accel": "m/s^2",
+        "path.radius": "m",
+        "path.frequency": "Hz",
+        "path.phase": "rad",
         "scenario.q0": "rad",
         "scenario.v0": "rad/s",
         "scenario.posture": "rad",
@@ -301,6 +304,7 @@ _PATH_FIELDS = (
     (Lemniscate, ("center", "axis_u", "axis_w", "size", "period", "curve")),
     (Line, ("start", "goal", "duration")),
     (Waypoints, ("speed", "accel")),
+    (Circle, ("center", "radius", "frequency", "axis_u", "axis_w", "phase")),
 )
 
 
@@ -387,39 +391,36 @@ def check_value(key: str, value: Any) -> Any:
 
 
 def _apply_circle(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
-    if scenario.path is not None:
+    """``circle.*``: the ``path.*`` key of the same name, on a circle path."""
+    if scenario.path.kind != Circle.kind:
         raise ParameterError(
             p.key,
             value,
             f"the scenario tracks a {scenario.path.kind} path, not the circle; "
             "use path.* keys",
         )
-    circle = scenario.circle
+    circle = scenario.path
     if p.name == "normal":
-        return dataclasses.replace(scenario, circle=circle.with_normal(value))
+        return dataclasses.replace(scenario, path=circle.with_normal(value))  # type: ignore[union-attr]
     if p.name == "center" and len(value) == len(scenario.axes) != 3:
         value = tuple(scenario.projection.T @ np.array(value))
-    changed = dataclasses.replace(circle, **{p.name: value})
-    return dataclasses.replace(scenario, circle=changed)
+    changed = dataclasses.replace(circle, **{p.name: value})  # type: ignore[type-var]
+    return dataclasses.replace(scenario, path=changed)
 
 
 def _apply_path(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
     if p.name == "kind":
-        placed = placed_like(scenario.circle, value)
-        return with_path(scenario, None if value == "circle" else placed)
+        placed = placed_from(scenario.path, scenario.path_placement, value)
+        return with_path(scenario, placed)
     if p.name == "orientation":
         return dataclasses.replace(scenario, orientation=value)
     if p.name == "rpy":
         return dataclasses.replace(scenario, orientation=value)
-    path = scenario.reference_path
+    path = scenario.path
     names = [f.name for f in dataclasses.fields(path)]  # type: ignore[arg-type]
-    if scenario.path is None or p.name not in names:
+    if p.name not in names:
         keys = [f"path.{n}" for n in names if f"path.{n}" in parameters()]
-        hint = (
-            "use circle.* keys, or path.kind=lemniscate|line first"
-            if scenario.path is None
-            else f"its keys: {', '.join(keys) or 'none'}"
-        )
+        hint = f"its keys: {', '.join(keys) or 'none'}"
         raise ParameterError(
             p.key, value, f"the {path.kind} path has no {p.name}; {hint}"
         )

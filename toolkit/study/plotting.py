@@ -19,9 +19,8 @@ from ..control.gains import Gains
 from ..control.registry import colors, controller_class, describe
 from ..exceptions import BoundViolation
 from ..outputs import atomic_open
-from ..task.paths.circle import Circle
+from ..task.paths.base import plane_of
 from ..task.paths.joints import JointPath
-from ..task.paths.lemniscate import Lemniscate
 from .experiment import Run
 from .metrics import SETTLING_TOLERANCE
 from .scenario import Scenario
@@ -140,9 +139,12 @@ def _axis_name(scenario: Scenario, axis: np.ndarray, fallback: str) -> str:
 
 
 def in_plane(points: np.ndarray, scenario: Scenario) -> np.ndarray:
-    """World points (K, 3) projected on the circle's (u, w) axes [m], (K, 2)."""
-    circle = scenario.circle
-    return points @ np.stack([circle.axis_u, circle.axis_w]).T
+    """World points (K, 3) on the (u, w) axes of the scenario's placement [m], (K, 2).
+
+    The circle's own axes when the path is the circle.
+    """
+    where = scenario.path_placement
+    return points @ np.stack([where.axis_u, where.axis_w]).T
 
 
 def desired_positions(runs: Mapping[str, Run], scenario: Scenario) -> np.ndarray:
@@ -173,10 +175,11 @@ def path_plane_axes(
     when they are within :data:`PLANAR_TOLERANCE` of that plane. A path with
     a duration is judged on the whole of it (a short run sees only its start).
     """
-    path = scenario.reference_path
-    if isinstance(path, (Circle, Lemniscate)):
-        u, w = np.asarray(path.axis_u), np.asarray(path.axis_w)
-        return np.asarray(path.center), u, w, np.cross(u, w)
+    path = scenario.path
+    plane = plane_of(path)
+    if plane is not None:
+        u, w = plane
+        return np.asarray(path.center), u, w, np.cross(u, w)  # type: ignore[union-attr]
     duration = getattr(path, "duration", None)
     if not isinstance(path, JointPath) and duration is not None:
         whole = path.position(np.linspace(0.0, duration, 400))
@@ -192,8 +195,8 @@ def path_plane_axes(
     # A line (or a point): the plane through it that holds the circle's w,
     # where the start offset is (see experiment.start_axes).
     u = vt[0]
-    circle = scenario.circle
-    other = circle.axis_w if abs(circle.axis_w @ u) < 0.99 else circle.axis_u
+    where = scenario.placement
+    other = where.axis_w if abs(where.axis_w @ u) < 0.99 else where.axis_u
     w = other - (other @ u) * u
     w = w / np.linalg.norm(w)
     return origin, u, w, np.cross(u, w)
@@ -231,7 +234,9 @@ def path_figure(runs: Mapping[str, Run], scenario: Scenario):
     ax.set_ylabel(f"{_axis_name(scenario, axis_w, 'w')} [m]")
     ax.set_aspect("equal", adjustable="datalim")
     ax.locator_params(nbins=6)
-    where = "the circle's plane" if scenario.path is None else "the path's plane"
+    where = (
+        "the circle's plane" if scenario.path.kind == "circle" else "the path's plane"
+    )
     ax.set_title(
         f"End-effector path in {where} (dot: start)\n"
         f"largest distance from the plane: {off_plane:.1e} m",

@@ -118,7 +118,7 @@ def study_document(
     ``max_error.rot`` [rad]. A velocity estimated from q adds
     ``scenario.velocity`` (the source and its settings).
     """
-    circle = scenario.circle
+    where = scenario.path_placement  # the circle, or where the arm's circle is
     document = _jsonable(
         {
             "scenario": {
@@ -134,12 +134,12 @@ def study_document(
                 "axes": dict(scenario.axes),
                 "conditions": conditions_document(scenario.conditions),
                 "circle": {
-                    "center": circle.center,
-                    "radius": circle.radius,
-                    "frequency": circle.frequency,
-                    "axis_u": circle.axis_u,
-                    "axis_w": circle.axis_w,
-                    "normal": circle.normal,
+                    "center": where.start,
+                    "radius": where.size,
+                    "frequency": where.frequency,
+                    "axis_u": where.axis_u,
+                    "axis_w": where.axis_w,
+                    "normal": np.cross(where.axis_u, where.axis_w),
                 },
             },
             "gains": {
@@ -153,7 +153,7 @@ def study_document(
         }
     )
     # Keys only where the scenario leaves the paper's (its document stays as it was).
-    if scenario.path is not None:
+    if scenario.path.kind != "circle":
         document["scenario"]["path"] = _jsonable(scenario.path.spec())
     if scenario.tracks_orientation:
         document["scenario"]["orientation"] = _jsonable(scenario.orientation)

@@ -57,7 +57,7 @@ def disturbed_path_figure(result: StudyResult, disturbed: dict[str, Run]):
     """Fig. 11: end-effector paths under the disturbance, in the circle's plane."""
     scenario = result.scenario
     labels = [a.upper() for a in scenario.axes]
-    desired = in_plane(scenario.circle.position(scenario.timing.times), scenario)
+    desired = in_plane(scenario.path.position(scenario.timing.times), scenario)
     fig = _figure((6, 6.4))
     ax = fig.subplots()
     ax.plot(desired[:, 0], desired[:, 1], "k--", lw=1, label="desired")

@@ -38,7 +38,13 @@ from ..task.ik.grid import ORIENTATION_MODES
 from ..task.paths.base import CartesianPath
 from ..task.paths.circle import Circle
 from ..task.paths.joints import JointPath
-from ..task.paths.placement import place_circle
+from ..task.paths.placement import (
+    Placement,
+    paper_placement,
+    placed_from,
+    placement,
+    placement_for,
+)
 from ..task.timing import Timing
 from ..values import values_equal
 
@@ -105,8 +111,8 @@ class Start:
         start_offset: Offset [m] of the initial end-effector position from the
             reference's start p(0) (used when q0 is None) along the path's
             plane axes (u, w) when it has them (circle, lemniscate), else
-            along the scenario circle's, the plane the arm's preset places
-            it in; the paper's start is (+0.05, -0.04) m from it.
+            along the plane of the scenario's placement (where the arm's
+            paths go); the paper's start is (+0.05, -0.04) m from it.
     """
 
     q0: tuple[float, ...] | None = None
@@ -151,8 +157,10 @@ class Scenario:
 
     Attributes:
         robot: Where the robot comes from (URDF, tracked frame, locks).
-        circle: The paper's Cartesian reference, placed for the arm; tracked
-            when ``path`` is None.
+        path: What the frame tracks: a Cartesian path in the robot's base
+            frame (default: the paper's circle, eq. (66); :func:`robot_scenario`
+            places it for the arm) or a :class:`~toolkit.task.JointPath` (no
+            IK).
         timing: Duration, control period, RK4 substeps.
         start: Initial state (or how to find it) and IK posture.
         axes: Reported Cartesian axes: label -> world unit vector. The paper
@@ -161,9 +169,11 @@ class Scenario:
         gains: Gains by controller name, used instead of a controller's own
             defaults (per-robot defaults, then the user's changes).
         observer: The observer of laws named ``<law>+dob`` (its gain).
-        path: Another reference: a Cartesian path in the robot's base frame
-            or a :class:`~toolkit.task.JointPath` (no IK); None tracks
-            ``circle``.
+        placement: Where the built-in paths go for this arm (start, plane,
+            size, lap rate: :class:`~toolkit.task.paths.placement.Placement`)
+            when the path is not a circle (a circle is its own placement,
+            :attr:`path_placement`); the plane the start offset is along for
+            a path without one.
         orientation: ``"free"`` (position only), ``"hold"`` (the frame's
             orientation at the start posture), ``"path"`` (the path's own)
             or a fixed roll-pitch-yaw (3,) [rad]; not ``"free"`` needs an
@@ -174,7 +184,7 @@ class Scenario:
     """
 
     robot: RobotSource
-    circle: Circle
+    path: CartesianPath | JointPath = field(default_factory=Circle)
     timing: Timing = field(default_factory=Timing)
     start: Start = field(default_factory=Start)
     axes: Mapping[str, tuple[float, float, float]] = field(
@@ -183,7 +193,7 @@ class Scenario:
     conditions: Conditions = field(default_factory=Conditions)
     gains: Mapping[str, Gains] = field(default_factory=dict)
     observer: Observer = field(default_factory=Observer)
-    path: CartesianPath | JointPath | None = None
+    placement: Placement = field(default_factory=paper_placement)
     orientation: str | tuple[float, float, float] = "free"
     sensing: Sensing = field(default_factory=Sensing)
 
@@ -194,9 +204,11 @@ class Scenario:
         object.__setattr__(self, "axes", MappingProxyType(dict(self.axes)))
         object.__setattr__(self, "gains", MappingProxyType(dict(self.gains)))
         object.__setattr__(self, "orientation", _orientation(self.orientation))
-        if self.path is not None and not isinstance(
-            self.path, (CartesianPath, JointPath)
-        ):
+        if not isinstance(self.placement, Placement):
+            raise InvalidParameter(
+                f"placement must be a Placement, got {self.placement!r}"
+            )
+        if not isinstance(self.path, (CartesianPath, JointPath)):
             raise InvalidParameter(
                 f"path must be a Cartesian path or a JointPath, got {self.path!r}"
             )
@@ -209,8 +221,13 @@ class Scenario:
 
     @property
     def reference_path(self) -> CartesianPath | JointPath:
-        """What is tracked: ``path``, or the circle when it is None."""
-        return self.circle if self.path is None else self.path
+        """What is tracked: ``path`` (the name of earlier releases)."""
+        return self.path
+
+    @property
+    def path_placement(self) -> Placement:
+        """Where the built-in paths go: the circle's own, else ``placement``."""
+        return placement_for(self.path, self.placement)
 
     @property
     def tracks_orientation(self) -> bool:
@@ -245,9 +262,8 @@ class Scenario:
         return (
             self.robot.name == PLANAR_2DOF
             and self.robot.lock == ()
-            and self.path is None
             and self.orientation == "free"
-            and values_equal(self.circle, paper.circle)
+            and values_equal(self.path, paper.path)
             and self.timing == paper.timing
             and self.start == paper.start
             and values_equal(self.conditions, paper.conditions)
@@ -275,25 +291,30 @@ def _orientation(value: object) -> str | tuple[float, float, float]:
 
 
 def with_path(scenario: Scenario, path: CartesianPath | JointPath | None) -> Scenario:
-    """The scenario tracking ``path`` (None: its circle), started for that path.
+    """The scenario tracking ``path`` (None: the circle placed for the arm).
 
-    A start given as q0 belongs to the circle (the paper's q0 is 0.05, -0.04
-    m off the circle's start): with another path the arm starts at rest,
-    ``start_offset`` from the path's start, and q0 becomes the posture the
-    IK starts from. Set ``scenario.q0`` afterwards to start elsewhere.
+    A start given as q0 belongs to the path it was given for (the paper's q0
+    is 0.05, -0.04 m off the circle's start): with another path the arm
+    starts at rest, ``start_offset`` from the path's start, and q0 becomes
+    the posture the IK starts from. Set ``scenario.q0`` afterwards to start
+    elsewhere. The placement is kept where the current path puts it
+    (:attr:`Scenario.path_placement`), so a path placed later goes there too.
     """
+    where = scenario.path_placement
+    if path is None:
+        path = placed_from(scenario.path, where, Circle.kind)
     start = scenario.start
-    if path is not None and start.q0 is not None:
+    if start.q0 is not None and not values_equal(path, scenario.path):
         posture = start.posture if start.posture is not None else start.q0
         start = dataclasses.replace(start, q0=None, v0=None, posture=posture)
-    return dataclasses.replace(scenario, path=path, start=start)
+    return dataclasses.replace(scenario, path=path, start=start, placement=where)
 
 
 def paper_scenario() -> Scenario:
     """The paper's §4.1 scenario (see module docstring)."""
     return Scenario(
         robot=resolve_robot(PLANAR_2DOF),
-        circle=Circle(),
+        path=Circle(),
         start=Start(q0=(math.pi / 3, -math.pi / 3), v0=(0.0, 0.0)),
     )
 
@@ -325,7 +346,7 @@ def robot_scenario(
     source = resolve_robot(robot, frame, lock, package_dirs)
     if robot == PLANAR_2DOF:
         paper = paper_scenario()
-        return Scenario(source, paper.circle, paper.timing, paper.start)
+        return Scenario(source, paper.path, paper.timing, paper.start)
     model = robot_model(source)
     preset = PRESETS.get(source.name)
     posture = start_posture(
@@ -337,14 +358,15 @@ def robot_scenario(
             model.neutral(),
         ],
     )
-    circle = place_circle(model, source.frame, posture, radius, frequency)
+    where = placement(model, source.frame, posture, radius, frequency)
     return Scenario(
         robot=source,
-        circle=circle,
+        path=Circle.placed(where),
         start=Start(
             posture=tuple(posture.tolist()),
-            start_offset=(0.5 * circle.radius, -0.4 * circle.radius),
+            start_offset=(0.5 * where.size, -0.4 * where.size),
         ),
         axes=SPATIAL_AXES,
         gains=gain_presets(source.name),
+        placement=where,
     )

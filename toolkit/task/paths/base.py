@@ -61,7 +61,11 @@ class CartesianPath(Protocol):
 
 @runtime_checkable
 class PlanarPath(CartesianPath, Protocol):
-    """A Cartesian path drawn in a plane: its two orthonormal in-plane axes."""
+    """A Cartesian path drawn in a plane: a point of it and two in-plane axes."""
+
+    @property
+    def center(self) -> np.ndarray:
+        """A point [m] of the plane (the path's centre), shape (3,)."""
 
     @property
     def axis_u(self) -> np.ndarray:

@@ -21,6 +21,7 @@ import numpy.typing as npt
 
 from ...exceptions import InvalidParameter
 from ...robot.model import RobotModel
+from ...values import ArrayValue
 from .base import PATH_KINDS, CartesianPath, frozen_array, normal_axes, positive
 from .circle import Circle
 from .lemniscate import Lemniscate
@@ -70,7 +71,7 @@ def path_plane(
 
 
 @dataclass(frozen=True, eq=False)
-class Placement:
+class Placement(ArrayValue):
     """Where a placed path goes: its start, plane, size and lap rate.
 
     Attributes:
@@ -145,6 +146,34 @@ def placed_path(kind: str, where: Placement) -> CartesianPath:
             f"is waypoints:FILE or joints:FILE), got {kind!r}"
         )
     return PATH_KINDS[kind].placed(where)  # type: ignore[attr-defined]
+
+
+def placement_for(path: object, fallback: Placement) -> Placement:
+    """Where a scenario tracking ``path`` places the built-in kinds.
+
+    A circle's own placement (centre, plane, radius, frequency: a circle is
+    what the paper places); for any other path ``fallback``, the placement
+    the scenario kept from its arm.
+    """
+    return placement_of(path) if isinstance(path, Circle) else fallback
+
+
+def placed_from(path: object, fallback: Placement, kind: str) -> CartesianPath:
+    """The built-in path ``kind`` placed as :func:`placement_for` says.
+
+    The circle itself for ``"circle"`` when ``path`` is one (its phase kept).
+
+    Raises:
+        InvalidParameter: a kind not in :data:`PLACED_KINDS`.
+    """
+    if isinstance(path, Circle):
+        return placed_like(path, kind)
+    return placed_path(kind, fallback)
+
+
+def paper_placement() -> Placement:
+    """The placement of the paper's circle (eq. (66), the x-z plane)."""
+    return placement_of(Circle())
 
 
 def placed_like(circle: Circle, kind: str) -> CartesianPath:
