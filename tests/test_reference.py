@@ -129,6 +129,13 @@ class TestOnline:
             for got, want in zip(online.sample(t), stream.at(t)):
                 np.testing.assert_array_equal(got, want)
 
+    def test_nan_q_init_refused(self, model, scenario):
+        """A NaN q_init is refused in one line (InvalidParameter), not LinAlgError."""
+        frame, circle = scenario.robot.frame, scenario.path
+        with pytest.warns(DeprecationWarning):
+            with pytest.raises(InvalidParameter, match="q_init must be finite"):
+                OnlineCircleIK(model, frame, circle, [float("nan"), 0.0])
+
     def test_planar_arm_matches_track_circle(self, model, scenario, reference):
         """One instant at a time, the planar arm gets track_circle's samples."""
         with pytest.warns(DeprecationWarning):
