@@ -19,7 +19,7 @@ when the field does (the stream spreads a knot's work over its calls);
 from __future__ import annotations
 
 from collections.abc import Callable, Generator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
 import numpy as np
@@ -128,13 +128,29 @@ class PositionField:
     posture: np.ndarray
     settings: PathIKSettings
     basis: np.ndarray | None = None
+    _task_gain: float = field(init=False, repr=False, compare=False)
+    _posture_gain: float = field(init=False, repr=False, compare=False)
+    _jacobian: Callable[..., np.ndarray] = field(init=False, repr=False, compare=False)
+    _position: Callable[..., np.ndarray] = field(init=False, repr=False, compare=False)
+    _difference: Callable[..., np.ndarray] = field(
+        init=False, repr=False, compare=False
+    )
+
+    def __post_init__(self):
+        """Bind the gains and the model's calls once (the field runs per stage)."""
+        model = self.model
+        object.__setattr__(self, "_task_gain", self.settings.task_gain)
+        object.__setattr__(self, "_posture_gain", self.settings.posture_gain)
+        object.__setattr__(self, "_jacobian", model.frame_jacobian)
+        object.__setattr__(self, "_position", model.frame_position)
+        object.__setattr__(self, "_difference", model.difference)
 
     def __call__(
         self, p_d: np.ndarray, pdot_d: np.ndarray, q: np.ndarray
     ) -> np.ndarray:
         """q̇ [rad/s] at q for the target position p_d [m] and velocity ṗ_d [m/s]."""
-        jac = self.model.frame_jacobian(q, self.frame)
-        p = self.model.frame_position(q, self.frame)
+        jac = self._jacobian(q, self.frame)
+        p = self._position(q, self.frame)
         return self.from_kinematics(p_d, pdot_d, q, p, jac)[0]
 
     def from_kinematics(
@@ -151,11 +167,11 @@ class PositionField:
             q̇ (nv,), the task Jacobian (r, nv) and det and trace of J Jᵀ
             (for a regularity check, :func:`~.solve.solve_spd`).
         """
-        settings = self.settings
-        task = pdot_d + settings.task_gain * (p_d - p)
-        if self.basis is not None:
-            jac, task = self.basis @ jac, self.basis @ task
-        posture = settings.posture_gain * self.model.difference(q, self.posture)
+        task = pdot_d + self._task_gain * (p_d - p)
+        basis = self.basis
+        if basis is not None:
+            jac, task = basis @ jac, basis @ task
+        posture = self._posture_gain * self._difference(q, self.posture)
         x, det, trace = solve_spd(jac @ jac.T, task - jac @ posture)
         return posture + jac.T @ x, jac, det, trace
 
