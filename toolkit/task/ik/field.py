@@ -110,7 +110,7 @@ def stage_times(times: np.ndarray, h: float) -> np.ndarray:
     return np.stack([times, times + h / 2, times + eps, times - eps])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PositionField:
     r"""The position CLIK field q̇ = P + J⁺(ṗ_d + K (p_d - p(q)) - J P).
 
@@ -197,7 +197,7 @@ class PoseSamples:
     alpha: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PoseField:
     r"""The pose CLIK field q̇ = P + J⁺([ṗ_d; ω_d] + K e - J P), 6-D.
 
