@@ -44,7 +44,7 @@ from toolkit.realtime import (
     StandInArm,
     run_loop,
 )
-from toolkit.task.streaming import StreamingReference
+from toolkit.task.ik.stream import StreamingReference
 
 #: Highest loop rate [Hz] (a real arm's bus: 1 kHz for a Panda, a few kHz at most).
 MAX_RATE = 10_000.0
@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
         start = scenario.start.posture or scenario.start.q0
         q_init = np.array(start, dtype=float)
         reference = StreamingReference(
-            model, scenario.robot.frame, scenario.circle, q_init
+            model, scenario.robot.frame, scenario.path, q_init
         )
     if args.io == "inprocess":
         arm = InProcessArm(MuJoCoPlant(model), experiment.q0, experiment.v0, dt)

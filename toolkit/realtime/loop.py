@@ -525,7 +525,7 @@ def run_loop(
         controller: Anything with the ``compute(t, q, v, q_d, v_d, a_d)``
             contract (a toolkit controller).
         reference: Anything with ``at(t)``: ``JointTrajectory`` or
-            :class:`~toolkit.task.streaming.StreamingReference`.
+            :class:`~toolkit.task.ik.stream.StreamingReference`.
         options: Rate, duration, spin, process settings, and the limits of
             a failing arm (``stale_limit``, ``timeout``).
         limit: The actuators' :class:`~toolkit.control.saturation.TorqueLimit`

@@ -36,12 +36,12 @@ from ..exceptions import InvalidParameter, ToolkitError
 from ..sim.conditions import Conditions
 from ..sim.disturbances import DisturbanceSpec, PaperDisturbance, Sinusoid, Step, Sum
 from ..sim.sensing import Sensing
-from ..task.circle import Circle
-from ..task.lemniscate import Lemniscate
-from ..task.line import Line
-from ..task.path_placement import placed_like
+from ..task.paths.circle import Circle
+from ..task.paths.lemniscate import Lemniscate
+from ..task.paths.line import Line
+from ..task.paths.placement import placed_from
+from ..task.paths.waypoints import Waypoints
 from ..task.timing import Timing
-from ..task.waypoints import Waypoints
 from .scenario import Observer, Scenario, Start, with_path
 
 #: Kinds of value a parameter takes.
@@ -74,6 +74,9 @@ UNITS: Mapping[str, str] = MappingProxyType(
         "path.duration": "s",
         "path.speed": "m/s",
         "path.accel": "m/s^2",
+        "path.radius": "m",
+        "path.frequency": "Hz",
+        "path.phase": "rad",
         "scenario.q0": "rad",
         "scenario.v0": "rad/s",
         "scenario.posture": "rad",
@@ -301,6 +304,7 @@ _PATH_FIELDS = (
     (Lemniscate, ("center", "axis_u", "axis_w", "size", "period", "curve")),
     (Line, ("start", "goal", "duration")),
     (Waypoints, ("speed", "accel")),
+    (Circle, ("center", "radius", "frequency", "axis_u", "axis_w", "phase")),
 )
 
 
@@ -387,8 +391,11 @@ def check_value(key: str, value: Any) -> Any:
 
 
 def _circle_value(scenario: Scenario, p: Parameter, value: Any) -> Any:
-    """A circle field's value; a center on the reported axes made world."""
-    if scenario.path is not None:
+    """A ``circle.*`` value: the ``path.*`` key of the same name, on a circle.
+
+    A center on the reported axes is made world.
+    """
+    if scenario.path.kind != Circle.kind:
         raise ParameterError(
             p.key,
             value,
@@ -402,21 +409,17 @@ def _circle_value(scenario: Scenario, p: Parameter, value: Any) -> Any:
 
 def _apply_circle(scenario: Scenario, batch: _Batch) -> Scenario:
     changes = {p.name: _circle_value(scenario, p, value) for p, value in batch}
-    changed = dataclasses.replace(scenario.circle, **changes)
-    return dataclasses.replace(scenario, circle=changed)
+    changed = dataclasses.replace(scenario.path, **changes)  # type: ignore[type-var]
+    return dataclasses.replace(scenario, path=changed)
 
 
 def _apply_path_field(scenario: Scenario, batch: _Batch) -> Scenario:
-    path = scenario.reference_path
+    path = scenario.path
     names = [f.name for f in dataclasses.fields(path)]  # type: ignore[arg-type]
     for p, value in batch:
-        if scenario.path is None or p.name not in names:
+        if p.name not in names:
             keys = [f"path.{n}" for n in names if f"path.{n}" in parameters()]
-            hint = (
-                "use circle.* keys, or path.kind=lemniscate|line first"
-                if scenario.path is None
-                else f"its keys: {', '.join(keys) or 'none'}"
-            )
+            hint = f"its keys: {', '.join(keys) or 'none'}"
             raise ParameterError(
                 p.key, value, f"the {path.kind} path has no {p.name}; {hint}"
             )
@@ -430,13 +433,14 @@ def _apply_path_field(scenario: Scenario, batch: _Batch) -> Scenario:
 def _apply_alone(scenario: Scenario, p: Parameter, value: Any) -> Scenario:
     """A value that replaces an object (a path kind, a circle's plane)."""
     if p.name == "kind":
-        placed = placed_like(scenario.circle, value)
-        return with_path(scenario, None if value == "circle" else placed)
+        placed = placed_from(scenario.path, scenario.path_placement, value)
+        return with_path(scenario, placed)
     if p.name in ("orientation", "rpy"):
         return dataclasses.replace(scenario, orientation=value)
     assert p.key == "circle.normal"  # _ALONE lists no other key
     _circle_value(scenario, p, value)  # the scenario tracks the circle
-    return dataclasses.replace(scenario, circle=scenario.circle.with_normal(value))
+    circle = scenario.path
+    return dataclasses.replace(scenario, path=circle.with_normal(value))  # type: ignore[union-attr]
 
 
 def _apply_part(scenario: Scenario, batch: _Batch) -> Scenario:

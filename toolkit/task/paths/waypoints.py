@@ -39,19 +39,26 @@ from typing import Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InvalidParameter
-from ..values import ArrayValue
-from .path import (
+from ...exceptions import InvalidParameter
+from ...values import ArrayValue
+from ..so3 import exp3, log3, rpy_matrix
+from .base import (
     MIN_JERK_PEAK_RATE,
     dataclass_spec,
     frozen_array,
+    increasing_times,
     min_jerk,
     positive,
     register_path,
     set_fields,
 )
-from .so3 import exp3, log3, rpy_matrix
 
+#: The most points a :class:`Waypoints` takes (its spline bounds sample 257
+#: points a segment: 10,000 points are about 60 MB).
+MAX_POINTS = 10_000
+#: The farthest a point may be from the base frame's origin [m] (no arm
+#: reaches a kilometre; larger values overflow the spline's arithmetic).
+MAX_DISTANCE = 1e3
 #: Points per spline segment where max |c'| is sampled, and the margin on it.
 _BOUND_SAMPLES = 256
 _BOUND_MARGIN = 1.02
@@ -134,6 +141,19 @@ class Waypoints(ArrayValue):
             raise InvalidParameter(
                 f"Waypoints.points needs at least 2 points, got {count}"
             )
+        if count > MAX_POINTS:
+            raise InvalidParameter(
+                f"Waypoints.points has {count} points, at most {MAX_POINTS} are "
+                "taken; give fewer points (the spline joins them smoothly)"
+            )
+        far = np.flatnonzero(np.abs(points).max(axis=1) > MAX_DISTANCE)
+        if far.size:
+            k = int(far[0])
+            raise InvalidParameter(
+                f"Waypoints.points[{k}] = {points[k].tolist()} is more than "
+                f"{MAX_DISTANCE:g} m from the base frame's origin; give positions "
+                "in metres in the robot's base frame"
+            )
         set_fields(
             self,
             points=points,
@@ -144,6 +164,17 @@ class Waypoints(ArrayValue):
             set_fields(self, rpy=frozen_array(self.rpy, "Waypoints.rpy", (count, 3)))
         if self.times is not None:
             set_fields(self, times=_check_times(self.times, count))
+            limits = [
+                f"{name} = {getattr(self, name):g}"
+                for name in ("speed", "accel")
+                if getattr(self, name) != _DEFAULT_LIMITS[name]
+            ]
+            if limits:
+                raise InvalidParameter(
+                    f"Waypoints with times take no speed or accel limits (got "
+                    f"{', '.join(limits)}): the times set the timing; drop the times "
+                    "or the limits"
+                )
         self._geometry  # noqa: B018 (built now: a bad path fails at construction)
 
     @functools.cached_property
@@ -227,6 +258,10 @@ class Waypoints(ArrayValue):
         return dataclass_spec(self)
 
 
+#: The limits of a path timed by them; a path with times keeps these values.
+_DEFAULT_LIMITS = {"speed": 0.1, "accel": 0.5}
+
+
 @dataclass(frozen=True)
 class _Geometry:
     """What a :class:`Waypoints` computes once: spline, time law, rotations."""
@@ -275,15 +310,7 @@ def _build_geometry(path: Waypoints) -> _Geometry:
 
 def _check_times(value: object, count: int) -> np.ndarray:
     times = frozen_array(value, "Waypoints.times", (count,))
-    if times[0] < 0.0:
-        raise InvalidParameter(f"Waypoints.times must be >= 0, got {times[0]}")
-    steps = np.diff(times)
-    if np.any(steps <= 0.0):
-        k = int(np.argmax(steps <= 0.0)) + 1
-        raise InvalidParameter(
-            f"Waypoints.times must increase strictly, got times[{k}] = {times[k]} "
-            f"after times[{k - 1}] = {times[k - 1]}"
-        )
+    increasing_times(times, "Waypoints.times")
     return times
 
 
