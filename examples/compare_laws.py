@@ -36,6 +36,8 @@ from toolkit.sim.disturbances import PaperDisturbance
 from toolkit.study import paper_scenario
 from toolkit.study.engine import Trial, run_trials
 from toolkit.study.parameters import parameter, with_parameters
+from toolkit.study.pareto import Membership, Tie, pareto_front
+from toolkit.study.sliding import band_width, sliding_summary
 from toolkit.sweep import SweepSpec
 from toolkit.sweep.tuning import Bound, TuningSpec, tune
 from toolkit.task import Timing
@@ -71,6 +73,8 @@ class Variant:
     label: str
     controller: str
     fixed: tuple[tuple[str, Any], ...] = ()
+    #: The case it is tuned on, a key of :data:`OBJECTIVES`.
+    objective: str = "nominal"
 
     @property
     def law(self) -> str:
@@ -82,6 +86,23 @@ class Variant:
         own = tuple(Bound(f"{self.law}.{f}", lo, hi) for f, lo, hi in SEARCH[self.law])
         return (*own, Bound(*OBSERVER_BOUND)) if self.law != self.controller else own
 
+    def tuned_on(self, objective: str) -> Variant:
+        """The same variant tuned on another objective (a key of OBJECTIVES)."""
+        return dataclasses.replace(self, objective=objective)
+
+
+#: What each objective tunes on besides the budget: the nominal arm, or the
+#: disturbed case of the evaluation (the paper disturbance, a 20 % heavier arm).
+OBJECTIVES: dict[str, tuple[tuple[str, Any], ...]] = {
+    "nominal": (),
+    "disturbed": (
+        ("scenario.disturbance", PaperDisturbance()),
+        ("scenario.mass_scale", 1.2),
+    ),
+}
+#: Where a non-nominal objective's gains (and cache) go, below --out.
+OBJECTIVE_FOLDER = "tuned-{objective}"
+
 
 def variants() -> list[Variant]:
     """Every compared variant, in table order."""
@@ -92,6 +113,15 @@ def variants() -> list[Variant]:
             layer = ((f"{law}.switching", "sat"), (f"{law}.phi", (PHI,)))
             out += [Variant(f"{v} sat", v, layer) for v in (law, f"{law}+dob")]
     return out
+
+
+def gains_folder(out: Path, objective: str) -> Path:
+    """The folder of an objective's tuned gains: --out itself for the nominal."""
+    return (
+        out
+        if objective == "nominal"
+        else out / OBJECTIVE_FOLDER.format(objective=objective)
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -108,7 +138,11 @@ class Settings:
 
     def spec(self, variant: Variant) -> TuningSpec:
         """The tuning of one variant under the budget."""
-        fixed = (("scenario.duration", self.duration), *variant.fixed)
+        fixed = (
+            ("scenario.duration", self.duration),
+            *variant.fixed,
+            *OBJECTIVES[variant.objective],
+        )
         return TuningSpec(
             SweepSpec((variant.controller,), fixed=fixed),
             variant.bounds(),
@@ -123,11 +157,14 @@ class Settings:
 
 def _entry_key(variant: Variant) -> dict[str, Any]:
     """What a cached entry must match besides the settings."""
-    return {
+    key = {
         "controller": variant.controller,
         "fixed": json.loads(json.dumps(variant.fixed)),
         "bounds": {b.key: [b.low, b.high] for b in variant.bounds()},
     }
+    if variant.objective != "nominal":  # nominal entries keep their old key
+        key["objective"] = variant.objective
+    return key
 
 
 def _read_cache(path: Path, settings: Settings) -> dict[str, dict]:
@@ -182,39 +219,91 @@ def scenario_of(base, variant: Variant, best: dict[str, float]):
     return with_parameters(base, values)
 
 
-def row(label, case, outcome):
-    """The table row of one run (None entries when it did not run)."""
+#: The run's end after which a law should slide [s] (half a shorter run).
+AFTER = 1.0
+#: The band |s| <= w of a law without a boundary layer, in its s's units
+#: (rad/s; PPSMC's 1/s): the sat variants' φ. A layered law's band is its φ.
+THRESHOLD = PHI
+#: Ties of the front: RMSE below the table's 0.01 mm, chattering below 1 %
+#: (the table's 3 significant digits). The runs are deterministic (a rerun
+#: is equal bit for bit), so there is no run-to-run spread to add.
+TIES = (Tie(absolute=0.01), Tie(relative=0.01))
+
+
+def divergence_of(outcome) -> str:
+    """What stopped a run: when, which joint, why (or why it did not start)."""
+    if outcome.run is None:
+        return f"did not run: {outcome.error}"
+    d = outcome.run.result.divergence
+    return f"t = {d.time:.3f} s, q{d.joint + 1}: {d.reason}"
+
+
+def row(label, case, outcome, objective="nominal", width=THRESHOLD):
+    """The table row of one run (None entries when it did not run).
+
+    ``width`` is the band of the sliding columns (:func:`band_width`).
+    """
     m = None if outcome.run is None else outcome.run.metrics
     if m is None or outcome.run.result.diverged:
-        return {"law": label, "case": case, "diverged": True}
+        return {
+            "law": label, "objective": objective, "case": case, "diverged": True,
+            "divergence": divergence_of(outcome),
+        }  # fmt: skip
+    result = outcome.run.result
+    after = min(AFTER, result.duration / 2)
+    slide = sliding_summary(result.t, result.s, width, after)
     return {
         "law": label,
+        "objective": objective,
         "case": case,
         "rmse_mm": 1e3 * math.hypot(m.rmse["x"], m.rmse["y"]),
         "settling_s": m.settling_time_s,
         "peak_torque": max(m.peak_torque.values()),
         "chattering": float(np.mean(list(m.chattering_index.values()))),
         "violations": m.bound_violations,
+        "band": width,
+        "inside": float(np.min(slide.inside)),
+        "flips": float(np.min(slide.flips_per_s)),
+        "median_s": float(np.max(slide.median_abs)),
+        "slides": slide.slides,
         "diverged": False,
     }
 
 
+#: The table's columns after law, tuned on, case.
+COLUMNS = (
+    "RMSE [mm]", "settling [s]", "peak τ [N m]", "chattering [N m/s]",
+    "bound violations", "s in band [%]", "sign changes of s [1/s]", "slides",
+)  # fmt: skip
+
+
 def table(rows):
-    """The rows as a Markdown table."""
-    head = (
-        "| law | case | RMSE [mm] | settling [s] | peak τ [N m] "
-        "| chattering [N m/s] | bound violations |"
-    )
-    lines = [head, "|" + "---|" * 7]
+    """The rows as a Markdown table, the diverged runs' reasons below it.
+
+    The sliding columns are the worst joint's: the least fraction of the
+    samples after the transient with |s| <= w and the fewest sign changes.
+    """
+    lines = [
+        "| law | tuned on | case | " + " | ".join(COLUMNS) + " |",
+        "|" + "---|" * (3 + len(COLUMNS)),
+    ]
+    gone = []
     for r in rows:
+        start = f"| {r['law']} | {r['objective']} | {r['case']} |"
         if r["diverged"]:
-            lines.append(f"| {r['law']} | {r['case']} | diverged | | | | |")
+            lines.append(start + " diverged |" + " |" * (len(COLUMNS) - 1))
+            gone.append(
+                f"- {r['law']} (tuned {r['objective']}, {r['case']}): {r['divergence']}"
+            )
             continue
         settle = "-" if r["settling_s"] is None else f"{r['settling_s']:.3f}"
         lines.append(
-            f"| {r['law']} | {r['case']} | {r['rmse_mm']:.2f} | {settle} | "
-            f"{r['peak_torque']:.1f} | {r['chattering']:.3g} | {r['violations']} |"
+            f"{start} {r['rmse_mm']:.2f} | {settle} | {r['peak_torque']:.1f} | "
+            f"{r['chattering']:.3g} | {r['violations']} | {100 * r['inside']:.0f} | "
+            f"{r['flips']:.0f} | {'yes' if r['slides'] else 'no'} |"
         )
+    if gone:
+        lines += ["", "Diverged (when, which joint, why):", "", *gone]
     return "\n".join(lines)
 
 
@@ -237,41 +326,69 @@ def gains_table(todo, gains):
 
 
 def pareto(rows):
-    """(law, case) of the non-dominated runs (lower RMSE and chattering), per case."""
-    front = set()
-    for r in rows:
-        if r["diverged"]:
-            continue
-        dominated = any(
-            o is not r
-            and not o["diverged"]
-            and o["case"] == r["case"]
-            and o["rmse_mm"] <= r["rmse_mm"]
-            and o["chattering"] <= r["chattering"]
-            and (o["rmse_mm"] < r["rmse_mm"] or o["chattering"] < r["chattering"])
-            for o in rows
-        )
-        if not dominated:
-            front.add((r["law"], r["case"]))
-    return front
+    """Each run's place on its (objective, case) front, under :data:`TIES`.
+
+    Returns ``{(law, objective, case): Membership}`` for the runs that did
+    not diverge (diverged runs are never on a front); RMSE and chattering
+    are minimised.
+    """
+    out = {}
+    ran = [r for r in rows if not r["diverged"]]
+    groups = sorted({(r.get("objective", "nominal"), r["case"]) for r in ran})
+    for objective, case in groups:
+        group = [
+            r for r in ran if (r.get("objective", "nominal"), r["case"]) == (
+                objective, case)
+        ]  # fmt: skip
+        marks = pareto_front([(r["rmse_mm"], r["chattering"]) for r in group], TIES)
+        out.update({(r["law"], objective, case): m for r, m in zip(group, marks)})
+    return out
+
+
+def front_text(front):
+    """The fronts as a Markdown list, ties marked."""
+    lines = [
+        "Pareto fronts (lower RMSE and chattering; ties: RMSE within 0.01 mm, "
+        "chattering within 1 %):"
+    ]
+    keys = sorted(front, key=lambda k: (k[1], k[2], k[0]))
+    for objective, case in sorted({(k[1], k[2]) for k in keys}):
+        group = [k for k in keys if (k[1], k[2]) == (objective, case)]
+        on = [
+            k[0] + (" (only by a tie)" if front[k] is Membership.FRONT_BY_TIE else "")
+            for k in group
+            if front[k].on_front
+        ]
+        lines.append(f"- tuned {objective}, {case}: {', '.join(on)}")
+        tie_off = [k[0] for k in group if front[k] is Membership.OFF_BY_TIE]
+        if tie_off:
+            lines.append(
+                f"  - off only by the tie rule (exactly, nothing beats them): "
+                f"{', '.join(tie_off)}"
+            )
+    return "\n".join(lines)
 
 
 #: Top of a panel's RMSE axis, relative to its lowest RMSE (above: off scale).
 Y_SPAN = 1.25
 
 
-def _panel(ax, rows, front, case):
-    """One case: every run, the front drawn as a line and labelled.
+def _panel(ax, rows, front, objective, case):
+    """One objective and case: every run, the front drawn as a line and labelled.
 
     Runs above ``Y_SPAN`` x the case's lowest RMSE are drawn on the top edge
-    (▲) and named with their RMSE; diverged runs are named.
+    (▲) and named with their RMSE; diverged runs are named; a law on the
+    front only by a tie is labelled "(tie)".
     """
     from matplotlib.ticker import NullFormatter
 
-    ran = [r for r in rows if r["case"] == case and not r["diverged"]]
-    on = sorted(
-        (r for r in ran if (r["law"], case) in front), key=lambda r: r["chattering"]
-    )
+    mine = [r for r in rows if (r["objective"], r["case"]) == (objective, case)]
+    ran = [r for r in mine if not r["diverged"]]
+
+    def mark(r):
+        return front.get((r["law"], objective, case))
+
+    on = sorted((r for r in ran if mark(r).on_front), key=lambda r: r["chattering"])
     top = Y_SPAN * min((r["rmse_mm"] for r in ran), default=1.0)
     ax.plot([r["chattering"] for r in on], [r["rmse_mm"] for r in on], "k-", lw=0.6)
     for r in ran:
@@ -287,8 +404,9 @@ def _panel(ax, rows, front, case):
             clip_on=False,
         )
     for i, r in enumerate(on):
+        tie = " (tie)" if mark(r) is Membership.FRONT_BY_TIE else ""
         ax.annotate(
-            r["law"],
+            r["law"] + tie,
             (r["chattering"], r["rmse_mm"]),
             fontsize=7,
             xytext=(5, (-11, 4, 12)[i % 3]),
@@ -299,30 +417,34 @@ def _panel(ax, rows, front, case):
         for r in ran
         if r["rmse_mm"] > top
     ]
-    gone = [r["law"] for r in rows if r["case"] == case and r["diverged"]]
+    gone = [r["law"] for r in mine if r["diverged"]]
     if gone:
         notes.append("diverged: " + ", ".join(gone))
     ax.text(0.02, 0.97, "\n".join(notes), fontsize=7, va="top", transform=ax.transAxes)
     ax.set_xscale("log")
     ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_ylim(top / Y_SPAN * 0.98, top * 1.01)
-    ax.set_title(f"{case} (line, labels: Pareto front)", fontsize=10)
+    ax.set_title(f"tuned {objective}, run {case} (line: front)", fontsize=10)
     ax.set_xlabel("chattering index, mean over joints [N m/s]")
 
 
 def figure(rows, front, path, gains="tuned gains"):
-    """Chattering index against RMSE, nominal and disturbed; front marked."""
+    """Chattering index against RMSE: a row per objective, a column per case."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.4))
-    for ax, case in zip(axes, ("nominal", "disturbed")):
-        _panel(ax, rows, front, case)
-    axes[0].set_ylabel("Cartesian RMSE [mm]")
-    axes[1].legend(
+    objectives = list(dict.fromkeys(r["objective"] for r in rows))
+    fig, axes = plt.subplots(
+        len(objectives), 2, figsize=(10, 4.4 * len(objectives)), squeeze=False
+    )
+    for line, objective in zip(axes, objectives):
+        for ax, case in zip(line, CASES):
+            _panel(ax, rows, front, objective, case)
+        line[0].set_ylabel("Cartesian RMSE [mm]")
+    axes[0][1].legend(
         handles=[
             Line2D([], [], ls="", marker="o", color=describe(law).color, label=law)
             for law in LAWS
@@ -350,22 +472,31 @@ CASES = {
 
 
 def evaluate(todo, gains, duration):
-    """The rows of every variant's tuned gains (``gains``), nominal and disturbed."""
+    """The rows of every variant's gains, nominal and disturbed.
+
+    ``gains`` maps each objective to its tuned gains by label (``{}``: the
+    laws' defaults).
+    """
     base = dataclasses.replace(paper_scenario(), timing=Timing(duration))
-    trials, labels = [], []
-    for case, conditions in CASES.items():
-        for variant in todo:
-            best = gains.get(variant.label, {}).get("best", {})
-            scenario = scenario_of(base, variant, best)
-            trials.append(
-                Trial(
-                    dataclasses.replace(scenario, conditions=conditions),
-                    variant.controller,
+    trials, keys = [], []
+    for objective, tuned in gains.items():
+        for case, conditions in CASES.items():
+            for variant in todo:
+                best = tuned.get(variant.label, {}).get("best", {})
+                scenario = scenario_of(base, variant, best)
+                trials.append(
+                    Trial(
+                        dataclasses.replace(scenario, conditions=conditions),
+                        variant.controller,
+                    )
                 )
-            )
-            labels.append((variant.label, case))
+                width = band_width(scenario.gains_for(variant.controller), THRESHOLD)
+                keys.append((variant.label, case, objective, width))
     outcomes = run_trials(trials)
-    return [row(label, case, o) for (label, case), o in zip(labels, outcomes)]
+    return [
+        row(label, case, o, objective, width)
+        for (label, case, objective, width), o in zip(keys, outcomes)
+    ]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -393,6 +524,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--only", help="comma-separated labels (smc,smc+dob sat,...): a subset"
+    )
+    parser.add_argument(
+        "--objective",
+        choices=(*OBJECTIVES, "both"),
+        default="nominal",
+        help="the case the tuning runs (default nominal; both: two tunings, "
+        "the disturbed one's gains in --out/tuned-disturbed)",
     )
     return parser
 
@@ -428,16 +566,26 @@ def main(argv=None) -> int:
         return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    gains = {} if args.default_gains else tuned_gains(todo, settings, out)
+    objectives = tuple(OBJECTIVES) if args.objective == "both" else (args.objective,)
+    for objective in () if args.default_gains else objectives:
+        gains_folder(out, objective).mkdir(parents=True, exist_ok=True)
+    gains = (
+        {"default": {}}
+        if args.default_gains
+        else {
+            o: tuned_gains(
+                [v.tuned_on(o) for v in todo], settings, gains_folder(out, o)
+            )
+            for o in objectives
+        }
+    )
     rows = evaluate(todo, gains, args.duration)
     front = pareto(rows)
-    text = table(rows)
-    text += "\n\nPareto front (lower RMSE and chattering):\n" + "\n".join(
-        f"- {law} ({case})" for law, case in sorted(front, key=lambda x: (x[1], x[0]))
-    )
-    if gains:
-        text += "\n\nTuned gains (L: observer.gain [1/s]):\n\n"
-        text += gains_table(todo, gains)
+    text = table(rows) + "\n\n" + front_text(front)
+    for objective, tuned in gains.items():
+        if tuned:
+            text += f"\n\nTuned gains, tuned {objective} (L: observer.gain [1/s]):\n\n"
+            text += gains_table(todo, tuned)
     write_text(out / "table.md", text + "\n")
     what = "default gains" if args.default_gains else "tuned gains"
     figure(rows, front, out / "pareto.png", what)
