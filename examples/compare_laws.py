@@ -221,9 +221,10 @@ def scenario_of(base, variant: Variant, best: dict[str, float]):
 
 #: The run's end after which a law should slide [s] (half a shorter run).
 AFTER = 1.0
-#: The band |s| <= w of a law without a boundary layer, in its s's units
-#: (rad/s; PPSMC's 1/s): the sat variants' φ. A layered law's band is its φ.
-THRESHOLD = PHI
+#: The band |s| <= w of a law without a boundary layer, by the unit of its s:
+#: the sat variants' φ for rad/s (and PPSMC's 1/s), 1e-3 rad for NTSMC's s
+#: (s ≈ e near the surface). A layered law's band is its own φ.
+THRESHOLDS = {"rad/s": PHI, "1/s": PHI, "rad": 1e-3}
 #: Ties of the front: RMSE below the table's 0.01 mm, chattering below 1 %
 #: (the table's 3 significant digits). The runs are deterministic (a rerun
 #: is equal bit for bit), so there is no run-to-run spread to add.
@@ -238,7 +239,7 @@ def divergence_of(outcome) -> str:
     return f"t = {d.time:.3f} s, q{d.joint + 1}: {d.reason}"
 
 
-def row(label, case, outcome, objective="nominal", width=THRESHOLD):
+def row(label, case, outcome, objective="nominal", width=PHI):
     """The table row of one run (None entries when it did not run).
 
     ``width`` is the band of the sliding columns (:func:`band_width`).
@@ -490,7 +491,8 @@ def evaluate(todo, gains, duration):
                         variant.controller,
                     )
                 )
-                width = band_width(scenario.gains_for(variant.controller), THRESHOLD)
+                threshold = THRESHOLDS[describe(variant.law).surface_unit]
+                width = band_width(scenario.gains_for(variant.controller), threshold)
                 keys.append((variant.label, case, objective, width))
     outcomes = run_trials(trials)
     return [

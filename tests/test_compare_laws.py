@@ -238,3 +238,24 @@ def test_tiny_run_of_both_objectives(example, tmp_path):
         for case in example.CASES:
             assert f"| smc | {objective} | {case} |" in text
             assert f"- tuned {objective}, {case}: " in text
+
+
+def test_every_law_has_a_band_in_the_units_of_its_s(example):
+    """A sign law's band is a threshold in its s's unit (NTSMC's s is in rad);
+    a sat variant's band is its layer φ."""
+    from toolkit.control.registry import describe
+    from toolkit.study import paper_scenario
+    from toolkit.study.sliding import band_width
+
+    units = {law: describe(law).surface_unit for law in example.LAWS}
+    assert set(units.values()) <= set(example.THRESHOLDS)
+    assert units["ntsmc"] == "rad" and example.THRESHOLDS["rad"] == 1e-3
+    assert units["smc"] == "rad/s" and example.THRESHOLDS["rad/s"] == example.PHI
+    base = paper_scenario()
+    for variant in example.variants():
+        gains = example.scenario_of(base, variant, {}).gains_for(variant.controller)
+        threshold = example.THRESHOLDS[units[variant.law]]
+        expected = example.PHI if variant.label.endswith(" sat") else threshold
+        if variant.law == "rppsmc":  # its default switching is sat, φ = 10
+            expected = 10.0
+        assert band_width(gains, threshold) == expected, variant.label
