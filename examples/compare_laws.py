@@ -231,6 +231,11 @@ THRESHOLDS = {"rad/s": PHI, "1/s": PHI, "rad": 1e-3}
 TIES = (Tie(absolute=0.01), Tie(relative=0.01))
 
 
+def tuned_text(objective: str) -> str:
+    """The objective as the table says it: tuned nominal, or default gains."""
+    return "default gains" if objective == "default" else f"tuned {objective}"
+
+
 def divergence_of(outcome) -> str:
     """What stopped a run: when, which joint, why (or why it did not start)."""
     if outcome.run is None:
@@ -294,7 +299,8 @@ def table(rows):
         if r["diverged"]:
             lines.append(start + " diverged |" + " |" * (len(COLUMNS) - 1))
             gone.append(
-                f"- {r['law']} (tuned {r['objective']}, {r['case']}): {r['divergence']}"
+                f"- {r['law']} ({tuned_text(r['objective'])}, {r['case']}): "
+                f"{r['divergence']}"
             )
             continue
         settle = "-" if r["settling_s"] is None else f"{r['settling_s']:.3f}"
@@ -360,7 +366,7 @@ def front_text(front):
             for k in group
             if front[k].on_front
         ]
-        lines.append(f"- tuned {objective}, {case}: {', '.join(on)}")
+        lines.append(f"- {tuned_text(objective)}, {case}: {', '.join(on)}")
         tie_off = [k[0] for k in group if front[k] is Membership.OFF_BY_TIE]
         if tie_off:
             lines.append(
@@ -425,7 +431,7 @@ def _panel(ax, rows, front, objective, case):
     ax.set_xscale("log")
     ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_ylim(top / Y_SPAN * 0.98, top * 1.01)
-    ax.set_title(f"tuned {objective}, run {case} (line: front)", fontsize=10)
+    ax.set_title(f"{tuned_text(objective)}, run {case} (line: front)", fontsize=10)
     ax.set_xlabel("chattering index, mean over joints [N m/s]")
 
 
