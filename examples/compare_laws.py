@@ -381,11 +381,11 @@ Y_SPAN = 1.25
 
 
 def _panel(ax, rows, front, objective, case):
-    """One objective and case: every run, the front drawn as a line and labelled.
+    """One objective and case: every run, the front drawn as a line and numbered.
 
     Runs above ``Y_SPAN`` x the case's lowest RMSE are drawn on the top edge
     (▲) and named with their RMSE; diverged runs are named; a law on the
-    front only by a tie is labelled "(tie)".
+    front only by a tie is labelled "(tie)"; × marks a run that does not slide.
     """
     from matplotlib.ticker import NullFormatter
 
@@ -410,16 +410,22 @@ def _panel(ax, rows, front, objective, case):
             linewidths=1.5 if r in on else 0.8,
             clip_on=False,
         )
+        if not r["slides"]:
+            ax.scatter(r["chattering"], min(r["rmse_mm"], top), marker="x",
+                       s=14, color="k", linewidths=0.8, clip_on=False)  # fmt: skip
     for i, r in enumerate(on):
-        tie = " (tie)" if mark(r) is Membership.FRONT_BY_TIE else ""
         ax.annotate(
-            r["law"] + tie,
+            str(i + 1),
             (r["chattering"], r["rmse_mm"]),
             fontsize=7,
-            xytext=(5, (-11, 4, 12)[i % 3]),
+            xytext=(5, (-9, 3)[i % 2]),
             textcoords="offset points",
         )
-    notes = [
+    notes = ["front:"] + [
+        f"{i + 1} {r['law']}" + (" (tie)" if mark(r) is Membership.FRONT_BY_TIE else "")
+        for i, r in enumerate(on)
+    ]
+    notes += [
         f"off scale: {r['law']} ({r['rmse_mm']:.1f} mm)"
         for r in ran
         if r["rmse_mm"] > top
@@ -451,21 +457,22 @@ def figure(rows, front, path, gains="tuned gains"):
         for ax, case in zip(line, CASES):
             _panel(ax, rows, front, objective, case)
         line[0].set_ylabel("Cartesian RMSE [mm]")
-    axes[0][1].legend(
+    fig.legend(
         handles=[
             Line2D([], [], ls="", marker="o", color=describe(law).color, label=law)
             for law in LAWS
         ],
-        fontsize=7,
-        ncol=2,
-        loc="upper right",
+        fontsize=8,
+        ncol=len(LAWS),
+        loc="lower center",
     )
     fig.suptitle(
         f"Chattering vs accuracy, {gains}, |τ| ≤ {LIMIT:g} N m "
-        f"(○ law, □ +dob, hollow: sat φ = {PHI:g})",
+        f"(○ law, □ +dob, hollow: sat φ = {PHI:g}, ×: does not slide after "
+        f"{AFTER:g} s)",
         fontsize=10,
     )
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
