@@ -5,16 +5,19 @@ and without the disturbance observer, and sat boundary-layer variants of the
 switching laws) with the toolkit's tuner (differential evolution,
 :func:`toolkit.sweep.tuning.tune`) on the paper arm under a 50 N m torque
 limit (the tuning runs saturate there and peak |tau| <= 50 N m is a
-constraint), nominal objective: Cartesian RMSE + W x mean chattering index.
-Then runs the tuned gains nominal and disturbed (the paper disturbance plus
-a 20 % mass mismatch); writes a table (Markdown), a Pareto figure of
-chattering index against Cartesian RMSE and the tuned gains (JSON, also the
-cache: a rerun with the same settings reuses them).
+constraint). The objective is Cartesian RMSE + W x mean chattering index,
+on the nominal arm (``--objective nominal``, the default), on the disturbed
+case (``disturbed``: the paper disturbance plus a 20 % mass mismatch) or
+both. Then runs each objective's gains nominal and disturbed; writes a
+table (Markdown: accuracy, chattering, whether s stays in its band after
+the transient, :mod:`toolkit.study.sliding`), the Pareto fronts with ties
+(:mod:`toolkit.study.pareto`), the diverged runs' time, joint and reason,
+a Pareto figure of chattering index against Cartesian RMSE and the tuned
+gains (JSON, also the cache: a rerun with the same settings reuses them).
 
-    python examples/compare_laws.py --out out/compare          # tuned, 10 s runs
+    python examples/compare_laws.py --out out/compare --objective both
     python examples/compare_laws.py --out out/compare --default-gains
 """
-
 from __future__ import annotations
 
 import argparse
