@@ -18,6 +18,7 @@ gains (JSON, also the cache: a rerun with the same settings reuses them).
     python examples/compare_laws.py --out out/compare --objective both
     python examples/compare_laws.py --out out/compare --default-gains
 """
+
 from __future__ import annotations
 
 import argparse
@@ -222,7 +223,8 @@ def scenario_of(base, variant: Variant, best: dict[str, float]):
     return with_parameters(base, values)
 
 
-#: The run's end after which a law should slide [s] (half a shorter run).
+#: End of the transient [s]: the sliding columns read s(t) for t >= AFTER
+#: (for t >= half the run in a run shorter than 2 AFTER).
 AFTER = 1.0
 #: The band |s| <= w of a law without a boundary layer, by the unit of its s:
 #: the sat variants' φ for rad/s (and PPSMC's 1/s), 1e-3 rad for NTSMC's s
