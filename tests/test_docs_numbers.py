@@ -48,21 +48,20 @@ DOCS = ROOT / "docs"
 #: item 8). The test of such a page is an expected failure until its count
 #: reaches 0 (strict: a page that becomes fully tied must leave this table).
 PENDING: dict[str, int] = {
-    "controllers.md": 352,
-    "deploy.md": 336,
+    "controllers.md": 351,
+    "deploy.md": 333,
     "errata.md": 25,
-    "metrics.md": 28,
+    "metrics.md": 20,
     "own_arm.md": 131,
     "own_law.md": 2,
-    "own_loop.md": 57,
-    "paths.md": 77,
+    "own_loop.md": 53,
     "performance.md": 119,
     "reproduction.md": 105,
-    "robustness.md": 444,
-    "sweeps.md": 102,
+    "robustness.md": 443,
+    "sweeps.md": 92,
     "testing.md": 202,
     "theory.md": 24,
-    "tuning.md": 102,
+    "tuning.md": 97,
     "viewer.md": 11,
 }
 
@@ -123,7 +122,7 @@ def parse_check(body: str, where: str) -> Check:
 def visible(text: str) -> str:
     """The text with inline code, link targets and comments blanked."""
     text = re.sub(r"<!--.*?-->", " ", text, flags=re.S)
-    text = re.sub(r"`[^`\n]*`", " ", text)
+    text = re.sub(r"`[^`]*`", " ", text)
     return re.sub(r"\]\([^)]*\)", "]", text)
 
 
