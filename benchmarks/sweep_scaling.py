@@ -32,9 +32,16 @@ import time
 
 import numpy as np
 
-from toolkit.study import make_controller, paper_scenario, prepare
+from toolkit.study import make_controller, prepare
 from toolkit.study.metrics import evaluate
-from toolkit.sweep import SweepSpec, dask_client, execute, make_chunks, parse_axis
+from toolkit.sweep import (
+    Axis,
+    SweepSpec,
+    dask_client,
+    execute,
+    make_chunks,
+    scenario_of,
+)
 
 #: The switching gain varied per controller.
 VARIED = {"smc": "k2", "ftsmc": "k4", "ppsmc": "k6"}
@@ -44,13 +51,10 @@ def sweep(runs: int, duration: float) -> SweepSpec:
     """The benchmark's sweep: ``runs`` runs over the three paper controllers."""
     counts = [runs // 3 + (i < runs % 3) for i in range(3)]
     axes = tuple(
-        parse_axis(
-            f"{name}.{gain}="
-            + ";".join(f"{v:.9g}" for v in np.linspace(2.0, 40.0, count))
-        )
+        Axis(f"{name}.{gain}", tuple(float(v) for v in np.linspace(2.0, 40.0, count)))
         for (name, gain), count in zip(VARIED.items(), counts)
     )
-    return SweepSpec(tuple(VARIED), axes, (f"scenario.duration={duration!r}",))
+    return SweepSpec(tuple(VARIED), axes, (("scenario.duration", duration),))
 
 
 def serial(spec: SweepSpec, count: int) -> float:
@@ -59,14 +63,12 @@ def serial(spec: SweepSpec, count: int) -> float:
 
     from toolkit.sim import PinocchioPlant, simulate
 
-    scenario = paper_scenario()
+    base = spec.base_scenario()
     runs = spec.runs()[:: max(len(spec.runs()) // count, 1)][:count]
     start = time.perf_counter()
-    from toolkit.cli.parsing import apply_overrides
-
-    experiment = prepare(apply_overrides(scenario, spec.fixed))
+    experiment = prepare(scenario_of(spec, base, runs[0]))
     for run in runs:
-        sc = apply_overrides(experiment.scenario, spec.assignments(run))
+        sc = scenario_of(spec, base, run)
         ex = dataclasses.replace(experiment, scenario=sc)
         controller = make_controller(ex, run.controller)
         plant = ex.plant
