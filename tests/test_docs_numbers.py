@@ -22,7 +22,7 @@ fence) is tied by HTML comments right before it:
 
 A measured number is one with a decimal point or an exponent, or an
 integer of three digits or more (not a year 1950-2049), outside inline
-code, links and HTML comments; untied fenced blocks other than ``text``
+code, links and HTML comments (and not a section number, §3.1); untied fenced blocks other than ``text``
 are commands or code and are not read. Small integers (counts, sizes,
 row labels) are not measured numbers to this checker. Numbers compare by
 magnitude (a hyphen cannot be told from a minus sign in prose).
@@ -50,17 +50,15 @@ DOCS = ROOT / "docs"
 PENDING: dict[str, int] = {
     "controllers.md": 351,
     "deploy.md": 333,
-    "errata.md": 25,
     "metrics.md": 20,
     "own_arm.md": 131,
     "own_law.md": 2,
     "own_loop.md": 53,
     "performance.md": 119,
     "reproduction.md": 105,
-    "robustness.md": 443,
+    "robustness.md": 441,
     "sweeps.md": 92,
-    "testing.md": 202,
-    "theory.md": 24,
+    "theory.md": 21,
     "tuning.md": 97,
     "viewer.md": 11,
 }
@@ -69,7 +67,7 @@ PENDING: dict[str, int] = {
 #: and exponent, thousands separated by commas; not inside a word (q1, C2,
 #: 244bf47), a version (3.8.1) or a path.
 DOC_NUMBER = re.compile(
-    r"(?<![\w.\-/#:])[-−]?(?:\d{1,3}(?:,\d{3})+(?![\d])|\d+)(?:\.\d+)?"
+    r"(?<![\w.\-/#:§])(?<!§ )[-−]?(?:\d{1,3}(?:,\d{3})+(?![\d])|\d+)(?:\.\d+)?"
     r"(?:[eE][-+−]?\d+)?(?![\w]|\.\d)"
 )
 OUTPUT_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
