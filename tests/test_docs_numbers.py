@@ -52,7 +52,6 @@ PENDING: dict[str, int] = {
     "deploy.md": 333,
     "metrics.md": 20,
     "own_arm.md": 131,
-    "own_law.md": 2,
     "own_loop.md": 53,
     "performance.md": 119,
     "reproduction.md": 105,
@@ -60,7 +59,6 @@ PENDING: dict[str, int] = {
     "sweeps.md": 92,
     "theory.md": 21,
     "tuning.md": 97,
-    "viewer.md": 11,
 }
 
 #: Where the number tokens of a page are: digits, an optional decimal part
@@ -152,7 +150,7 @@ def tie(block: Block, markers: list[tuple[str, str, int]]) -> Block:
         if not colon or not reason.strip():
             raise ValueError(f"{where}: write <!-- given: REASON -->")
         if head.strip():
-            block.given_numbers |= {n.strip() for n in head.split(",") if n.strip()}
+            block.given_numbers |= {n for n in re.split(r",\s+", head.strip()) if n}
         else:
             block.given = reason.strip()
     return block
@@ -387,7 +385,7 @@ class TestChecker:
         "| a | b |\n|---|---|\n| 3.11e-3 | 0.234 |\n\n"
         "<!-- given: the paper's values -->\n"
         "The paper gives 12.5 and 0.75.\n\n"
-        "<!-- given 0.3: a constant of the code -->\n"
+        "<!-- given 0.3, 1,000: a constant of the code -->\n"
         "<!-- check: echo 1.70 -->\n"
         "It costs 1.7× (capped at 0.3).\n\n"
         "Untied: 1164 tests and 0.5 s, not `1.25` nor [x](a/1.5.md).\n"
@@ -399,7 +397,7 @@ class TestChecker:
         assert [b.line for b in found] == [1, 4, 9, 13, 15]
         assert found[1].checks[0].command == "echo 'rmse 3.114e-03 and 0.2341'"
         assert found[2].given == "the paper's values"
-        assert found[3].given_numbers == {"0.3"} and found[3].given is None
+        assert found[3].given_numbers == {"0.3", "1,000"} and found[3].given is None
 
     def test_untied_numbers_are_found(self):
         """A measured number with no marker is reported; code and links are not."""
