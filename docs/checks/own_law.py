@@ -23,7 +23,9 @@ from toolkit.control import register  # noqa: E402
 def main() -> None:
     """Run the page's two commands."""
     register(PDSat)
-    circle_tracking.main("--ctrl pdsat --duration 2 --no-viewer --set pdsat.k=3".split())
+    circle_tracking.main(
+        "--ctrl pdsat --duration 2 --no-viewer --set pdsat.k=3".split()
+    )
     circle_tracking.main(
         "--ctrl pdsat --duration 2 --no-viewer --set pdsat.phi=0.0009".split()
     )
