@@ -23,9 +23,10 @@ fence) is tied by HTML comments right before it:
 A measured number is one with a decimal point or an exponent, or an
 integer of three digits or more (not a year 1950-2049), outside inline
 code, links and HTML comments, and not a section number (§3.1); untied
-fenced blocks other than ``text`` are commands or code and are not read. Small integers (counts, sizes,
-row labels) are not measured numbers to this checker. Numbers compare by
-magnitude (a hyphen cannot be told from a minus sign in prose).
+fenced blocks other than ``text`` are commands or code and are not read.
+Small integers (counts, sizes, row labels) are not measured numbers to
+this checker. Numbers compare by magnitude (a hyphen cannot be told from
+a minus sign in prose).
 """
 
 from __future__ import annotations
