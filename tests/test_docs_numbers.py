@@ -51,7 +51,6 @@ DOCS = ROOT / "docs"
 PENDING: dict[str, int] = {
     "controllers.md": 351,
     "deploy.md": 333,
-    "metrics.md": 20,
     "own_arm.md": 131,
     "own_loop.md": 53,
     "performance.md": 119,
