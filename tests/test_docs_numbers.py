@@ -52,7 +52,6 @@ PENDING: dict[str, int] = {
     "controllers.md": 351,
     "deploy.md": 333,
     "own_arm.md": 131,
-    "own_loop.md": 53,
     "performance.md": 119,
     "reproduction.md": 105,
     "robustness.md": 441,
