@@ -8,8 +8,8 @@ simulated time), with q measured with Gaussian noise of the given standard
 deviation [rad] and v either the plant's (exact) or estimated from the noisy
 q by ``VelocityFromPosition`` (Levant, the filtered difference, or the
 plain difference a loop would write by hand); prints the Cartesian RMSE [m] and the
-chattering index [N m/s] (largest joint) of each run, or where the law's
-bound was left.
+chattering index [N m/s] (largest joint) of each run, or when and on which
+joint the law's bound was left.
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ class NoisyArm(InProcessArm):
 
 
 def run(experiment, controller, arm, steps):
-    """The own loop for ``steps`` periods; the metrics entry."""
+    """The own loop for ``steps`` periods; the metrics entry and the error."""
     reference = experiment.reference
     log: dict[str, list] = {"t": [], "q": [], "v": [], "tau": []}
     divergence = None
@@ -61,13 +61,14 @@ def run(experiment, controller, arm, steps):
             log[name].append(value)
         arm.write(out.tau)
     arrays = {name: np.array(values) for name, values in log.items()}
-    return entry_from_logs(
+    entry = entry_from_logs(
         experiment.model,
         reference,
         **arrays,
         axes=experiment.scenario.axes,
         divergence=divergence,
     )
+    return entry, divergence
 
 
 def main() -> None:
@@ -84,6 +85,7 @@ def main() -> None:
     print(
         f"{'arm':<12}{'noise':>8}  {'velocity':<10}{'RMSE max [m]':>14}{'chatter':>10}"
     )
+    chatters: dict[tuple[str, float], dict[str, float]] = {}
     for robot in args.robots:
         scenario = paper_scenario() if robot == "planar_2dof" else robot_scenario(robot)
         experiment = prepare(scenario)
@@ -103,16 +105,27 @@ def main() -> None:
                     arm if estimator is None else VelocityFromPosition(arm, estimator)
                 )
                 controller = make_controller(experiment, args.ctrl)
-                entry = run(experiment, controller, loop_arm, steps)
+                entry, error = run(experiment, controller, loop_arm, steps)
                 if entry["diverged"]:
-                    result = f"  bound left at {entry['diverged_at_s']:.3f} s"
+                    joint = getattr(error, "joint", None)
+                    where = "" if joint is None else f" (q{joint + 1})"
+                    result = f"  bound left at {entry['diverged_at_s']:.3f} s{where}"
                 else:
                     cartesian = [
                         v for k, v in entry["rmse"].items() if not k.startswith("q")
                     ]
                     chatter = max(entry["chattering_index"].values())
+                    chatters.setdefault((robot, noise), {})[name] = chatter
                     result = f"{max(cartesian):14.3e}{chatter:10.1f}"
                 print(f"{robot:<12}{noise:8.0e}  {name:<10}{result}")
+    for (robot, noise), chatter in chatters.items():
+        if "difference" in chatter:
+            ratios = ", ".join(
+                f"{name} {chatter['difference'] / chatter[name]:.2f}x"
+                for name in ("levant", "fd")
+                if name in chatter
+            )
+            print(f"{robot} noise {noise:.0e}: plain difference / {ratios}")
 
 
 if __name__ == "__main__":

@@ -50,12 +50,11 @@ DOCS = ROOT / "docs"
 #: reaches 0 (strict: a page that becomes fully tied must leave this table).
 PENDING: dict[str, int] = {
     "controllers.md": 351,
-    "deploy.md": 333,
+    "deploy.md": 147,
     "own_arm.md": 131,
     "performance.md": 119,
     "reproduction.md": 105,
     "robustness.md": 441,
-    "sweeps.md": 92,
     "theory.md": 21,
     "tuning.md": 97,
 }
