@@ -55,7 +55,7 @@ PENDING: dict[str, int] = {
     "performance.md": 119,
     "reproduction.md": 105,
     "robustness.md": 441,
-    "theory.md": 21,
+    "theory.md": 18,
     "tuning.md": 97,
 }
 
