@@ -15,6 +15,9 @@ fence) is tied by HTML comments right before it:
   numbers appear in the output in the block's order), ``slow`` (the check
   runs with ``pytest -m slow``), ``timing`` (the command must run; its
   numbers are timings, stated as ratios or ranges, and are not compared).
+- ``<!-- test: tests/FILE.py::NAME ... -->``: the numbers are computed and
+  asserted by those tests (the suite runs them): each measured number of
+  the block must be a literal of their code (docstrings are not read).
 - ``<!-- given: REASON -->``: the block's numbers are not measured (a
   paper's values, a citation, a default of the code, a record of a past run
   that names its commit); ``<!-- given N1, N2: REASON -->`` exempts only
@@ -31,6 +34,7 @@ a minus sign in prose).
 
 from __future__ import annotations
 
+import ast
 import math
 import os
 import re
@@ -56,7 +60,6 @@ PENDING: dict[str, int] = {
     "reproduction.md": 105,
     "robustness.md": 441,
     "theory.md": 18,
-    "tuning.md": 97,
 }
 
 #: Where the number tokens of a page are: digits, an optional decimal part
@@ -67,7 +70,7 @@ DOC_NUMBER = re.compile(
     r"(?:[eE][-+−]?\d+)?(?![\w]|\.\d)"
 )
 OUTPUT_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
-MARKER = re.compile(r"<!--\s*(check|given)\b(.*?)-->", re.S)
+MARKER = re.compile(r"<!--\s*(check|given|test)\b(.*?)-->", re.S)
 FENCE = re.compile(r"^\s*```")
 
 
@@ -90,6 +93,7 @@ class Block:
     line: int
     text: str
     checks: list[Check] = field(default_factory=list)
+    tests: list[str] = field(default_factory=list)
     given: str | None = None
     given_numbers: set[str] = field(default_factory=set)
     numbers: list[str] = field(default_factory=list)
@@ -143,6 +147,11 @@ def tie(block: Block, markers: list[tuple[str, str, int]]) -> Block:
         where = f"{block.page}:{line}"
         if kind == "check":
             block.checks.append(parse_check(body, where))
+            continue
+        if kind == "test":
+            if not body.startswith(":") or not body[1:].split():
+                raise ValueError(f"{where}: write <!-- test: FILE::NAME ... -->")
+            block.tests += body[1:].split()
             continue
         head, colon, reason = body.partition(":")
         if not colon or not reason.strip():
@@ -204,7 +213,7 @@ def blocks(page: str, text: str) -> list[Block]:
 
 def untied(block: Block) -> list[str]:
     """The block's measured numbers that no marker accounts for."""
-    if block.given is not None or block.checks:
+    if block.given is not None or block.checks or block.tests:
         return []
     return [n for n in block.numbers if n not in block.given_numbers]
 
@@ -245,7 +254,7 @@ def mismatches(block: Block, outputs: list[list[float]]) -> list[str]:
     inputs = {
         n.lstrip("-") for c in block.checks for n in OUTPUT_NUMBER.findall(c.command)
     }
-    within = max(c.within for c in block.checks)
+    within = max((c.within for c in block.checks), default=0.0)
     wanted = [
         n for n in block.numbers if n not in block.given_numbers and n not in inputs
     ]
@@ -273,9 +282,34 @@ def all_blocks() -> list[Block]:
     return [b for p in pages() for b in blocks(p.name, p.read_text())]
 
 
+def test_source(node_id: str) -> str:
+    """The code of a test (``tests/f.py::name`` or ``::Class::name``), no docstring.
+
+    Raises:
+        LookupError: no such file or test.
+    """
+    path, *names = node_id.split("::")
+    tree = ast.parse((ROOT / path).read_text())
+    node: ast.AST = tree
+    for name in names:
+        found = [
+            n
+            for n in ast.iter_child_nodes(node)
+            if isinstance(n, (ast.FunctionDef, ast.ClassDef)) and n.name == name
+        ]
+        if not found:
+            raise LookupError(f"{node_id}: no {name} in {path}")
+        node = found[0]
+    body = list(getattr(node, "body", []))
+    first = body[0] if body else None
+    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+        body = body[1:]  # the docstring states, the code asserts
+    return "\n".join(ast.unparse(statement) for statement in body)
+
+
 def tied_blocks() -> list[Block]:
-    """The blocks with at least one ``check:``."""
-    return [b for b in all_blocks() if b.checks]
+    """The blocks with at least one ``check:`` or ``test:``."""
+    return [b for b in all_blocks() if b.checks or b.tests]
 
 
 _RUNS: dict[str, tuple[int, str, float]] = {}
@@ -288,6 +322,7 @@ def workdir(tmp_path_factory):
     for name in ("examples", "urdf", "benchmarks", "docs", "tests", "toolkit"):
         (folder / name).symlink_to(ROOT / name, target_is_directory=True)
     (folder / "pyproject.toml").symlink_to(ROOT / "pyproject.toml")
+    (folder / "out").mkdir()
     return folder
 
 
@@ -358,19 +393,24 @@ def test_pending_counts_are_current():
 
 @pytest.mark.parametrize("block", _tie_params())
 def test_tied_numbers_reproduce(block, workdir):
-    """The block's commands run and print every measured number it states."""
+    """The block's commands run, and every measured number it states is one
+    they print or a literal of the tests it names."""
     outputs = []
     for check in block.checks:
         status, output, _ = run(check.command, workdir)
         assert status == 0, f"{check.command} exited {status}:\n{output[-3000:]}"
         if not check.timing:
             outputs.append(output_numbers(output))
+    for node_id in block.tests:
+        outputs.append(
+            [abs(float(n)) for n in OUTPUT_NUMBER.findall(test_source(node_id))]
+        )
     if not outputs:
         return
     missing = mismatches(block, outputs)
     assert not missing, (
         f"{block.page}:{block.line}: not in the output of "
-        f"{[c.command for c in block.checks]}: {missing}"
+        f"{[c.command for c in block.checks]} nor in {block.tests}: {missing}"
     )
 
 
@@ -422,12 +462,23 @@ class TestChecker:
         assert mismatches(ordered, [[1.5, 2.5]]) == []
         assert mismatches(ordered, [[2.5, 1.5]]) == ["2.5"]
 
+    def test_test_markers(self):
+        """A test: marker ties the block to the literals of the tests it names."""
+        page = "<!-- test: tests/test_docs_numbers.py::TestChecker::test_rounding -->"
+        found = blocks("p.md", page + "\nIt is 0.2345 and 1,164 here.\n")[0]
+        assert untied(found) == [] and found.tests
+        source = test_source(found.tests[0])
+        assert "0.2345" in source and "isnan" in source and "A number" not in source
+        with pytest.raises(LookupError):
+            test_source("tests/test_docs_numbers.py::TestChecker::test_none")
+
     def test_bad_markers_are_refused(self):
         """A check with an unknown option or no command, a bare given, fail."""
         for page in (
             "<!-- check: echo 1 | within one -->\nx 1.5\n",
             "<!-- check: -->\nx 1.5\n",
             "<!-- given -->\nx 1.5\n",
+            "<!-- test: -->\nx 1.5\n",
             "x 1.5\n\n<!-- given: end -->\n",
         ):
             with pytest.raises(ValueError):

@@ -47,13 +47,15 @@ def main() -> None:
         "Table 2": TABLE_2,
         "Table 2 --saturate": [*TABLE_2, "scenario.saturate=true"],
     }
+    ees, spare = {}, {}
     for label, overrides in variants.items():
         done, experiment = run(robot, "ppsmc", overrides)
         m = done.metrics
         limits = np.asarray(experiment.model.effort_limits, dtype=float)
         tau = np.asarray(done.result.tau)
         peaks = np.max(np.abs(tau), axis=0)
-        ee = math.hypot(*(m.rmse[a] for a in ("x", "y", "z")))
+        ee = ees[label] = math.hypot(*(m.rmse[a] for a in ("x", "y", "z")))
+        spare[label] = 100 * (1 - peaks / limits)
         print(
             f"{robot} {label}: peak "
             + " / ".join(f"{p:.1f}" for p in peaks)
@@ -69,6 +71,11 @@ def main() -> None:
                 f"{robot} {label}: {int(at_limit.sum())} samples at a limit,"
                 f" the last at {times.max() * 1e3:.0f} ms"
             )
+    cost = (ees["preset"] - ees["Table 2"]) * 1e3
+    joint = int(np.argmin(spare["preset"]))
+    print(f"{robot}: the preset costs {cost:.1f} mm of EE RMSE over Table 2")
+    least = spare["preset"][joint]
+    print(f"{robot}: the preset's least spare {least:.1f} % (q{joint + 1})")
     for name in ("smc", "ftsmc"):
         done, _ = run(robot, name, [])
         peaks = np.max(np.abs(np.asarray(done.result.tau)), axis=0)

@@ -32,9 +32,12 @@ def show(name: str, m: dict) -> None:
         rmse = math.hypot(*(v for k, v in m["rmse"].items() if not k.startswith("q")))
     peak = max(per_joint("peak_torque"))
     chattering = sum(per_joint("chattering_index")) / len(per_joint("chattering_index"))
+    settling = m["settling_time_s"]
+    joints = " ".join(f"{v:.0f}" for v in per_joint("chattering_index"))
     print(
-        f"{name}: rmse.ee {rmse:.4g} settling {m['settling_time_s']:.3f}"
-        f" peak {peak:.1f} chattering mean {chattering:.3g}"
+        f"{name}: rmse.ee {rmse:.4g} ({rmse * 1e3:.1f} mm) settling"
+        f" {'never' if settling is None else f'{settling:.3f}'}"
+        f" peak {peak:.1f} chattering mean {chattering:.3g} per joint {joints}"
         f" bound violations {m['bound_violations']}"
     )
 
@@ -53,7 +56,7 @@ def main() -> None:
         show(f"{path} tuned", document["after"])
         print(
             f"{path}: {document['evaluations']} runs,"
-            f" {document['generations']} generations"
+            f" {document['generations']} generations, objective {document['cost']:.4g}"
         )
 
 
