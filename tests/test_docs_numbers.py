@@ -56,8 +56,7 @@ PENDING: dict[str, int] = {
     "controllers.md": 351,
     "deploy.md": 147,
     "own_arm.md": 131,
-    "performance.md": 119,
-    "reproduction.md": 105,
+    "performance.md": 116,
     "robustness.md": 441,
     "theory.md": 18,
 }
