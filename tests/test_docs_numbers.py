@@ -55,7 +55,6 @@ DOCS = ROOT / "docs"
 PENDING: dict[str, int] = {
     "controllers.md": 351,
     "deploy.md": 147,
-    "own_arm.md": 131,
     "performance.md": 116,
     "robustness.md": 441,
     "theory.md": 18,
@@ -281,7 +280,7 @@ def all_blocks() -> list[Block]:
     return [b for p in pages() for b in blocks(p.name, p.read_text())]
 
 
-def test_source(node_id: str) -> str:
+def source_of_test(node_id: str) -> str:
     """The code of a test (``tests/f.py::name`` or ``::Class::name``), no docstring.
 
     Raises:
@@ -402,7 +401,7 @@ def test_tied_numbers_reproduce(block, workdir):
             outputs.append(output_numbers(output))
     for node_id in block.tests:
         outputs.append(
-            [abs(float(n)) for n in OUTPUT_NUMBER.findall(test_source(node_id))]
+            [abs(float(n)) for n in OUTPUT_NUMBER.findall(source_of_test(node_id))]
         )
     if not outputs:
         return
@@ -466,10 +465,10 @@ class TestChecker:
         page = "<!-- test: tests/test_docs_numbers.py::TestChecker::test_rounding -->"
         found = blocks("p.md", page + "\nIt is 0.2345 and 1,164 here.\n")[0]
         assert untied(found) == [] and found.tests
-        source = test_source(found.tests[0])
+        source = source_of_test(found.tests[0])
         assert "0.2345" in source and "isnan" in source and "A number" not in source
         with pytest.raises(LookupError):
-            test_source("tests/test_docs_numbers.py::TestChecker::test_none")
+            source_of_test("tests/test_docs_numbers.py::TestChecker::test_none")
 
     def test_bad_markers_are_refused(self):
         """A check with an unknown option or no command, a bare given, fail."""
