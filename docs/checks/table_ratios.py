@@ -3,7 +3,7 @@
 Run: python examples/velocity_sensing.py > out/sensing.md &&
      python docs/checks/table_ratios.py out/sensing.md
 
-Each cell of the table is ``RMSE / chattering``; prints, per row, each
+Each cell of the table is ``RMSE / chattering``; prints the file, then, per row, each
 estimate's RMSE change against the exact column [%] and its chattering
 index over the exact column's, and the largest RMSE change of the table.
 """
@@ -21,7 +21,9 @@ def cells(line: str) -> list[str]:
 def main() -> None:
     """Print the ratios."""
     with open(sys.argv[1]) as f:
-        lines = [line for line in f if line.startswith("|")]
+        text = f.read()
+    print(text, end="")  # the table itself, then its ratios
+    lines = [line for line in text.splitlines() if line.startswith("|")]
     header = cells(lines[0])
     first = header.index("exact")
     largest = 0.0
