@@ -52,6 +52,8 @@ DOCS = ROOT / "docs"
 #: Pages whose numbers are not all tied yet, and how many are not (issue #27,
 #: item 8). The test of such a page is an expected failure until its count
 #: reaches 0 (strict: a page that becomes fully tied must leave this table).
+#: ``python tests/test_docs_numbers.py [PAGE...]`` prints the current counts
+#: (and the untied numbers of the pages named).
 PENDING: dict[str, int] = {
     "controllers.md": 351,
     "deploy.md": 147,
@@ -488,3 +490,16 @@ class TestChecker:
         assert matches("1,164", 1164.0, 0.0) and not matches("1,164", 1165.0, 0.0)
         assert matches("3.11e-3", 0.003114, 0.0) and not matches("3.11e-3", 3.2e-3, 0)
         assert not math.isnan(half_unit("87.5"))
+
+
+if __name__ == "__main__":  # python tests/test_docs_numbers.py [PAGE...]: the untied
+    shown = sys.argv[1:]
+    for page in pages():
+        found = [
+            (b.line, n) for b in blocks(page.name, page.read_text()) for n in untied(b)
+        ]
+        if found:
+            print(f'    "{page.name}": {len(found)},')
+        if page.name in shown:
+            for line, number in found:
+                print(f"  {page.name}:{line}: {number}")
