@@ -56,7 +56,7 @@ DOCS = ROOT / "docs"
 #: (and the untied numbers of the pages named).
 PENDING: dict[str, int] = {
     "controllers.md": 351,
-    "deploy.md": 147,
+    "deploy.md": 124,
     "performance.md": 116,
     "robustness.md": 441,
     "theory.md": 18,
