@@ -14,7 +14,10 @@ fence) is tied by HTML comments right before it:
   within ``within X%``. Options: ``within X%``, ``in order`` (the block's
   numbers appear in the output in the block's order), ``slow`` (the check
   runs with ``pytest -m slow``), ``timing`` (the command must run; its
-  numbers are timings, stated as ratios or ranges, and are not compared).
+  numbers are timings, stated as ratios or ranges, and are not compared),
+  ``ratio`` (timing ratios: compared, within the stated tolerance, when the
+  checker runs in one process, ``-n 0``; only run under pytest-xdist, whose
+  workers load the machine and each other).
 - ``<!-- test: tests/FILE.py::NAME ... -->``: the numbers are computed and
   asserted by those tests (the suite runs them): each measured number of
   the block must be a literal of their code (docstrings are not read).
@@ -83,6 +86,7 @@ class Check:
     ordered: bool = False
     slow: bool = False
     timing: bool = False
+    ratio: bool = False
 
 
 @dataclass
@@ -108,7 +112,7 @@ def parse_check(body: str, where: str) -> Check:
     for option in options:
         if match := re.fullmatch(r"within ([\d.]+) ?%", option):
             kwargs["within"] = float(match.group(1)) / 100
-        elif option in ("in order", "slow", "timing"):
+        elif option in ("in order", "slow", "timing", "ratio"):
             kwargs[{"in order": "ordered"}.get(option, option)] = True
         else:
             raise ValueError(f"{where}: unknown check option {option!r}")
@@ -314,6 +318,10 @@ def tied_blocks() -> list[Block]:
 
 _RUNS: dict[str, tuple[int, str, float]] = {}
 
+#: Whether this is a pytest-xdist worker: its neighbours load the machine, so
+#: ``ratio`` checks (timing ratios) only run there, compared with ``-n 0``.
+UNDER_XDIST = "PYTEST_XDIST_WORKER" in os.environ
+
 
 @pytest.fixture(scope="module")
 def workdir(tmp_path_factory):
@@ -399,7 +407,7 @@ def test_tied_numbers_reproduce(block, workdir):
     for check in block.checks:
         status, output, _ = run(check.command, workdir)
         assert status == 0, f"{check.command} exited {status}:\n{output[-3000:]}"
-        if not check.timing:
+        if not check.timing and not (check.ratio and UNDER_XDIST):
             outputs.append(output_numbers(output))
     for node_id in block.tests:
         outputs.append(
@@ -471,6 +479,12 @@ class TestChecker:
         assert "0.2345" in source and "isnan" in source and "A number" not in source
         with pytest.raises(LookupError):
             source_of_test("tests/test_docs_numbers.py::TestChecker::test_none")
+
+    def test_options(self):
+        """Each option of a check is read; the command keeps its own pipes."""
+        check = parse_check(": a |b | slow | ratio | within 20%", "p.md:1")
+        assert check == Check("a |b", within=0.2, slow=True, ratio=True)
+        assert parse_check(": a | timing | in order", "p").timing
 
     def test_bad_markers_are_refused(self):
         """A check with an unknown option or no command, a bare given, fail."""
