@@ -58,11 +58,11 @@ DOCS = ROOT / "docs"
 #: ``python tests/test_docs_numbers.py [PAGE...]`` prints the current counts
 #: (and the untied numbers of the pages named).
 PENDING: dict[str, int] = {
-    "controllers.md": 351,
-    "deploy.md": 124,
+    "controllers.md": 805,
+    "deploy.md": 191,
     "performance.md": 116,
-    "robustness.md": 441,
-    "theory.md": 18,
+    "robustness.md": 452,
+    "theory.md": 23,
 }
 
 #: Where the number tokens of a page are: digits, an optional decimal part

@@ -16,8 +16,8 @@ import numpy as np
 
 from toolkit.robot.presets import PRESETS
 from toolkit.robot.source import load_robot, resolve_robot
-from toolkit.task import Circle, Lemniscate, Line, Waypoints
-from toolkit.task.path_placement import path_plane, place_lemniscate
+from toolkit.task import Circle, Lemniscate, Line, Waypoints, place_lemniscate
+from toolkit.task.paths.placement import path_plane
 
 
 def defaults(kind) -> str:

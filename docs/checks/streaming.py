@@ -17,7 +17,7 @@ import numpy as np
 
 import toolkit
 from toolkit.study import make_controller, prepare, robot_scenario
-from toolkit.task.streaming import StreamingReference
+from toolkit.task import StreamingReference
 
 
 def streamed(stream, times):
@@ -32,7 +32,7 @@ def main() -> None:
     reference, scenario = experiment.reference, experiment.scenario
     q_init = np.array(scenario.start.posture or scenario.start.q0, dtype=float)
     stream = StreamingReference(
-        experiment.model, scenario.robot.frame, scenario.circle, q_init
+        experiment.model, scenario.robot.frame, scenario.path, q_init
     )
     q, v, a = streamed(stream, reference.t)
     knots = np.arange(0, len(reference.t), 10)
