@@ -92,7 +92,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         help="controller to run; all = the paper's smc, ftsmc, ppsmc "
         "(default: %(default)s)",
     )
-    parser.add_argument(  # the disturbance observer (issue 21)
+    parser.add_argument(  # the disturbance observer, with any law
         "--observer",
         default="none",
         choices=("none", "dob"),

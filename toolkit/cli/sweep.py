@@ -95,7 +95,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         help="controllers, comma-separated, or all (the paper's three) "
         "(default: ppsmc, or the spec file's)",
     )
-    parser.add_argument(  # as circle_tracking's --observer (issue 21)
+    parser.add_argument(  # as circle_tracking's --observer
         "--observer",
         default="none",
         choices=("none", "dob"),

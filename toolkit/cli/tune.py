@@ -84,7 +84,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--ctrl", default="smc", help="controller (default: smc)")
-    parser.add_argument(  # as circle_tracking's --observer (issue 21)
+    parser.add_argument(  # as circle_tracking's --observer
         "--observer",
         default="none",
         choices=("none", "dob"),

@@ -113,7 +113,7 @@ class RobotModel(Protocol):
     def frame_jdot_v(self, q: np.ndarray, v: np.ndarray, frame: str) -> np.ndarray:
         """Classical acceleration of a frame's origin at a = 0: J̇(q, v) v."""
 
-    # Streaming and real-time members (issue #22) ------------------------------
+    # Members the streaming reference and the real-time loop call per cycle ------
     def frame_position_jacobian(
         self, q: np.ndarray, frame: str
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -662,7 +662,7 @@ class PinocchioModel:
                 radius += float(max(abs(lower), abs(upper)))
         return data.oMi[chain[0]].translation.copy(), radius
 
-    # Streaming and real-time members (issue #22) ------------------------------
+    # Members the streaming reference and the real-time loop call per cycle ------
     def frame_position_jacobian(
         self, q: np.ndarray, frame: str
     ) -> tuple[np.ndarray, np.ndarray]:

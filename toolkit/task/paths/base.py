@@ -19,12 +19,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
 
 from ...exceptions import InvalidParameter
+from ...values import ArrayValue
 
 
 @runtime_checkable
@@ -298,3 +300,33 @@ def min_jerk(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 #: The largest σ'(x) of :func:`min_jerk`, at x = 1/2.
 MIN_JERK_PEAK_RATE = 1.875
+
+
+@dataclass(frozen=True, eq=False)
+class Placement(ArrayValue):
+    """Where a placed path goes: its start, plane, size and lap rate.
+
+    Attributes:
+        start: World position [m] where the path starts (a circle's or a
+            figure eight's centre, a line's start), shape (3,).
+        axis_u: First in-plane unit axis, shape (3,).
+        axis_w: Second in-plane unit axis, orthogonal to u, shape (3,).
+        size: Circle radius, figure-eight half-width, line length [m].
+        frequency: Laps per second [Hz] of a periodic path (a figure eight's
+            period is 1 / frequency).
+    """
+
+    start: np.ndarray
+    axis_u: np.ndarray
+    axis_w: np.ndarray
+    size: float
+    frequency: float = 0.1
+
+    def __post_init__(self):
+        """Validate and freeze."""
+        for name in ("start", "axis_u", "axis_w"):
+            value = frozen_array(getattr(self, name), f"Placement.{name}", (3,))
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "size", positive(self.size, "Placement.size"))
+        frequency = positive(self.frequency, "Placement.frequency")
+        object.__setattr__(self, "frequency", frequency)

@@ -15,7 +15,7 @@ from ...values import ArrayValue
 from .base import PositionOnly, normal_axes, register_path
 
 if TYPE_CHECKING:
-    from .placement import Placement
+    from .base import Placement
 
 
 def _frozen_vector(value: npt.ArrayLike, name: str, size: int) -> np.ndarray:

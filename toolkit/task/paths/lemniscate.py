@@ -21,7 +21,7 @@ from .base import (
 )
 
 if TYPE_CHECKING:
-    from .placement import Placement
+    from .base import Placement
 
 #: The curves a :class:`Lemniscate` draws.
 CURVES = ("gerono", "bernoulli")

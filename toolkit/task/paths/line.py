@@ -19,7 +19,7 @@ from .base import (
 )
 
 if TYPE_CHECKING:
-    from .placement import Placement
+    from .base import Placement
 
 
 @register_path

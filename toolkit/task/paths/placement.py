@@ -13,7 +13,6 @@ alike.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -21,8 +20,12 @@ import numpy.typing as npt
 
 from ...exceptions import InvalidParameter
 from ...robot.model import RobotModel
-from ...values import ArrayValue
-from .base import PATH_KINDS, CartesianPath, frozen_array, normal_axes, positive
+from .base import (
+    PATH_KINDS,
+    CartesianPath,
+    Placement,
+    normal_axes,
+)
 from .circle import Circle
 from .lemniscate import Lemniscate
 from .line import Line
@@ -68,36 +71,6 @@ def path_plane(
         axes = horizontal_axes(start - base)
         u, w = np.array(axes[0]), np.array(axes[1])
     return start, u, w, float(np.linalg.norm(start - base))
-
-
-@dataclass(frozen=True, eq=False)
-class Placement(ArrayValue):
-    """Where a placed path goes: its start, plane, size and lap rate.
-
-    Attributes:
-        start: World position [m] where the path starts (a circle's or a
-            figure eight's centre, a line's start), shape (3,).
-        axis_u: First in-plane unit axis, shape (3,).
-        axis_w: Second in-plane unit axis, orthogonal to u, shape (3,).
-        size: Circle radius, figure-eight half-width, line length [m].
-        frequency: Laps per second [Hz] of a periodic path (a figure eight's
-            period is 1 / frequency).
-    """
-
-    start: np.ndarray
-    axis_u: np.ndarray
-    axis_w: np.ndarray
-    size: float
-    frequency: float = 0.1
-
-    def __post_init__(self):
-        """Validate and freeze."""
-        for name in ("start", "axis_u", "axis_w"):
-            value = frozen_array(getattr(self, name), f"Placement.{name}", (3,))
-            object.__setattr__(self, name, value)
-        object.__setattr__(self, "size", positive(self.size, "Placement.size"))
-        frequency = positive(self.frequency, "Placement.frequency")
-        object.__setattr__(self, "frequency", frequency)
 
 
 class PlaceablePath(CartesianPath, Protocol):
