@@ -4,12 +4,9 @@ import numpy as np
 import pytest
 
 from toolkit.exceptions import UnreachableTarget
-from toolkit.task.circle import Circle
-from toolkit.task.inverse_kinematics import (
-    _solve_small,
-    solve_position_ik,
-    track_circle,
-)
+from toolkit.task.ik.grid import track_circle
+from toolkit.task.ik.solve import solve_position_ik, solve_spd
+from toolkit.task.paths.circle import Circle
 
 import closed_form as cf
 from conftest import per_module
@@ -22,7 +19,7 @@ class TestTrackCircle:
         """FK of every q_d sample is on the circle to 1e-9 m."""
         p = np.array([model.frame_position(q, EE) for q in reference.q[::50]])
         np.testing.assert_allclose(
-            p, scenario.circle.position(reference.t[::50]), atol=1e-9
+            p, scenario.path.position(reference.t[::50]), atol=1e-9
         )
 
     def test_elbow_branch(self, reference):
@@ -32,7 +29,7 @@ class TestTrackCircle:
     def test_matches_analytic_ik(self, reference, scenario):
         """Cross-check against the closed-form 2-link IK (elbow down)."""
         for k in range(0, len(reference.t), 500):
-            p = scenario.circle.position(reference.t[k])[[0, 2]]
+            p = scenario.path.position(reference.t[k])[[0, 2]]
             np.testing.assert_allclose(reference.q[k], cf.analytic_ik(p), atol=1e-9)
 
     def test_initial_desired_configuration(self, reference):
@@ -93,7 +90,7 @@ def redundant(request, tmp_path_factory):
             )
     scenario = dataclasses.replace(robot_scenario(name), timing=Timing(1.0))
     model = load_robot(scenario.robot)
-    return model, scenario.circle, desired_trajectory(model, scenario)
+    return model, scenario.path, desired_trajectory(model, scenario)
 
 
 class TestRedundantArms:
@@ -135,8 +132,14 @@ class TestRedundantArms:
 
 @pytest.mark.parametrize("size", [1, 2, 3])
 def test_small_solve_is_a_linear_solve(size, rng):
-    """_solve_small(g, b) solves g x = b for a symmetric positive definite g."""
+    """solve_spd(g, b, d) solves (g + d I) x = b for a symmetric positive definite g,
+    with the damped matrix's determinant and trace."""
     m = rng.normal(size=(size, size))
     g = m @ m.T + 0.1 * np.eye(size)
     b = rng.normal(size=size)
-    np.testing.assert_allclose(_solve_small(g, b), np.linalg.solve(g, b), rtol=1e-10)
+    for damping_sq in (0.0, 0.3):
+        damped = g + damping_sq * np.eye(size)
+        x, det, trace = solve_spd(g, b, damping_sq)
+        np.testing.assert_allclose(x, np.linalg.solve(damped, b), rtol=1e-10)
+        np.testing.assert_allclose(det, np.linalg.det(damped), rtol=1e-10)
+        np.testing.assert_allclose(trace, np.trace(damped), rtol=1e-12)

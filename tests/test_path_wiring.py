@@ -15,8 +15,8 @@ from toolkit.study.engine import Trial, execute, plan_trials, reference_identity
 from toolkit.study.metrics import orientation_error, rotation_angles
 from toolkit.study.parameters import ParameterError, parameter, with_parameters
 from toolkit.study.scenario import paper_scenario, robot_scenario
-from toolkit.task import Lemniscate, Line, place_lemniscate, place_line
-from toolkit.task.path_placement import placed_like
+from toolkit.task import Circle, Lemniscate, Line, place_lemniscate, place_line
+from toolkit.task.paths.placement import placed_like
 from toolkit.task.so3 import rpy_matrix
 from toolkit.task.timing import Timing
 
@@ -32,12 +32,27 @@ def _run(argv, capsys):
 # Scenario and keys ------------------------------------------------------------
 def test_default_scenario_tracks_the_circle_and_is_the_paper():
     scenario = paper_scenario()
-    assert scenario.path is None and scenario.orientation == "free"
-    assert scenario.reference_path is scenario.circle
+    assert scenario.path == Circle() and scenario.orientation == "free"
+    assert scenario.reference_path is scenario.path
+    assert not hasattr(scenario, "circle")  # one path field, the circle a path
     assert scenario.is_paper
     moved = with_parameters(scenario, {"path.kind": "lemniscate"})
     assert not moved.is_paper
-    assert with_parameters(moved, {"path.kind": "circle"}).path is None
+    back = with_parameters(moved, {"path.kind": "circle"})
+    assert back.path == Circle() and back.path_placement == scenario.placement
+
+
+def test_circle_keys_are_aliases_of_path_keys():
+    """circle.radius and path.radius change the same circle path, alike."""
+    scenario = robot_scenario("ur5")
+    by_circle = with_parameters(scenario, {"circle.radius": 0.07})
+    by_path = with_parameters(scenario, {"path.radius": 0.07})
+    assert by_circle.path == by_path.path and by_path.path.radius == 0.07
+    assert by_circle.start == scenario.start  # the circle's start kept
+    eight = with_parameters(by_path, {"path.kind": "lemniscate"})
+    assert eight.path.size == 0.07  # placed where (and as large as) the circle
+    with pytest.raises(ParameterError, match="not the circle; use path"):
+        with_parameters(eight, {"circle.radius": 0.05})
 
 
 def test_reference_identity_counts_path_and_orientation():
@@ -67,7 +82,10 @@ def test_path_keys_have_units_and_apply():
 @pytest.mark.parametrize(
     ("values", "words"),
     [
-        ({"path.size": 0.05}, "the circle path has no size; use circle.* keys"),
+        (
+            {"path.size": 0.05},
+            "the circle path has no size; its keys: path.center, path.radius",
+        ),
         ({"path.kind": "line", "path.size": 0.05}, "the line path has no size"),
         ({"path.kind": "lemniscate", "circle.radius": 0.05}, "use path.* keys"),
         ({"path.kind": "spiral"}, "path kind must be one of circle, lemniscate"),
@@ -86,7 +104,7 @@ def test_placed_like_is_the_arms_placement(robot):
     model = load_robot(scenario.robot)
     posture = np.array(scenario.start.posture)
     frame = scenario.robot.frame
-    eight = placed_like(scenario.circle, "lemniscate")
+    eight = placed_like(scenario.path, "lemniscate")
     want = place_lemniscate(model, frame, posture, size=0.1)
     got, expected = eight.spec(), want.spec()
     assert got.keys() == expected.keys()
@@ -97,7 +115,7 @@ def test_placed_like_is_the_arms_placement(robot):
             np.testing.assert_allclose(got[key], value, rtol=1e-9, atol=1e-12)
     times = np.linspace(0, 10, 50)
     np.testing.assert_allclose(eight.position(times), want.position(times), atol=1e-12)
-    line = placed_like(scenario.circle, "line")
+    line = placed_like(scenario.path, "line")
     np.testing.assert_allclose(line.goal, place_line(model, frame, posture).goal)
 
 
@@ -399,3 +417,74 @@ def test_sweep_over_the_size_of_a_figure_eight(tmp_path, capsys):
     column = header.index('"path.size"')
     assert [row.split(",")[column] for row in rows[1:]] == ["0.05", "0.08"]
     assert all('"ok"' in row for row in rows[1:])
+
+
+# Refusals of the last round's surfaces (issue #26) -----------------------------
+def test_off_plane_waypoint_says_it_is_off_the_plane(tmp_path, capsys):
+    """A planar arm's waypoint off its plane is refused as such, before any IK."""
+    file = tmp_path / "off.csv"
+    file.write_text("x,y,z\n0.3,0.0,0.3\n0.31,0.02,0.3\n")
+    code, printed, err = _run(["--path", f"waypoints:{file}"], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert err.startswith(
+        "error: waypoint 2 at (0.3100, 0.0200, 0.3000) m is 0.02 m off the plane "
+        "frame 'end_effector' moves in"
+    )
+    assert "stalled" not in err and "tracking" not in printed
+
+
+def test_joint_file_for_continuous_joints_names_them(tmp_path, capsys):
+    """Kinova's continuous joints: the joint file is refused naming them."""
+    file = tmp_path / "j.csv"
+    file.write_text("t,q1,q2\n0,0,0\n1,0.1,0.1\n")
+    code, _, err = _run(["--robot", "kinova", "--path", f"joints:{file}"], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "has continuous joint(s) j2s6s200_joint_1," in err
+    assert "twice" not in err and "distinct" not in err
+
+
+def test_time_column_and_speed_key_refused(tmp_path, capsys):
+    """A waypoint file with t plus --set path.speed: refused, the speed unused."""
+    file = tmp_path / "timed.csv"
+    file.write_text("t,x,y,z\n0,0.3,0,0.3\n1,0.31,0,0.3\n")
+    argv = ["--path", f"waypoints:{file}", "--set", "path.speed=0.2"]
+    code, printed, err = _run(argv, capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "Waypoints with times take no speed or accel limits (got speed = 0.2)" in err
+    assert "tracking" not in printed
+
+
+def test_endless_waypoint_file_refused(capsys):
+    """--path waypoints:/dev/zero is refused in one line, not read to MemoryError."""
+    code, _, err = _run(["--path", "waypoints:/dev/zero"], capsys)
+    assert code == 2
+    assert err == (
+        "error: --path: /dev/zero is larger than 16 MiB, more than a waypoint CSV "
+        "file needs; give a smaller file\n"
+    )
+
+
+# One parse of the URDF per run --------------------------------------------------
+def test_a_urdf_arm_is_parsed_once_per_run(tmp_path, capsys, monkeypatch):
+    """--robot FILE.urdf with a waypoint file: scenario, --path and prepare share
+    one Pinocchio model, so the URDF is parsed once."""
+    from toolkit.robot.make_urdf import main as make_urdf
+    from toolkit.robot.model import PinocchioModel
+
+    urdf = tmp_path / "arm3.urdf"
+    args = [str(urdf), "--lengths", "0.25", "0.2", "0.15", "--masses", "2", "1.5", "1"]
+    assert make_urdf(args) == 0
+    points = tmp_path / "wp.csv"
+    points.write_text("x,y,z\n0.45,0.0,0.26\n0.47,0.0,0.24\n")
+    parsed = []
+    original = PinocchioModel.from_urdf.__func__
+
+    def counting(cls, path, *rest, **options):
+        parsed.append(str(path))
+        return original(cls, path, *rest, **options)
+
+    monkeypatch.setattr(PinocchioModel, "from_urdf", classmethod(counting))
+    argv = ["--robot", str(urdf), "--ctrl", "smc", "--duration", "0.05"]
+    code, printed, err = _run([*argv, "--path", f"waypoints:{points}"], capsys)
+    assert code == 0, err
+    assert parsed == [str(urdf)]

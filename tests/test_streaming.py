@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -10,7 +12,7 @@ from toolkit.robot import PinocchioModel, load_robot
 from toolkit.robot.planar_arm import planar_arm_urdf_string
 from toolkit.study import paper_scenario, robot_scenario
 from toolkit.task import Circle, track_circle
-from toolkit.task.streaming import StreamingReference, StreamingSettings
+from toolkit.task.ik.stream import StreamingReference, StreamingSettings
 
 #: Stated tolerances on the reference's 1 ms grid, knots every 10 ms (default).
 REDUNDANT_TOL = {"q": 1e-8, "v": 1e-8, "a": 2e-6}  # rad, rad/s, rad/s^2
@@ -22,7 +24,7 @@ def arm(name):
     scenario = paper_scenario() if name == "planar_2dof" else robot_scenario(name)
     model = load_robot(scenario.robot)
     q_init = np.array(scenario.start.posture or scenario.start.q0, dtype=float)
-    return model, scenario.robot.frame, scenario.circle, q_init
+    return model, scenario.robot.frame, scenario.path, q_init
 
 
 def streamed(stream, times):
@@ -215,6 +217,22 @@ class TestRefusals:
         model, frame, circle, _ = arm("planar_2dof")
         with pytest.raises(InvalidParameter, match=r"q_init must have shape \(2,\)"):
             StreamingReference(model, frame, circle, [0.1, 0.2, 0.3])
+
+    def test_nan_q_init(self):
+        """A NaN q_init is refused in one line, not a LinAlgError."""
+        model, frame, circle, _ = arm("planar_2dof")
+        with pytest.raises(InvalidParameter, match="q_init must be finite"):
+            StreamingReference(model, frame, circle, [float("nan"), 0.2])
+
+    def test_far_ahead_is_refused_at_once(self):
+        """at(1e6) is refused (it would compute 1e8 knots), within a second."""
+        model, frame, circle, q_init = arm("ur5")
+        stream = StreamingReference(model, frame, circle, q_init)
+        start = time.perf_counter()
+        with pytest.raises(InvalidParameter, match="a call computes at most 10000"):
+            stream.at(1e6)
+        assert time.perf_counter() - start < 1.0
+        stream.at(1.0)  # still usable, in order
 
     def test_going_back_too_far(self):
         """A time before the kept knots is refused; one inside them is served."""

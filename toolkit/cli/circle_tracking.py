@@ -57,7 +57,8 @@ examples:
 
 exit status: 0 when the runs completed (a diverged run is a result),
   2 for bad input (one line on stderr, before anything runs),
-  1 when the viewer cannot start, 130 on Ctrl+C, 143 on SIGTERM.
+  1 when the viewer cannot start, 130 on Ctrl+C, 143 on SIGTERM,
+  141 (quietly) when stdout is closed early (%(prog)s | head -1).
 """
 
 #: Options that take a value which may start with a minus sign.
@@ -92,7 +93,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         help="controller to run; all = the paper's smc, ftsmc, ppsmc "
         "(default: %(default)s)",
     )
-    parser.add_argument(  # the disturbance observer (issue 21)
+    parser.add_argument(  # the disturbance observer, with any law
         "--observer",
         default="none",
         choices=("none", "dob"),
@@ -214,6 +215,8 @@ def _run(args: argparse.Namespace) -> int:
         return fail(err)
     try:
         return _report(args, experiment, runs, live)
+    except BrokenPipeError:  # stdout's reader left (| head): run_program's case
+        raise
     except (ToolkitError, OSError) as err:  # a failed write, after the runs
         return fail(InvalidParameter(f"writing the outputs failed: {err}"))
 
@@ -242,7 +245,8 @@ def _report(
     scenario = experiment.scenario
     timing = scenario.timing
     engine = "MuJoCo RK4" if experiment.engine == "mujoco" else "RK4"
-    title = "Circle" if scenario.path is None else f"Path ({scenario.path.kind})"
+    kind = scenario.path.kind
+    title = "Circle" if kind == "circle" else f"Path ({kind})"
     print(
         f"{title} tracking: {scenario.robot.name}, T = {timing.duration:g} s, "
         f"Ts = {timing.dt:g} s, {engine} x{timing.substeps}\n"

@@ -1,7 +1,8 @@
 """``--path KIND[:FILE]`` and ``--orientation``: their grammar and the path they build.
 
 ``--path`` is ``circle`` (the default, the paper's), ``lemniscate`` or
-``line`` (placed like the circle, :func:`~toolkit.task.path_placement.placed_like`),
+``line`` (placed where the arm's paths go,
+:func:`~toolkit.task.paths.placement.placed_from`),
 ``waypoints:FILE`` (``x,y,z`` [m] in the robot's base frame, optional ``t``
 [s] and ``roll,pitch,yaw`` [rad]) or ``joints:FILE`` (``t`` [s] and one
 column per joint [rad], no IK). ``--orientation`` is ``free`` (position
@@ -15,11 +16,10 @@ from __future__ import annotations
 import dataclasses
 
 from ..exceptions import InvalidParameter, UnreachableTarget
-from ..robot.source import load_robot
-from ..study.scenario import Scenario, with_path
-from ..task.csv_paths import read_joint_trajectory, read_waypoints
-from ..task.inverse_kinematics import ORIENTATION_MODES, check_reach
-from ..task.path_placement import PLACED_KINDS, placed_like
+from ..study.scenario import Scenario, robot_model, with_path
+from ..task.ik.grid import ORIENTATION_MODES, check_reach
+from ..task.paths.files import read_joint_trajectory, read_waypoints
+from ..task.paths.placement import PLACED_KINDS, placed_from
 
 #: The kinds ``--path`` takes, those with ``:FILE`` last.
 PATH_KINDS = (*PLACED_KINDS, "waypoints", "joints")
@@ -83,15 +83,17 @@ def with_path_options(
         UnreachableTarget: a waypoint out of reach (the first one, and by
             how much).
     """
-    kind, file = parse_path(path_text or "circle")
-    orientation = parse_orientation(orientation_text or "free")
+    # None is the default; an empty text is refused by the parsers (not "circle").
+    kind, file = parse_path("circle" if path_text is None else path_text)
+    orientation = parse_orientation(
+        "free" if orientation_text is None else orientation_text
+    )
     if kind in PLACED_KINDS:
-        placed = placed_like(scenario.circle, kind)
-        path = None if kind == "circle" else placed
+        path = placed_from(scenario.path, scenario.path_placement, kind)
     else:
         path = _file_path(scenario, kind, file)
     if orientation != "free":
-        model = load_robot(scenario.robot)
+        model = robot_model(scenario.robot)
         if kind == "joints":
             raise InvalidParameter(
                 "--orientation: a joint path has no Cartesian orientation to "
@@ -108,9 +110,10 @@ def with_path_options(
 
 def _file_path(scenario: Scenario, kind: str, file: str | None):
     assert file is not None  # parse_path: a file kind has its file
-    model = load_robot(scenario.robot)
+    model = robot_model(scenario.robot)
     try:
         if kind == "joints":
+            _check_one_coordinate_per_joint(scenario, model)
             lower = model.lower_limits.copy()
             upper = model.upper_limits.copy()
             lower[~model.bounded_coordinates] = -float("inf")
@@ -123,3 +126,15 @@ def _file_path(scenario: Scenario, kind: str, file: str | None):
     except InvalidParameter as err:
         raise InvalidParameter(f"--path: {err}") from None  # it names the file
     return path
+
+
+def _check_one_coordinate_per_joint(scenario: Scenario, model) -> None:
+    """Refuse a joint file for an arm with continuous joints (two coordinates)."""
+    names = model.coordinate_joints
+    continuous = sorted({n for n in names if names.count(n) > 1})
+    if continuous:
+        raise InvalidParameter(
+            f"{scenario.robot.name} has continuous joint(s) {', '.join(continuous)} "
+            "(two coordinates each, cos and sin): a joint file gives one angle per "
+            "joint; use a Cartesian path (waypoints:FILE) for this arm"
+        )

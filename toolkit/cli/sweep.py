@@ -26,7 +26,7 @@ from ..sweep.chunks import Chunk, make_chunks
 from ..sweep.execution import dask_client, execute, max_workers
 from ..sweep.results import ResultStore, columns, numeric_metrics, parameter_keys
 from ..sweep.spec import FORMAT, RunSpec, SweepSpec, check_axis_values, spec_document
-from .grammar import parse_axis, parse_sample, spec_from_document
+from .grammar import parse_axis, parse_sample, read_spec, spec_from_document
 from .parsing import format_value, parse_assignment, valid_keys
 from .scenario_options import (
     ROBOT,
@@ -44,6 +44,7 @@ from .terminal import (
     fix_negative_values,
     run_program,
 )
+from .workers import starting_workers
 
 EPILOG = """\
 examples:
@@ -94,7 +95,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         help="controllers, comma-separated, or all (the paper's three) "
         "(default: ppsmc, or the spec file's)",
     )
-    parser.add_argument(  # as circle_tracking's --observer (issue 21)
+    parser.add_argument(  # as circle_tracking's --observer
         "--observer",
         default="none",
         choices=("none", "dob"),
@@ -203,12 +204,7 @@ def build_spec(args: argparse.Namespace) -> SweepSpec:
     kwargs: dict[str, Any] = {}
     if args.spec is not None:
         path = Path(args.spec)
-        try:
-            document = json.loads(path.read_text())
-        except OSError as err:
-            raise InvalidParameter(f"--spec {path}: {err.strerror}") from None
-        except json.JSONDecodeError as err:
-            raise InvalidParameter(f"--spec {path}: not JSON ({err})") from None
+        document = read_spec(path)  # bounded, UTF-8, not too deep
         kwargs = spec_from_document(document, f"--spec {path}")
     if args.ctrl is not None:
         kwargs["controllers"] = _controllers(args.ctrl)
@@ -561,7 +557,9 @@ def _run(
         if args.workers == 0 and args.scheduler is None:
             execute(chunks, on_chunk)
             return
-        with dask_client(args.scheduler, args.workers, args.connect_timeout) as client:
+        with dask_client(
+            args.scheduler, args.workers, args.connect_timeout, starting_workers
+        ) as client:
             execute(chunks, on_chunk, client)
 
 

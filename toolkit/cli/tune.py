@@ -18,10 +18,11 @@ from pathlib import Path
 from typing import Any
 
 from ..control.observer import SUFFIX
-from ..exceptions import InvalidParameter, ToolkitError
+from ..exceptions import InvalidParameter, ToolkitError, UnreachableTarget
 from ..outputs import check_output_file, write_text
 from ..robot.source import load_robot
-from ..study.parameters import ParameterError
+from ..study.experiment import prepare
+from ..study.parameters import ParameterError, with_parameters
 from ..sweep.execution import dask_client
 from ..sweep.results import EE_RMSE, numeric_metrics
 from ..sweep.tuning import PENALTY, Evaluator, TuningSpec, tune
@@ -30,6 +31,7 @@ from .parsing import format_assignment, format_value, parse_assignment
 from .scenario_options import add_options, sweep_spec, timing_values
 from .sweep import check_execution, observed_names
 from .terminal import add_execution_options, fail, fix_negative_values, run_program
+from .workers import starting_workers
 
 EPILOG = """\
 examples:
@@ -82,7 +84,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--ctrl", default="smc", help="controller (default: smc)")
-    parser.add_argument(  # as circle_tracking's --observer (issue 21)
+    parser.add_argument(  # as circle_tracking's --observer
         "--observer",
         default="none",
         choices=("none", "dob"),
@@ -186,13 +188,16 @@ def build_spec(args: argparse.Namespace) -> TuningSpec:
         kwargs["seed"] = args.seed if args.sample_seed is None else args.sample_seed
     elif args.samples is not None and args.samples != 1:
         raise InvalidParameter("--samples needs at least one --sample KEY=DIST")
+    elif args.sample_seed is not None:
+        raise InvalidParameter("--sample-seed needs at least one --sample KEY=DIST")
     for key, _ in fixed:
         if key in ("scenario.torque_limit", "scenario.saturate"):
             raise InvalidParameter(
                 "tuning: give the budget with --torque-limit or --saturate, not "
                 "--set scenario.torque_limit/saturate (it is also a constraint)"
             )
-    sweep = sweep_spec(kwargs)
+    seed_option = "--seed" if args.sample_seed is None else "--sample-seed"
+    sweep = sweep_spec(kwargs, seed_option)
     if args.chunk_size is not None and args.chunk_size < 1:
         raise InvalidParameter(f"--chunk-size must be >= 1, got {args.chunk_size}")
     check_execution(args.workers, args.connect_timeout)
@@ -223,7 +228,9 @@ def _client(args: argparse.Namespace) -> Iterator[Any]:
     if args.workers == 0 and args.scheduler is None:
         yield None
         return
-    with dask_client(args.scheduler, args.workers, args.connect_timeout) as client:
+    with dask_client(
+        args.scheduler, args.workers, args.connect_timeout, starting_workers
+    ) as client:
         yield client
 
 
@@ -269,6 +276,27 @@ def _check_metric(spec: TuningSpec) -> None:
             f"--metric {spec.metric}: not a numeric metric of this arm; "
             f"metrics: {', '.join(metrics)}"
         )
+
+
+def _check_nominal(spec: TuningSpec) -> None:
+    """The scenario to tune on prepares, before the search (not after it).
+
+    The base scenario with the fixed values (``--set``, ``--duration``, ...)
+    is prepared once as every member's runs would be: a path out of reach,
+    an orientation the arm cannot hold or a start that does not fit is
+    refused here, in one line, instead of every member failing and the
+    search ending on "no feasible gains".
+
+    Raises:
+        ParameterError: a fixed value its object rejects.
+        UnreachableTarget, InvalidParameter: the scenario does not prepare.
+    """
+    sweep = spec.sweep
+    scenario = with_parameters(sweep.base_scenario(), sweep.fixed)
+    try:
+        prepare(scenario)
+    except (UnreachableTarget, InvalidParameter) as err:
+        raise type(err)(f"the scenario to tune does not run: {err}") from None
 
 
 def set_texts(assignments: Sequence[tuple[str, Any]]) -> list[str]:
@@ -331,6 +359,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     try:
         spec = build_spec(args)
         _check_metric(spec)
+        _check_nominal(spec)
         if args.json is not None:
             args.json = check_output_file(args.json, "--json")
         sweep = spec.sweep

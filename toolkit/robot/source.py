@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from os.path import join
-from pathlib import Path
+from pathlib import Path, PurePath
 from xml.etree import ElementTree
 
 from ..exceptions import URDFLoadError
@@ -177,6 +177,33 @@ def chain_tip(path: Path) -> str:
     return leaves[0]
 
 
+def _package_dirs(package_dirs: tuple[str, ...]) -> tuple[str, ...]:
+    """The mesh folders, each an existing folder (a typo is not ignored).
+
+    Raises:
+        URDFLoadError: a folder that is missing, a file, or not text.
+    """
+    if not isinstance(package_dirs, (tuple, list)):
+        raise URDFLoadError(
+            f"package_dirs must be a sequence of folders, got {package_dirs!r}"
+        )
+    dirs = tuple(package_dirs)
+    for folder in dirs:
+        if not isinstance(folder, str) or not folder.strip():
+            raise URDFLoadError(
+                f"package folder {folder!r} is not a folder name",
+                fix=("package_dirs", "FOLDER"),
+            )
+        if not Path(folder).is_dir():
+            why = "is not a folder" if Path(folder).exists() else "does not exist"
+            raise URDFLoadError(
+                f"package folder {folder} {why}; give the folder that holds "
+                "the package:// meshes",
+                fix=("package_dirs", "FOLDER"),
+            )
+    return dirs
+
+
 def resolve_robot(
     robot: str,
     frame: str | None = None,
@@ -193,9 +220,25 @@ def resolve_robot(
 
     Raises:
         URDFLoadError: for an unknown name, an alias of another arm, a missing
-            or unusable file, or a branching tree without a frame.
+            or unusable file, a branching tree without a frame, or a package
+            folder that is not a folder.
     """
-    dirs = tuple(package_dirs)
+    dirs = _package_dirs(package_dirs)
+    if not isinstance(robot, (str, PurePath)) or not str(robot).strip():
+        raise URDFLoadError(
+            f"give a robot: planar_2dof, an example-robot-data arm or a URDF path, "
+            f"got {robot!r}"
+        )
+    robot = str(robot)
+    if frame is not None and (not isinstance(frame, str) or not frame.strip()):
+        raise URDFLoadError(
+            f"the tracked frame must be a frame name, got {frame!r}",
+            fix=("frame", "FRAME"),
+        )
+    if lock is not None and (
+        not isinstance(lock, (tuple, list)) or not all(isinstance(j, str) for j in lock)
+    ):
+        raise URDFLoadError(f"lock must be a sequence of joint names, got {lock!r}")
     if robot == PLANAR_2DOF:
         return RobotSource(
             robot,

@@ -9,10 +9,30 @@ from typing import Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import InvalidParameter
-from ..values import ArrayValue
-from .path import frozen_array
-from .reference import JointTrajectory
+from ...exceptions import InvalidParameter
+from ...values import ArrayValue
+from ..reference import JointTrajectory
+from .base import frozen_array, increasing_times
+
+
+def _names(value: object) -> tuple[str, ...]:
+    """Joint names as a tuple of strings; a single string is refused."""
+    names: tuple[object, ...] = ()
+    if not isinstance(value, str):
+        try:
+            names = tuple(value)  # type: ignore[arg-type]
+        except TypeError:
+            names = ()
+    if not names or not all(isinstance(n, str) for n in names):
+        raise InvalidParameter(
+            "JointPath.joint_names must be a sequence of joint names (strings, one "
+            f"per column of q), got {value!r}"
+        )
+    return tuple(str(n) for n in names)
+
+
+#: The most samples a :class:`JointPath` takes (100 s at 1 kHz).
+MAX_SAMPLES = 100_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,20 +62,17 @@ class JointPath(ArrayValue):
         """Validate and freeze the samples."""
         t = frozen_array(self.t, "JointPath.t", (None,))
         q = frozen_array(self.q, "JointPath.q", (len(t), None))
-        names = tuple(str(n) for n in self.joint_names)
+        names = _names(self.joint_names)
         if len(t) < 2:
             raise InvalidParameter(
                 f"JointPath.t needs at least 2 samples, got {len(t)}"
             )
-        if t[0] < 0.0:
-            raise InvalidParameter(f"JointPath.t must be >= 0, got {t[0]}")
-        steps = np.diff(t)
-        if np.any(steps <= 0.0):
-            k = int(np.argmax(steps <= 0.0)) + 1
+        if len(t) > MAX_SAMPLES:
             raise InvalidParameter(
-                f"JointPath.t must increase strictly, got t[{k}] = {t[k]} after "
-                f"t[{k - 1}] = {t[k - 1]}"
+                f"JointPath.t has {len(t)} samples, at most {MAX_SAMPLES} are taken; "
+                "sample the trajectory more coarsely (the spline is C4)"
             )
+        increasing_times(t, "JointPath.t")
         if len(names) != q.shape[1] or len(set(names)) != len(names):
             raise InvalidParameter(
                 f"JointPath.joint_names must be {q.shape[1]} distinct names, got "
