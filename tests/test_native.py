@@ -34,6 +34,7 @@ from toolkit.robot.model import PinocchioModel
 from toolkit.robot.planar_arm import paper_urdf
 from toolkit.sim import simulate
 from toolkit.sim.batch import BatchRun, simulate_batch
+from toolkit.sim.conditions import LoopConditions
 from toolkit.sim.loop import Desired, LoopArrays, closed_loop, default_loop, using_loop
 from toolkit.sim.plants import PinocchioPlant
 from toolkit.study import make_controller, prepare, robot_scenario
@@ -223,6 +224,102 @@ def test_whole_runs_agree_batched(experiment, law):
     for r, (py, nat) in enumerate(zip(results["python"], results["native"])):
         assert (py.loop, nat.loop) == ("python", "native")
         _logs_close(py, nat, f"{law} run {r}")
+
+
+SATURATED = ["ismc", "ismc+dob", "smc+dob", "ppsmc+dob"]  # they integrate a*
+
+
+def _binding_limit(experiment, law):
+    """A torque limit per joint at 60% of the unlimited Python run's peak |tau|."""
+    with using_loop("python"):
+        free = simulate(
+            make_plant(experiment),
+            make_controller(experiment, law),
+            experiment.reference,
+            experiment.q0,
+            experiment.v0,
+            experiment.loop,
+        )
+    return 0.6 * np.max(np.abs(free.tau), axis=0)
+
+
+def _assert_binds(result, limit, what):
+    """The limit clipped the torque (|tau| = limit) at some sample."""
+    assert np.any(np.abs(result.tau) == limit), f"{what}: the limit never binds"
+
+
+@pytest.mark.parametrize("law", SATURATED)
+def test_saturated_runs_agree_serial(experiment, law):
+    """Under a torque limit that binds in the transient, ISMC's back-calculated
+    z and the observer's estimate (both from the applied torque's
+    acceleration, Held.shortfall): native == Python to 1e-12 in every log."""
+    limit = _binding_limit(experiment, law)
+    loop = dataclasses.replace(experiment.loop, torque_limit=limit)
+    results = {}
+    for name in ("python", "native"):
+        with using_loop(name):
+            results[name] = simulate(
+                make_plant(experiment),
+                make_controller(experiment, law),
+                experiment.reference,
+                experiment.q0,
+                experiment.v0,
+                loop,
+            )
+    py, nat = results["python"], results["native"]
+    assert (py.loop, nat.loop) == ("python", "native")
+    _assert_binds(py, limit, law)
+    _logs_close(py, nat, f"{law} saturated")
+
+
+@pytest.mark.parametrize("law", ["ismc", "smc+dob"])
+def test_saturated_runs_agree_batched(experiment, law):
+    """A batch of 3 runs, one without a limit and two with binding limits:
+    each native run == its Python run to 1e-12 (the unclipped row's state
+    is not corrected, the clipped rows' are)."""
+    controller = make_controller(experiment, law)
+    limit = _binding_limit(experiment, law)
+    rng = np.random.default_rng(5)
+    runs = [
+        BatchRun(
+            controller.gains,
+            experiment.q0 + 0.01 * i * rng.standard_normal(experiment.model.nq),
+            experiment.v0,
+            experiment.reference,
+            loop=None if i == 0 else LoopConditions(torque_limit=limit * (0.8 + 0.2 * i)),
+        )
+        for i in range(3)
+    ]
+    results = {}
+    for name in ("python", "native"):
+        with using_loop(name):
+            results[name] = simulate_batch(type(controller), experiment.model, runs)
+    for r, (py, nat) in enumerate(zip(results["python"], results["native"])):
+        assert (py.loop, nat.loop) == ("python", "native")
+        if r:
+            _assert_binds(py, limit * (0.8 + 0.2 * r), f"{law} run {r}")
+        _logs_close(py, nat, f"{law} saturated run {r}")
+
+
+def test_native_loop_checks_the_sampling_first(arm):
+    """The native loop refuses an observer with L Ts >= 1 before a step, as
+    the Python loop does (Controller.check_sampling)."""
+    from toolkit.control.observer import observed_gains, with_observer
+
+    controller = with_observer(SMC)(arm, observed_gains(SMC, observer_gain=1500.0))
+    times = np.array([0.0, 1e-3, 2e-3])
+    zeros = np.zeros((3, arm.nv))
+    desired = Desired(times, zeros, zeros, zeros)
+    with pytest.raises(InvalidParameter, match="L Ts = 1.5 >= 1"):
+        closed_loop(
+            PinocchioPlant(arm),
+            controller,
+            desired,
+            np.zeros(arm.nq),
+            np.zeros(arm.nv),
+            LoopArrays(),
+            engine="native",
+        )
 
 
 def test_cli_restores_the_default_loop(tmp_path):

@@ -264,8 +264,13 @@ class RunLoop {
         stopped(k, NONFINITE_TORQUE, -1, q, v);
         return;
       }
+      bool clipped = false;  // Controller.shortfall: any applied != the law's torque
       if (run_.limit != nullptr) {
-        for (int i = 0; i < nv; ++i) tau_[i] = np_clip(tau_[i], -run_.limit[i], run_.limit[i]);
+        for (int i = 0; i < nv; ++i) {
+          const double law_tau = tau_[i];
+          tau_[i] = np_clip(law_tau, -run_.limit[i], run_.limit[i]);
+          clipped = clipped || tau_[i] != law_tau;
+        }
       }
       const int64_t row = static_cast<int64_t>(k) * B + r;
       std::copy(q.data(), q.data() + nq, p_.q_log + row * nq);
@@ -283,13 +288,23 @@ class RunLoop {
         if (ob != nullptr) std::copy(zd_.data(), zd_.data() + nv, log);
       }
       if (k == last) break;
-      if (ob != nullptr) {  // z - Ts L (a* - q̈_d + δ̂), from the state at t_k
+      // The acceleration the limit took away, aba(q, v, τ_applied) - a* on the
+      // law's model (Held.shortfall), for the laws that integrate what they
+      // commanded: ISMC's z and the observer's z (anti-windup).
+      const bool lost = clipped && (ob != nullptr || p_.law == ISMC);
+      if (lost) {
+        const CRef qc(qm_), vc(vm_), tc(tau_);
+        lost_ = pinocchio::aba(control_, cdata_, qc, vc, tc, pinocchio::Convention::WORLD);
+        for (int i = 0; i < nv; ++i) lost_[i] = lost_[i] - a_[i];
+      }
+      if (ob != nullptr) {  // z - Ts L (a - q̈_d + δ̂), a = a* (+ Δ), state at t_k
         for (int i = 0; i < nv; ++i) {
           const double d_hat = zd_[i] + ob[i] * de_[i];
-          zd_[i] = zd_[i] - dt * ob[i] * (a_[i] - ad[i] + d_hat);
+          const double achieved = lost ? a_[i] + lost_[i] : a_[i];
+          zd_[i] = zd_[i] - dt * ob[i] * (achieved - ad[i] + d_hat);
         }
       }
-      next_state(dt);  // the law's state over the same hold as tau
+      next_state(dt, lost);  // the law's state over the same hold as tau
       advance(q, v, tk, h);
       double vv = v.dot(v);
       if (!(vv < limit_sq)) {
@@ -398,7 +413,8 @@ class RunLoop {
   }
 
   // Controller.next_state over one hold of dt, from the last sample's s.
-  void next_state(double dt) {
+  // `lost`: the limit clipped the torque (lost_ holds the shortfall Δ).
+  void next_state(double dt, bool lost) {
     switch (p_.law) {
       case STA: {  // w - Ts k2 sign(s)
         const double* k2 = run_.gains + 2 * nv_;
@@ -417,11 +433,12 @@ class RunLoop {
         }
         break;
       }
-      case ISMC: {  // z + Ts k1 σ with σ = s - z
+      case ISMC: {  // z + Ts (k1 σ - Δ) with σ = s - z (back-calculation)
         const double* k1 = run_.gains + nv_;
         for (int i = 0; i < nv_; ++i) {
           const double sigma = s_[i] - z_[i];
-          z_[i] = z_[i] + dt * k1[i] * sigma;
+          const double rate = lost ? k1[i] * sigma - lost_[i] : k1[i] * sigma;
+          z_[i] = z_[i] + dt * rate;
         }
         break;
       }
@@ -610,7 +627,7 @@ class RunLoop {
   SwitchingLaw sw_;
   double half_ = 0, full_ = 0, quarter_sq_ = 0, half_sq_ = 0, sixth_sq_ = 0, sixth_ = 0;
   Vec e_, de_, a_, s_, bound_, tau_, qm_, vm_, gap_, k1_, k2_, k3_, k4_, q2_, qs_, vs_,
-      qhv_, tin_, tf_, v_stop_, z_, ez0_, ez1_, ez2_, dsum_, zd_;
+      qhv_, tin_, tf_, v_stop_, z_, ez0_, ez1_, ez2_, dsum_, zd_, lost_;
 };
 
 const double* optional(const In& a, int64_t offset) {

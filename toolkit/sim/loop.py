@@ -401,6 +401,8 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; engine keywo
         InvalidParameter: ``engine="native"`` for a run the native loop
             cannot take (the message says why), or an unknown engine.
     """
+    # Before any step, on either loop (the observer's L Ts < 1).
+    controller.check_sampling(float(desired.t[1] - desired.t[0]))
     choice = default_loop() if engine is None else engine
     if choice != "python":
         compiled = _native_loop(
@@ -417,7 +419,6 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; engine keywo
     logs = [np.empty((count, *x.shape)) for x in (q, v, v, v, v)]
     q_log, v_log, tau_log, s_log, bound_log = logs
     times, dt = t.tolist(), float(t[1] - t[0])
-    controller.check_sampling(dt)  # before any step (the observer's L Ts < 1)
     qd, vd, ad = desired.q, desired.v, desired.a
     limit = loop.torque_limit
     saturation = None if limit is None else TorqueLimit(limit)
