@@ -280,13 +280,18 @@ def test_saturated_runs_agree_batched(experiment, law):
     controller = make_controller(experiment, law)
     limit = _binding_limit(experiment, law)
     rng = np.random.default_rng(5)
+    limits = [
+        None,
+        LoopConditions(torque_limit=limit),
+        LoopConditions(torque_limit=1.2 * limit),
+    ]
     runs = [
         BatchRun(
             controller.gains,
             experiment.q0 + 0.01 * i * rng.standard_normal(experiment.model.nq),
             experiment.v0,
             experiment.reference,
-            loop=None if i == 0 else LoopConditions(torque_limit=limit * (0.8 + 0.2 * i)),
+            loop=limits[i],
         )
         for i in range(3)
     ]
@@ -297,7 +302,7 @@ def test_saturated_runs_agree_batched(experiment, law):
     for r, (py, nat) in enumerate(zip(results["python"], results["native"])):
         assert (py.loop, nat.loop) == ("python", "native")
         if r:
-            _assert_binds(py, limit * (0.8 + 0.2 * r), f"{law} run {r}")
+            _assert_binds(py, limits[r].torque_limit, f"{law} run {r}")
         _logs_close(py, nat, f"{law} saturated run {r}")
 
 
