@@ -16,19 +16,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import signal
 import sys
 
 if __name__ == "__main__":  # Ctrl+C or SIGTERM while the toolkit loads: one line
-
-    def _stop(signum, frame):
-        os.write(2, b"interrupted before the run\n")
-        os._exit(128 + signum)
-
-    for _sig in (signal.SIGINT, signal.SIGTERM):
-        if signal.getsignal(_sig) is not signal.SIG_IGN:
-            signal.signal(_sig, _stop)
+    import _loading  # noqa: F401
 
 import numpy as np
 
