@@ -60,7 +60,7 @@ DOCS = ROOT / "docs"
 PENDING: dict[str, int] = {
     "controllers.md": 805,
     "deploy.md": 191,
-    "performance.md": 116,
+    "performance.md": 215,  # the native loop's µs tables too (issue #29)
     "robustness.md": 452,
     "theory.md": 23,
 }
