@@ -65,7 +65,9 @@ EXPECTED = {
         "PPSMC diverged at t = 0.0230 s"
     ),
     "python examples/quickstart.py": "(should be < 1e-6 after 2 s)",
-    "python benchmarks/step_cost.py --repeats 3": "bare Pinocchio calls per step",
+    "python benchmarks/step_cost.py --repeats 3": (
+        "Python floor (rnea + 4 aba called from Python)"
+    ),
     "python examples/sweep.py --ctrl smc,ppsmc --duration 2 --grid "
     "smc.k2=5,10,20 --grid ppsmc.psi0=0.35,0.5 --plots": (
         "wrote out/sweep/results.csv"
