@@ -244,8 +244,11 @@ def _binding_limit(experiment, law):
 
 
 def _assert_binds(result, limit, what):
-    """The limit clipped the torque (|tau| = limit) at some sample."""
-    assert np.any(np.abs(result.tau) == limit), f"{what}: the limit never binds"
+    """The limit clipped the torque (|tau| = limit) in the transient (the
+    run's first tenth), and the run went on to its end (all of it compared)."""
+    early = result.t <= result.t[-1] / 10
+    assert np.any(np.abs(result.tau[early]) == limit), f"{what}: no clip early"
+    assert not result.diverged, f"{what}: diverged under the limit"
 
 
 @pytest.mark.parametrize("law", SATURATED)
