@@ -29,28 +29,13 @@ import sys
 if __name__ == "__main__":  # Ctrl+C or SIGTERM while the toolkit loads: one line
     import _loading  # noqa: F401
 
+from toolkit.cli.loop_options import check_timing
 from toolkit.cli.terminal import fail, run_program
 from toolkit.control import TorqueLimit
-from toolkit.exceptions import InvalidParameter, ToolkitError
+from toolkit.exceptions import ToolkitError
 from toolkit.mujoco import MuJoCoPlant
 from toolkit.realtime import InProcessArm, LoopOptions, run_loop
 from toolkit.study import entry_from_logs, make_controller, paper_scenario, prepare
-
-#: Highest loop rate [Hz] (a real arm's bus: 1 kHz for a Panda, a few kHz at most).
-MAX_RATE = 10_000.0
-
-
-def check_timing(rate: float, duration: float, length: float) -> None:
-    """Refuse a rate outside (0, MAX_RATE] or a duration outside (0, length]."""
-    if not 0 < rate <= MAX_RATE:
-        raise InvalidParameter(
-            f"--rate must be in (0, {MAX_RATE:g}] Hz, got {rate:g} (use --rate 1000)"
-        )
-    if not 0 < duration <= length:
-        raise InvalidParameter(
-            f"--duration must be in (0, {length:g}] s, the reference's length, got "
-            f"{duration:g} (use --duration {length:g})"
-        )
 
 
 def main(argv: list[str] | None = None) -> int:
