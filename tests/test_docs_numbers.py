@@ -62,7 +62,6 @@ PENDING: dict[str, int] = {
     "deploy.md": 191,
     "performance.md": 116,
     "robustness.md": 452,
-    "theory.md": 23,
 }
 
 #: Where the number tokens of a page are: digits, an optional decimal part

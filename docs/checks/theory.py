@@ -6,7 +6,9 @@ The FTSMC guard's figures at Table 2's gains and Ts = 1 ms (the defect per
 crossing 2β(1 − a/b)ε^(a/b), the band k₄Ts, the capped slope β(a/b)ε^(a/b−1)
 and Ts times it at ε = 1e-6 and 1e-12, the ε at which the defect reaches
 k₄Ts), then each law's least boundary layer φ* from its
-``layer_condition`` (``LayerCondition.min_width``) at Ts = 1 ms.
+``layer_condition`` (``LayerCondition.min_width``) at Ts = 1 ms, and
+PPSMC's two ends (the envelope's 2μ(1 − ψ∞/ψ0) term at t₀, the φ* at t₀ and
+once the envelope has closed) to the page's digits.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import numpy as np
 
 from toolkit.control import CONTROLLERS
 from toolkit.control.ftsmc import FTSMCGains
+from toolkit.control.ppsmc import PPSMCGains
 
 TS = 1e-3
 
@@ -45,6 +48,18 @@ def layers() -> None:
         print(f"{name}: phi* = {width:.4g} at Ts = {TS:g} s")
 
 
+def ppsmc_ends() -> None:
+    """PPSMC's φ* at t₀ (the worst instant) and once the envelope has closed."""
+    g = PPSMCGains()
+    c, k5, k6, mu = (float(np.ravel(getattr(g, n))[0]) for n in ("c", "k5", "k6", "mu"))
+    psi0, psi_inf = float(np.ravel(g.psi0)[0]), float(np.ravel(g.psi_inf)[0])
+    envelope = 2.0 * mu * (1.0 - psi_inf / psi0)
+    print(f"ppsmc: 2 mu (1 - psi_inf/psi0) = {envelope:.4g} 1/s")
+    for label, k in (("t0", k5 + envelope), ("closed envelope", k5)):
+        print(f"ppsmc: phi* at {label} = {k6 / (2.0 / TS - c - k):.5g}")
+
+
 if __name__ == "__main__":
     guard()
     layers()
+    ppsmc_ends()
