@@ -61,7 +61,6 @@ PENDING: dict[str, int] = {
     "controllers.md": 805,
     "deploy.md": 191,
     "performance.md": 116,
-    "robustness.md": 452,
 }
 
 #: Where the number tokens of a page are: digits, an optional decimal part
