@@ -58,7 +58,7 @@ DOCS = ROOT / "docs"
 #: ``python tests/test_docs_numbers.py [PAGE...]`` prints the current counts
 #: (and the untied numbers of the pages named).
 PENDING: dict[str, int] = {
-    "controllers.md": 805,
+    "controllers.md": 764,
     "deploy.md": 191,
     "performance.md": 116,
 }

@@ -37,7 +37,7 @@ def asmc_under_constant_delta(delta: float, seconds: float, e0: float = 0.0):
 
 
 def test_asmc_gain_oscillates_about_the_least_gain():
-    """δ = 2 rad/s² from e = 0: over 5-20 s K cycles over 1.50-2.01 about
+    """δ = 2 rad/s² from e = 0: over 5-20 s K cycles over 1.49-2.01 about
     |δ| - k₁ε = 1.75 and |s| > ε 48 % of the time: no settling, no sliding."""
     gain, s = asmc_under_constant_delta(2.0, 20.0)
     late = slice(5000, None)
@@ -64,7 +64,7 @@ def test_controllers_page_says_asmc_oscillates():
     """docs/controllers.md states the oscillation, not a settled gain."""
     text = (DOCS / "controllers.md").read_text()
     assert "settles near the least gain" not in text
-    assert "K cycles\nover 1.50–2.01 rad/s² about 1.75" in text
+    assert "K cycles\nover 1.49–2.01 rad/s² about 1.75" in text
     assert "48 % of the time" in text
 
 
