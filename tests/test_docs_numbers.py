@@ -59,7 +59,6 @@ DOCS = ROOT / "docs"
 #: (and the untied numbers of the pages named).
 PENDING: dict[str, int] = {
     "controllers.md": 764,
-    "deploy.md": 191,
     "performance.md": 116,
 }
 
