@@ -58,7 +58,6 @@ DOCS = ROOT / "docs"
 #: ``python tests/test_docs_numbers.py [PAGE...]`` prints the current counts
 #: (and the untied numbers of the pages named).
 PENDING: dict[str, int] = {
-    "controllers.md": 764,
     "performance.md": 116,
 }
 
@@ -343,7 +342,7 @@ def run(command: str, folder: Path) -> tuple[int, str, float]:
             cwd=folder,
             capture_output=True,
             text=True,
-            timeout=1800,
+            timeout=3600,  # compare_laws.py from scratch: about 25 min loaded
             stdin=subprocess.DEVNULL,
             env=env,
         )
