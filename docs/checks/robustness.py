@@ -9,7 +9,8 @@ paths of measurement noise along a settled 3 s RobustPPSMC run (the standard
 deviations of s and of the commanded acceleration per joint, for the study's
 σ_q and σ_q̇, and the paper PPSMC's acceleration under the same noise; as in
 ``tests/test_derivations.py::test_noise_paths``), and the error after 2 s
-of SMC with sat(s/0.05) on the 10 s nominal run.
+of SMC with sat(s/0.05) on the 10 s nominal run, and RobustPPSMC's
+chattering index with a bare sign over the one with its sat layer.
 """
 
 from __future__ import annotations
@@ -125,8 +126,23 @@ def boundary_layer_smc() -> None:
     print(f"smc sat phi=0.05, 10 s: max error after 2 s {late[0]:.2e}, {late[1]:.2e} m")
 
 
+def bare_sign() -> None:
+    """RobustPPSMC's chattering with a bare sign over its default sat layer."""
+    experiment = prepare(paper_scenario())
+    index = {}
+    for switching in ("sat", "sign"):
+        gains = RobustPPSMCGains(switching=switching)
+        outcome = run(experiment, RobustPPSMC(experiment.model, gains))
+        index[switching] = outcome.metrics.chattering_index["q1"]
+    print(
+        f"rppsmc chattering q1, 10 s: sat {index['sat']:.1f}, sign "
+        f"{index['sign']:.0f}, ratio {index['sign'] / index['sat']:.2g}"
+    )
+
+
 if __name__ == "__main__":
     margin()
     layer()
     noise()
     boundary_layer_smc()
+    bare_sign()
