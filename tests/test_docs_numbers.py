@@ -58,11 +58,7 @@ DOCS = ROOT / "docs"
 #: ``python tests/test_docs_numbers.py [PAGE...]`` prints the current counts
 #: (and the untied numbers of the pages named).
 PENDING: dict[str, int] = {
-    "controllers.md": 805,
-    "deploy.md": 191,
-    "performance.md": 215,  # the native loop's µs tables too (issue #29)
-    "robustness.md": 452,
-    "theory.md": 23,
+    "performance.md": 215,  # its µs tables, the native loop's included
 }
 
 #: Where the number tokens of a page are: digits, an optional decimal part
@@ -346,7 +342,7 @@ def run(command: str, folder: Path) -> tuple[int, str, float]:
             cwd=folder,
             capture_output=True,
             text=True,
-            timeout=1800,
+            timeout=3600,  # compare_laws.py from scratch: about 25 min loaded
             stdin=subprocess.DEVNULL,
             env=env,
         )
