@@ -149,3 +149,32 @@ def test_a_broken_pipe_that_is_not_the_output_is_not_hidden():
     _, err = process.communicate(timeout=120)
     assert process.returncode not in (0, 141), err
     assert b"BrokenPipeError" in err
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["INT", "TERM"])
+def test_a_signal_inside_an_extension_import_is_one_line(sig):
+    """A signal while a native module initialises reaches the program as an
+    ImportError caused by it (``import mujoco`` under SIGTERM): still one line,
+    130 or 143, no traceback."""
+    stop = "Terminated()" if sig == signal.SIGTERM else "KeyboardInterrupt()"
+    body = (
+        "from toolkit.cli.terminal import Terminated\n"
+        "    try:\n"
+        f"        raise {stop}\n"
+        "    except KeyboardInterrupt as err:\n"
+        "        try:\n"
+        '            raise ImportError("initialization failed") from err\n'
+        "        except ImportError as failed:\n"
+        '            raise ImportError("MuJoCo is not installed") from failed'
+    )
+    process = start(body, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    _, err = process.communicate(timeout=60)
+    assert err.decode() == "interrupted in the test\n"
+    assert process.returncode == (143 if sig == signal.SIGTERM else 130)
+
+
+def test_an_import_error_of_its_own_is_not_an_interruption():
+    """An ImportError without a signal behind it stays an error (traceback, 1)."""
+    process = start('raise ImportError("no such module")', stderr=subprocess.PIPE)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 1 and b"ImportError: no such module" in err

@@ -115,6 +115,29 @@ def _drop_stdout() -> None:
         os.close(null)
 
 
+def _interruption(err: BaseException) -> KeyboardInterrupt | None:
+    """The Ctrl+C or SIGTERM behind ``err``, if its causes hold one.
+
+    A signal that arrives while an extension module initialises (``import
+    mujoco`` takes a second) reaches the program as an ``ImportError`` whose
+    cause is the interruption.
+    """
+    seen: set[int] = set()
+    cause: BaseException | None = err
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return cause
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return None
+
+
+def _interrupted(stop: KeyboardInterrupt, stage: str) -> int:
+    """Say where the program stopped; its exit status (130 or 143)."""
+    _say(f"interrupted {stage}".rstrip())
+    return 143 if isinstance(stop, Terminated) else 130
+
+
 def run_program(main: Callable[[], int], stage: str = "") -> None:
     """Run a command-line ``main`` and exit with its status.
 
@@ -138,8 +161,7 @@ def run_program(main: Callable[[], int], stage: str = "") -> None:
         code = main()
         sys.stdout.flush()
     except KeyboardInterrupt as stop:
-        _say(f"interrupted {stage}".rstrip())
-        code = 143 if isinstance(stop, Terminated) else 130
+        code = _interrupted(stop, stage)
     except BrokenPipeError:
         if not _reader_gone():
             raise  # another pipe than the output's: not the reader leaving
@@ -153,6 +175,11 @@ def run_program(main: Callable[[], int], stage: str = "") -> None:
             "(free some space or write elsewhere)"
         )
         code = 2
+    except Exception as err:  # a native module's import turns a signal into one
+        behind = _interruption(err)
+        if behind is None:
+            raise
+        code = _interrupted(behind, stage)
     for sig in (signal.SIGINT, signal.SIGTERM):  # the work is over: exiting
         signal.signal(sig, signal.SIG_IGN)
     if code == EXIT_PIPE or not _flushed():
