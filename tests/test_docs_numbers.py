@@ -395,10 +395,18 @@ def test_pending_counts_are_current():
         assert sum(len(untied(b)) for b in blocks(page, text)) == count, page
 
 
+#: The slow ties (about 25 min in all: docs/testing.md) run only when asked,
+#: outside the default ``pytest``: ``SMC_DOCS_SLOW=1 pytest -m slow
+#: tests/test_docs_numbers.py``, before a change that touches their numbers lands.
+RUN_SLOW_TIES = os.environ.get("SMC_DOCS_SLOW") == "1"
+
+
 @pytest.mark.parametrize("block", _tie_params())
 def test_tied_numbers_reproduce(block, workdir):
     """The block's commands run, and every measured number it states is one
     they print or a literal of the tests it names."""
+    if any(c.slow for c in block.checks) and not RUN_SLOW_TIES:
+        pytest.skip("a slow docs tie: SMC_DOCS_SLOW=1 pytest -m slow runs it")
     outputs = []
     for check in block.checks:
         status, output, _ = run(check.command, workdir)
