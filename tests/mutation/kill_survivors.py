@@ -1,0 +1,119 @@
+"""Put back each survivor of the issue #26 mutation run that a test was added for.
+
+Run from the repository root: python tests/mutation/kill_survivors.py [names...]
+
+Each entry is a mutant mutmut reported as surviving (docs/testing.md,
+"Mutation run of the new modules"), written out as a text edit, and the test
+added for it; the script applies the edit, runs the test (it must fail), and
+restores the file. Exit 1 when a mutant is not caught.
+"""
+
+import subprocess
+import sys
+
+#: (mutmut's mutant name, file, original text, mutated text, test that must fail)
+MUTANTS = [
+    (
+        "control.asmc.ASMC.next_state__mutmut_5",
+        "toolkit/control/asmc.py",
+        "self._rate * size * np.sign(size - self._eps)",
+        "self._rate * size / np.sign(size - self._eps)",
+        "tests/test_last_round_mutants.py::TestASMCAdaptation",
+    ),
+    (
+        "control.asmc.ASMC.next_state__mutmut_6",
+        "toolkit/control/asmc.py",
+        "self._rate * size * np.sign(size - self._eps)",
+        "self._rate / size * np.sign(size - self._eps)",
+        "tests/test_last_round_mutants.py::TestASMCAdaptation",
+    ),
+    (
+        "control.asmc.ASMC.next_state__mutmut_7",
+        "toolkit/control/asmc.py",
+        "dt * self._rate * size",
+        "dt / self._rate * size",
+        "tests/test_last_round_mutants.py::TestASMCAdaptation",
+    ),
+    (
+        "control.asmc.ASMC.next_state__mutmut_9",
+        "toolkit/control/asmc.py",
+        "np.sign(size - self._eps)",
+        "np.sign(size + self._eps)",
+        "tests/test_last_round_mutants.py::TestASMCAdaptation",
+    ),
+    (
+        "control.asmc.ASMCGains.validate__mutmut_8",
+        "toolkit/control/asmc.py",
+        "if not np.all(low < high):",
+        "if not np.all(low <= high):",
+        "tests/test_last_round_mutants.py::TestASMCAdaptation",
+    ),
+    (
+        "control.ntsmc.NTSMCGains.validate__mutmut_3",
+        "toolkit/control/ntsmc.py",
+        "if not 1 < self.p / self.q < 2:",
+        "if not 1 <= self.p / self.q < 2:",
+        "tests/test_last_round_mutants.py::test_ntsmc_exponent_bounds_are_open",
+    ),
+    (
+        "control.ntsmc.NTSMCGains.validate__mutmut_6",
+        "toolkit/control/ntsmc.py",
+        "if not 1 < self.p / self.q < 2:",
+        "if not 1 < self.p / self.q < 3:",
+        "tests/test_last_round_mutants.py::test_ntsmc_exponent_bounds_are_open",
+    ),
+    (
+        "control.saturation.TorqueLimit.clipped_joints__mutmut_3",
+        "toolkit/control/saturation.py",
+        "return np.abs(self._check(tau)) > self.limit\n",
+        "return np.abs(self._check(tau)) >= self.limit\n",
+        "tests/test_last_round_mutants.py::test_torque_at_its_limit_is_not_clipped",
+    ),
+    (
+        "control.sampled_layer.round_up__mutmut_17",
+        "toolkit/control/sampled_layer.py",
+        "value * scale * (1 - 1e-12)",
+        "value * scale / (1 - 1e-12)",
+        "tests/test_last_round_mutants.py::test_round_up_keeps_a_value_that_has_its_digits",
+    ),
+    (
+        "control.sampled_layer.round_up__mutmut_19",
+        "toolkit/control/sampled_layer.py",
+        "value * scale * (1 - 1e-12)",
+        "value * scale * (1 + 1e-12)",
+        "tests/test_last_round_mutants.py::test_round_up_keeps_a_value_that_has_its_digits",
+    ),
+    (
+        "sim.sensing.Sensing.unused_fields__mutmut_4",
+        "toolkit/sim/sensing.py",
+        '{"levant_lipschitz": "levant", "fd_cutoff": "fd"}',
+        '{"levant_lipschitz": "XXlevantXX", "fd_cutoff": "fd"}',
+        "tests/test_last_round_mutants.py::"
+        "test_sensing_names_exactly_the_settings_its_source_ignores",
+    ),
+]
+
+
+def main(names: list[str]) -> int:
+    """Apply each selected mutant, run its test, restore; 1 if one is missed."""
+    missed = 0
+    for name, path, old, new, test in MUTANTS:
+        if names and not any(n in name for n in names):
+            continue
+        src = open(path, encoding="utf-8").read()
+        assert src.count(old) == 1, (name, old)
+        open(path, "w", encoding="utf-8").write(src.replace(old, new, 1))
+        try:
+            command = [sys.executable, "-m", "pytest", "-q", "-x", "-p",
+                       "no:cacheprovider", "-n", "0", test]
+            r = subprocess.run(command, capture_output=True, text=True)
+            last = (r.stdout.strip().splitlines() or ["(no output)"])[-1]
+            print(f"{name:<58} {'CAUGHT' if r.returncode else 'MISSED'}  ({last})")
+            missed += r.returncode == 0
+        finally:
+            open(path, "w", encoding="utf-8").write(src)
+    return 1 if missed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,93 @@
+"""Tests for the gaps that the mutation run of issue #26 found in the new modules.
+
+Each test pins behaviour that a surviving mutant changed and that no fast test
+pinned (docs/testing.md, "Mutation run of the new modules"): exact one-period
+updates of the laws' states, the boundaries of the gain and limit checks, and
+the settings that sensing reports as unused.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toolkit.control import ASMC, ASMCGains
+from toolkit.control.ntsmc import NTSMCGains
+from toolkit.control.sampled_layer import round_up
+from toolkit.control.saturation import TorqueLimit
+from toolkit.exceptions import InvalidGains
+from toolkit.sim.sensing import Sensing
+
+from pendulum import Pendulum
+
+TS = 1e-3
+
+
+def _asmc_gain_after(law: ASMC, e: float, de: float) -> float:
+    """K after one period held at the error (e, ė) on the pendulum (q_d = 0)."""
+    zero = np.zeros(1)
+    law.evaluate(0.0, np.array([e]), np.array([de]), zero, zero, zero)
+    law.advance(TS)
+    return float(law.state.gain[0])
+
+
+class TestASMCAdaptation:
+    """K_{k+1} = clip(K_k + Ts k̄ |s_k| sign(|s_k| - ε), K_min, K_max), exactly."""
+
+    def test_grows_by_ts_rate_s_outside_the_layer_and_shrinks_inside(self):
+        g = ASMCGains()  # λ = 10, k̄ = 200, K_min = 0.5, ε = 0.05
+        law = ASMC(Pendulum(), g)
+        law.start()
+        # s = ė + λe = 0.2 > ε: K = 0.5 + 1e-3 * 200 * 0.2 = 0.54
+        assert _asmc_gain_after(law, 0.0, 0.2) == pytest.approx(0.54, rel=1e-12)
+        # s = 0.01 < ε: K = 0.54 - 1e-3 * 200 * 0.01 = 0.538
+        assert _asmc_gain_after(law, 0.0, 0.01) == pytest.approx(0.538, rel=1e-12)
+        # s = 0.1 from e alone (λ e): K = 0.538 + 1e-3 * 200 * 0.1
+        assert _asmc_gain_after(law, 0.01, 0.0) == pytest.approx(0.558, rel=1e-12)
+
+    def test_holds_on_the_layer_edge(self):
+        """|s| = ε exactly: sign(0) = 0, K does not move (no division by it)."""
+        law = ASMC(Pendulum(), ASMCGains(k_min=0.5, k_max=10.0, eps=0.25))
+        law.start()
+        assert _asmc_gain_after(law, 0.0, 0.5) == pytest.approx(0.6, rel=1e-12)
+        assert _asmc_gain_after(law, 0.0, 0.25) == pytest.approx(0.6, rel=1e-12)
+
+    def test_equal_bounds_are_refused(self):
+        with pytest.raises(InvalidGains, match="k_min < k_max"):
+            ASMCGains(k_min=5.0, k_max=5.0)
+
+
+@pytest.mark.parametrize(("p", "q"), [(3, 3), (7, 3), (11, 5)])
+def test_ntsmc_exponent_bounds_are_open(p, q):
+    """γ = p/q must be strictly inside (1, 2): 1 is refused, and so is any
+    γ above 2 (p and q are odd, so γ = 2 itself cannot be given)."""
+    with pytest.raises(InvalidGains, match="1 < p/q < 2"):
+        NTSMCGains(p=p, q=q)
+
+
+def test_torque_at_its_limit_is_not_clipped():
+    limit = TorqueLimit(np.array([2.0, 3.0]))
+    at = np.array([2.0, -3.0])
+    assert limit.clipped_joints(at).tolist() == [False, False]
+    assert not limit.clips(at)
+    assert limit.clipped_joints(np.array([2.0, -3.0 - 1e-9])).tolist() == [False, True]
+
+
+@pytest.mark.parametrize(
+    ("value", "expected"), [(6.63, 6.63), (6.6243, 6.63), (0.00504, 0.00504)]
+)
+def test_round_up_keeps_a_value_that_has_its_digits(value, expected):
+    """round_up never rounds a value that already has 3 digits up a step."""
+    assert round_up(value) == expected
+
+
+@pytest.mark.parametrize(
+    ("source", "unused"),
+    [
+        ("exact", {"levant_lipschitz": "levant", "fd_cutoff": "fd"}),
+        ("levant", {"fd_cutoff": "fd"}),
+        ("fd", {"levant_lipschitz": "levant"}),
+    ],
+)
+def test_sensing_names_exactly_the_settings_its_source_ignores(source, unused):
+    assert Sensing(velocity=source).unused_fields() == unused
