@@ -104,8 +104,18 @@ def main(names: list[str]) -> int:
         assert src.count(old) == 1, (name, old)
         open(path, "w", encoding="utf-8").write(src.replace(old, new, 1))
         try:
-            command = [sys.executable, "-m", "pytest", "-q", "-x", "-p",
-                       "no:cacheprovider", "-n", "0", test]
+            command = [
+                sys.executable,
+                "-m",
+                "pytest",
+                "-q",
+                "-x",
+                "-p",
+                "no:cacheprovider",
+                "-n",
+                "0",
+                test,
+            ]
             r = subprocess.run(command, capture_output=True, text=True)
             last = (r.stdout.strip().splitlines() or ["(no output)"])[-1]
             print(f"{name:<58} {'CAUGHT' if r.returncode else 'MISSED'}  ({last})")
