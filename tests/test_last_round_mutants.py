@@ -11,12 +11,25 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from toolkit.control import ASMC, ASMCGains
+from toolkit.control import (
+    ASMC,
+    PPSMC,
+    SMC,
+    STA,
+    ASMCGains,
+    LayerCondition,
+    RobustPPSMC,
+    STAGains,
+    lyapunov_certified,
+    observed_gains,
+    with_observer,
+)
 from toolkit.control.ntsmc import NTSMCGains
 from toolkit.control.sampled_layer import round_up
 from toolkit.control.saturation import TorqueLimit
-from toolkit.exceptions import InvalidGains
-from toolkit.sim.sensing import Sensing
+from toolkit.exceptions import InvalidGains, InvalidParameter
+from toolkit.sim.differentiators import LevantDifferentiator
+from toolkit.sim.sensing import Sensing, velocity_estimator
 
 from pendulum import Pendulum
 
@@ -91,3 +104,84 @@ def test_round_up_keeps_a_value_that_has_its_digits(value, expected):
 )
 def test_sensing_names_exactly_the_settings_its_source_ignores(source, unused):
     assert Sensing(velocity=source).unused_fields() == unused
+
+
+class TestSTAAtZero:
+    """On the surface (s = 0): w does not move and the torque is finite."""
+
+    def test_w_steps_by_ts_k2_and_holds_at_s_zero(self):
+        law = STA(Pendulum(), STAGains())
+        law.start()
+        zero = np.zeros(1)
+        out = law.evaluate(0.0, zero, zero, zero, zero, zero)  # s = 0
+        assert np.isfinite(out.tau).all()
+        assert out.tau == pytest.approx(Pendulum().gravity(zero), rel=1e-12)
+        law.advance(TS)
+        assert law.state.w.tolist() == [0.0]
+        law.evaluate(TS, zero, np.array([0.1]), zero, zero, zero)  # s = 0.1
+        law.advance(TS)
+        assert law.state.w[0] == pytest.approx(-TS * 30.0, rel=1e-12)
+
+
+def test_sta_certificate_is_strict():
+    """k₂ = L + 2L²/k₁² exactly (12 for k₁ = L = 10) is not certified."""
+    assert not lyapunov_certified(10.0, 12.0, 10.0)
+    assert lyapunov_certified(10.0, 12.0 + 1e-9, 10.0)
+
+
+@pytest.mark.parametrize("law", [STA, ASMC])
+def test_sliding_curve_is_the_surface_zero(law):
+    """ė = -λe on s = ė + λe = 0 (the phase portraits draw it)."""
+    gains = law.gains_type(lam=np.array([4.0, 8.0]))
+    e = np.array([0.25, -0.5])
+    assert law.sliding_curve(gains, 1, 2, e).tolist() == [-2.0, 4.0]
+
+
+class TestLayerWidthEdges:
+    """φ* = g/(2/Ts - λ - k) where the room 2/Ts - λ - k is > 0, else inf."""
+
+    def test_no_room_is_infinite(self):
+        condition = LayerCondition(slope=1000.0, reach=1000.0, switch=1.0)
+        assert condition.min_width(1e-3) == np.inf
+
+    def test_a_room_below_one(self):
+        condition = LayerCondition(slope=1999.5, reach=0.0, switch=1.0)
+        assert condition.min_width(1e-3) == pytest.approx(2.0, rel=1e-9)
+
+
+def test_observer_refuses_l_ts_of_exactly_one(model):
+    law = with_observer(SMC)(model, observed_gains(SMC, observer_gain=1000.0))
+    with pytest.raises(InvalidParameter, match="L Ts = 1 >= 1"):
+        law.check_sampling(1e-3)
+    with_observer(SMC)(model, observed_gains(SMC, observer_gain=999.0)).check_sampling(
+        1e-3
+    )
+
+
+def test_prescribed_bound_passes_through_the_robust_and_observed_laws(model):
+    """compute() at t > 0 (no precomputed envelope): RobustPPSMC and ppsmc+dob
+    give PPSMC's s and bound δψ(t); ppsmc+dob starts at δ̂ = 0, PPSMC's torque."""
+    t, q_d = 0.3, np.array([0.5, -0.4])
+    q, v_d, a_d = q_d + np.array([0.005, -0.008]), np.array([0.1, 0.2]), np.zeros(2)
+    plain = PPSMC(model).compute(t, q, v_d, q_d, v_d, a_d)
+    assert plain.bound is not None
+    observed = with_observer(PPSMC)(model)
+    for law in (RobustPPSMC(model), observed):
+        out = law.compute(t, q, v_d, q_d, v_d, a_d)
+        assert out.bound is not None
+        np.testing.assert_array_equal(out.bound, plain.bound)
+        np.testing.assert_array_equal(out.s, plain.s)
+    first = observed.compute(t, q, v_d, q_d, v_d, a_d)
+    np.testing.assert_allclose(first.tau, plain.tau, rtol=1e-12)
+
+
+class TestVelocityEstimatorArguments:
+    def test_one_joint_arm(self):
+        estimator = velocity_estimator([Sensing(velocity="levant")], 1e-3, 1)
+        assert isinstance(estimator, LevantDifferentiator)
+        estimator.reset(np.zeros(1))
+        assert estimator.update(np.zeros(1)).shape == (1,)
+
+    def test_settings_that_are_not_a_list_are_refused(self):
+        with pytest.raises(InvalidParameter, match="list of Sensing"):
+            velocity_estimator({Sensing(velocity="fd")}, 1e-3, 2)  # type: ignore[arg-type]
