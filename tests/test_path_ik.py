@@ -332,3 +332,38 @@ class TestRefusals:
             "kinematic singularity of frame 'tool0' (6-D Jacobian singular value "
             "9.5e-04 < 0.001)"
         )
+
+
+# Gaps of the issue #26 mutation run (docs/testing.md): the redundant pose
+# IK on a grid that does not start at 0 (its step was read as t1 - t0), the
+# trajectory's frame and position, a singular batch and an unreachable pose.
+
+
+def test_redundant_pose_ik_on_a_late_grid_keeps_its_step_and_fields(arms):
+    model, frame, q0 = arms["panda"]
+    path = _paths(model, frame, q0, False)["line"]
+    times = _times(path)[20:]  # starts at 0.1 s
+    ref = track_path(model, frame, path, times, q0, orientation="hold")
+    assert ref.frame == frame
+    np.testing.assert_allclose(ref.position, path.position(times), atol=1e-12)
+    reached = model.frame_positions(ref.q, frame)
+    assert np.abs(reached - path.position(times)).max() < 1e-6
+    _assert_consistent(ref)
+
+
+def test_batched_solve_falls_back_to_the_pseudo_inverse():
+    from toolkit.task.ik.grid import _batched_solve
+
+    singular = np.diag([1.0, 2.0, 1.0, 1.0, 1.0, 0.0])
+    x = _batched_solve(np.stack([2.0 * np.eye(6), singular]), np.ones((2, 6)))
+    np.testing.assert_allclose(x[0], 0.5)
+    np.testing.assert_allclose(x[1], [1.0, 0.5, 1.0, 1.0, 1.0, 0.0])
+
+
+def test_unreachable_pose_is_refused_with_its_residual(arms):
+    from toolkit.task.ik.solve import solve_pose_ik
+
+    model, frame, q0 = arms["ur5"]
+    rotation, _ = model.frame_placement(q0, frame)
+    with pytest.raises(UnreachableTarget, match="position residual .* after 5"):
+        solve_pose_ik(model, frame, rotation, [5.0, 0.0, 0.0], q0, max_iterations=5)

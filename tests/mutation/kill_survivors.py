@@ -203,6 +203,48 @@ MUTANTS = [
         "or nv < 2\n",
         "tests/test_last_round_mutants.py::TestVelocityEstimatorArguments",
     ),
+    (
+        "task.ik.grid._track_pose_redundant__mutmut_6",
+        "toolkit/task/ik/grid.py",
+        "float(times[1] - times[0]) if count > 1 else 1e-3\n    stages",
+        "float(times[1] + times[0]) if count > 1 else 1e-3\n    stages",
+        "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid_keeps_its_step_and_fields",
+    ),
+    (
+        "task.ik.grid._track_pose_redundant__mutmut_67",
+        "toolkit/task/ik/grid.py",
+        "t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=now.p",
+        "t=times, q=q_out, v=v_out, a=a_out, frame=None, position=now.p",
+        "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid_keeps_its_step_and_fields",
+    ),
+    (
+        "task.ik.grid._track_pose_redundant__mutmut_68",
+        "toolkit/task/ik/grid.py",
+        "t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=now.p",
+        "t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=None",
+        "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid_keeps_its_step_and_fields",
+    ),
+    (
+        "task.ik.grid._batched_solve__mutmut_6",
+        "toolkit/task/ik/grid.py",
+        'np.einsum("kij,kj->ki", np.linalg.pinv(matrices), rhs)',
+        "np.einsum(None, np.linalg.pinv(matrices), rhs)",
+        "tests/test_path_ik.py::test_batched_solve_falls_back_to_the_pseudo_inverse",
+    ),
+    (
+        "task.ik.grid._batched_solve__mutmut_8",
+        "toolkit/task/ik/grid.py",
+        'np.einsum("kij,kj->ki", np.linalg.pinv(matrices), rhs)',
+        'np.einsum("kij,kj->ki", np.linalg.pinv(matrices), None)',
+        "tests/test_path_ik.py::test_batched_solve_falls_back_to_the_pseudo_inverse",
+    ),
+    (
+        "task.ik.solve.solve_pose_ik__mutmut_63",
+        "toolkit/task/ik/solve.py",
+        "    error = pose_error(model, frame, q, rotation, position)\n    raise",
+        "    error = None\n    raise",
+        "tests/test_path_ik.py::test_unreachable_pose_is_refused_with_its_residual",
+    ),
 ]
 
 
