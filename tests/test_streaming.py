@@ -257,3 +257,24 @@ class TestRefusals:
         far = Circle(center=(0.45, 0.0, 0.0), radius=0.2)
         with pytest.raises(UnreachableTarget, match=r"reference at t = 0.000 s"):
             StreamingReference(model, frame, far, q_init)
+
+
+# Gap of the issue #26 mutation run (docs/testing.md): no streamed reference
+# met a singularity, so the exact mode's check of the smallest singular value
+# (which value, the strict bound, the Jacobian it is given) went untested.
+
+
+def test_exact_mode_stops_at_the_singularity():
+    """A line to full stretch of the planar arm fails at a knot, naming it."""
+    from toolkit.task import Line
+
+    model, frame, _, q_init = arm("planar_2dof")
+    line = Line(model.frame_position(q_init, frame), [0.6, 0.0, 0.0], 1.0)
+    with pytest.raises(UnreachableTarget) as info:
+        stream = StreamingReference(model, frame, line, q_init)
+        assert not stream.redundant
+        for t in np.arange(0.0, 1.001, 0.01):
+            stream.at(float(t))
+    message = str(info.value)
+    assert message.startswith("reference at t = ")
+    assert "kinematic singularity of frame" in message

@@ -245,6 +245,27 @@ MUTANTS = [
         "    error = None\n    raise",
         "tests/test_path_ik.py::test_unreachable_pose_is_refused_with_its_residual",
     ),
+    (
+        "task.ik.stream.StreamingReference._produce_exact__mutmut_74",
+        "toolkit/task/ik/stream.py",
+        "if sigma[self.rank - 1] < tol:",
+        "if sigma[self.rank - 2] < tol:",
+        "tests/test_streaming.py::test_exact_mode_stops_at_the_singularity",
+    ),
+    (
+        "task.ik.stream.StreamingReference._produce_exact__mutmut_77",
+        "toolkit/task/ik/stream.py",
+        "                self._check_regular(jac, t)\n            pinv",
+        "                self._check_regular(jac, None)\n            pinv",
+        "tests/test_streaming.py::test_exact_mode_stops_at_the_singularity",
+    ),
+    (
+        "task.ik.stream.StreamingReference._check_regular__mutmut_8",
+        "toolkit/task/ik/stream.py",
+        "if sigma[self.rank - 1] < self.singular_tol:",
+        "if sigma[self.rank - 2] < self.singular_tol:",
+        "tests/test_streaming.py::test_exact_mode_stops_at_the_singularity",
+    ),
 ]
 
 
