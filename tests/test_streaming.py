@@ -278,3 +278,20 @@ def test_exact_mode_stops_at_the_singularity():
     message = str(info.value)
     assert message.startswith("reference at t = ")
     assert "kinematic singularity of frame" in message
+
+
+def test_redundant_mode_uses_its_own_gains():
+    """Non-default gains stream as track_circle computes them with those gains
+    (the defaults hid a shuffled settings object: with e = 0 on the path the
+    task gain hardly acts, and the posture gain was the default anyway)."""
+    model, frame, circle, q_init = arm("ur5")
+    grid = GRID[:501]
+    gains = {"task_gain": 20.0, "posture_gain": 5.0}
+    reference = track_circle(model, frame, circle, grid, q_init, **gains)
+    settings = StreamingSettings(**gains)
+    q, v, a = streamed(StreamingReference(model, frame, circle, q_init, settings), grid)
+    assert np.abs(q - reference.q).max() < REDUNDANT_TOL["q"]
+    assert np.abs(v - reference.v).max() < REDUNDANT_TOL["v"]
+    assert np.abs(a - reference.a).max() < REDUNDANT_TOL["a"]
+    default = track_circle(model, frame, circle, grid, q_init)
+    assert np.abs(default.q - reference.q).max() > 1e-6  # the gains matter here

@@ -266,6 +266,27 @@ MUTANTS = [
         "if sigma[self.rank - 2] < self.singular_tol:",
         "tests/test_streaming.py::test_exact_mode_stops_at_the_singularity",
     ),
+    (
+        "task.ik.stream.StreamingReference._stages__mutmut_6",
+        "toolkit/task/ik/stream.py",
+        "PathIKSettings(self.singular_tol, self.task_gain, self.posture_gain)",
+        "PathIKSettings(self.task_gain, self.posture_gain)",
+        "tests/test_streaming.py::test_redundant_mode_uses_its_own_gains",
+    ),
+    (
+        "task.ik.stream.StreamingReference._stages__mutmut_8",
+        "toolkit/task/ik/stream.py",
+        "PathIKSettings(self.singular_tol, self.task_gain, self.posture_gain)",
+        "PathIKSettings(self.singular_tol, self.task_gain, )",
+        "tests/test_streaming.py::test_redundant_mode_uses_its_own_gains",
+    ),
+    (
+        "task.ik.stream.StreamingReference._stages__mutmut_7",
+        "toolkit/task/ik/stream.py",
+        "PathIKSettings(self.singular_tol, self.task_gain, self.posture_gain)",
+        "PathIKSettings(self.singular_tol, self.posture_gain)",
+        "tests/test_streaming.py::test_redundant_mode_uses_its_own_gains",
+    ),
 ]
 
 
