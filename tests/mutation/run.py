@@ -1,6 +1,7 @@
 """Mutation-test the numerical core with mutmut and print the kill rate per module.
 
 Run from the repository root: python tests/mutation/run.py [--fresh] [names...]
+(or ``--summary`` to print the table of the results already in ``mutants/``)
 
 The modules and the test selection are in ``[tool.mutmut]`` of pyproject.toml;
 docs/testing.md records the last kill rate and explains every survivor.
@@ -26,14 +27,20 @@ NO_TESTS = {5, 33}
 
 
 def summarise(root: Path) -> int:
-    """Print killed/total per mutated module and list the survivors; return them."""
+    """Print killed/run per mutated module and list the survivors; return them.
+
+    A mutant not run yet (its exit code is None: a partial run, or a glob
+    that left it out) counts in "not run", not in the total.
+    """
     rows, survivors = [], []
     for meta in sorted((root / "mutants" / "toolkit").rglob("*.py.meta")):
         codes = json.loads(meta.read_text())["exit_code_by_key"]
         if not codes:
             continue
         c = Counter(
-            "killed"
+            "not run"
+            if v is None
+            else "killed"
             if v in KILLED
             else "survived"
             if v in SURVIVED
@@ -43,17 +50,24 @@ def summarise(root: Path) -> int:
             for v in codes.values()
         )
         module = str(meta.relative_to(root / "mutants"))[: -len(".meta")]
-        rows.append((module, c["killed"], len(codes), c["survived"], c["no tests"]))
+        run = len(codes) - c["not run"]
+        rows.append(
+            (module, c["killed"], run, c["survived"], c["no tests"], c["not run"])
+        )
         survivors += [k for k, v in codes.items() if v in SURVIVED | NO_TESTS]
     width = max((len(r[0]) for r in rows), default=10)
-    print(f"\n{'module':<{width}}  killed/total  survived  no tests")
-    for module, killed, total, surv, none in rows:
-        print(f"{module:<{width}}  {killed:>6}/{total:<5}  {surv:>8}  {none:>8}")
+    print(f"\n{'module':<{width}}  killed/run  survived  no tests  not run")
+    for module, killed, run, surv, none, left in rows:
+        rate = f"{100 * killed / run:5.1f} %" if run else "    -  "
+        print(
+            f"{module:<{width}}  {killed:>5}/{run:<5} {rate}  {surv:>8}  {none:>8}"
+            f"  {left:>7}"
+        )
     killed = sum(r[1] for r in rows)
     total = sum(r[2] for r in rows)
     if total:
         rate = f"({100 * killed / total:.1f} %)"
-        print(f"{'total':<{width}}  {killed:>6}/{total:<5}  {rate}")
+        print(f"{'total':<{width}}  {killed:>5}/{total:<5} {rate}")
     for name in survivors:
         print("survivor:", name)
     return len(survivors)
@@ -61,6 +75,9 @@ def summarise(root: Path) -> int:
 
 def main(argv: list[str]) -> int:
     """Run mutmut from the repository root with the tests importing this tree."""
+    if argv[:1] == ["--summary"]:  # print the table of the last run only
+        summarise(ROOT)
+        return 0
     if argv[:1] == ["--fresh"]:
         shutil.rmtree(ROOT / "mutants", ignore_errors=True)
         argv = argv[1:]
