@@ -58,6 +58,12 @@ class TestASMCAdaptation:
         # s = 0.1 from e alone (λ e): K = 0.538 + 1e-3 * 200 * 0.1
         assert _asmc_gain_after(law, 0.01, 0.0) == pytest.approx(0.558, rel=1e-12)
 
+    def test_never_below_k_min(self):
+        """Inside the layer at K = K_min the gain stays at K_min."""
+        law = ASMC(Pendulum(), ASMCGains())
+        law.start()
+        assert _asmc_gain_after(law, 0.0, 0.01) == 0.5
+
     def test_holds_on_the_layer_edge(self):
         """|s| = ε exactly: sign(0) = 0, K does not move (no division by it)."""
         law = ASMC(Pendulum(), ASMCGains(k_min=0.5, k_max=10.0, eps=0.25))

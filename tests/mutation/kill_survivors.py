@@ -287,6 +287,20 @@ MUTANTS = [
         "PathIKSettings(self.singular_tol, self.posture_gain)",
         "tests/test_streaming.py::test_redundant_mode_uses_its_own_gains",
     ),
+    (
+        "control.asmc.ASMC.next_state__mutmut_12",
+        "toolkit/control/asmc.py",
+        "np.clip(gain, self._k_min, self._k_max)",
+        "np.clip(gain, None, self._k_max)",
+        "tests/test_last_round_mutants.py::TestASMCAdaptation",
+    ),
+    (
+        "sim.sensing.Sensing.unused_fields__mutmut_5",
+        "toolkit/sim/sensing.py",
+        '{"levant_lipschitz": "levant", "fd_cutoff": "fd"}',
+        '{"levant_lipschitz": "LEVANT", "fd_cutoff": "fd"}',
+        "tests/test_last_round_mutants.py::test_sensing_names_exactly_the_settings_its_source_ignores",
+    ),
 ]
 
 
