@@ -295,3 +295,31 @@ def test_redundant_mode_uses_its_own_gains():
     assert np.abs(a - reference.a).max() < REDUNDANT_TOL["a"]
     default = track_circle(model, frame, circle, grid, q_init)
     assert np.abs(default.q - reference.q).max() > 1e-6  # the gains matter here
+
+
+def test_a_knot_outside_the_joint_limits_is_refused(tmp_path):
+    """A joint range narrower than the circle needs stops the stream at the
+    first knot past it, naming the time, the joint and its limits (no
+    streamed path met a limit before)."""
+    text = planar_arm_urdf_string(lengths=[0.3, 0.3], masses=[1, 1], name="tight")
+    head, joint2 = text.split('<joint name="joint2"')
+    joint2 = joint2.replace(
+        'lower="-3.141592653589793" upper="3.141592653589793"',
+        'lower="-1.25" upper="-1.15"',
+        1,
+    )
+    assert 'lower="-1.25"' in joint2
+    urdf = tmp_path / "tight.urdf"
+    urdf.write_text(head + '<joint name="joint2"' + joint2)
+    model = PinocchioModel.from_urdf(urdf)
+    q_init = np.array([0.6, -1.2])
+    start = model.frame_position(q_init, "end_effector")
+    circle = Circle(center=start - [0.05, 0.0, 0.0], radius=0.05)
+    with pytest.raises(UnreachableTarget) as info:
+        stream = StreamingReference(model, "end_effector", circle, q_init)
+        for t in GRID[::10]:
+            stream.at(float(t))
+    message = str(info.value)
+    assert message.startswith("reference at t = ")
+    assert "joint joint2 reaches" in message
+    assert "outside its limits [-1.250, -1.150]" in message

@@ -301,6 +301,27 @@ MUTANTS = [
         '{"levant_lipschitz": "LEVANT", "fd_cutoff": "fd"}',
         "tests/test_last_round_mutants.py::test_sensing_names_exactly_the_settings_its_source_ignores",
     ),
+    (
+        "task.ik.stream.StreamingReference._check_knot__mutmut_9",
+        "toolkit/task/ik/stream.py",
+        "if any(x < low or x > high for",
+        "if any(x < low and x > high for",
+        "tests/test_streaming.py::test_a_knot_outside_the_joint_limits_is_refused",
+    ),
+    (
+        "task.ik.stream.StreamingReference._check_knot__mutmut_15",
+        "toolkit/task/ik/stream.py",
+        "np.flatnonzero((q < self._lower) | (q > self._upper))",
+        "np.flatnonzero((q < self._lower) & (q > self._upper))",
+        "tests/test_streaming.py::test_a_knot_outside_the_joint_limits_is_refused",
+    ),
+    (
+        "task.ik.stream.StreamingReference._check_knot__mutmut_18",
+        "toolkit/task/ik/stream.py",
+        "(q > self._upper))[0])",
+        "(q > self._upper))[1])",
+        "tests/test_streaming.py::test_a_knot_outside_the_joint_limits_is_refused",
+    ),
 ]
 
 
