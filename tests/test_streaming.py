@@ -323,3 +323,18 @@ def test_a_knot_outside_the_joint_limits_is_refused(tmp_path):
     assert message.startswith("reference at t = ")
     assert "joint joint2 reaches" in message
     assert "outside its limits [-1.250, -1.150]" in message
+
+
+def test_the_quintic_meets_the_next_knot():
+    """Just before a knot q is the knot's q (the quintic's ends are exact).
+
+    At the default 10 ms knots the s⁵ term of the quintic is about H⁵q⁽⁵⁾/120,
+    below every tolerance above; at 0.1 s knots dropping it shows here."""
+    model, frame, circle, q_init = arm("planar_2dof")
+    stream = StreamingReference(
+        model, frame, circle, q_init, StreamingSettings(knot_step=0.1)
+    )
+    for k in range(1, 6):
+        t = 0.1 * k
+        before, at = stream.at(t - 1e-9)[0], stream.at(t)[0]
+        assert np.abs(before - at).max() < 1e-8
