@@ -297,22 +297,27 @@ def test_redundant_mode_uses_its_own_gains():
     assert np.abs(default.q - reference.q).max() > 1e-6  # the gains matter here
 
 
-def test_a_knot_outside_the_joint_limits_is_refused(tmp_path):
+@pytest.mark.parametrize(
+    ("q_init", "lower", "upper"),
+    [([0.6, -1.2], "-1.25", "-1.15"), ([-0.6, 1.2], "1.15", "1.25")],
+    ids=["lower", "upper"],
+)
+def test_a_knot_outside_the_joint_limits_is_refused(tmp_path, q_init, lower, upper):
     """A joint range narrower than the circle needs stops the stream at the
-    first knot past it, naming the time, the joint and its limits (no
-    streamed path met a limit before)."""
+    first knot past it (below the lower limit, or above the upper one), naming
+    the time, the joint and its limits (no streamed path met a limit before)."""
     text = planar_arm_urdf_string(lengths=[0.3, 0.3], masses=[1, 1], name="tight")
     head, joint2 = text.split('<joint name="joint2"')
     joint2 = joint2.replace(
         'lower="-3.141592653589793" upper="3.141592653589793"',
-        'lower="-1.25" upper="-1.15"',
+        f'lower="{lower}" upper="{upper}"',
         1,
     )
-    assert 'lower="-1.25"' in joint2
+    assert f'lower="{lower}"' in joint2
     urdf = tmp_path / "tight.urdf"
     urdf.write_text(head + '<joint name="joint2"' + joint2)
     model = PinocchioModel.from_urdf(urdf)
-    q_init = np.array([0.6, -1.2])
+    q_init = np.array(q_init)
     start = model.frame_position(q_init, "end_effector")
     circle = Circle(center=start - [0.05, 0.0, 0.0], radius=0.05)
     with pytest.raises(UnreachableTarget) as info:
@@ -322,7 +327,8 @@ def test_a_knot_outside_the_joint_limits_is_refused(tmp_path):
     message = str(info.value)
     assert message.startswith("reference at t = ")
     assert "joint joint2 reaches" in message
-    assert "outside its limits [-1.250, -1.150]" in message
+    limits = f"[{float(lower):+.3f}, {float(upper):+.3f}]"
+    assert f"outside its limits {limits}" in message
 
 
 def test_the_quintic_meets_the_next_knot():
@@ -338,3 +344,29 @@ def test_the_quintic_meets_the_next_knot():
         t = 0.1 * k
         before, at = stream.at(t - 1e-9)[0], stream.at(t)[0]
         assert np.abs(before - at).max() < 1e-8
+
+
+@pytest.mark.parametrize("field", ["task_gain", "posture_gain"])
+def test_a_zero_gain_is_refused_up_front(field):
+    """0 was accepted here, then refused by the redundant mode's PathIKSettings
+    (a setting the user never gave); now refused at once, naming the field."""
+    with pytest.raises(InvalidParameter, match=f"StreamingSettings.{field} .* > 0"):
+        StreamingSettings(**{field: 0.0})
+
+
+def test_the_least_counts_are_accepted():
+    settings = StreamingSettings(lead=3, chunk=1)
+    assert (settings.lead, settings.chunk) == (3, 1)
+    for field, value in (("lead", 2), ("chunk", True)):
+        with pytest.raises(InvalidParameter, match=f"StreamingSettings.{field} "):
+            StreamingSettings(**{field: value})
+
+
+def test_the_first_call_may_be_past_the_first_interval():
+    """A stream first asked at t in [H, 2H) gives what one asked at 0 first does."""
+    model, frame, circle, q_init = arm("planar_2dof")
+    fresh = StreamingReference(model, frame, circle, q_init).at(0.015)
+    warm = StreamingReference(model, frame, circle, q_init)
+    warm.at(0.0)
+    for got, want in zip(fresh, warm.at(0.015)):
+        np.testing.assert_array_equal(got, want)

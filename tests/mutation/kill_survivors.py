@@ -413,6 +413,55 @@ MUTANTS = [
         "a=a_out, frame=frame, ",
         "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid_keeps_its_step_and_fields",
     ),
+    (
+        "task.ik.stream.StreamingReference.__init____mutmut_75",
+        "toolkit/task/ik/stream.py",
+        "self._interval = -1",
+        "self._interval = +1",
+        "tests/test_streaming.py::test_the_first_call_may_be_past_the_first_interval",
+    ),
+    (
+        "task.ik.stream._count__mutmut_2",
+        "toolkit/task/ik/stream.py",
+        "if isinstance(value, bool) or int(value) != value or value < least:",
+        "if isinstance(value, bool) and int(value) != value or value < least:",
+        "tests/test_streaming.py::test_the_least_counts_are_accepted",
+    ),
+    (
+        "task.ik.stream._count__mutmut_5",
+        "toolkit/task/ik/stream.py",
+        "or int(value) != value or value < least:",
+        "or int(value) != value or value <= least:",
+        "tests/test_streaming.py::test_the_least_counts_are_accepted",
+    ),
+    (
+        "task.ik.stream.StreamingSettings.__post_init____mutmut_57",
+        "toolkit/task/ik/stream.py",
+        '_count(self.lead, "lead", 3)',
+        '_count(self.lead, "lead", 4)',
+        "tests/test_streaming.py::test_the_least_counts_are_accepted",
+    ),
+    (
+        "task.ik.stream.StreamingSettings.__post_init____mutmut_74",
+        "toolkit/task/ik/stream.py",
+        '_count(self.chunk, "chunk", 1)',
+        '_count(self.chunk, "chunk", 2)',
+        "tests/test_streaming.py::test_the_least_counts_are_accepted",
+    ),
+    (
+        "task.ik.stream.StreamingReference.__init____mutmut_46",
+        "toolkit/task/ik/stream.py",
+        "limits = model.bounded_coordinates",
+        "limits = None",
+        "tests/test_streaming.py::test_a_knot_outside_the_joint_limits_is_refused",
+    ),
+    (
+        "task.ik.stream.StreamingReference.__init____mutmut_56",
+        "toolkit/task/ik/stream.py",
+        "np.where(limits, model.upper_limits, np.inf)",
+        "np.where(None, model.upper_limits, np.inf)",
+        "tests/test_streaming.py::test_a_knot_outside_the_joint_limits_is_refused",
+    ),
 ]
 
 

@@ -115,13 +115,11 @@ def _complete_accelerations(knots: np.ndarray, j: int, ring: int) -> int:
     return i + 1
 
 
-def _positive(value: float, name: str, allow_zero: bool = False) -> float:
+def _positive(value: float, name: str) -> float:
     value = float(value)
-    ok = math.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)
-    if not ok:
-        rule = ">= 0" if allow_zero else "> 0"
+    if not (math.isfinite(value) and value > 0.0):
         raise InvalidParameter(
-            f"StreamingSettings.{name} must be finite and {rule}, got {value!r}"
+            f"StreamingSettings.{name} must be finite and > 0, got {value!r}"
         )
     return value
 
@@ -162,11 +160,10 @@ class StreamingSettings:
 
     def __post_init__(self):
         """Validate and normalise the types."""
-        for name in ("knot_step", "singular_tol"):
+        # The gains > 0 as PathIKSettings needs them (0 was accepted here and
+        # then refused by the redundant mode, naming PathIKSettings).
+        for name in ("knot_step", "singular_tol", "task_gain", "posture_gain"):
             object.__setattr__(self, name, _positive(getattr(self, name), name))
-        for name in ("task_gain", "posture_gain"):
-            value = _positive(getattr(self, name), name, allow_zero=True)
-            object.__setattr__(self, name, value)
         object.__setattr__(self, "lead", _count(self.lead, "lead", 3))
         object.__setattr__(self, "chunk", _count(self.chunk, "chunk", 1))
 
