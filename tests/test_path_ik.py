@@ -367,3 +367,16 @@ def test_unreachable_pose_is_refused_with_its_residual(arms):
     rotation, _ = model.frame_placement(q0, frame)
     with pytest.raises(UnreachableTarget, match="position residual .* after 5"):
         solve_pose_ik(model, frame, rotation, [5.0, 0.0, 0.0], q0, max_iterations=5)
+
+
+def test_singular_line_of_a_redundant_arm(arms):
+    """The 3-link planar arm (redundant in its plane) stops at full stretch too,
+    naming the time, the point and the frame (only the exact arm was tried)."""
+    model, frame, q0 = arms["planar3"]
+    line = Line(model.frame_position(q0, frame), [0.6, 0.0, 0.0], 1.0)
+    with pytest.raises(UnreachableTarget) as info:
+        track_path(model, frame, line, np.arange(0, 1.001, 0.01), q0)
+    message = str(info.value)
+    assert message.startswith("reference at t = ")
+    assert f"frame '{frame}'" in message
+    assert "singularity" in message or "ill-conditioned" in message

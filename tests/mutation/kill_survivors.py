@@ -74,14 +74,20 @@ MUTANTS = [
         "toolkit/control/sampled_layer.py",
         "value * scale * (1 - 1e-12)",
         "value * scale / (1 - 1e-12)",
-        "tests/test_last_round_mutants.py::test_round_up_keeps_a_value_that_has_its_digits",
+        (
+            "tests/test_last_round_mutants.py::test_round_up_keeps_a_valu"
+            "e_that_has_its_digits"
+        ),
     ),
     (
         "control.sampled_layer.round_up__mutmut_19",
         "toolkit/control/sampled_layer.py",
         "value * scale * (1 - 1e-12)",
         "value * scale * (1 + 1e-12)",
-        "tests/test_last_round_mutants.py::test_round_up_keeps_a_value_that_has_its_digits",
+        (
+            "tests/test_last_round_mutants.py::test_round_up_keeps_a_valu"
+            "e_that_has_its_digits"
+        ),
     ),
     (
         "sim.sensing.Sensing.unused_fields__mutmut_4",
@@ -159,28 +165,40 @@ MUTANTS = [
         "toolkit/control/observer.py",
         "self.law.acceleration(self, t, e, de, a_d, terms)",
         "self.law.acceleration(self, None, e, de, a_d, terms)",
-        "tests/test_last_round_mutants.py::test_prescribed_bound_passes_through_the_robust_and_observed_laws",
+        (
+            "tests/test_last_round_mutants.py::test_prescribed_bound_pass"
+            "es_through_the_robust_and_observed_laws"
+        ),
     ),
     (
         "control.observer._Observed.acceleration__mutmut_16",
         "toolkit/control/observer.py",
         "self._observer_gain), s, bound",
         "self._observer_gain), s, None",
-        "tests/test_last_round_mutants.py::test_prescribed_bound_passes_through_the_robust_and_observed_laws",
+        (
+            "tests/test_last_round_mutants.py::test_prescribed_bound_pass"
+            "es_through_the_robust_and_observed_laws"
+        ),
     ),
     (
         "control.robust_ppsmc.RobustPPSMC.acceleration__mutmut_2",
         "toolkit/control/robust_ppsmc.py",
         "super().acceleration(t, e, de, a_d, terms)",
         "super().acceleration(None, e, de, a_d, terms)",
-        "tests/test_last_round_mutants.py::test_prescribed_bound_passes_through_the_robust_and_observed_laws",
+        (
+            "tests/test_last_round_mutants.py::test_prescribed_bound_pass"
+            "es_through_the_robust_and_observed_laws"
+        ),
     ),
     (
         "control.robust_ppsmc.RobustPPSMC.acceleration__mutmut_14",
         "toolkit/control/robust_ppsmc.py",
         "self.switching(s), s, bound)",
         "self.switching(s), s, None)",
-        "tests/test_last_round_mutants.py::test_prescribed_bound_passes_through_the_robust_and_observed_laws",
+        (
+            "tests/test_last_round_mutants.py::test_prescribed_bound_pass"
+            "es_through_the_robust_and_observed_laws"
+        ),
     ),
     (
         "sim.sensing.velocity_estimator__mutmut_3",
@@ -208,21 +226,30 @@ MUTANTS = [
         "toolkit/task/ik/grid.py",
         "float(times[1] - times[0]) if count > 1 else 1e-3\n    stages",
         "float(times[1] + times[0]) if count > 1 else 1e-3\n    stages",
-        "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid_keeps_its_step_and_fields",
+        (
+            "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid"
+            "_keeps_its_step_and_fields"
+        ),
     ),
     (
         "task.ik.grid._track_pose_redundant__mutmut_67",
         "toolkit/task/ik/grid.py",
         "t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=now.p",
         "t=times, q=q_out, v=v_out, a=a_out, frame=None, position=now.p",
-        "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid_keeps_its_step_and_fields",
+        (
+            "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid"
+            "_keeps_its_step_and_fields"
+        ),
     ),
     (
         "task.ik.grid._track_pose_redundant__mutmut_68",
         "toolkit/task/ik/grid.py",
         "t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=now.p",
         "t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=None",
-        "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid_keeps_its_step_and_fields",
+        (
+            "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid"
+            "_keeps_its_step_and_fields"
+        ),
     ),
     (
         "task.ik.grid._batched_solve__mutmut_6",
@@ -299,7 +326,10 @@ MUTANTS = [
         "toolkit/sim/sensing.py",
         '{"levant_lipschitz": "levant", "fd_cutoff": "fd"}',
         '{"levant_lipschitz": "LEVANT", "fd_cutoff": "fd"}',
-        "tests/test_last_round_mutants.py::test_sensing_names_exactly_the_settings_its_source_ignores",
+        (
+            "tests/test_last_round_mutants.py::test_sensing_names_exactly"
+            "_the_settings_its_source_ignores"
+        ),
     ),
     (
         "task.ik.stream.StreamingReference._check_knot__mutmut_9",
@@ -404,14 +434,20 @@ MUTANTS = [
         "toolkit/task/ik/grid.py",
         "a=a_out, frame=frame, position=now.p",
         "a=a_out, position=now.p",
-        "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid_keeps_its_step_and_fields",
+        (
+            "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid"
+            "_keeps_its_step_and_fields"
+        ),
     ),
     (
         "task.ik.grid._track_pose_redundant__mutmut_74",
         "toolkit/task/ik/grid.py",
         "a=a_out, frame=frame, position=now.p",
         "a=a_out, frame=frame, ",
-        "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid_keeps_its_step_and_fields",
+        (
+            "tests/test_path_ik.py::test_redundant_pose_ik_on_a_late_grid"
+            "_keeps_its_step_and_fields"
+        ),
     ),
     (
         "task.ik.stream.StreamingReference.__init____mutmut_75",
@@ -461,6 +497,78 @@ MUTANTS = [
         "np.where(limits, model.upper_limits, np.inf)",
         "np.where(None, model.upper_limits, np.inf)",
         "tests/test_streaming.py::test_a_knot_outside_the_joint_limits_is_refused",
+    ),
+    (
+        "task.ik.grid._track_redundant__mutmut_91",
+        "toolkit/task/ik/grid.py",
+        (
+            "bad = np.flatnonzero(sigma[:, rank - 1] < singular_tol)\n"
+            "    if bad.size:\n"
+            "        k = int(bad[0])\n"
+            "        _check_regular(sigma[k], rank, singular_tol, times[k"
+            "], positions[k], frame)\n"
+            "    if basis"
+        ),
+        (
+            "bad = np.flatnonzero(None)\n"
+            "    if bad.size:\n"
+            "        k = int(bad[0])\n"
+            "        _check_regular(sigma[k], rank, singular_tol, times[k"
+            "], positions[k], frame)\n"
+            "    if basis"
+        ),
+        "tests/test_path_ik.py::test_singular_line_of_a_redundant_arm",
+    ),
+    (
+        "task.ik.grid._track_redundant__mutmut_93",
+        "toolkit/task/ik/grid.py",
+        (
+            "sigma[:, rank - 1] < singular_tol)\n"
+            "    if bad.size:\n"
+            "        k = int(bad[0])\n"
+            "        _check_regular(sigma[k], rank, singular_tol, times[k"
+            "], positions[k], frame)\n"
+            "    if basis"
+        ),
+        (
+            "sigma[:, rank - 2] < singular_tol)\n"
+            "    if bad.size:\n"
+            "        k = int(bad[0])\n"
+            "        _check_regular(sigma[k], rank, singular_tol, times[k"
+            "], positions[k], frame)\n"
+            "    if basis"
+        ),
+        "tests/test_path_ik.py::test_singular_line_of_a_redundant_arm",
+    ),
+    (
+        "task.ik.grid._track_redundant__mutmut_101",
+        "toolkit/task/ik/grid.py",
+        (
+            "        _check_regular(sigma[k], rank, singular_tol, times[k"
+            "], positions[k], frame)\n"
+            "    if basis"
+        ),
+        (
+            "        _check_regular(sigma[k], rank, singular_tol, None, p"
+            "ositions[k], frame)\n"
+            "    if basis"
+        ),
+        "tests/test_path_ik.py::test_singular_line_of_a_redundant_arm",
+    ),
+    (
+        "task.ik.grid._track_redundant__mutmut_103",
+        "toolkit/task/ik/grid.py",
+        (
+            "        _check_regular(sigma[k], rank, singular_tol, times[k"
+            "], positions[k], frame)\n"
+            "    if basis"
+        ),
+        (
+            "        _check_regular(sigma[k], rank, singular_tol, times[k"
+            "], positions[k], None)\n"
+            "    if basis"
+        ),
+        "tests/test_path_ik.py::test_singular_line_of_a_redundant_arm",
     ),
 ]
 
