@@ -139,3 +139,17 @@ def test_closed_form_model_runs_end_to_end():
         assert a.metrics is not None and b.metrics is not None
         for label, value in b.metrics.rmse.items():
             assert a.metrics.rmse[label] == pytest.approx(value, rel=1e-12), name
+
+
+# Gaps of the issue #26 mutation run (docs/testing.md): the batch key's plant
+# and shared gain fields were dropped by mutants no test noticed (trials
+# differing only there would have shared one batch).
+
+
+def test_batch_key_tells_plants_and_shared_gain_fields_apart(short):
+    key = engine.batch_key
+    base = Trial(with_gains(short, k2=5.0), "smc")
+    assert key(base) == key(Trial(with_gains(short, k2=9.0), "smc"))  # batchable
+    assert key(base) != key(Trial(with_gains(short, k2=5.0), "smc", plant="mujoco"))
+    layer = with_gains(short, k2=5.0, switching="sat", phi=0.05)
+    assert key(base) != key(Trial(layer, "smc"))

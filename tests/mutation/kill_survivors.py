@@ -570,6 +570,27 @@ MUTANTS = [
         ),
         "tests/test_path_ik.py::test_singular_line_of_a_redundant_arm",
     ),
+    (
+        "study.engine.batch_key__mutmut_4",
+        "toolkit/study/engine.py",
+        "reference_identity(trial.scenario, trial.plant),",
+        "reference_identity(trial.scenario, None),",
+        "tests/test_engine.py::test_batch_key_tells_plants_and_shared_gain_fields_apart",
+    ),
+    (
+        "study.engine.batch_key__mutmut_6",
+        "toolkit/study/engine.py",
+        "reference_identity(trial.scenario, trial.plant),",
+        "reference_identity(trial.scenario, ),",
+        "tests/test_engine.py::test_batch_key_tells_plants_and_shared_gain_fields_apart",
+    ),
+    (
+        "study.engine.batch_key__mutmut_8",
+        "toolkit/study/engine.py",
+        "canonical(_shared_fields(gains)),",
+        "canonical(None),",
+        "tests/test_engine.py::test_batch_key_tells_plants_and_shared_gain_fields_apart",
+    ),
 ]
 
 
