@@ -257,3 +257,116 @@ class TestRefusals:
         far = Circle(center=(0.45, 0.0, 0.0), radius=0.2)
         with pytest.raises(UnreachableTarget, match=r"reference at t = 0.000 s"):
             StreamingReference(model, frame, far, q_init)
+
+
+# Gap of the issue #26 mutation run (docs/testing.md): no streamed reference
+# met a singularity, so the exact mode's check of the smallest singular value
+# (which value, the strict bound, the Jacobian it is given) went untested.
+
+
+def test_exact_mode_stops_at_the_singularity():
+    """A line to full stretch of the planar arm fails at a knot, naming it."""
+    from toolkit.task import Line
+
+    model, frame, _, q_init = arm("planar_2dof")
+    line = Line(model.frame_position(q_init, frame), [0.6, 0.0, 0.0], 1.0)
+    with pytest.raises(UnreachableTarget) as info:
+        stream = StreamingReference(model, frame, line, q_init)
+        assert not stream.redundant
+        for t in np.arange(0.0, 1.001, 0.01):
+            stream.at(float(t))
+    message = str(info.value)
+    assert message.startswith("reference at t = ")
+    assert "kinematic singularity of frame" in message
+
+
+def test_redundant_mode_uses_its_own_gains():
+    """Non-default gains stream as track_circle computes them with those gains
+    (the defaults hid a shuffled settings object: with e = 0 on the path the
+    task gain hardly acts, and the posture gain was the default anyway)."""
+    model, frame, circle, q_init = arm("ur5")
+    grid = GRID[:501]
+    gains = {"task_gain": 20.0, "posture_gain": 5.0}
+    reference = track_circle(model, frame, circle, grid, q_init, **gains)
+    settings = StreamingSettings(**gains)
+    q, v, a = streamed(StreamingReference(model, frame, circle, q_init, settings), grid)
+    assert np.abs(q - reference.q).max() < REDUNDANT_TOL["q"]
+    assert np.abs(v - reference.v).max() < REDUNDANT_TOL["v"]
+    assert np.abs(a - reference.a).max() < REDUNDANT_TOL["a"]
+    default = track_circle(model, frame, circle, grid, q_init)
+    assert np.abs(default.q - reference.q).max() > 1e-6  # the gains matter here
+
+
+@pytest.mark.parametrize(
+    ("q_init", "lower", "upper"),
+    [([0.6, -1.2], "-1.25", "-1.15"), ([-0.6, 1.2], "1.15", "1.25")],
+    ids=["lower", "upper"],
+)
+def test_a_knot_outside_the_joint_limits_is_refused(tmp_path, q_init, lower, upper):
+    """A joint range narrower than the circle needs stops the stream at the
+    first knot past it (below the lower limit, or above the upper one), naming
+    the time, the joint and its limits (no streamed path met a limit before)."""
+    text = planar_arm_urdf_string(lengths=[0.3, 0.3], masses=[1, 1], name="tight")
+    head, joint2 = text.split('<joint name="joint2"')
+    joint2 = joint2.replace(
+        'lower="-3.141592653589793" upper="3.141592653589793"',
+        f'lower="{lower}" upper="{upper}"',
+        1,
+    )
+    assert f'lower="{lower}"' in joint2
+    urdf = tmp_path / "tight.urdf"
+    urdf.write_text(head + '<joint name="joint2"' + joint2)
+    model = PinocchioModel.from_urdf(urdf)
+    q_init = np.array(q_init)
+    start = model.frame_position(q_init, "end_effector")
+    circle = Circle(center=start - [0.05, 0.0, 0.0], radius=0.05)
+    with pytest.raises(UnreachableTarget) as info:
+        stream = StreamingReference(model, "end_effector", circle, q_init)
+        for t in GRID[::10]:
+            stream.at(float(t))
+    message = str(info.value)
+    assert message.startswith("reference at t = ")
+    assert "joint joint2 reaches" in message
+    limits = f"[{float(lower):+.3f}, {float(upper):+.3f}]"
+    assert f"outside its limits {limits}" in message
+
+
+def test_the_quintic_meets_the_next_knot():
+    """Just before a knot q is the knot's q (the quintic's ends are exact).
+
+    At the default 10 ms knots the s⁵ term of the quintic is about H⁵q⁽⁵⁾/120,
+    below every tolerance above; at 0.1 s knots dropping it shows here."""
+    model, frame, circle, q_init = arm("planar_2dof")
+    stream = StreamingReference(
+        model, frame, circle, q_init, StreamingSettings(knot_step=0.1)
+    )
+    for k in range(1, 6):
+        t = 0.1 * k
+        before, at = stream.at(t - 1e-9)[0], stream.at(t)[0]
+        assert np.abs(before - at).max() < 1e-8
+
+
+@pytest.mark.parametrize("field", ["task_gain", "posture_gain"])
+def test_a_zero_gain_is_refused_up_front(field):
+    """0 was accepted here, then refused by the redundant mode's PathIKSettings
+    (a setting the user never gave); now refused at once, naming the field."""
+    with pytest.raises(InvalidParameter, match=f"StreamingSettings.{field} .* > 0"):
+        StreamingSettings(**{field: 0.0})
+
+
+def test_the_least_counts_are_accepted():
+    settings = StreamingSettings(lead=3, chunk=1)
+    assert (settings.lead, settings.chunk) == (3, 1)
+    for field, value in (("lead", 2), ("chunk", True)):
+        with pytest.raises(InvalidParameter, match=f"StreamingSettings.{field} "):
+            StreamingSettings(**{field: value})
+
+
+def test_the_first_call_may_be_past_the_first_interval():
+    """A stream first asked at t in [H, 2H) gives what one asked at 0 first does."""
+    model, frame, circle, q_init = arm("planar_2dof")
+    fresh = StreamingReference(model, frame, circle, q_init).at(0.015)
+    warm = StreamingReference(model, frame, circle, q_init)
+    warm.at(0.0)
+    for got, want in zip(fresh, warm.at(0.015)):
+        np.testing.assert_array_equal(got, want)
