@@ -3,8 +3,9 @@
 Run from the repository root: python tests/mutation/inject_known_bugs.py
 """
 
-import subprocess
 import sys
+
+from mutants import caught
 
 #: (name, file, original text, injected text, test that must fail)
 BUGS = [
@@ -39,8 +40,8 @@ BUGS = [
     (
         "noise on true state",
         "toolkit/sim/loop.py",
-        "qm, vm = shift(q, noise_q[k]), v + noise_v[k]",
-        "q = qm = shift(q, noise_q[k])\n                    vm = v + noise_v[k]",
+        "qm, vm = measure(k, q, v)",
+        "q, v = qm, vm = measure(k, q, v)",
         "tests/test_properties.py::test_noise_changes_only_what_the_controller_sees",
     ),
     (
@@ -52,37 +53,15 @@ BUGS = [
     ),
     (
         "saturation upper only",
-        "toolkit/sim/loop.py",
-        "tau = np.clip(tau, lower, limit)",
-        "tau = np.minimum(tau, limit)",
+        "toolkit/control/saturation.py",
+        "return np.clip(tau, self._lower, self.limit)",
+        "return np.minimum(tau, self.limit)",
         "tests/test_properties.py::test_saturation_is_symmetric",
     ),
 ]
 failures = 0
 for name, path, old, new, test in BUGS:
-    src = open(path).read()
-    assert old in src, (name, old)
-    open(path, "w").write(src.replace(old, new, 1))
-    try:
-        r = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "pytest",
-                "-q",
-                "-x",
-                "-p",
-                "no:cacheprovider",
-                "-n",
-                "0",
-                test,
-            ],
-            capture_output=True,
-            text=True,
-        )
-        last = r.stdout.strip().splitlines()[-1]
-        print(f"{name:<24} {'CAUGHT' if r.returncode else 'MISSED'}  ({last})")
-        failures += r.returncode == 0
-    finally:
-        open(path, "w").write(src)
+    found, last = caught(path, old, new, test)
+    print(f"{name:<24} {'CAUGHT' if found else 'MISSED'}  ({last})")
+    failures += not found
 sys.exit(1 if failures else 0)

@@ -8,8 +8,9 @@ added for it; the script applies the edit, runs the test (it must fail), and
 restores the file. Exit 1 when a mutant is not caught.
 """
 
-import subprocess
 import sys
+
+from mutants import caught
 
 #: (mutmut's mutant name, file, original text, mutated text, test that must fail)
 MUTANTS = [
@@ -600,28 +601,10 @@ def main(names: list[str]) -> int:
     for name, path, old, new, test in MUTANTS:
         if names and not any(n in name for n in names):
             continue
-        src = open(path, encoding="utf-8").read()
-        assert src.count(old) == 1, (name, old)
-        open(path, "w", encoding="utf-8").write(src.replace(old, new, 1))
-        try:
-            command = [
-                sys.executable,
-                "-m",
-                "pytest",
-                "-q",
-                "-x",
-                "-p",
-                "no:cacheprovider",
-                "-n",
-                "0",
-                test,
-            ]
-            r = subprocess.run(command, capture_output=True, text=True)
-            last = (r.stdout.strip().splitlines() or ["(no output)"])[-1]
-            print(f"{name:<58} {'CAUGHT' if r.returncode else 'MISSED'}  ({last})")
-            missed += r.returncode == 0
-        finally:
-            open(path, "w", encoding="utf-8").write(src)
+        assert open(path, encoding="utf-8").read().count(old) == 1, (name, old)
+        found, last = caught(path, old, new, test)
+        print(f"{name:<58} {'CAUGHT' if found else 'MISSED'}  ({last})")
+        missed += not found
     return 1 if missed else 0
 
 
