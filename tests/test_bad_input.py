@@ -261,6 +261,8 @@ def test_signal_during_simulation(tmp_path, sig, code):
             "--no-viewer",
             "--duration",
             "300",
+            "--loop",
+            "python",  # the compiled loop ends the runs before the signal
             "--json",
             str(out),
         ],

@@ -407,10 +407,15 @@ def test_own_loop_runs_within_its_bounds_or_refuses(rate, duration):
         assert_clean_refusal(code, err)
 
 
-def start_program(name: str, argv: list[str], cwd: Path, buffered=True, **streams):
+def start_program(
+    name: str, argv: list[str], cwd: Path, buffered=True, loop=None, **streams
+):
     """examples/<name> argv in a child process, this checkout's toolkit first;
-    stdout buffered as a user's, or not (PYTHONUNBUFFERED=1)."""
+    stdout buffered as a user's, or not (PYTHONUNBUFFERED=1); ``loop`` sets
+    SMC_LOOP (the closed loop every run of the program takes)."""
     env = {**os.environ, "PYTHONPATH": str(CHECKOUT)}
+    if loop is not None:
+        env["SMC_LOOP"] = loop
     env.pop("PYTHONUNBUFFERED", None)
     if not buffered:
         env["PYTHONUNBUFFERED"] = "1"
@@ -449,8 +454,14 @@ def test_a_signal_to_a_program_is_one_line(tmp_path, program, sig):
         pytest.importorskip("mujoco")
     # From 0.5 s: Python itself has started (the guard for the imports is in).
     delay = random.Random(f"{program}{sig}").uniform(0.5, 3.0)
+    # The Python loop: the compiled one ends these runs before the signal.
     process = start_program(
-        program, LONG[program], tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+        program,
+        LONG[program],
+        tmp_path,
+        loop="python",
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
     )
     time.sleep(delay)
     process.send_signal(sig)
