@@ -24,6 +24,14 @@ import pytest
 
 from conftest import EXAMPLES
 
+
+@pytest.fixture(autouse=True)
+def python_loop(monkeypatch):
+    """The sweeps here run on the Python loop: a fault must land mid-sweep, and
+    the compiled loop ends these 12 short runs before a poll can see 3 chunks."""
+    monkeypatch.setenv("SMC_LOOP", "python")
+
+
 pytestmark = pytest.mark.slow
 
 SWEEP = EXAMPLES / "sweep.py"
