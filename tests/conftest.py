@@ -95,6 +95,21 @@ def circle_tracking(*args, cwd=None):
     )
 
 
+def spawned_children(pid: int) -> list:
+    """The processes ``pid`` started through multiprocessing's spawn (Dask's
+    workers, the arm stand-in), not its resource tracker; psutil processes."""
+    psutil = pytest.importorskip("psutil")
+    found = []
+    for child in psutil.Process(pid).children(recursive=True):
+        try:
+            line = " ".join(child.cmdline())
+        except psutil.Error:
+            continue
+        if "multiprocessing.spawn" in line and "resource_tracker" not in line:
+            found.append(child)
+    return found
+
+
 def flat_metrics(entry: dict) -> dict:
     """Every number of a JSON result entry, by dotted key (``rmse.x``)."""
     out = {}

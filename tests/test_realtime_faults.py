@@ -32,7 +32,7 @@ from toolkit.realtime.loop import MAX_CYCLES, MAX_RATE, _report
 from toolkit.realtime.standin import _CONTROL
 from toolkit.study import make_controller, paper_scenario, prepare
 
-from conftest import EXAMPLES
+from conftest import EXAMPLES, spawned_children
 
 REALTIME = EXAMPLES / "realtime_loop.py"
 ROOT = Path(__file__).resolve().parents[1]
@@ -351,16 +351,7 @@ class TestCounting:
 
 def standin_pids(parent: int) -> list[int]:
     """Pids of the stand-in processes (multiprocessing spawn) of ``parent``."""
-    psutil = pytest.importorskip("psutil")
-    found = []
-    for child in psutil.Process(parent).children(recursive=True):
-        try:
-            line = " ".join(child.cmdline())
-        except psutil.Error:
-            continue
-        if "multiprocessing.spawn" in line and "resource_tracker" not in line:
-            found.append(child.pid)
-    return found
+    return [child.pid for child in spawned_children(parent)]
 
 
 def arm_time(pid: int) -> float:

@@ -196,8 +196,28 @@ def test_scheduler_on_loopback_gives_the_same_table(
 
 
 @pytest.mark.slow
-def test_interrupt_then_resume(reference_sweep, tmp_path):
-    """SIGINT keeps finished chunks and stops the cluster; a rerun completes."""
+def same_rows(got, want, rel=1e-12):
+    """The rows of two results.csv alike: same runs and columns, numbers equal
+    to ``rel`` relative (the Python and the compiled loop agree to 1e-12)."""
+    got, want = comparable(got), comparable(want)
+    assert got.keys() == want.keys()
+    for run_id, row in want.items():
+        assert got[run_id].keys() == row.keys(), run_id
+        for key, text in row.items():
+            mine = got[run_id][key]
+            try:
+                a, b = float(mine), float(text)
+            except ValueError:
+                assert mine == text, (run_id, key)
+                continue
+            assert a == b or abs(a - b) <= rel * max(abs(a), abs(b)), (run_id, key)
+
+
+def test_interrupt_then_resume(reference_sweep, tmp_path, monkeypatch):
+    """SIGINT keeps finished chunks and stops the cluster; a rerun completes.
+
+    On the Python loop: the compiled one ends the 8 runs before the signal."""
+    monkeypatch.setenv("SMC_LOOP", "python")
     _, rows, _ = reference_sweep
     args = [
         "--ctrl", "all", "--duration", "1", "--grid", "smc.k2=5;8",
@@ -209,7 +229,7 @@ def test_interrupt_then_resume(reference_sweep, tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        env=ENV,
+        env={**ENV, "SMC_LOOP": "python"},
     )
     chunks = tmp_path / "chunks"
     deadline = time.monotonic() + 120
@@ -232,7 +252,7 @@ def test_interrupt_then_resume(reference_sweep, tmp_path):
     resumed = sweep_cli(*args, "--workers", "0")
     assert resumed.returncode == 0, resumed.stderr
     assert f"{saved} already in" in resumed.stdout
-    assert comparable(read_csv(tmp_path / "results.csv")) == comparable(rows)
+    same_rows(read_csv(tmp_path / "results.csv"), rows)
 
 
 def test_worker_killed_mid_sweep_is_survived():

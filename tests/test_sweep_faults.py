@@ -22,7 +22,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from conftest import EXAMPLES
+from conftest import EXAMPLES, spawned_children
 
 
 @pytest.fixture(autouse=True)
@@ -91,18 +91,10 @@ def dask_workers(pid: int, count: int = 1, timeout: float = 60.0) -> list:
     children spawned by multiprocessing (the nannies' workers), not its
     resource tracker; waited for, within ``timeout``.
     """
-    psutil = pytest.importorskip("psutil")
     found: list = []
 
     def spawned() -> bool:
-        found.clear()
-        for child in psutil.Process(pid).children(recursive=True):
-            try:
-                line = " ".join(child.cmdline())
-            except psutil.Error:
-                continue
-            if "spawn_main" in line and "resource_tracker" not in line:
-                found.append(child)
+        found[:] = spawned_children(pid)
         return len(found) >= count
 
     wait_for(spawned, timeout)
