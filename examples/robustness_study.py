@@ -12,6 +12,7 @@ if __name__ == "__main__":  # Ctrl+C or SIGTERM while the toolkit loads: one lin
 
 from toolkit.cli.terminal import fail, run_program
 from toolkit.exceptions import ToolkitError
+from toolkit.figures.robustness import save_robustness_figures
 from toolkit.outputs import check_output_dir, write_text
 from toolkit.study.report import conditions_document, result_entry
 from toolkit.study.robustness import (
@@ -21,7 +22,6 @@ from toolkit.study.robustness import (
     study,
     switching_table,
 )
-from toolkit.study.robustness_figures import save_robustness_figures
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -364,7 +364,7 @@ class TestDescription:
         RGB is the same colour (within 0.005 of its former table)."""
         from matplotlib.colors import to_hex
 
-        from toolkit.study.plotting import COLORS
+        from toolkit.figures.style import COLORS
         from toolkit.viewer import COLORS as RGB
 
         before = {
@@ -390,7 +390,7 @@ class TestDescription:
 
     def test_labels_and_surfaces(self):
         """Display names and surface texts are those the figures showed."""
-        from toolkit.study.plotting import display_name
+        from toolkit.figures.style import display_name
 
         labels = {n: cls.description().label for n, cls in REGISTRY.items()}
         assert labels == {n: n.upper() for n in REGISTRY}

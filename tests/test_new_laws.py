@@ -276,8 +276,8 @@ def test_a_users_loop_with_advance_equals_simulate(experiment):
 
 def test_state_in_json_and_figure(tmp_path):
     """A stateful law's run gets a JSON state summary and law_state.png."""
+    from toolkit.figures.tracking import save_figures
     from toolkit.study.engine import Trial, run_trials
-    from toolkit.study.plotting import save_figures
     from toolkit.study.report import study_document
 
     scenario = dataclasses.replace(paper_scenario(), timing=Timing(0.3))

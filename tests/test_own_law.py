@@ -114,7 +114,7 @@ def test_figure_labels(own_law):
     import dataclasses
 
     from toolkit import paper_scenario, prepare, run
-    from toolkit.study.plotting import phase_figure, sliding_figure
+    from toolkit.figures.tracking import phase_figure, sliding_figure
     from toolkit.task import Timing
 
     scenario = dataclasses.replace(paper_scenario(), timing=Timing(0.2))

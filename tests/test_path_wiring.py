@@ -343,7 +343,7 @@ def eight_runs():
 
 
 def test_path_figure_in_the_plane_of_a_planar_path(eight_runs):
-    from toolkit.study.plotting import path_figure
+    from toolkit.figures.tracking import path_figure
 
     scenario, _, runs = eight_runs
     fig = path_figure(runs, scenario)
@@ -355,7 +355,7 @@ def test_path_figure_in_the_plane_of_a_planar_path(eight_runs):
 
 
 def test_path_figure_three_views_of_a_spatial_path(tmp_path):
-    from toolkit.study.plotting import path_figure
+    from toolkit.figures.tracking import path_figure
 
     file = tmp_path / "corner.csv"
     file.write_text(

@@ -7,18 +7,11 @@ import matplotlib
 import numpy as np
 import pytest
 
+from toolkit.figures.style import DIVERGENCE_GID, display_name, stop_note
+from toolkit.figures.tracking import FIGURES, in_plane, make_figures, save_figures
 from toolkit.sim.conditions import Conditions
 from toolkit.sim.disturbances import PaperDisturbance
 from toolkit.study.experiment import make_controller, prepare, run
-from toolkit.study.plotting import (
-    DIVERGENCE_GID,
-    FIGURES,
-    display_name,
-    in_plane,
-    make_figures,
-    save_figures,
-    stop_note,
-)
 from toolkit.study.scenario import paper_scenario, robot_scenario
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -172,8 +165,8 @@ def test_display_names():
 
 def test_robustness_heatmap(tmp_path):
     """The study writes its heat map; a stopped run's cell says when it stopped."""
+    from toolkit.figures.robustness import heatmap_figure, save_robustness_figures
     from toolkit.study.robustness import study
-    from toolkit.study.robustness_figures import heatmap_figure, save_robustness_figures
 
     result = study(["smc", "ppsmc"], ["nominal", "disturbance"], 0.8, switching=False)
     paths = save_robustness_figures(result, tmp_path)

@@ -308,8 +308,8 @@ class TestCommands:
 def test_study_runs_every_pair(tmp_path):
     """study() runs each controller under each condition once; the paper's
     PPSMC leaves its bound under the disturbance, the robust one does not."""
+    from toolkit.figures.robustness import save_robustness_figures
     from toolkit.study.robustness import markdown_table, study, switching_table
-    from toolkit.study.robustness_figures import save_robustness_figures
 
     result = study(
         ["smc", "rppsmc"], ["nominal", "disturbance"], duration=1.0, switching=False

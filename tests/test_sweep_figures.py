@@ -1,19 +1,18 @@
-"""Sweep figures count every run, name the failure reason and carry units (#19)."""
+"""Sweep figures count every run, name the failure reason and carry units."""
 
 from __future__ import annotations
 
 import pytest
 
 from toolkit.exceptions import BoundViolation, SimulationDiverged
-from toolkit.sweep import figures
-from toolkit.sweep.figures import (
-    FAILURES,
-    failure_rates,
-    failure_reason,
+from toolkit.figures import sweep as figures
+from toolkit.figures.sweep import (
     metric_unit,
     save_monte_carlo_figures,
     save_sweep_figures,
 )
+from toolkit.sweep import results
+from toolkit.sweep.results import FAILURES, failure_rates, failure_reason
 from toolkit.sweep.spec import Axis, Sample, SweepSpec
 
 pytest.importorskip("matplotlib")
@@ -75,8 +74,8 @@ def test_reasons_partition_the_statuses():
 
 
 def test_the_bound_violation_message_is_what_the_reason_reads():
-    assert figures.BOUND_LEFT in str(BoundViolation(0.5, 1, 0.3, 0.2))
-    assert figures.BOUND_LEFT not in str(SimulationDiverged(0.5, 1, "not finite"))
+    assert results.BOUND_LEFT in str(BoundViolation(0.5, 1, 0.3, 0.2))
+    assert results.BOUND_LEFT not in str(SimulationDiverged(0.5, 1, "not finite"))
 
 
 @pytest.mark.parametrize(

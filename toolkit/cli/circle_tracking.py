@@ -265,7 +265,7 @@ def _report(
         write_text(args.json, json.dumps(document, indent=2, allow_nan=False) + "\n")
         print(f"\nwrote {args.json}")
     if args.plots is not None:
-        from ..study.plotting import save_figures
+        from ..figures.tracking import save_figures
 
         for path in save_figures(runs, scenario, args.plots):
             print(f"wrote {path}")

@@ -530,7 +530,7 @@ def write_failed(path: Path, err: OSError) -> int:
 def _figures(
     args: argparse.Namespace, rows: list[dict], spec: SweepSpec, folder: Path
 ) -> int:
-    from ..sweep.figures import save_monte_carlo_figures, save_sweep_figures
+    from ..figures.sweep import save_monte_carlo_figures, save_sweep_figures
 
     try:
         figures = save_sweep_figures(rows, spec, args.metric, folder)
@@ -597,7 +597,7 @@ def _summary(
 
 
 def _monte_carlo_summary(rows: list[dict], spec: SweepSpec, metric: str) -> None:
-    from ..sweep.figures import failure_rates
+    from ..sweep.results import failure_rates
 
     for name, rates in failure_rates(rows, spec).items():
         values = sorted(

@@ -55,6 +55,60 @@ def is_lost(row: dict[str, Any]) -> bool:
     )
 
 
+#: Reasons a run has no metrics, in the figures' order (see :func:`failure_reason`).
+FAILURES = ("bound left", "diverged otherwise", "failed to start")
+
+#: Text of a divergence that left the PPSMC bound
+#: (:class:`~toolkit.exceptions.BoundViolation`'s message).
+BOUND_LEFT = "left its bound"
+
+
+def failure_reason(row: dict[str, Any]) -> str | None:
+    """Why a run has no metrics: one of :data:`FAILURES`, or None (``ok``).
+
+    ``diverged`` rows split into ``bound left`` (the PPSMC error left its
+    bound: a :class:`~toolkit.exceptions.BoundViolation`) and ``diverged
+    otherwise`` (non-finite state or torque); ``failed`` rows are ``failed
+    to start`` (the run could not be prepared or started).
+    """
+    status = row["status"]
+    if status == "ok":
+        return None
+    if status == "failed":
+        return "failed to start"
+    return (
+        "bound left"
+        if BOUND_LEFT in str(row.get("divergence") or "")
+        else ("diverged otherwise")
+    )
+
+
+def failure_rates(
+    rows: Sequence[dict[str, Any]], spec: SweepSpec
+) -> dict[str, dict[str, float]]:
+    """Per controller, the share of its runs of each reason of :data:`FAILURES`.
+
+    Also ``bound touched``: completed (``ok``) runs with ``bound_violations``
+    > 0 (the error reached the bound but the run went on). The reasons
+    partition the runs that are not ``ok``: they sum with the completed
+    share to 1.
+    """
+    rates = {}
+    for name in spec.controllers:
+        mine = [r for r in rows if r["controller"] == name]
+        count = max(len(mine), 1)
+        reasons = [failure_reason(r) for r in mine]
+        rates[name] = {kind: reasons.count(kind) / count for kind in FAILURES}
+        rates[name]["bound touched"] = (
+            sum(
+                r["status"] == "ok" and (r.get("bound_violations") or 0) > 0
+                for r in mine
+            )
+            / count
+        )
+    return rates
+
+
 _PER_LABEL = ("rmse", "max_error")
 
 #: Cartesian RMSE [m]: the norm of the per-axis RMSEs, which is the RMS of

@@ -11,119 +11,32 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from types import MappingProxyType
 
 import numpy as np
 
 from ..control.gains import Gains
-from ..control.registry import colors, controller_class, describe
+from ..control.registry import controller_class, describe
 from ..exceptions import BoundViolation
-from ..outputs import atomic_open
+from ..study.experiment import Run
+from ..study.metrics import SETTLING_TOLERANCE
+from ..study.scenario import Scenario
 from ..task.paths.base import plane_of
 from ..task.paths.joints import JointPath
-from .experiment import Run
-from .metrics import SETTLING_TOLERANCE
-from .scenario import Scenario
-
-#: Colour of each built-in law (and alias), from its description: a
-#: snapshot for users of the table; the figures call :func:`color_of`.
-COLORS: Mapping[str, str] = MappingProxyType(colors())
-
-#: Gid of the artists that mark where a run stopped (for tests and tools).
-DIVERGENCE_GID = "divergence"
-
-#: Smallest value shown on a log axis (exact zeros are drawn there).
-LOG_FLOOR = 1e-12
+from .style import (
+    DIVERGENCE_GID,
+    LOG_FLOOR,
+    color_of,
+    figure_legend,
+    mark_stop,
+    new_figure,
+    plain_ticks,
+    run_label,
+    save_figure,
+    switching_width,
+)
 
 #: Length of the torque inset, from t = 0 [s].
 INSET_SECONDS = 0.3
-
-
-def _figure(figsize: tuple[float, float]):
-    """A matplotlib Figure not managed by pyplot (the user's backend untouched).
-
-    Constrained layout keeps labels, titles and the figure legend inside.
-    """
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=figsize, layout="constrained")
-
-
-def save_figure(fig, path: Path) -> Path:
-    """Lay out and write ``fig`` as PNG to ``path`` atomically."""
-    if fig.get_layout_engine() is None:
-        fig.tight_layout()
-    with atomic_open(path, "wb") as handle:
-        fig.savefig(handle, format="png", dpi=110)
-    return path
-
-
-def color_of(name: str) -> str:
-    """The colour of the law a run's name or label starts with (its description)."""
-    return describe(name).color
-
-
-def display_name(label: str) -> str:
-    """A law's display name, then the rest: "smc sat" -> "SMC sat"."""
-    _, _, tail = label.partition(" ")
-    return describe(label).label + (" " + tail if tail else "")
-
-
-def stop_note(run: Run) -> str | None:
-    """Why and when a run stopped early ("stopped at 0.652 s: ..."), or None."""
-    div = run.result.divergence
-    if div is None:
-        return None
-    if isinstance(div, BoundViolation):
-        why = f"|e{div.joint + 1}| reached its bound δψ"
-    else:
-        why = div.reason
-    return f"stopped at {div.time:.3f} s: {why}"
-
-
-def run_label(name: str, run: Run) -> str:
-    """Legend label: the controller's name, and why it stopped if it did."""
-    note = stop_note(run)
-    return display_name(name) + ("" if note is None else f" ({note})")
-
-
-def mark_stop(ax, run: Run, color, y: float | None = None) -> None:
-    """Mark a diverged run on a time axis: a vertical line, a cross at ``y``."""
-    div = run.result.divergence
-    if div is None:
-        return
-    ax.axvline(div.time, color=color, ls=":", lw=1.2, gid=DIVERGENCE_GID)
-    if y is not None:
-        ax.plot([div.time], [y], "x", color=color, ms=9, mew=2, gid=DIVERGENCE_GID)
-
-
-def _legend(fig, ncol: int | None = None) -> None:
-    """One legend for the whole figure, below the panels (never on data)."""
-    handles, labels, seen = [], [], set()
-    for ax in fig.axes:
-        for h, lab in zip(*ax.get_legend_handles_labels()):
-            if lab not in seen and not lab.startswith("_"):
-                seen.add(lab)
-                handles.append(h)
-                labels.append(lab)
-    if handles:
-        fig.legend(
-            handles,
-            labels,
-            loc="outside lower center",
-            ncol=ncol or min(len(labels), 4),
-            fontsize=8,
-            frameon=False,
-        )
-
-
-def _plain_ticks(ax) -> None:
-    """No offset text on y; scientific notation for very small or large."""
-    from matplotlib.ticker import ScalarFormatter
-
-    formatter = ScalarFormatter(useOffset=False)
-    formatter.set_powerlimits((-3, 4))
-    ax.yaxis.set_major_formatter(formatter)
 
 
 def _vector(v: np.ndarray) -> str:
@@ -215,7 +128,7 @@ def path_figure(runs: Mapping[str, Run], scenario: Scenario):
     origin, axis_u, axis_w, normal = plane
     basis = np.stack([axis_u, axis_w]).T
     desired = desired_world @ basis
-    fig = _figure((6, 6.2))
+    fig = new_figure((6, 6.2))
     ax = fig.subplots()
     ax.plot(desired[:, 0], desired[:, 1], "k--", lw=1, label="desired")
     off_plane = 0.0
@@ -242,7 +155,7 @@ def path_figure(runs: Mapping[str, Run], scenario: Scenario):
         f"largest distance from the plane: {off_plane:.1e} m",
         fontsize=10,
     )
-    _legend(fig, ncol=2)
+    figure_legend(fig, ncol=2)
     return fig
 
 
@@ -251,7 +164,7 @@ VIEWS = (("x-y", (0, 1)), ("x-z", (0, 2)), ("y-z", (1, 2)))
 
 
 def _three_views(runs: Mapping[str, Run], desired: np.ndarray):
-    fig = _figure((12, 4.6))
+    fig = new_figure((12, 4.6))
     axes = fig.subplots(1, 3)
     for ax, (title, (i, j)) in zip(axes, VIEWS):
         ax.plot(desired[:, i], desired[:, j], "k--", lw=1, label="desired")
@@ -272,7 +185,7 @@ def _three_views(runs: Mapping[str, Run], desired: np.ndarray):
         ax.locator_params(nbins=5)
         ax.set_title(title, fontsize=10)
     fig.suptitle("End-effector path in space, three views (dot: start)", fontsize=10)
-    _legend(fig)
+    figure_legend(fig)
     return fig
 
 
@@ -283,7 +196,7 @@ def cartesian_figure(runs: Mapping[str, Run], scenario: Scenario):
     t_ref = scenario.timing.times
     desired = desired_positions(runs, scenario) @ proj.T
     t_ref = t_ref[: len(desired)]
-    fig = _figure((10, 2.4 * len(labels) + 0.6))
+    fig = new_figure((10, 2.4 * len(labels) + 0.6))
     axes = fig.subplots(len(labels), 2, squeeze=False, sharex=True)
     for i, label in enumerate(labels):
         axes[i, 0].plot(t_ref, desired[:, i], "k--", lw=1, label="desired")
@@ -300,11 +213,11 @@ def cartesian_figure(runs: Mapping[str, Run], scenario: Scenario):
         axes[i, 0].set_ylabel(f"{label.upper()} [m]")
         axes[i, 1].set_ylabel(f"error {label.upper()} [m]")
         for ax in axes[i]:
-            _plain_ticks(ax)
+            plain_ticks(ax)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     axes[0, 1].set_title("linear scale: see cartesian_error_log.png", fontsize=9)
-    _legend(fig)
+    figure_legend(fig)
     return fig
 
 
@@ -316,7 +229,7 @@ def cartesian_log_figure(runs: Mapping[str, Run], scenario: Scenario):
     """|e_i(t)| per reported axis and the end-effector error norm, log scale."""
     labels = list(scenario.axes)
     proj = scenario.projection
-    fig = _figure((9, 2.0 * (len(labels) + 1) + 0.6))
+    fig = new_figure((9, 2.0 * (len(labels) + 1) + 0.6))
     axes = fig.subplots(len(labels) + 1, 1, squeeze=False, sharex=True)[:, 0]
     for name, r in runs.items():
         res = r.result
@@ -339,7 +252,7 @@ def cartesian_log_figure(runs: Mapping[str, Run], scenario: Scenario):
     axes[-1].set_ylabel("‖e_EE‖ [m]")
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title("End-effector errors (log scale)", fontsize=10)
-    _legend(fig)
+    figure_legend(fig)
     return fig
 
 
@@ -347,7 +260,7 @@ def joint_figure(runs: Mapping[str, Run], scenario: Scenario):
     """Figs. 7-8: joint tracking and errors, with the PPSMC bounds ±δψ(t)."""
     first = next(iter(runs.values())).result
     nv = first.v.shape[1]
-    fig = _figure((13, 2.3 * nv + 0.6))
+    fig = new_figure((13, 2.3 * nv + 0.6))
     axes = fig.subplots(nv, 3, squeeze=False, sharex="col")
     for j in range(nv):
         axes[j, 0].plot(first.t, first.q_d[:, j], "k--", lw=1, label="desired")
@@ -365,12 +278,12 @@ def joint_figure(runs: Mapping[str, Run], scenario: Scenario):
         axes[j, 0].set_ylabel(f"q{j + 1} [rad]")
         axes[j, 1].set_ylabel(f"e{j + 1} [rad]")
         for ax in axes[j]:
-            _plain_ticks(ax)
+            plain_ticks(ax)
     axes[0, 2].set_xlim(0, min(1.0, scenario.timing.duration))
     axes[0, 2].set_title("first second; dotted: ±δψ(t)", fontsize=9)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    _legend(fig)
+    figure_legend(fig)
     return fig
 
 
@@ -414,7 +327,7 @@ def torque_figure(runs: Mapping[str, Run], scenario: Scenario):
     names = list(runs)
     nv = next(iter(runs.values())).result.tau.shape[1]
     limits = scenario.conditions.torque_limit
-    fig = _figure((4.2 * len(names), 2.3 * nv + 0.8))
+    fig = new_figure((4.2 * len(names), 2.3 * nv + 0.8))
     axes = fig.subplots(nv, len(names), squeeze=False, sharex=True)
     for col, name in enumerate(names):
         r = runs[name]
@@ -432,7 +345,7 @@ def torque_figure(runs: Mapping[str, Run], scenario: Scenario):
                 limit = float(limits[j] if len(limits) > 1 else limits[0])
             _inset_peak(ax, res.t, tau, c, limit)
             mark_stop(ax, r, c, tau[-1])
-            _plain_ticks(ax)
+            plain_ticks(ax)
             if col == 0:
                 ax.set_ylabel(f"τ{j + 1} [N m]")
     for ax in axes[-1]:
@@ -445,22 +358,16 @@ def torque_figure(runs: Mapping[str, Run], scenario: Scenario):
     return fig
 
 
-def _switching_width(name: str, gains: Gains) -> float | None:
-    """The boundary-layer width φ of law ``name``'s sat/tanh (first joint), or None."""
-    layer = controller_class(name).boundary_layer(gains)
-    return None if layer is None else float(layer.phi[0])
-
-
 def sliding_figure(runs: Mapping[str, Run], scenario: Scenario):
     """|s_i(t)| on a log axis, one panel per joint and controller (units differ)."""
     names = list(runs)
     nv = next(iter(runs.values())).result.s.shape[1]
-    fig = _figure((3.6 * len(names) + 0.5, 1.9 * nv + 1.1))
+    fig = new_figure((3.6 * len(names) + 0.5, 1.9 * nv + 1.1))
     axes = fig.subplots(nv, len(names), squeeze=False, sharex=True)
     for col, name in enumerate(names):
         r = runs[name]
         res, c = r.result, color_of(name)
-        phi = _switching_width(name, scenario.gains_for(name))
+        phi = switching_width(name, scenario.gains_for(name))
         axes[0, col].set_title(
             f"{run_label(name, r)}\n[{describe(name).surface_text}]", fontsize=9
         )
@@ -476,7 +383,7 @@ def sliding_figure(runs: Mapping[str, Run], scenario: Scenario):
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     fig.suptitle("Sliding variables |s(t)| (log scale)", fontsize=10)
-    _legend(fig)
+    figure_legend(fig)
     return fig
 
 
@@ -488,7 +395,7 @@ def normalised_error_figure(runs: Mapping[str, Run], scenario: Scenario):
     """PPSMC's ν(t) = e/ψ against ±δ (linear) and |ν| against δ (log)."""
     prescribed = _prescribed(runs)
     nv = next(iter(prescribed.values())).result.v.shape[1]
-    fig = _figure((11, 2.0 * nv + 1.0))
+    fig = new_figure((11, 2.0 * nv + 1.0))
     axes = fig.subplots(nv, 2, squeeze=False, sharex=True)
     for name, r in prescribed.items():
         res, c = r.result, color_of(name)
@@ -516,7 +423,7 @@ def normalised_error_figure(runs: Mapping[str, Run], scenario: Scenario):
         "normalised error; dashed: ±δ (the law needs |ν| < δ)", fontsize=9
     )
     axes[0, 1].set_title("|ν| on a log scale; dashed: δ", fontsize=9)
-    _legend(fig)
+    figure_legend(fig)
     return fig
 
 
@@ -532,7 +439,7 @@ def phase_figure(runs: Mapping[str, Run], scenario: Scenario):
     """Phase portraits e-ė per joint and controller, with the sliding line."""
     names = list(runs)
     nv = next(iter(runs.values())).result.v.shape[1]
-    fig = _figure((3.3 * len(names) + 0.5, 2.5 * nv + 0.9))
+    fig = new_figure((3.3 * len(names) + 0.5, 2.5 * nv + 0.9))
     axes = fig.subplots(nv, len(names), squeeze=False)
     for col, name in enumerate(names):
         r = runs[name]
@@ -570,7 +477,7 @@ def phase_figure(runs: Mapping[str, Run], scenario: Scenario):
             if col == 0:
                 ax.set_ylabel(f"ė{j + 1} [rad/s]")
             ax.set_xlabel(f"e{j + 1} [rad]", fontsize=8)
-    _legend(fig, ncol=2)
+    figure_legend(fig, ncol=2)
     return fig
 
 
@@ -586,7 +493,7 @@ def state_figure(runs: Mapping[str, Run], scenario: Scenario):
     (super-twisting's w, the adaptive gain, ISMC's z, the observer's dob_z).
     """
     stateful = _stateful(runs)
-    fig = _figure((9.0, 2.4 * len(stateful) + 0.9))
+    fig = new_figure((9.0, 2.4 * len(stateful) + 0.9))
     axes = fig.subplots(len(stateful), 2, squeeze=False, sharex=True)
     for row, (name, r) in enumerate(stateful.items()):
         res, c = r.result, color_of(name)

@@ -13,7 +13,7 @@ its completed runs, a box plot over a violin, and under it a strip that
 counts every run: completed, bound left, diverged otherwise, failed to
 start, so a controller that diverged in most draws does not look best)
 and ``mc_failure_rate.png`` (per controller, the share of runs of each
-reason of :func:`failure_reason`, which partition the non-``ok``
+reason of :func:`~toolkit.sweep.results.failure_reason`, which partition the non-``ok``
 statuses, and the completed runs that touched the bound).
 
 Every axis carries its unit: a parameter's from its schema
@@ -30,9 +30,15 @@ from typing import Any
 import numpy as np
 
 from ..study.parameters import parameter
-from ..study.plotting import color_of, save_figure
-from .results import EE_RMSE, numeric_keys
-from .spec import SweepSpec
+from ..sweep.results import (
+    EE_RMSE,
+    FAILURES,
+    failure_rates,
+    failure_reason,
+    numeric_keys,
+)
+from ..sweep.spec import SweepSpec
+from .style import color_of, labelled, new_figure, save_figure
 
 #: Units of the metric columns, by the column's first part (a joint's
 #: rmse/max_error is in rad, a Cartesian axis's in m: see :func:`metric_unit`).
@@ -58,24 +64,12 @@ def metric_unit(metric: str) -> str:
     return ""
 
 
-def labelled(name: str, unit: str) -> str:
-    """An axis label with its unit: ``rmse.x [m]`` (no unit: the name)."""
-    return f"{name} [{unit}]" if unit else name
-
-
 def _key_label(key: str) -> str:
     return labelled(key, parameter(key).unit)
 
 
 def _metric_label(metric: str) -> str:
     return labelled(metric, metric_unit(metric))
-
-
-def _figure(figsize: tuple[float, float]) -> Any:
-    """A Figure outside pyplot: the user's backend is left untouched."""
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=figsize)
 
 
 def _safe(name: str) -> str:
@@ -105,7 +99,7 @@ def save_sweep_figures(
     numeric = [k for k in spec.varied_keys if k in numeric_keys(spec)]
     written = []
     for key in numeric:
-        fig = _figure((6, 4))
+        fig = new_figure((6, 4), layout=None)
         ax = fig.subplots()
         for name in spec.controllers:
             mine = [
@@ -137,7 +131,7 @@ def save_sweep_figures(
             n for n in spec.controllers if {kx, ky} <= {a.key for a in spec.axes_for(n)}
         ]
         if names:
-            fig = _figure((4.5 * len(names), 4))
+            fig = new_figure((4.5 * len(names), 4), layout=None)
             axes = fig.subplots(1, len(names), squeeze=False)[0]
             for ax, name in zip(axes, names):
                 mine = [r for r in rows if r["controller"] == name]
@@ -164,60 +158,6 @@ def _left_out(count: int) -> str:
     return f"\n({count} runs without a value left out)" if count else ""
 
 
-#: Reasons a run has no metrics, in plotting order (see :func:`failure_reason`).
-FAILURES = ("bound left", "diverged otherwise", "failed to start")
-
-#: Text of a divergence that left the PPSMC bound
-#: (:class:`~toolkit.exceptions.BoundViolation`'s message).
-BOUND_LEFT = "left its bound"
-
-
-def failure_reason(row: dict[str, Any]) -> str | None:
-    """Why a run has no metrics: one of :data:`FAILURES`, or None (``ok``).
-
-    ``diverged`` rows split into ``bound left`` (the PPSMC error left its
-    bound: a :class:`~toolkit.exceptions.BoundViolation`) and ``diverged
-    otherwise`` (non-finite state or torque); ``failed`` rows are ``failed
-    to start`` (the run could not be prepared or started).
-    """
-    status = row["status"]
-    if status == "ok":
-        return None
-    if status == "failed":
-        return "failed to start"
-    return (
-        "bound left"
-        if BOUND_LEFT in str(row.get("divergence") or "")
-        else ("diverged otherwise")
-    )
-
-
-def failure_rates(
-    rows: Sequence[dict[str, Any]], spec: SweepSpec
-) -> dict[str, dict[str, float]]:
-    """Per controller, the share of its runs of each reason of :data:`FAILURES`.
-
-    Also ``bound touched``: completed (``ok``) runs with ``bound_violations``
-    > 0 (the error reached the bound but the run went on). The reasons
-    partition the runs that are not ``ok``: they sum with the completed
-    share to 1.
-    """
-    rates = {}
-    for name in spec.controllers:
-        mine = [r for r in rows if r["controller"] == name]
-        count = max(len(mine), 1)
-        reasons = [failure_reason(r) for r in mine]
-        rates[name] = {kind: reasons.count(kind) / count for kind in FAILURES}
-        rates[name]["bound touched"] = (
-            sum(
-                r["status"] == "ok" and (r.get("bound_violations") or 0) > 0
-                for r in mine
-            )
-            / count
-        )
-    return rates
-
-
 def save_monte_carlo_figures(
     rows: Sequence[dict[str, Any]],
     spec: SweepSpec,
@@ -238,7 +178,7 @@ def save_monte_carlo_figures(
     pooled = " (pooled over the grid)" if spec.axes else ""
     written = []
     for metric in metrics:
-        fig = _figure((1.6 * len(names) + 2.5, 5.5))
+        fig = new_figure((1.6 * len(names) + 2.5, 5.5), layout=None)
         ax, strip = fig.subplots(2, 1, height_ratios=(3, 1), sharex=True)
         data = [
             [
@@ -268,7 +208,7 @@ def save_monte_carlo_figures(
         path = folder / f"mc_{_safe(metric)}.png"
         written.append(save_figure(fig, path))
     rates = failure_rates(rows, spec)
-    fig = _figure((1.6 * len(names) + 2.5, 4))
+    fig = new_figure((1.6 * len(names) + 2.5, 4), layout=None)
     ax = fig.subplots()
     width = 0.8 / len(FAILURES)
     for k, kind in enumerate(FAILURES):

@@ -10,21 +10,21 @@ import numpy as np
 from ..control.registry import describe
 from ..exceptions import BoundViolation
 from ..sim.disturbances import PaperDisturbance
-from .experiment import Run
-from .plotting import (
+from ..study.experiment import Run
+from ..study.robustness import SWITCHING_VARIANTS, StudyResult, late_error
+from .style import (
     DIVERGENCE_GID,
     LOG_FLOOR,
-    _figure,
-    _legend,
-    _switching_width,
     color_of,
     display_name,
-    in_plane,
+    figure_legend,
     mark_stop,
+    new_figure,
     run_label,
     save_figure,
+    switching_width,
 )
-from .robustness import SWITCHING_VARIANTS, StudyResult, late_error
+from .tracking import in_plane
 
 
 def _on_top(name: str) -> bool:
@@ -43,7 +43,7 @@ def disturbance_figure(result: StudyResult):
     nv = first.result.tau.shape[1]
     disturbance = PaperDisturbance().for_joints(nv)
     d = np.array([disturbance(x) for x in t])
-    fig = _figure((8, 2 * nv))
+    fig = new_figure((8, 2 * nv))
     axes = fig.subplots(nv, 1, sharex=True, squeeze=False)[:, 0]
     for j, ax in enumerate(axes):
         ax.plot(t, d[:, j], "k")
@@ -58,7 +58,7 @@ def disturbed_path_figure(result: StudyResult, disturbed: dict[str, Run]):
     scenario = result.scenario
     labels = [a.upper() for a in scenario.axes]
     desired = in_plane(scenario.path.position(scenario.timing.times), scenario)
-    fig = _figure((6, 6.4))
+    fig = new_figure((6, 6.4))
     ax = fig.subplots()
     ax.plot(desired[:, 0], desired[:, 1], "k--", lw=1, label="desired")
     for name in _order(disturbed):
@@ -74,14 +74,14 @@ def disturbed_path_figure(result: StudyResult, disturbed: dict[str, Run]):
     ax.set_xlabel(f"{labels[0]} [m]")
     ax.set_ylabel(f"{labels[1]} [m]")
     ax.set_title("End effector under the disturbance (×: where a run stopped)")
-    _legend(fig, ncol=2)
+    figure_legend(fig, ncol=2)
     return fig
 
 
 def disturbed_errors_figure(disturbed: dict[str, Run]):
     """Fig. 12: |e_i(t)| under the disturbance (log), with each PPSMC bound."""
     nv = next(iter(disturbed.values())).result.tau.shape[1]
-    fig = _figure((9, 2.75 * nv + 0.8))
+    fig = new_figure((9, 2.75 * nv + 0.8))
     axes = fig.subplots(nv, 1, sharex=True, squeeze=False)[:, 0]
     for name in _order(disturbed):
         r = disturbed[name]
@@ -110,7 +110,7 @@ def disturbed_errors_figure(disturbed: dict[str, Run]):
         ax.set_ylim(1e-9, 1)
     axes[0].set_title("Joint errors under the disturbance; dotted: δψ(t); ×: stop")
     axes[-1].set_xlabel("t [s]")
-    _legend(fig, ncol=3)
+    figure_legend(fig, ncol=3)
     return fig
 
 
@@ -126,7 +126,7 @@ def chattering_figure(result: StudyResult):
 
     The first law's variants go on the upper panel, the others' below.
     """
-    fig = _figure((10, 5.4))
+    fig = new_figure((10, 5.4))
     axes = fig.subplots(2, 1, sharex=True)
     notes = []
     laws = {label: _law_of(label) for label in result.switching}
@@ -137,7 +137,7 @@ def chattering_figure(result: StudyResult):
         ax = axes[0] if laws[label] == first_law else axes[1]
         ax.plot(res.t[window], res.tau[window, 0], lw=0.8, label=display_name(label))
         gains = SWITCHING_VARIANTS[label][1] if label in SWITCHING_VARIANTS else None
-        phi = None if gains is None else _switching_width(laws[label], gains)
+        phi = None if gains is None else switching_width(laws[label], gains)
         if phi is not None and window.any():
             ratio = float(np.abs(res.s[window]).max()) / phi
             notes.append((ax, display_name(label), ratio))
@@ -210,7 +210,7 @@ def heatmap_figure(result: StudyResult):
     metrics = _heatmap_metrics(result)
     ncols = 3
     nrows = -(-len(metrics) // ncols)
-    fig = _figure((4.6 * ncols, 3.3 * nrows + 0.4))
+    fig = new_figure((4.6 * ncols, 3.3 * nrows + 0.4))
     axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
     for ax, (title, log, value) in zip(axes, metrics):
         grid = np.full((len(controllers), len(conditions)), np.nan)
