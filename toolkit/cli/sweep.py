@@ -19,9 +19,8 @@ from ..control.observer import SUFFIX
 from ..control.registry import ALIASES, CONTROLLERS, PAPER_CONTROLLERS
 from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_dir, write_text
-from ..robot.source import load_robot
 from ..study.parameters import ParameterError
-from ..study.scenario import Scenario
+from ..study.scenario import Scenario, robot_model
 from ..sweep.chunks import Chunk, make_chunks
 from ..sweep.execution import dask_client, execute, max_workers
 from ..sweep.results import ResultStore, columns, numeric_metrics, parameter_keys
@@ -381,7 +380,7 @@ def _prepare(args: argparse.Namespace) -> tuple[SweepSpec, Scenario, ResultStore
     out = check_output_dir(args.out, "--out")
     check_folder(out, spec)
     base = spec.base_scenario()
-    model = load_robot(base.robot)
+    model = robot_model(base.robot)
     names = columns(spec, list(base.axes), model.nv)
     _check(args, numeric_metrics(list(base.axes), model.nv))
     if args.plots:

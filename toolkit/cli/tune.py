@@ -20,9 +20,9 @@ from typing import Any
 from ..control.observer import SUFFIX
 from ..exceptions import InvalidParameter, ToolkitError, UnreachableTarget
 from ..outputs import check_output_file, write_text
-from ..robot.source import load_robot
 from ..study.experiment import prepare
 from ..study.parameters import ParameterError, with_parameters
+from ..study.scenario import robot_model
 from ..sweep.execution import dask_client
 from ..sweep.results import EE_RMSE, numeric_metrics
 from ..sweep.tuning import PENALTY, Evaluator, TuningSpec, tune
@@ -270,7 +270,7 @@ def _check_settings(args: argparse.Namespace) -> None:
 def _check_metric(spec: TuningSpec) -> None:
     """``--metric`` is a numeric metric of this arm (before the search)."""
     base = spec.sweep.base_scenario()
-    metrics = numeric_metrics(list(base.axes), load_robot(base.robot).nv)
+    metrics = numeric_metrics(list(base.axes), robot_model(base.robot).nv)
     if spec.metric not in metrics:
         raise InvalidParameter(
             f"--metric {spec.metric}: not a numeric metric of this arm; "

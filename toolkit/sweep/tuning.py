@@ -50,9 +50,9 @@ import numpy as np
 from ..control.observer import SUFFIX
 from ..control.registry import controller_class
 from ..exceptions import InvalidParameter
-from ..robot.source import load_robot
 from ..sim.simulation import torque_limits
 from ..study.parameters import parameter, parameters, with_parameters
+from ..study.scenario import robot_model
 from .chunks import make_chunks
 from .execution import execute
 from .results import EE_RMSE, numeric_metrics, per_joint
@@ -368,11 +368,11 @@ class TuningResult:
 def limits_of(spec: TuningSpec) -> np.ndarray | None:
     """The torque budget per joint [N m], or None without one."""
     scenario = spec.sweep.base_scenario()
-    nv = load_robot(scenario.robot).nv
+    nv = robot_model(scenario.robot).nv
     if spec.torque_limit is not None:
         return np.full(nv, float(spec.torque_limit))
     if spec.saturate:
-        return torque_limits(load_robot(scenario.robot).effort_limits, nv)
+        return torque_limits(robot_model(scenario.robot).effort_limits, nv)
     return None
 
 
@@ -468,7 +468,7 @@ class Evaluator:
         self.sweep = spec.simulated()
         self.base = self.sweep.base_scenario()
         self.duration = with_parameters(self.base, self.sweep.fixed).timing.duration
-        self.nv = load_robot(self.base.robot).nv
+        self.nv = robot_model(self.base.robot).nv
         self.limits = limits_of(spec)
         self.client = client
         self.chunk_size = chunk_size
