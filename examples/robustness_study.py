@@ -10,6 +10,7 @@ from pathlib import Path
 if __name__ == "__main__":  # Ctrl+C or SIGTERM while the toolkit loads: one line
     import _loading  # noqa: F401
 
+from toolkit.cli.parsing import format_disturbance
 from toolkit.cli.terminal import fail, run_program
 from toolkit.exceptions import ToolkitError
 from toolkit.figures.robustness import save_robustness_figures
@@ -71,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
             "dt_s": timing.dt,
         },
         "conditions": {
-            name: conditions_document(STUDY_CONDITIONS[name])
+            name: conditions_document(STUDY_CONDITIONS[name], format_disturbance)
             for name in args.conditions
         },
         "results": {

@@ -276,6 +276,7 @@ def test_a_users_loop_with_advance_equals_simulate(experiment):
 
 def test_state_in_json_and_figure(tmp_path):
     """A stateful law's run gets a JSON state summary and law_state.png."""
+    from toolkit.cli.parsing import format_disturbance
     from toolkit.figures.tracking import save_figures
     from toolkit.study.engine import Trial, run_trials
     from toolkit.study.report import study_document
@@ -285,7 +286,7 @@ def test_state_in_json_and_figure(tmp_path):
     runs = {
         n: o.run for n, o in zip(names, run_trials([Trial(scenario, n) for n in names]))
     }
-    doc = study_document(scenario, runs)
+    doc = study_document(scenario, runs, disturbance_text=format_disturbance)
     assert "state" not in doc["results"]["smc"]
     w = doc["results"]["sta"]["state"]["w"]
     assert set(w) == {"initial", "final", "min", "max"} and w["initial"]["q1"] == 0.0

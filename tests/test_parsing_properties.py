@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from toolkit.cli.parsing import (
     apply_overrides,
+    format_disturbance,
     format_value,
     parse_disturbance,
     parse_numbers,
@@ -142,7 +143,8 @@ def test_number_lists(text):
 def test_disturbance_spec_round_trip(spec):
     """A parsed disturbance's spec parses back to the same torques."""
     first = resolve_disturbance(parse_disturbance(spec), 2)
-    again = resolve_disturbance(parse_disturbance(parse_disturbance(spec).spec), 2)
+    text = format_disturbance(parse_disturbance(spec))
+    again = resolve_disturbance(parse_disturbance(text), 2)
     for t in (0.0, 0.3, 0.7):
         assert (first(t) == again(t)).all()
 

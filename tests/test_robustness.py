@@ -5,7 +5,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from toolkit.cli.parsing import parse_disturbance
+from toolkit.cli.parsing import format_disturbance, parse_disturbance
 from toolkit.control import (
     NTSMC,
     PPSMC,
@@ -66,15 +66,16 @@ class TestIngredients:
         np.testing.assert_allclose(d(0.5), [3.0, 1.0])
         np.testing.assert_allclose(d(1.5), [-1.0, -1.0])
         spec = parse_disturbance("paper")
-        assert spec.spec == "paper"
+        assert format_disturbance(spec) == "paper"
         np.testing.assert_allclose(resolve_disturbance(spec, 2)(0.25), d(0.25))
 
     def test_disturbance_specs(self):
         """sin, step and sums parse (and print back); a bad spec names the form
         expected; a spec with the wrong number of joints is refused for the arm."""
         spec = parse_disturbance("sin:2,1/0.5/1,0+step:1/0.5")
-        assert spec.spec == "sin:2,1/0.5/1,0/0+step:1/0.5"
-        assert parse_disturbance(spec.spec).spec == spec.spec
+        text = format_disturbance(spec)
+        assert text == "sin:2,1/0.5/1,0/0+step:1/0.5"
+        assert format_disturbance(parse_disturbance(text)) == text
         d = resolve_disturbance(spec, 2)
         np.testing.assert_allclose(d(0.5), [3.0, 1.0])
         np.testing.assert_allclose(d(1.5), [-1.0 + 0.5, -1.0 + 0.5])

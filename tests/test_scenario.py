@@ -3,6 +3,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from toolkit.cli.parsing import format_disturbance
 from toolkit.control import SMC, PPSMCGains, SMCGains
 from toolkit.exceptions import InitialConditionError
 from toolkit.sim.conditions import Conditions
@@ -99,7 +100,13 @@ class TestScenarioValue:
         table = format_table(runs, list(short.axes), 2, paper=short.is_paper)
         assert "(the paper's Table 3 is not shown" in table
         assert "paper = Table 3" in format_table(runs, list(short.axes), 2)
-        doc = study_document(short, runs, experiment.q0, experiment.v0)
+        doc = study_document(
+            short,
+            runs,
+            experiment.q0,
+            experiment.v0,
+            disturbance_text=format_disturbance,
+        )
         assert doc["scenario"]["duration_s"] == 0.2
         assert doc["scenario"]["conditions"]["disturbance"] == "none"
         assert doc["gains"]["smc"]["k2"] == [5.0]

@@ -301,12 +301,14 @@ def test_worker_killed_mid_sweep_is_survived():
 def test_lost_chunks_run_again_on_resume(tmp_path):
     """Rows of a lost chunk are not outcomes: resume reruns them; theirs win."""
     from toolkit.cli.grammar import parse_axis
+    from toolkit.cli.parsing import format_disturbance
     from toolkit.sweep import SweepSpec, make_chunks
     from toolkit.sweep.execution import _chunk_failed
     from toolkit.sweep.results import ResultStore, columns
 
     spec = SweepSpec(("smc",), (parse_axis("smc.k2=2;4"),), {"scenario.duration": 0.2})
-    store = ResultStore(tmp_path, spec, columns(spec, ["x", "y"], 2))
+    names = columns(spec, ["x", "y"], 2)
+    store = ResultStore(tmp_path, spec, names, disturbance_text=format_disturbance)
     chunks = make_chunks(spec, spec.base_scenario(), spec.runs(), 1)
     from toolkit.sweep import run_chunk
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from toolkit.cli.parsing import format_disturbance
 from toolkit.control import PPSMC, SMC, SMCGains
 from toolkit.exceptions import DimensionMismatch, InvalidParameter
 from toolkit.sim import simulate
@@ -334,16 +335,19 @@ class TestStudy:
 
     def test_json_key_only_when_estimated(self, experiment):
         """The --json document gets scenario.velocity only when v is estimated."""
-        plain = study_document(paper_scenario(), {})
-        assert "velocity" not in plain["scenario"]
+
+        def document(scenario):
+            return study_document(scenario, {}, disturbance_text=format_disturbance)
+
+        assert "velocity" not in document(paper_scenario())["scenario"]
         levant = with_parameters(paper_scenario(), {"sensing.velocity": "levant"})
-        assert study_document(levant, {})["scenario"]["velocity"] == {
+        assert document(levant)["scenario"]["velocity"] == {
             "source": "levant",
             "lipschitz": [2000.0],
             "order": 2,
         }
         fd = with_parameters(paper_scenario(), {"sensing.velocity": "fd"})
-        assert study_document(fd, {})["scenario"]["velocity"] == {
+        assert document(fd)["scenario"]["velocity"] == {
             "source": "fd",
             "cutoff_hz": 50.0,
         }

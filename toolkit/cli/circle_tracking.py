@@ -25,7 +25,7 @@ from ..sim.simulation import Progress
 from ..study.engine import Plan, Trial, execute, plan_trials
 from ..study.experiment import PLANTS, Experiment, Run
 from ..study.report import format_table, study_document
-from .parsing import valid_keys
+from .parsing import format_disturbance, valid_keys
 from .scenario_options import (
     CONDITIONS,
     PATH,
@@ -257,7 +257,13 @@ def _report(
         )
     )
     if args.json is not None:
-        document = study_document(scenario, runs, experiment.q0, experiment.v0)
+        document = study_document(
+            scenario,
+            runs,
+            experiment.q0,
+            experiment.v0,
+            disturbance_text=format_disturbance,
+        )
         if experiment.engine != "pinocchio":  # the paper's keys stay as they were
             document["scenario"]["plant"] = experiment.engine
         loops = {run.result.loop for run in runs.values()}

@@ -165,7 +165,7 @@ def format_value(value: Any) -> str:
     if value is None:
         return "none"
     if isinstance(value, (Sinusoid, Step, PaperDisturbance, Sum)):
-        return _disturbance_text(value)
+        return format_disturbance(value, exact=True)
     return str(value)
 
 
@@ -173,15 +173,29 @@ def _numbers_text(array: Any) -> str:
     return ",".join(repr(float(x)) for x in np.asarray(array, dtype=float).reshape(-1))
 
 
-def _disturbance_text(value: DisturbanceSpec) -> str:
-    """A disturbance as the spec :func:`parse_disturbance` reads back exactly."""
+def _short_text(array: Any) -> str:
+    return ",".join(f"{x:g}" for x in np.asarray(array, dtype=float).reshape(-1))
+
+
+def format_disturbance(value: DisturbanceSpec, exact: bool = False) -> str:
+    """A disturbance value as ``--disturbance`` text (:func:`parse_disturbance`'s).
+
+    ``sin:A/F/OFFSET/PHASE`` for a :class:`~toolkit.sim.disturbances.Sinusoid`,
+    ``step:TIME/VALUE`` for a :class:`~toolkit.sim.disturbances.Step`,
+    ``paper`` and the parts of a sum joined by ``+``. Numbers are written
+    short (``%g``: the ``--json`` document and ``results.csv`` show this), or
+    with ``exact`` with every digit, so that the text gives back the same
+    value (``--set`` and the tuner's check command).
+    """
+    numbers = _numbers_text if exact else _short_text
     if isinstance(value, Sum):
-        return "+".join(_disturbance_text(p) for p in value.parts)
+        return "+".join(format_disturbance(p, exact) for p in value.parts)
     if isinstance(value, Sinusoid):
         fields = (value.amplitude, value.frequency, value.offset, value.phase)
-        return "sin:" + "/".join(_numbers_text(f) for f in fields)
+        return "sin:" + "/".join(numbers(f) for f in fields)
     if isinstance(value, Step):
-        return f"step:{value.time!r}/{_numbers_text(value.value)}"
+        time = repr(value.time) if exact else f"{value.time:g}"
+        return f"step:{time}/{numbers(value.value)}"
     return "paper"
 
 

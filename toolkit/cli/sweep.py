@@ -26,7 +26,7 @@ from ..sweep.execution import dask_client, execute, max_workers
 from ..sweep.results import ResultStore, columns, numeric_metrics, parameter_keys
 from ..sweep.spec import FORMAT, RunSpec, SweepSpec, check_axis_values, spec_document
 from .grammar import parse_axis, parse_sample, read_spec, spec_from_document
-from .parsing import format_value, parse_assignment, valid_keys
+from .parsing import format_disturbance, format_value, parse_assignment, valid_keys
 from .scenario_options import (
     ROBOT,
     TIMING,
@@ -385,7 +385,8 @@ def _prepare(args: argparse.Namespace) -> tuple[SweepSpec, Scenario, ResultStore
     _check(args, numeric_metrics(list(base.axes), model.nv))
     if args.plots:
         check_output_dir(out / "figures", "--plots")
-    return spec, base, ResultStore(out, spec, names)
+    store = ResultStore(out, spec, names, disturbance_text=format_disturbance)
+    return spec, base, store
 
 
 def _warn_unreadable(store: ResultStore) -> None:

@@ -4,8 +4,9 @@ A disturbance is any callable ``d(t) -> (nv,)`` in [N m]. This module has
 the common ones as frozen, validated values: sums of sinusoids with offsets,
 steps, and :class:`PaperDisturbance` (the paper's Figure 10 is missing from
 its text, so the built-in choice is ours: d1 = 2 sin(πt) + 1 N m, d2 = sin(πt)
-N m on the 2-DoF arm, scaled per joint for other arms). Each has a ``spec``,
-the command-line text that gives it back (``toolkit.cli.parsing``).
+N m on the 2-DoF arm, scaled per joint for other arms). Their command-line
+text is the programs' (``toolkit.cli.parsing``: ``parse_disturbance`` reads
+it, ``format_disturbance`` writes it).
 """
 
 from __future__ import annotations
@@ -51,10 +52,6 @@ def _for_joints(array: np.ndarray, nv: int, what: str) -> np.ndarray:
     return np.broadcast_to(array, (nv,)).copy()
 
 
-def _text(array: np.ndarray) -> str:
-    return ",".join(f"{x:g}" for x in array)
-
-
 @dataclass(frozen=True, eq=False)
 class Sinusoid(ArrayValue):
     """d_i(t) = offset_i + amplitude_i sin(2π frequency_i t + phase_i).
@@ -95,12 +92,6 @@ class Sinusoid(ArrayValue):
         names = ("amplitude", "frequency", "offset", "phase")
         return Sinusoid(*(_for_joints(getattr(self, n), nv, n) for n in names))
 
-    @property
-    def spec(self) -> str:
-        """Command-line form ``sin:A/F/OFFSET/PHASE``."""
-        fields = [self.amplitude, self.frequency, self.offset, self.phase]
-        return "sin:" + "/".join(_text(np.asarray(f)) for f in fields)
-
 
 @dataclass(frozen=True, eq=False)
 class Step(ArrayValue):
@@ -130,11 +121,6 @@ class Step(ArrayValue):
         """The same step with a value of shape (nv,)."""
         return Step(self.time, _for_joints(np.asarray(self.value), nv, "value"))
 
-    @property
-    def spec(self) -> str:
-        """Command-line form ``step:TIME/VALUE``."""
-        return f"step:{self.time:g}/{_text(np.asarray(self.value))}"
-
 
 @dataclass(frozen=True, eq=False)
 class PaperDisturbance(ArrayValue):
@@ -156,11 +142,6 @@ class PaperDisturbance(ArrayValue):
             np.where(first, 1.0, 0.0) * factor,
             np.zeros(nv),
         )
-
-    @property
-    def spec(self) -> str:
-        """Command-line form ``paper``."""
-        return "paper"
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,11 +172,6 @@ class Sum(ArrayValue):
         for part in self.parts[1:]:
             total = total + part(t)  # type: ignore[operator]
         return total
-
-    @property
-    def spec(self) -> str:
-        """Command-line form: the parts' specs joined by ``+``."""
-        return "+".join(part.spec for part in self.parts)
 
 
 #: A disturbance as a value: what a scenario holds.

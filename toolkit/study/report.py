@@ -9,6 +9,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from ..sim.conditions import Conditions
+from ..sim.disturbances import DisturbanceSpec
 from ..sim.sensing import LEVANT_ORDER
 from .experiment import Run
 from .metrics import TrackingMetrics
@@ -90,13 +91,25 @@ def state_entry(run: Run) -> dict:
     return {"state": summary}
 
 
-def conditions_document(conditions: Conditions) -> dict:
-    """The conditions as JSON values: the disturbance as its spec, saturate 0/1."""
+#: Writes a disturbance value as text (the programs' ``--disturbance`` form:
+#: :func:`toolkit.cli.parsing.format_disturbance`).
+DisturbanceText = Callable[[DisturbanceSpec], str]
+
+
+def conditions_document(
+    conditions: Conditions, disturbance_text: DisturbanceText
+) -> dict:
+    """The conditions as JSON values: saturate 0/1, the disturbance as text.
+
+    Args:
+        conditions: The run conditions.
+        disturbance_text: Writes the disturbance (``none`` when there is none).
+    """
     document: dict = {}
     for name in Conditions.field_names():
         value = getattr(conditions, name)
         if name == "disturbance":
-            value = "none" if value is None else value.spec
+            value = "none" if value is None else disturbance_text(value)
         elif name == "saturate":
             value = int(value)
         document[name] = value
@@ -108,6 +121,8 @@ def study_document(
     runs: Mapping[str, Run],
     q0=None,
     v0=None,
+    *,
+    disturbance_text: DisturbanceText,
 ) -> dict:
     """The ``--json`` document: scenario, gains, results, paper values.
 
@@ -116,7 +131,8 @@ def study_document(
     ``scenario.path`` (its spec), one that tracks the orientation
     ``scenario.orientation``; its results then hold ``rmse.rot`` and
     ``max_error.rot`` [rad]. A velocity estimated from q adds
-    ``scenario.velocity`` (the source and its settings).
+    ``scenario.velocity`` (the source and its settings). The conditions'
+    disturbance is written by ``disturbance_text`` (the command line's form).
     """
     where = scenario.path_placement  # the circle, or where the arm's circle is
     document = _jsonable(
@@ -132,7 +148,9 @@ def study_document(
                 "q0": scenario.start.q0 if q0 is None else q0,
                 "v0": scenario.start.v0 if v0 is None else v0,
                 "axes": dict(scenario.axes),
-                "conditions": conditions_document(scenario.conditions),
+                "conditions": conditions_document(
+                    scenario.conditions, disturbance_text
+                ),
                 "circle": {
                     "center": where.start,
                     "radius": where.size,

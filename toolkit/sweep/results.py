@@ -27,7 +27,7 @@ chunk it finished) and ``results.csv`` (every run of the sweep, by index).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +35,7 @@ import numpy as np
 
 from ..exceptions import MissingDependency
 from ..outputs import atomic_open
+from ..sim.disturbances import DisturbanceSpec
 from ..study.experiment import Run
 from ..study.parameters import parameter
 from ..study.report import result_entry
@@ -187,12 +188,13 @@ def parameter_keys(spec: SweepSpec) -> tuple[str, ...]:
 
 
 def _stored(key: str, value: Any) -> Any:
-    """A typed value as its chunk column holds it (see :func:`stored_type`)."""
-    kind = parameter(key).kind
-    if kind == "vector":
+    """A typed value as its chunk column holds it (see :func:`stored_type`).
+
+    A disturbance stays a value here: the :class:`ResultStore` writes its
+    text.
+    """
+    if parameter(key).kind == "vector":
         return [float(x) for x in value]
-    if kind == "disturbance":
-        return "none" if value is None else value.spec
     return value
 
 
@@ -338,13 +340,28 @@ class ResultStore:
         folder: Output folder (created if missing).
         spec: The sweep whose rows are written.
         names: The table's columns (:func:`columns`).
+        disturbance_text: Writes a disturbance value of a varied key as its
+            column's text (the programs pass
+            :func:`toolkit.cli.parsing.format_disturbance`: the
+            ``--disturbance`` form).
     """
 
-    def __init__(self, folder: Path | str, spec: SweepSpec, names: Sequence[str]):
-        """Bind the folder, the sweep and the columns."""
+    def __init__(
+        self,
+        folder: Path | str,
+        spec: SweepSpec,
+        names: Sequence[str],
+        *,
+        disturbance_text: Callable[[DisturbanceSpec], str],
+    ):
+        """Bind the folder, the sweep, the columns and the disturbances' text."""
         self.folder = Path(folder)
         self.spec = spec
         self.names = list(names)
+        self.disturbance_text = disturbance_text
+        self._disturbance_keys = [
+            k for k in spec.varied_keys if parameter(k).kind == "disturbance"
+        ]
         self.chunk_folder = self.folder / "chunks"
         #: Chunk files that could not be read (path -> reason), skipped by
         #: :meth:`read_rows`: their runs count as not done.
@@ -410,7 +427,8 @@ class ResultStore:
         pa = _pyarrow()
         self.chunk_folder.mkdir(parents=True, exist_ok=True)
         table = pa.Table.from_pylist(
-            [self._complete(r) for r in rows], schema=_schema(self.spec, self.names)
+            [self._complete(self._as_text(r)) for r in rows],
+            schema=_schema(self.spec, self.names),
         )
         path = self.chunk_folder / f"chunk-{chunk_id}.parquet"
         with atomic_open(path, "wb") as handle:
@@ -419,6 +437,15 @@ class ResultStore:
 
     def _complete(self, row: dict[str, Any]) -> dict[str, Any]:
         return {name: row.get(name) for name in self.names}
+
+    def _as_text(self, row: dict[str, Any]) -> dict[str, Any]:
+        """The row with its disturbance values as text (``none`` for None)."""
+        row = dict(row)
+        for key in self._disturbance_keys:
+            if key in row and not isinstance(row[key], str):
+                value = row[key]
+                row[key] = "none" if value is None else self.disturbance_text(value)
+        return row
 
     def table(self, runs: Sequence[RunSpec]) -> list[dict[str, Any]]:
         """The rows of ``runs`` that are written, in sweep order, as shown.
@@ -434,7 +461,7 @@ class ResultStore:
             if run.run_id not in written:
                 continue
             row = self._complete(written[run.run_id])
-            stored = _base_row(self.spec, run)
+            stored = self._as_text(_base_row(self.spec, run))
             for key in keys:
                 row[key] = _shown(stored.get(key), key in numeric)
             rows.append(row)
