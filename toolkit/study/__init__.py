@@ -1,4 +1,4 @@
-"""Experiments on top of the closed loop: scenarios, metrics, reports, figures."""
+"""Experiments on top of the closed loop: scenarios, metrics, reports."""
 
 from .experiment import (
     PLANTS,
