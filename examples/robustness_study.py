@@ -10,8 +10,10 @@ from pathlib import Path
 if __name__ == "__main__":  # Ctrl+C or SIGTERM while the toolkit loads: one line
     import _loading  # noqa: F401
 
+from toolkit.cli.parsing import format_disturbance
 from toolkit.cli.terminal import fail, run_program
 from toolkit.exceptions import ToolkitError
+from toolkit.figures.robustness import save_robustness_figures
 from toolkit.outputs import check_output_dir, write_text
 from toolkit.study.report import conditions_document, result_entry
 from toolkit.study.robustness import (
@@ -21,7 +23,6 @@ from toolkit.study.robustness import (
     study,
     switching_table,
 )
-from toolkit.study.robustness_figures import save_robustness_figures
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -71,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
             "dt_s": timing.dt,
         },
         "conditions": {
-            name: conditions_document(STUDY_CONDITIONS[name])
+            name: conditions_document(STUDY_CONDITIONS[name], format_disturbance)
             for name in args.conditions
         },
         "results": {

@@ -19,15 +19,14 @@ from ..control.observer import SUFFIX
 from ..control.registry import ALIASES, CONTROLLERS, PAPER_CONTROLLERS
 from ..exceptions import InvalidParameter, ToolkitError
 from ..outputs import check_output_dir, write_text
-from ..robot.source import load_robot
 from ..study.parameters import ParameterError
-from ..study.scenario import Scenario
+from ..study.scenario import Scenario, robot_model
 from ..sweep.chunks import Chunk, make_chunks
 from ..sweep.execution import dask_client, execute, max_workers
 from ..sweep.results import ResultStore, columns, numeric_metrics, parameter_keys
 from ..sweep.spec import FORMAT, RunSpec, SweepSpec, check_axis_values, spec_document
 from .grammar import parse_axis, parse_sample, read_spec, spec_from_document
-from .parsing import format_value, parse_assignment, valid_keys
+from .parsing import format_disturbance, format_value, parse_assignment, valid_keys
 from .scenario_options import (
     ROBOT,
     TIMING,
@@ -381,12 +380,13 @@ def _prepare(args: argparse.Namespace) -> tuple[SweepSpec, Scenario, ResultStore
     out = check_output_dir(args.out, "--out")
     check_folder(out, spec)
     base = spec.base_scenario()
-    model = load_robot(base.robot)
+    model = robot_model(base.robot)
     names = columns(spec, list(base.axes), model.nv)
     _check(args, numeric_metrics(list(base.axes), model.nv))
     if args.plots:
         check_output_dir(out / "figures", "--plots")
-    return spec, base, ResultStore(out, spec, names)
+    store = ResultStore(out, spec, names, disturbance_text=format_disturbance)
+    return spec, base, store
 
 
 def _warn_unreadable(store: ResultStore) -> None:
@@ -530,7 +530,7 @@ def write_failed(path: Path, err: OSError) -> int:
 def _figures(
     args: argparse.Namespace, rows: list[dict], spec: SweepSpec, folder: Path
 ) -> int:
-    from ..sweep.figures import save_monte_carlo_figures, save_sweep_figures
+    from ..figures.sweep import save_monte_carlo_figures, save_sweep_figures
 
     try:
         figures = save_sweep_figures(rows, spec, args.metric, folder)
@@ -597,7 +597,7 @@ def _summary(
 
 
 def _monte_carlo_summary(rows: list[dict], spec: SweepSpec, metric: str) -> None:
-    from ..sweep.figures import failure_rates
+    from ..sweep.results import failure_rates
 
     for name, rates in failure_rates(rows, spec).items():
         values = sorted(

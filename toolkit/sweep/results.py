@@ -27,7 +27,7 @@ chunk it finished) and ``results.csv`` (every run of the sweep, by index).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +35,7 @@ import numpy as np
 
 from ..exceptions import MissingDependency
 from ..outputs import atomic_open
+from ..sim.disturbances import DisturbanceSpec
 from ..study.experiment import Run
 from ..study.parameters import parameter
 from ..study.report import result_entry
@@ -53,6 +54,60 @@ def is_lost(row: dict[str, Any]) -> bool:
     return row.get("status") == "failed" and str(row.get("error") or "").startswith(
         LOST
     )
+
+
+#: Reasons a run has no metrics, in the figures' order (see :func:`failure_reason`).
+FAILURES = ("bound left", "diverged otherwise", "failed to start")
+
+#: Text of a divergence that left the PPSMC bound
+#: (:class:`~toolkit.exceptions.BoundViolation`'s message).
+BOUND_LEFT = "left its bound"
+
+
+def failure_reason(row: dict[str, Any]) -> str | None:
+    """Why a run has no metrics: one of :data:`FAILURES`, or None (``ok``).
+
+    ``diverged`` rows split into ``bound left`` (the PPSMC error left its
+    bound: a :class:`~toolkit.exceptions.BoundViolation`) and ``diverged
+    otherwise`` (non-finite state or torque); ``failed`` rows are ``failed
+    to start`` (the run could not be prepared or started).
+    """
+    status = row["status"]
+    if status == "ok":
+        return None
+    if status == "failed":
+        return "failed to start"
+    return (
+        "bound left"
+        if BOUND_LEFT in str(row.get("divergence") or "")
+        else ("diverged otherwise")
+    )
+
+
+def failure_rates(
+    rows: Sequence[dict[str, Any]], spec: SweepSpec
+) -> dict[str, dict[str, float]]:
+    """Per controller, the share of its runs of each reason of :data:`FAILURES`.
+
+    Also ``bound touched``: completed (``ok``) runs with ``bound_violations``
+    > 0 (the error reached the bound but the run went on). The reasons
+    partition the runs that are not ``ok``: they sum with the completed
+    share to 1.
+    """
+    rates = {}
+    for name in spec.controllers:
+        mine = [r for r in rows if r["controller"] == name]
+        count = max(len(mine), 1)
+        reasons = [failure_reason(r) for r in mine]
+        rates[name] = {kind: reasons.count(kind) / count for kind in FAILURES}
+        rates[name]["bound touched"] = (
+            sum(
+                r["status"] == "ok" and (r.get("bound_violations") or 0) > 0
+                for r in mine
+            )
+            / count
+        )
+    return rates
 
 
 _PER_LABEL = ("rmse", "max_error")
@@ -133,12 +188,13 @@ def parameter_keys(spec: SweepSpec) -> tuple[str, ...]:
 
 
 def _stored(key: str, value: Any) -> Any:
-    """A typed value as its chunk column holds it (see :func:`stored_type`)."""
-    kind = parameter(key).kind
-    if kind == "vector":
+    """A typed value as its chunk column holds it (see :func:`stored_type`).
+
+    A disturbance stays a value here: the :class:`ResultStore` writes its
+    text.
+    """
+    if parameter(key).kind == "vector":
         return [float(x) for x in value]
-    if kind == "disturbance":
-        return "none" if value is None else value.spec
     return value
 
 
@@ -284,13 +340,28 @@ class ResultStore:
         folder: Output folder (created if missing).
         spec: The sweep whose rows are written.
         names: The table's columns (:func:`columns`).
+        disturbance_text: Writes a disturbance value of a varied key as its
+            column's text (the programs pass
+            :func:`toolkit.cli.parsing.format_disturbance`: the
+            ``--disturbance`` form).
     """
 
-    def __init__(self, folder: Path | str, spec: SweepSpec, names: Sequence[str]):
-        """Bind the folder, the sweep and the columns."""
+    def __init__(
+        self,
+        folder: Path | str,
+        spec: SweepSpec,
+        names: Sequence[str],
+        *,
+        disturbance_text: Callable[[DisturbanceSpec], str],
+    ):
+        """Bind the folder, the sweep, the columns and the disturbances' text."""
         self.folder = Path(folder)
         self.spec = spec
         self.names = list(names)
+        self.disturbance_text = disturbance_text
+        self._disturbance_keys = [
+            k for k in spec.varied_keys if parameter(k).kind == "disturbance"
+        ]
         self.chunk_folder = self.folder / "chunks"
         #: Chunk files that could not be read (path -> reason), skipped by
         #: :meth:`read_rows`: their runs count as not done.
@@ -356,7 +427,8 @@ class ResultStore:
         pa = _pyarrow()
         self.chunk_folder.mkdir(parents=True, exist_ok=True)
         table = pa.Table.from_pylist(
-            [self._complete(r) for r in rows], schema=_schema(self.spec, self.names)
+            [self._complete(self._as_text(r)) for r in rows],
+            schema=_schema(self.spec, self.names),
         )
         path = self.chunk_folder / f"chunk-{chunk_id}.parquet"
         with atomic_open(path, "wb") as handle:
@@ -365,6 +437,15 @@ class ResultStore:
 
     def _complete(self, row: dict[str, Any]) -> dict[str, Any]:
         return {name: row.get(name) for name in self.names}
+
+    def _as_text(self, row: dict[str, Any]) -> dict[str, Any]:
+        """The row with its disturbance values as text (``none`` for None)."""
+        row = dict(row)
+        for key in self._disturbance_keys:
+            if key in row and not isinstance(row[key], str):
+                value = row[key]
+                row[key] = "none" if value is None else self.disturbance_text(value)
+        return row
 
     def table(self, runs: Sequence[RunSpec]) -> list[dict[str, Any]]:
         """The rows of ``runs`` that are written, in sweep order, as shown.
@@ -380,7 +461,7 @@ class ResultStore:
             if run.run_id not in written:
                 continue
             row = self._complete(written[run.run_id])
-            stored = _base_row(self.spec, run)
+            stored = self._as_text(_base_row(self.spec, run))
             for key in keys:
                 row[key] = _shown(stored.get(key), key in numeric)
             rows.append(row)
