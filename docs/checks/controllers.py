@@ -4,9 +4,9 @@ Run: python docs/checks/controllers.py
 
 ASMC's gain cycle under a constant δ = 2 rad/s² on one joint (from e = 0
 and from e = 0.05 rad, over 5–20 s: min, max, mean of K, share of time with
-|s| > ε; the loop of ``tests/test_law_statements.py``), ISMC's sampling error
+|s| > ε; the loop of ``tests/docs/test_law_statements.py``), ISMC's sampling error
 on the paper scenario without a limit (max |s| over 0.3 s with the nominal
-tuning of ``tests/test_ismc_windup.py``), and super-twisting against SMC
+tuning of ``tests/control/test_ismc_windup.py``), and super-twisting against SMC
 on the 10 s paper run (Cartesian RMSE √(x² + y²) in mm, chattering per
 joint and SMC's over it, peak τ₁), for STA's defaults and k₁ = 15.
 """
@@ -25,9 +25,9 @@ from toolkit.control.ismc import ISMC
 from toolkit.study import paper_scenario, prepare, run
 from toolkit.task import Timing
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
-from test_ismc_windup import TUNED  # noqa: E402  (the tuning the tests use)
-from test_law_statements import asmc_under_constant_delta  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout: tests.*
+from tests.control.test_ismc_windup import TUNED  # noqa: E402  (the tuning the tests use)
+from tests.docs.test_law_statements import asmc_under_constant_delta  # noqa: E402
 
 
 def asmc() -> None:

@@ -3,8 +3,9 @@
 Run: python docs/checks/errata.py
 
 Prints the time at which eq. (65) as printed drives the error out of its
-bound on the paper's run (the law of ``tests/test_errata.py``), the initial
-joint error of the paper scenario, and the FTSMC guard's default.
+bound on the paper's run (the law of
+``tests/control/test_ppsmc_erratum.py``), the initial joint error of the
+paper scenario, and the FTSMC guard's default.
 """
 
 from __future__ import annotations
@@ -21,8 +22,8 @@ from toolkit.sim.simulation import simulate
 from toolkit.study.experiment import desired_trajectory
 from toolkit.study.scenario import paper_scenario
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
-from test_errata import PrintedEq65  # noqa: E402  (the law on trial lives there)
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout: tests.*
+from tests.control.test_ppsmc_erratum import PrintedEq65  # noqa: E402  (the law on trial lives there)
 
 
 def main() -> None:

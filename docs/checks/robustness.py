@@ -8,7 +8,7 @@ exact φ*, the flip pole's growth near φ*, the φ* at t₀ and c r∞), and the
 paths of measurement noise along a settled 3 s RobustPPSMC run (the standard
 deviations of s and of the commanded acceleration per joint, for the study's
 σ_q and σ_q̇, and the paper PPSMC's acceleration under the same noise; as in
-``tests/test_derivations.py::test_noise_paths``), and the error after 2 s
+``tests/docs/test_derivations.py::test_noise_paths``), and the error after 2 s
 of SMC with sat(s/0.05) on the 10 s nominal run, and RobustPPSMC's
 chattering index with a bare sign over the one with its sat layer.
 """

@@ -6,7 +6,7 @@ On the Panda's 10 s circle: the largest q̈ error of ``StreamingReference``
 against ``track_circle`` at the knots only (every 10 ms), and the largest
 relative difference of the 10 s PPSMC and SMC closed loops' RMSE and
 chattering index on the streamed reference against the precomputed one
-(what ``tests/test_streaming.py`` asserts to 1e-7).
+(what ``tests/task/test_streaming_reference.py`` asserts to 1e-7).
 """
 
 from __future__ import annotations

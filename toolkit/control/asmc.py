@@ -16,7 +16,7 @@ K + k₁ε balances |δ| (K ≈ |δ| - k₁ε), shrinking while |s| < ε until s
 drifts out, growing until it is back; with the defaults and δ = 2 rad/s²
 from e = 0 (one joint, exact model) K cycles over 1.49-2.01 rad/s² about
 1.75 and |s| > ε 48 % of the time, a band about ε rather than a sliding
-mode (``tests/test_law_statements.py``). ``sw`` is
+mode (``tests/docs/test_law_statements.py``). ``sw`` is
 ``sign`` (the paper) or ``sat``/``tanh`` with layer φ (boundary-layer
 variants).
 

@@ -113,7 +113,7 @@ class FTSMC(Controller[FTSMCGains]):
         coefficient is the cap exactly, but s still holds β sig(e)^p, whose
         slope βp|e|^(p-1) is not capped and exceeds the cap, so the e term
         of the loop is not linear; above φ* the sampled loop keeps a
-        residual band (under 5 % of φ, ``tests/test_sampled_layer.py``)
+        residual band (under 5 % of φ, ``tests/control/test_sampled_layer.py``)
         that this condition does not describe. Outside the guard σ' is
         below the cap and the condition is conservative.
         """

@@ -46,7 +46,7 @@ both are checked (ψ∞ decides for Table 2: φ* = 0.055 at t₀). r∞ is the
 largest r only at e = 0: r = δ/(ψ(δ² - ν²)), ν = e/ψ, grows with |e|, and
 linearised about a point of s = 0 at |e| = 0.7 δψ∞ (ψ = ψ∞) the default
 φ = 10 is locally unstable (sampled flip pole -1.32, against -0.33 at e = 0;
-``tests/test_sampled_layer.py``): a loop pushed that far from e = 0 chatters
+``tests/control/test_sampled_layer.py``): a loop pushed that far from e = 0 chatters
 until it comes back, a transient this frozen check does not cover.
 :func:`layer_loop_gain` computes the left-hand side at the worse end; the experiment
 warns with :class:`DiscreteTimeWarning` (naming the φ needed) when the

@@ -4,7 +4,7 @@
 and returns what the compiled loop (``toolkit/native/loop.cpp``) needs, or
 the one reason it cannot take it; :func:`run_native` runs it and returns the
 same :class:`~toolkit.sim.loop.Logs` the Python loop gives (to 1e-12
-relative: tests/test_native.py). Native parts, for now: the SMC, FTSMC,
+relative: tests/native/test_native_loop.py). Native parts, for now: the SMC, FTSMC,
 PPSMC, RobustPPSMC, NTSMC, ComputedTorque, STA, ASMC and ISMC laws
 (``sign``/``sat``/``tanh`` switching, exactly those classes) on a
 :class:`~toolkit.robot.PinocchioModel` whose q is a vector, the

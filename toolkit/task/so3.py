@@ -5,7 +5,7 @@ URDF convention R = Rz(yaw) Ry(pitch) Rx(roll) (fixed axes x, y, z).
 ``exp3`` and ``log3`` are :func:`pinocchio.exp3` and :func:`pinocchio.log3`:
 measured in one run on this machine they cost 0.5 µs and 0.25 µs a call,
 where the former hand-written versions cost 5.3 µs and 0.9 µs, and Pinocchio's
-log is right near a half turn on any axis (``tests/test_paths.py::TestSO3``).
+log is right near a half turn on any axis (``tests/task/test_paths.py::TestSO3``).
 """
 
 from __future__ import annotations

@@ -29,7 +29,8 @@ r"""A joint reference streamed one instant at a time, inside a 1 kHz budget.
   a ring of preallocated arrays. Times must not go back more than the ring holds.
 
 Measured by ``benchmarks/streaming_reference.py`` (accuracy checked by
-``tests/test_streaming.py``): on the 1 ms grid of ``track_circle`` over the
+``tests/task/test_streaming_reference.py``): on the 1 ms grid of
+``track_circle`` over the
 10 s circle, at H = 10 ms (the default), q, q̇, q̈ agree within 1.6e-9 rad,
 1.9e-9 rad/s and 9.6e-7 rad/s² for the Panda and 6.1e-11 rad, 1.2e-10 rad/s
 and 5e-8 rad/s² for the UR5 (tested: 1e-8, 1e-8, 2e-6; q̈ is the quintic's

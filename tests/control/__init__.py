@@ -1,0 +1,1 @@
+"""toolkit.control: the laws, their gains, surfaces and registry."""

@@ -1,0 +1,1 @@
+"""The docs' numbers and statements, measured (docs/testing.md)."""

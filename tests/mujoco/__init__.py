@@ -1,0 +1,1 @@
+"""toolkit.mujoco: the MuJoCo engine against Pinocchio."""

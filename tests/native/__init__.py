@@ -1,0 +1,1 @@
+"""toolkit.native: the compiled loop and its build."""

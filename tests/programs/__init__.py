@@ -1,0 +1,1 @@
+"""The programs (examples/, console commands, README) run end to end."""

@@ -1,0 +1,1 @@
+"""Properties stated once across layers, and hypothesis property tests."""

@@ -1,0 +1,1 @@
+"""toolkit.realtime: the real-time runner and its faults."""

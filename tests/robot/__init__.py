@@ -1,0 +1,1 @@
+"""toolkit.robot: models, URDFs and the arms."""

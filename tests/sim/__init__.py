@@ -1,0 +1,1 @@
+"""toolkit.sim: the loop, plants, batches, saturation and sensing."""

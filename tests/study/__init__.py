@@ -1,0 +1,1 @@
+"""toolkit.study: scenarios, the experiment engine, metrics and figures."""

@@ -1,0 +1,1 @@
+"""toolkit.sweep: sweeps, tuning, their faults and figures."""

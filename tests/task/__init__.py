@@ -1,0 +1,1 @@
+"""toolkit.task: paths, inverse kinematics and references."""

@@ -1,0 +1,1 @@
+"""toolkit.viewer: the meshcat viewer, in-process and in a browser."""
