@@ -1,2 +1,2 @@
 """The test suite, by subject: one folder per toolkit subpackage, plus programs/,
-properties/, docs/ and package/ (docs/testing.md, "Layout of the tests")."""
+properties/, docs/ and package/ (docs/testing.md, "The suite")."""
