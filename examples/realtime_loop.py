@@ -4,9 +4,11 @@
 own clock and talks over shared memory (with a watchdog), as a real arm's
 driver does; ``--io inprocess`` steps it inside the loop. Prints the loop's
 report and the metrics of its logs (the JSON entry of circle_tracking.py).
-``--duration`` is at most the scenario's length (10 s), ``--rate`` at most
-10 kHz; bad input is one line and exit 2 before the arm starts, Ctrl+C 130,
-SIGTERM 143, a closed stdout 141 (quietly).
+``--loop native`` runs the law compiled, without the GIL (``auto``: when it
+can; the report and the JSON's "loop" say which). ``--duration`` is at most
+the scenario's length (10 s), ``--rate`` at most 10 kHz; bad input is one
+line and exit 2 before the arm starts, Ctrl+C 130, SIGTERM 143, a closed
+stdout 141 (quietly).
 
     python examples/realtime_loop.py --io standin --duration 10
     python examples/realtime_loop.py --robot panda --reference streaming --priority 50
@@ -34,8 +36,10 @@ from toolkit.realtime import (
     LoopOptions,
     RealtimeSettings,
     StandInArm,
+    choose_law,
     run_loop,
 )
+from toolkit.sim.loop import LOOPS
 from toolkit.task.ik.stream import StreamingReference
 
 
@@ -51,6 +55,13 @@ def main(argv: list[str] | None = None) -> int:
         "--reference", choices=("precomputed", "streaming"), default="precomputed"
     )
     parser.add_argument("--priority", type=int, help="SCHED_FIFO priority 1..99")
+    parser.add_argument(
+        "--loop",
+        choices=LOOPS,
+        default="auto",
+        help="the law each cycle: native (compiled, without the GIL), python, "
+        "or auto (native when it can; the report says which) (default: auto)",
+    )
     args = parser.parse_args(argv)
     try:
         if args.robot == "planar_2dof":
@@ -62,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
         options = LoopOptions(args.rate, args.duration, settings=settings)
         experiment = toolkit.prepare(scenario)
         controller = toolkit.make_controller(experiment, args.ctrl)
+        law = choose_law(controller, args.loop)  # before the arm starts
     except ToolkitError as err:
         return fail(err)
     model, dt = experiment.model, 1.0 / args.rate
@@ -74,14 +86,14 @@ def main(argv: list[str] | None = None) -> int:
         )
     if args.io == "inprocess":
         arm = InProcessArm(MuJoCoPlant(model), experiment.q0, experiment.v0, dt)
-        result = run_loop(arm, controller, reference, options)
+        result = run_loop(arm, law, reference, options, engine=args.loop)
         notes: list[str] = []
     else:
         priority = None if args.priority is None else min(args.priority + 10, 99)
         with StandInArm(
             model, experiment.q0, experiment.v0, dt, priority=priority
         ) as arm:
-            result = run_loop(arm, controller, reference, options)
+            result = run_loop(arm, law, reference, options, engine=args.loop)
         notes = [f"stand-in: {arm.diagnostics}", *arm.notes]
     for line in [*result.report.lines(), *notes]:
         print(line, file=sys.stderr)
@@ -95,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
         axes=scenario.axes,
         divergence=result.error,
     )
-    print(json.dumps(entry, indent=2))
+    print(json.dumps({**entry, "loop": result.report.law}, indent=2))
     return 0
 
 

@@ -80,6 +80,9 @@ class Slow:
             time.sleep(self.pause)
         return self.controller.compute(*args)
 
+    def advance(self, dt, applied=None):
+        self.controller.advance(dt, applied)
+
 
 class Failing(Slow):
     """A controller that raises BoundViolation at cycle ``index``."""
@@ -128,11 +131,17 @@ class TestLoop:
         np.testing.assert_allclose(result.t, np.arange(500) * 1e-3, atol=1e-12)
 
     def test_in_process_matches_the_plain_loop(self, experiment):
-        """The in-process arm gives the same torques as stepping the plant by hand."""
+        """The in-process arm gives the same torques as stepping the plant by hand
+        (the Python law, bit for bit; the native law's agreement to 1e-12 is
+        tests/test_native_realtime.py's)."""
         controller = make_controller(experiment, "ppsmc")
         options = LoopOptions(rate=1000.0, duration=0.2)
         result = run_loop(
-            in_process(experiment), controller, experiment.reference, options
+            in_process(experiment),
+            controller,
+            experiment.reference,
+            options,
+            engine="python",
         )
         plant = MuJoCoPlant(experiment.model)
         q, v = experiment.q0, experiment.v0

@@ -229,6 +229,9 @@ class TestBlockedArm:
                 outputs.append(controller.compute(*args))
                 return outputs[-1]
 
+            def advance(self, dt, applied=None):
+                pass
+
         arm = Arm(experiment)
         try:
             result = run_loop(
@@ -314,7 +317,7 @@ class TestCounting:
         assert "stale inputs 3 (at most 2 in a row)" in lines[0]
         assert "start latency p50/p99/max 10.0/10.0/10.0 us" in lines[1]
         assert lines[2].startswith("compute p50/p99/max 100.0/")
-        assert lines[2].endswith("/1600.0 us")
+        assert lines[2].endswith("/1600.0 us (python law)")
 
     def test_an_end_exactly_on_the_next_deadline_is_no_miss(self):
         options = self.options()

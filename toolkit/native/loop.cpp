@@ -5,7 +5,8 @@
 // below is theirs, written in the same order of floating-point operations
 // (no -ffast-math, no FMA contraction), so the native loop gives their numbers
 // up to the last bits of the transcendental functions (numpy's SIMD exp, pow,
-// arctanh, tanh, sin against the C library's).
+// arctanh, tanh, sin against the C library's). The laws themselves are in
+// laws.hpp, shared with the real-time runner's per-cycle law (cycle_law.hpp).
 //
 // One call runs B independent runs (a serial run is a batch of one): each has
 // its own gains, initial state, reference row, plant model, friction,
@@ -34,27 +35,27 @@
 #include <algorithm>
 #include <vector>
 
-#include <pinocchio/algorithm/aba.hpp>
-#include <pinocchio/algorithm/rnea.hpp>
-#include <pinocchio/multibody/data.hpp>
-#include <pinocchio/multibody/model.hpp>
 #include <pinocchio/serialization/model.hpp>
+
+#include "cycle_law.hpp"
+#include "laws.hpp"
 
 namespace nb = nanobind;
 
 namespace {
 
-using Model = pinocchio::Model;
-using Data = pinocchio::Data;
-using Vec = Eigen::VectorXd;
-using CRef = Eigen::Ref<const Vec>;
+using smc::CRef;
+using smc::Data;
+using smc::LawCore;
+using smc::LawParams;
+using smc::Model;
+using smc::Vec;
+using smc::np_clip;
+using smc::np_sign;
+using smc::ISMC;
+using smc::SMC;
+using smc::STA;
 
-// Law and switching identifiers (toolkit/native/__init__.py uses the same).
-enum Law : int {
-  SMC = 0, FTSMC = 1, PPSMC = 2, CT = 3, NTSMC = 4, RPPSMC = 5,
-  STA = 6, ASMC = 7, ISMC = 8  // the laws with a state (one field, (nv,))
-};
-enum Switching : int { SIGN = 0, SAT = 1, TANH = 2 };
 // Why a run stopped (0: it did not).
 enum Stop : int { NONE = 0, NONFINITE_TORQUE = 1, BOUND = 2, TOO_FAST = 3 };
 enum Estimator : int { MEASURED = 0, LEVANT = 1, FILTERED = 2 };
@@ -67,54 +68,11 @@ using InInt = nb::ndarray<const int64_t, nb::c_contig, nb::device::cpu>;
 using Out = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
 using OutInt = nb::ndarray<int64_t, nb::c_contig, nb::device::cpu>;
 
-// np.sign: -1, 0, 1, NaN for NaN.
-inline double sign(double x) {
-  if (x > 0.0) return 1.0;
-  if (x < 0.0) return -1.0;
-  return x;  // 0.0, -0.0 (numpy gives 0.0 for both) or NaN
-}
-
-inline double np_sign(double x) {
-  double s = sign(x);
-  return s == 0.0 ? 0.0 : s;
-}
-
-// np.maximum (NaN propagates).
-inline double np_maximum(double x, double y) {
-  if (std::isnan(x) || std::isnan(y)) return std::isnan(x) ? x : y;
-  return x >= y ? x : y;
-}
-
-// np.minimum (NaN propagates).
-inline double np_minimum(double x, double y) {
-  if (std::isnan(x) || std::isnan(y)) return std::isnan(x) ? x : y;
-  return x <= y ? x : y;
-}
-
-// np.clip(x, lo, hi) = minimum(maximum(x, lo), hi).
-inline double np_clip(double x, double lo, double hi) {
-  return np_minimum(np_maximum(x, lo), hi);
-}
-
 Model load_model(const std::string& text) {
   Model model;
   model.loadFromString(text);
   return model;
 }
-
-// The switching law of the gains applied to s (sliding_surfaces.switching_function).
-struct SwitchingLaw {
-  int kind;
-  const double* inv_phi;  // (nv,) of this run
-
-  double operator()(double s, int i) const {
-    switch (kind) {
-      case SAT: return np_clip(s * inv_phi[i], -1.0, 1.0);
-      case TANH: return std::tanh(s * inv_phi[i]);
-      default: return np_sign(s);
-    }
-  }
-};
 
 // Everything one run needs, pointers into the caller's arrays.
 struct Run {
@@ -170,13 +128,19 @@ class RunLoop {
   RunLoop(const Problem& p, const Model& control, const Model& plant, const Run& run)
       : p_(p), control_(control), plant_(plant), run_(run), cdata_(control),
         pdata_(plant), nv_(p.nv) {
-    e_.resize(nv_); de_.resize(nv_); a_.resize(nv_); s_.resize(nv_);
-    bound_.resize(nv_); tau_.resize(nv_); qm_.resize(p.nq); vm_.resize(nv_);
-    gap_.resize(nv_);
+    tau_.resize(nv_); qm_.resize(p.nq); vm_.resize(nv_);
     k1_.resize(nv_); k2_.resize(nv_); k3_.resize(nv_); k4_.resize(nv_);
     q2_.resize(p.nq); qs_.resize(p.nq); vs_.resize(nv_); qhv_.resize(p.nq);
     tin_.resize(nv_); tf_.resize(nv_); dsum_.resize(nv_);
-    sw_ = SwitchingLaw{p.switching, run.inv_phi};
+    LawParams params;
+    params.law = p.law;
+    params.switching = p.switching;
+    params.nv = nv_;
+    params.gains = run.gains;
+    params.inv_phi = run.inv_phi;
+    params.exponent = p.exponent;
+    params.observer = p.observer == nullptr ? nullptr : p.observer + run.index * nv_;
+    law_.bind(params);
   }
 
   void run() {
@@ -197,8 +161,9 @@ class RunLoop {
       ez0_ = q; ez1_ = v; ez2_.setZero(nv);
     }
     const double* ek = p_.est == nullptr ? nullptr : p_.est + r * 3 * nv;
-    const double* ob = p_.observer == nullptr ? nullptr : p_.observer + r * nv;
-    zd_.setZero(nv);
+    const bool has_bound = law_.bounded();
+    Vec& e = law_.e;
+    Vec& de = law_.de;
     for (int k = 0; k < count; ++k) {
       const double tk = p_.t[k];
       const double* qd = p_.qd + (static_cast<int64_t>(k) * p_.refs + run_.ref) * nq;
@@ -226,38 +191,17 @@ class RunLoop {
         }
       }
       for (int i = 0; i < nv; ++i) {
-        e_[i] = qm_[i] - qd[i];
-        de_[i] = vm_[i] - vd[i];
+        e[i] = qm_[i] - qd[i];
+        de[i] = vm_[i] - vd[i];
       }
-      if (k == 0) {
-        initial_state();
-        if (ob != nullptr)  // z = -L ė (δ̂ = 0)
-          for (int i = 0; i < nv; ++i) zd_[i] = -ob[i] * de_[i];
-      }
-      bool has_bound = false;
-      int bad = -1;
-      switch (p_.law) {
-        case SMC: smc(ad); break;
-        case FTSMC: ftsmc(ad); break;
-        case CT: computed_torque(ad); break;
-        case NTSMC: ntsmc(ad); break;
-        case STA: sta(ad); break;
-        case ASMC: asmc(ad); break;
-        case ISMC: ismc(ad); break;
-        default:  // PPSMC, RPPSMC
-          bad = ppsmc(tk - p_.t0, ad);
-          has_bound = true;
-          if (bad < 0 && p_.law == RPPSMC) robust(run_.gains + 7 * nv_);
-          break;
-      }
-      if (bad < 0 && ob != nullptr)  // the law's acceleration minus δ̂ = z + L ė
-        for (int i = 0; i < nv; ++i) a_[i] = a_[i] - (zd_[i] + ob[i] * de_[i]);
+      if (k == 0) law_.initial_state();
+      const int bad = law_.acceleration(tk - p_.t0, ad);
       if (bad >= 0) {  // the serial law raises BoundViolation (before logging)
         stopped(k, BOUND, bad, q, v);
         return;
       }
-      const CRef qc(qm_), vc(vm_), ac(a_);
-      tau_ = pinocchio::rnea(control_, cdata_, qc, vc, ac);
+      const CRef qc(qm_), vc(vm_);
+      tau_ = law_.torque(control_, cdata_, qc, vc);
       bool finite = true;
       for (int i = 0; i < nv; ++i) finite = finite && std::isfinite(tau_[i]);
       if (!finite) {
@@ -276,35 +220,28 @@ class RunLoop {
       std::copy(q.data(), q.data() + nq, p_.q_log + row * nq);
       std::copy(v.data(), v.data() + nv, p_.v_log + row * nv);
       std::copy(tau_.data(), tau_.data() + nv, p_.tau_log + row * nv);
-      std::copy(s_.data(), s_.data() + nv, p_.s_log + row * nv);
-      if (has_bound) std::copy(bound_.data(), bound_.data() + nv, p_.bound_log + row * nv);
+      std::copy(law_.s.data(), law_.s.data() + nv, p_.s_log + row * nv);
+      if (has_bound)
+        std::copy(law_.bound.data(), law_.bound.data() + nv, p_.bound_log + row * nv);
       if (p_.state_log != nullptr) {
         const int64_t field = static_cast<int64_t>(count) * B * nv;
         double* log = p_.state_log + row * nv;
         if (p_.law_state) {
-          std::copy(z_.data(), z_.data() + nv, log);
+          std::copy(law_.z.data(), law_.z.data() + nv, log);
           log += field;
         }
-        if (ob != nullptr) std::copy(zd_.data(), zd_.data() + nv, log);
+        if (law_.observed()) std::copy(law_.zd.data(), law_.zd.data() + nv, log);
       }
       if (k == last) break;
       // The acceleration the limit took away, aba(q, v, τ_applied) - a* on the
       // law's model (Held.shortfall), for the laws that integrate what they
       // commanded: ISMC's z and the observer's z (anti-windup).
-      const bool lost = clipped && (ob != nullptr || p_.law == ISMC);
+      const bool lost = clipped && law_.uses_shortfall();
       if (lost) {
-        const CRef qc(qm_), vc(vm_), tc(tau_);
-        lost_ = pinocchio::aba(control_, cdata_, qc, vc, tc, pinocchio::Convention::WORLD);
-        for (int i = 0; i < nv; ++i) lost_[i] = lost_[i] - a_[i];
+        const CRef tc(tau_);
+        law_.shortfall(control_, cdata_, qc, vc, tc);
       }
-      if (ob != nullptr) {  // z - Ts L (a - q̈_d + δ̂), a = a* (+ Δ), state at t_k
-        for (int i = 0; i < nv; ++i) {
-          const double d_hat = zd_[i] + ob[i] * de_[i];
-          const double achieved = lost ? a_[i] + lost_[i] : a_[i];
-          zd_[i] = zd_[i] - dt * ob[i] * (achieved - ad[i] + d_hat);
-        }
-      }
-      next_state(dt, lost);  // the law's state over the same hold as tau
+      law_.next_state(dt, ad, lost);  // the law's state over the same hold as tau
       advance(q, v, tk, h);
       double vv = v.dot(v);
       if (!(vv < limit_sq)) {
@@ -319,64 +256,6 @@ class RunLoop {
   }
 
  private:
-  // SMC (toolkit/control/smc.py): s = de + λe; a = a_d - λde - k1 s - k2 sw(s).
-  void smc(const double* ad) {
-    const double* lam = run_.gains;
-    const double* k1 = run_.gains + nv_;
-    const double* k2 = run_.gains + 2 * nv_;
-    for (int i = 0; i < nv_; ++i) {
-      const double s = de_[i] + lam[i] * e_[i];
-      s_[i] = s;
-      a_[i] = ad[i] - lam[i] * de_[i] - k1[i] * s - k2[i] * sw_(s, i);
-    }
-  }
-
-  // FTSMC (toolkit/control/ftsmc.py), its fused form.
-  void ftsmc(const double* ad) {
-    const double* alpha = run_.gains;
-    const double* beta = run_.gains + nv_;
-    const double* k3 = run_.gains + 2 * nv_;
-    const double* k4 = run_.gains + 3 * nv_;
-    const double* guard = run_.gains + 4 * nv_;
-    const double p = p_.exponent;
-    for (int i = 0; i < nv_; ++i) {
-      const double abs_e = std::fabs(e_[i]);
-      const double s =
-          de_[i] + alpha[i] * e_[i] + beta[i] * std::copysign(std::pow(abs_e, p), e_[i]);
-      const double beta_p = beta[i] * p;
-      const double slope = beta_p * std::pow(np_maximum(abs_e, guard[i]), p - 1.0);
-      s_[i] = s;
-      a_[i] = ad[i] - (alpha[i] + slope) * de_[i] - k3[i] * s - k4[i] * sw_(s, i);
-    }
-  }
-
-  // ComputedTorque (toolkit/control/computed_torque.py): a = a_d - kd de - kp e,
-  // s = de + (kp/kd) e reported.
-  void computed_torque(const double* ad) {
-    const double* kp = run_.gains;
-    const double* kd = run_.gains + nv_;
-    for (int i = 0; i < nv_; ++i) {
-      a_[i] = ad[i] - kd[i] * de_[i] - kp[i] * e_[i];
-      s_[i] = de_[i] + (kp[i] / kd[i]) * e_[i];
-    }
-  }
-
-  // NTSMC (toolkit/control/ntsmc.py): s = e + sig(de)^γ / β,
-  // a = a_d - (β/γ) sig(de)^(2-γ) - k s - η sw(s).
-  void ntsmc(const double* ad) {
-    const double* beta = run_.gains;
-    const double* k = run_.gains + nv_;
-    const double* eta = run_.gains + 2 * nv_;
-    const double gamma = p_.exponent;
-    for (int i = 0; i < nv_; ++i) {
-      const double d = de_[i];
-      const double s = e_[i] + (1.0 / beta[i]) * (np_sign(d) * std::pow(std::fabs(d), gamma));
-      const double odd = np_sign(d) * std::pow(std::fabs(d), 2.0 - gamma);
-      s_[i] = s;
-      a_[i] = ad[i] - (beta[i] / gamma) * odd - k[i] * s - eta[i] * sw_(s, i);
-    }
-  }
-
   // LevantDifferentiator.update with the measured q: vm_ is its v_0.
   void levant(const double* k, double tau) {
     const double* k0 = k;
@@ -399,140 +278,6 @@ class RunLoop {
       }
       vm_[i] = v0;
     }
-  }
-
-  // The state at the first sample (Controller.initial_state), from e, de there.
-  void initial_state() {
-    z_.setZero(nv_);
-    if (p_.law == ASMC) {
-      for (int i = 0; i < nv_; ++i) z_[i] = run_.gains[3 * nv_ + i];  // K_min
-    } else if (p_.law == ISMC) {
-      const double* lam = run_.gains;
-      for (int i = 0; i < nv_; ++i) z_[i] = -(de_[i] + lam[i] * e_[i]);
-    }
-  }
-
-  // Controller.next_state over one hold of dt, from the last sample's s.
-  // `lost`: the limit clipped the torque (lost_ holds the shortfall Δ).
-  void next_state(double dt, bool lost) {
-    switch (p_.law) {
-      case STA: {  // w - Ts k2 sign(s)
-        const double* k2 = run_.gains + 2 * nv_;
-        for (int i = 0; i < nv_; ++i) z_[i] = z_[i] - dt * k2[i] * np_sign(s_[i]);
-        break;
-      }
-      case ASMC: {  // clip(K + Ts k̄ |s| sign(|s| - ε), K_min, K_max)
-        const double* rate = run_.gains + 2 * nv_;
-        const double* k_min = run_.gains + 3 * nv_;
-        const double* k_max = run_.gains + 4 * nv_;
-        const double* eps = run_.gains + 5 * nv_;
-        for (int i = 0; i < nv_; ++i) {
-          const double size = std::fabs(s_[i]);
-          const double gain = z_[i] + dt * rate[i] * size * np_sign(size - eps[i]);
-          z_[i] = np_clip(gain, k_min[i], k_max[i]);
-        }
-        break;
-      }
-      case ISMC: {  // z + Ts (k1 σ - Δ) with σ = s - z (back-calculation)
-        const double* k1 = run_.gains + nv_;
-        for (int i = 0; i < nv_; ++i) {
-          const double sigma = s_[i] - z_[i];
-          const double rate = lost ? k1[i] * sigma - lost_[i] : k1[i] * sigma;
-          z_[i] = z_[i] + dt * rate;
-        }
-        break;
-      }
-      default: break;
-    }
-  }
-
-  // STA (toolkit/control/sta.py): a = a_d - λde - k1 |s|^½ sign(s) + w.
-  void sta(const double* ad) {
-    const double* lam = run_.gains;
-    const double* k1 = run_.gains + nv_;
-    for (int i = 0; i < nv_; ++i) {
-      const double s = de_[i] + lam[i] * e_[i];
-      const double twist = -k1[i] * std::sqrt(std::fabs(s)) * np_sign(s) + z_[i];
-      s_[i] = s;
-      a_[i] = ad[i] - lam[i] * de_[i] + twist;
-    }
-  }
-
-  // ASMC (toolkit/control/asmc.py): a = a_d - λde - k1 s - K sw(s).
-  void asmc(const double* ad) {
-    const double* lam = run_.gains;
-    const double* k1 = run_.gains + nv_;
-    for (int i = 0; i < nv_; ++i) {
-      const double s = de_[i] + lam[i] * e_[i];
-      s_[i] = s;
-      a_[i] = ad[i] - lam[i] * de_[i] - k1[i] * s - z_[i] * sw_(s, i);
-    }
-  }
-
-  // ISMC (toolkit/control/ismc.py): σ = de + λe, s = σ + z,
-  // a = a_d - λde - k1 σ - k2 sw(s).
-  void ismc(const double* ad) {
-    const double* lam = run_.gains;
-    const double* k1 = run_.gains + nv_;
-    const double* k2 = run_.gains + 2 * nv_;
-    for (int i = 0; i < nv_; ++i) {
-      const double sigma = de_[i] + lam[i] * e_[i];
-      const double s = sigma + z_[i];
-      s_[i] = s;
-      a_[i] = ad[i] - lam[i] * de_[i] - k1[i] * sigma - k2[i] * sw_(s, i);
-    }
-  }
-
-  // RobustPPSMC (toolkit/control/robust_ppsmc.py): the PPSMC law minus η sw(s).
-  void robust(const double* eta) {
-    for (int i = 0; i < nv_; ++i) a_[i] = a_[i] - eta[i] * sw_(s_[i], i);
-  }
-
-  // PPSMC (toolkit/control/ppsmc.py and prescribed_performance.envelope_terms).
-  // Returns the joint whose error left its bound (the serial law's
-  // BoundViolation), else -1.
-  int ppsmc(double t, const double* ad) {
-    const double* psi0 = run_.gains;
-    const double* psi_inf = run_.gains + nv_;
-    const double* delta = run_.gains + 2 * nv_;
-    const double* mu = run_.gains + 3 * nv_;
-    const double* c = run_.gains + 4 * nv_;
-    const double* k5 = run_.gains + 5 * nv_;
-    const double* k6 = run_.gains + 6 * nv_;
-    bool inside = true;
-    for (int i = 0; i < nv_; ++i) {
-      const double decay = (psi0[i] - psi_inf[i]) * std::exp(-mu[i] * t);
-      const double psi = decay + psi_inf[i];
-      const double dpsi = -mu[i] * decay;
-      const double ddpsi = mu[i] * mu[i] * decay;
-      const double inv_psi = 1.0 / psi;
-      const double rate = dpsi * inv_psi;
-      bound_[i] = delta[i] * psi;
-      const double psi_over_delta = psi / delta[i];
-      const double curvature = ddpsi * inv_psi - 2.0 * rate * rate;
-      const double two_rate = 2.0 * rate;
-      const double two_inv_psi = 2.0 * inv_psi;
-      const double nu = e_[i] * inv_psi;
-      const double gap = delta[i] * delta[i] - nu * nu;
-      gap_[i] = gap;
-      inside = inside && gap > 0.0;
-      const double th1 = de_[i] - e_[i] * rate;
-      const double inv_r = psi_over_delta * gap;
-      const double s = th1 / inv_r + c[i] * std::atanh(nu * (1.0 / delta[i]));
-      const double reach = k5[i] * s + k6[i] * sw_(s, i);
-      s_[i] = s;
-      a_[i] = ad[i] + e_[i] * curvature + two_rate * de_[i] -
-              th1 * (nu * th1 * two_inv_psi / gap + c[i]) - reach * inv_r;
-    }
-    if (inside) return -1;
-    // np.argmin(np.where(np.isnan(gap), -inf, gap)): the first NaN, else the least.
-    int worst = 0;
-    double least = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < nv_; ++i) {
-      const double g = std::isnan(gap_[i]) ? -std::numeric_limits<double>::infinity() : gap_[i];
-      if (g < least) { least = g; worst = i; }
-    }
-    return worst;
   }
 
   // Forward dynamics under tau minus friction (plants._with_friction).
@@ -612,8 +357,8 @@ class RunLoop {
     p_.stop[r] = why;
     p_.stop_joint[r] = joint;
     std::copy(tau_.data(), tau_.data() + nv_, p_.stop_tau + r * nv_);
-    std::copy(e_.data(), e_.data() + nv_, p_.stop_e + r * nv_);
-    std::copy(bound_.data(), bound_.data() + nv_, p_.stop_bound + r * nv_);
+    std::copy(law_.e.data(), law_.e.data() + nv_, p_.stop_e + r * nv_);
+    std::copy(law_.bound.data(), law_.bound.data() + nv_, p_.stop_bound + r * nv_);
     std::copy(v.data(), v.data() + nv_, p_.stop_v + r * nv_);
     (void)q;
   }
@@ -624,10 +369,10 @@ class RunLoop {
   Run run_;
   Data cdata_, pdata_;
   int nv_;
-  SwitchingLaw sw_;
+  LawCore law_;
   double half_ = 0, full_ = 0, quarter_sq_ = 0, half_sq_ = 0, sixth_sq_ = 0, sixth_ = 0;
-  Vec e_, de_, a_, s_, bound_, tau_, qm_, vm_, gap_, k1_, k2_, k3_, k4_, q2_, qs_, vs_,
-      qhv_, tin_, tf_, v_stop_, z_, ez0_, ez1_, ez2_, dsum_, zd_, lost_;
+  Vec tau_, qm_, vm_, k1_, k2_, k3_, k4_, q2_, qs_, vs_, qhv_, tin_, tf_, v_stop_, ez0_,
+      ez1_, ez2_, dsum_;
 };
 
 const double* optional(const In& a, int64_t offset) {
@@ -676,8 +421,7 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
     throw std::invalid_argument("per-run arrays must have B rows");
   if (inv_phi.size() != B * nv) throw std::invalid_argument("inv_phi must be (B, nv)");
   const size_t params = gains.size() / (B * nv);
-  const size_t counts[] = {3, 5, 7, 2, 3, 8, 3, 6, 3};  // gains per law, Law order
-  const size_t need = counts[law];
+  const size_t need = static_cast<size_t>(smc::kGainCounts[law]);
   if (params != need || gains.size() != B * nv * need)
     throw std::invalid_argument("gains must be (B, P, nv) with the law's P");
   check_size(limit, B * nv, "limit");
@@ -798,6 +542,7 @@ NB_MODULE(_native, m) {
   m.attr("PIN_VERSION") = SMC_PIN_VERSION;
   m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
   m.def("closed_loop", &closed_loop);
+  smc::bind_cycle_law(m);
   m.def("floor_seconds", &floor_seconds,
         "Seconds for `steps` control steps of rnea + `abas` aba, compiled.");
 }

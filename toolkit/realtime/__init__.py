@@ -9,7 +9,15 @@ watchdog), the shape of a real arm's driver. See docs/deploy.md.
 """
 
 from .arm import ArmFault, ArmIO, InProcessArm, VelocityEstimator, VelocityFromPosition
-from .loop import LoopOptions, LoopReport, LoopResult, run_loop
+from .loop import (
+    Law,
+    LoopOptions,
+    LoopReport,
+    LoopResult,
+    OwnLaw,
+    choose_law,
+    run_loop,
+)
 from .scheduling import RealtimeSettings, realtime_settings
 from .standin import StandInArm
 
@@ -17,13 +25,16 @@ __all__ = [
     "ArmFault",
     "ArmIO",
     "InProcessArm",
+    "Law",
     "LoopOptions",
     "LoopReport",
     "LoopResult",
+    "OwnLaw",
     "RealtimeSettings",
     "StandInArm",
     "VelocityEstimator",
     "VelocityFromPosition",
+    "choose_law",
     "realtime_settings",
     "run_loop",
 ]

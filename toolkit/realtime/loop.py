@@ -5,10 +5,14 @@ until ``spin`` before it, then spins on ``time.perf_counter`` to it, reads
 the arm, asks the reference for (q_d, q̇_d, q̈_d) at the arm's time, calls the
 controller, saturates the torque (an optional
 :class:`~toolkit.control.saturation.TorqueLimit`, the simulator's
-saturation; the cycles it clipped are counted), writes it and advances a
-stateful law's state over the period. A cycle that ends after the next deadline
-is *missed*: it is counted and the next cycle starts at once, so every
-planned cycle runs and the schedule never drifts. The loop ends after its
+saturation; the cycles it clipped are counted), writes it and advances the
+law's state over the period. The controller is anything with the
+:class:`Law` protocol: a toolkit controller, whose law the loop runs
+compiled when it can (:class:`~toolkit.sim.native_law.NativeLaw`, without
+the GIL; ``engine``), or a law of one's own in an :class:`OwnLaw`. A cycle
+that ends after the next deadline is *missed*: it is counted and the next
+cycle starts at once, so every planned cycle runs and the schedule never
+drifts. The loop ends after its
 cycles, or at the first toolkit error of the reference or the controller
 (e.g. :class:`~toolkit.exceptions.BoundViolation`), which the result holds;
 either way the arm is told to hold zero torque. Buffers are allocated
@@ -30,13 +34,17 @@ import math
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+import numpy.typing as npt
 
-from ..control.controller import Controller
+from .. import native
+from ..control.controller import Controller, ControlOutput
 from ..control.saturation import TorqueLimit
 from ..exceptions import DimensionMismatch, InvalidParameter, ToolkitError
+from ..sim.loop import LOOPS, default_loop
+from ..sim.native_law import NativeLaw, native_law_reason
 from .arm import ArmFault, ArmIO
 from .scheduling import RealtimeSettings, realtime_settings
 
@@ -57,15 +65,57 @@ class Reference(Protocol):
         """(q_d, q̇_d, q̈_d) at t [s]."""
 
 
+@runtime_checkable
 class Law(Protocol):
-    """The controller contract of docs/own_loop.md.
+    """What the loop calls each cycle: the controller contract of docs/own_loop.md.
 
-    A law with state (a toolkit controller) also has ``advance(dt)``, which
-    the loop calls once a cycle after the write, with dt the period.
+    A toolkit :class:`~toolkit.control.controller.Controller` is one, and so
+    is its compiled :class:`~toolkit.sim.native_law.NativeLaw`; a law of
+    one's own with ``compute`` only (or the older ``advance(dt)``) becomes
+    one in an :class:`OwnLaw`.
     """
 
-    def compute(self, t, q, v, q_d, v_d, a_d):  # noqa: D102 (the contract)
+    def compute(
+        self,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        q_d: np.ndarray,
+        v_d: np.ndarray,
+        a_d: np.ndarray,
+    ) -> ControlOutput:
+        """Torque, s and bound (or None) at the arm's time t [s] and state."""
         ...
+
+    def advance(self, dt: float, applied: npt.ArrayLike | None = None) -> None:
+        """Move the law's state over the period dt [s] the torque was held.
+
+        Called once a cycle after the write; ``applied`` is the torque
+        written when a limit may have clipped it (None: the law's own).
+        """
+        ...
+
+
+class OwnLaw:
+    """A law of one's own as a :class:`Law`: its ``compute``, and ``advance``.
+
+    Wraps anything with ``compute(t, q, v, q_d, v_d, a_d)`` returning a
+    :class:`~toolkit.control.controller.ControlOutput` (or anything with
+    ``tau`` and ``bound``): ``advance(dt, applied)`` calls the law's own
+    ``advance(dt)`` if it has one (the contract before the torque limit),
+    else does nothing. ``run_loop(arm, OwnLaw(my_law), reference, options)``.
+    """
+
+    def __init__(self, law: Any):
+        """Keep the law; find its ``advance(dt)`` once."""
+        self.law = law
+        self.compute = law.compute
+        self._advance = getattr(law, "advance", None)
+
+    def advance(self, dt: float, applied: npt.ArrayLike | None = None) -> None:
+        """The law's ``advance(dt)``, if it has one."""
+        if self._advance is not None:
+            self._advance(dt)
 
 
 def _positive_int(value: Any) -> bool:
@@ -180,6 +230,8 @@ class LoopReport:
         wake_p50, wake_p99: Lateness of the cycles' starts after their
             deadlines (the sleep's wake-up latency, or the previous cycle's
             overrun); 0 for an unpaced run.
+        law: Which law ran: ``"native"`` (the compiled
+            :class:`~toolkit.sim.native_law.NativeLaw`) or ``"python"``.
     """
 
     planned: int
@@ -199,6 +251,7 @@ class LoopReport:
     compute_max: float = 0.0
     wake_p50: float = 0.0
     wake_p99: float = 0.0
+    law: str = "python"
 
     @property
     def miss_fraction(self) -> float:
@@ -219,7 +272,8 @@ class LoopReport:
             f"latency p50/p99/max {self.wake_p50 * us:.1f}/{self.wake_p99 * us:.1f}/"
             f"{self.wake_max * us:.1f} us",
             f"compute p50/p99/max {self.compute_p50 * us:.1f}/"
-            f"{self.compute_p99 * us:.1f}/{self.compute_max * us:.1f} us",
+            f"{self.compute_p99 * us:.1f}/{self.compute_max * us:.1f} us "
+            f"({self.law} law)",
             *self.notes,
         ]
 
@@ -278,7 +332,9 @@ def _longest_run(mask: np.ndarray) -> int:
     return int((np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)).max())
 
 
-def _report(options, count, starts, ends, times, notes, clipped) -> LoopReport:
+def _report(  # noqa: PLR0913 - the loop's records
+    options, count, starts, ends, times, notes, clipped, law="python"
+) -> LoopReport:
     period = options.period
     deadlines = np.arange(count) * period
     starts, ends = starts[:count], ends[:count]
@@ -310,6 +366,7 @@ def _report(options, count, starts, ends, times, notes, clipped) -> LoopReport:
         compute_max=float(compute.max()),
         wake_p50=float(np.percentile(wake, 50)),
         wake_p99=float(np.percentile(wake, 99)),
+        law=law,
     )
 
 
@@ -334,8 +391,9 @@ def _state(value: Any, cycle: int) -> tuple[float, np.ndarray, np.ndarray]:
 class _Cycles:
     """The loop itself, run in a thread of its own, and what it has done."""
 
-    def __init__(self, arm, controller, reference, options, limit):
+    def __init__(self, arm, controller, reference, options, limit, law="python"):
         self.arm, self.controller, self.reference = arm, controller, reference
+        self.law = law  # which law runs, for the report
         self.options, self.limit = options, limit
         self.halt = False  # set by the watching thread: stop after this cycle
         self.busy_since = math.inf  # clock at the start of the cycle's work
@@ -417,13 +475,9 @@ class _Cycles:
         stale_span = stale_limit * period if paced else 0.0
         assert self.logs is not None  # allocated by _run
         times, starts, ends, q_log, v_log, tau_log, bound_log, law_log = self.logs
-        advance = getattr(controller, "advance", None)
-        # A toolkit law is told the clipped torque (ISMC's anti-windup); a law
-        # of one's own keeps the contract's advance(dt).
-        told = limit is not None and isinstance(controller, Controller)
         clock, sleep = time.perf_counter, time.sleep
         read, write = self.arm.read, self.arm.write
-        at, compute = self.reference.at, controller.compute
+        at, compute, advance = self.reference.at, controller.compute, controller.advance
         last_t, fresh_at, stale_run = -math.inf, 0.0, 0
         origin = clock() + period
         for k in range(count):
@@ -459,12 +513,8 @@ class _Cycles:
                 return
             self.phase = _WRITE
             write(tau)
-            if told:  # a toolkit law, over the held period, as clipped
-                self.phase = _ADVANCE
-                advance(period, tau)  # type: ignore[misc]
-            elif advance is not None:  # a stateful law, over the held period
-                self.phase = _ADVANCE
-                advance(period)
+            self.phase = _ADVANCE  # the law's state over the held period
+            advance(period, None if limit is None else tau)  # as clipped
             ends[k] = clock() - origin
             self.busy_since = math.inf
             starts[k], times[k] = start - origin, t
@@ -504,7 +554,7 @@ class _Cycles:
         clipped = None
         if self.limit is not None:
             clipped = int(self.limit.clipped_joints(law_log).any(axis=1).sum())
-        report = _report(options, k, starts, ends, times, self.notes, clipped)
+        report = _report(options, k, starts, ends, times, self.notes, clipped, self.law)
         error = self.error if isinstance(self.error, ToolkitError) else None
         return LoopResult(
             report, times, q_log, v_log, tau_log, bound_log, error, law_log
@@ -517,13 +567,15 @@ def run_loop(
     reference: Reference,
     options: LoopOptions,
     limit: TorqueLimit | None = None,
+    engine: str | None = None,
 ) -> LoopResult:
     """Drive ``arm`` with ``controller`` tracking ``reference`` at a fixed rate.
 
     Args:
         arm: The arm's I/O (:class:`~toolkit.realtime.ArmIO`), at its start.
-        controller: Anything with the ``compute(t, q, v, q_d, v_d, a_d)``
-            contract (a toolkit controller).
+        controller: A :class:`Law`: a toolkit controller, its
+            :class:`~toolkit.sim.native_law.NativeLaw`, or a law of one's
+            own in an :class:`OwnLaw`.
         reference: Anything with ``at(t)``: ``JointTrajectory`` or
             :class:`~toolkit.task.ik.stream.StreamingReference`.
         options: Rate, duration, spin, process settings, and the limits of
@@ -533,6 +585,14 @@ def run_loop(
             there before it is written, as the simulator saturates, and
             the report counts the cycles it clipped; None writes the law's
             torque as it is.
+        engine: Which law a toolkit controller runs as: ``"native"`` (its
+            compiled :class:`~toolkit.sim.native_law.NativeLaw`, the GIL
+            released while it computes), ``"python"``, or ``"auto"``
+            (native when the law has a native version and the extension
+            is built); None: the process's default loop
+            (:func:`~toolkit.sim.loop.set_default_loop`, ``SMC_LOOP``,
+            else auto). ``report.law`` says which ran; the controller's
+            ``state`` is the native law's at the end.
 
     Returns:
         The :class:`LoopResult`; ``error`` holds the toolkit error that
@@ -548,12 +608,16 @@ def run_loop(
 
     Raises:
         DimensionMismatch: a limit for another number of joints than the arm's.
-        InvalidParameter: logs larger than :data:`MAX_LOG_BYTES`.
+        InvalidParameter: logs larger than :data:`MAX_LOG_BYTES`; a
+            controller that is not a :class:`Law`; ``engine="native"`` for a
+            law without a native version (the message says why).
         ArmFault: the first ``arm.read`` is not a state of the arm's size.
     """
-    if isinstance(controller, Controller):  # before any I/O: L Ts < 1 and such
+    law = choose_law(controller, engine)
+    if isinstance(controller, (Controller, NativeLaw)):  # before any I/O: L Ts < 1
         controller.check_sampling(options.period)
-    cycles = _Cycles(arm, controller, reference, options, limit)
+    which = "native" if isinstance(law, NativeLaw) else "python"
+    cycles = _Cycles(arm, law, reference, options, limit, which)
     memory = RealtimeSettings(freeze_gc=options.settings.freeze_gc)
     poll = min(0.05, options.timeout / 4)
     with realtime_settings(memory):
@@ -576,4 +640,49 @@ def run_loop(
         not cycles.started or not isinstance(error, ToolkitError)
     ):
         raise error
+    if isinstance(law, NativeLaw) and law is not controller and not thread.is_alive():
+        law.write_state()  # the controller ends where its compiled law did
     return cycles.result()
+
+
+def choose_law(controller: Any, engine: str | None = None) -> Law:
+    """The law :func:`run_loop` calls each cycle for ``controller`` and ``engine``.
+
+    A toolkit controller's :class:`~toolkit.sim.native_law.NativeLaw` for
+    ``engine="native"``, and for ``"auto"`` when its law has a native version
+    and the extension is built; else the controller itself (any other
+    :class:`Law` too). None: the process's default loop.
+
+    Raises:
+        InvalidParameter: an unknown engine, a controller that is not a
+            :class:`Law`, or ``"native"`` for a law without a native version.
+    """
+    choice = default_loop() if engine is None else engine
+    if choice not in LOOPS:
+        raise InvalidParameter(
+            f"run_loop: engine must be one of {', '.join(LOOPS)}, got {choice!r}",
+            fix=("engine", "auto"),
+        )
+    if isinstance(controller, NativeLaw):
+        return controller
+    if not isinstance(controller, Law):
+        raise InvalidParameter(
+            f"run_loop: the controller ({type(controller).__name__}) has no "
+            "compute(t, q, v, q_d, v_d, a_d) and advance(dt, applied); a law of "
+            "your own runs as run_loop(arm, OwnLaw(law), ...)",
+            fix=("controller", "OwnLaw(law)"),
+        )
+    if choice == "python":
+        return controller
+    reason = native_law_reason(controller)
+    if reason is None:  # a toolkit controller with a native version
+        return NativeLaw(controller)  # type: ignore[arg-type]
+    if choice == "native":
+        raise InvalidParameter(
+            f"run_loop: the native law cannot run this controller: {reason}; "
+            'engine="auto" runs it as the Python law',
+            fix=("engine", "auto"),
+        )
+    if isinstance(controller, Controller):
+        native.warn_once()  # not built or refused: said once per process
+    return controller

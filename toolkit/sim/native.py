@@ -257,6 +257,37 @@ def _references(desired: Any, size: int) -> tuple[np.ndarray, ...]:
     return (*rows, np.arange(size, dtype=np.int64))
 
 
+def native_law(
+    controller: Controller,
+) -> tuple[type[Controller], np.ndarray, tuple[int, np.ndarray | None]] | str:
+    """The law class with a native version, the observer's gain, the switching.
+
+    (law, L (empty without an observer), (switching code, 1/φ or None)), or
+    the one reason the compiled code cannot evaluate this controller's law
+    (the closed loop and the real-time runner's :mod:`~toolkit.sim.native_law`
+    share this mapping).
+    """
+    if native.extension() is None:
+        return native.unavailable() or "the native loop is not available"
+    law, observer = type(controller), np.empty(0)
+    if issubclass(law, _Observed) and law is with_observer(law.law):
+        law = law.law  # the disturbance observer on a law with a native version
+        observer = controller._observer_gain  # type: ignore[attr-defined]
+    if law not in GAINS:
+        return (
+            f"{law.__name__} has no native version (SMC, FTSMC, PPSMC, "
+            "RobustPPSMC, NTSMC, ComputedTorque, STA, ASMC and ISMC have)"
+        )
+    if law.stateful and len(law.state_type._fields) != 1:
+        return f"{law.__name__}'s state has {len(law.state_type._fields)} fields"
+    if not _pinocchio(controller.model):
+        return "the controller's model is not a PinocchioModel whose q is a vector"
+    switching = _switching(controller.switching)
+    if switching is None:
+        return "the switching law is not sign, sat or tanh"
+    return law, observer, switching
+
+
 def native_plan(
     plant: Plant,
     controller: Controller,
@@ -281,24 +312,10 @@ def native_plan(
             dynamics).
         run_disturbances: The disturbance of each run of a batch, likewise.
     """
-    if native.extension() is None:
-        return native.unavailable() or "the native loop is not available"
-    law, observer = type(controller), np.empty(0)
-    if issubclass(law, _Observed) and law is with_observer(law.law):
-        law = law.law  # the disturbance observer on a law with a native version
-        observer = controller._observer_gain  # type: ignore[attr-defined]
-    if law not in GAINS:
-        return (
-            f"{law.__name__} has no native version (SMC, FTSMC, PPSMC, "
-            "RobustPPSMC, NTSMC, ComputedTorque, STA, ASMC and ISMC have)"
-        )
-    if law.stateful and len(law.state_type._fields) != 1:
-        return f"{law.__name__}'s state has {len(law.state_type._fields)} fields"
-    if not _pinocchio(controller.model):
-        return "the controller's model is not a PinocchioModel whose q is a vector"
-    switching = _switching(controller.switching)
-    if switching is None:
-        return "the switching law is not sign, sat or tanh"
+    mapped = native_law(controller)
+    if isinstance(mapped, str):
+        return mapped
+    law, observer, switching = mapped
     batched = q.ndim == 2
     size = len(q) if batched else 1
     nv = controller.model.nv
