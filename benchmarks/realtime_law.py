@@ -1,17 +1,22 @@
 """The real-time runner's compute time with the Python law and the native law.
 
 Run: python benchmarks/realtime_law.py [--robot panda] [--ctrl ppsmc]
-     [--duration 10] [--priority 50] [--busy] [--loops python,native]
+     [--duration 10] [--priority 50] [--busy] [--laws python,native]
+     [--law-only]
 
 Each run is ``run_loop`` at 1 kHz against the stand-in arm (MuJoCo in its
 own process, over shared memory), exactly as ``examples/realtime_loop.py
---io standin`` drives it, and prints the runner's own report (the compute
-line says which law ran). ``--busy`` adds a Python thread in the same
-process that runs bytecode for the whole loop (what "what Python does
-meanwhile" means: another thread of the program competing for the GIL).
-The runs alternate python, native, python, native... (``--repeats``) so both
-see the same machine; ``uptime`` is printed before and after. ``native-held``
-in ``--loops`` is the native law holding the GIL while it computes.
+--io standin`` drives it, and prints the runner's own report (its compute
+line, read + reference + law + write + advance, says which law ran).
+``--busy`` adds a Python thread in the same process that runs bytecode for
+the whole run (what "what Python does meanwhile" means: another thread of
+the program competing for the GIL). ``--law-only`` times the law's own
+``compute`` + ``advance`` instead, called every 0.5 ms from a thread, idle
+and beside the busy thread. The laws alternate in one process (``--repeats``
+rounds), so they see the same machine; the load average is printed before
+and after. Laws: ``python``, ``native`` (the compiled law, which keeps the
+GIL for its few microseconds) and ``native-release`` (the same, releasing
+the GIL while it computes).
 """
 
 from __future__ import annotations
@@ -20,20 +25,17 @@ import argparse
 import os
 import sys
 import threading
+import time
+
+import numpy as np
 
 import toolkit
-from toolkit.realtime import (
-    LoopOptions,
-    RealtimeSettings,
-    StandInArm,
-    choose_law,
-    run_loop,
-)
+from toolkit.realtime import LoopOptions, RealtimeSettings, StandInArm, run_loop
 from toolkit.sim.native_law import NativeLaw
 
 
 def busy(stop: threading.Event, counter: list[int]) -> None:
-    """Pure-Python work until ``stop``: holds the GIL whenever it can."""
+    """Pure-Python work until ``stop``: it takes the GIL whenever it can."""
     n = 0
     while not stop.is_set():
         for i in range(1000):
@@ -41,35 +43,47 @@ def busy(stop: threading.Event, counter: list[int]) -> None:
         counter[0] += 1
 
 
-def one_run(experiment, ctrl, engine, args) -> list[str]:
-    """The runner's report lines of one run (a fresh controller)."""
+def make_law(experiment, ctrl: str, name: str):
+    """The law ``name`` runs as: the Python controller or its NativeLaw."""
     controller = toolkit.make_controller(experiment, ctrl)
-    if engine == "native-held":  # the native law holding the GIL as it computes
-        law, engine = NativeLaw(controller, release_gil=False), "native"
-    else:
-        law = choose_law(controller, engine)
+    if name == "python":
+        return controller
+    return NativeLaw(controller, release_gil=name == "native-release")
+
+
+def loop_run(experiment, law, args) -> list[str]:
+    """The runner's report lines of one run against the stand-in."""
     settings = RealtimeSettings(priority=args.priority)
     options = LoopOptions(1000.0, args.duration, settings=settings)
     priority = None if args.priority is None else min(args.priority + 10, 99)
-    stop, counter = threading.Event(), [0]
-    worker = threading.Thread(target=busy, args=(stop, counter), daemon=True)
     with StandInArm(
         experiment.model, experiment.q0, experiment.v0, 1e-3, priority=priority
     ) as arm:
-        if args.busy:
-            worker.start()
-        try:
-            result = run_loop(arm, law, experiment.reference, options, engine=engine)
-        finally:
-            stop.set()
-            if args.busy:
-                worker.join()
-    lines = [*result.report.lines()]
-    if args.busy:
-        lines.append(f"busy thread: {counter[0]} blocks of 1000 iterations")
+        result = run_loop(arm, law, experiment.reference, options, engine="python")
+    lines = result.report.lines()
     if result.error is not None:
         lines.append(f"stopped: {result.error}")
     return lines
+
+
+def law_only(experiment, law, calls: int = 3000) -> list[str]:
+    """p50/p99/max of compute + advance alone [us], one call every 0.5 ms."""
+    q_d, v_d, a_d = experiment.reference.at(0.0)
+    times = np.empty(calls)
+
+    def cycles() -> None:
+        for k in range(calls):
+            time.sleep(5e-4)
+            start = time.perf_counter()
+            law.compute(k * 1e-3, q_d, v_d, q_d, v_d, a_d)
+            law.advance(1e-3, None)
+            times[k] = time.perf_counter() - start
+
+    worker = threading.Thread(target=cycles)
+    worker.start()
+    worker.join()
+    p50, p99, most = (1e6 * x for x in np.percentile(times, [50, 99, 100]))
+    return [f"law compute+advance p50/p99/max {p50:.1f}/{p99:.1f}/{most:.1f} us"]
 
 
 def main() -> None:
@@ -80,11 +94,10 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=10.0, help="[s]")
     parser.add_argument("--priority", type=int, help="SCHED_FIFO priority 1..99")
     parser.add_argument("--busy", action="store_true", help="a busy Python thread")
+    parser.add_argument("--law-only", action="store_true", help="time the law alone")
     parser.add_argument("--repeats", type=int, default=1)
-    parser.add_argument("--loops", default="python,native")
-    parser.add_argument(
-        "--switch-interval", type=float, help="sys.setswitchinterval [s]"
-    )
+    parser.add_argument("--laws", default="python,native,native-release")
+    parser.add_argument("--switch-interval", type=float, help="[s], for the run")
     args = parser.parse_args()
     if args.switch_interval is not None:
         sys.setswitchinterval(args.switch_interval)
@@ -94,12 +107,28 @@ def main() -> None:
         else toolkit.robot_scenario(args.robot)
     )
     experiment = toolkit.prepare(scenario)
-    print(f"uptime: {os.getloadavg()}")
+    print("load average", " ".join(f"{x:.2f}" for x in os.getloadavg()))
+    print(f"switch interval {sys.getswitchinterval() * 1e6:.0f} us")
     for _ in range(args.repeats):
-        for engine in args.loops.split(","):
-            print(f"--- {args.robot} {args.ctrl} {engine} busy={args.busy}")
-            print("\n".join(one_run(experiment, args.ctrl, engine, args)), flush=True)
-    print(f"uptime: {os.getloadavg()}")
+        for name in args.laws.split(","):
+            law = make_law(experiment, args.ctrl, name)
+            stop, counter = threading.Event(), [0]
+            worker = threading.Thread(target=busy, args=(stop, counter), daemon=True)
+            if args.busy:
+                worker.start()
+            try:
+                if args.law_only:
+                    lines = law_only(experiment, law)
+                else:
+                    lines = loop_run(experiment, law, args)
+            finally:
+                stop.set()
+            if args.busy:
+                worker.join()
+                lines.append(f"busy thread: {counter[0]} blocks of 1000 iterations")
+            print(f"--- {args.robot} {args.ctrl}, {name} law, busy={args.busy}")
+            print("\n".join(lines), flush=True)
+    print("load average", " ".join(f"{x:.2f}" for x in os.getloadavg()))
 
 
 if __name__ == "__main__":

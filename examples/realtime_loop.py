@@ -4,11 +4,11 @@
 own clock and talks over shared memory (with a watchdog), as a real arm's
 driver does; ``--io inprocess`` steps it inside the loop. Prints the loop's
 report and the metrics of its logs (the JSON entry of circle_tracking.py).
-``--loop native`` runs the law compiled, without the GIL (``auto``: when it
-can; the report and the JSON's "loop" say which). ``--duration`` is at most
-the scenario's length (10 s), ``--rate`` at most 10 kHz; bad input is one
-line and exit 2 before the arm starts, Ctrl+C 130, SIGTERM 143, a closed
-stdout 141 (quietly).
+``--loop native`` runs the law compiled, in C++ that no other Python thread
+interrupts (``auto``: when it can; the report and the JSON's "loop" say
+which). ``--duration`` is at most the scenario's length (10 s), ``--rate``
+at most 10 kHz; bad input is one line and exit 2 before the arm starts,
+Ctrl+C 130, SIGTERM 143, a closed stdout 141 (quietly).
 
     python examples/realtime_loop.py --io standin --duration 10
     python examples/realtime_loop.py --robot panda --reference streaming --priority 50
@@ -59,8 +59,9 @@ def main(argv: list[str] | None = None) -> int:
         "--loop",
         choices=LOOPS,
         default="auto",
-        help="the law each cycle: native (compiled, without the GIL), python, "
-        "or auto (native when it can; the report says which) (default: auto)",
+        help="the law each cycle: native (compiled against Pinocchio's C++ API), "
+        "python, or auto (native when it can; the report says which) "
+        "(default: auto)",
     )
     args = parser.parse_args(argv)
     try:

@@ -125,6 +125,23 @@ def test_each_cycle_agrees_with_the_python_law(arm, name, switching):
             assert python.state is None and compiled.state is None
 
 
+def test_releasing_the_gil_changes_no_number(arm):
+    """release_gil=True (the GIL released while the law computes) gives the
+    numbers of the default, which keeps it."""
+    python, held = pair(arm, "ppsmc+dob", "tanh")
+    released = NativeLaw(python, release_gil=True)
+    rng = np.random.default_rng(11)
+    for k in range(50):
+        inputs = random_cycle(rng, arm, python, k * DT)
+        a, b = held.compute(k * DT, *inputs), released.compute(k * DT, *inputs)
+        for x, y in zip(a, b):
+            np.testing.assert_array_equal(x, y)
+        held.advance(DT, a.tau * 0.5)
+        released.advance(DT, a.tau * 0.5)
+    for x, y in zip(held.state, released.state):
+        np.testing.assert_array_equal(x, y)
+
+
 def test_compute_twice_then_advance_uses_the_last_compute(arm):
     """Two computes at one instant, one advance: the state moves once, from the
     last compute, as the Python law's; an advance without compute is a no-op."""

@@ -1,5 +1,9 @@
 """The compiled closed loop (``loop.cpp``), if it was built and fits this pin.
 
+The laws are written once in ``laws.hpp``; the closed loop runs them, and so
+does ``CycleLaw`` (``cycle_law.hpp``), one control cycle at a time, for the
+real-time runner (:mod:`toolkit.sim.native_law`).
+
 The extension ``toolkit.native._native`` is compiled at install time against
 the headers and ``libpinocchio_default`` of the pin wheel (CMakeLists.txt);
 it records the pin version it was built against and is refused under

@@ -4,9 +4,13 @@
 // v, q_d, v_d, a_d) then advance(dt, applied) after the write. CycleLaw is
 // that pair for the laws of laws.hpp (the same LawCore the closed loop runs),
 // holding its own model and data, the law's state and the inputs held over
-// the period, and it releases the GIL while it computes, so a cycle's law
-// costs the same whatever the process's other Python threads do. The Python
-// side (toolkit/sim/native_law.py) makes one from a toolkit Controller, checks
+// the period. It runs no Python, so no other Python thread can take the GIL
+// in the middle of it: a cycle's law costs the same whatever those threads
+// do. By default it keeps the GIL for its few microseconds; with release_gil
+// it releases it, which lets other threads run meanwhile but makes the
+// cycle wait for the GIL again afterwards (up to sys.getswitchinterval(),
+// 5 ms, behind a busy thread: docs/deploy.md). The Python side
+// (toolkit/sim/native_law.py) makes one from a toolkit Controller, checks
 // what this refuses and raises the Python law's exceptions.
 
 #pragma once
@@ -76,8 +80,8 @@ class CycleLaw {
   bool stateful() const { return core_.stateful(); }
   bool bounded() const { return core_.bounded(); }
   bool has_state() const { return has_state_; }
-  // Release the GIL in compute and advance (default); off, they hold it.
-  bool release_gil = true;
+  // Release the GIL in compute and advance (default: hold it).
+  bool release_gil = false;
 
   // Controller.start(t0): the law's clock starts at t0, its state is dropped.
   void start(double t0) {
@@ -192,6 +196,9 @@ class CycleLaw {
 };
 
 inline void bind_cycle_law(nb::module_& m) {
+  // A law kept in a module-level name outlives the interpreter's teardown of
+  // the extension; that is no leak worth a screenful at exit.
+  nb::set_leak_warnings(false);
   nb::class_<CycleLaw>(m, "CycleLaw",
                        "One law, one control cycle at a time (the real-time runner's).")
       .def(nb::init<const std::string&, int, int, CycleIn, CycleIn, double, double, CycleIn>())

@@ -8,8 +8,8 @@ controller, saturates the torque (an optional
 saturation; the cycles it clipped are counted), writes it and advances the
 law's state over the period. The controller is anything with the
 :class:`Law` protocol: a toolkit controller, whose law the loop runs
-compiled when it can (:class:`~toolkit.sim.native_law.NativeLaw`, without
-the GIL; ``engine``), or a law of one's own in an :class:`OwnLaw`. A cycle
+compiled when it can (:class:`~toolkit.sim.native_law.NativeLaw`, no
+Python inside; ``engine``), or a law of one's own in an :class:`OwnLaw`. A cycle
 that ends after the next deadline is *missed*: it is counted and the next
 cycle starts at once, so every planned cycle runs and the schedule never
 drifts. The loop ends after its
@@ -586,8 +586,8 @@ def run_loop(
             the report counts the cycles it clipped; None writes the law's
             torque as it is.
         engine: Which law a toolkit controller runs as: ``"native"`` (its
-            compiled :class:`~toolkit.sim.native_law.NativeLaw`, the GIL
-            released while it computes), ``"python"``, or ``"auto"``
+            compiled :class:`~toolkit.sim.native_law.NativeLaw`: C++ that
+            no other Python thread interrupts), ``"python"``, or ``"auto"``
             (native when the law has a native version and the extension
             is built); None: the process's default loop
             (:func:`~toolkit.sim.loop.set_default_loop`, ``SMC_LOOP``,

@@ -7,11 +7,16 @@ with or without the disturbance observer, ``sign``/``sat``/``tanh``
 switching, on a :class:`~toolkit.robot.PinocchioModel` whose q is a vector).
 It evaluates that law in C++ (``toolkit/native/cycle_law.hpp``, on the laws
 of ``laws.hpp`` that the compiled closed loop runs too), with its own model
-and data and the law's state, and releases the GIL while it computes: the
-real-time runner (:func:`~toolkit.realtime.run_loop`) calls it every cycle
-through its ``Law`` protocol, ``compute(t, q, v, q_d, v_d, a_d)`` ->
+and data and the law's state: the real-time runner
+(:func:`~toolkit.realtime.run_loop`) calls it every cycle through its
+``Law`` protocol, ``compute(t, q, v, q_d, v_d, a_d)`` ->
 :class:`~toolkit.control.controller.ControlOutput` then ``advance(dt,
-applied)``. The Python law stays the specification: the torque, s, the bound
+applied)``. The compiled law runs no Python, so no other Python thread can
+take the GIL in the middle of it; by default it keeps the GIL for its few
+microseconds (``release_gil=True`` releases it: other threads then run
+meanwhile, but the cycle waits for the GIL again afterwards, up to the
+interpreter's switch interval behind a busy thread; docs/deploy.md has both
+measured). The Python law stays the specification: the torque, s, the bound
 and the state agree with it to 1e-12 relative (tests/test_native_realtime.py);
 bad input raises what the Python controller raises, and a left bound its
 :class:`~toolkit.exceptions.BoundViolation`.
@@ -55,14 +60,15 @@ class NativeLaw:
 
     Args:
         controller: A serial toolkit controller with a native version.
-        release_gil: Release the GIL while the law computes (default).
+        release_gil: Release the GIL while the law computes (default: keep
+            it, so the cycle never waits to take it back).
 
     Raises:
         InvalidParameter: the controller has no native version (the message
             says why) or the extension is not available.
     """
 
-    def __init__(self, controller: Controller, release_gil: bool = True):
+    def __init__(self, controller: Controller, release_gil: bool = False):
         """Build the compiled law from the controller's gains and model."""
         reason = native_law_reason(controller)
         mapped = reason if reason is not None else native_law(controller)
@@ -121,7 +127,7 @@ class NativeLaw:
         v_d: np.ndarray,
         a_d: np.ndarray,
     ) -> ControlOutput:
-        """The controller's ``compute``, in C++ without the GIL.
+        """The controller's ``compute``, in C++.
 
         Raises:
             BoundViolation: the law is undefined at this error.
