@@ -142,6 +142,30 @@ def test_releasing_the_gil_changes_no_number(arm):
         np.testing.assert_array_equal(x, y)
 
 
+def test_a_native_law_goes_on_from_the_controller_s_state(arm):
+    """Made from a controller that has run, the native law starts from its
+    state and goes on as the controller does; write_state hands it back."""
+    python, _ = pair(arm, "sta+dob", "sign")
+    rng = np.random.default_rng(7)
+    for k in range(20):
+        python.compute(k * DT, *random_cycle(rng, arm, python, k * DT))
+        python.advance(DT)
+    compiled = NativeLaw(python)
+    for x, y in zip(python.state, compiled.state):
+        np.testing.assert_array_equal(x, y)
+    for k in range(20, 40):
+        inputs = random_cycle(rng, arm, python, k * DT)
+        a, b = python.compute(k * DT, *inputs), compiled.compute(k * DT, *inputs)
+        close(b.tau, a.tau, f"cycle {k}")
+        python.advance(DT)
+        compiled.advance(DT)
+    expected = python.state
+    python.reset_state()
+    compiled.write_state()
+    for x, y in zip(expected, python.state):
+        close(y, x, "written back")
+
+
 def test_compute_twice_then_advance_uses_the_last_compute(arm):
     """Two computes at one instant, one advance: the state moves once, from the
     last compute, as the Python law's; an advance without compute is a no-op."""

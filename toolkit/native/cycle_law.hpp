@@ -141,6 +141,24 @@ class CycleLaw {
     return fields;
   }
 
+  // Set the state's fields (as state() gives them); none: drop it.
+  void set_state(const std::vector<std::vector<double>>& fields) {
+    const size_t nv = static_cast<size_t>(model_.nv);
+    const size_t need = (core_.law_state() ? 1 : 0) + (core_.observed() ? 1 : 0);
+    if (fields.empty()) {
+      has_state_ = held_ = false;
+      return;
+    }
+    if (fields.size() != need) throw std::invalid_argument("the state has other fields");
+    for (const auto& f : fields)
+      if (f.size() != nv) throw std::invalid_argument("a state field must be (nv,)");
+    size_t j = 0;
+    if (core_.law_state()) core_.z = Eigen::Map<const Vec>(fields[j++].data(), model_.nv);
+    if (core_.observed()) core_.zd = Eigen::Map<const Vec>(fields[j].data(), model_.nv);
+    has_state_ = true;
+    held_ = false;
+  }
+
  private:
   int evaluate(double t, const double* q, const double* v, const double* qd,
                const double* vd, const double* ad, double* tau, double* s, double* bound) {
@@ -207,6 +225,7 @@ inline void bind_cycle_law(nb::module_& m) {
       .def("advance", &CycleLaw::advance, "The state over one hold of dt.")
       .def("start", &CycleLaw::start, "The law's clock starts at t0; its state is dropped.")
       .def("state", &CycleLaw::state, "The state's fields, (F, nv); none before a compute.")
+      .def("set_state", &CycleLaw::set_state, "Set the state's fields; none drops it.")
       .def_prop_ro("nv", &CycleLaw::nv)
       .def_prop_ro("t0", &CycleLaw::t0)
       .def_prop_ro("stateful", &CycleLaw::stateful)

@@ -54,9 +54,11 @@ def native_law_reason(controller: Any) -> str | None:
 class NativeLaw:
     """``controller``'s law, compiled, with the runner's ``compute``/``advance``.
 
-    The law's clock starts at ``controller.t0`` (:meth:`start` restarts it);
-    its state starts afresh (the controller's own is left as it is until
-    :meth:`write_state` hands this law's back).
+    The law's clock starts at ``controller.t0`` (:meth:`start` restarts it)
+    and its state is the controller's (None: created at the first compute);
+    the controller's own is left as it is until :meth:`write_state` hands
+    this law's back. The inputs a compute left for ``advance`` are not
+    carried over: advance the controller before making its NativeLaw.
 
     Args:
         controller: A serial toolkit controller with a native version.
@@ -95,6 +97,8 @@ class NativeLaw:
             _rows(observer, 1, nv)[0] if observer.size else _NONE,
         )
         self._law.release_gil = bool(release_gil)
+        if controller.stateful and controller.state is not None:
+            self._law.set_state([np.asarray(x, dtype=float) for x in controller.state])
         #: The controller this law was made from (its gains, model, checks).
         self.controller = controller
         self._nv = nv
