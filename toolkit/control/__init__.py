@@ -2,8 +2,8 @@
 
 from .asmc import ASMC, ASMCGains, ASMCState
 from .computed_torque import ComputedTorque, ComputedTorqueGains
-from .controller import Acceleration, BoundaryLayer, Controller, ControlOutput, Held
-from .description import ControllerInfo
+from .controller import Acceleration, Controller, ControlOutput, Held
+from .description import BoundaryLayer, ControllerInfo
 from .ftsmc import FTSMC, FTSMCGains
 from .gains import Gains
 from .ismc import ISMC, ISMCGains, ISMCState

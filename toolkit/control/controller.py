@@ -33,25 +33,13 @@ Contract of :meth:`Controller.compute`:
   undefined at the given error (PPSMC's error outside ±δψ(t)).
 
 A law also describes itself, at class level, so that figures, the viewer and
-the experiment never switch on its name (every one has a default, so a new
-law works with none of them):
-
-- :attr:`Controller.name` and :attr:`Controller.info`, a
-  :class:`~toolkit.control.description.ControllerInfo`: display name,
-  colour (one ``#rrggbb`` for matplotlib and the viewer), the sliding
-  variable's formula and unit, whether it has prescribed bounds, whether
-  overlays draw it last. :meth:`Controller.description` fills in the
-  defaults (upper-case name, a spare colour).
-- :meth:`Controller.sliding_curve`: ė on s = 0 as a function of e, for the
-  phase portrait (default None: not drawn).
-- :meth:`Controller.boundary_layer`: the switching law and φ when it is
-  ``sat``/``tanh`` (default: read from the gains' ``switching``/``phi``).
-- :meth:`Controller.bound_fraction`: δ of prescribed bounds δψ(t) (default
-  None); the bounds themselves are ``ControlOutput.bound``.
-- :meth:`Controller.layer_condition`: the linearised loop inside the layer
-  (:class:`~toolkit.control.sampled_layer.LayerCondition`, derived per law;
-  default None, no check) and :meth:`Controller.sampled_layer_warning`, the
-  check of that loop under zero-order hold at the control period.
+the experiment never switch on its name: :attr:`Controller.name`,
+:attr:`Controller.info` and the classmethods it inherits from
+:class:`~toolkit.control.description.Presentation` (``description``,
+``sliding_curve``, ``boundary_layer``, ``bound_fraction``,
+``layer_condition``, ``sampled_layer_warning``; every one has a default).
+The checks of the gains, the clock and the inputs are in
+:mod:`toolkit.control.validation`.
 
 State (laws with memory: super-twisting's w, an adaptive gain, ∫e, d̂):
 
@@ -84,25 +72,19 @@ State (laws with memory: super-twisting's w, an adaptive gain, ∫e, d̂):
 from __future__ import annotations
 
 import abc
-import math
 from collections.abc import Sequence
-from dataclasses import replace
 from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import (
-    BoundViolation,
-    DimensionMismatch,
-    InvalidGains,
-    InvalidParameter,
-)
+from ..exceptions import BoundViolation, InvalidParameter
 from ..robot.model import PinocchioModel, RobotModel
-from .description import ControllerInfo, resolved
+from .description import BoundaryLayer as BoundaryLayer  # its home until now
+from .description import ControllerInfo, Presentation
 from .gains import Gains
-from .sampled_layer import LayerCondition, round_up
 from .sliding_surfaces import SwitchingFunction, sign, switching_function
+from .validation import before_start, check_gains, checked_inputs, start_time
 
 
 class Acceleration(NamedTuple):
@@ -156,19 +138,10 @@ class Held(NamedTuple):
     batch); None when nothing was clipped (see :meth:`Controller.advance`)."""
 
 
-class BoundaryLayer(NamedTuple):
-    """A continuous switching law and its layer."""
-
-    switching: str
-    """``sat`` or ``tanh``."""
-    phi: np.ndarray
-    """Layer width φ in units of s, shape (1,) or (nv,) as the gains give it."""
-
-
 G = TypeVar("G", bound=Gains)
 
 
-class Controller(abc.ABC, Generic[G]):
+class Controller(Presentation, abc.ABC, Generic[G]):
     """Joint-space tracking controller over a :class:`RobotModel`.
 
     Args:
@@ -189,85 +162,6 @@ class Controller(abc.ABC, Generic[G]):
     gains_type: ClassVar[type[Gains]] = Gains
     #: How the law presents itself; see :meth:`description` for the defaults.
     info: ClassVar[ControllerInfo] = ControllerInfo()
-
-    @classmethod
-    def description(cls) -> ControllerInfo:
-        """:attr:`info` with its defaults filled in from :attr:`name`.
-
-        A subclass that sets no ``info`` of its own keeps its parent's
-        surface, unit and bounds but not its label, colour or ``drawn_last``
-        (it is another law on the same figures).
-        """
-        info = cls.info
-        if "info" not in cls.__dict__:
-            info = replace(info, label="", color="", drawn_last=False)
-        return resolved(info, cls.name)
-
-    @classmethod
-    def sliding_curve(
-        cls, gains: Gains, joint: int, nv: int, e: np.ndarray
-    ) -> np.ndarray | None:
-        """ė [rad/s] on the surface s = 0 at errors ``e`` [rad] of one joint.
-
-        For the phase portrait; None (the default) when the law has no fixed
-        curve in the (e, ė) plane.
-
-        Args:
-            gains: The law's gains.
-            joint: Joint index.
-            nv: Number of joints the gains are bound to.
-            e: Position errors, shape (K,).
-        """
-        return None
-
-    @classmethod
-    def boundary_layer(cls, gains: Gains) -> BoundaryLayer | None:
-        """The gains' ``sat``/``tanh`` law and φ; None for ``sign`` or none."""
-        kind = getattr(gains, "switching", None)
-        if kind is None or kind == "sign":
-            return None
-        phi = gains.phi  # type: ignore[attr-defined]
-        return BoundaryLayer(kind, np.atleast_1d(np.asarray(phi, dtype=float)))
-
-    @classmethod
-    def bound_fraction(cls, gains: Gains, nv: int) -> np.ndarray | None:
-        """δ per joint, shape (nv,), of prescribed bounds δψ(t); else None."""
-        return None
-
-    @classmethod
-    def layer_condition(cls, gains: Gains) -> LayerCondition | None:
-        """The law's loop inside its boundary layer, linearised at e = 0.
-
-        None (the default) when not derived: no sampled-layer check.
-        """
-        return None
-
-    @classmethod
-    def sampled_layer_warning(cls, gains: Gains, dt: float) -> str | None:
-        """Why the boundary layer chatters at period ``dt`` [s], or None.
-
-        The layer's zero-order-hold loop is stable iff Ts (λ + k + g/φ) < 2
-        on every joint (:mod:`toolkit.control.sampled_layer`); the message
-        names the φ that is needed.
-        """
-        layer = cls.boundary_layer(gains)
-        condition = cls.layer_condition(gains)
-        if layer is None or condition is None:
-            return None
-        need = condition.min_width(dt)
-        if np.all(layer.phi > need):
-            return None
-        loop_gain = float(np.max(condition.loop_gain(dt, layer.phi)))
-        fix = (
-            "no phi is enough at this period; shorten Ts"
-            if not np.all(np.isfinite(need))
-            else f"use phi > {round_up(float(np.max(need)))}"
-        )
-        return (
-            f"the {layer.switching} boundary layer's sampled loop gain "
-            f"Ts (λ + k + g/φ) is {loop_gain:.3f} >= 2 at Ts = {dt:g} s, so s "
-            f"will chatter like sign(s); {fix} (docs/robustness.md)"
-        )
 
     def __init__(
         self,
@@ -320,20 +214,8 @@ class Controller(abc.ABC, Generic[G]):
         switching: SwitchingFunction | None,
         batched: bool,
     ) -> None:
-        for g in gains:
-            if not isinstance(g, self.gains_type):
-                raise InvalidGains(
-                    f"{type(self).__name__} takes {self.gains_type.__name__}, got "
-                    f"{type(g).__name__}"
-                )
+        check_gains(type(self).__name__, self.gains_type, gains)
         first = gains[0]
-        for g in gains[1:]:
-            name = first.first_shared_difference(g)
-            if name is not None:
-                raise InvalidParameter(
-                    f"the runs of a batch must share {type(first).__name__}.{name}: "
-                    f"{getattr(first, name)!r} vs {getattr(g, name)!r}"
-                )
         self.model = model
         self.gains: G = first
         #: Number of runs evaluated at once, or None for a serial controller.
@@ -396,75 +278,13 @@ class Controller(abc.ABC, Generic[G]):
         reference at t0 (or resets after a fault) gets the law as at t = 0.
         Call :meth:`check_initial_state` with the error at t0 first.
         """
-        try:
-            t0 = float(t0)
-        except (TypeError, ValueError):
-            raise InvalidParameter(
-                f"start time must be a number of seconds, got {t0!r}"
-            ) from None
-        if not math.isfinite(t0):
-            raise InvalidParameter(
-                f"start time must be finite, got {t0}", fix=("t0", "0.0")
-            )
+        t0 = start_time(t0)
         self.t0 = t0
         self.reset_state()
 
     def _before_start(self, t: float) -> InvalidParameter:
         """The error of a time t [s] before the law's start (or not a time)."""
-        if isinstance(t, (int, float, np.floating, np.integer)) and math.isfinite(t):
-            return InvalidParameter(
-                f"t = {t:g} s is before the controller's start t0 = {self.t0:g} s "
-                "(times are the loop's; start(t0) sets the law's origin)",
-                fix=("t0", f"{t:g}"),
-            )
-        return InvalidParameter(
-            f"t must be a finite time in seconds, got {t!r}", fix=("t", "0.0")
-        )
-
-    def _validated(self, t, q, v, q_d, v_d, a_d) -> tuple[np.ndarray, ...]:
-        """(q, v, q_d, v_d, a_d) as arrays, checked (see the module's contract).
-
-        Raises:
-            DimensionMismatch: an argument of the wrong shape.
-            InvalidParameter: a non-finite t, q or v, a time before t0, or an
-                argument that is not numbers.
-        """
-        names = ("q", "v", "q_d", "v_d", "a_d")
-        arrays: tuple[Any, ...] = (q, v, q_d, v_d, a_d)
-        try:
-            shapes = (q.shape, v.shape, q_d.shape, v_d.shape, a_d.shape)
-        except AttributeError:  # lists (or junk): convert, naming the bad one
-            arrays = tuple(_as_array(name, x) for name, x in zip(names, arrays))
-            shapes = tuple(x.shape for x in arrays)
-        if shapes != self._shapes:
-            for name, shape, need in zip(names, shapes, self._shapes or ()):
-                if shape != need:
-                    raise DimensionMismatch(
-                        f"{name} has shape {shape}; this {self.model.nv}-joint "
-                        f"model needs {need}",
-                        fix=(name, f"an array of shape {need}"),
-                    )
-        q, v = arrays[0], arrays[1]
-        try:
-            finite = math.isfinite(q.dot(q) + v.dot(v))
-        except (TypeError, ValueError):  # not numbers
-            arrays = tuple(_as_array(name, x) for name, x in zip(names, arrays))
-            q, v = arrays[0], arrays[1]
-            finite = math.isfinite(q.dot(q) + v.dot(v))
-        if not finite:  # NaN, inf, or |q| beyond 1e154 (then it is fine)
-            for name, x in zip(names[:2], arrays[:2]):
-                if not np.isfinite(x).all():
-                    raise InvalidParameter(
-                        f"{name} is not finite: {np.asarray(x).tolist()}",
-                        fix=(name, "a finite measurement"),
-                    )
-        try:
-            on_time = t >= self.t0 and math.isfinite(t)
-        except (TypeError, ValueError):  # not a number, or an array of times
-            on_time = False
-        if not on_time:
-            raise self._before_start(t)
-        return arrays
+        return before_start(t, self.t0)
 
     def precompute(self, times: npt.ArrayLike) -> Sequence[Any] | None:
         """Time-only terms of the law at the given instants, one per instant.
@@ -524,7 +344,9 @@ class Controller(abc.ABC, Generic[G]):
             InvalidParameter: a non-finite t, q or v, or t before :attr:`t0`.
         """
         if self._shapes is not None:  # a batch's states are the simulator's
-            q, v, q_d, v_d, a_d = self._validated(t, q, v, q_d, v_d, a_d)
+            q, v, q_d, v_d, a_d = checked_inputs(
+                t, self.t0, (q, v, q_d, v_d, a_d), self._shapes, self.model.nv
+            )
         return self.evaluate(t, q, v, q_d, v_d, a_d, terms)
 
     def evaluate(
@@ -639,14 +461,3 @@ class Controller(abc.ABC, Generic[G]):
     def state_fields(self) -> tuple[str, ...]:
         """Names of the state's fields (empty for a stateless law)."""
         return () if self.state_type is None else tuple(self.state_type._fields)
-
-
-def _as_array(name: str, x: Any) -> np.ndarray:
-    """``x`` as a float array, or the error naming argument ``name``."""
-    try:
-        return np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidParameter(
-            f"{name} must be an array of numbers, got {x!r:.60}",
-            fix=(name, "a numpy array of floats"),
-        ) from None
