@@ -197,25 +197,26 @@ class TestPlantBoundary:
             q, v = plant.step(0.0, [0.0, 0.0], 1e-3)
             assert q.shape == (2,) and v.shape == (2,)
 
-    def test_step_is_the_checks_then_advance(self, model):
-        """step and advance of every plant give the same state for a good torque."""
+    def test_step_is_the_checks_then_step_unchecked(self, model):
+        """step and step_unchecked of every plant give the same state for a good
+        torque."""
         tau = np.array([0.3, -0.2])
         for plant in plants(model):
             assert isinstance(plant, Plant)
             plant.reset(Q_D, ZERO)
             stepped = plant.step(0.0, tau, 1e-3)
             plant.reset(Q_D, ZERO)
-            advanced = plant.advance(0.0, tau, 1e-3)
-            for a, b in zip(stepped, advanced):
+            unchecked = plant.step_unchecked(0.0, tau, 1e-3)
+            for a, b in zip(stepped, unchecked):
                 np.testing.assert_array_equal(a, b)
 
 
 class TestLoopTorqueShape:
-    """The loop calls the plant's unchecked advance: it checks the law's torque."""
+    """The loop calls the plant's step_unchecked: it checks the law's torque."""
 
     class ScalarLaw(SMC):
-        def evaluate(self, t, q, v, q_d, v_d, a_d, terms=None):
-            out = super().evaluate(t, q, v, q_d, v_d, a_d, terms)
+        def compute_unchecked(self, t, q, v, q_d, v_d, a_d, terms=None):
+            out = super().compute_unchecked(t, q, v, q_d, v_d, a_d, terms)
             return out._replace(tau=out.tau[:1])
 
     def test_a_law_of_the_wrong_torque_shape_is_refused(self, model, reference, q0):

@@ -39,7 +39,7 @@ TS = 1e-3
 def _asmc_gain_after(law: ASMC, e: float, de: float) -> float:
     """K after one period held at the error (e, ė) on the pendulum (q_d = 0)."""
     zero = np.zeros(1)
-    law.evaluate(0.0, np.array([e]), np.array([de]), zero, zero, zero)
+    law.compute_unchecked(0.0, np.array([e]), np.array([de]), zero, zero, zero)
     law.advance(TS)
     return float(law.state.gain[0])
 
@@ -119,12 +119,12 @@ class TestSTAAtZero:
         law = STA(Pendulum(), STAGains())
         law.start()
         zero = np.zeros(1)
-        out = law.evaluate(0.0, zero, zero, zero, zero, zero)  # s = 0
+        out = law.compute_unchecked(0.0, zero, zero, zero, zero, zero)  # s = 0
         assert np.isfinite(out.tau).all()
         assert out.tau == pytest.approx(Pendulum().gravity(zero), rel=1e-12)
         law.advance(TS)
         assert law.state.w.tolist() == [0.0]
-        law.evaluate(TS, zero, np.array([0.1]), zero, zero, zero)  # s = 0.1
+        law.compute_unchecked(TS, zero, np.array([0.1]), zero, zero, zero)  # s = 0.1
         law.advance(TS)
         assert law.state.w[0] == pytest.approx(-TS * 30.0, rel=1e-12)
 

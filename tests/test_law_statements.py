@@ -28,7 +28,7 @@ def asmc_under_constant_delta(delta: float, seconds: float, e0: float = 0.0):
     count = round(seconds / TS)
     gain, s = np.empty(count), np.empty(count)
     for k in range(count):
-        out = law.evaluate(k * TS, q, v, zero, zero, zero)
+        out = law.compute_unchecked(k * TS, q, v, zero, zero, zero)
         a = (out.tau - Pendulum().gravity(q)) / (MASS * LENGTH**2) + delta
         gain[k], s[k] = law.state.gain[0], out.s[0]
         law.advance(TS)

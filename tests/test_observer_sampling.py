@@ -93,7 +93,7 @@ def sampled_estimate_error(l_ts: float, seconds: float = 2.0) -> np.ndarray:
     out = np.empty(round(seconds / TS))
     with np.errstate(all="ignore"):
         for k in range(len(out)):
-            tau = law.evaluate(k * TS, q, v, zero, zero, zero).tau
+            tau = law.compute_unchecked(k * TS, q, v, zero, zero, zero).tau
             a = (tau - Pendulum().gravity(q)) / (MASS * LENGTH**2) + delta
             out[k] = estimate(law.state.dob_z, v, law._observer_gain)[0] - delta
             law.advance(TS)

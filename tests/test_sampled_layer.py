@@ -409,7 +409,7 @@ def stateful_one_joint_loop(cls, gains, seconds, e0):
     q, v, zero = np.array([e0]), np.zeros(1), np.zeros(1)
     s = np.empty(round(seconds / TS))
     for k in range(len(s)):
-        out = law.evaluate(k * TS, q, v, zero, zero, zero)
+        out = law.compute_unchecked(k * TS, q, v, zero, zero, zero)
         a = law._held.a
         law.advance(TS)
         q, v = q + TS * v + TS * TS / 2 * a, v + TS * a

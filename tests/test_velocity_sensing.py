@@ -74,7 +74,7 @@ class Spy(SMC):
 
     def compute(self, t, q, v, q_d, v_d, a_d, terms=None):
         self.seen.append((np.array(q), np.array(v)))
-        return super().evaluate(t, q, v, q_d, v_d, a_d, terms)
+        return super().compute_unchecked(t, q, v, q_d, v_d, a_d, terms)
 
 
 class TestSensing:

@@ -22,9 +22,13 @@ Contract of :meth:`Controller.compute`:
   lists are accepted and converted. ``compute`` checks the shapes, that t,
   ``q`` and ``v`` are finite and that t >= t0, raising
   :class:`~toolkit.exceptions.DimensionMismatch` or
-  :class:`~toolkit.exceptions.InvalidParameter` naming the argument. A
-  batched controller (:meth:`Controller.batched`) skips these checks: the
-  simulator that drives it has checked its states.
+  :class:`~toolkit.exceptions.InvalidParameter` naming the argument.
+  :meth:`Controller.compute_unchecked` is the same law without these checks,
+  for a loop whose states are already checked (the simulator's; a batched
+  controller, :meth:`Controller.batched`, skips them too). The pair is
+  spelled as a plant's ``step`` / ``step_unchecked``; ``advance`` is only the
+  law's state update (below). ``evaluate``, the unchecked call's old name,
+  still works for one release (a DeprecationWarning).
 - It returns :class:`ControlOutput` (torque, sliding variable, bound) and
   changes no state (a stateful law's first call after :meth:`start` only
   creates it): the same inputs and :attr:`Controller.state` give the same
@@ -72,7 +76,9 @@ State (laws with memory: super-twisting's w, an adaptive gain, ∫e, d̂):
 from __future__ import annotations
 
 import abc
-from collections.abc import Sequence
+import functools
+import warnings
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
 
 import numpy as np
@@ -139,6 +145,24 @@ class Held(NamedTuple):
 
 
 G = TypeVar("G", bound=Gains)
+
+
+def _renamed(method: Callable, old: str, new: str) -> Callable:
+    """``method`` under its old name ``old``: it warns, then calls it."""
+
+    @functools.wraps(method)
+    def alias(self: Any, *args: Any, **kwargs: Any) -> Any:
+        warnings.warn(
+            f"{type(self).__name__}.{old} is the old name of {new}; call {new} "
+            "(the old name goes in the next release)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return method(self, *args, **kwargs)
+
+    alias.__name__ = alias.__qualname__ = old
+    alias.__doc__ = f"Deprecated: the old name of :meth:`{new}`."
+    return alias
 
 
 class Controller(Presentation, abc.ABC, Generic[G]):
@@ -347,9 +371,9 @@ class Controller(Presentation, abc.ABC, Generic[G]):
             q, v, q_d, v_d, a_d = checked_inputs(
                 t, self.t0, (q, v, q_d, v_d, a_d), self._shapes, self.model.nv
             )
-        return self.evaluate(t, q, v, q_d, v_d, a_d, terms)
+        return self.compute_unchecked(t, q, v, q_d, v_d, a_d, terms)
 
-    def evaluate(
+    def compute_unchecked(
         self,
         t: float,
         q: np.ndarray,
@@ -380,6 +404,34 @@ class Controller(Presentation, abc.ABC, Generic[G]):
         if self.stateful:
             self._held = Held(e, de, s, a, v, a_d, q, tau)
         return ControlOutput(tau, s, bound)
+
+    #: The old name of :meth:`compute_unchecked` (DeprecationWarning).
+    evaluate = _renamed(compute_unchecked, "evaluate", "compute_unchecked")
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Keep a law written for the old name ``evaluate`` working.
+
+        A subclass that overrides ``evaluate`` (and not ``compute_unchecked``)
+        gets its override as ``compute_unchecked``, with a DeprecationWarning
+        at its definition; a subclass that overrides ``compute_unchecked``
+        gets the old name as a deprecated alias of its own method, so
+        ``super().evaluate`` in a subclass of it still reaches it.
+        """
+        super().__init_subclass__(**kwargs)
+        own = cls.__dict__
+        if "evaluate" in own and "compute_unchecked" not in own:
+            warnings.warn(
+                f"{cls.__qualname__}.evaluate is the old name of "
+                "compute_unchecked: rename the method (the old name goes in the "
+                "next release)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            cls.compute_unchecked = own["evaluate"]  # type: ignore[method-assign]
+        elif "compute_unchecked" in own and "evaluate" not in own:
+            cls.evaluate = _renamed(
+                own["compute_unchecked"], "evaluate", "compute_unchecked"
+            )
 
     # --- State (laws with memory; see the module docstring) -------------------
 

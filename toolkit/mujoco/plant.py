@@ -126,10 +126,10 @@ class MuJoCoPlant(CheckedStep):
         """(nv,), or (1, nv) after a batch-of-one :meth:`reset`."""
         return self._tau_shape
 
-    def advance(
+    def step_unchecked(
         self, t: float, tau: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance over [t, t + dt] [s] with ``tau`` [N m] held; return (q, v).
+        """Step over [t, t + dt] [s] with ``tau`` [N m] held; return (q, v).
 
         ``tau`` has shape :attr:`torque_shape` (then q, v are (1, nq),
         (1, nv) after a batch-of-one :meth:`reset`). Unchecked (the loop's

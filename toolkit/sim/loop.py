@@ -43,7 +43,7 @@ from ..exceptions import (
     SimulationDiverged,
 )
 from ..robot.model import RobotModel
-from .plants import Plant
+from .plants import Plant, unchecked_step
 from .sensing import Estimator
 
 #: Joint speed [rad/s] beyond which a run counts as diverged.
@@ -292,11 +292,11 @@ class _Runs:
 def _torque_law(controller: Controller) -> Callable:
     """The controller's law for this loop, whose states are already checked.
 
-    ``evaluate`` (compute without its boundary checks) unless the class
-    gives a ``compute`` of its own, which is then what the loop calls.
+    ``compute_unchecked`` (compute without its boundary checks) unless the
+    class gives a ``compute`` of its own, which is then what the loop calls.
     """
     if type(controller).compute is Controller.compute:
-        return controller.evaluate
+        return controller.compute_unchecked
     return controller.compute
 
 
@@ -423,7 +423,7 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; engine keywo
     limit = loop.torque_limit
     saturation = None if limit is None else TorqueLimit(limit)
     measure = _measure(controller, loop, q, v)
-    compute, step = _torque_law(controller), plant.advance  # tau checked here
+    compute, step = _torque_law(controller), unchecked_step(plant)  # tau: checked
     terms = controller.precompute(t) or [None] * count
     limit_sq, last = MAX_SPEED**2, count - 1
     report = PROGRESS_STRIDE if progress is not None else count + 1
@@ -439,7 +439,7 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; engine keywo
                 if measure is not None:
                     qm, vm = measure(k, q, v)
                 tau, s, bound = compute(tk, qm, vm, qd[k], vd[k], ad[k], terms[k])
-                if not k:  # the plant's advance takes the state's shape only
+                if not k:  # the plant's unchecked step takes the state's shape only
                     _check_torque_shape(controller, tau, v.shape)
                 # One check for all runs; stopped runs get no torque (their law
                 # may be NaN).

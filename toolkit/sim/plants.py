@@ -16,9 +16,10 @@ closed loop by implementing the protocol.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -56,7 +57,7 @@ class Plant(Protocol):
     def step(
         self, t: float, tau: npt.ArrayLike, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Check ``tau`` and ``dt`` (:func:`checked_step`), then :meth:`advance`.
+        """Check ``tau`` and ``dt`` (:func:`checked_step`), then :meth:`step_unchecked`.
 
         What a loop of your own calls; :class:`CheckedStep` implements it.
 
@@ -65,48 +66,107 @@ class Plant(Protocol):
             InvalidParameter: a non-finite torque, or dt not > 0.
         """
 
-    def advance(
+    def step_unchecked(
         self, t: float, tau: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance from t to t + dt [s] with ``tau`` (B, nv) [N m] held, unchecked.
+        """Step from t to t + dt [s] with ``tau`` (B, nv) [N m] held, unchecked.
 
         The caller has checked ``tau`` (finite, the state's shape) and dt
-        (> 0), as :func:`~toolkit.sim.loop.closed_loop` does.
+        (> 0), as :func:`~toolkit.sim.loop.closed_loop` does. (A plant
+        written for the last release names it ``advance``: the loop still
+        runs it, see :func:`unchecked_step`.)
 
         Returns:
             (q, v) at t + dt, shapes (B, nq) and (B, nv).
         """
 
 
-class CheckedStep:
-    """The checked public ``step`` of a plant, over its unchecked ``advance``.
+#: A plant's unchecked step: step(t, tau, dt) -> (q, v).
+StepCall = Callable[[float, np.ndarray, float], tuple[np.ndarray, np.ndarray]]
 
-    A plant class inherits it and implements ``advance`` and
+
+class CheckedStep:
+    """The checked public ``step`` of a plant, over its ``step_unchecked``.
+
+    A plant class inherits it and implements ``step_unchecked`` and
     ``torque_shape`` (the shape its torques must have after ``reset``).
+    ``advance``, the unchecked step's old name, still works for one release:
+    a subclass that overrides it is run through it (a DeprecationWarning at
+    its definition), and calling it warns.
     """
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Take a subclass's ``advance`` (the old name) as its ``step_unchecked``."""
+        super().__init_subclass__(**kwargs)
+        own = cls.__dict__
+        if "advance" in own and "step_unchecked" not in own:
+            warnings.warn(
+                f"{cls.__qualname__}.advance is the old name of step_unchecked: "
+                "rename the method (the old name goes in the next release)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            cls.step_unchecked = own["advance"]  # type: ignore[method-assign]
 
     @property
     def torque_shape(self) -> tuple[int, ...]:
         """Shape of the torque :meth:`step` takes after the last reset."""
         raise NotImplementedError
 
+    def step_unchecked(
+        self, t: float, tau: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Step over [t, t + dt] [s] with ``tau`` held (the plant's own)."""
+        raise NotImplementedError
+
     def advance(
         self, t: float, tau: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance over [t, t + dt] [s] with ``tau`` held (the plant's own)."""
-        raise NotImplementedError
+        """Deprecated: the old name of :meth:`step_unchecked`."""
+        warnings.warn(
+            f"{type(self).__name__}.advance is the old name of step_unchecked; "
+            "call step_unchecked (the old name goes in the next release)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.step_unchecked(t, tau, dt)
 
     def step(
         self, t: float, tau: npt.ArrayLike, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance over [t, t + dt] [s] with ``tau`` [N m] held, after checks.
+        """Step over [t, t + dt] [s] with ``tau`` [N m] held, after checks.
 
         Raises:
             DimensionMismatch: a torque of another shape than the state's
                 (a scalar is refused, not applied to every joint).
             InvalidParameter: a non-finite torque, or dt not > 0.
         """
-        return self.advance(t, checked_step(tau, dt, self.torque_shape), dt)
+        return self.step_unchecked(t, checked_step(tau, dt, self.torque_shape), dt)
+
+
+def unchecked_step(plant: Plant) -> StepCall:
+    """The plant's unchecked step, for a loop that checks the torque itself.
+
+    ``plant.step_unchecked``; for a plant of one's own written for the last
+    release, which names it ``advance``, that method (with a
+    DeprecationWarning).
+    """
+    step = getattr(plant, "step_unchecked", None)
+    if step is not None:
+        return step
+    old = getattr(plant, "advance", None)
+    if old is None:
+        raise InvalidParameter(
+            f"{type(plant).__name__} is not a Plant: it has no step_unchecked",
+            fix=("plant", "a class with reset, step and step_unchecked"),
+        )
+    warnings.warn(
+        f"{type(plant).__name__}.advance is the old name of step_unchecked: "
+        "rename the method (the old name goes in the next release)",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+    return old
 
 
 def checked_step(tau: npt.ArrayLike, dt: float, shape: tuple[int, ...]) -> np.ndarray:
@@ -358,10 +418,10 @@ class PinocchioPlant(CheckedStep):
         """(nv,) for one run, (B, nv) for B runs or a batch of one."""
         return self._tau_shape
 
-    def advance(
+    def step_unchecked(
         self, t: float, tau: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance over [t, t + dt] with ``tau`` held: ``substeps`` RK4 steps.
+        """Step over [t, t + dt] with ``tau`` held: ``substeps`` RK4 steps.
 
         Unchecked (the loop's call); :meth:`step` checks first.
         """
