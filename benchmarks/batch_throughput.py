@@ -35,7 +35,7 @@ import pinocchio as pin
 from toolkit import native
 from toolkit.control import CONTROLLERS
 from toolkit.sim import simulate
-from toolkit.sim.batch import BatchRun, simulate_batch
+from toolkit.sim.batch import RunInputs, simulate_batch
 from toolkit.sim.loop import set_native_threads, using_loop
 from toolkit.study import paper_scenario, prepare, robot_scenario
 from toolkit.task import Timing
@@ -133,7 +133,7 @@ def main() -> None:
                 rng = np.random.default_rng(size)
                 base_gains = scenario.gains_for(name)
                 runs = [
-                    BatchRun(
+                    RunInputs(
                         _scaled(base_gains, rng.uniform(0.9, 1.1)),
                         experiment.q0,
                         experiment.v0,

@@ -71,7 +71,7 @@ def serial(spec: SweepSpec, count: int) -> float:
         sc = scenario_of(spec, base, run)
         ex = dataclasses.replace(experiment, scenario=sc)
         controller = make_controller(ex, run.controller)
-        plant = ex.plant
+        plant = ex.plant_conditions
         with np.errstate(all="ignore"):
             result = simulate(
                 PinocchioPlant(
@@ -81,7 +81,7 @@ def serial(spec: SweepSpec, count: int) -> float:
                 ex.reference,
                 ex.q0,
                 ex.v0,
-                ex.loop,
+                ex.loop_conditions,
             )
         if not result.diverged:
             evaluate(result, ex.model, sc.axes)

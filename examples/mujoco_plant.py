@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
         plant = MuJoCoPlant(experiment.model, integrator=args.integrator)
         ex = experiment
         start = (ex.reference, ex.q0, ex.v0)
-        result = toolkit.simulate(plant, controller, *start, ex.loop)
+        result = toolkit.simulate(plant, controller, *start, ex.loop_conditions)
         metrics = evaluate(result, ex.model, ex.scenario.axes)
         runs[f"mujoco {args.integrator}"] = toolkit.Run(result, metrics)
     for name, done in runs.items():

@@ -40,6 +40,7 @@ PUBLIC_API = [
     "RobustPPSMC",
     "RobustPPSMCGains",
     "Run",
+    "RunInputs",
     "SMCGains",
     "Scenario",
     "SimulationDiverged",

@@ -9,7 +9,7 @@ from toolkit.control import CONTROLLERS, PPSMC, SMC, FTSMCGains, PPSMCGains, SMC
 from toolkit.exceptions import BoundViolation, DimensionMismatch, InvalidParameter
 from toolkit.robot.batch import BatchDynamics
 from toolkit.sim import simulate
-from toolkit.sim.batch import BatchRun, simulate_batch
+from toolkit.sim.batch import RunInputs, simulate_batch
 from toolkit.sim.conditions import (
     Conditions,
     PlantConditions,
@@ -33,14 +33,14 @@ def experiment():
 
 def serial(experiment, cls, run, substeps=1, progress=None):
     """The run alone: its plant conditions on a serial PinocchioPlant."""
-    c = run.plant or PlantConditions(experiment.model)
+    c = run.plant_conditions or PlantConditions(experiment.model)
     return simulate(
         PinocchioPlant(c.model, substeps, c.disturbance, c.friction),
         cls(experiment.model, run.gains),
         run.reference,
         run.q0,
         run.v0,
-        run.loop,
+        run.loop_conditions,
         progress,
     )
 
@@ -68,11 +68,11 @@ def assert_same(batch, alone, model, axes):
 
 
 def conditions(model, **kwargs):
-    """BatchRun's plant and loop keywords for these Conditions."""
+    """RunInputs' plant_conditions and loop_conditions keywords for these Conditions."""
     c = Conditions(**kwargs)
     return {
-        "plant": plant_conditions(model, c, "end_effector"),
-        "loop": loop_conditions(model, c),
+        "plant_conditions": plant_conditions(model, c, "end_effector"),
+        "loop_conditions": loop_conditions(model, c),
     }
 
 
@@ -91,16 +91,16 @@ def test_every_controller_matches_serial(experiment, name):
     )
     model = ex.model
     runs = [
-        BatchRun(base, ex.q0, ex.v0, ex.reference),
-        BatchRun(scaled, ex.q0 + [0.01, -0.01], ex.v0, ex.reference),
-        BatchRun(
+        RunInputs(base, ex.q0, ex.v0, ex.reference),
+        RunInputs(scaled, ex.q0 + [0.01, -0.01], ex.v0, ex.reference),
+        RunInputs(
             base,
             ex.q0,
             ex.v0,
             ex.reference,
             **conditions(model, disturbance=PaperDisturbance(), noise_q=1e-4, seed=3),
         ),
-        BatchRun(
+        RunInputs(
             scaled,
             ex.q0,
             ex.v0 + 0.1,
@@ -117,16 +117,16 @@ def test_diverging_and_converging_runs(experiment):
     """A run that leaves its bound is frozen with the serial reason; others go on."""
     ex, model = experiment, experiment.model
     runs = [
-        BatchRun(PPSMCGains(), ex.q0, ex.v0, ex.reference),
-        BatchRun(
+        RunInputs(PPSMCGains(), ex.q0, ex.v0, ex.reference),
+        RunInputs(
             PPSMCGains(),
             ex.q0,
             ex.v0,
             ex.reference,
             **conditions(model, torque_limit=(50.0,)),
         ),
-        BatchRun(PPSMCGains(k5=12.0), ex.q0, ex.v0, ex.reference),
-        BatchRun(
+        RunInputs(PPSMCGains(k5=12.0), ex.q0, ex.v0, ex.reference),
+        RunInputs(
             PPSMCGains(),
             ex.q0,
             ex.v0,
@@ -147,7 +147,7 @@ def test_runs_may_differ_in_envelope(experiment):
     """PPSMC runs with different envelopes (per-step terms) still match."""
     ex = experiment
     runs = [
-        BatchRun(PPSMCGains(psi0=p, mu=m), ex.q0, ex.v0, ex.reference)
+        RunInputs(PPSMCGains(psi0=p, mu=m), ex.q0, ex.v0, ex.reference)
         for p, m in ((0.3, 10.0), (0.5, 5.0), (0.25, 20.0))
     ]
     for run, result in zip(runs, simulate_batch(PPSMC, ex.model, runs)):
@@ -160,8 +160,8 @@ def test_shared_fields_must_agree(experiment):
     from toolkit.control import FTSMC
 
     runs = [
-        BatchRun(FTSMCGains(a=5), ex.q0, ex.v0, ex.reference),
-        BatchRun(FTSMCGains(a=3), ex.q0, ex.v0, ex.reference),
+        RunInputs(FTSMCGains(a=5), ex.q0, ex.v0, ex.reference),
+        RunInputs(FTSMCGains(a=3), ex.q0, ex.v0, ex.reference),
     ]
     with pytest.raises(InvalidParameter, match="share FTSMCGains.a"):
         simulate_batch(FTSMC, ex.model, runs)
@@ -202,7 +202,7 @@ def short(reference, count=200, t0=0.0):
 def test_one_run_on_a_late_grid_matches_serial(experiment):
     """A batch of one run whose grid starts at t = 0.5 s is that serial run."""
     ex = experiment
-    run = BatchRun(SMCGains(), ex.q0, ex.v0, short(ex.reference, t0=0.5))
+    run = RunInputs(SMCGains(), ex.q0, ex.v0, short(ex.reference, t0=0.5))
     (result,) = simulate_batch(SMC, ex.model, [run])
     assert_same(result, serial(ex, SMC, run), ex.model, ex.scenario.axes)
 
@@ -213,8 +213,8 @@ def test_runs_with_their_own_references_match_serial(experiment):
     ref = short(ex.reference)
     other = dataclasses.replace(ref, q=ref.q + [0.01, -0.02])
     runs = [
-        BatchRun(SMCGains(), ex.q0, ex.v0, ref),
-        BatchRun(SMCGains(), ex.q0, ex.v0, other),
+        RunInputs(SMCGains(), ex.q0, ex.v0, ref),
+        RunInputs(SMCGains(), ex.q0, ex.v0, other),
     ]
     for run, result in zip(runs, simulate_batch(SMC, ex.model, runs)):
         assert_same(result, serial(ex, SMC, run), ex.model, ex.scenario.axes)
@@ -233,7 +233,7 @@ def test_every_run_conditioned_matches_serial(experiment, disturbances):
     Coulomb friction, each run still equals its serial run."""
     ex, model = experiment, experiment.model
     runs = [
-        BatchRun(
+        RunInputs(
             SMCGains(),
             ex.q0,
             ex.v0,
@@ -257,8 +257,8 @@ def test_run_too_fast_is_frozen_with_the_serial_reason(experiment):
     joint and reason; the other run goes on."""
     ex, model = experiment, experiment.model
     runs = [
-        BatchRun(SMCGains(), ex.q0, ex.v0, short(ex.reference)),
-        BatchRun(
+        RunInputs(SMCGains(), ex.q0, ex.v0, short(ex.reference)),
+        RunInputs(
             SMCGains(),
             ex.q0,
             ex.v0,
@@ -277,11 +277,11 @@ def test_grid_and_substeps_are_checked(experiment):
     """Two samples are enough; one is refused, and so are substeps that are
     not a positive integer and references of the wrong shape."""
     ex = experiment
-    two = BatchRun(SMCGains(), ex.q0, ex.v0, short(ex.reference, 2))
+    two = RunInputs(SMCGains(), ex.q0, ex.v0, short(ex.reference, 2))
     assert len(simulate_batch(SMC, ex.model, [two])[0].t) == 2
     alone = simulate(ex.model, SMC(ex.model), two.reference, ex.q0, ex.v0)
     assert len(alone.t) == 2
-    one = BatchRun(SMCGains(), ex.q0, ex.v0, short(ex.reference, 1))
+    one = RunInputs(SMCGains(), ex.q0, ex.v0, short(ex.reference, 1))
     with pytest.raises(InvalidParameter, match="at least two samples"):
         simulate_batch(SMC, ex.model, [one])
     for substeps in (0, 1.5, True):
@@ -290,7 +290,7 @@ def test_grid_and_substeps_are_checked(experiment):
             simulate_batch(SMC, ex.model, [two], substeps=substeps)
     ref = short(ex.reference, 2)
     bad = dataclasses.replace(ref, v=np.zeros((2, 3)))
-    runs = [two, BatchRun(SMCGains(), ex.q0, ex.v0, bad)]
+    runs = [two, RunInputs(SMCGains(), ex.q0, ex.v0, bad)]
     with pytest.raises(DimensionMismatch, match=r"run 1: reference.v must have"):
         simulate_batch(SMC, ex.model, runs)
 
@@ -301,7 +301,7 @@ def test_logs_of_the_whole_batch_are_limited(experiment, monkeypatch):
     import toolkit.sim.simulation as simulation
 
     ex = experiment
-    run = BatchRun(SMCGains(), ex.q0, ex.v0, short(ex.reference))
+    run = RunInputs(SMCGains(), ex.q0, ex.v0, short(ex.reference))
     one = simulation.log_bytes(200, ex.model.nq, ex.model.nv)
     monkeypatch.setattr(simulation, "memory_limit", lambda: int(1.5 * one))
     simulate_batch(SMC, ex.model, [run])
@@ -316,7 +316,7 @@ def test_substeps_noise_and_progress_match_serial(experiment):
     ex, model = experiment, experiment.model
     reference = hold(ex.q0, duration=4.5)
     runs = [
-        BatchRun(
+        RunInputs(
             SMCGains(),
             ex.q0,
             ex.v0,
@@ -349,7 +349,7 @@ def test_tight_torque_limit_and_no_frame_positions(experiment):
     frame_positions=False no frame position is logged."""
     ex, model = experiment, experiment.model
     runs = [
-        BatchRun(
+        RunInputs(
             SMCGains(),
             ex.q0,
             ex.v0 + dv,

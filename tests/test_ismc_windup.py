@@ -11,7 +11,7 @@ from toolkit.control import TorqueLimit
 from toolkit.control.ismc import ISMC, ISMCGains
 from toolkit.control.observer import estimate, observed_gains, with_observer
 from toolkit.realtime import InProcessArm, LoopOptions, run_loop
-from toolkit.sim.batch import BatchRun, simulate_batch
+from toolkit.sim.batch import RunInputs, simulate_batch
 from toolkit.sim.conditions import Conditions
 from toolkit.sim.plants import PinocchioPlant
 from toolkit.study import entry_from_logs, paper_scenario, prepare, run
@@ -99,7 +99,14 @@ def test_a_batch_equals_its_serial_runs_under_the_limit():
     short = prepare(limited(LIMIT, 0.3))
     gains = [TUNED, ISMCGains(lam=2.0, k1=1.0, k2=1.0)]  # the second never clips
     runs = [
-        BatchRun(g, short.q0, short.v0, short.reference, loop=short.loop) for g in gains
+        RunInputs(
+            g,
+            short.q0,
+            short.v0,
+            short.reference,
+            loop_conditions=short.loop_conditions,
+        )
+        for g in gains
     ]
     results = simulate_batch(ISMC, short.model, runs)
     for g, got in zip(gains, results):

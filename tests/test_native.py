@@ -33,7 +33,7 @@ from toolkit.exceptions import InvalidParameter
 from toolkit.robot.model import PinocchioModel
 from toolkit.robot.planar_arm import paper_urdf
 from toolkit.sim import simulate
-from toolkit.sim.batch import BatchRun, simulate_batch
+from toolkit.sim.batch import RunInputs, simulate_batch
 from toolkit.sim.conditions import LoopConditions
 from toolkit.sim.loop import Desired, LoopArrays, closed_loop, default_loop, using_loop
 from toolkit.sim.plants import PinocchioPlant
@@ -76,7 +76,7 @@ def _first_step(controller, model, t, q, v, qd, vd, ad):
     times = np.array([t, t + 1e-3])
     desired = Desired(times, np.array([qd, qd]), np.array([vd, vd]), np.array([ad, ad]))
     logs = closed_loop(
-        PinocchioPlant(model), controller, desired, q, v, LoopArrays(), engine="native"
+        PinocchioPlant(model), controller, desired, q, v, LoopArrays(), loop="native"
     )
     assert logs.loop == "native"
     return logs.tau[0, 0], logs.s[0, 0], logs.bound[0, 0], logs.has_bound
@@ -181,7 +181,7 @@ def test_whole_runs_agree_serial(experiment, law):
                 experiment.reference,
                 experiment.q0,
                 experiment.v0,
-                experiment.loop,
+                experiment.loop_conditions,
             )
     py, nat = results["python"], results["native"]
     assert (py.loop, nat.loop) == ("python", "native")
@@ -209,7 +209,7 @@ def test_whole_runs_agree_batched(experiment, law):
                 gains, k1=float(np.asarray(gains.k1)[0]) * (1 + i)
             )
         runs.append(
-            BatchRun(
+            RunInputs(
                 gains,
                 experiment.q0
                 + (0 if law == "ppsmc" else 0.01 * rng.standard_normal(model.nq)),
@@ -238,7 +238,7 @@ def _binding_limit(experiment, law):
             experiment.reference,
             experiment.q0,
             experiment.v0,
-            experiment.loop,
+            experiment.loop_conditions,
         )
     return 0.6 * np.max(np.abs(free.tau), axis=0)
 
@@ -257,7 +257,7 @@ def test_saturated_runs_agree_serial(experiment, law):
     z and the observer's estimate (both from the applied torque's
     acceleration, Held.shortfall): native == Python to 1e-12 in every log."""
     limit = _binding_limit(experiment, law)
-    loop = dataclasses.replace(experiment.loop, torque_limit=limit)
+    loop = dataclasses.replace(experiment.loop_conditions, torque_limit=limit)
     results = {}
     for name in ("python", "native"):
         with using_loop(name):
@@ -289,12 +289,12 @@ def test_saturated_runs_agree_batched(experiment, law):
         LoopConditions(torque_limit=1.2 * limit),
     ]
     runs = [
-        BatchRun(
+        RunInputs(
             controller.gains,
             experiment.q0 + 0.01 * i * rng.standard_normal(experiment.model.nq),
             experiment.v0,
             experiment.reference,
-            loop=limits[i],
+            loop_conditions=limits[i],
         )
         for i in range(3)
     ]
@@ -326,7 +326,7 @@ def test_native_loop_checks_the_sampling_first(arm):
             np.zeros(arm.nq),
             np.zeros(arm.nv),
             LoopArrays(),
-            engine="native",
+            loop="native",
         )
 
 
@@ -357,7 +357,7 @@ def test_forced_native_says_why_it_cannot(arm):
             np.zeros(2),
             np.zeros(2),
             LoopArrays(),
-            engine="native",
+            loop="native",
         )
 
 
@@ -376,7 +376,7 @@ def test_auto_keeps_python_for_a_law_without_native(arm):
         np.zeros(2),
         np.zeros(2),
         LoopArrays(),
-        engine="auto",
+        loop="auto",
     )
     assert logs.loop == "python"
 
@@ -462,7 +462,7 @@ def test_batch_threads_give_the_same_numbers(experiment):
 
     controller = make_controller(experiment, "smc")
     runs = [
-        BatchRun(
+        RunInputs(
             dataclasses.replace(controller.gains, k1=5.0 + i),
             experiment.q0,
             experiment.v0,
@@ -543,7 +543,7 @@ def test_a_stateful_law_ends_in_the_python_loops_state(arm):
             np.array([0.02, -0.01]),
             np.zeros(2),
             LoopArrays(),
-            engine=loop,
+            loop=loop,
         )
         assert logs.loop == loop
         states[loop] = controller.state.z
@@ -559,12 +559,12 @@ def test_estimated_velocity_batches_agree(velocity):
     experiment = prepare(dataclasses.replace(robot_scenario(), timing=Timing(1.0)))
     gains = make_controller(experiment, "smc").gains
     runs = [
-        BatchRun(
+        RunInputs(
             dataclasses.replace(gains, k2=3.0 + i),
             experiment.q0,
             experiment.v0,
             experiment.reference,
-            loop=LoopConditions(
+            loop_conditions=LoopConditions(
                 noise=MeasurementNoise(1e-5, 1e-4, seed=i), sensing=Sensing(velocity)
             ),
         )
@@ -595,12 +595,12 @@ def test_batches_of_mixed_disturbances_agree():
         lambda t: np.array([0.1, 0.0]),  # no native version: the Python loop
     ]
     runs = [
-        BatchRun(
+        RunInputs(
             SMCGains(),
             experiment.q0,
             experiment.v0,
             experiment.reference,
-            plant=PlantConditions(model, disturbance=d),
+            plant_conditions=PlantConditions(model, disturbance=d),
         )
         for d in parts
     ]

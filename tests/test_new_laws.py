@@ -18,7 +18,7 @@ from toolkit.control import (
 from toolkit.control.observer import observed_gains, with_observer
 from toolkit.control.sta import GainConditionWarning, lyapunov_certified
 from toolkit.sim import simulate
-from toolkit.sim.batch import BatchRun, simulate_batch
+from toolkit.sim.batch import RunInputs, simulate_batch
 from toolkit.sim.conditions import Conditions, loop_conditions, plant_conditions
 from toolkit.sim.disturbances import PaperDisturbance, Sinusoid, Step
 from toolkit.sim.plants import PinocchioPlant
@@ -216,22 +216,24 @@ def test_batched_equals_serial(experiment, cls):
     )
     c = Conditions(disturbance=PaperDisturbance(), mass_scale=1.2, noise_q=1e-4)
     disturbed = {
-        "plant": plant_conditions(model, c, "end_effector"),
-        "loop": loop_conditions(model, c),
+        "plant_conditions": plant_conditions(model, c, "end_effector"),
+        "loop_conditions": loop_conditions(model, c),
     }
     runs = [
-        BatchRun(base, ex.q0, ex.v0, ex.reference),
-        BatchRun(scaled, ex.q0 + [0.01, -0.01], ex.v0, ex.reference, **disturbed),
+        RunInputs(base, ex.q0, ex.v0, ex.reference),
+        RunInputs(scaled, ex.q0 + [0.01, -0.01], ex.v0, ex.reference, **disturbed),
     ]
     results = simulate_batch(cls, model, runs)
     for r, res in zip(runs, results):
-        p = r.plant
+        p = r.plant_conditions
         plant = (
             PinocchioPlant(model)
             if p is None
             else PinocchioPlant(p.model, 1, p.disturbance, p.friction)
         )
-        alone = simulate(plant, cls(model, r.gains), r.reference, r.q0, r.v0, r.loop)
+        alone = simulate(
+            plant, cls(model, r.gains), r.reference, r.q0, r.v0, r.loop_conditions
+        )
         for name in ("q", "v", "tau", "s"):
             np.testing.assert_array_equal(getattr(res, name), getattr(alone, name))
         assert set(res.state) == set(alone.state) == set(cls.state_type._fields)

@@ -13,7 +13,7 @@ from toolkit.control.observer import estimate, observed_gains, with_observer
 from toolkit.exceptions import InvalidParameter
 from toolkit.realtime import InProcessArm, LoopOptions, run_loop
 from toolkit.sim import simulate
-from toolkit.sim.batch import BatchRun, simulate_batch
+from toolkit.sim.batch import RunInputs, simulate_batch
 from toolkit.sim.plants import PinocchioPlant
 from toolkit.study import paper_scenario, prepare, run
 from toolkit.task import Timing
@@ -58,7 +58,7 @@ def test_simulate_batch_refuses_one_bad_run(experiment):
     """One run of the batch with L Ts >= 1 stops the batch before a step."""
     ex = experiment
     gains = [observed_gains(SMC, observer_gain=g) for g in (20.0, 1500.0)]
-    runs = [BatchRun(g, ex.q0, ex.v0, ex.reference) for g in gains]
+    runs = [RunInputs(g, ex.q0, ex.v0, ex.reference) for g in gains]
     with pytest.raises(InvalidParameter, match=REFUSED):
         simulate_batch(with_observer(SMC), ex.model, runs)
 

@@ -4,21 +4,42 @@ Checked/unchecked pairs are spelled ``compute`` / ``compute_unchecked`` and
 ``step`` / ``step_unchecked``; ``advance`` is only a law's state update. A
 law or a plant written against the old names (``evaluate`` on a controller,
 ``advance`` on a plant) still runs, with a DeprecationWarning, and gives the
-numbers of the new names.
+numbers of the new names. "plant" is the plant (``Experiment.plant``, its
+name), its conditions ``plant_conditions``; "loop" is native or python, the
+loop's conditions ``loop_conditions``; ``RunInputs`` is what a run starts
+from (``BatchRun``, its old name), a ``Run`` what it gives.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
 import pytest
 
-from toolkit.control import SMC
-from toolkit.sim import PinocchioPlant, simulate
+import toolkit
+from toolkit.control import SMC, SMCGains
+from toolkit.exceptions import InvalidParameter
+from toolkit.sim import (
+    BatchRun,
+    LoopConditions,
+    PinocchioPlant,
+    PlantConditions,
+    RunInputs,
+    simulate,
+    simulate_batch,
+)
 from toolkit.sim.plants import CheckedStep
+from toolkit.study import paper_scenario, prepare
+from toolkit.task import Timing
 
 ZERO = np.zeros(2)
+
+
+@pytest.fixture(scope="module")
+def short_experiment():
+    return prepare(dataclasses.replace(paper_scenario(), timing=Timing(0.2)))
 
 
 def _short(reference):
@@ -135,3 +156,76 @@ class TestPlantAdvance:
         new = plant.step_unchecked(0.0, tau, 1e-3)
         for a, b in zip(old, new):
             np.testing.assert_array_equal(a, b)
+
+
+class TestExperimentWords:
+    """ "plant" is the plant (its name); its conditions are plant_conditions."""
+
+    def test_plant_is_the_name_and_the_conditions_have_their_own_field(
+        self, short_experiment
+    ):
+        """Experiment.plant says which plant; plant/loop_conditions the rest."""
+        ex = short_experiment
+        assert ex.plant == "pinocchio"
+        assert isinstance(ex.plant_conditions, PlantConditions)
+        assert isinstance(ex.loop_conditions, LoopConditions)
+
+    def test_engine_and_loop_are_deprecated_names(self, short_experiment):
+        """The old ``engine`` and ``loop`` read the new fields, with a warning."""
+        ex = short_experiment
+        with pytest.warns(DeprecationWarning, match=r"Experiment.engine is the old"):
+            assert ex.engine == ex.plant
+        with pytest.warns(DeprecationWarning, match=r"Experiment.loop is the old"):
+            assert ex.loop is ex.loop_conditions
+
+    def test_conditions_where_the_plant_name_goes_are_refused(self, short_experiment):
+        """The old meaning of ``plant`` (the conditions) is refused, not kept."""
+        with pytest.raises(InvalidParameter, match=r"Experiment.plant is the plant"):
+            dataclasses.replace(
+                short_experiment, plant=short_experiment.plant_conditions
+            )
+
+
+class TestRunInputs:
+    def test_batch_run_is_run_inputs_with_the_old_keywords(self, short_experiment):
+        """BatchRun(..., plant=, loop=) warns and builds the RunInputs of the
+        new keywords; its old attribute names read them."""
+        ex = short_experiment
+        args = (SMCGains(), ex.q0, ex.v0, ex.reference)
+        with pytest.warns(DeprecationWarning, match=r"BatchRun is the old name"):
+            old = BatchRun(*args, plant=ex.plant_conditions, loop=ex.loop_conditions)
+        assert isinstance(old, RunInputs)
+        new = RunInputs(
+            *args,
+            plant_conditions=ex.plant_conditions,
+            loop_conditions=ex.loop_conditions,
+        )
+        assert (old.plant_conditions, old.loop_conditions) == (
+            new.plant_conditions,
+            new.loop_conditions,
+        )
+        assert old.plant is ex.plant_conditions and old.loop is ex.loop_conditions
+        assert toolkit.BatchRun is BatchRun and toolkit.RunInputs is RunInputs
+
+    def test_a_batch_of_old_runs_gives_the_new_numbers(self, short_experiment):
+        """simulate_batch takes BatchRun objects as it takes RunInputs."""
+        ex = short_experiment
+        args = (SMCGains(), ex.q0, ex.v0, ex.reference)
+        with pytest.warns(DeprecationWarning):
+            (old,) = simulate_batch(SMC, ex.model, [BatchRun(*args)])
+        (new,) = simulate_batch(SMC, ex.model, [RunInputs(*args)])
+        np.testing.assert_array_equal(old.q, new.q)
+
+
+class TestSimulateLoopConditions:
+    def test_the_old_loop_keyword_warns_and_is_loop_conditions(
+        self, model, reference, q0
+    ):
+        """simulate(..., loop=LoopConditions) is simulate(..., loop_conditions=)."""
+        ref = _short(reference)
+        limited = LoopConditions(torque_limit=5.0)
+        with pytest.warns(DeprecationWarning, match=r"loop= is the old name"):
+            old = simulate(model, SMC(model), ref, q0, ZERO, loop=limited)
+        new = simulate(model, SMC(model), ref, q0, ZERO, loop_conditions=limited)
+        np.testing.assert_array_equal(old.tau, new.tau)
+        assert np.abs(new.tau).max() <= 5.0

@@ -116,7 +116,7 @@ def test_mismatched_plant_is_the_heavier_arm():
     held = dataclasses.replace(experiment, reference=still, q0=q, v0=np.zeros(2))
     result = run(held, make_controller(held, "ct")).result
     tau_end, q_end = result.tau[-1], result.q[-1]
-    heavier = experiment.plant.model.gravity(q_end)
+    heavier = experiment.plant_conditions.model.gravity(q_end)
     np.testing.assert_allclose(tau_end, heavier, rtol=1e-4)
     np.testing.assert_allclose(heavier, 1.5 * experiment.model.gravity(q_end))
     assert not np.allclose(tau_end, experiment.model.gravity(q_end), rtol=0.1)

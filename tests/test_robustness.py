@@ -346,7 +346,7 @@ def test_paper_disturbance_scaled_for_other_arms():
     )
     experiment = prepare(scenario)
     model, q0 = experiment.model, experiment.q0
-    d = experiment.plant.disturbance
+    d = experiment.plant_conditions.disturbance
     paper = paper_scenario()
     paper_model = load_robot(paper.robot)
     m_paper = np.diag(paper_model.mass_matrix(np.array(paper.start.q0)))

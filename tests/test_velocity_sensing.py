@@ -12,7 +12,7 @@ import pytest
 from toolkit.control import PPSMC, SMC, SMCGains
 from toolkit.exceptions import DimensionMismatch, InvalidParameter
 from toolkit.sim import simulate
-from toolkit.sim.batch import BatchRun, simulate_batch
+from toolkit.sim.batch import RunInputs, simulate_batch
 from toolkit.sim.conditions import Conditions, LoopConditions, loop_conditions
 from toolkit.sim.differentiators import FilteredDifference, LevantDifferentiator
 from toolkit.sim.noise import MeasurementNoise
@@ -243,29 +243,35 @@ class TestLoop:
         noises = [NOISE, None, MeasurementNoise(2e-4, 0.0, seed=9)]
         gains = [SMCGains(), SMCGains(k2=(4.0, 3.0)), SMCGains(lam=(8.0, 8.0))]
         runs = [
-            BatchRun(
+            RunInputs(
                 g,
                 experiment.q0,
                 experiment.v0,
                 experiment.reference,
-                loop=LoopConditions(n, None, s),
+                loop_conditions=LoopConditions(n, None, s),
             )
             for s, n, g in zip(settings, noises, gains)
         ]
         batch = simulate_batch(SMC, experiment.model, runs)
         for r, result in zip(runs, batch):
-            alone = run(experiment, r.loop.sensing, r.loop.noise, SMC, r.gains)
+            alone = run(
+                experiment,
+                r.loop_conditions.sensing,
+                r.loop_conditions.noise,
+                SMC,
+                r.gains,
+            )
             assert_same(result, alone)
 
     def test_batch_refuses_mixed_sources(self, experiment):
         """simulate_batch refuses runs with different velocity sources."""
         runs = [
-            BatchRun(
+            RunInputs(
                 SMCGains(),
                 experiment.q0,
                 experiment.v0,
                 experiment.reference,
-                loop=LoopConditions(None, None, Sensing(s)),
+                loop_conditions=LoopConditions(None, None, Sensing(s)),
             )
             for s in ("exact", "fd")
         ]
@@ -310,7 +316,7 @@ class TestStudy:
         trials = [Trial(s, "smc") for s in scenarios]
         assert len({batch_key(t) for t in trials[:3]}) == 3
         prepared = prepare(base)
-        loops = [experiment_for(prepared, s).loop.sensing for s in scenarios]
+        loops = [experiment_for(prepared, s).loop_conditions.sensing for s in scenarios]
         assert loops == [s.sensing for s in scenarios]
         outcomes = run_trials(trials, strict=True)
         taus = [o.run.result.tau for o in outcomes]

@@ -24,7 +24,7 @@ def main() -> None:
             controller = toolkit.make_controller(experiment, name)
             plant = MuJoCoPlant(ex.model, integrator=integrator)
             result = toolkit.simulate(
-                plant, controller, ex.reference, ex.q0, ex.v0, ex.loop
+                plant, controller, ex.reference, ex.q0, ex.v0, ex.loop_conditions
             )
             m = evaluate(result, ex.model, ex.scenario.axes)
             cells.append(

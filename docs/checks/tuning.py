@@ -32,7 +32,7 @@ def model_error(robot: str | None) -> None:
     base = robot_scenario(robot) if robot else paper_scenario()
     conditions = Conditions(mass_scale=1.2, payload=0.5)
     ex = prepare(dataclasses.replace(base, conditions=conditions))
-    m, plant, ref = ex.model, ex.plant.model, ex.reference
+    m, plant, ref = ex.model, ex.plant_conditions.model, ex.reference
     err = [
         plant.forward_dynamics(q, v, m.inverse_dynamics(q, v, a)) - a
         for q, v, a in zip(ref.q, ref.v, ref.a)

@@ -244,12 +244,12 @@ def _report(
     """Print the table, write the outputs, show the viewer."""
     scenario = experiment.scenario
     timing = scenario.timing
-    engine = "MuJoCo RK4" if experiment.engine == "mujoco" else "RK4"
+    integrator = "MuJoCo RK4" if experiment.plant == "mujoco" else "RK4"
     kind = scenario.path.kind
     title = "Circle" if kind == "circle" else f"Path ({kind})"
     print(
         f"{title} tracking: {scenario.robot.name}, T = {timing.duration:g} s, "
-        f"Ts = {timing.dt:g} s, {engine} x{timing.substeps}\n"
+        f"Ts = {timing.dt:g} s, {integrator} x{timing.substeps}\n"
     )
     print(
         format_table(
@@ -258,8 +258,8 @@ def _report(
     )
     if args.json is not None:
         document = study_document(scenario, runs, experiment.q0, experiment.v0)
-        if experiment.engine != "pinocchio":  # the paper's keys stay as they were
-            document["scenario"]["plant"] = experiment.engine
+        if experiment.plant != "pinocchio":  # the paper's keys stay as they were
+            document["scenario"]["plant"] = experiment.plant
         loops = {run.result.loop for run in runs.values()}
         document["loop"] = "native" if loops == {"native"} else "python"
         write_text(args.json, json.dumps(document, indent=2, allow_nan=False) + "\n")

@@ -1,6 +1,6 @@
 """The closed loop: plants, conditions, integrators, simulate."""
 
-from .batch import BatchRun, simulate_batch
+from .batch import BatchRun, RunInputs, simulate_batch
 from .conditions import (
     Conditions,
     LoopConditions,
@@ -25,6 +25,7 @@ __all__ = [
     "PinocchioPlant",
     "Plant",
     "PlantConditions",
+    "RunInputs",
     "Sensing",
     "SimulationResult",
     "Sinusoid",

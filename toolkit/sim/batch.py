@@ -16,6 +16,7 @@ go on.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -45,38 +46,86 @@ from .simulation import (
 
 
 @dataclass(frozen=True)
-class BatchRun:
-    """One run of a batch.
+class RunInputs:
+    """What one run of a batch starts from (its result is a ``SimulationResult``).
 
     Attributes:
         gains: The controller's gains for this run.
         q0: Initial configuration, shape (nq,).
         v0: Initial velocity [rad/s], shape (nv,).
         reference: Desired trajectory (the same time grid for every run).
-        plant: Plant model, disturbance and friction of this run (default:
-            the nominal model, nothing else).
-        loop: Measurement noise and torque limit of this run (default: none).
+        plant_conditions: Plant model, disturbance and friction of this run
+            (default: the nominal model, nothing else).
+        loop_conditions: Measurement noise, velocity sensing and torque limit
+            of this run (default: none).
     """
 
     gains: Gains
     q0: npt.ArrayLike
     v0: npt.ArrayLike
     reference: JointTrajectory
-    plant: PlantConditions | None = None
-    loop: LoopConditions | None = None
+    plant_conditions: PlantConditions | None = None
+    loop_conditions: LoopConditions | None = None
 
 
-def _shared_grid(runs: Sequence[BatchRun]) -> np.ndarray:
+class BatchRun(RunInputs):
+    """Deprecated: the old name of :class:`RunInputs` (for one release).
+
+    It takes the old keywords ``plant`` and ``loop`` (the conditions) and
+    reads them back under those names, with a DeprecationWarning.
+    """
+
+    def __init__(
+        self,
+        gains: Gains,
+        q0: npt.ArrayLike,
+        v0: npt.ArrayLike,
+        reference: JointTrajectory,
+        plant: PlantConditions | None = None,
+        loop: LoopConditions | None = None,
+        *,
+        plant_conditions: PlantConditions | None = None,
+        loop_conditions: LoopConditions | None = None,
+    ) -> None:
+        """The run, with a DeprecationWarning."""
+        warnings.warn(
+            "BatchRun is the old name of RunInputs (its plant and loop are "
+            "plant_conditions and loop_conditions); the old name goes in the "
+            "next release",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        super().__init__(
+            gains,
+            q0,
+            v0,
+            reference,
+            plant_conditions if plant is None else plant,
+            loop_conditions if loop is None else loop,
+        )
+
+    @property
+    def plant(self) -> PlantConditions | None:
+        """Deprecated: the old name of :attr:`plant_conditions`."""
+        return self.plant_conditions
+
+    @property
+    def loop(self) -> LoopConditions | None:
+        """Deprecated: the old name of :attr:`loop_conditions`."""
+        return self.loop_conditions
+
+
+def _shared_grid(runs: Sequence[RunInputs]) -> np.ndarray:
     t = time_grid(runs[0].reference)
-    for i, batch_run in enumerate(runs):
-        if not np.array_equal(batch_run.reference.t, t):
+    for i, inputs in enumerate(runs):
+        if not np.array_equal(inputs.reference.t, t):
             raise InvalidParameter(
                 f"run {i} has another time grid than run 0; a batch shares one"
             )
     return t
 
 
-def _stacked_reference(runs: Sequence[BatchRun], nq: int, nv: int) -> Desired:
+def _stacked_reference(runs: Sequence[RunInputs], nq: int, nv: int) -> Desired:
     """The runs' references as (K, B, ·) arrays (a shared one broadcast)."""
     t = np.asarray(runs[0].reference.t, dtype=float)
     count, size = len(t), len(runs)
@@ -143,7 +192,7 @@ def _native_split(
 def simulate_batch(
     controller_type: type[Controller],
     model: RobotModel,
-    runs: Sequence[BatchRun],
+    runs: Sequence[RunInputs],
     substeps: int = 1,
     frame_positions: bool = True,
     progress: Progress | None = None,
@@ -174,7 +223,7 @@ def simulate_batch(
     """
     if not runs:
         raise InvalidParameter("simulate_batch needs at least one run")
-    conditions = [x.plant or PlantConditions(model) for x in runs]
+    conditions = [x.plant_conditions or PlantConditions(model) for x in runs]
     split = _native_split(conditions)
     if split is not None:  # each run on the loop its serial run takes
         results: list[SimulationResult | None] = [None] * len(runs)
@@ -198,7 +247,8 @@ def simulate_batch(
     desired = _stacked_reference(runs, nq, nv)
     q = np.array([state_vector(x.q0, nq, f"run {i}: q0") for i, x in enumerate(runs)])
     v = np.array([state_vector(x.v0, nv, f"run {i}: v0") for i, x in enumerate(runs)])
-    loop = _stacked_loop([x.loop or LoopConditions() for x in runs], t, nv)
+    loops = [x.loop_conditions or LoopConditions() for x in runs]
+    arrays = _stacked_loop(loops, t, nv)
     controller.check_initial_state(q - desired.q[0], v - desired.v[0])
     logs = closed_loop(
         plant,
@@ -206,7 +256,7 @@ def simulate_batch(
         desired,
         q,
         v,
-        loop,
+        arrays,
         progress,
         run_models=[c.model for c in conditions],
         run_disturbances=[c.disturbance for c in conditions],

@@ -330,7 +330,7 @@ Measure = Callable[[int, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 def _measure(
-    controller: Controller, loop: LoopArrays, q: np.ndarray, v: np.ndarray
+    controller: Controller, arrays: LoopArrays, q: np.ndarray, v: np.ndarray
 ) -> Measure | None:
     """The controller's view of (q, v) at sample k; None when it is (q, v) itself.
 
@@ -339,7 +339,7 @@ def _measure(
     estimate from the measured q (the noise on v is not used: v is not
     measured).
     """
-    noise_q, noise_v, estimator = loop.noise_q, loop.noise_v, loop.velocity
+    noise_q, noise_v, estimator = arrays.noise_q, arrays.noise_v, arrays.velocity
     shift = _measurement(controller)
     if estimator is None:
         if noise_q is None:
@@ -365,16 +365,16 @@ def _measure(
     return noisy_estimated
 
 
-def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; engine keywords
+def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; loop keywords
     plant: Plant,
     controller: Controller,
     desired: Desired,
     q: np.ndarray,
     v: np.ndarray,
-    loop: LoopArrays,
+    loop_arrays: LoopArrays,
     progress: Progress | None = None,
     *,
-    engine: str | None = None,
+    loop: str | None = None,
     run_models: Sequence[RobotModel] | None = None,
     run_disturbances: Sequence[Any] | None = None,
 ) -> Logs:
@@ -387,10 +387,10 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; engine keywo
         desired: The reference samples, (K, ·) or (K, B, ·).
         q: Initial configurations, (nq,) or (B, nq), checked by the caller.
         v: Initial velocities [rad/s], (nv,) or (B, nv).
-        loop: Measurement noise, torque limit and velocity estimator.
+        loop_arrays: Measurement noise, torque limit and velocity estimator.
         progress: Called as progress(steps, k) every :data:`PROGRESS_STRIDE`
             control steps and at the end (the native loop: once, at the end).
-        engine: ``"auto"`` (native when every part of the run has a native
+        loop: ``"auto"`` (native when every part of the run has a native
             version and the extension imports, else Python), ``"native"``
             or ``"python"``; None for :func:`default_loop`.
         run_models: The plant model of each run of a batch, which the
@@ -398,15 +398,23 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; engine keywo
         run_disturbances: The disturbance of each run of a batch, likewise.
 
     Raises:
-        InvalidParameter: ``engine="native"`` for a run the native loop
-            cannot take (the message says why), or an unknown engine.
+        InvalidParameter: ``loop="native"`` for a run the native loop
+            cannot take (the message says why), or an unknown loop.
     """
     # Before any step, on either loop (the observer's L Ts < 1).
     controller.check_sampling(float(desired.t[1] - desired.t[0]))
-    choice = default_loop() if engine is None else engine
+    choice = default_loop() if loop is None else loop
     if choice != "python":
         compiled = _native_loop(
-            choice, plant, controller, desired, q, v, loop, run_models, run_disturbances
+            choice,
+            plant,
+            controller,
+            desired,
+            q,
+            v,
+            loop_arrays,
+            run_models,
+            run_disturbances,
         )
         if compiled is not None:
             if progress is not None:
@@ -420,9 +428,9 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; engine keywo
     q_log, v_log, tau_log, s_log, bound_log = logs
     times, dt = t.tolist(), float(t[1] - t[0])
     qd, vd, ad = desired.q, desired.v, desired.a
-    limit = loop.torque_limit
+    limit = loop_arrays.torque_limit
     saturation = None if limit is None else TorqueLimit(limit)
-    measure = _measure(controller, loop, q, v)
+    measure = _measure(controller, loop_arrays, q, v)
     compute, step = _torque_law(controller), unchecked_step(plant)  # tau: checked
     terms = controller.precompute(t) or [None] * count
     limit_sq, last = MAX_SPEED**2, count - 1
@@ -505,7 +513,7 @@ def _native_loop(  # noqa: PLR0913 - closed_loop's arguments, handed on
     desired: Desired,
     q: np.ndarray,
     v: np.ndarray,
-    loop: LoopArrays,
+    arrays: LoopArrays,
     run_models: Sequence[RobotModel] | None,
     run_disturbances: Sequence[Any] | None = None,
 ) -> Logs | None:
@@ -519,7 +527,7 @@ def _native_loop(  # noqa: PLR0913 - closed_loop's arguments, handed on
             fix=("loop", "auto"),
         )
     plan = native_plan(
-        plant, controller, desired, q, v, loop, run_models, run_disturbances
+        plant, controller, desired, q, v, arrays, run_models, run_disturbances
     )
     if isinstance(plan, str):
         if choice == "native":

@@ -13,6 +13,7 @@ step is also what a real digital controller does. The loop itself is
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -196,8 +197,10 @@ def simulate(
     reference: JointTrajectory,
     q0: npt.ArrayLike,
     v0: npt.ArrayLike,
-    loop: LoopConditions | None = None,
+    loop_conditions: LoopConditions | None = None,
     progress: Progress | None = None,
+    *,
+    loop: LoopConditions | None = None,
 ) -> SimulationResult:
     """Run the closed loop over the reference's sample times.
 
@@ -212,7 +215,7 @@ def simulate(
         reference: Desired joint trajectory sampled at t_k = k Ts.
         q0: Initial configuration, shape (nq,).
         v0: Initial velocity in [rad/s], shape (nv,).
-        loop: Sensing and actuation: measurement noise seen by the controller
+        loop_conditions: Sensing and actuation: measurement noise seen by the controller
             (the plant and the metrics use the true state), where its
             velocity comes from (the plant's, or an estimator fed the
             measured q at every sample, reset with (q0, v0)) and the torque
@@ -221,6 +224,8 @@ def simulate(
         progress: Called as progress(steps, k) every
             :data:`~toolkit.sim.loop.PROGRESS_STRIDE` control steps and at the
             end (for progress bars).
+        loop: The old name of ``loop_conditions`` (a DeprecationWarning; the
+            word ``loop`` now names the loop that runs, native or python).
 
     Returns:
         The time series; a diverged run is returned (not raised) with its
@@ -228,7 +233,7 @@ def simulate(
 
     Raises:
         InvalidParameter: for an unusable time grid, a non-finite initial
-            state, logs too large for memory, or a ``loop`` that is not a
+            state, logs too large for memory, ``loop_conditions`` that are not a
             :class:`~toolkit.sim.LoopConditions`, a velocity estimate on an
             arm whose q is not a vector.
         DimensionMismatch: for states, reference, limits or a per-joint
@@ -238,10 +243,20 @@ def simulate(
     t = time_grid(reference)
     if isinstance(plant, RobotModel):
         plant = PinocchioPlant(plant)
-    loop = LoopConditions() if loop is None else loop
+    if loop is not None:
+        warnings.warn(
+            "simulate's loop= is the old name of loop_conditions= (the old name "
+            "goes in the next release)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        if loop_conditions is None:
+            loop_conditions = loop
+    loop = LoopConditions() if loop_conditions is None else loop_conditions
     if not isinstance(loop, LoopConditions):
         raise InvalidParameter(
-            f"loop must be a LoopConditions (noise, torque limit), got {loop!r}; "
+            f"loop_conditions must be a LoopConditions (noise, torque limit), got "
+            f"{loop!r}; "
             "substeps, disturbance and friction belong to the plant: "
             "PinocchioPlant(model, substeps, disturbance, friction)"
         )

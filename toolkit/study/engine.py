@@ -35,15 +35,15 @@ from ..control.controller import Controller
 from ..control.gains import Gains
 from ..control.registry import controller_class
 from ..exceptions import ToolkitError
-from ..sim.batch import BatchRun, simulate_batch
+from ..sim.batch import RunInputs, simulate_batch
 from ..sim.simulation import Progress, SimulationResult
 from ..values import canonical, values_equal
 from .experiment import (
     Experiment,
     Run,
     check_plant,
+    conditions_for,
     make_controller,
-    plant_for,
     prepare,
     run,
 )
@@ -171,21 +171,26 @@ def experiment_for(prepared: Experiment, scenario: Scenario) -> Experiment:
     """The prepared experiment with another scenario of the same reference.
 
     Its plant and loop conditions (velocity sensing included) are the
-    scenario's (the reference, start, model and plant engine are shared).
+    scenario's (the reference, start, model and plant are shared).
 
     Raises:
         InvalidParameter: conditions the experiment's plant cannot hold.
     """
     if scenario is prepared.scenario:
         return prepared
-    plant, loop = prepared.plant, prepared.loop
+    on_plant, in_loop = prepared.plant_conditions, prepared.loop_conditions
     if not (
         values_equal(scenario.conditions, prepared.scenario.conditions)
         and scenario.sensing == prepared.scenario.sensing
     ):
-        plant, loop = plant_for(prepared.model, scenario, prepared.q0)
-        check_plant(prepared.engine, plant)
-    return dataclasses.replace(prepared, scenario=scenario, plant=plant, loop=loop)
+        on_plant, in_loop = conditions_for(prepared.model, scenario, prepared.q0)
+        check_plant(prepared.plant, on_plant)
+    return dataclasses.replace(
+        prepared,
+        scenario=scenario,
+        plant_conditions=on_plant,
+        loop_conditions=in_loop,
+    )
 
 
 @dataclass
@@ -278,8 +283,8 @@ def _groups(ready: Sequence[PreparedTrial]) -> list[list[PreparedTrial]]:
         key = (
             id(r.experiment.model),
             id(r.experiment.reference),
-            r.experiment.engine,
-            r.experiment.loop.sensing.velocity,
+            r.experiment.plant,
+            r.experiment.loop_conditions.sensing.velocity,
             type(r.controller),
             canonical(_shared_fields(r.controller.gains)),
         )
@@ -299,15 +304,15 @@ def _evaluated(ready: PreparedTrial, result: SimulationResult) -> Run:
 def _simulate_group(group: list[PreparedTrial], progress: Progress | None) -> list[Run]:
     """Simulate a group: alone (serial) for one, else one batch."""
     first = group[0].experiment
-    if len(group) > 1 and first.engine == "pinocchio" and first.model.is_vector_space:
+    if len(group) > 1 and first.plant == "pinocchio" and first.model.is_vector_space:
         batch = [
-            BatchRun(
+            RunInputs(
                 g.controller.gains,
                 g.experiment.q0,
                 g.experiment.v0,
                 g.experiment.reference,
-                plant=g.experiment.plant,
-                loop=g.experiment.loop,
+                plant_conditions=g.experiment.plant_conditions,
+                loop_conditions=g.experiment.loop_conditions,
             )
             for g in group
         ]

@@ -63,11 +63,15 @@ class Experiment:
         reference: Desired joint trajectory on the scenario's time grid.
         q0: Initial configuration, shape (nq,).
         v0: Initial velocity [rad/s], shape (nv,).
-        plant: What acts on the plant: the model it integrates (mismatched
-            or nominal), the disturbance, friction.
-        loop: What acts between plant and controller: measurement noise,
-            velocity sensing, torque limit.
-        engine: The plant that integrates it, one of :data:`PLANTS`.
+        plant_conditions: What acts on the plant: the model it integrates
+            (mismatched or nominal), the disturbance, friction.
+        loop_conditions: What acts between plant and controller:
+            measurement noise, velocity sensing, torque limit.
+        plant: The plant that integrates it, one of :data:`PLANTS`.
+
+    ``engine`` and ``loop`` are the old names of :attr:`plant` and
+    :attr:`loop_conditions` (read-only, with a DeprecationWarning, for one
+    release); ``plant`` meant the plant conditions until then.
     """
 
     scenario: Scenario
@@ -75,9 +79,39 @@ class Experiment:
     reference: JointTrajectory
     q0: np.ndarray
     v0: np.ndarray
-    plant: PlantConditions
-    loop: LoopConditions
-    engine: str = "pinocchio"
+    plant_conditions: PlantConditions
+    loop_conditions: LoopConditions
+    plant: str = "pinocchio"
+
+    def __post_init__(self) -> None:
+        """Refuse a plant that is not a name (the field's meaning until now)."""
+        if not isinstance(self.plant, str):
+            raise InvalidParameter(
+                f"Experiment.plant is the plant's name, one of {', '.join(PLANTS)}; "
+                f"got {type(self.plant).__name__} (the plant's conditions are "
+                "plant_conditions)",
+                fix=("plant", "pinocchio"),
+            )
+
+    @property
+    def engine(self) -> str:
+        """Deprecated: the old name of :attr:`plant`."""
+        _renamed("Experiment.engine", "Experiment.plant")
+        return self.plant
+
+    @property
+    def loop(self) -> LoopConditions:
+        """Deprecated: the old name of :attr:`loop_conditions`."""
+        _renamed("Experiment.loop", "Experiment.loop_conditions")
+        return self.loop_conditions
+
+
+def _renamed(old: str, new: str) -> None:
+    warnings.warn(
+        f"{old} is the old name of {new} (the old name goes in the next release)",
+        DeprecationWarning,
+        stacklevel=3,
+    )
 
 
 @dataclass
@@ -276,12 +310,12 @@ def prepare(
     )
     reference = desired_trajectory(model, scenario)
     q0, v0 = initial_state(model, scenario, reference)
-    on_plant, loop = plant_for(model, scenario, q0)
+    on_plant, in_loop = conditions_for(model, scenario, q0)
     check_plant(plant, on_plant)
-    return Experiment(scenario, model, reference, q0, v0, on_plant, loop, plant)
+    return Experiment(scenario, model, reference, q0, v0, on_plant, in_loop, plant)
 
 
-def plant_for(
+def conditions_for(
     model: RobotModel,
     scenario: Scenario,
     q0: np.ndarray,
@@ -360,11 +394,11 @@ def make_plant(experiment: Experiment, plant: str | None = None) -> Plant:
     Raises:
         InvalidParameter: what :func:`check_plant` refuses.
     """
-    engine = experiment.engine if plant is None else plant
-    conditions = experiment.plant
-    check_plant(engine, conditions)
+    plant = experiment.plant if plant is None else plant
+    conditions = experiment.plant_conditions
+    check_plant(plant, conditions)
     substeps = experiment.scenario.timing.substeps
-    if engine == "mujoco":
+    if plant == "mujoco":
         from ..mujoco.plant import MuJoCoPlant
 
         model = conditions.model
@@ -425,7 +459,7 @@ def run(
         experiment.reference,
         experiment.q0,
         experiment.v0,
-        experiment.loop,
+        experiment.loop_conditions,
         progress,
     )
     metrics = None
