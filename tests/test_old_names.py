@@ -13,6 +13,7 @@ from (``BatchRun``, its old name), a ``Run`` what it gives.
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import warnings
 
 import numpy as np
@@ -229,3 +230,67 @@ class TestSimulateLoopConditions:
         new = simulate(model, SMC(model), ref, q0, ZERO, loop_conditions=limited)
         np.testing.assert_array_equal(old.tau, new.tau)
         assert np.abs(new.tau).max() <= 5.0
+
+
+#: (module, old name, module, new name): the old public names, still importable.
+OLD_NAMES = [
+    ("toolkit.sweep", "RunSpec", "toolkit.sweep", "SweepPoint"),
+    ("toolkit.sweep.spec", "RunSpec", "toolkit.sweep.spec", "SweepPoint"),
+    (
+        "toolkit.sim.disturbances",
+        "DisturbanceSpec",
+        "toolkit.sim.disturbances",
+        "DisturbanceValue",
+    ),
+    (
+        "toolkit.control.controller",
+        "BoundaryLayer",
+        "toolkit.control.description",
+        "BoundaryLayer",
+    ),
+    (
+        "toolkit.control",
+        "BoundaryLayer",
+        "toolkit.control.description",
+        "BoundaryLayer",
+    ),
+]
+
+
+@pytest.mark.parametrize(("old_module", "old", "new_module", "new"), OLD_NAMES)
+def test_an_old_public_name_is_the_new_one(old_module, old, new_module, new):
+    """Each renamed public name is importable where it was, and is the new one."""
+    was = getattr(importlib.import_module(old_module), old)
+    assert was is getattr(importlib.import_module(new_module), new)
+
+
+def test_a_sweep_point_is_what_a_sweep_plan_yields():
+    """SweepSpec.runs() gives SweepPoint rows (RunSpec is that class)."""
+    from toolkit.sweep import Axis, RunSpec, SweepPoint, SweepSpec
+
+    spec = SweepSpec(("smc",), (Axis("smc.lam", (1.0, 2.0)),))
+    points = spec.runs()
+    assert len(points) == 2
+    assert all(type(p) is SweepPoint for p in points)
+    assert isinstance(points[0], RunSpec)
+
+
+class TestControllerModules:
+    def test_presentation_and_checks_live_beside_the_contract(self):
+        """controller.py keeps the contract; the presentation classmethods
+        come from description.Presentation, the checks from validation."""
+        from toolkit.control import Controller, validation
+        from toolkit.control.description import Presentation
+
+        assert issubclass(Controller, Presentation)
+        for name in (
+            "description",
+            "sliding_curve",
+            "boundary_layer",
+            "bound_fraction",
+            "layer_condition",
+            "sampled_layer_warning",
+        ):
+            assert name in Presentation.__dict__ and name not in Controller.__dict__
+        for name in ("check_gains", "checked_inputs", "start_time", "before_start"):
+            assert callable(getattr(validation, name))

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..exceptions import InvalidParameter
 from ..sim.conditions import Conditions
-from ..sim.disturbances import DisturbanceSpec, PaperDisturbance, Sinusoid, Step, Sum
+from ..sim.disturbances import DisturbanceValue, PaperDisturbance, Sinusoid, Step, Sum
 from ..study.parameters import (
     ParameterError,
     parameters,
@@ -173,7 +173,7 @@ def _numbers_text(array: Any) -> str:
     return ",".join(repr(float(x)) for x in np.asarray(array, dtype=float).reshape(-1))
 
 
-def _disturbance_text(value: DisturbanceSpec) -> str:
+def _disturbance_text(value: DisturbanceValue) -> str:
     """A disturbance as the spec :func:`parse_disturbance` reads back exactly."""
     if isinstance(value, Sum):
         return "+".join(_disturbance_text(p) for p in value.parts)
@@ -270,7 +270,7 @@ _DISTURBANCE_FORM = (
 )
 
 
-def parse_disturbance(spec: str) -> DisturbanceSpec | None:
+def parse_disturbance(spec: str) -> DisturbanceValue | None:
     """Disturbance from a command-line spec.
 
     ``none``; ``paper``; ``sin:A/F[/OFFSET[/PHASE]]`` (amplitudes [N m],

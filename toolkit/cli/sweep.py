@@ -25,7 +25,7 @@ from ..study.scenario import Scenario
 from ..sweep.chunks import Chunk, make_chunks
 from ..sweep.execution import dask_client, execute, max_workers
 from ..sweep.results import ResultStore, columns, numeric_metrics, parameter_keys
-from ..sweep.spec import FORMAT, RunSpec, SweepSpec, check_axis_values, spec_document
+from ..sweep.spec import FORMAT, SweepPoint, SweepSpec, check_axis_values, spec_document
 from .grammar import parse_axis, parse_sample, read_spec, spec_from_document
 from .parsing import format_value, parse_assignment, valid_keys
 from .scenario_options import (
@@ -353,7 +353,7 @@ def _with_option(spec: SweepSpec, err: ParameterError) -> InvalidParameter:
 
 
 def plan(
-    spec: SweepSpec, base: Scenario, runs: list[RunSpec], size: int
+    spec: SweepSpec, base: Scenario, runs: list[SweepPoint], size: int
 ) -> list[Chunk]:
     """:func:`~toolkit.sweep.make_chunks`, a rejected value shown with its option.
 
@@ -499,7 +499,7 @@ def _execute(
     args: argparse.Namespace,
     chunks: list[Chunk],
     store: ResultStore,
-    runs: list[RunSpec],
+    runs: list[SweepPoint],
     todo: int,
 ) -> int | None:
     """Run the chunks; None when every one finished, else the exit status."""

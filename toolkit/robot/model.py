@@ -144,7 +144,7 @@ class JointSlice(NamedTuple):
 class URDFRobot(RobotModel, Protocol):
     """A :class:`RobotModel` built from a URDF file.
 
-    Another engine (MuJoCo) rebuilds it from the same file with the same
+    Another plant (MuJoCo) rebuilds it from the same file with the same
     dynamics.
     """
 

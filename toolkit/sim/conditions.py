@@ -20,7 +20,7 @@ from ..exceptions import DimensionMismatch, InvalidParameter
 from ..robot.mismatch import mismatched_model
 from ..robot.model import RobotModel
 from ..values import ArrayValue
-from .disturbances import Disturbance, DisturbanceSpec, resolve_disturbance
+from .disturbances import Disturbance, DisturbanceValue, resolve_disturbance
 from .friction import Friction
 from .noise import MeasurementNoise
 from .sensing import Sensing
@@ -60,7 +60,7 @@ class Conditions:
         friction_coulomb: Coulomb friction f_c [N m], plant only.
     """
 
-    disturbance: DisturbanceSpec | None = None
+    disturbance: DisturbanceValue | None = None
     mass_scale: float = 1.0
     payload: float = 0.0
     noise_q: float = 0.0

@@ -199,11 +199,14 @@ class Sum(ArrayValue):
 
 
 #: A disturbance as a value: what a scenario holds.
-DisturbanceSpec = Sinusoid | Step | PaperDisturbance | Sum
+DisturbanceValue = Sinusoid | Step | PaperDisturbance | Sum
+#: The old name of :data:`DisturbanceValue` (for one release; "spec" names
+#: the sweep's plan).
+DisturbanceSpec = DisturbanceValue
 
 
 def resolve_disturbance(
-    spec: DisturbanceSpec | None, nv: int, paper_scale: npt.ArrayLike | None = None
+    spec: DisturbanceValue | None, nv: int, paper_scale: npt.ArrayLike | None = None
 ) -> Disturbance | None:
     """The callable d(t) of a disturbance value on an nv-joint arm.
 

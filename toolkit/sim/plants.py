@@ -9,7 +9,7 @@ which is what a loop of your own passes (docs/own_loop.md).
 classical RK4: one run on Pinocchio's serial ``aba``, B runs on one
 ``abaInParallel`` call per RK4 stage (one per distinct plant model when the
 runs' models differ, e.g. a mass mismatch), both giving the same numbers.
-Another engine (MuJoCo, hardware-in-the-loop) is the plant of the same
+Another simulator (MuJoCo, hardware-in-the-loop) is the plant of the same
 closed loop by implementing the protocol.
 """
 

@@ -34,7 +34,7 @@ from ..control.controller import Controller
 from ..control.registry import ALIASES, CONTROLLERS
 from ..exceptions import InvalidParameter, ToolkitError
 from ..sim.conditions import Conditions
-from ..sim.disturbances import DisturbanceSpec, PaperDisturbance, Sinusoid, Step, Sum
+from ..sim.disturbances import DisturbanceValue, PaperDisturbance, Sinusoid, Step, Sum
 from ..sim.sensing import Sensing
 from ..task.paths.circle import Circle
 from ..task.paths.lemniscate import Lemniscate
@@ -148,7 +148,7 @@ class Parameter:
 
         A vector is a tuple of floats (a lone number is one value for every
         joint), a number a float, an integer an int, a disturbance a
-        :data:`~toolkit.sim.disturbances.DisturbanceSpec` or None.
+        :data:`~toolkit.sim.disturbances.DisturbanceValue` or None.
 
         Raises:
             ParameterError: a value of the wrong type, or not finite.
@@ -249,7 +249,7 @@ def _string(value: Any) -> str:
     return value.strip()
 
 
-def _disturbance(value: Any) -> DisturbanceSpec | None:
+def _disturbance(value: Any) -> DisturbanceValue | None:
     if value is None or isinstance(value, (Sinusoid, Step, PaperDisturbance, Sum)):
         return value
     raise TypeError(value)
@@ -650,7 +650,7 @@ def canonical_text(value: Any) -> str:
     return json.dumps(canonical(value), sort_keys=True, separators=(",", ":"))
 
 
-def _disturbance_from(document: Any) -> DisturbanceSpec | None:
+def _disturbance_from(document: Any) -> DisturbanceValue | None:
     if document is None:
         return None
     if not isinstance(document, dict) or document.get("type") not in _DISTURBANCES:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from ..exceptions import InvalidParameter
 from ..study.engine import Trial, batch_key
 from ..study.scenario import Scenario
-from .spec import RunSpec, SweepSpec, scenario_of
+from .spec import SweepPoint, SweepSpec, scenario_of
 
 
 @dataclass(frozen=True)
@@ -29,7 +29,7 @@ class Chunk:
     """
 
     spec: SweepSpec
-    runs: tuple[RunSpec, ...]
+    runs: tuple[SweepPoint, ...]
 
     @property
     def chunk_id(self) -> str:
@@ -39,7 +39,7 @@ class Chunk:
 
 
 def make_chunks(
-    spec: SweepSpec, base: Scenario, runs: Sequence[RunSpec], size: int
+    spec: SweepSpec, base: Scenario, runs: Sequence[SweepPoint], size: int
 ) -> list[Chunk]:
     """Group runs by :func:`batch_key` and split groups into even chunks.
 
@@ -58,7 +58,7 @@ def make_chunks(
     """
     if isinstance(size, bool) or not isinstance(size, int) or size < 1:
         raise InvalidParameter(f"chunk size must be an integer >= 1, got {size}")
-    groups: dict[Hashable, list[RunSpec]] = {}
+    groups: dict[Hashable, list[SweepPoint]] = {}
     for run in runs:
         key = batch_key(Trial(scenario_of(spec, base, run), run.controller))
         groups.setdefault(key, []).append(run)

@@ -38,7 +38,7 @@ from ..outputs import atomic_open
 from ..study.experiment import Run
 from ..study.parameters import parameter
 from ..study.report import result_entry
-from .spec import RunSpec, SweepSpec
+from .spec import SweepPoint, SweepSpec
 
 #: Status of a run that completed, diverged (a result) or could not run.
 STATUSES = ("ok", "diverged", "failed")
@@ -151,7 +151,7 @@ def _shown(value: Any, scalar: bool) -> Any:
     return ",".join(f"{x:.12g}" for x in value)
 
 
-def _base_row(spec: SweepSpec, run: RunSpec) -> dict[str, Any]:
+def _base_row(spec: SweepSpec, run: SweepPoint) -> dict[str, Any]:
     row: dict[str, Any] = {
         "run_id": run.run_id,
         "index": run.index,
@@ -177,7 +177,7 @@ def flatten_entry(entry: dict, prefix: str = "") -> dict[str, Any]:
 
 def run_row(
     spec: SweepSpec,
-    run: RunSpec,
+    run: SweepPoint,
     result: Run,
     batch_size: int,
     warning: str | None,
@@ -202,7 +202,7 @@ def run_row(
     return row
 
 
-def failed_row(spec: SweepSpec, run: RunSpec, error: str) -> dict[str, Any]:
+def failed_row(spec: SweepSpec, run: SweepPoint, error: str) -> dict[str, Any]:
     """The row of a run that could not be prepared or simulated."""
     row = _base_row(spec, run)
     row["status"] = "failed"
@@ -366,7 +366,7 @@ class ResultStore:
     def _complete(self, row: dict[str, Any]) -> dict[str, Any]:
         return {name: row.get(name) for name in self.names}
 
-    def table(self, runs: Sequence[RunSpec]) -> list[dict[str, Any]]:
+    def table(self, runs: Sequence[SweepPoint]) -> list[dict[str, Any]]:
         """The rows of ``runs`` that are written, in sweep order, as shown.
 
         The parameter columns come from the runs themselves (their ids hash

@@ -24,7 +24,7 @@ from typing import TypeVar
 from ..study.engine import ExperimentCache, Outcome, Trial, run_trials
 from .chunks import Chunk
 from .results import failed_row, run_row
-from .spec import RunSpec, SweepSpec, scenario_of
+from .spec import SweepPoint, SweepSpec, scenario_of
 
 #: Base scenarios a worker process keeps.
 CACHE_SIZE = 16
@@ -62,7 +62,7 @@ def _describe(err: BaseException) -> str:
     return f"{type(err).__name__}: {' '.join(str(err).split())}"
 
 
-def _row(spec: SweepSpec, run: RunSpec, outcome: Outcome) -> dict:
+def _row(spec: SweepSpec, run: SweepPoint, outcome: Outcome) -> dict:
     """The results-table row of one run's outcome (``failed`` when it did not run)."""
     done = outcome.run
     if done is None:
@@ -91,7 +91,7 @@ def run_chunk(chunk: Chunk) -> list[dict]:
         return [failed_row(spec, r, _describe(err)) for r in chunk.runs]
     rows: dict[str, dict] = {}
     trials: list[Trial] = []
-    planned: list[RunSpec] = []
+    planned: list[SweepPoint] = []
     for r in chunk.runs:
         try:
             trials.append(Trial(scenario_of(spec, base, r), r.controller))

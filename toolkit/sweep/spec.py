@@ -4,7 +4,7 @@ A :class:`SweepSpec` names the robot, the controllers, the typed values every
 run shares (``fixed``) and the axes of the grid (:class:`Axis`: one
 parameter key of :mod:`toolkit.study.parameters` and its values). Values are
 typed (``(5.0, 8.0)`` for a per-joint gain, ``0.08`` for a radius, a
-:data:`~toolkit.sim.disturbances.DisturbanceSpec`): they are checked by the
+:data:`~toolkit.sim.disturbances.DisturbanceValue`): they are checked by the
 schema when the spec is built, shipped to workers as they are, and
 :func:`scenario_of` applies them with
 :func:`~toolkit.study.parameters.with_parameters`. No text is parsed here
@@ -255,8 +255,10 @@ class Sample:
 
 
 @dataclass(frozen=True)
-class RunSpec:
-    """One run of a sweep, as typed values any worker can apply.
+class SweepPoint:
+    """One point of a sweep (a row of its table), as typed values any worker applies.
+
+    What it gives when run is a :class:`~toolkit.study.Run` (a result).
 
     Attributes:
         index: Position in the sweep's order (controllers, then the grid).
@@ -272,6 +274,11 @@ class RunSpec:
     controller: str
     values: tuple[tuple[str, Any], ...]
     sample: int | None = None
+
+
+#: The old name of :class:`SweepPoint` (for one release): "Run" names a
+#: result, "spec" the sweep's plan.
+RunSpec = SweepPoint
 
 
 def _sequence(value: object, owner: str, name: str) -> tuple:
@@ -484,7 +491,7 @@ class SweepSpec:
         check_keys_matter(self, base)
         return base
 
-    def assignments(self, run: RunSpec) -> tuple[tuple[str, Any], ...]:
+    def assignments(self, run: SweepPoint) -> tuple[tuple[str, Any], ...]:
         """Every ``(key, value)`` of a run: the fixed ones, then its varied ones."""
         return (*self.fixed, *run.values)
 
@@ -504,7 +511,7 @@ class SweepSpec:
             for name in self.controllers
         )
 
-    def runs(self) -> list[RunSpec]:
+    def runs(self) -> list[SweepPoint]:
         """Every run: controllers outermost, the grid in axis order, the draws.
 
         Raises:
@@ -512,7 +519,7 @@ class SweepSpec:
         """
         return list(self.iter_runs())
 
-    def iter_runs(self) -> Iterator[RunSpec]:
+    def iter_runs(self) -> Iterator[SweepPoint]:
         """The runs of :meth:`runs`, one at a time (nothing is kept)."""
         index = 0
         for name in self.controllers:
@@ -524,7 +531,7 @@ class SweepSpec:
                     values = (*grid, *drawn)
                     sample = i if self.monte_carlo else None
                     run_id = self.run_id(name, values, sample)
-                    yield RunSpec(index, run_id, name, values, sample)
+                    yield SweepPoint(index, run_id, name, values, sample)
                     index += 1
 
     @functools.cached_property
@@ -606,7 +613,7 @@ def check_keys_matter(spec: SweepSpec, base: Scenario) -> None:
         )
 
 
-def scenario_of(spec: SweepSpec, base: Scenario, run: RunSpec) -> Scenario:
+def scenario_of(spec: SweepSpec, base: Scenario, run: SweepPoint) -> Scenario:
     """The scenario of one run: ``base`` with the run's values applied.
 
     Raises:
@@ -638,7 +645,7 @@ def spec_document(spec: SweepSpec) -> dict[str, Any]:
     }
 
 
-def check_values(spec: SweepSpec, base: Scenario, runs: Iterable[RunSpec]) -> None:
+def check_values(spec: SweepSpec, base: Scenario, runs: Iterable[SweepPoint]) -> None:
     """Apply every run's values once, so a bad value fails before any run.
 
     Raises:

@@ -56,7 +56,7 @@ from ..study.parameters import parameter, parameters, with_parameters
 from .chunks import make_chunks
 from .execution import execute
 from .results import EE_RMSE, numeric_metrics, per_joint
-from .spec import RunSpec, SweepSpec
+from .spec import SweepPoint, SweepSpec
 
 #: Scale of the cost of a member that violates a constraint.
 PENALTY = 1e6
@@ -526,7 +526,7 @@ class Evaluator:
         With ``nominal`` the conditions are not drawn: one row each, on the
         fixed values alone.
         """
-        runs: list[RunSpec] = []
+        runs: list[SweepPoint] = []
         sweep = self.sweep
         draws = [()] if nominal else self.draws
         monte_carlo = sweep.monte_carlo and not nominal
@@ -536,7 +536,7 @@ class Evaluator:
                 sample = i if monte_carlo else None
                 run_id = sweep.run_id(self.spec.controller, values, sample)
                 runs.append(
-                    RunSpec(len(runs), run_id, self.spec.controller, values, sample)
+                    SweepPoint(len(runs), run_id, self.spec.controller, values, sample)
                 )
         chunks = make_chunks(sweep, self.base, runs, self._chunk_size(len(runs)))
         by_index: dict[int, dict] = {}
