@@ -174,7 +174,7 @@ def _numbers_text(array: Any) -> str:
 
 
 def _disturbance_text(value: DisturbanceValue) -> str:
-    """A disturbance as the spec :func:`parse_disturbance` reads back exactly."""
+    """A disturbance as the text :func:`parse_disturbance` reads back exactly."""
     if isinstance(value, Sum):
         return "+".join(_disturbance_text(p) for p in value.parts)
     if isinstance(value, Sinusoid):
@@ -270,8 +270,8 @@ _DISTURBANCE_FORM = (
 )
 
 
-def parse_disturbance(spec: str) -> DisturbanceValue | None:
-    """Disturbance from a command-line spec.
+def parse_disturbance(text: str) -> DisturbanceValue | None:
+    """Disturbance from its command-line text.
 
     ``none``; ``paper``; ``sin:A/F[/OFFSET[/PHASE]]`` (amplitudes [N m],
     frequencies [Hz], offsets [N m], phases [rad]); ``step:TIME/VALUE``
@@ -281,11 +281,11 @@ def parse_disturbance(spec: str) -> DisturbanceValue | None:
     Raises:
         InvalidParameter: naming the term and the expected form.
     """
-    spec = spec.strip()
-    if spec in ("", "none"):
+    text = text.strip()
+    if text in ("", "none"):
         return None
     parts: list[Sinusoid | Step | PaperDisturbance] = []
-    for term in spec.split("+"):
+    for term in text.split("+"):
         term = term.strip()
         if term == "paper":
             parts.append(PaperDisturbance())
@@ -319,7 +319,7 @@ def with_condition_options(
 
     Args:
         conditions: The conditions to change (left untouched).
-        disturbance: A spec (see :func:`parse_disturbance`).
+        disturbance: Its text (see :func:`parse_disturbance`).
         mismatch: ``SCALE[,PAYLOAD]``: plant link masses times SCALE, plus a
             PAYLOAD [kg] at the tracked frame.
         noise: ``STD_Q[,STD_V]`` [rad, rad/s] of the measurement noise (one

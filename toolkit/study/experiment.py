@@ -242,10 +242,12 @@ def initial_state(
     return q0, v0
 
 
-def _uses_paper_disturbance(spec) -> bool:
-    if isinstance(spec, PaperDisturbance):
+def _uses_paper_disturbance(disturbance) -> bool:
+    if isinstance(disturbance, PaperDisturbance):
         return True
-    return isinstance(spec, Sum) and any(_uses_paper_disturbance(p) for p in spec.parts)
+    return isinstance(disturbance, Sum) and any(
+        _uses_paper_disturbance(p) for p in disturbance.parts
+    )
 
 
 def _paper_scale(model: RobotModel, q0: np.ndarray) -> np.ndarray:

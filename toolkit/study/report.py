@@ -91,7 +91,7 @@ def state_entry(run: Run) -> dict:
 
 
 def conditions_document(conditions: Conditions) -> dict:
-    """The conditions as JSON values: the disturbance as its spec, saturate 0/1."""
+    """The conditions as JSON values: the disturbance as its text, saturate 0/1."""
     document: dict = {}
     for name in Conditions.field_names():
         value = getattr(conditions, name)
@@ -243,9 +243,9 @@ def _other_rows(runs: Mapping[str, Run], joints: list[str]) -> list[str]:
     return lines
 
 
-def _formatted(metric: str, joint: str, spec: str) -> Callable[[TrackingMetrics], str]:
-    """Cell of a per-joint metric (``peak_torque``, ...) formatted with ``spec``."""
-    return lambda m: format(getattr(m, metric)[joint], spec)
+def _formatted(metric: str, joint: str, fmt: str) -> Callable[[TrackingMetrics], str]:
+    """Cell of a per-joint metric (``peak_torque``, ...) formatted with ``fmt``."""
+    return lambda m: format(getattr(m, metric)[joint], fmt)
 
 
 def format_table(

@@ -138,8 +138,8 @@ def late_start(t: np.ndarray) -> float:
     return min(2.0, 0.5 * float(t[-1]))
 
 
-def _fmt(x: float | None, spec: str = ".2e") -> str:
-    return "–" if x is None else format(x, spec)
+def _fmt(x: float | None, fmt: str = ".2e") -> str:
+    return "–" if x is None else format(x, fmt)
 
 
 def late_error(run: Run, projection: np.ndarray) -> np.ndarray:
