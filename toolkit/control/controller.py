@@ -369,7 +369,7 @@ class Controller(Presentation, abc.ABC, Generic[G]):
         """
         if self._shapes is not None:  # a batch's states are the simulator's
             q, v, q_d, v_d, a_d = checked_inputs(
-                t, self.t0, (q, v, q_d, v_d, a_d), self._shapes, self.model.nv
+                t, self.t0, (q, v, q_d, v_d, a_d), self._shapes, self.model
             )
         return self.compute_unchecked(t, q, v, q_d, v_d, a_d, terms)
 

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import DimensionMismatch, InvalidGains, InvalidParameter
+from ..robot.model import RobotModel
 from .gains import Gains
 
 #: The names of ``compute``'s arrays, in order.
@@ -88,7 +89,7 @@ def checked_inputs(
     t0: float,
     arrays: tuple[Any, ...],
     shapes: tuple[tuple[int, ...], ...],
-    nv: int,
+    model: RobotModel,
 ) -> tuple[np.ndarray, ...]:
     """``compute``'s (q, v, q_d, v_d, a_d) as arrays, checked.
 
@@ -100,7 +101,7 @@ def checked_inputs(
         t0: The law's start [s].
         arrays: (q, v, q_d, v_d, a_d) as given.
         shapes: The shapes they must have.
-        nv: The model's number of joints, for the message.
+        model: The controller's model (its nv, for the message).
 
     Raises:
         DimensionMismatch: an argument of the wrong shape.
@@ -116,7 +117,8 @@ def checked_inputs(
         for name, shape, need in zip(INPUT_NAMES, given, shapes):
             if shape != need:
                 raise DimensionMismatch(
-                    f"{name} has shape {shape}; this {nv}-joint model needs {need}",
+                    f"{name} has shape {shape}; this {model.nv}-joint model "
+                    f"needs {need}",
                     fix=(name, f"an array of shape {need}"),
                 )
     q, v = arrays[0], arrays[1]
