@@ -294,3 +294,22 @@ class TestControllerModules:
             assert name in Presentation.__dict__ and name not in Controller.__dict__
         for name in ("check_gains", "checked_inputs", "start_time", "before_start"):
             assert callable(getattr(validation, name))
+
+
+def test_closed_loop_engine_is_the_old_name_of_loop(model, reference, q0):
+    """closed_loop(engine="python") warns and runs the loop that loop= names."""
+    from toolkit.sim.loop import Desired, LoopArrays, closed_loop
+
+    ref = _short(reference)
+    desired = Desired(ref.t, ref.q, ref.v, ref.a)
+
+    def logs(**choice):
+        return closed_loop(
+            PinocchioPlant(model), SMC(model), desired, q0, ZERO, LoopArrays(), **choice
+        )
+
+    with pytest.warns(DeprecationWarning, match=r"engine= is the old name of loop="):
+        old = logs(engine="python")
+    new = logs(loop="python")
+    assert old.loop == new.loop == "python"
+    np.testing.assert_array_equal(old.tau, new.tau)

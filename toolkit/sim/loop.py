@@ -28,6 +28,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -377,6 +378,7 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; loop keyword
     loop: str | None = None,
     run_models: Sequence[RobotModel] | None = None,
     run_disturbances: Sequence[Any] | None = None,
+    engine: str | None = None,
 ) -> Logs:
     """Run the loop from (q, v) over the desired samples; the logs of every run.
 
@@ -396,6 +398,8 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; loop keyword
         run_models: The plant model of each run of a batch, which the
             native loop needs (:func:`~toolkit.sim.simulate_batch` passes them).
         run_disturbances: The disturbance of each run of a batch, likewise.
+        engine: The old name of ``loop`` (a DeprecationWarning; "engine" now
+            names only the experiment engine, :mod:`toolkit.study.engine`).
 
     Raises:
         InvalidParameter: ``loop="native"`` for a run the native loop
@@ -403,6 +407,14 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; loop keyword
     """
     # Before any step, on either loop (the observer's L Ts < 1).
     controller.check_sampling(float(desired.t[1] - desired.t[0]))
+    if engine is not None:
+        warnings.warn(
+            "closed_loop's engine= is the old name of loop= (the old name goes "
+            "in the next release)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        loop = engine if loop is None else loop
     choice = default_loop() if loop is None else loop
     if choice != "python":
         compiled = _native_loop(
