@@ -37,8 +37,8 @@ Contract of :meth:`Controller.compute`:
   undefined at the given error (PPSMC's error outside ±δψ(t)).
 
 A law also describes itself, at class level, so that figures, the viewer and
-the experiment never switch on its name: :attr:`Controller.name`,
-:attr:`Controller.info` and the classmethods it inherits from
+the experiment never switch on its name: :attr:`Controller.name`, ``info``
+and the classmethods it inherits from
 :class:`~toolkit.control.description.Presentation` (``description``,
 ``sliding_curve``, ``boundary_layer``, ``bound_fraction``,
 ``layer_condition``, ``sampled_layer_warning``; every one has a default).
@@ -87,7 +87,7 @@ import numpy.typing as npt
 from ..exceptions import BoundViolation, InvalidParameter
 from ..robot.model import PinocchioModel, RobotModel
 from .description import BoundaryLayer as BoundaryLayer  # its home until now
-from .description import ControllerInfo, Presentation
+from .description import Presentation
 from .gains import Gains
 from .sliding_surfaces import SwitchingFunction, sign, switching_function
 from .validation import before_start, check_gains, checked_inputs, start_time
@@ -184,8 +184,6 @@ class Controller(Presentation, abc.ABC, Generic[G]):
     name: ClassVar[str] = "controller"
     #: The gains class this controller takes.
     gains_type: ClassVar[type[Gains]] = Gains
-    #: How the law presents itself; see :meth:`description` for the defaults.
-    info: ClassVar[ControllerInfo] = ControllerInfo()
 
     def __init__(
         self,

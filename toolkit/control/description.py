@@ -111,8 +111,9 @@ class Presentation:
     methods its figures need (see the module docstring for each default).
     """
 
-    #: Short name used in tables and on the command line.
-    name: ClassVar[str] = "controller"
+    #: Short name used in tables and on the command line (the law's own:
+    #: :attr:`~toolkit.control.controller.Controller.name`).
+    name: ClassVar[str]
     #: How the law presents itself; see :meth:`description` for the defaults.
     info: ClassVar[ControllerInfo] = ControllerInfo()
 
