@@ -146,6 +146,28 @@ class TestPlantAdvance:
         np.testing.assert_array_equal(q, [0.5, 1.0])
         assert Old.step_unchecked is Old.__dict__["advance"]
 
+    def test_an_advance_override_that_calls_super_does_not_recurse(
+        self, model, reference, q0
+    ):
+        """A PinocchioPlant subclass on the old name, calling super().advance,
+        runs once per step (no recursion) and gives the parent's numbers."""
+        with pytest.warns(DeprecationWarning):
+
+            class Wrapped(PinocchioPlant):
+                steps = 0
+
+                def advance(self, t, tau, dt):
+                    type(self).steps += 1
+                    return super().advance(t, tau, dt)
+
+        ref = _short(reference)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            old = simulate(Wrapped(model), SMC(model), ref, q0, ZERO)
+        new = simulate(PinocchioPlant(model), SMC(model), ref, q0, ZERO)
+        assert Wrapped.steps == len(ref.t) - 1
+        np.testing.assert_array_equal(old.q, new.q)
+
     def test_calling_advance_on_a_plant_warns_and_is_step_unchecked(self, model):
         """``PinocchioPlant.advance`` warns and gives step_unchecked's state."""
         tau = np.array([0.3, -0.2])
@@ -225,7 +247,9 @@ class TestSimulateLoopConditions:
         """simulate(..., loop=LoopConditions) is simulate(..., loop_conditions=)."""
         ref = _short(reference)
         limited = LoopConditions(torque_limit=5.0)
-        with pytest.warns(DeprecationWarning, match=r"loop= is the old name"):
+        with pytest.warns(
+            DeprecationWarning, match=r"simulate\(loop=\) is the old name"
+        ):
             old = simulate(model, SMC(model), ref, q0, ZERO, loop=limited)
         new = simulate(model, SMC(model), ref, q0, ZERO, loop_conditions=limited)
         np.testing.assert_array_equal(old.tau, new.tau)
@@ -308,7 +332,10 @@ def test_closed_loop_engine_is_the_old_name_of_loop(model, reference, q0):
             PinocchioPlant(model), SMC(model), desired, q0, ZERO, LoopArrays(), **choice
         )
 
-    with pytest.warns(DeprecationWarning, match=r"engine= is the old name of loop="):
+    with pytest.warns(
+        DeprecationWarning,
+        match=r"closed_loop\(engine=\) is the old name of closed_loop\(loop=\)",
+    ):
         old = logs(engine="python")
     new = logs(loop="python")
     assert old.loop == new.loop == "python"

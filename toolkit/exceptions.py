@@ -1,6 +1,16 @@
-"""Exceptions raised by the toolkit, all derived from :class:`ToolkitError`."""
+"""Exceptions raised by the toolkit, all derived from :class:`ToolkitError`.
+
+Also the one warning of a renamed name (:func:`warn_renamed`,
+:func:`renamed_method`): an old public name keeps working for one release
+and says its new one.
+"""
 
 from __future__ import annotations
+
+import functools
+import warnings
+from collections.abc import Callable
+from typing import Any
 
 
 class ToolkitError(Exception):
@@ -138,3 +148,58 @@ class MissingDependency(SweepError):
 
 class ViewerError(ToolkitError):
     """The viewer cannot be shown: bad host, missing meshes, server failure."""
+
+
+def warn_renamed(old: str, new: str, stacklevel: int = 3) -> None:
+    """Warn that ``old`` is the old name of ``new`` (a DeprecationWarning).
+
+    Args:
+        old: The old name, as the caller wrote it (``Experiment.engine``).
+        new: The name to use instead.
+        stacklevel: Frames up to the caller's line (3: the caller of the
+            function that calls this).
+    """
+    warnings.warn(
+        f"{old} is the old name of {new}; use {new} (the old name goes in the "
+        "next release)",
+        DeprecationWarning,
+        stacklevel=stacklevel,
+    )
+
+
+def renamed_method(method: Callable, old: str, new: str) -> Callable:
+    """``method`` under its old name ``old``: it warns, then calls ``method``.
+
+    Calling the function itself (not ``self.<new>``) keeps ``super().<old>``
+    in a subclass's override of the old name from reaching that override.
+    """
+
+    @functools.wraps(method)
+    def alias(self: Any, *args: Any, **kwargs: Any) -> Any:
+        warn_renamed(f"{type(self).__name__}.{old}", new)
+        return method(self, *args, **kwargs)
+
+    alias.__name__ = alias.__qualname__ = old
+    alias.__doc__ = f"Deprecated: the old name of :meth:`{new}`."
+    return alias
+
+
+def adopt_old_name(cls: type, old: str, new: str) -> None:
+    """Keep a subclass written for a method's old name working (one release).
+
+    For ``__init_subclass__``: a class that defines ``old`` and not ``new``
+    gets its ``old`` as ``new`` (warned at its definition); a class that
+    defines ``new`` and not ``old`` gets ``old`` as a deprecated alias of its
+    own ``new``, so the two names agree at every level of the hierarchy.
+    """
+    own = cls.__dict__
+    if old in own and new not in own:
+        warnings.warn(
+            f"{cls.__qualname__}.{old} is the old name of {new}: rename the "
+            "method (the old name goes in the next release)",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        setattr(cls, new, own[old])
+    elif new in own and old not in own:
+        setattr(cls, old, renamed_method(own[new], old, new))

@@ -76,15 +76,18 @@ State (laws with memory: super-twisting's w, an adaptive gain, ∫e, d̂):
 from __future__ import annotations
 
 import abc
-import functools
-import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import BoundViolation, InvalidParameter
+from ..exceptions import (
+    BoundViolation,
+    InvalidParameter,
+    adopt_old_name,
+    renamed_method,
+)
 from ..robot.model import PinocchioModel, RobotModel
 from .description import BoundaryLayer as BoundaryLayer  # its home until now
 from .description import Presentation
@@ -145,24 +148,6 @@ class Held(NamedTuple):
 
 
 G = TypeVar("G", bound=Gains)
-
-
-def _renamed(method: Callable, old: str, new: str) -> Callable:
-    """``method`` under its old name ``old``: it warns, then calls it."""
-
-    @functools.wraps(method)
-    def alias(self: Any, *args: Any, **kwargs: Any) -> Any:
-        warnings.warn(
-            f"{type(self).__name__}.{old} is the old name of {new}; call {new} "
-            "(the old name goes in the next release)",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return method(self, *args, **kwargs)
-
-    alias.__name__ = alias.__qualname__ = old
-    alias.__doc__ = f"Deprecated: the old name of :meth:`{new}`."
-    return alias
 
 
 class Controller(Presentation, abc.ABC, Generic[G]):
@@ -404,7 +389,7 @@ class Controller(Presentation, abc.ABC, Generic[G]):
         return ControlOutput(tau, s, bound)
 
     #: The old name of :meth:`compute_unchecked` (DeprecationWarning).
-    evaluate = _renamed(compute_unchecked, "evaluate", "compute_unchecked")
+    evaluate = renamed_method(compute_unchecked, "evaluate", "compute_unchecked")
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """Keep a law written for the old name ``evaluate`` working.
@@ -416,20 +401,7 @@ class Controller(Presentation, abc.ABC, Generic[G]):
         ``super().evaluate`` in a subclass of it still reaches it.
         """
         super().__init_subclass__(**kwargs)
-        own = cls.__dict__
-        if "evaluate" in own and "compute_unchecked" not in own:
-            warnings.warn(
-                f"{cls.__qualname__}.evaluate is the old name of "
-                "compute_unchecked: rename the method (the old name goes in the "
-                "next release)",
-                DeprecationWarning,
-                stacklevel=2,
-            )
-            cls.compute_unchecked = own["evaluate"]  # type: ignore[method-assign]
-        elif "compute_unchecked" in own and "evaluate" not in own:
-            cls.evaluate = _renamed(
-                own["compute_unchecked"], "evaluate", "compute_unchecked"
-            )
+        adopt_old_name(cls, "evaluate", "compute_unchecked")
 
     # --- State (laws with memory; see the module docstring) -------------------
 

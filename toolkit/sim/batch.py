@@ -16,7 +16,6 @@ go on.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -26,7 +25,7 @@ import numpy.typing as npt
 from .. import native
 from ..control.controller import Controller
 from ..control.gains import Gains
-from ..exceptions import DimensionMismatch, InvalidParameter
+from ..exceptions import DimensionMismatch, InvalidParameter, warn_renamed
 from ..robot.batch import batchable
 from ..robot.model import RobotModel
 from ..task.reference import JointTrajectory
@@ -88,12 +87,9 @@ class BatchRun(RunInputs):
         loop_conditions: LoopConditions | None = None,
     ) -> None:
         """The run, with a DeprecationWarning."""
-        warnings.warn(
-            "BatchRun is the old name of RunInputs (its plant and loop are "
-            "plant_conditions and loop_conditions); the old name goes in the "
-            "next release",
-            DeprecationWarning,
-            stacklevel=2,
+        warn_renamed(
+            "BatchRun",
+            "RunInputs (whose plant and loop are plant_conditions and loop_conditions)",
         )
         super().__init__(
             gains,

@@ -28,7 +28,6 @@ from __future__ import annotations
 import contextlib
 import math
 import os
-import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -42,6 +41,7 @@ from ..exceptions import (
     DimensionMismatch,
     InvalidParameter,
     SimulationDiverged,
+    warn_renamed,
 )
 from ..robot.model import RobotModel
 from .plants import Plant, unchecked_step
@@ -408,12 +408,7 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; loop keyword
     # Before any step, on either loop (the observer's L Ts < 1).
     controller.check_sampling(float(desired.t[1] - desired.t[0]))
     if engine is not None:
-        warnings.warn(
-            "closed_loop's engine= is the old name of loop= (the old name goes "
-            "in the next release)",
-            DeprecationWarning,
-            stacklevel=2,
-        )
+        warn_renamed("closed_loop(engine=)", "closed_loop(loop=)")
         loop = engine if loop is None else loop
     choice = default_loop() if loop is None else loop
     if choice != "python":

@@ -16,7 +16,6 @@ closed loop by implementing the protocol.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
@@ -24,7 +23,13 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import DimensionMismatch, InvalidParameter
+from ..exceptions import (
+    DimensionMismatch,
+    InvalidParameter,
+    adopt_old_name,
+    renamed_method,
+    warn_renamed,
+)
 from ..robot.batch import batch_forward_dynamics
 from ..robot.model import RobotModel
 from ..task.timing import check_substeps
@@ -98,15 +103,7 @@ class CheckedStep:
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """Take a subclass's ``advance`` (the old name) as its ``step_unchecked``."""
         super().__init_subclass__(**kwargs)
-        own = cls.__dict__
-        if "advance" in own and "step_unchecked" not in own:
-            warnings.warn(
-                f"{cls.__qualname__}.advance is the old name of step_unchecked: "
-                "rename the method (the old name goes in the next release)",
-                DeprecationWarning,
-                stacklevel=2,
-            )
-            cls.step_unchecked = own["advance"]  # type: ignore[method-assign]
+        adopt_old_name(cls, "advance", "step_unchecked")
 
     @property
     def torque_shape(self) -> tuple[int, ...]:
@@ -119,17 +116,8 @@ class CheckedStep:
         """Step over [t, t + dt] [s] with ``tau`` held (the plant's own)."""
         raise NotImplementedError
 
-    def advance(
-        self, t: float, tau: np.ndarray, dt: float
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Deprecated: the old name of :meth:`step_unchecked`."""
-        warnings.warn(
-            f"{type(self).__name__}.advance is the old name of step_unchecked; "
-            "call step_unchecked (the old name goes in the next release)",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return self.step_unchecked(t, tau, dt)
+    #: The old name of :meth:`step_unchecked` (DeprecationWarning).
+    advance = renamed_method(step_unchecked, "advance", "step_unchecked")
 
     def step(
         self, t: float, tau: npt.ArrayLike, dt: float
@@ -160,12 +148,7 @@ def unchecked_step(plant: Plant) -> StepCall:
             f"{type(plant).__name__} is not a Plant: it has no step_unchecked",
             fix=("plant", "a class with reset, step and step_unchecked"),
         )
-    warnings.warn(
-        f"{type(plant).__name__}.advance is the old name of step_unchecked: "
-        "rename the method (the old name goes in the next release)",
-        DeprecationWarning,
-        stacklevel=3,
-    )
+    warn_renamed(f"{type(plant).__name__}.advance", "step_unchecked", 5)
     return old
 
 

@@ -13,7 +13,6 @@ step is also what a real digital controller does. The loop itself is
 from __future__ import annotations
 
 import os
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -21,7 +20,12 @@ import numpy as np
 import numpy.typing as npt
 
 from ..control.controller import Controller
-from ..exceptions import DimensionMismatch, InvalidParameter, SimulationDiverged
+from ..exceptions import (
+    DimensionMismatch,
+    InvalidParameter,
+    SimulationDiverged,
+    warn_renamed,
+)
 from ..robot.model import RobotModel
 from ..task.reference import JointTrajectory
 from .conditions import LoopConditions, check_estimable
@@ -244,12 +248,7 @@ def simulate(
     if isinstance(plant, RobotModel):
         plant = PinocchioPlant(plant)
     if loop is not None:
-        warnings.warn(
-            "simulate's loop= is the old name of loop_conditions= (the old name "
-            "goes in the next release)",
-            DeprecationWarning,
-            stacklevel=2,
-        )
+        warn_renamed("simulate(loop=)", "simulate(loop_conditions=)")
         if loop_conditions is None:
             loop_conditions = loop
     loop = LoopConditions() if loop_conditions is None else loop_conditions

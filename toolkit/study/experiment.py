@@ -20,7 +20,7 @@ import numpy as np
 from ..control.controller import Controller
 from ..control.registry import controller_class
 from ..control.sampled_layer import DiscreteTimeWarning
-from ..exceptions import InvalidParameter, UnreachableTarget
+from ..exceptions import InvalidParameter, UnreachableTarget, warn_renamed
 from ..robot.model import PoseModel, RobotModel, URDFRobot
 from ..robot.source import PLANAR_2DOF
 from ..sim.conditions import (
@@ -96,22 +96,14 @@ class Experiment:
     @property
     def engine(self) -> str:
         """Deprecated: the old name of :attr:`plant`."""
-        _renamed("Experiment.engine", "Experiment.plant")
+        warn_renamed("Experiment.engine", "Experiment.plant")
         return self.plant
 
     @property
     def loop(self) -> LoopConditions:
         """Deprecated: the old name of :attr:`loop_conditions`."""
-        _renamed("Experiment.loop", "Experiment.loop_conditions")
+        warn_renamed("Experiment.loop", "Experiment.loop_conditions")
         return self.loop_conditions
-
-
-def _renamed(old: str, new: str) -> None:
-    warnings.warn(
-        f"{old} is the old name of {new} (the old name goes in the next release)",
-        DeprecationWarning,
-        stacklevel=3,
-    )
 
 
 @dataclass
