@@ -263,7 +263,7 @@ def native_plan(
     desired: Any,
     q: np.ndarray,
     v: np.ndarray,
-    loop: Any,
+    arrays: Any,
     run_models: Sequence[RobotModel] | None = None,
     run_disturbances: Sequence[Any] | None = None,
 ) -> NativePlan | str:
@@ -275,7 +275,7 @@ def native_plan(
         desired: The reference samples (a :class:`~toolkit.sim.loop.Desired`).
         q: Initial configurations, (nq,) or (B, nq).
         v: Initial velocities, (nv,) or (B, nv).
-        loop: The :class:`~toolkit.sim.loop.LoopArrays`.
+        arrays: The :class:`~toolkit.sim.loop.LoopArrays`.
         run_models: The plant model of each run of a batch (a batched
             :class:`~toolkit.sim.plants.PinocchioPlant` keeps only their
             dynamics).
@@ -302,7 +302,7 @@ def native_plan(
     batched = q.ndim == 2
     size = len(q) if batched else 1
     nv = controller.model.nv
-    estimator = _estimator(loop.velocity, size, nv)
+    estimator = _estimator(arrays.velocity, size, nv)
     if isinstance(estimator, str):
         return estimator
     parts = _plant_parts(plant, size, nv, run_models, run_disturbances)
@@ -316,10 +316,11 @@ def native_plan(
     empty = np.empty(0)
     count = len(desired.t)
     noise_q = noise_v = empty
-    if loop.noise_q is not None:
-        noise_q = np.ascontiguousarray(np.reshape(loop.noise_q, (count, size, nv)))
-        noise_v = np.ascontiguousarray(np.reshape(loop.noise_v, (count, size, nv)))
-    limit = empty if loop.torque_limit is None else _rows(loop.torque_limit, size, nv)
+    if arrays.noise_q is not None:
+        noise_q = np.ascontiguousarray(np.reshape(arrays.noise_q, (count, size, nv)))
+        noise_v = np.ascontiguousarray(np.reshape(arrays.noise_v, (count, size, nv)))
+    torque_limit = arrays.torque_limit
+    limit = empty if torque_limit is None else _rows(torque_limit, size, nv)
     args = dict(
         control_model=controller.model.model.saveToString(),  # type: ignore[attr-defined]
         **{k: parts[k] for k in ("plant_models", "plant_index")},
