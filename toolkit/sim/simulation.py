@@ -251,11 +251,11 @@ def simulate(
         warn_renamed("simulate(loop=)", "simulate(loop_conditions=)")
         if loop_conditions is None:
             loop_conditions = loop
-    loop = LoopConditions() if loop_conditions is None else loop_conditions
-    if not isinstance(loop, LoopConditions):
+    conditions = LoopConditions() if loop_conditions is None else loop_conditions
+    if not isinstance(conditions, LoopConditions):
         raise InvalidParameter(
             f"loop_conditions must be a LoopConditions (noise, torque limit), got "
-            f"{loop!r}; "
+            f"{conditions!r}; "
             "substeps, disturbance and friction belong to the plant: "
             "PinocchioPlant(model, substeps, disturbance, friction)"
         )
@@ -271,19 +271,19 @@ def simulate(
             f"the reference must have q ({count}, {nq}), v and a ({count}, {nv}); "
             f"got {qd.shape}, {vd.shape}, {ad.shape}"
         )
-    noise_bytes = 0 if loop.noise is None else 16 * count * nv
+    noise_bytes = 0 if conditions.noise is None else 16 * count * nv
     check_log_size(log_bytes(count, nq, nv) + noise_bytes)
     q = state_vector(q0, nq, "q0")
     v = state_vector(v0, nv, "v0")
-    limit = torque_limits(loop.torque_limit, nv)
-    estimator = velocity_estimator([loop.sensing], float(t[1] - t[0]), nv)
+    limit = torque_limits(conditions.torque_limit, nv)
+    estimator = velocity_estimator([conditions.sensing], float(t[1] - t[0]), nv)
     if estimator is not None:
         check_estimable(controller.model)
     controller.start(float(t[0]))  # the law's clock starts with the reference
     controller.check_initial_state(controller.error(q, qd[0]), v - vd[0])
     noise_q = noise_v = None
-    if loop.noise is not None:
-        noise_q, noise_v = loop.noise.samples(count, nv)
+    if conditions.noise is not None:
+        noise_q, noise_v = conditions.noise.samples(count, nv)
     logs = closed_loop(
         plant,
         controller,
