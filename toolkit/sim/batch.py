@@ -71,7 +71,7 @@ class BatchRun(RunInputs):
     """Deprecated: the old name of :class:`RunInputs` (for one release).
 
     It takes the old keywords ``plant`` and ``loop`` (the conditions) and
-    reads them back under those names, with a DeprecationWarning.
+    reads them back under those names; making one warns (DeprecationWarning).
     """
 
     def __init__(
