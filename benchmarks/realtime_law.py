@@ -59,7 +59,7 @@ def loop_run(experiment, law, args) -> list[str]:
     with StandInArm(
         experiment.model, experiment.q0, experiment.v0, 1e-3, priority=priority
     ) as arm:
-        result = run_loop(arm, law, experiment.reference, options, engine="python")
+        result = run_loop(arm, law, experiment.reference, options, loop="python")
     lines = result.report.lines()
     if result.error is not None:
         lines.append(f"stopped: {result.error}")

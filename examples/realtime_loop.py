@@ -87,14 +87,14 @@ def main(argv: list[str] | None = None) -> int:
         )
     if args.io == "inprocess":
         arm = InProcessArm(MuJoCoPlant(model), experiment.q0, experiment.v0, dt)
-        result = run_loop(arm, law, reference, options, engine=args.loop)
+        result = run_loop(arm, law, reference, options, loop=args.loop)
         notes: list[str] = []
     else:
         priority = None if args.priority is None else min(args.priority + 10, 99)
         with StandInArm(
             model, experiment.q0, experiment.v0, dt, priority=priority
         ) as arm:
-            result = run_loop(arm, law, reference, options, engine=args.loop)
+            result = run_loop(arm, law, reference, options, loop=args.loop)
         notes = [f"stand-in: {arm.diagnostics}", *arm.notes]
     for line in [*result.report.lines(), *notes]:
         print(line, file=sys.stderr)

@@ -274,14 +274,14 @@ def test_a_law_without_a_native_version_is_refused():
 # --- The runner, end to end -------------------------------------------------
 
 
-def loop_run(experiment, name, engine, limit=None):
+def loop_run(experiment, name, loop, limit=None):
     """run_loop unpaced on the Pinocchio plant in process; the controller too."""
     controller = make_controller(experiment, name)
     plant = PinocchioPlant(experiment.model)
     arm = InProcessArm(plant, experiment.q0, experiment.v0, DT)
     options = LoopOptions(rate=1 / DT, duration=0.5, paced=False)
     result = run_loop(
-        arm, controller, experiment.reference, options, limit, engine=engine
+        arm, controller, experiment.reference, options, limit, loop=loop
     )
     return result, controller
 
@@ -293,7 +293,7 @@ def experiment():
 
 @pytest.mark.parametrize("name,budget", [("ppsmc", None), ("ismc+dob", 20.0)])
 def test_the_runner_with_the_native_law_equals_the_python_law(experiment, name, budget):
-    """run_loop with engine="native" (and "auto") runs the native law, says so,
+    """run_loop with loop="native" (and "auto") runs the native law, says so,
     and gives the Python law's logs and final state to 1e-12 relative (ISMC
     with the observer under a torque limit that clips)."""
     limit = None if budget is None else TorqueLimit.from_model(experiment.model, budget)
@@ -332,8 +332,8 @@ def test_the_runner_refuses_a_law_without_advance(experiment):
     options = LoopOptions(rate=1 / DT, duration=0.05, paced=False)
     with pytest.raises(InvalidParameter, match=r"OwnLaw\(law\)"):
         run_loop(arm, Mine(controller), experiment.reference, options)
-    with pytest.raises(InvalidParameter, match="engine must be one of"):
-        run_loop(arm, controller, experiment.reference, options, engine="fast")
+    with pytest.raises(InvalidParameter, match="loop must be one of"):
+        run_loop(arm, controller, experiment.reference, options, loop="fast")
 
     class Stateful(Mine):
         def advance(self, dt):

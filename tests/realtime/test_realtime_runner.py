@@ -141,7 +141,7 @@ class TestLoop:
             controller,
             experiment.reference,
             options,
-            engine="python",
+            loop="python",
         )
         plant = MuJoCoPlant(experiment.model)
         q, v = experiment.q0, experiment.v0

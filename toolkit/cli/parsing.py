@@ -19,7 +19,7 @@ import numpy as np
 
 from ..exceptions import InvalidParameter
 from ..sim.conditions import Conditions
-from ..sim.disturbances import DisturbanceSpec, PaperDisturbance, Sinusoid, Step, Sum
+from ..sim.disturbances import DisturbanceValue, PaperDisturbance, Sinusoid, Step, Sum
 from ..study.parameters import (
     ParameterError,
     parameters,
@@ -177,7 +177,7 @@ def _short_text(array: Any) -> str:
     return ",".join(f"{x:g}" for x in np.asarray(array, dtype=float).reshape(-1))
 
 
-def format_disturbance(value: DisturbanceSpec, exact: bool = False) -> str:
+def format_disturbance(value: DisturbanceValue, exact: bool = False) -> str:
     """A disturbance value as ``--disturbance`` text (:func:`parse_disturbance`'s).
 
     ``sin:A/F/OFFSET/PHASE`` for a :class:`~toolkit.sim.disturbances.Sinusoid`,
@@ -284,8 +284,8 @@ _DISTURBANCE_FORM = (
 )
 
 
-def parse_disturbance(spec: str) -> DisturbanceSpec | None:
-    """Disturbance from a command-line spec.
+def parse_disturbance(text: str) -> DisturbanceValue | None:
+    """Disturbance from its command-line text.
 
     ``none``; ``paper``; ``sin:A/F[/OFFSET[/PHASE]]`` (amplitudes [N m],
     frequencies [Hz], offsets [N m], phases [rad]); ``step:TIME/VALUE``
@@ -295,11 +295,11 @@ def parse_disturbance(spec: str) -> DisturbanceSpec | None:
     Raises:
         InvalidParameter: naming the term and the expected form.
     """
-    spec = spec.strip()
-    if spec in ("", "none"):
+    text = text.strip()
+    if text in ("", "none"):
         return None
     parts: list[Sinusoid | Step | PaperDisturbance] = []
-    for term in spec.split("+"):
+    for term in text.split("+"):
         term = term.strip()
         if term == "paper":
             parts.append(PaperDisturbance())
@@ -333,7 +333,7 @@ def with_condition_options(
 
     Args:
         conditions: The conditions to change (left untouched).
-        disturbance: A spec (see :func:`parse_disturbance`).
+        disturbance: Its text (see :func:`parse_disturbance`).
         mismatch: ``SCALE[,PAYLOAD]``: plant link masses times SCALE, plus a
             PAYLOAD [kg] at the tracked frame.
         noise: ``STD_Q[,STD_V]`` [rad, rad/s] of the measurement noise (one

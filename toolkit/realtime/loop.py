@@ -9,7 +9,7 @@ saturation; the cycles it clipped are counted), writes it and advances the
 law's state over the period. The controller is anything with the
 :class:`Law` protocol: a toolkit controller, whose law the loop runs
 compiled when it can (:class:`~toolkit.sim.native_law.NativeLaw`, no
-Python inside; ``engine``), or a law of one's own in an :class:`OwnLaw`. A cycle
+Python inside; ``loop``), or a law of one's own in an :class:`OwnLaw`. A cycle
 that ends after the next deadline is *missed*: it is counted and the next
 cycle starts at once, so every planned cycle runs and the schedule never
 drifts. The loop ends after its
@@ -567,7 +567,7 @@ def run_loop(
     reference: Reference,
     options: LoopOptions,
     limit: TorqueLimit | None = None,
-    engine: str | None = None,
+    loop: str | None = None,
 ) -> LoopResult:
     """Drive ``arm`` with ``controller`` tracking ``reference`` at a fixed rate.
 
@@ -585,7 +585,7 @@ def run_loop(
             there before it is written, as the simulator saturates, and
             the report counts the cycles it clipped; None writes the law's
             torque as it is.
-        engine: Which law a toolkit controller runs as: ``"native"`` (its
+        loop: Which law a toolkit controller runs as: ``"native"`` (its
             compiled :class:`~toolkit.sim.native_law.NativeLaw`: C++ that
             no other Python thread interrupts), ``"python"``, or ``"auto"``
             (native when the law has a native version and the extension
@@ -609,11 +609,11 @@ def run_loop(
     Raises:
         DimensionMismatch: a limit for another number of joints than the arm's.
         InvalidParameter: logs larger than :data:`MAX_LOG_BYTES`; a
-            controller that is not a :class:`Law`; ``engine="native"`` for a
+            controller that is not a :class:`Law`; ``loop="native"`` for a
             law without a native version (the message says why).
         ArmFault: the first ``arm.read`` is not a state of the arm's size.
     """
-    law = choose_law(controller, engine)
+    law = choose_law(controller, loop)
     if isinstance(controller, (Controller, NativeLaw)):  # before any I/O: L Ts < 1
         controller.check_sampling(options.period)
     which = "native" if isinstance(law, NativeLaw) else "python"
@@ -645,23 +645,23 @@ def run_loop(
     return cycles.result()
 
 
-def choose_law(controller: Any, engine: str | None = None) -> Law:
-    """The law :func:`run_loop` calls each cycle for ``controller`` and ``engine``.
+def choose_law(controller: Any, loop: str | None = None) -> Law:
+    """The law :func:`run_loop` calls each cycle for ``controller`` and ``loop``.
 
     A toolkit controller's :class:`~toolkit.sim.native_law.NativeLaw` for
-    ``engine="native"``, and for ``"auto"`` when its law has a native version
+    ``loop="native"``, and for ``"auto"`` when its law has a native version
     and the extension is built; else the controller itself (any other
     :class:`Law` too). None: the process's default loop.
 
     Raises:
-        InvalidParameter: an unknown engine, a controller that is not a
+        InvalidParameter: an unknown loop, a controller that is not a
             :class:`Law`, or ``"native"`` for a law without a native version.
     """
-    choice = default_loop() if engine is None else engine
+    choice = default_loop() if loop is None else loop
     if choice not in LOOPS:
         raise InvalidParameter(
-            f"run_loop: engine must be one of {', '.join(LOOPS)}, got {choice!r}",
-            fix=("engine", "auto"),
+            f"run_loop: loop must be one of {', '.join(LOOPS)}, got {choice!r}",
+            fix=("loop", "auto"),
         )
     if isinstance(controller, NativeLaw):
         return controller
@@ -680,8 +680,8 @@ def choose_law(controller: Any, engine: str | None = None) -> Law:
     if choice == "native":
         raise InvalidParameter(
             f"run_loop: the native law cannot run this controller: {reason}; "
-            'engine="auto" runs it as the Python law',
-            fix=("engine", "auto"),
+            'loop="auto" runs it as the Python law',
+            fix=("loop", "auto"),
         )
     if isinstance(controller, Controller):
         native.warn_once()  # not built or refused: said once per process

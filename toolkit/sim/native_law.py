@@ -157,7 +157,7 @@ class NativeLaw:
 
     def _checked(self, t, q, v, q_d, v_d, a_d) -> tuple[np.ndarray, ...]:
         """The controller's checks; its arrays as contiguous floats."""
-        arrays = self.controller._validated(t, q, v, q_d, v_d, a_d)
+        arrays = self.controller.check_inputs(t, q, v, q_d, v_d, a_d)
         return tuple(np.ascontiguousarray(x, dtype=float) for x in arrays)
 
     def advance(self, dt: float, applied: npt.ArrayLike | None = None) -> None:

@@ -20,7 +20,12 @@ import numpy as np
 import numpy.typing as npt
 
 from ..control.controller import Controller
-from ..exceptions import DimensionMismatch, InvalidParameter, SimulationDiverged
+from ..exceptions import (
+    DimensionMismatch,
+    InvalidParameter,
+    SimulationDiverged,
+    warn_renamed,
+)
 from ..robot.model import RobotModel
 from ..task.reference import JointTrajectory
 from .conditions import LoopConditions, check_estimable
@@ -196,8 +201,10 @@ def simulate(
     reference: JointTrajectory,
     q0: npt.ArrayLike,
     v0: npt.ArrayLike,
-    loop: LoopConditions | None = None,
+    loop_conditions: LoopConditions | None = None,
     progress: Progress | None = None,
+    *,
+    loop: LoopConditions | None = None,
 ) -> SimulationResult:
     """Run the closed loop over the reference's sample times.
 
@@ -212,7 +219,7 @@ def simulate(
         reference: Desired joint trajectory sampled at t_k = k Ts.
         q0: Initial configuration, shape (nq,).
         v0: Initial velocity in [rad/s], shape (nv,).
-        loop: Sensing and actuation: measurement noise seen by the controller
+        loop_conditions: Sensing and actuation: measurement noise seen by the controller
             (the plant and the metrics use the true state), where its
             velocity comes from (the plant's, or an estimator fed the
             measured q at every sample, reset with (q0, v0)) and the torque
@@ -221,6 +228,8 @@ def simulate(
         progress: Called as progress(steps, k) every
             :data:`~toolkit.sim.loop.PROGRESS_STRIDE` control steps and at the
             end (for progress bars).
+        loop: The old name of ``loop_conditions`` (a DeprecationWarning; the
+            word ``loop`` now names the loop that runs, native or python).
 
     Returns:
         The time series; a diverged run is returned (not raised) with its
@@ -228,7 +237,7 @@ def simulate(
 
     Raises:
         InvalidParameter: for an unusable time grid, a non-finite initial
-            state, logs too large for memory, or a ``loop`` that is not a
+            state, logs too large for memory, ``loop_conditions`` that are not a
             :class:`~toolkit.sim.LoopConditions`, a velocity estimate on an
             arm whose q is not a vector.
         DimensionMismatch: for states, reference, limits or a per-joint
@@ -238,10 +247,15 @@ def simulate(
     t = time_grid(reference)
     if isinstance(plant, RobotModel):
         plant = PinocchioPlant(plant)
-    loop = LoopConditions() if loop is None else loop
-    if not isinstance(loop, LoopConditions):
+    if loop is not None:
+        warn_renamed("simulate(loop=)", "simulate(loop_conditions=)")
+        if loop_conditions is None:
+            loop_conditions = loop
+    conditions = LoopConditions() if loop_conditions is None else loop_conditions
+    if not isinstance(conditions, LoopConditions):
         raise InvalidParameter(
-            f"loop must be a LoopConditions (noise, torque limit), got {loop!r}; "
+            f"loop_conditions must be a LoopConditions (noise, torque limit), got "
+            f"{conditions!r}; "
             "substeps, disturbance and friction belong to the plant: "
             "PinocchioPlant(model, substeps, disturbance, friction)"
         )
@@ -257,19 +271,19 @@ def simulate(
             f"the reference must have q ({count}, {nq}), v and a ({count}, {nv}); "
             f"got {qd.shape}, {vd.shape}, {ad.shape}"
         )
-    noise_bytes = 0 if loop.noise is None else 16 * count * nv
+    noise_bytes = 0 if conditions.noise is None else 16 * count * nv
     check_log_size(log_bytes(count, nq, nv) + noise_bytes)
     q = state_vector(q0, nq, "q0")
     v = state_vector(v0, nv, "v0")
-    limit = torque_limits(loop.torque_limit, nv)
-    estimator = velocity_estimator([loop.sensing], float(t[1] - t[0]), nv)
+    limit = torque_limits(conditions.torque_limit, nv)
+    estimator = velocity_estimator([conditions.sensing], float(t[1] - t[0]), nv)
     if estimator is not None:
         check_estimable(controller.model)
     controller.start(float(t[0]))  # the law's clock starts with the reference
     controller.check_initial_state(controller.error(q, qd[0]), v - vd[0])
     noise_q = noise_v = None
-    if loop.noise is not None:
-        noise_q, noise_v = loop.noise.samples(count, nv)
+    if conditions.noise is not None:
+        noise_q, noise_v = conditions.noise.samples(count, nv)
     logs = closed_loop(
         plant,
         controller,

@@ -9,7 +9,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from ..sim.conditions import Conditions
-from ..sim.disturbances import DisturbanceSpec
+from ..sim.disturbances import DisturbanceValue
 from ..sim.sensing import LEVANT_ORDER
 from .experiment import Run
 from .metrics import TrackingMetrics
@@ -93,7 +93,7 @@ def state_entry(run: Run) -> dict:
 
 #: Writes a disturbance value as text (the programs' ``--disturbance`` form:
 #: :func:`toolkit.cli.parsing.format_disturbance`).
-DisturbanceText = Callable[[DisturbanceSpec], str]
+DisturbanceText = Callable[[DisturbanceValue], str]
 
 
 def conditions_document(
@@ -261,9 +261,9 @@ def _other_rows(runs: Mapping[str, Run], joints: list[str]) -> list[str]:
     return lines
 
 
-def _formatted(metric: str, joint: str, spec: str) -> Callable[[TrackingMetrics], str]:
-    """Cell of a per-joint metric (``peak_torque``, ...) formatted with ``spec``."""
-    return lambda m: format(getattr(m, metric)[joint], spec)
+def _formatted(metric: str, joint: str, fmt: str) -> Callable[[TrackingMetrics], str]:
+    """Cell of a per-joint metric (``peak_torque``, ...) formatted with ``fmt``."""
+    return lambda m: format(getattr(m, metric)[joint], fmt)
 
 
 def format_table(

@@ -35,11 +35,11 @@ import numpy as np
 
 from ..exceptions import MissingDependency
 from ..outputs import atomic_open
-from ..sim.disturbances import DisturbanceSpec
+from ..sim.disturbances import DisturbanceValue
 from ..study.experiment import Run
 from ..study.parameters import parameter
 from ..study.report import result_entry
-from .spec import RunSpec, SweepSpec
+from .spec import SweepPoint, SweepSpec
 
 #: Status of a run that completed, diverged (a result) or could not run.
 STATUSES = ("ok", "diverged", "failed")
@@ -207,7 +207,7 @@ def _shown(value: Any, scalar: bool) -> Any:
     return ",".join(f"{x:.12g}" for x in value)
 
 
-def _base_row(spec: SweepSpec, run: RunSpec) -> dict[str, Any]:
+def _base_row(spec: SweepSpec, run: SweepPoint) -> dict[str, Any]:
     row: dict[str, Any] = {
         "run_id": run.run_id,
         "index": run.index,
@@ -233,7 +233,7 @@ def flatten_entry(entry: dict, prefix: str = "") -> dict[str, Any]:
 
 def run_row(
     spec: SweepSpec,
-    run: RunSpec,
+    run: SweepPoint,
     result: Run,
     batch_size: int,
     warning: str | None,
@@ -258,7 +258,7 @@ def run_row(
     return row
 
 
-def failed_row(spec: SweepSpec, run: RunSpec, error: str) -> dict[str, Any]:
+def failed_row(spec: SweepSpec, run: SweepPoint, error: str) -> dict[str, Any]:
     """The row of a run that could not be prepared or simulated."""
     row = _base_row(spec, run)
     row["status"] = "failed"
@@ -352,7 +352,7 @@ class ResultStore:
         spec: SweepSpec,
         names: Sequence[str],
         *,
-        disturbance_text: Callable[[DisturbanceSpec], str],
+        disturbance_text: Callable[[DisturbanceValue], str],
     ):
         """Bind the folder, the sweep, the columns and the disturbances' text."""
         self.folder = Path(folder)
@@ -447,7 +447,7 @@ class ResultStore:
                 row[key] = "none" if value is None else self.disturbance_text(value)
         return row
 
-    def table(self, runs: Sequence[RunSpec]) -> list[dict[str, Any]]:
+    def table(self, runs: Sequence[SweepPoint]) -> list[dict[str, Any]]:
         """The rows of ``runs`` that are written, in sweep order, as shown.
 
         The parameter columns come from the runs themselves (their ids hash
