@@ -54,7 +54,7 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
-nanobind_add_module(_native NB_STATIC toolkit/native/loop.cpp)
+nanobind_add_module(_native NB_STATIC toolkit/native/loop.cpp toolkit/native/reference.cpp)
 target_compile_features(_native PRIVATE cxx_std_17)
 # Never -march=native: the wheel's library is built for the baseline x86-64,
 # and Eigen's alignment must match it. No FMA contraction either: the loop

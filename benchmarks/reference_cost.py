@@ -2,11 +2,15 @@
 
 Run: python benchmarks/reference_cost.py [--duration 5] [--repeats 3]
 
-For each arm: the wall time per sample of the joint reference (IK of the
-circle, q_d, q̇_d, q̈_d) and of one serial ``simulate`` step with SMC on the
-same arm (frame positions included), and their ratio (target <= 1). Then
-the time of ``import toolkit`` against ``import pinocchio`` in fresh
-interpreters (target <= 2x).
+For each arm, in the same run: the wall time per sample of the joint
+reference (IK of the scenario's circle, q_d, q̇_d, q̈_d) computed in Python
+(``--loop python``) and compiled (toolkit/native/reference.cpp, the default
+loop), and of one serial ``simulate`` step with SMC on the same arm (frame
+positions included) on the Python and the native loop; then each
+reference's cost over the step of its loop (IK/step, target <= 1). The
+compiled columns read "-" when the extension is not built. Last, the time
+of ``import toolkit`` against ``import pinocchio`` in fresh interpreters
+(target <= 2x).
 """
 
 from __future__ import annotations
@@ -20,9 +24,11 @@ from functools import partial
 
 import numpy as np
 
+from toolkit import native
 from toolkit.control import SMC
 from toolkit.robot import load_robot
 from toolkit.sim import simulate
+from toolkit.sim.loop import using_loop
 from toolkit.study import (
     desired_trajectory,
     initial_state,
@@ -65,22 +71,48 @@ def main() -> None:
         "--robots", nargs="+", default=["planar_2dof", "panda", "ur5"], help="arms"
     )
     args = parser.parse_args()
-    print(f"{'arm':<12}{'IK us/sample':>14}{'step us':>10}{'IK/step':>9}")
+    compiled = native.extension() is not None
+    loops = {"python": "python", "native": "auto"}
+    print(
+        "us per sample; IK/step is a reference's cost over the step of its loop"
+        + ("" if compiled else f" (compiled: {native.unavailable()})")
+    )
+    print(
+        f"{'arm':<12}{'IK py':>8}{'IK nat':>8}{'py/nat':>8}{'step py':>9}"
+        f"{'step nat':>9}{'IK/step py':>11}{'IK/step nat':>12}"
+    )
     for robot in args.robots:
         base = paper_scenario() if robot == "planar_2dof" else robot_scenario(robot)
         scenario = dataclasses.replace(base, timing=Timing(args.duration))
         model = load_robot(scenario.robot)
         reference = desired_trajectory(model, scenario)
         samples = len(reference.t)
-        ik = best_of(args.repeats, partial(desired_trajectory, model, scenario))
         q0, v0 = initial_state(model, scenario, reference)
         controller = SMC(model, scenario.gains_for("smc"))
-        step = best_of(
-            args.repeats, partial(simulate, model, controller, reference, q0, v0)
-        )
+        ik, step = {}, {}
+        for name, loop in loops.items():
+            if name == "native" and not compiled:
+                continue
+            with using_loop(loop):
+                ik[name] = best_of(
+                    args.repeats, partial(desired_trajectory, model, scenario)
+                )
+                step[name] = best_of(
+                    args.repeats,
+                    partial(simulate, model, controller, reference, q0, v0),
+                )
+
+        def us(times: dict, name: str, samples: int = samples) -> str:
+            return f"{times[name] / samples * 1e6:.2f}" if name in times else "-"
+
+        def ratio(a: dict, b: dict, x: str, y: str) -> str:
+            return f"{a[x] / b[y]:.3f}" if x in a and y in b else "-"
+
         print(
-            f"{robot:<12}{ik / samples * 1e6:>14.1f}{step / samples * 1e6:>10.1f}"
-            f"{ik / step:>9.2f}"
+            f"{robot:<12}{us(ik, 'python'):>8}{us(ik, 'native'):>8}"
+            f"{ratio(ik, ik, 'python', 'native'):>8}{us(step, 'python'):>9}"
+            f"{us(step, 'native'):>9}{ratio(ik, step, 'python', 'python'):>11}"
+            f"{ratio(ik, step, 'native', 'native'):>12}"
         )
     ours, base = import_time("toolkit", args.repeats), import_time("pinocchio", 3)
     print(

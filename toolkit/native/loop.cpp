@@ -40,6 +40,8 @@
 #include <pinocchio/multibody/model.hpp>
 #include <pinocchio/serialization/model.hpp>
 
+#include "reference.hpp"
+
 namespace nb = nanobind;
 
 namespace {
@@ -800,4 +802,5 @@ NB_MODULE(_native, m) {
   m.def("closed_loop", &closed_loop);
   m.def("floor_seconds", &floor_seconds,
         "Seconds for `steps` control steps of rnea + `abas` aba, compiled.");
+  bind_reference(m);
 }

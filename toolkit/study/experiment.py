@@ -31,6 +31,7 @@ from ..sim.conditions import (
     plant_conditions,
 )
 from ..sim.disturbances import PaperDisturbance, Sum, paper_scale
+from ..sim.loop import default_loop
 from ..sim.plants import PinocchioPlant, Plant
 from ..sim.simulation import (
     Progress,
@@ -128,7 +129,9 @@ def desired_trajectory(model: RobotModel, scenario: Scenario) -> JointTrajectory
     """Joint reference of the scenario's path, started near the posture or q0.
 
     A Cartesian path (the paper's circle is one) goes through
-    :func:`~toolkit.task.track_path`, with the scenario's orientation; a
+    :func:`~toolkit.task.track_path`, with the scenario's orientation,
+    compiled unless the process's loop is ``python`` (``--loop python``,
+    ``SMC_LOOP=python``: then the Python reference, the specification); a
     :class:`~toolkit.task.JointPath` is sampled as it is (no IK), with the
     frame's positions for the metrics.
 
@@ -143,8 +146,16 @@ def desired_trajectory(model: RobotModel, scenario: Scenario) -> JointTrajectory
     times = scenario.timing.times
     if isinstance(path, JointPath):
         return _sample_joint_path(model, frame, path, times)
+    native = default_loop() != "python"
     return track_path(
-        model, frame, path, times, q_init, PathIKSettings(), scenario.orientation
+        model,
+        frame,
+        path,
+        times,
+        q_init,
+        PathIKSettings(),
+        scenario.orientation,
+        native=native,
     )
 
 

@@ -29,6 +29,7 @@ from ..paths.circle import Circle
 from ..paths.waypoints import Waypoints
 from ..reference import JointTrajectory
 from ..so3 import rpy_matrix
+from . import compiled
 from .field import PoseField, PoseSamples, PositionField, follow, stage_times
 from .settings import PathIKSettings
 from .solve import fmt_point as _fmt
@@ -96,6 +97,7 @@ def track_path(
     q_init: npt.ArrayLike,
     settings: PathIKSettings | None = None,
     orientation: str | npt.ArrayLike = "free",
+    native: bool = False,
 ) -> JointTrajectory:
     """Desired joint trajectory whose frame follows a Cartesian path.
 
@@ -129,6 +131,9 @@ def track_path(
         settings: Singularity threshold and closed-loop gains (defaults:
             :class:`~toolkit.task.ik.settings.PathIKSettings`).
         orientation: ``"free"``, ``"hold"``, ``"path"`` or roll-pitch-yaw.
+        native: Compute it with the compiled reference
+            (:mod:`~toolkit.task.ik.compiled`) when the extension imports
+            and the model is a PinocchioModel; the same checks and errors.
 
     Raises:
         InvalidParameter: an orientation the arm or the path cannot give
@@ -143,11 +148,11 @@ def track_path(
     if isinstance(model, PoseModel):
         check_reach(model, frame, path)  # waypoints; samples fail in the IK
     if isinstance(orientation, str) and orientation == "free":
-        traj = _track_position(model, frame, path, times, q_init, settings)
+        traj = _track_position(model, frame, path, times, q_init, settings, native)
     else:
         pose_model = _pose_model(model, orientation)
         reference = _pose_reference(pose_model, frame, path, q_init, orientation)
-        traj = track_pose(pose_model, frame, reference, times, q_init, settings)
+        traj = track_pose(pose_model, frame, reference, times, q_init, settings, native)
     violation = _limit_violation(model, traj.q)
     if violation is not None:
         k, name, value, lower, upper = violation
@@ -158,15 +163,18 @@ def track_path(
     return traj
 
 
-def _track_position(model, frame, path, times, q_init, settings) -> JointTrajectory:
+def _track_position(
+    model, frame, path, times, q_init, settings, native=False
+) -> JointTrajectory:
     singular_tol = settings.singular_tol
     sigma = np.linalg.svd(model.frame_jacobian(q_init, frame), compute_uv=False)
     rank = max(1, int(np.sum(sigma > singular_tol)))
     if rank == 2:
         _check_plane(model, frame, path, times, q_init)
+    ext = compiled.extension_for(model) if native else None
     if rank >= model.nv:
-        return _track_exact(model, frame, path, times, q_init, rank, singular_tol)
-    return _track_redundant(model, frame, path, times, q_init, rank, settings)
+        return _track_exact(model, frame, path, times, q_init, rank, singular_tol, ext)
+    return _track_redundant(model, frame, path, times, q_init, rank, settings, ext)
 
 
 def _check_plane(model, frame, path, times, q_init) -> None:
@@ -328,16 +336,41 @@ def _solve_sample(model, frame, point, q_init, t) -> np.ndarray:
         raise UnreachableTarget(f"reference at t = {t:.3f} s: {err}") from None
 
 
-def _track_exact(model, frame, path, times, q_init, rank, singular_tol):
+def _check_sigma(sigma, rank, singular_tol, times, positions, frame) -> None:
+    """Refuse the first sample whose singular value ``rank - 1`` is too small."""
+    bad = np.flatnonzero(sigma[:, rank - 1] < singular_tol)
+    if bad.size:
+        k = int(bad[0])
+        _check_regular(sigma[k], rank, singular_tol, times[k], positions[k], frame)
+
+
+def _track_exact(model, frame, path, times, q_init, rank, singular_tol, ext=None):
     """Exact IK sample by sample, then q̇ and q̈ for all samples at once.
 
     Each sample starts from the quadratic extrapolation of the three before
     it (error O(Ts³ q⃛), so one Newton step reaches the tolerance), and the
-    differential kinematics of all samples run as batched linear algebra.
+    differential kinematics of all samples run as batched linear algebra;
+    compiled when ``ext`` is the extension (a failed sample runs this code,
+    which raises its error).
     """
     positions = path.position(times)
     velocities = path.velocity(times)
     accelerations = path.acceleration(times)
+    if ext is not None:
+        out = compiled.position_exact(
+            model,
+            frame,
+            (positions, velocities, accelerations),
+            q_init,
+            _SAMPLE_TOL,
+            singular_tol,
+        )
+        if out is not None:
+            q_out, v_out, a_out, sigma = out
+            _check_sigma(sigma, rank, singular_tol, times, positions, frame)
+            return JointTrajectory(
+                t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=positions
+            )
     count = len(times)
     q_out = solve_samples(
         model,
@@ -347,10 +380,7 @@ def _track_exact(model, frame, path, times, q_init, rank, singular_tol):
     )
     jacobians = np.array([model.frame_jacobian(q, frame) for q in q_out])
     sigma = np.linalg.svd(jacobians, compute_uv=False)  # (N, min(3, nv))
-    bad = np.flatnonzero(sigma[:, rank - 1] < singular_tol)
-    if bad.size:
-        k = int(bad[0])
-        _check_regular(sigma[k], rank, singular_tol, times[k], positions[k], frame)
+    _check_sigma(sigma, rank, singular_tol, times, positions, frame)
     pinv = np.linalg.pinv(jacobians, rcond=singular_tol / sigma[:, 0])
     v_out = np.einsum("kij,kj->ki", pinv, velocities)
     jdot_v = np.array(
@@ -362,7 +392,7 @@ def _track_exact(model, frame, path, times, q_init, rank, singular_tol):
     )
 
 
-def _track_redundant(model, frame, path, times, q_init, rank, gains):
+def _track_redundant(model, frame, path, times, q_init, rank, gains, ext=None):
     """Closed-loop IK with a null-space posture term, integrated with RK4.
 
     The field is q̇ = p + J⁺(ṗ_d + K (p_d - p(q)) - J p) with the posture term
@@ -370,6 +400,7 @@ def _track_redundant(model, frame, path, times, q_init, rank, gains):
     rank-r rows of J in the task-space basis found at the start (the whole
     of R³ for a 3-D arm, the motion plane for a planar one), through one
     small r x r solve. Kinematic singularities are checked at the samples.
+    Compiled when ``ext`` is the extension.
     """
     singular_tol = gains.singular_tol
     count = len(times)
@@ -381,16 +412,18 @@ def _track_redundant(model, frame, path, times, q_init, rank, gains):
     positions = stage_p[0]
     field = PositionField(model, frame, q_init, gains, basis)
     q = _solve_sample(model, frame, positions[0], q_init, times[0])
-    q_out, v_out, a_out = follow(
-        model, lambda i, k, x: field(stage_p[i, k], stage_v[i, k], x), q, count, h
-    )
-    frame_jacobian = model.frame_jacobian
-    jacobians = np.array([frame_jacobian(x, frame) for x in q_out])
-    sigma = np.linalg.svd(jacobians, compute_uv=False)
-    bad = np.flatnonzero(sigma[:, rank - 1] < singular_tol)
-    if bad.size:
-        k = int(bad[0])
-        _check_regular(sigma[k], rank, singular_tol, times[k], positions[k], frame)
+    if ext is not None:
+        q_out, v_out, a_out, sigma = compiled.position_field(
+            model, frame, (stage_p, stage_v), q, q_init, gains, basis, h
+        )
+    else:
+        q_out, v_out, a_out = follow(
+            model, lambda i, k, x: field(stage_p[i, k], stage_v[i, k], x), q, count, h
+        )
+        frame_jacobian = model.frame_jacobian
+        jacobians = np.array([frame_jacobian(x, frame) for x in q_out])
+        sigma = np.linalg.svd(jacobians, compute_uv=False)
+    _check_sigma(sigma, rank, singular_tol, times, positions, frame)
     if basis is not None and sigma.shape[1] > rank:
         if np.max(sigma[:, rank]) > singular_tol:
             k = int(np.argmax(sigma[:, rank]))
@@ -411,6 +444,7 @@ def track_pose(
     times: np.ndarray,
     q_init: np.ndarray,
     gains: PathIKSettings,
+    native: bool = False,
 ) -> JointTrajectory:
     """Joint trajectory whose frame follows a pose reference (6-D IK).
 
@@ -422,16 +456,21 @@ def track_pose(
         q_init: Configuration near which the first sample is sought, and the
             null-space posture of a redundant arm.
         gains: Singularity threshold and closed-loop gains.
+        native: Compiled (:mod:`~toolkit.task.ik.compiled`) when it can.
 
     Raises:
         UnreachableTarget: a sample out of reach or at a singularity of the
             6-D Jacobian, naming the time.
     """
+    ext = compiled.extension_for(model) if native else None
     if model.nv == 6:
-        traj = _track_pose_exact(model, frame, reference(times), times, q_init)
+        target = reference(times)
+        traj, sigma = _track_pose_exact(model, frame, target, times, q_init, ext)
     else:
-        traj = _track_pose_redundant(model, frame, reference, times, q_init, gains)
-    _check_singular(model, frame, traj, gains.singular_tol)
+        traj, sigma = _track_pose_redundant(
+            model, frame, reference, times, q_init, gains, ext
+        )
+    _check_singular(model, frame, traj, gains.singular_tol, sigma)
     return traj
 
 
@@ -442,7 +481,20 @@ def _solve_pose_sample(model, frame, rotation, position, q, t) -> np.ndarray:
         raise UnreachableTarget(f"reference at t = {t:.3f} s: {err}") from None
 
 
-def _track_pose_exact(model, frame, target: PoseSamples, times, q_init):
+def _track_pose_exact(model, frame, target: PoseSamples, times, q_init, ext=None):
+    """The exact 6-D IK (nv = 6), and the 6-D singular values if compiled."""
+    twist = np.concatenate([target.v, target.omega], axis=1)
+    if ext is not None:
+        accel6 = np.concatenate([target.a, target.alpha], axis=1)
+        out = compiled.pose_exact(
+            model, frame, (target.p, target.rotation, twist, accel6), q_init
+        )
+        if out is not None:
+            q_out, v_out, a_out, sigma = out
+            traj = JointTrajectory(
+                t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=target.p
+            )
+            return traj, sigma
     q_out = solve_samples(
         model,
         lambda k, q: _solve_pose_sample(
@@ -452,14 +504,14 @@ def _track_pose_exact(model, frame, target: PoseSamples, times, q_init):
         q_init,
     )
     jacobians = np.array([model.frame_jacobian6(x, frame) for x in q_out])
-    twist = np.concatenate([target.v, target.omega], axis=1)
     v_out = _batched_solve(jacobians, twist)
     jdot_v = np.array([model.frame_jdot_v6(x, v, frame) for x, v in zip(q_out, v_out)])
     accel = np.concatenate([target.a, target.alpha], axis=1) - jdot_v
     a_out = _batched_solve(jacobians, accel)
-    return JointTrajectory(
+    traj = JointTrajectory(
         t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=target.p
     )
+    return traj, None
 
 
 def _batched_solve(matrices: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -470,28 +522,47 @@ def _batched_solve(matrices: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         return np.einsum("kij,kj->ki", np.linalg.pinv(matrices), rhs)
 
 
-def _track_pose_redundant(model, frame, reference, times, q_init, gains):
+def _track_pose_redundant(model, frame, reference, times, q_init, gains, ext=None):
+    """The pose field from the first sample's IK, and σ (N, 6) if compiled."""
     count = len(times)
     h = float(times[1] - times[0]) if count > 1 else 1e-3
     stages = [reference(x) for x in stage_times(times, h)]
     field = PoseField(model, frame, q_init, gains)
     now = stages[0]
     q = _solve_pose_sample(model, frame, now.rotation[0], now.p[0], q_init, times[0])
-    q_out, v_out, a_out = follow(
-        model, lambda i, k, x: field(stages[i], k, x), q, count, h
-    )
-    return JointTrajectory(
+    sigma = None
+    if ext is not None:
+        arrays = [
+            np.stack([getattr(stage, name) for stage in stages])
+            for name in ("p", "v", "rotation", "omega")
+        ]
+        q_out, v_out, a_out, sigma = compiled.pose_field(
+            model, frame, tuple(arrays), q, q_init, gains, h
+        )
+    else:
+        q_out, v_out, a_out = follow(
+            model, lambda i, k, x: field(stages[i], k, x), q, count, h
+        )
+    traj = JointTrajectory(
         t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=now.p
     )
+    return traj, sigma
 
 
-def _check_singular(model, frame, traj: JointTrajectory, singular_tol: float) -> None:
-    sigma = np.array(
-        [
-            np.linalg.svd(model.frame_jacobian6(q, frame), compute_uv=False)
-            for q in traj.q
-        ]
-    )
+def _check_singular(
+    model, frame, traj: JointTrajectory, singular_tol: float, sigma=None
+) -> None:
+    """Refuse the first sample where the 6-D Jacobian is singular (σ_6 < tol).
+
+    ``sigma`` (N, 6): the singular values if known (the compiled reference's).
+    """
+    if sigma is None:
+        sigma = np.array(
+            [
+                np.linalg.svd(model.frame_jacobian6(q, frame), compute_uv=False)
+                for q in traj.q
+            ]
+        )
     bad = np.flatnonzero(sigma[:, 5] < singular_tol)
     if bad.size:
         k = int(bad[0])
