@@ -58,7 +58,7 @@ DOCS = ROOT / "docs"
 #: ``python tests/test_docs_numbers.py [PAGE...]`` prints the current counts
 #: (and the untied numbers of the pages named).
 PENDING: dict[str, int] = {
-    "performance.md": 215,  # its µs tables, the native loop's included
+    "performance.md": 198,  # its µs tables, the native loop's included
 }
 
 #: Where the number tokens of a page are: digits, an optional decimal part
