@@ -12,7 +12,11 @@ e = [p_d - p(q); log(R_d R(q)ᵀ)] (world axes, [m] and [rad]); its Jacobian
 the frame's 6 x nv Jacobian in LOCAL_WORLD_ALIGNED axes. :func:`track_path`
 does this for any :class:`~toolkit.task.paths.base.CartesianPath` (the circle
 is one); :func:`check_reach` refuses a path that leaves the arm's workspace
-before any IK.
+before any IK. With ``native=True`` the four ways (exact position IK,
+position field, exact pose IK, pose field) run compiled
+(:mod:`.compiled`, ``toolkit/native/reference.cpp``) on a PinocchioModel
+when the extension imports; this module's code is their specification,
+keeps every check, and raises every error with its message.
 """
 
 from __future__ import annotations
