@@ -4,7 +4,12 @@ q_d, q̇_d and q̈_d of ``track_path(..., native=True)`` equal the Python
 reference's within 1e-12 relative to each array's largest value, on the
 paper arm (exact position IK: circle, lemniscate, line, waypoints), the
 UR5 and the Panda (the position field; the pose: UR5 exact, Panda field);
-a refused path gives the same error text on both. Skipped only when the
+a refused path gives the same error text on both. The exact position IK
+(the paper arm) is the Python reference bit for bit: its Newton steps from
+the extrapolated start are below q's last bit, and q̇, q̈ are numpy's from
+Pinocchio's Jacobians (a run chattering below its sampled layer, as in
+docs/tuning.md's φ table, turns a last-bit difference into another
+chattering index). Skipped only when the
 extension is absent AND SMC_REQUIRE_NATIVE is unset (then it fails).
 
 One exception, q̈_d of a closed-loop field (UR5/Panda position, Panda
@@ -85,12 +90,17 @@ def _times(path, end=1.0):
     return np.arange(0.0, end + DT / 2, DT)
 
 
-def assert_agree(native_ref, python_ref, field=False):
+def assert_agree(native_ref, python_ref, field=False, exact=False):
     """Each of q, q̇, q̈ within REL of the array's largest value; same t, p.
 
-    ``field``: q̈ within REL_FIELD_ACCELERATION (a closed-loop field's).
+    ``field``: q̈ within REL_FIELD_ACCELERATION (a closed-loop field's);
+    ``exact``: q, q̇, q̈ equal bit for bit.
     """
     for name in ("q", "v", "a"):
+        if exact:
+            np.testing.assert_array_equal(
+                getattr(native_ref, name), getattr(python_ref, name), err_msg=name
+            )
         rel = REL_FIELD_ACCELERATION if field and name == "a" else REL
         x, y = getattr(native_ref, name), getattr(python_ref, name)
         assert x.shape == y.shape, name
@@ -152,7 +162,8 @@ def test_native_reference_equals_python(arms, calls, arm, path_name, orientation
         model, frame, path, times, q0, orientation=orientation, native=True
     )
     assert calls == [kind]
-    assert_agree(native_ref, python_ref, field=kind.endswith("field"))
+    field, exact = kind.endswith("field"), kind == "position_exact"
+    assert_agree(native_ref, python_ref, field=field, exact=exact)
 
 
 def test_paper_scenario_reference_follows_the_loop_choice(calls):
@@ -165,7 +176,7 @@ def test_paper_scenario_reference_follows_the_loop_choice(calls):
     with using_loop("auto"):
         native_ref = desired_trajectory(model, scenario)
     assert calls == ["position_exact"]
-    assert_agree(native_ref, python_ref)
+    assert_agree(native_ref, python_ref, exact=True)
 
 
 @pytest.mark.parametrize("robot", ["ur5", "panda"])

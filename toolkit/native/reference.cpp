@@ -13,10 +13,15 @@
 // Python then runs its own code, which raises the error with its message.
 //
 // Functions (each takes the model as Model::saveToString text and the frame id):
-//   position_exact  exact IK per sample, q̇ = J⁺ṗ, q̈ = J⁺(p̈ - J̇q̇)  (_track_exact)
+//   position_exact  exact IK per sample and the Jacobians there       (_track_exact)
 //   position_field  the position CLIK field followed with RK4          (_track_redundant)
-//   pose_exact      6-D exact IK, q̇ = J⁻¹[ṗ; ω], q̈ = J⁻¹([p̈; α] - J̇q̇) (_track_pose_exact)
+//   pose_exact      6-D exact IK per sample and the 6-D Jacobians      (_track_pose_exact)
 //   pose_field      the pose CLIK field followed with RK4              (_track_pose_redundant)
+//   jdot_v          J̇q̇ at N (q, v), for the exact paths' q̈
+// The exact paths' q̇ and q̈ stay numpy's (batched pinv and solve, as the
+// Python code does them): with q and the Jacobians Pinocchio's own, they are
+// the Python reference bit for bit (a sliding-mode run chattering below its
+// sampled layer turns a last-bit difference into another chattering index).
 
 #include "reference.hpp"
 
@@ -222,31 +227,35 @@ void store(double* out, int64_t row, const Vec& x) {
   std::copy(x.data(), x.data() + x.size(), out + row * x.size());
 }
 
+// A (r, n) matrix as row `row` of a C-contiguous (N, r, n) array.
+void store_rows(const Mat& m, double* out, int64_t row) {
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      out + row * m.size(), m.rows(), m.cols()) = m;
+}
+
 void singular_values(const Mat& jac, double* out, int64_t row) {
   const Eigen::JacobiSVD<Mat> svd(jac);
   const Vec& s = svd.singularValues();
   store(out, row, s);
 }
 
-// _track_exact: exact IK per sample (tolerance tol), then q̇ and q̈ by the
-// pseudo-inverse of the linear Jacobian (np.linalg.pinv's cut-off at
-// singular_tol); sigma (N, min(3, nv)). Returns -1, or the first sample whose
-// IK failed.
-int64_t position_exact(const std::string& text, int64_t frame, In p, In pd, In pdd, In q_init,
-                       double tol, int iterations, double damping, bool extrapolate,
-                       double singular_tol, Out q_out, Out v_out, Out a_out, Out sigma_out) {
+// _track_exact's IK: exact IK per sample (tolerance tol), each warm-started
+// as solve_samples does, and the linear Jacobians (N, 3, nv) at the solutions
+// (Python takes q̇ and q̈ from them with numpy's batched pinv, as its own code
+// does, so the exact reference is the Python one bit for bit). Returns -1, or
+// the first sample whose IK failed.
+int64_t position_exact(const std::string& text, int64_t frame, In p, In q_init, double tol,
+                       int iterations, double damping, bool extrapolate, Out q_out,
+                       Out jac_out) {
   const Model model = load(text);
   Kinematics kin(model, frame);
   const int nq = model.nq, nv = model.nv;
   const int64_t count = static_cast<int64_t>(p.size() / 3);
-  const int64_t m = std::min(3, nv);
-  need(pd.size() == p.size() && pdd.size() == p.size(), "p, pd, pdd must be (N, 3)");
+  need(p.size() == static_cast<size_t>(3 * count), "p must be (N, 3)");
   need(q_init.size() == static_cast<size_t>(nq), "q_init must be (nq,)");
   need(q_out.size() == static_cast<size_t>(count * nq) &&
-           v_out.size() == static_cast<size_t>(count * nv) &&
-           a_out.size() == static_cast<size_t>(count * nv) &&
-           sigma_out.size() == static_cast<size_t>(count * m),
-       "outputs must be (N, nq), (N, nv), (N, nv), (N, min(3, nv))");
+           jac_out.size() == static_cast<size_t>(count * 3 * nv),
+       "outputs must be (N, nq) and (N, 3, nv)");
   nb::gil_scoped_release release;
   double* qs = q_out.data();
   Vec q = Eigen::Map<const Vec>(q_init.data(), nq);
@@ -257,22 +266,25 @@ int64_t position_exact(const std::string& text, int64_t frame, In p, In pd, In p
   }
   for (int64_t k = 0; k < count; ++k) {
     q = Eigen::Map<const Vec>(qs + k * nq, nq);
-    const Mat jac = kin.jacobian(q).topRows(3);
-    const Eigen::JacobiSVD<Mat> svd(jac, Eigen::ComputeThinU | Eigen::ComputeThinV);
-    const Vec& s = svd.singularValues();
-    store(sigma_out.data(), k, s);
-    const double cutoff = singular_tol / s[0] * s[0];
-    Vec inverse(s.size());
-    for (Eigen::Index i = 0; i < s.size(); ++i) inverse[i] = s[i] > cutoff ? 1.0 / s[i] : 0.0;
-    const Mat scaled = inverse.asDiagonal() * svd.matrixU().transpose();
-    const Mat pinv = svd.matrixV() * scaled;  // (nv, 3)
-    const Vec v = pinv * vec3(pd.data(), k);
-    const Vec3 jdot_v = kin.jdot_v(q, v).head<3>();
-    const Vec a = pinv * (vec3(pdd.data(), k) - jdot_v);
-    store(v_out.data(), k, v);
-    store(a_out.data(), k, a);
+    store_rows(kin.jacobian(q).topRows(3), jac_out.data(), k);
   }
   return -1;
+}
+
+// frame_jdot_v6 at N (q, v): J̇q̇ (N, 6), [linear; angular].
+void jdot_v(const std::string& text, int64_t frame, In q, In v, Out out) {
+  const Model model = load(text);
+  Kinematics kin(model, frame);
+  const int nq = model.nq, nv = model.nv;
+  const size_t count = q.size() / nq;
+  need(q.size() == count * nq && v.size() == count * nv && out.size() == count * 6,
+       "q (N, nq), v (N, nv), out (N, 6)");
+  nb::gil_scoped_release release;
+  for (size_t k = 0; k < count; ++k) {
+    const Vec qk = Eigen::Map<const Vec>(q.data() + k * nq, nq);
+    const Vec vk = Eigen::Map<const Vec>(v.data() + k * nv, nv);
+    store(out.data(), static_cast<int64_t>(k), kin.jdot_v(qk, vk));
+  }
 }
 
 // field.follow: (q, q̇, q̈) at N samples h apart of the solution of q̇ = field
@@ -357,21 +369,20 @@ Mat3 rotation_at(const double* data, int64_t row) {
   return Eigen::Map<const RowMat3>(data + 9 * row);
 }
 
-// _track_pose_exact: 6-D exact IK per sample (tolerance tol), then
-// q̇ = J⁻¹ twist and q̈ = J⁻¹ (accel - J̇q̇); sigma (N, 6). nv == 6. Returns -1,
-// or the first sample whose IK failed.
-int64_t pose_exact(const std::string& text, int64_t frame, In p, In rotation, In twist,
-                   In accel, In q_init, double tol, int iterations, double damping,
-                   bool extrapolate, Out q_out, Out v_out, Out a_out, Out sigma_out) {
+// _track_pose_exact's IK: 6-D exact IK per sample (tolerance tol), and the
+// 6-D Jacobians (N, 6, nv) at the solutions (Python solves q̇ and q̈ with
+// them as its own code does). Returns -1, or the first sample whose IK failed.
+int64_t pose_exact(const std::string& text, int64_t frame, In p, In rotation, In q_init,
+                   double tol, int iterations, double damping, bool extrapolate, Out q_out,
+                   Out jac_out) {
   const Model model = load(text);
   Kinematics kin(model, frame);
   const int nq = model.nq, nv = model.nv;
-  need(nv == 6, "the exact pose IK needs nv = 6");
   const size_t count = p.size() / 3;
-  need(rotation.size() == 9 * count && twist.size() == 6 * count && accel.size() == 6 * count,
-       "rotation (N, 3, 3), twist and accel (N, 6)");
+  need(p.size() == 3 * count && rotation.size() == 9 * count, "p (N, 3), rotation (N, 3, 3)");
   need(q_init.size() == static_cast<size_t>(nq), "q_init must be (nq,)");
-  check_outputs(count, nq, nv, 6, q_out, v_out, a_out, sigma_out);
+  need(q_out.size() == count * nq && jac_out.size() == count * 6 * nv,
+       "outputs must be (N, nq) and (N, 6, nv)");
   nb::gil_scoped_release release;
   double* qs = q_out.data();
   Vec q = Eigen::Map<const Vec>(q_init.data(), nq);
@@ -384,13 +395,7 @@ int64_t pose_exact(const std::string& text, int64_t frame, In p, In rotation, In
   }
   for (int64_t k = 0; k < static_cast<int64_t>(count); ++k) {
     q = Eigen::Map<const Vec>(qs + k * nq, nq);
-    const Mat jac = kin.jacobian(q);
-    singular_values(jac, sigma_out.data(), k);
-    const Eigen::PartialPivLU<Mat> lu(jac);
-    const Vec v = lu.solve(Eigen::Map<const Vec6>(twist.data() + 6 * k));
-    const Vec6 rhs = Eigen::Map<const Vec6>(accel.data() + 6 * k) - kin.jdot_v(q, v);
-    store(v_out.data(), k, v);
-    store(a_out.data(), k, lu.solve(rhs));
+    store_rows(kin.jacobian(q), jac_out.data(), k);
   }
   return -1;
 }
@@ -437,11 +442,12 @@ void pose_field(const std::string& text, int64_t frame, In stage_p, In stage_v,
 
 void bind_reference(nb::module_& m) {
   m.def("reference_position_exact", &position_exact,
-        "Exact position IK per sample, q̇ and q̈ by J⁺ (task.ik.grid._track_exact).");
+        "Exact position IK per sample and the linear Jacobians (task.ik.grid._track_exact).");
   m.def("reference_position_field", &position_field,
         "The position CLIK field followed with RK4 (task.ik.grid._track_redundant).");
   m.def("reference_pose_exact", &pose_exact,
-        "Exact 6-D IK per sample, q̇ and q̈ by J⁻¹ (task.ik.grid._track_pose_exact).");
+        "Exact 6-D IK per sample and the 6-D Jacobians (task.ik.grid._track_pose_exact).");
+  m.def("reference_jdot_v", &jdot_v, "J̇q̇ (N, 6) of a frame at N (q, v), world axes.");
   m.def("reference_pose_field", &pose_field,
         "The pose CLIK field followed with RK4 (task.ik.grid._track_pose_redundant).");
 }

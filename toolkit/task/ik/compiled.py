@@ -3,7 +3,10 @@
 The grid's four ways to a joint reference (:mod:`.grid`: the exact position
 IK, the position field, the exact pose IK, the pose field) have a compiled
 twin in the native extension, written against Pinocchio's C++ API with the
-Python code's expressions in its order. The Python code stays the
+Python code's expressions in its order. The exact paths take only their
+sequential part from it (the Newton IK of each sample, the Jacobians and
+J̇q̇ at the solutions) and keep numpy's batched pinv and solve, so that they
+give the Python reference bit for bit; the fields run whole. The Python code stays the
 specification and the fallback: :func:`extension_for` gives the extension
 only for a :class:`~toolkit.robot.model.PinocchioModel` when it imports,
 the path is sampled here in Python (the compiled side takes arrays), the
@@ -64,42 +67,52 @@ def _c(x: np.ndarray) -> np.ndarray:
 def position_exact(
     model: PinocchioModel,
     frame: str,
-    samples: tuple[np.ndarray, np.ndarray, np.ndarray],
+    positions: np.ndarray,
     q_init: np.ndarray,
     tol: float,
-    singular_tol: float,
-) -> tuple[np.ndarray, ...] | None:
-    """(q, q̇, q̈, σ) of the exact position IK, or None if a sample's IK fails.
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """(q, J) of the exact position IK, or None if a sample's IK fails.
 
     Args:
         model: The robot's model.
         frame: The tracked frame.
-        samples: p, ṗ, p̈ at the grid's times, each (N, 3).
+        positions: p at the grid's times, (N, 3).
         q_init: Start of the first sample's IK, (nq,).
         tol: Position residual [m] of each sample.
-        singular_tol: The pseudo-inverse's cut-off [m/rad].
 
     Returns:
-        q (N, nq), q̇ and q̈ (N, nv), and the linear Jacobian's singular
-        values (N, min(3, nv)).
+        q (N, nq) and the linear Jacobians there (N, 3, nv), Pinocchio's.
     """
-    p, pd, pdd = (_c(x) for x in samples)
-    out = _outputs(model, len(p), min(3, model.nv))
+    p = _c(positions)
+    q_out, jac = np.empty((len(p), model.nq)), np.empty((len(p), 3, model.nv))
     failed = _ext().reference_position_exact(
         model.model.saveToString(),
         model.frame_id(frame),
         p,
-        pd,
-        pdd,
         _c(q_init),
         tol,
         _ITERATIONS,
         _DAMPING,
         model.is_vector_space,
-        singular_tol,
-        *out,
+        q_out,
+        jac,
     )
-    return None if failed >= 0 else out
+    return None if failed >= 0 else (q_out, jac)
+
+
+def jdot_v(
+    model: PinocchioModel, frame: str, q: np.ndarray, v: np.ndarray
+) -> np.ndarray:
+    """J̇q̇ (N, 6) of the frame at N (q, v): [m/s^2; rad/s^2], world axes.
+
+    ``model.frame_jdot_v6`` at each sample (its first 3 columns are
+    ``frame_jdot_v``).
+    """
+    out = np.empty((len(q), 6))
+    _ext().reference_jdot_v(
+        model.model.saveToString(), model.frame_id(frame), _c(q), _c(v), out
+    )
+    return out
 
 
 def position_field(
@@ -147,38 +160,36 @@ def position_field(
 def pose_exact(
     model: PinocchioModel,
     frame: str,
-    target: tuple[np.ndarray, ...],
+    target: tuple[np.ndarray, np.ndarray],
     q_init: np.ndarray,
-) -> tuple[np.ndarray, ...] | None:
-    """(q, q̇, q̈, σ) of the exact pose IK (nv = 6), or None if a sample's IK fails.
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """(q, J) of the exact pose IK (nv = 6), or None if a sample's IK fails.
 
     Args:
         model: The robot's model.
         frame: The tracked frame.
-        target: p (N, 3), R (N, 3, 3), [ṗ; ω] (N, 6) and [p̈; α] (N, 6).
+        target: p (N, 3) and R (N, 3, 3).
         q_init: Start of the first sample's IK, (nq,).
 
     Returns:
-        q (N, nq), q̇ and q̈ (N, nv), and the 6-D Jacobian's singular values
-        (N, 6).
+        q (N, nq) and the 6-D Jacobians there (N, 6, nv), Pinocchio's.
     """
-    p, rotation, twist, accel = (_c(x) for x in target)
-    out = _outputs(model, len(p), 6)
+    p, rotation = (_c(x) for x in target)
+    q_out, jac = np.empty((len(p), model.nq)), np.empty((len(p), 6, model.nv))
     failed = _ext().reference_pose_exact(
         model.model.saveToString(),
         model.frame_id(frame),
         p,
         rotation,
-        twist,
-        accel,
         _c(q_init),
         _POSE_TOL,
         _ITERATIONS,
         _DAMPING,
         model.is_vector_space,
-        *out,
+        q_out,
+        jac,
     )
-    return None if failed >= 0 else out
+    return None if failed >= 0 else (q_out, jac)
 
 
 def pose_field(

@@ -360,36 +360,30 @@ def _track_exact(model, frame, path, times, q_init, rank, singular_tol, ext=None
     positions = path.position(times)
     velocities = path.velocity(times)
     accelerations = path.acceleration(times)
-    if ext is not None:
-        out = compiled.position_exact(
-            model,
-            frame,
-            (positions, velocities, accelerations),
-            q_init,
-            _SAMPLE_TOL,
-            singular_tol,
-        )
-        if out is not None:
-            q_out, v_out, a_out, sigma = out
-            _check_sigma(sigma, rank, singular_tol, times, positions, frame)
-            return JointTrajectory(
-                t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=positions
-            )
     count = len(times)
-    q_out = solve_samples(
-        model,
-        lambda k, q: _solve_sample(model, frame, positions[k], q, times[k]),
-        count,
-        q_init,
-    )
-    jacobians = np.array([model.frame_jacobian(q, frame) for q in q_out])
+    solved = None
+    if ext is not None:
+        solved = compiled.position_exact(model, frame, positions, q_init, _SAMPLE_TOL)
+    if solved is None:
+        q_out = solve_samples(
+            model,
+            lambda k, q: _solve_sample(model, frame, positions[k], q, times[k]),
+            count,
+            q_init,
+        )
+        jacobians = np.array([model.frame_jacobian(q, frame) for q in q_out])
+    else:
+        q_out, jacobians = solved
     sigma = np.linalg.svd(jacobians, compute_uv=False)  # (N, min(3, nv))
     _check_sigma(sigma, rank, singular_tol, times, positions, frame)
     pinv = np.linalg.pinv(jacobians, rcond=singular_tol / sigma[:, 0])
     v_out = np.einsum("kij,kj->ki", pinv, velocities)
-    jdot_v = np.array(
-        [model.frame_jdot_v(q, v, frame) for q, v in zip(q_out, v_out)]
-    ).reshape(count, 3)
+    if solved is None:
+        jdot_v = np.array(
+            [model.frame_jdot_v(q, v, frame) for q, v in zip(q_out, v_out)]
+        ).reshape(count, 3)
+    else:
+        jdot_v = compiled.jdot_v(model, frame, q_out, v_out)[:, :3]
     a_out = np.einsum("kij,kj->ki", pinv, accelerations - jdot_v)
     return JointTrajectory(
         t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=positions
@@ -486,30 +480,33 @@ def _solve_pose_sample(model, frame, rotation, position, q, t) -> np.ndarray:
 
 
 def _track_pose_exact(model, frame, target: PoseSamples, times, q_init, ext=None):
-    """The exact 6-D IK (nv = 6), and the 6-D singular values if compiled."""
-    twist = np.concatenate([target.v, target.omega], axis=1)
+    """The exact 6-D IK (nv = 6), its sequential part compiled when ``ext`` is given.
+
+    Returns the trajectory and None (the singular values are the check's).
+    """
+    solved = None
     if ext is not None:
-        accel6 = np.concatenate([target.a, target.alpha], axis=1)
-        out = compiled.pose_exact(
-            model, frame, (target.p, target.rotation, twist, accel6), q_init
+        solved = compiled.pose_exact(model, frame, (target.p, target.rotation), q_init)
+    if solved is None:
+        q_out = solve_samples(
+            model,
+            lambda k, q: _solve_pose_sample(
+                model, frame, target.rotation[k], target.p[k], q, times[k]
+            ),
+            len(times),
+            q_init,
         )
-        if out is not None:
-            q_out, v_out, a_out, sigma = out
-            traj = JointTrajectory(
-                t=times, q=q_out, v=v_out, a=a_out, frame=frame, position=target.p
-            )
-            return traj, sigma
-    q_out = solve_samples(
-        model,
-        lambda k, q: _solve_pose_sample(
-            model, frame, target.rotation[k], target.p[k], q, times[k]
-        ),
-        len(times),
-        q_init,
-    )
-    jacobians = np.array([model.frame_jacobian6(x, frame) for x in q_out])
+        jacobians = np.array([model.frame_jacobian6(x, frame) for x in q_out])
+    else:
+        q_out, jacobians = solved
+    twist = np.concatenate([target.v, target.omega], axis=1)
     v_out = _batched_solve(jacobians, twist)
-    jdot_v = np.array([model.frame_jdot_v6(x, v, frame) for x, v in zip(q_out, v_out)])
+    if solved is None:
+        jdot_v = np.array(
+            [model.frame_jdot_v6(x, v, frame) for x, v in zip(q_out, v_out)]
+        )
+    else:
+        jdot_v = compiled.jdot_v(model, frame, q_out, v_out)
     accel = np.concatenate([target.a, target.alpha], axis=1) - jdot_v
     a_out = _batched_solve(jacobians, accel)
     traj = JointTrajectory(
