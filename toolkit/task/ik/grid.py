@@ -192,19 +192,18 @@ def _check_plane(model, frame, path, times, q_init) -> None:
     """
     normal = np.linalg.svd(model.frame_jacobian(q_init, frame))[0][:, 2]
     origin = model.frame_position(q_init, frame)
-    candidates = []
+    candidates: list[tuple[np.ndarray, Callable[[int], str]]] = []
     if isinstance(path, Waypoints):
-        labels = [f"waypoint {k + 1}" for k in range(len(path.points))]
-        candidates.append((path.points, labels))
+        candidates.append((np.asarray(path.points), lambda k: f"waypoint {k + 1}"))
     positions = np.atleast_2d(path.position(times))
-    candidates.append((positions, [f"path point at t = {t:.3f} s" for t in times]))
-    for points, labels in candidates:
-        offset = (np.asarray(points) - origin) @ normal
+    candidates.append((positions, lambda k: f"path point at t = {times[k]:.3f} s"))
+    for points, label in candidates:  # the label of the first point off only
+        offset = (points - origin) @ normal
         off = np.flatnonzero(np.abs(offset) > _SAMPLE_TOL)
         if off.size:
             k = int(off[0])
             raise UnreachableTarget(
-                f"{labels[k]} at {_fmt(points[k])} m is {abs(offset[k]):.3g} m off "
+                f"{label(k)} at {_fmt(points[k])} m is {abs(offset[k]):.3g} m off "
                 f"the plane frame '{frame}' moves in (normal {_fmt(normal)} through "
                 f"{_fmt(origin)} m): this arm reaches only that plane; put the "
                 "point in it"
@@ -348,6 +347,22 @@ def _check_sigma(sigma, rank, singular_tol, times, positions, frame) -> None:
         _check_regular(sigma[k], rank, singular_tol, times[k], positions[k], frame)
 
 
+def _pinv(u, sigma, vt, rcond) -> np.ndarray:
+    """``np.linalg.pinv(a, rcond)`` of a batch from its SVD ``u, sigma, vt``.
+
+    numpy's own steps on ``svd(a, full_matrices=False)``, so the result is
+    pinv's bit for bit, without a second SVD of the batch.
+    """
+    cutoff = rcond[..., np.newaxis] * np.amax(sigma, axis=-1, keepdims=True)
+    large = sigma > cutoff
+    inverse = np.divide(1, sigma, where=large, out=sigma.copy())
+    inverse[~large] = 0
+    return np.matmul(
+        np.swapaxes(vt, -1, -2),
+        np.multiply(inverse[..., np.newaxis], np.swapaxes(u, -1, -2)),
+    )
+
+
 def _track_exact(model, frame, path, times, q_init, rank, singular_tol, ext=None):
     """Exact IK sample by sample, then q̇ and q̈ for all samples at once.
 
@@ -374,9 +389,9 @@ def _track_exact(model, frame, path, times, q_init, rank, singular_tol, ext=None
         jacobians = np.array([model.frame_jacobian(q, frame) for q in q_out])
     else:
         q_out, jacobians = solved
-    sigma = np.linalg.svd(jacobians, compute_uv=False)  # (N, min(3, nv))
+    u, sigma, vt = np.linalg.svd(jacobians, full_matrices=False)  # σ (N, min(3, nv))
     _check_sigma(sigma, rank, singular_tol, times, positions, frame)
-    pinv = np.linalg.pinv(jacobians, rcond=singular_tol / sigma[:, 0])
+    pinv = _pinv(u, sigma, vt, singular_tol / sigma[:, 0])
     v_out = np.einsum("kij,kj->ki", pinv, velocities)
     if solved is None:
         jdot_v = np.array(
