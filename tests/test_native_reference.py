@@ -33,6 +33,7 @@ import pytest
 
 from toolkit import native
 from toolkit.exceptions import UnreachableTarget
+from toolkit.robot.make_urdf import main as make_urdf
 from toolkit.robot.model import PinocchioModel
 from toolkit.robot.presets import PRESETS
 from toolkit.robot.source import load_robot, resolve_robot
@@ -59,10 +60,22 @@ DT = 0.001  # [s] the paper's control step
 
 
 @pytest.fixture(scope=per_module)
-def arms():
-    """(model, frame, start posture) of the paper arm, the UR5 and the Panda."""
+def arms(tmp_path_factory):
+    """(model, frame, start posture) of the paper arm, a 3-link planar arm
+    (redundant in its plane: the field on a task-space basis), the UR5 and
+    the Panda."""
+    urdf = tmp_path_factory.mktemp("arm") / "arm3.urdf"
+    args = [str(urdf), "--lengths", "0.25", "0.2", "0.15", "--masses", "2", "1.5", "1"]
+    assert make_urdf(args) == 0
     paper = resolve_robot("planar_2dof")
-    out = {"paper": (load_robot(paper), paper.frame, np.array([1.2292, -1.1714]))}
+    out = {
+        "paper": (load_robot(paper), paper.frame, np.array([1.2292, -1.1714])),
+        "planar3": (
+            PinocchioModel.from_urdf(urdf),
+            "end_effector",
+            np.array([0.6, -0.9, -0.7]),
+        ),
+    }
     for name in ("ur5", "panda"):
         source = resolve_robot(name)
         out[name] = (load_robot(source), source.frame, np.array(PRESETS[name].posture))
@@ -132,6 +145,8 @@ CASES = [
     ("paper", "lemniscate", "free", "position_exact"),
     ("paper", "line", "free", "position_exact"),
     ("paper", "waypoints", "free", "position_exact"),
+    ("planar3", "circle", "free", "position_field"),
+    ("planar3", "waypoints", "free", "position_field"),
     ("ur5", "circle", "free", "position_field"),
     ("ur5", "lemniscate", "free", "position_field"),
     ("panda", "circle", "free", "position_field"),
@@ -147,7 +162,7 @@ CASES = [
 def test_native_reference_equals_python(arms, calls, arm, path_name, orientation, kind):
     """The compiled reference is the Python one within 1e-12 relative."""
     model, frame, q0 = arms[arm]
-    path = _paths(model, frame, q0, arm == "paper")[path_name]
+    path = _paths(model, frame, q0, arm in ("paper", "planar3"))[path_name]
     times = _times(path)
     if orientation not in ("free", "hold"):
         r = model.frame_placement(q0, frame)[0]
