@@ -8,8 +8,8 @@
 // difference of the field for q̈). Python samples the path into arrays (at the
 // grid's times, and at the RK4 and difference stage times t, t + h/2, t + ε,
 // t - ε of a closed-loop field), checks what it checks before the IK (reach,
-// plane), and checks the singular values returned here and the joint limits
-// afterwards; a sample whose Newton iteration fails returns its index, and
+// plane), and checks the singular values (of the Jacobians the exact paths
+// return, or those the fields return) and the joint limits afterwards; a sample whose Newton iteration fails returns its index, and
 // Python then runs its own code, which raises the error with its message.
 //
 // Functions (each takes the model as Model::saveToString text and the frame id):
@@ -19,9 +19,11 @@
 //   pose_field      the pose CLIK field followed with RK4              (_track_pose_redundant)
 //   jdot_v          J̇q̇ at N (q, v), for the exact paths' q̈
 // The exact paths' q̇ and q̈ stay numpy's (batched pinv and solve, as the
-// Python code does them): with q and the Jacobians Pinocchio's own, they are
-// the Python reference bit for bit (a sliding-mode run chattering below its
-// sampled layer turns a last-bit difference into another chattering index).
+// Python code does them): with q and the Jacobians Pinocchio's own, the exact
+// position reference is the Python one bit for bit (its Newton steps from the
+// extrapolated start fall below q's last bit; a sliding-mode run chattering
+// below its sampled layer turns a last-bit difference into another chattering
+// index). The 6-D IK's q agrees to ~1e-15 (Eigen's 6x6 LU, not LAPACK's).
 
 #include "reference.hpp"
 

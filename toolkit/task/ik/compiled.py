@@ -5,8 +5,10 @@ IK, the position field, the exact pose IK, the pose field) have a compiled
 twin in the native extension, written against Pinocchio's C++ API with the
 Python code's expressions in its order. The exact paths take only their
 sequential part from it (the Newton IK of each sample, the Jacobians and
-J̇q̇ at the solutions) and keep numpy's batched pinv and solve, so that they
-give the Python reference bit for bit; the fields run whole. The Python code stays the
+J̇q̇ at the solutions) and keep numpy's batched pinv and solve, so that the
+exact position IK gives the Python reference bit for bit (the 6-D one
+within ~1e-15: its Newton steps solve 6 x 6 systems with Eigen's LU); the
+fields run whole. The Python code stays the
 specification and the fallback: :func:`extension_for` gives the extension
 only for a :class:`~toolkit.robot.model.PinocchioModel` when it imports,
 the path is sampled here in Python (the compiled side takes arrays), the
