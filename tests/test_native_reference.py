@@ -286,3 +286,33 @@ def test_joint_limits_same_error(arms):
         texts.append(str(info.value))
     assert texts[0] == texts[1]
     assert "joint shoulder_pan_joint reaches" in texts[0]
+
+
+def test_unreachable_pose_same_error(arms, calls):
+    """A UR5 pose out of reach (past check_reach, straight to the 6-D IK): the
+    compiled IK fails at the same sample and Python raises the same error."""
+    from toolkit.task.ik.field import PoseSamples
+    from toolkit.task.ik.grid import track_pose
+    from toolkit.task.ik.settings import PathIKSettings
+
+    model, frame, q0 = arms["ur5"]
+    rotation, start = model.frame_placement(q0, frame)
+    times = np.arange(0.0, 0.0105, 0.001)
+
+    def reference(t):
+        t = np.asarray(t, dtype=float)
+        p = start + np.outer(np.clip(t - 0.005, 0.0, None), [500.0, 0.0, 0.0])
+        zeros = np.zeros((len(t), 3))
+        return PoseSamples(
+            p, zeros, zeros, np.broadcast_to(rotation, (len(t), 3, 3)), zeros, zeros
+        )
+
+    texts = []
+    for use in (False, True):
+        with pytest.raises(UnreachableTarget) as info:
+            track_pose(model, frame, reference, times, q0, PathIKSettings(), use)
+        texts.append(str(info.value))
+    assert calls == ["pose_exact"]
+    assert texts[0] == texts[1]
+    assert texts[0].startswith("reference at t = 0.00")
+    assert "is out of reach" in texts[0]
