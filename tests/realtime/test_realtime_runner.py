@@ -133,7 +133,7 @@ class TestLoop:
     def test_in_process_matches_the_plain_loop(self, experiment):
         """The in-process arm gives the same torques as stepping the plant by hand
         (the Python law, bit for bit; the native law's agreement to 1e-12 is
-        tests/test_native_realtime.py's)."""
+        tests/native/test_native_realtime.py's)."""
         controller = make_controller(experiment, "ppsmc")
         options = LoopOptions(rate=1000.0, duration=0.2)
         result = run_loop(

@@ -39,6 +39,7 @@
 
 #include "cycle_law.hpp"
 #include "laws.hpp"
+#include "reference.hpp"
 
 namespace nb = nanobind;
 
@@ -545,4 +546,5 @@ NB_MODULE(_native, m) {
   smc::bind_cycle_law(m);
   m.def("floor_seconds", &floor_seconds,
         "Seconds for `steps` control steps of rnea + `abas` aba, compiled.");
+  bind_reference(m);
 }

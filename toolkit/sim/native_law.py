@@ -17,7 +17,7 @@ microseconds (``release_gil=True`` releases it: other threads then run
 meanwhile, but the cycle waits for the GIL again afterwards, up to the
 interpreter's switch interval behind a busy thread; docs/deploy.md has both
 measured). The Python law stays the specification: the torque, s, the bound
-and the state agree with it to 1e-12 relative (tests/test_native_realtime.py);
+and the state agree with it to 1e-12 relative (tests/native/test_native_realtime.py);
 bad input raises what the Python controller raises, and a left bound its
 :class:`~toolkit.exceptions.BoundViolation`.
 """
