@@ -16,7 +16,11 @@ and the ratios batch/floor and serial/batch (the batch's speed-up per core),
 all on the Python loop; then, when the native loop is built,
 
 - ``nat1``, ``nat2``: the same batch on the native loop (toolkit/native) on 1
-  and 2 threads (frame positions off), and ``nat2/nat1`` speed-up.
+  and 2 threads (frame positions off), and ``nat2/nat1`` speed-up;
+- ``cfloor``: the compiled floor, the same Pinocchio calls of one step made
+  in C++ by the extension (one run, per step), and the ratios ``nat1/cfloor``
+  (the native batch against it) and ``batch/nat1`` (the Python batch against
+  the native one).
 
 Targets (paper arm, B >= 64): batch/floor <= 1.3, serial/batch >= 6; a batch
 of 256 on 2 threads >= 1.8x one thread.
@@ -73,6 +77,18 @@ def floor(model, reference, size: int, repeats: int) -> float:
     return best_of(repeats, work) / steps
 
 
+def compiled_floor(model, reference, repeats: int) -> float:
+    """Best time [s] per step of rnea + 4 aba in C++ (the extension's floor)."""
+    ext = native.extension()
+    text = model.model.saveToString()
+    steps = len(reference.t)
+    best = min(
+        ext.floor_seconds(text, reference.q[0], reference.v[0], steps, 4)
+        for _ in range(repeats)
+    )
+    return best / steps
+
+
 def native_batch(cls, model, runs, threads: int) -> None:
     """One native batch on ``threads`` threads."""
     set_native_threads(threads)
@@ -103,7 +119,8 @@ def main() -> None:
     print(
         f"{'arm':<12}{'ctrl':<7}{'B':>5}{'batch':>9}{'batch+fk':>10}{'floor':>8}"
         f"{'serial':>9}{'batch/floor':>13}{'serial/batch':>14}"
-        f"{'nat1':>8}{'nat2':>8}{'nat2/nat1':>10}   [us per run-step]"
+        f"{'nat1':>8}{'nat2':>8}{'nat2/nat1':>10}"
+        f"{'cfloor':>8}{'nat1/cfloor':>12}{'batch/nat1':>11}   [us per run-step]"
     )
     compiled = native.extension() is not None
     for robot in args.robots:
@@ -112,6 +129,7 @@ def main() -> None:
         experiment = prepare(scenario)
         model, reference = experiment.model, experiment.reference
         steps = len(reference.t)
+        cfloor = compiled_floor(model, reference, args.repeats) if compiled else np.nan
         for name in args.ctrl:
             cls = CONTROLLERS[name]
             serial_controller = cls(model, scenario.gains_for(name))
@@ -168,6 +186,7 @@ def main() -> None:
                     f"{with_fk * 1e6:>10.2f}{bare * 1e6:>8.2f}{serial * 1e6:>9.2f}"
                     f"{batch / bare:>13.2f}{serial / batch:>14.1f}"
                     f"{nat1 * 1e6:>8.2f}{nat2 * 1e6:>8.2f}{nat1 / nat2:>10.2f}"
+                    f"{cfloor * 1e6:>8.2f}{nat1 / cfloor:>12.2f}{batch / nat1:>11.2f}"
                 )
 
 

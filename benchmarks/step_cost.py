@@ -8,7 +8,9 @@ loop and on the native loop (toolkit/native, when built), against the
 Pinocchio calls a step makes (one ``rnea`` for the controller, 4 x substeps
 ``aba`` for the plant) timed bare from Python (the Python floor) and in C++
 by the extension itself (the compiled floor), all in this one process, with
-the ratios and the real-time factors (simulated seconds per wall second).
+the ratios (each step over the compiled floor, the Python step over the
+Python floor, the Python step over the native one) and the real-time
+factors (simulated seconds per wall second).
 IK is done once before timing and is not included. Targets: native within
 1.5x the compiled floor; real-time factor >= 50.
 """
@@ -121,12 +123,16 @@ def main() -> None:
     floor = np.nan
     if compiled:
         floor = compiled_floor(model, reference, args.substeps, args.repeats)
-        print(f"compiled floor (the same calls in C++): {floor * 1e6:.2f} us per step")
+        print(
+            f"compiled floor (the same calls in C++): {floor * 1e6:.2f} us per step; "
+            f"Python floor / compiled floor {bare / floor:.2f}"
+        )
     else:
         print(f"no native loop: {native.unavailable() or 'velocity estimated'}")
     print(
         f"\n{'controller':<11}{'python us':>10}{'native us':>10}{'py/floor':>9}"
         f"{'nat/floor':>10}{'py/pyfloor':>11}{'py x rt':>9}{'nat x rt':>9}"
+        f"{'py/nat':>8}"
     )
     for name in PAPER_CONTROLLERS:
         py = step_time(
@@ -141,6 +147,7 @@ def main() -> None:
             f"{name:<11}{py * 1e6:>10.2f}{nat * 1e6:>10.2f}{py / floor:>9.2f}"
             f"{nat / floor:>10.2f}{py / bare:>11.2f}"
             f"{duration / (py * steps):>9.1f}{duration / (nat * steps):>9.1f}"
+            f"{py / nat:>8.2f}"
         )
 
 
