@@ -18,9 +18,13 @@ all on the Python loop; then, when the native loop is built,
 - ``nat1``, ``nat2``: the same batch on the native loop (toolkit/native) on 1
   and 2 threads (frame positions off), and ``nat2/nat1`` speed-up;
 - ``cfloor``: the compiled floor, the same Pinocchio calls of one step made
-  in C++ by the extension (one run, per step), and the ratios ``nat1/cfloor``
+  in C++ by the extension (one run, per step, timed between the native
+  batches), and the ratios ``nat1/cfloor``
   (the native batch against it) and ``batch/nat1`` (the Python batch against
-  the native one).
+  the native one);
+- ``cpu2/cpu1``: the CPU time of the native batch on 2 threads over 1 thread
+  (1 when the second thread adds no work: the wall-time speed-up then depends
+  only on whether the machine has a second core free).
 
 Targets (paper arm, B >= 64): batch/floor <= 1.3, serial/batch >= 6; a batch
 of 256 on 2 threads >= 1.8x one thread.
@@ -99,6 +103,27 @@ def native_batch(cls, model, runs, threads: int) -> None:
         set_native_threads(1)
 
 
+def native_times(cls, model, reference, runs, repeats: int):
+    """Best times [s] of a native batch on 1 and 2 threads, and of the floor.
+
+    Returns the wall times, the CPU times and the compiled floor per step.
+    The compiled floor and the two thread counts alternate within each
+    repeat, so all three see the same machine; the CPU time
+    (``time.process_time``, every thread of the process) is the work done,
+    whether or not a second core was free.
+    """
+    wall, cpu = [np.inf, np.inf], [np.inf, np.inf]
+    cfloor = np.inf
+    for _ in range(repeats):
+        cfloor = min(cfloor, compiled_floor(model, reference, 1))
+        for i, threads in enumerate((1, 2)):
+            start_cpu, start = time.process_time(), time.perf_counter()
+            native_batch(cls, model, runs, threads)
+            wall[i] = min(wall[i], time.perf_counter() - start)
+            cpu[i] = min(cpu[i], time.process_time() - start_cpu)
+    return wall, cpu, cfloor
+
+
 def main() -> None:
     """Print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -120,7 +145,8 @@ def main() -> None:
         f"{'arm':<12}{'ctrl':<7}{'B':>5}{'batch':>9}{'batch+fk':>10}{'floor':>8}"
         f"{'serial':>9}{'batch/floor':>13}{'serial/batch':>14}"
         f"{'nat1':>8}{'nat2':>8}{'nat2/nat1':>10}"
-        f"{'cfloor':>8}{'nat1/cfloor':>12}{'batch/nat1':>11}   [us per run-step]"
+        f"{'cfloor':>8}{'nat1/cfloor':>12}{'batch/nat1':>11}{'cpu2/cpu1':>10}"
+        "   [us per run-step]"
     )
     compiled = native.extension() is not None
     for robot in args.robots:
@@ -129,7 +155,6 @@ def main() -> None:
         experiment = prepare(scenario)
         model, reference = experiment.model, experiment.reference
         steps = len(reference.t)
-        cfloor = compiled_floor(model, reference, args.repeats) if compiled else np.nan
         for name in args.ctrl:
             cls = CONTROLLERS[name]
             serial_controller = cls(model, scenario.gains_for(name))
@@ -172,21 +197,20 @@ def main() -> None:
                 with_fk = best_of(1, partial(simulate_batch, cls, model, runs))
                 with_fk /= per_step
                 bare = floor(model, reference, size, args.repeats) / size
-                nat1 = nat2 = np.nan
+                nat1 = nat2 = cpu_ratio = cfloor = np.nan
                 if compiled:
-                    nat1, nat2 = (
-                        best_of(
-                            args.repeats, partial(native_batch, cls, model, runs, n)
-                        )
-                        / per_step
-                        for n in (1, 2)
+                    (nat1, nat2), (cpu1, cpu2), cfloor = native_times(
+                        cls, model, reference, runs, args.repeats
                     )
+                    nat1, nat2 = nat1 / per_step, nat2 / per_step
+                    cpu_ratio = cpu2 / cpu1
                 print(
                     f"{robot:<12}{name:<7}{size:>5}{batch * 1e6:>9.2f}"
                     f"{with_fk * 1e6:>10.2f}{bare * 1e6:>8.2f}{serial * 1e6:>9.2f}"
                     f"{batch / bare:>13.2f}{serial / batch:>14.1f}"
                     f"{nat1 * 1e6:>8.2f}{nat2 * 1e6:>8.2f}{nat1 / nat2:>10.2f}"
                     f"{cfloor * 1e6:>8.2f}{nat1 / cfloor:>12.2f}{batch / nat1:>11.2f}"
+                    f"{cpu_ratio:>10.2f}"
                 )
 
 
