@@ -58,7 +58,9 @@ DOCS = ROOT / "docs"
 #: ``python tests/test_docs_numbers.py [PAGE...]`` prints the current counts
 #: (and the untied numbers of the pages named).
 PENDING: dict[str, int] = {
-    "performance.md": 215,  # its µs tables, the native loop's included
+    # the section "The reference: IK per sample" and the end-to-end paragraph
+    # on the reference's IK (helper ikfield rewrites them, issue #29)
+    "performance.md": 17,
 }
 
 #: Where the number tokens of a page are: digits, an optional decimal part
