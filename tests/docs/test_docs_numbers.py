@@ -57,9 +57,7 @@ DOCS = ROOT / "docs"
 #: reaches 0 (strict: a page that becomes fully tied must leave this table).
 #: ``python tests/docs/test_docs_numbers.py [PAGE...]`` prints the current counts
 #: (and the untied numbers of the pages named).
-PENDING: dict[str, int] = {
-    "performance.md": 198,  # its µs tables, the native loop's included
-}
+PENDING: dict[str, int] = {}
 
 #: Where the number tokens of a page are: digits, an optional decimal part
 #: and exponent, thousands separated by commas; not inside a word (q1, C2,
@@ -372,7 +370,7 @@ def _page_params():
             marks.append(
                 pytest.mark.xfail(
                     strict=True,
-                    reason=f"{PENDING[page.name]} numbers not tied yet (issue #27)",
+                    reason=f"{PENDING[page.name]} numbers not tied yet",
                 )
             )
         params.append(pytest.param(page.name, marks=marks, id=page.name))

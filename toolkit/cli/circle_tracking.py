@@ -118,8 +118,9 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         "ftsmc, ppsmc, rppsmc, ntsmc, ct, sta, asmc, ismc, with or without "
         "--observer, on the Pinocchio plant), python, or "
         "auto (native when the run has a native version and the extension is "
-        'built, else python); the --json key "loop" says which ran '
-        "(default: %(default)s)",
+        'built, else python); the --json key "loop" says which ran; '
+        "python also makes the joint reference (the IK) in Python, the others "
+        "compiled (default: %(default)s)",
     )
     parser.add_argument("--json", help="write the results to this file")
     parser.add_argument("--plots", help="write PNG figures to this folder")
