@@ -391,7 +391,15 @@ def _state(value: Any, cycle: int) -> tuple[float, np.ndarray, np.ndarray]:
 class _Cycles:
     """The loop itself, run in a thread of its own, and what it has done."""
 
-    def __init__(self, arm, controller, reference, options, limit, law="python"):
+    def __init__(
+        self,
+        arm: ArmIO,
+        controller: Law,
+        reference: Reference,
+        options: LoopOptions,
+        limit: TorqueLimit | None,
+        law: str = "python",
+    ) -> None:
         self.arm, self.controller, self.reference = arm, controller, reference
         self.law = law  # which law runs, for the report
         self.options, self.limit = options, limit

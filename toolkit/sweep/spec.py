@@ -98,7 +98,7 @@ class Axis:
     key: str
     values: tuple[Any, ...]
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         """Validate: a known key, non-empty distinct values of its kind."""
         p = parameter(self.key)
         values = tuple(p.check(v) for v in _sequence(self.values, self.key, "values"))
