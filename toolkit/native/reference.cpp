@@ -18,6 +18,8 @@
 //   pose_exact      6-D exact IK per sample and the 6-D Jacobians      (_track_pose_exact)
 //   pose_field      the pose CLIK field followed with RK4              (_track_pose_redundant)
 //   jdot_v          J̇q̇ at N (q, v), for the exact paths' q̈
+//   frame_positions a frame's world position at N configurations
+//                   (toolkit.robot.model.PinocchioModel.frame_positions)
 // The exact paths' q̇ and q̈ stay numpy's (batched pinv and solve, as the
 // Python code does them): with q and the Jacobians Pinocchio's own, the exact
 // position reference is the Python one bit for bit (its Newton steps from the
@@ -289,6 +291,24 @@ void jdot_v(const std::string& text, int64_t frame, In q, In v, Out out) {
   }
 }
 
+// PinocchioModel.frame_positions: forwardKinematics, then
+// updateFramePlacement, at N configurations q (N, nq); out (N, 3). The same
+// calls as its Python loop, so the positions are Pinocchio's bit for bit.
+void frame_positions(const std::string& text, int64_t frame, In q, Out out) {
+  const Model model = load(text);
+  Kinematics kin(model, frame);
+  const int nq = model.nq;
+  const size_t count = q.size() / nq;
+  need(q.size() == count * nq && out.size() == count * 3, "q (N, nq), out (N, 3)");
+  nb::gil_scoped_release release;
+  Vec qk(nq);
+  for (size_t k = 0; k < count; ++k) {
+    qk = Eigen::Map<const Vec>(q.data() + k * nq, nq);
+    const Vec3 p = kin.position(qk);
+    std::copy(p.data(), p.data() + 3, out.data() + 3 * k);
+  }
+}
+
 // field.follow: (q, q̇, q̈) at N samples h apart of the solution of q̇ = field
 // from q0; field(stage, k, q) is the field for sample k's target at stage 0
 // (t_k), 1 (t_k + h/2), 2 (t_k + ε) or 3 (t_k - ε).
@@ -450,6 +470,8 @@ void bind_reference(nb::module_& m) {
   m.def("reference_pose_exact", &pose_exact,
         "Exact 6-D IK per sample and the 6-D Jacobians (task.ik.grid._track_pose_exact).");
   m.def("reference_jdot_v", &jdot_v, "J̇q̇ (N, 6) of a frame at N (q, v), world axes.");
+  m.def("frame_positions", &frame_positions,
+        "World positions (N, 3) of a frame at N configurations (robot.model.frame_positions).");
   m.def("reference_pose_field", &pose_field,
         "The pose CLIK field followed with RK4 (task.ik.grid._track_pose_redundant).");
 }

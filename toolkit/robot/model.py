@@ -23,6 +23,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from .. import native
 from ..exceptions import FrameNotFound, URDFLoadError
 
 _WORLD = pin.Convention.WORLD
@@ -553,14 +554,31 @@ class PinocchioModel:
         pin.forwardKinematics(self._model, self._data, q)
         return pin.updateFramePlacement(self._model, self._data, fid).translation.copy()
 
-    def frame_positions(self, q: np.ndarray, frame: str) -> np.ndarray:
+    def frame_positions(
+        self, q: np.ndarray, frame: str, *, compiled: bool = True
+    ) -> np.ndarray:
         """World positions of the frame's origin at K configurations, (K, 3).
 
         Args:
             q: Configurations, shape (K, nq).
             frame: Frame name.
+            compiled: Make the K Pinocchio calls in the native extension
+                (``frame_positions`` of toolkit/native/reference.cpp) when it
+                imports: the same forwardKinematics and updateFramePlacement
+                as the Python loop, so the same positions bit for bit, without
+                a Python call per configuration. False: the Python loop.
         """
         fid = self.frame_id(frame)
+        ext = native.extension() if compiled else None
+        if ext is not None:
+            out = np.empty((len(q), 3))
+            ext.frame_positions(
+                self._model.saveToString(),
+                fid,
+                np.ascontiguousarray(q, dtype=float).reshape(len(q), self.nq),
+                out,
+            )
+            return out
         model, data = self._model, self._data
         forward, update = pin.forwardKinematics, pin.updateFramePlacement
         out = np.empty((len(q), 3))

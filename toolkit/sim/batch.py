@@ -37,6 +37,7 @@ from .sensing import velocity_estimator
 from .simulation import (
     SimulationResult,
     check_log_size,
+    frame_positions_of,
     log_bytes,
     result_of,
     state_vector,
@@ -257,7 +258,7 @@ def simulate_batch(
         run_models=[c.model for c in conditions],
         run_disturbances=[c.disturbance for c in conditions],
     )
-    positions = model.frame_positions if frame_positions else None
+    positions = frame_positions_of(model) if frame_positions else None
     return [
         result_of(controller.name, t, logs, r, x.reference, positions)
         for r, x in enumerate(runs)

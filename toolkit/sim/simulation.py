@@ -12,6 +12,7 @@ step is also what a real digital controller does. The loop itself is
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -26,13 +27,13 @@ from ..exceptions import (
     SimulationDiverged,
     warn_renamed,
 )
-from ..robot.model import RobotModel
+from ..robot.model import PinocchioModel, RobotModel
 from ..task.reference import JointTrajectory
 from .conditions import LoopConditions, check_estimable
 from .conditions import torque_limits as torque_limits  # re-exported
 from .loop import MAX_SPEED as MAX_SPEED  # re-exported
 from .loop import PROGRESS_STRIDE as PROGRESS_STRIDE  # re-exported
-from .loop import Desired, Logs, LoopArrays, Progress, closed_loop
+from .loop import Desired, Logs, LoopArrays, Progress, closed_loop, default_loop
 from .plants import PinocchioPlant, Plant
 from .sensing import velocity_estimator
 
@@ -141,6 +142,20 @@ def time_grid(reference: JointTrajectory) -> np.ndarray:
     if not (dt > 0 and np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12)):
         raise InvalidParameter("the reference must be sampled at a fixed step")
     return t
+
+
+def frame_positions_of(model: RobotModel) -> Callable[[np.ndarray, str], np.ndarray]:
+    """The model's ``frame_positions`` for the logs' Cartesian metrics.
+
+    A Pinocchio model's are compiled (the same Pinocchio calls in C++, the
+    same numbers bit for bit) unless the default loop is ``"python"``
+    (:func:`~toolkit.sim.loop.set_default_loop`, ``SMC_LOOP``), which keeps
+    every Pinocchio call of a run in Python.
+    """
+    if isinstance(model, PinocchioModel):
+        compiled = default_loop() != "python"
+        return functools.partial(model.frame_positions, compiled=compiled)
+    return model.frame_positions
 
 
 def result_of(
@@ -294,4 +309,4 @@ def simulate(
         progress,
     )
     model = controller.model
-    return result_of(controller.name, t, logs, 0, reference, model.frame_positions)
+    return result_of(controller.name, t, logs, 0, reference, frame_positions_of(model))
