@@ -22,7 +22,9 @@ its search interval; anything else (not JSON, another shape, a gain out of
 bounds) is named on one ``warning:`` line and tuned again. Bad values and
 outputs that cannot be written (``--out`` a file, the cache a folder) are
 one line and exit 2 before any tuning; a disk that fills later is one line
-and exit 2; Ctrl+C 130, SIGTERM 143.
+and exit 2; Ctrl+C 130, SIGTERM 143. The native loop runs each batch on
+``--threads`` threads (default: min(2, CPUs); the numbers do not depend on
+it).
 
     python examples/compare_laws.py --out out/compare --objective both
     python examples/compare_laws.py --out out/compare --default-gains
@@ -35,6 +37,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -52,6 +55,7 @@ from toolkit.exceptions import InvalidParameter, ToolkitError
 from toolkit.outputs import check_output_dir, check_output_file, write_text
 from toolkit.sim.conditions import Conditions
 from toolkit.sim.disturbances import PaperDisturbance
+from toolkit.sim.loop import set_native_threads
 from toolkit.study import paper_scenario, prepare
 from toolkit.study.engine import Trial, run_trials
 from toolkit.study.parameters import parameter, with_parameters
@@ -625,6 +629,11 @@ def evaluate(todo, gains, duration):
     ]
 
 
+#: --threads' default: both cores of a 2-core machine (a batch of 256 runs
+#: 1.8x faster on two threads than on one, docs/performance.md), no more.
+DEFAULT_THREADS = min(2, os.cpu_count() or 1)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command line."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -658,6 +667,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="the case the tuning runs (default nominal; both: two tunings, "
         "the disturbed one's gains in --out/tuned-disturbed)",
     )
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=DEFAULT_THREADS,
+        help="threads the native loop runs each batch's runs on (default "
+        f"{DEFAULT_THREADS}: min(2, CPUs); the same numbers on any count)",
+    )
     return parser
 
 
@@ -690,6 +706,10 @@ def _checked(args: argparse.Namespace) -> tuple[list[Variant], Settings, Path]:
     todo = _selected(args.only)
     if args.seed < 0:
         raise InvalidParameter(f"--seed must be >= 0, got {args.seed} (use --seed 0)")
+    if args.threads < 1:
+        raise InvalidParameter(
+            f"--threads must be >= 1, got {args.threads} (use --threads 1)"
+        )
     settings = Settings(
         args.tune_duration, args.popsize, args.maxiter, args.seed,
         args.chattering_weight,
@@ -728,6 +748,7 @@ def main(argv=None) -> int:
         todo, settings, out = _checked(args)
     except ToolkitError as err:  # one line, before any run
         return fail(err)
+    set_native_threads(args.threads)
     objectives = _objectives(args)
     for objective in () if args.default_gains else objectives:
         gains_folder(out, objective).mkdir(parents=True, exist_ok=True)

@@ -307,6 +307,7 @@ def test_the_cache_in_the_toolkits_folder_digest_is_stable(example):
         (["--tune-duration", "1e9"], "error: --tune-duration 1e+09: "),
         (["--tune-duration", "0.0015"], "error: --tune-duration 0.0015: "),
         (["--chattering-weight", "-1"], "error: chattering_weight must be finite"),
+        (["--threads", "0"], "error: --threads must be >= 1, got 0 (use --threads 1)"),
     ],
 )
 def test_bad_values_are_refused_before_any_tuning(
@@ -468,3 +469,19 @@ def test_every_law_has_a_band_in_the_units_of_its_s(example):
         if variant.law == "rppsmc":  # its default switching is sat, φ = 10
             expected = 10.0
         assert band_width(gains, threshold) == expected, variant.label
+
+
+def test_the_batches_run_on_both_cores_by_default(example, tmp_path, monkeypatch):
+    """--threads: min(2, CPUs) unless told; the program sets it before any run."""
+    import os
+
+    assert example.build_parser().parse_args(["--out", "x"]).threads == min(
+        2, os.cpu_count() or 1
+    )
+    told = []
+    monkeypatch.setattr(example, "set_native_threads", told.append)
+    monkeypatch.setattr(example, "evaluate", lambda *args: told.append("runs") or [])
+    monkeypatch.setattr(example, "figure", lambda *args: None)
+    out = tmp_path / "out"
+    assert example.main(["--out", str(out), "--default-gains", "--threads", "3"]) == 0
+    assert told == [3, "runs"]
