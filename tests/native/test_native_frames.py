@@ -105,7 +105,8 @@ def test_the_python_loop_keeps_the_python_calls(arms):
     """``frame_positions_of``: compiled by default, the Python loop's calls
     when the default loop is ``"python"``."""
     model, frame = arms["planar_2dof"]
-    assert frame_positions_of(model).keywords == {"compiled": True}
+    with using_loop("auto"):
+        assert frame_positions_of(model).keywords == {"compiled": True}
     with using_loop("python"):
         positions = frame_positions_of(model)
     assert positions.keywords == {"compiled": False}
