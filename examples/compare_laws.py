@@ -55,7 +55,7 @@ from toolkit.exceptions import InvalidParameter, ToolkitError
 from toolkit.outputs import check_output_dir, check_output_file, write_text
 from toolkit.sim.conditions import Conditions
 from toolkit.sim.disturbances import PaperDisturbance
-from toolkit.sim.loop import set_native_threads
+from toolkit.sim.loop import using_native_threads
 from toolkit.study import paper_scenario, prepare
 from toolkit.study.engine import Trial, run_trials
 from toolkit.study.parameters import parameter, with_parameters
@@ -748,7 +748,13 @@ def main(argv=None) -> int:
         todo, settings, out = _checked(args)
     except ToolkitError as err:  # one line, before any run
         return fail(err)
-    set_native_threads(args.threads)
+    with using_native_threads(args.threads):  # restored for a caller of main
+        _compare(args, todo, settings, out)
+    return 0
+
+
+def _compare(args, todo, settings, out) -> None:
+    """Tune, run and write the outputs (``main`` after its checks)."""
     objectives = _objectives(args)
     for objective in () if args.default_gains else objectives:
         gains_folder(out, objective).mkdir(parents=True, exist_ok=True)
@@ -774,7 +780,6 @@ def main(argv=None) -> int:
     figure(rows, front, out / "pareto.png", what)
     print(text)
     print(f"wrote {out / 'table.md'} and {out / 'pareto.png'}", file=sys.stderr)
-    return 0
 
 
 def program(argv=None) -> int:

@@ -472,16 +472,21 @@ def test_every_law_has_a_band_in_the_units_of_its_s(example):
 
 
 def test_the_batches_run_on_both_cores_by_default(example, tmp_path, monkeypatch):
-    """--threads: min(2, CPUs) unless told; the program sets it before any run."""
+    """--threads: min(2, CPUs) unless told; the runs use it; the caller's comes back."""
     import os
 
     assert example.build_parser().parse_args(["--out", "x"]).threads == min(
         2, os.cpu_count() or 1
     )
+    from toolkit.sim.loop import native_threads
+
+    before = native_threads()
     told = []
-    monkeypatch.setattr(example, "set_native_threads", told.append)
-    monkeypatch.setattr(example, "evaluate", lambda *args: told.append("runs") or [])
+    monkeypatch.setattr(
+        example, "evaluate", lambda *args: told.append(native_threads()) or []
+    )
     monkeypatch.setattr(example, "figure", lambda *args: None)
     out = tmp_path / "out"
     assert example.main(["--out", str(out), "--default-gains", "--threads", "3"]) == 0
-    assert told == [3, "runs"]
+    assert told == [3]  # the runs saw 3 threads
+    assert native_threads() == before  # and the caller gets its own back

@@ -110,6 +110,26 @@ def using_loop(loop: str) -> Iterator[None]:
         _default_loop[0] = previous
 
 
+def native_threads() -> int:
+    """Threads the native loop runs a batch's runs on (:func:`set_native_threads`)."""
+    return _native_threads[0]
+
+
+@contextlib.contextmanager
+def using_native_threads(threads: int) -> Iterator[None]:
+    """:func:`set_native_threads` for a ``with`` block, restored after it.
+
+    Raises:
+        InvalidParameter: not an integer >= 1.
+    """
+    previous = native_threads()
+    set_native_threads(threads)
+    try:
+        yield
+    finally:
+        _native_threads[0] = previous
+
+
 def default_loop() -> str:
     """The loop :func:`closed_loop` runs when not told (:func:`set_default_loop`)."""
     return _default_loop[0]
