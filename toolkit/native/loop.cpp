@@ -217,7 +217,9 @@ class RunLoop {
           clipped = clipped || tau_[i] != law_tau;
         }
       }
-      const int64_t row = static_cast<int64_t>(k) * B + r;
+      // The logs are run-major, (B, K, ·) in memory: a thread writes only its
+      // own runs' cache lines, and each run's rows are contiguous.
+      const int64_t row = static_cast<int64_t>(r) * count + k;
       std::copy(q.data(), q.data() + nq, p_.q_log + row * nq);
       std::copy(v.data(), v.data() + nv, p_.v_log + row * nv);
       std::copy(tau_.data(), tau_.data() + nv, p_.tau_log + row * nv);
@@ -440,7 +442,7 @@ void closed_loop(const std::string& control_model, const std::vector<std::string
     throw std::invalid_argument("vd and ad must be (K, R, nv)");
   if (q_log.size() != K * B * nv || v_log.size() != K * B * nv || tau_log.size() != K * B * nv ||
       s_log.size() != K * B * nv || bound_log.size() != K * B * nv)
-    throw std::invalid_argument("logs must be (K, B, nv)");
+    throw std::invalid_argument("logs must be (B, K, nv), run-major");
   if (reached.size() != B || stop.size() != B || stop_joint.size() != B ||
       stop_tau.size() != B * nv || stop_e.size() != B * nv || stop_v.size() != B * nv ||
       stop_bound.size() != B * nv)

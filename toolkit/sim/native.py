@@ -385,13 +385,15 @@ def run_native(
     args = plan.args
     t = args["t"]
     count, (size, nv) = len(t), args["v0"].shape
-    logs = [np.empty((count, size, nv)) for _ in range(5)]
+    # Run-major in memory, (B, K, nv): each thread writes its own runs' cache
+    # lines and a run's rows are contiguous; seen as the loop's (K, B, nv).
+    logs = [np.empty((size, count, nv)) for _ in range(5)]
     reached = np.empty(size, dtype=np.int64)
     stop = np.empty(size, dtype=np.int64)
     joint = np.empty(size, dtype=np.int64)
     stop_rows = [np.zeros((size, nv)) for _ in range(4)]
     fields = plan.state_fields
-    state_log = np.full((len(fields), count, size, nv), np.nan)
+    state_log = np.full((len(fields), size, count, nv), np.nan)
     native.extension().closed_loop(  # type: ignore[union-attr]
         *args.values(),
         *logs,
@@ -426,7 +428,8 @@ def run_native(
     has_bound = bounded and (
         plan.batched or not (int(reached[0]) == 0 and int(stop[0]) == native.STOP_BOUND)
     )
-    q_log, v_log, tau_log, s_log, bound_log = logs
+    q_log, v_log, tau_log, s_log, bound_log = (log.transpose(1, 0, 2) for log in logs)
+    state_log = state_log.transpose(0, 2, 1, 3)
     return logs_type(
         q_log,
         v_log,
