@@ -401,6 +401,7 @@ def test_run_from_logs_needs_axes():
 JUNK = [
     ("Sinusoid.amplitude", lambda: Sinusoid("abc", 1.0)),
     ("Sinusoid.frequency", lambda: Sinusoid(1.0, {"a": 1})),
+    ("Sinusoid.amplitude", lambda: Sinusoid([[0, 0], [0]], 1.0)),  # ragged
     ("Step.time", lambda: Step(None, 1.0)),
     ("Step.time", lambda: Step("1", 1.0)),
     ("Step.value", lambda: Step(1.0, "abc")),

@@ -12,6 +12,7 @@ it, ``format_disturbance`` writes it).
 from __future__ import annotations
 
 import math
+import reprlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -33,7 +34,8 @@ def _values(value: npt.ArrayLike, owner: str, name: str, minimum=None) -> np.nda
         array, numbers = np.empty(0), False
     if not numbers or array.size == 0 or not np.all(np.isfinite(array)):
         raise InvalidParameter(
-            f"{owner}.{name} must be finite numbers, got {np.asarray(value).tolist()}"
+            f"{owner}.{name} must be finite numbers (one or a list of "
+            f"them), got {reprlib.repr(value)}"
         )
     if minimum is not None and np.any(array < minimum):
         raise InvalidParameter(
