@@ -30,6 +30,8 @@ from toolkit.study import entry_from_logs, make_controller, paper_scenario, prep
 #: Stated agreement of the stand-in's metrics with the in-process run's
 #: (relative), when no more than 1 % of the cycles slipped.
 RMSE_RTOL, CHATTERING_RTOL = 1e-2, 5e-2
+#: Stale inputs of the stand-in run that the tolerances above allow.
+MAX_STALE = 5
 
 
 def fifo_permitted() -> bool:
@@ -245,8 +247,14 @@ class TestStandIn:
         assert counters["ticks"] >= result.t[-1] / 1e-3 - 1
 
     def test_metrics_agree_with_in_process(self, experiment):
-        """PPSMC for 1.5 s: RMSE within 1 %, chattering within 5 % of in-process
-        when no cycle slipped (skipped, saying so, on a machine too loaded)."""
+        """PPSMC for 1.5 s: RMSE within 1 %, chattering within 5 % of in-process.
+
+        A stale input (the stand-in's state one period old) repeats a cycle's
+        input: on an idle machine 0 to 4 of the 1500 cycles are stale, and
+        each moves the RMSE by about 3e-4 relative (0.8 % at most in 16 runs
+        with 1 to 4). Up to :data:`MAX_STALE` are allowed; more, or a
+        watchdog trip (zero torque), and the test is skipped, saying so.
+        """
         controller = make_controller(experiment, "ppsmc")
         settings = RealtimeSettings(priority=PRIORITY)
         options = LoopOptions(rate=1000.0, duration=1.5, settings=settings)
@@ -260,10 +268,12 @@ class TestStandIn:
             priority=None if PRIORITY is None else PRIORITY + 10,
         ) as arm:
             remote = run_loop(arm, controller, experiment.reference, options)
-        slips = remote.report.stale_inputs + arm.diagnostics["watchdog_trips"]
-        if slips:  # a stale command changes the run: the tolerance is for none
-            # (and zero torque from the watchdog can even end it at the bound)
-            pytest.skip(f"{slips} cycles slipped: the machine is too loaded")
+        stale, trips = remote.report.stale_inputs, arm.diagnostics["watchdog_trips"]
+        if stale > MAX_STALE or trips:  # zero torque can even end it at the bound
+            pytest.skip(
+                f"{stale} stale inputs, {trips} watchdog trips: the machine is "
+                "too loaded"
+            )
         assert remote.error is None
         (rmse_a, chat_a), (rmse_b, chat_b) = (
             metrics(experiment, local),
