@@ -313,3 +313,19 @@ def test_cli_observer_option(tmp_path, capsys):
     assert set(doc["results"]["sta+dob"]["state"]) == {"w", "dob_z"}
     assert main([*args, "--observer", "dob", "--set", "observer.gain=2000"]) == 2
     assert "use observer.gain < 1000" in capsys.readouterr().err
+
+
+def test_set_state_takes_the_state_and_drops_the_held_inputs(experiment):
+    """set_state: the law has that state; an advance without a new compute
+    leaves it as it was (the held inputs belonged to the old state)."""
+    ex = experiment
+    law = ISMC(ex.model)
+    q, v = ex.reference.q[0] + 0.01, ex.reference.v[0]
+    law.compute(0.0, q, v, ex.reference.q[0], ex.reference.v[0], ex.reference.a[0])
+    given = law.state._replace(z=np.full(ex.model.nv, 0.25))
+    law.set_state(given)
+    law.advance(1e-3)
+    np.testing.assert_array_equal(law.state.z, given.z)
+    law.compute(1e-3, q, v, ex.reference.q[1], ex.reference.v[1], ex.reference.a[1])
+    law.advance(1e-3)
+    assert not np.array_equal(law.state.z, given.z)  # a compute, then it moves

@@ -446,7 +446,15 @@ class Controller(Presentation, abc.ABC, Generic[G]):
 
     def reset_state(self) -> None:
         """Drop the state: the next :meth:`compute` creates it afresh."""
-        self.state = None
+        self.set_state(None)
+
+    def set_state(self, state: Any) -> None:
+        """Give the law ``state`` (its ``state_type``, or None) as if it had reached it.
+
+        The inputs of the last :meth:`compute` are dropped: the next
+        :meth:`advance` needs a compute first.
+        """
+        self.state = state
         self._held = None
 
     def advance(self, dt: float, applied: npt.ArrayLike | None = None) -> None:

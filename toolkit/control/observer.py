@@ -129,6 +129,11 @@ class _Observed(Controller):
         self.law._bind(self, nv)
         self._observer_gain = self._joint("observer_gain")
 
+    @property
+    def observer_gain(self) -> np.ndarray:
+        """The observer's gain L [1/s] per joint, shape (nv,) (or (B, nv))."""
+        return self._observer_gain
+
     def check_sampling(self, dt: float) -> None:
         """Raise unless L Ts < 1 (the discrete observer's pole in [0, 1)).
 

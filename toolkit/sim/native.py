@@ -272,7 +272,7 @@ def native_law(
     law, observer = type(controller), np.empty(0)
     if issubclass(law, _Observed) and law is with_observer(law.law):
         law = law.law  # the disturbance observer on a law with a native version
-        observer = controller._observer_gain  # type: ignore[attr-defined]
+        observer = controller.observer_gain  # type: ignore[attr-defined]
     if law not in GAINS:
         return (
             f"{law.__name__} has no native version (SMC, FTSMC, PPSMC, "

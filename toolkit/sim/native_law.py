@@ -182,5 +182,4 @@ class NativeLaw:
 
     def write_state(self) -> None:
         """Give the controller this law's state (as the native closed loop does)."""
-        self.controller.state = self.state
-        self.controller._held = None
+        self.controller.set_state(self.state)
