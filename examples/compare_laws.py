@@ -55,7 +55,7 @@ from toolkit.exceptions import InvalidParameter, ToolkitError
 from toolkit.outputs import check_output_dir, check_output_file, write_text
 from toolkit.sim.conditions import Conditions
 from toolkit.sim.disturbances import PaperDisturbance
-from toolkit.sim.loop import using_native_threads
+from toolkit.sim.loop import MAX_NATIVE_THREADS, using_native_threads
 from toolkit.study import paper_scenario, prepare
 from toolkit.study.engine import Trial, run_trials
 from toolkit.study.parameters import parameter, with_parameters
@@ -709,6 +709,11 @@ def _checked(args: argparse.Namespace) -> tuple[list[Variant], Settings, Path]:
     if args.threads < 1:
         raise InvalidParameter(
             f"--threads must be >= 1, got {args.threads} (use --threads 1)"
+        )
+    if args.threads > MAX_NATIVE_THREADS:
+        raise InvalidParameter(
+            f"--threads must be <= {MAX_NATIVE_THREADS}, got {args.threads} "
+            "(use --threads 2 on a 2-core machine)"
         )
     settings = Settings(
         args.tune_duration, args.popsize, args.maxiter, args.seed,

@@ -645,3 +645,15 @@ def test_smc_loop_environment_sets_the_default(tmp_path):
         check=True,
     )
     assert out.stdout.strip() == "python"
+
+
+@pytest.mark.parametrize("threads", [0, -1, 257, 10**20, 2.0, True, "2"])
+def test_native_threads_out_of_range_are_refused(threads):
+    """From 1 to MAX_NATIVE_THREADS: a huge count is the toolkit's one-line
+    error, not the extension's TypeError at the first batch; nothing changes."""
+    from toolkit.sim.loop import MAX_NATIVE_THREADS, native_threads, set_native_threads
+
+    before = native_threads()
+    with pytest.raises(InvalidParameter, match=f"from 1 to {MAX_NATIVE_THREADS}"):
+        set_native_threads(threads)
+    assert native_threads() == before

@@ -308,6 +308,11 @@ def test_the_cache_in_the_toolkits_folder_digest_is_stable(example):
         (["--tune-duration", "0.0015"], "error: --tune-duration 0.0015: "),
         (["--chattering-weight", "-1"], "error: chattering_weight must be finite"),
         (["--threads", "0"], "error: --threads must be >= 1, got 0 (use --threads 1)"),
+        (
+            ["--threads", str(10**20)],
+            f"error: --threads must be <= 256, got {10**20} (use --threads 2 on a "
+            "2-core machine)",
+        ),
     ],
 )
 def test_bad_values_are_refused_before_any_tuning(

@@ -79,17 +79,24 @@ def set_default_loop(loop: str) -> None:
 
 
 _native_threads = [1]
+#: The most threads a native batch may run on (a batch uses at most one per run).
+MAX_NATIVE_THREADS = 256
 
 
 def set_native_threads(threads: int) -> None:
     """Threads the native loop runs a batch's runs on (default 1; same numbers).
 
     Raises:
-        InvalidParameter: not an integer >= 1.
+        InvalidParameter: not an integer from 1 to :data:`MAX_NATIVE_THREADS`.
     """
-    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+    if (
+        isinstance(threads, bool)
+        or not isinstance(threads, int)
+        or not 1 <= threads <= MAX_NATIVE_THREADS
+    ):
         raise InvalidParameter(
-            f"native threads must be an integer >= 1, got {threads!r}",
+            f"native threads must be an integer from 1 to {MAX_NATIVE_THREADS}, "
+            f"got {threads!r}",
             fix=("threads", "1"),
         )
     _native_threads[0] = threads
