@@ -43,7 +43,7 @@ from .. import native
 from ..control.controller import Controller, ControlOutput
 from ..control.saturation import TorqueLimit
 from ..exceptions import DimensionMismatch, InvalidParameter, ToolkitError
-from ..sim.loop import LOOPS, default_loop
+from ..sim.loop import loop_choice
 from ..sim.native_law import NativeLaw, native_law_reason
 from .arm import ArmFault, ArmIO
 from .scheduling import RealtimeSettings, realtime_settings
@@ -665,12 +665,7 @@ def choose_law(controller: Any, loop: str | None = None) -> Law:
         InvalidParameter: an unknown loop, a controller that is not a
             :class:`Law`, or ``"native"`` for a law without a native version.
     """
-    choice = default_loop() if loop is None else loop
-    if choice not in LOOPS:
-        raise InvalidParameter(
-            f"run_loop: loop must be one of {', '.join(LOOPS)}, got {choice!r}",
-            fix=("loop", "auto"),
-        )
+    choice = loop_choice(loop)
     if isinstance(controller, NativeLaw):
         return controller
     if not isinstance(controller, Law):

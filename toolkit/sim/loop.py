@@ -70,12 +70,22 @@ def set_default_loop(loop: str) -> None:
     Raises:
         InvalidParameter: another name.
     """
-    if loop not in LOOPS:
+    _default_loop[0] = loop_choice(loop)
+
+
+def loop_choice(loop: str | None) -> str:
+    """The loop to run: ``loop``, or the default loop when None.
+
+    Raises:
+        InvalidParameter: another name than auto, native or python.
+    """
+    choice = default_loop() if loop is None else loop
+    if choice not in LOOPS:
         raise InvalidParameter(
-            f"the loop must be one of {', '.join(LOOPS)}, got {loop!r}",
+            f"the loop must be one of {', '.join(LOOPS)}, got {choice!r}",
             fix=("loop", "auto"),
         )
-    _default_loop[0] = loop
+    return choice
 
 
 _native_threads = [1]
@@ -437,7 +447,7 @@ def closed_loop(  # noqa: C901, PLR0913 - the per-step body inline; loop keyword
     if engine is not None:
         warn_renamed("closed_loop(engine=)", "closed_loop(loop=)")
         loop = engine if loop is None else loop
-    choice = default_loop() if loop is None else loop
+    choice = loop_choice(loop)
     if choice != "python":
         compiled = _native_loop(
             choice,
@@ -555,11 +565,6 @@ def _native_loop(  # noqa: PLR0913 - closed_loop's arguments, handed on
     from .. import native as extension
     from .native import native_plan, run_native
 
-    if choice not in LOOPS:
-        raise InvalidParameter(
-            f"the loop must be one of {', '.join(LOOPS)}, got {choice!r}",
-            fix=("loop", "auto"),
-        )
     plan = native_plan(
         plant, controller, desired, q, v, arrays, run_models, run_disturbances
     )
